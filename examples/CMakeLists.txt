@@ -1,0 +1,1 @@
+# example plan files are compiled by the main job (README)

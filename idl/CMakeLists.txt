@@ -1,0 +1,1 @@
+# idl: components arrive with later issues (DESIGN.md §2).

@@ -1,0 +1,1 @@
+# robot: components arrive with later issues (DESIGN.md §2).

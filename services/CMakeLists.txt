@@ -1,0 +1,1 @@
+# services: components arrive with later issues (DESIGN.md §2).

@@ -1,0 +1,1 @@
+# sharing: components arrive with later issues (DESIGN.md §2).

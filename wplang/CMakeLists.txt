@@ -1,0 +1,49 @@
+find_package(BISON 3.8 REQUIRED)
+find_package(FLEX 2.6 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# Generated scanner and parser live in the build tree only.
+set(gen ${CMAKE_CURRENT_BINARY_DIR}/generated)
+file(MAKE_DIRECTORY ${gen})
+bison_target(wp_parser src/parser.yy ${gen}/parser.cpp
+  DEFINES_FILE ${gen}/parser.hpp
+  COMPILE_FLAGS "-Wall -Wno-yacc")
+flex_target(wp_lexer src/lexer.ll ${gen}/lexer.cpp)
+add_flex_bison_dependency(wp_lexer wp_parser)
+set_source_files_properties(${BISON_wp_parser_OUTPUTS} ${FLEX_wp_lexer_OUTPUTS}
+  PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter;-Wno-unused-function;-Wno-sign-compare")
+
+add_library(wpca_wplang
+  src/source.cpp
+  src/frontend.cpp
+  src/ast.cpp
+  src/printer.cpp
+  src/sema.cpp
+  src/skills.cpp
+  src/tree.cpp
+  src/points.cpp
+  src/plan_ir.cpp
+  src/bayes.cpp
+  src/dump.cpp
+  src/compiler.cpp
+  ${BISON_wp_parser_OUTPUTS}
+  ${FLEX_wp_lexer_OUTPUTS})
+add_library(wpca::wplang ALIAS wpca_wplang)
+target_compile_features(wpca_wplang PUBLIC cxx_std_20)
+target_include_directories(wpca_wplang
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${gen})
+target_link_libraries(wpca_wplang
+  PUBLIC nlohmann_json::nlohmann_json
+  PRIVATE fmt::fmt Eigen3::Eigen $<BUILD_INTERFACE:wpca::warnings>)
+target_compile_definitions(wpca_wplang PRIVATE
+  WPCA_DEFAULT_SKILLS="${CMAKE_CURRENT_SOURCE_DIR}/skills.json")
+
+if(NOT WPCA_FUZZ)
+  find_package(CLI11 REQUIRED)
+  add_executable(wpc tools/wpc.cpp)
+  target_link_libraries(wpc PRIVATE wpca::wplang CLI11::CLI11 fmt::fmt wpca::warnings)
+  set_target_properties(wpc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endif()

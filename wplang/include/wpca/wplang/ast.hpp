@@ -1,0 +1,225 @@
+#pragma once
+// The AST of the WP language: small value types (DESIGN.md §4, docs/language.md).
+// A WP expression is an immutable list of groups, read left to right
+// (A ≀ B ≀ C = (A ≀ B) ≀ C); the rightmost group is the root of its tree.
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "wpca/wplang/source.hpp"
+
+namespace wpca::lang {
+
+enum class Unit { None, Metre, Centimetre, Millimetre, Degree, Radian };
+
+struct WpExpr;
+
+// A literal or reference in a property, annotation, argument or condition.
+struct Value {
+  enum class Kind {
+    Number,  // number (+ unit)
+    Bool,    // flag
+    Inf,     // inf
+    String,  // text
+    Name,    // text: identifier or dotted path a.b.c
+    Tuple,   // (items) + unit applied to every item
+    List,    // [items] + unit
+    Size,    // items[0] x items[1]
+    Call,    // text(items)
+    Chain,   // items[0] then items[1] then ...
+    Wp,      // wp[0]
+  };
+  Kind kind = Kind::Number;
+  double number = 0.0;
+  bool flag = false;
+  Unit unit = Unit::None;
+  std::string text;
+  std::vector<Value> items;
+  std::vector<WpExpr> wp;  // exactly one element when kind == Wp
+  SourceRange range;
+
+  bool operator==(const Value&) const;
+};
+
+struct Annotation {
+  std::string key;
+  Value value;
+  SourceRange range;
+  bool operator==(const Annotation&) const = default;
+};
+
+enum class GroupKind {
+  Identity,           // e
+  Translation,        // R
+  Translation2,       // R2
+  Cyclic,             // Zn
+  Rotation,           // O
+  FiniteTranslation,  // T (§2.1.1)
+  Product,            // [A x B x ...]
+};
+
+struct WpGroup {
+  GroupKind kind = GroupKind::Identity;
+  std::string digits;             // Cyclic: the order as written (checked by sema)
+  std::vector<WpGroup> factors;   // Product
+  std::string tag;                // Z2:Ref, Z2:Rot
+  std::vector<Annotation> annotations;
+  SourceRange range;
+  bool operator==(const WpGroup&) const = default;
+
+  [[nodiscard]] const Annotation* find(const std::string& key) const {
+    for (const auto& a : annotations)
+      if (a.key == key) return &a;
+    return nullptr;
+  }
+};
+
+struct WpExpr {
+  std::vector<WpGroup> groups;  // at least one
+  SourceRange range;
+  bool operator==(const WpExpr&) const = default;
+};
+
+inline bool Value::operator==(const Value& o) const {
+  return kind == o.kind && number == o.number && flag == o.flag && unit == o.unit && text == o.text &&
+         items == o.items && wp == o.wp;
+}
+
+// Conditions of plans, goals and queries.
+struct Expr {
+  enum class Kind { Value, Not, And, Or, Compare };
+  Kind kind = Kind::Value;
+  Value value;             // Value: a call or a name
+  std::string op;          // Compare: < <= > >= == != perp parallel
+  Value lhs, rhs;          // Compare
+  std::vector<Expr> args;  // Not: 1, And/Or: 2
+  SourceRange range;
+  bool operator==(const Expr&) const = default;
+};
+
+struct Action {
+  enum class Kind { Call, Trace };
+  Kind kind = Kind::Call;
+  Value call;  // Call: a Value of kind Call
+  std::vector<WpExpr> wp;  // Trace: exactly one
+  std::string actuator;    // Trace: base, camera, arm
+  SourceRange range;
+  bool operator==(const Action&) const = default;
+};
+
+struct Branch {
+  std::vector<Action> actions;
+  std::string target;  // a state name or "done"
+  SourceRange target_range;
+  SourceRange range;
+  bool operator==(const Branch&) const = default;
+};
+
+struct Guard {
+  Expr condition;
+  Branch branch;
+  bool operator==(const Guard&) const = default;
+};
+
+struct State {
+  std::string name;
+  std::vector<Guard> guards;  // if ... else if ...
+  Branch otherwise;
+  SourceRange range;
+  bool operator==(const State&) const = default;
+};
+
+struct Property {
+  std::string key;
+  Value value;
+  SourceRange range;
+  bool operator==(const Property&) const = default;
+};
+
+// A robot component (base, sensor, camera, arm) or a world item (room, box, ...).
+struct Component {
+  std::string kind;
+  std::string name;
+  std::string type;  // empty when not given
+  std::vector<Property> properties;
+  SourceRange range;
+  bool operator==(const Component&) const = default;
+
+  [[nodiscard]] const Property* find(const std::string& key) const {
+    for (const auto& p : properties)
+      if (p.key == key) return &p;
+    return nullptr;
+  }
+};
+
+struct ShapeDecl {
+  WpExpr wp;
+  bool operator==(const ShapeDecl&) const = default;
+};
+struct WpcsDecl {
+  std::string text;
+  SourceRange text_range;
+  bool operator==(const WpcsDecl&) const = default;
+};
+struct QueryDecl {
+  WpExpr wp;
+  Expr where;
+  bool operator==(const QueryDecl&) const = default;
+};
+struct BeliefDecl {
+  std::string type;
+  SourceRange type_range;
+  Value value;
+  std::optional<Value> uncertainty;
+  bool operator==(const BeliefDecl&) const = default;
+};
+struct RobotDecl {
+  std::vector<Component> components;
+  bool operator==(const RobotDecl&) const = default;
+};
+struct PlanDecl {
+  std::optional<Value> priority;
+  std::optional<Expr> when;
+  std::vector<State> states;
+  bool operator==(const PlanDecl&) const = default;
+};
+struct GoalDecl {
+  Value priority;
+  std::string plan;
+  SourceRange plan_range;
+  std::optional<Expr> when;
+  bool operator==(const GoalDecl&) const = default;
+};
+struct WorldDecl {
+  std::vector<Component> items;
+  bool operator==(const WorldDecl&) const = default;
+};
+
+using DeclBody = std::variant<ShapeDecl, WpcsDecl, QueryDecl, BeliefDecl, RobotDecl, PlanDecl, GoalDecl, WorldDecl>;
+
+struct Decl {
+  std::string name;
+  SourceRange name_range;
+  SourceRange range;
+  DeclBody body;
+  bool operator==(const Decl&) const = default;
+
+  [[nodiscard]] const char* keyword() const;
+};
+
+struct Program {
+  std::vector<Decl> decls;
+  bool operator==(const Program&) const = default;
+};
+
+// What `wpc -e TEXT` compiles: one WP expression, or one WPCS string.
+struct ExprUnit {
+  std::optional<WpExpr> wp;
+  std::optional<std::string> wpcs;
+  SourceRange range;
+  bool operator==(const ExprUnit&) const = default;
+};
+
+}  // namespace wpca::lang

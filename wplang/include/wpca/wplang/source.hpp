@@ -1,0 +1,62 @@
+#pragma once
+// Source positions and diagnostics: every AST node carries a SourceRange, and
+// every problem the front end finds is a Diagnostic value (STYLE.md §5).
+
+#include <string>
+#include <vector>
+
+namespace wpca::lang {
+
+struct SourcePoint {
+  int line = 1;    // 1-based
+  int column = 1;  // 1-based, counted in code points, not bytes
+};
+
+struct SourceRange {
+  const std::string* file = nullptr;
+  SourcePoint begin;
+  SourcePoint end;
+
+  // Locations never take part in AST equality: parse(print(x)) == x compares
+  // structure, and the printed text has different positions.
+  friend bool operator==(const SourceRange&, const SourceRange&) { return true; }
+
+  // bison's lalr1.cc location interface (used by the generated parser).
+  void step() { begin = end; }
+  void columns(int count = 1) { end.column += count; }
+  void lines(int count = 1) {
+    end.line += count;
+    end.column = 1;
+  }
+};
+
+enum class Severity { Error, Warning, Note };
+
+struct Diagnostic {
+  Severity severity = Severity::Error;
+  SourceRange range;
+  std::string message;
+};
+
+// Collects diagnostics of one compilation; prints them GNU style with the
+// source line and a caret.
+class DiagnosticSink {
+ public:
+  void error(const SourceRange& range, std::string message);
+  void warning(const SourceRange& range, std::string message);
+  void note(const SourceRange& range, std::string message);
+
+  [[nodiscard]] bool has_errors() const { return error_count_ > 0; }
+  [[nodiscard]] int error_count() const { return error_count_; }
+  [[nodiscard]] const std::vector<Diagnostic>& diagnostics() const { return diagnostics_; }
+
+  // Sorted by position (stable for equal positions), rendered with `source`
+  // (the whole text of the file the ranges point into).
+  [[nodiscard]] std::string render(const std::string& source) const;
+
+ private:
+  std::vector<Diagnostic> diagnostics_;
+  int error_count_ = 0;
+};
+
+}  // namespace wpca::lang

@@ -1,0 +1,233 @@
+#include "wpca/wplang/compiler.hpp"
+
+#include <type_traits>
+
+#include <fmt/format.h>
+
+#include "wpca/wplang/bayes.hpp"
+#include "wpca/wplang/plan_ir.hpp"
+#include "wpca/wplang/sema.hpp"
+#include "wpca/wplang/tree.hpp"
+
+namespace wpca::lang {
+
+const std::vector<std::pair<std::string, Emit>>& emit_names() {
+  static const std::vector<std::pair<std::string, Emit>> names{
+      {"summary", Emit::Summary}, {"check", Emit::Check}, {"tokens", Emit::Tokens}, {"ast", Emit::Ast},
+      {"tree", Emit::Tree},       {"canonical", Emit::Canonical}, {"points", Emit::Points}, {"plan", Emit::Plan},
+      {"query", Emit::Query},     {"bn", Emit::Bn}};
+  return names;
+}
+
+namespace {
+
+struct NamedWp {
+  std::string label;  // "shape square"
+  WpExpr wp;
+};
+
+std::vector<NamedWp> named_wps(const Program& program, DiagnosticSink& sink) {
+  std::vector<NamedWp> out;
+  for (const auto& d : program.decls) {
+    if (const auto* s = std::get_if<ShapeDecl>(&d.body)) out.push_back({"shape " + d.name, s->wp});
+    if (const auto* q = std::get_if<QueryDecl>(&d.body)) out.push_back({"query " + d.name, q->wp});
+    if (const auto* w = std::get_if<WpcsDecl>(&d.body)) {
+      const auto items = parse_wpcs(w->text, w->text_range, sink);
+      for (std::size_t i = 0; i < items.size(); ++i) out.push_back({fmt::format("wpcs {}[{}]", d.name, i + 1), items[i]});
+    }
+  }
+  return out;
+}
+
+std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOptions& o, std::string& error) {
+  const bool unicode = o.spelling == Spelling::Unicode;
+  std::string out = label.empty() ? "" : label + " = ";
+  out += print(wp, o.spelling) + "\n";
+  switch (o.emit) {
+    case Emit::Tree: {
+      const WpTree tree = WpTree::build(wp);
+      out += "value: " + tree.value_string(unicode) + "\n" + tree.render(unicode);
+      break;
+    }
+    case Emit::Points: {
+      auto points = generate_points(wp, o.points);
+      if (!points) {
+        error = points.error().message;
+        return out;
+      }
+      out = "# " + out;
+      out += fmt::format("# {} points in {} stroke{}\n", points->size(), points->strokes.size(), points->strokes.size() == 1 ? "" : "s");
+      for (const auto& n : points->notes) out += "# note: " + n + "\n";
+      out += format_points(*points);
+      break;
+    }
+    case Emit::Bn: {
+      auto net = BayesNetwork::from_wp(wp);
+      if (!net) {
+        error = net.error().message;
+        return out;
+      }
+      auto evidence = parse_evidence(o.evidence);
+      if (!evidence) {
+        error = evidence.error().message;
+        return out;
+      }
+      for (const auto& [id, _] : *evidence)
+        if (net->find(id) < 0) {
+          error = fmt::format("--evidence names node '{}', which the network of '{}' does not have", id, print(wp));
+          return out;
+        }
+      out += net->render(*evidence);
+      break;
+    }
+    default: break;
+  }
+  return out;
+}
+
+std::string summary(const Program& program, const std::string& file) {
+  std::string out = fmt::format("{}: {} declaration{}\n", file, program.decls.size(), program.decls.size() == 1 ? "" : "s");
+  for (const auto& d : program.decls) {
+    std::visit(
+        [&](const auto& b) {
+          using T = std::decay_t<decltype(b)>;
+          if constexpr (std::is_same_v<T, ShapeDecl>) {
+            out += fmt::format("  shape {} = {}\n", d.name, print(b.wp));
+          } else if constexpr (std::is_same_v<T, WpcsDecl>) {
+            out += fmt::format("  wpcs {} = \"{}\"\n", d.name, b.text);
+          } else if constexpr (std::is_same_v<T, QueryDecl>) {
+            out += fmt::format("  query {} = {} where {}\n", d.name, print(b.wp), print(b.where));
+          } else if constexpr (std::is_same_v<T, BeliefDecl>) {
+            out += fmt::format("  belief {} : {} = {}\n", d.name, b.type, print(b.value));
+          } else if constexpr (std::is_same_v<T, RobotDecl> || std::is_same_v<T, WorldDecl>) {
+            const auto& list = [&]() -> const std::vector<Component>& {
+              if constexpr (std::is_same_v<T, RobotDecl>) return b.components;
+              else return b.items;
+            }();
+            std::string parts;
+            for (const auto& c : list)
+              parts += fmt::format("{}{} {}{}", parts.empty() ? "" : ", ", c.kind, c.name, c.type.empty() ? "" : " (" + c.type + ")");
+            out += fmt::format("  {} {}: {}\n", d.keyword(), d.name, parts.empty() ? "empty" : parts);
+          } else if constexpr (std::is_same_v<T, PlanDecl>) {
+            std::size_t transitions = 0;
+            for (const auto& s : b.states) transitions += s.guards.size() + 1;
+            out += fmt::format("  plan {}: {} states, {} transitions{}{}\n", d.name, b.states.size(), transitions,
+                               b.priority ? ", priority " + print(*b.priority) : "", b.when ? ", when " + print(*b.when) : "");
+          } else if constexpr (std::is_same_v<T, GoalDecl>) {
+            out += fmt::format("  goal {}: priority {}, achieve {}{}\n", d.name, print(b.priority), b.plan,
+                               b.when ? " when " + print(*b.when) : "");
+          }
+        },
+        d.body);
+  }
+  return out;
+}
+
+}  // namespace
+
+CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expression) {
+  CompileResult result;
+  DiagnosticSink sink;
+  auto finish = [&](int code) {
+    result.diagnostics = sink.render(file.text);
+    result.exit_code = code != 0 ? code : (sink.has_errors() ? 1 : 0);
+    if (result.exit_code != 0 && o.emit != Emit::Tokens) result.output.clear();
+    return result;
+  };
+
+  if (o.emit == Emit::Tokens) {
+    for (const auto& t : tokenize(file, sink))
+      result.output += fmt::format("{}:{}-{}:{} {} {:?}\n", t.range.begin.line, t.range.begin.column, t.range.end.line,
+                                   t.range.end.column, t.kind, t.text);
+    return finish(0);
+  }
+
+  if (expression) {
+    if (o.emit == Emit::Plan || o.emit == Emit::Query) {
+      result.diagnostics = "wpc: --emit=plan and --emit=query need a plan file, not an expression\n";
+      result.exit_code = 2;
+      return result;
+    }
+    auto unit = parse_expression(file, sink);
+    if (!unit || sink.has_errors()) return finish(1);
+    std::vector<WpExpr> wps;
+    if (unit->wp) {
+      check_wp(*unit->wp, sink);
+      wps.push_back(*unit->wp);
+    } else if (unit->wpcs) {
+      wps = parse_wpcs(*unit->wpcs, unit->range, sink);
+      for (const auto& w : wps) check_wp(w, sink);
+    }
+    if (sink.has_errors()) return finish(1);
+    switch (o.emit) {
+      case Emit::Ast: result.output = dump_ast(*unit); break;
+      case Emit::Canonical: result.output = print(*unit, o.spelling); break;
+      case Emit::Check: break;
+      default:
+        for (const auto& w : wps) {
+          std::string error;
+          result.output += emit_wp("", w, {o.emit == Emit::Summary ? Emit::Tree : o.emit, o.spelling, o.skills, o.points, o.evidence, o.only}, error);
+          if (!error.empty()) {
+            sink.error(w.range, error);
+            return finish(1);
+          }
+        }
+    }
+    return finish(0);
+  }
+
+  auto program = parse_program(file, sink);
+  if (!program) return finish(1);
+  if (!sink.has_errors()) {
+    if (o.skills) {
+      check_program(*program, *o.skills, sink);
+    } else {
+      const SkillManifest none;
+      check_program(*program, none, sink);
+    }
+  }
+  if (sink.has_errors()) return finish(1);
+
+  switch (o.emit) {
+    case Emit::Summary: result.output = summary(*program, file.name); break;
+    case Emit::Check: break;
+    case Emit::Ast: result.output = dump_ast(*program); break;
+    case Emit::Canonical: result.output = print(*program, o.spelling); break;
+    case Emit::Plan: {
+      auto ir = plan_ir(*program, o.points);
+      if (!ir) {
+        sink.error(ir.error().range, ir.error().message);
+        return finish(1);
+      }
+      result.output = ir->dump(2) + "\n";
+      break;
+    }
+    case Emit::Query: result.output = query_ir(*program).dump(2) + "\n"; break;
+    case Emit::Tree:
+    case Emit::Points:
+    case Emit::Bn: {
+      bool found = o.only.empty();
+      for (const auto& n : named_wps(*program, sink)) {
+        if (!o.only.empty() && n.label.substr(n.label.find(' ') + 1) != o.only) continue;
+        found = true;
+        std::string error;
+        if (!result.output.empty()) result.output += "\n";
+        result.output += emit_wp(n.label, n.wp, o, error);
+        if (!error.empty()) {
+          sink.error(n.wp.range, error);
+          return finish(1);
+        }
+      }
+      if (!found) {
+        result.diagnostics = fmt::format("wpc: {} has no shape, query or wpcs named '{}'\n", file.name, o.only);
+        result.exit_code = 2;
+        return result;
+      }
+      break;
+    }
+    case Emit::Tokens: break;
+  }
+  return finish(0);
+}
+
+}  // namespace wpca::lang

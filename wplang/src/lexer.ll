@@ -1,0 +1,208 @@
+/* The WP scanner (docs/language.md §1): a reentrant flex scanner compiled as
+   C++. Multi-byte symbols are matched as string literals (a character class
+   would match single bytes); stray and invalid bytes are caught by byte-range
+   patterns and reported with their location. */
+%option reentrant noyywrap nounput noinput nodefault batch 8bit never-interactive
+%option warn
+%option extra-type="wpca::lang::Driver*"
+
+%{
+#include <cerrno>
+#include <cstdlib>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "driver.hpp"
+
+using wpca::lang::Parser;
+
+#define YY_DECL Parser::symbol_type wpca_scan(yyscan_t yyscanner)
+YY_DECL;
+#define YY_USER_ACTION yyextra->advance(yytext, static_cast<std::size_t>(yyleng));
+#define LOC (yyextra->location())
+
+namespace {
+std::string unescape(const char* text, std::size_t length) {
+  std::string out;
+  for (std::size_t i = 1; i + 1 < length; ++i) {
+    char c = text[i];
+    if (c == '\\' && i + 2 < length) {
+      char n = text[++i];
+      out += n == 'n' ? '\n' : n == 't' ? '\t' : n;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+// Digits after Z, Z_ or as Unicode subscripts (U+2080..U+2089: E2 82 80..89).
+std::string cyclic_digits(const char* text) {
+  std::string s(text + 1);
+  if (!s.empty() && s[0] == '_') return s.substr(1);
+  if (!s.empty() && s[0] >= '0' && s[0] <= '9') return s;
+  std::string digits;
+  for (std::size_t i = 2; i < s.size(); i += 3)
+    digits += static_cast<char>('0' + (static_cast<unsigned char>(s[i]) - 0x80));
+  return digits;
+}
+
+std::uint32_t decode_utf8(const char* t, int length) {
+  auto b = [&](int i) { return static_cast<std::uint32_t>(static_cast<unsigned char>(t[i])); };
+  if (length == 2) return ((b(0) & 0x1F) << 6) | (b(1) & 0x3F);
+  if (length == 3) return ((b(0) & 0x0F) << 12) | ((b(1) & 0x3F) << 6) | (b(2) & 0x3F);
+  return ((b(0) & 0x07) << 18) | ((b(1) & 0x3F) << 12) | ((b(2) & 0x3F) << 6) | (b(3) & 0x3F);
+}
+}  // namespace
+%}
+
+DIGIT     [0-9]
+IDSTART   [A-Za-z_]
+IDCHAR    [A-Za-z0-9_]
+GROUPW    (R2|R|e|O2|O|T|Z{DIGIT}+)
+SUB       \xE2\x82[\x80-\x89]
+U2        [\xC2-\xDF][\x80-\xBF]
+U3        \xE0[\xA0-\xBF][\x80-\xBF]|[\xE1-\xEC\xEE\xEF][\x80-\xBF][\x80-\xBF]|\xED[\x80-\x9F][\x80-\xBF]
+U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF][\x80-\xBF]|\xF4[\x80-\x8F][\x80-\xBF][\x80-\xBF]
+
+%%
+
+%{
+  LOC.step();
+%}
+
+[ \t\r]+                { LOC.step(); }
+\n+                     { LOC.step(); }
+"#"[^\n]*               { LOC.step(); }
+"//"[^\n]*              { LOC.step(); }
+
+"≀"|"wr"|"\\"           { return Parser::make_WREATH(LOC); }
+"×"                     { return Parser::make_TIMES(LOC); }
+"⟂"|"perp"              { return Parser::make_PERP(LOC); }
+"∥"|"parallel"          { return Parser::make_PARALLEL(LOC); }
+"->"|"→"                { return Parser::make_ARROW(LOC); }
+"<="|"≤"                { return Parser::make_LE(LOC); }
+">="|"≥"                { return Parser::make_GE(LOC); }
+"=="                    { return Parser::make_EQ(LOC); }
+"!="|"≠"                { return Parser::make_NE(LOC); }
+"<"                     { return Parser::make_LT(LOC); }
+">"                     { return Parser::make_GT(LOC); }
+"°"                     { return Parser::make_DEG(LOC); }
+
+"ℜ²"|"R²"|"R^2"|"R2"  { return Parser::make_GROUP_R2(LOC); }
+"ℜ"|"R"                 { return Parser::make_GROUP_R(LOC); }
+"O(2)"|"O2"|"O"         { return Parser::make_GROUP_O(LOC); }
+"e"                     { return Parser::make_GROUP_E(LOC); }
+"T"                     { return Parser::make_GROUP_T(LOC); }
+"Z"{DIGIT}+|"Z_"{DIGIT}+  { return Parser::make_GROUP_Z(cyclic_digits(yytext), LOC); }
+"Z"{SUB}+               { return Parser::make_GROUP_Z(cyclic_digits(yytext), LOC); }
+
+"shape"                 { return Parser::make_SHAPE(LOC); }
+"wpcs"                  { return Parser::make_WPCS(LOC); }
+"query"                 { return Parser::make_QUERY(LOC); }
+"where"                 { return Parser::make_WHERE(LOC); }
+"belief"                { return Parser::make_BELIEF(LOC); }
+"uncertainty"           { return Parser::make_UNCERTAINTY(LOC); }
+"robot"                 { return Parser::make_ROBOT(LOC); }
+"plan"                  { return Parser::make_PLAN(LOC); }
+"priority"              { return Parser::make_PRIORITY(LOC); }
+"when"                  { return Parser::make_WHEN(LOC); }
+"if"                    { return Parser::make_IF(LOC); }
+"else"                  { return Parser::make_ELSE(LOC); }
+"done"                  { return Parser::make_DONE(LOC); }
+"trace"                 { return Parser::make_TRACE(LOC); }
+"with"                  { return Parser::make_WITH(LOC); }
+"goal"                  { return Parser::make_GOAL(LOC); }
+"achieve"               { return Parser::make_ACHIEVE(LOC); }
+"world"                 { return Parser::make_WORLD(LOC); }
+"then"                  { return Parser::make_THEN(LOC); }
+"true"                  { return Parser::make_TRUE(LOC); }
+"false"                 { return Parser::make_FALSE(LOC); }
+"inf"|"∞"               { return Parser::make_INF(LOC); }
+"and"|"∧"               { return Parser::make_AND(LOC); }
+"or"|"∨"                { return Parser::make_OR(LOC); }
+"not"|"¬"               { return Parser::make_NOT(LOC); }
+"m"                     { return Parser::make_UNIT_M(LOC); }
+"cm"                    { return Parser::make_UNIT_CM(LOC); }
+"mm"                    { return Parser::make_UNIT_MM(LOC); }
+"deg"                   { return Parser::make_DEG(LOC); }
+"rad"                   { return Parser::make_UNIT_RAD(LOC); }
+
+{GROUPW}("x"{GROUPW})+  {
+    if (yyextra->after_open_bracket()) return yyextra->split_product_word(yytext);
+    return Parser::make_IDENT(yytext, LOC);
+  }
+{IDSTART}{IDCHAR}*      { return Parser::make_IDENT(yytext, LOC); }
+
+{DIGIT}+("."{DIGIT}+)?  {
+    if (yyleng > 18) {
+      yyextra->error(LOC, fmt::format("number '{}' is too long (at most 18 characters)", yytext));
+      return Parser::make_NUMBER(0.0, LOC);
+    }
+    return Parser::make_NUMBER(std::strtod(yytext, nullptr), LOC);
+  }
+{DIGIT}+"."             {
+    yyextra->error(LOC, fmt::format("malformed number '{}': a digit must follow the decimal point", yytext));
+    return Parser::make_NUMBER(0.0, LOC);
+  }
+
+\"([^"\\\n]|\\.)*\"     { return Parser::make_STRING(unescape(yytext, static_cast<std::size_t>(yyleng)), LOC); }
+\"([^"\\\n]|\\.)*\\?    {
+    yyextra->error(LOC, "unterminated string (a string ends with '\"' on the same line)");
+    return Parser::make_STRING(std::string(yytext + 1), LOC);
+  }
+
+"("                     { return Parser::make_LPAREN(LOC); }
+")"                     { return Parser::make_RPAREN(LOC); }
+"["                     { return Parser::make_LBRACKET(LOC); }
+"]"                     { return Parser::make_RBRACKET(LOC); }
+"{"                     { return Parser::make_LBRACE(LOC); }
+"}"                     { return Parser::make_RBRACE(LOC); }
+","                     { return Parser::make_COMMA(LOC); }
+";"                     { return Parser::make_SEMICOLON(LOC); }
+":"                     { return Parser::make_COLON(LOC); }
+"="                     { return Parser::make_ASSIGN(LOC); }
+"."                     { return Parser::make_DOT(LOC); }
+"-"                     { return Parser::make_MINUS(LOC); }
+
+{U2}|{U3}|{U4}          {
+    yyextra->error(LOC, fmt::format("unexpected character '{}' (U+{:04X})", yytext, decode_utf8(yytext, yyleng)));
+    LOC.step();
+  }
+[\x80-\xFF]             {
+    yyextra->error(LOC, fmt::format("invalid UTF-8 byte 0x{:02X}", static_cast<unsigned char>(yytext[0])));
+    LOC.step();
+  }
+[\x00-\x7F]             {
+    unsigned char c = static_cast<unsigned char>(yytext[0]);
+    if (c >= 0x20 && c < 0x7F)
+      yyextra->error(LOC, fmt::format("unexpected character '{}'", yytext));
+    else
+      yyextra->error(LOC, fmt::format("unexpected control character 0x{:02X}", c));
+    LOC.step();
+  }
+
+<<EOF>>                 { return Parser::make_END(LOC); }
+
+%%
+
+namespace wpca::lang {
+
+Driver::Driver(const SourceFile& file, DiagnosticSink& sink, Mode mode) : file_(file), sink_(sink), mode_(mode) {
+  yyscan_t scanner = nullptr;
+  if (yylex_init_extra(this, &scanner) != 0) throw std::runtime_error("cannot initialise the WP scanner");
+  scanner_ = scanner;
+  buffer_ = yy_scan_bytes(file.text.data(), static_cast<int>(file.text.size()), scanner);
+  location_.file = &file_.name;
+}
+
+Driver::~Driver() {
+  auto scanner = static_cast<yyscan_t>(scanner_);
+  yy_delete_buffer(static_cast<YY_BUFFER_STATE>(buffer_), scanner);
+  yylex_destroy(scanner);
+}
+
+Parser::symbol_type Driver::scan() { return wpca_scan(static_cast<yyscan_t>(scanner_)); }
+
+}  // namespace wpca::lang

@@ -1,0 +1,422 @@
+// Point generation. Each group acts on the strokes generated so far
+// (left to right, as in "start at a point, translate, rotate", §2.1):
+//   e        the generating point (annotation `at`)
+//   Z2       before a continuous group: the characteristic function that cuts
+//            it to `range` (Figure 2.3(d)); otherwise a reflection (the cube's
+//            parallel faces, §2.2); Z2:Rot a half turn
+//   R, R2    sweep along `dir` (or u, v) over the range, sampled by `step`
+//   T        `count` translations by `step` (§2.1.1)
+//   Zn       n rotated copies (2π/n) about `axis` through `center`
+//   O        rotation sampled by `step` (a circle when acting on a point)
+#include "wpca/wplang/points.hpp"
+
+#include <cmath>
+#include <optional>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "wpca/wplang/printer.hpp"
+#include "wpca/wplang/sema.hpp"
+
+namespace wpca::lang {
+
+std::size_t GeneratedPoints::size() const {
+  std::size_t n = 0;
+  for (const auto& s : strokes) n += s.points.size();
+  return n;
+}
+
+std::vector<Point3> GeneratedPoints::points() const {
+  std::vector<Point3> out;
+  out.reserve(size());
+  for (const auto& s : strokes) out.insert(out.end(), s.points.begin(), s.points.end());
+  return out;
+}
+
+namespace {
+
+using Eigen::Vector3d;
+using Strokes = std::vector<std::vector<Vector3d>>;
+
+struct Range {
+  double low = 0.0;
+  double high = 1.0;
+};
+
+std::optional<Vector3d> vector_of(const Value& v) {
+  if (v.kind != Value::Kind::Tuple || v.items.size() < 2 || v.items.size() > 3) return std::nullopt;
+  Vector3d out = Vector3d::Zero();
+  for (std::size_t i = 0; i < v.items.size(); ++i) {
+    const auto x = number_si(v.items[i], collective_unit(v));
+    if (!x) return std::nullopt;
+    out[static_cast<Eigen::Index>(i)] = *x;
+  }
+  return out;
+}
+
+std::optional<Vector3d> annotation_vector(const WpGroup& g, const char* key) {
+  const Annotation* a = g.find(key);
+  return a ? vector_of(a->value) : std::nullopt;
+}
+
+std::optional<double> annotation_number(const WpGroup& g, const char* key) {
+  const Annotation* a = g.find(key);
+  return a ? number_si(a->value) : std::nullopt;
+}
+
+std::optional<Vector3d> annotation_axis(const WpGroup& g) {
+  const Annotation* a = g.find("axis");
+  if (!a) return std::nullopt;
+  if (a->value.kind == Value::Kind::Name) {
+    if (a->value.text == "x") return Vector3d::UnitX();
+    if (a->value.text == "y") return Vector3d::UnitY();
+    return Vector3d::UnitZ();
+  }
+  auto v = vector_of(a->value);
+  if (v && v->norm() > 0) return v->normalized();
+  return std::nullopt;
+}
+
+std::optional<Range> annotation_range(const WpGroup& g) {
+  const Annotation* a = g.find("range");
+  if (!a || a->value.kind != Value::Kind::List || a->value.items.size() != 2) return std::nullopt;
+  const auto lo = number_si(a->value.items[0], collective_unit(a->value));
+  const auto hi = number_si(a->value.items[1], collective_unit(a->value));
+  if (!lo || !hi) return std::nullopt;
+  return Range{*lo, *hi};
+}
+
+bool is_continuous(GroupKind k) {
+  return k == GroupKind::Translation || k == GroupKind::Translation2 || k == GroupKind::Rotation ||
+         k == GroupKind::FiniteTranslation;
+}
+
+// Samples of [low, high] no further apart than `step`, both ends included.
+std::vector<double> samples(const Range& r, double step) {
+  const double span = r.high - r.low;
+  const auto n = static_cast<std::size_t>(std::ceil(std::abs(span) / step - 1e-9));
+  std::vector<double> out;
+  if (n == 0) return {r.low};
+  for (std::size_t i = 0; i <= n; ++i) out.push_back(r.low + span * static_cast<double>(i) / static_cast<double>(n));
+  return out;
+}
+
+class Generator {
+ public:
+  Generator(const PointOptions& options, GeneratedPoints& out) : options_(options), out_(out) {}
+
+  std::optional<Error> run(const WpExpr& wp) {
+    for (std::size_t i = 0; i < wp.groups.size(); ++i) {
+      const WpGroup& g = wp.groups[i];
+      const WpGroup* next = i + 1 < wp.groups.size() ? &wp.groups[i + 1] : nullptr;
+      if (i == 0) start(g);
+      if (auto e = apply(g, next, i == 0)) return e;
+      if (count() > options_.max_points)
+        return Error{fmt::format("the point set of this WP exceeds {} points; use a larger step", options_.max_points), g.range};
+    }
+    return std::nullopt;
+  }
+
+  Strokes strokes;
+
+ private:
+  std::size_t count() const {
+    std::size_t n = 0;
+    for (const auto& s : strokes) n += s.size();
+    return n;
+  }
+
+  std::vector<Vector3d> all_points() const {
+    std::vector<Vector3d> p;
+    for (const auto& s : strokes) p.insert(p.end(), s.begin(), s.end());
+    return p;
+  }
+
+  void start(const WpGroup& g) {
+    Vector3d at = Vector3d::Zero();
+    if (g.kind == GroupKind::Identity) {
+      if (auto a = annotation_vector(g, "at")) at = *a;
+    } else if (g.kind == GroupKind::Rotation) {
+      // A bare O is the circle of Table 2.1: rotate the point center + (r, 0, 0).
+      const Vector3d center = annotation_vector(g, "center").value_or(Vector3d::Zero());
+      const double radius = annotation_number(g, "radius").value_or(1.0);
+      if (!annotation_number(g, "radius")) out_.notes.push_back("O without a radius: radius 1 m assumed");
+      at = center + Vector3d(radius, 0, 0);
+    } else {
+      out_.notes.push_back(fmt::format("no generating point e: the origin is assumed for {}", group_symbol(g)));
+    }
+    strokes = {{at}};
+  }
+
+  Range take_range(const WpGroup& g, Range fallback, const char* what) {
+    if (auto r = annotation_range(g)) return *r;
+    if (pending_range_) {
+      Range r = *pending_range_;
+      pending_range_.reset();
+      return r;
+    }
+    out_.notes.push_back(fmt::format("{} is unbounded: sampled over [{}, {}]", what, format_number(fallback.low), format_number(fallback.high)));
+    return fallback;
+  }
+
+  double step(const WpGroup& g) { return std::max(annotation_number(g, "step").value_or(options_.step_m), 1e-6); }
+
+  std::optional<Error> apply(const WpGroup& g, const WpGroup* next, bool first) {
+    switch (g.kind) {
+      case GroupKind::Identity: return std::nullopt;
+      case GroupKind::Translation: sweep(g, first); return std::nullopt;
+      case GroupKind::Translation2: sweep2(g); return std::nullopt;
+      case GroupKind::FiniteTranslation: finite_translation(g); return std::nullopt;
+      case GroupKind::Rotation: rotation(g, first); return std::nullopt;
+      case GroupKind::Product:
+        for (const auto& f : g.factors)
+          if (auto e = apply(f, nullptr, false)) return e;
+        return std::nullopt;
+      case GroupKind::Cyclic: {
+        const auto n = cyclic_order(g.digits);
+        if (!n) return Error{fmt::format("'Z{}' is not a valid cyclic group", g.digits), g.range};
+        const bool characteristic =
+            *n == 2 && g.tag.empty() && (g.find("range") || (next && is_continuous(next->kind)));
+        if (characteristic) {
+          pending_range_ = annotation_range(g).value_or(Range{0.0, 1.0});
+          if (!annotation_range(g)) out_.notes.push_back("Z2 without a range: the characteristic function keeps [0, 1]");
+          return std::nullopt;
+        }
+        if (*n == 2 && g.tag != "Rot") {
+          reflect(g);
+          return std::nullopt;
+        }
+        rotate_copies(g, *n);
+        return std::nullopt;
+      }
+    }
+    return std::nullopt;
+  }
+
+  Vector3d translation_dir(const WpGroup& g, Range& range, bool& range_set) {
+    range_set = false;
+    if (auto to = annotation_vector(g, "to")) {
+      const Vector3d from = strokes.front().front();
+      const Vector3d d = *to - from;
+      if (d.norm() > 0) {
+        range = Range{0.0, d.norm()};
+        range_set = true;
+        return d.normalized();
+      }
+    }
+    auto d = annotation_vector(g, "dir");
+    return d && d->norm() > 0 ? d->normalized() : Vector3d::UnitX();
+  }
+
+  void sweep(const WpGroup& g, bool first) {
+    (void)first;
+    Range range;
+    bool from_to = false;
+    const Vector3d dir = translation_dir(g, range, from_to);
+    if (!from_to) range = take_range(g, Range{0.0, 1.0}, "R");
+    const auto ts = samples(range, step(g));
+    Strokes next;
+    for (const auto& s : strokes) {
+      if (s.size() == 1) {
+        std::vector<Vector3d> line;
+        for (double t : ts) line.push_back(s.front() + t * dir);
+        next.push_back(std::move(line));
+      } else {
+        for (double t : ts) {
+          std::vector<Vector3d> copy;
+          for (const auto& p : s) copy.push_back(p + t * dir);
+          next.push_back(std::move(copy));
+        }
+      }
+    }
+    strokes = std::move(next);
+  }
+
+  void sweep2(const WpGroup& g) {
+    const Vector3d u = annotation_vector(g, "u").value_or(Vector3d::UnitX()).normalized();
+    const Vector3d v = annotation_vector(g, "v").value_or(Vector3d::UnitY()).normalized();
+    const Range range = take_range(g, Range{0.0, 1.0}, "R2");
+    const auto ts = samples(range, step(g));
+    Strokes next;
+    for (const auto& s : strokes)
+      for (const auto& p : s)
+        for (double b : ts) {  // one row (stroke) per v sample
+          std::vector<Vector3d> row;
+          for (double a : ts) row.push_back(p + a * u + b * v);
+          next.push_back(std::move(row));
+        }
+    strokes = std::move(next);
+  }
+
+  void finite_translation(const WpGroup& g) {
+    const Vector3d dir = annotation_vector(g, "dir").value_or(Vector3d::UnitX()).normalized();
+    const double s = step(g);
+    auto count = annotation_number(g, "count");
+    if (!count) out_.notes.push_back("T without a count: 2 translations assumed");
+    const auto n = static_cast<std::size_t>(count.value_or(2.0));
+    Strokes next;
+    for (std::size_t k = 0; k < n; ++k)
+      for (const auto& st : strokes) {
+        std::vector<Vector3d> copy;
+        for (const auto& p : st) copy.push_back(p + static_cast<double>(k) * s * dir);
+        next.push_back(std::move(copy));
+      }
+    strokes = std::move(next);
+  }
+
+  // The plane the fiber lies in, when it is a surface (not a point or a line).
+  struct Shape {
+    Vector3d centroid;
+    Vector3d normal;      // smallest principal direction
+    Vector3d main_dir;    // largest principal direction
+    int dimension = 0;    // 0 point, 1 line, 2 surface, 3 volume
+    double extent = 0;    // largest bounding-box side
+  };
+
+  Shape analyse() const {
+    const auto pts = all_points();
+    Shape s;
+    s.centroid = Vector3d::Zero();
+    for (const auto& p : pts) s.centroid += p;
+    s.centroid /= static_cast<double>(pts.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    Vector3d lo = pts.front(), hi = pts.front();
+    for (const auto& p : pts) {
+      const Vector3d d = p - s.centroid;
+      cov += d * d.transpose();
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    s.extent = (hi - lo).maxCoeff();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    const Vector3d values = eig.eigenvalues();  // ascending
+    const double scale = std::max(values[2], 1e-300);
+    s.dimension = 0;
+    for (int i = 0; i < 3; ++i)
+      if (values[i] > 1e-9 * scale && values[2] > 1e-18) ++s.dimension;
+    s.normal = eig.eigenvectors().col(0);
+    if (s.normal.z() < 0 || (s.normal.z() == 0 && s.normal.sum() < 0)) s.normal = -s.normal;
+    s.main_dir = eig.eigenvectors().col(2);
+    return s;
+  }
+
+  void reflect(const WpGroup& g) {
+    const Shape shape = analyse();
+    Vector3d normal;
+    if (auto n = annotation_vector(g, "normal"))
+      normal = n->normalized();
+    else if (shape.dimension == 2)
+      normal = shape.normal;  // parallel faces (§2.2)
+    else if (shape.dimension == 1)
+      normal = Vector3d::UnitZ().cross(shape.main_dir).normalized();
+    else
+      normal = Vector3d::UnitX();
+    if (!normal.allFinite() || normal.norm() == 0) normal = Vector3d::UnitX();
+    const Vector3d through = annotation_vector(g, "center").value_or(shape.centroid + normal * (shape.extent / 2.0));
+    Strokes next = strokes;
+    for (const auto& s : strokes) {
+      std::vector<Vector3d> copy;
+      for (const auto& p : s) copy.push_back(p - 2.0 * (p - through).dot(normal) * normal);
+      next.push_back(std::move(copy));
+    }
+    strokes = std::move(next);
+  }
+
+  void rotate_copies(const WpGroup& g, std::uint64_t n) {
+    const Shape shape = analyse();
+    // Defaults: a 2D or 3D fiber under Z3 turns about the diagonal (the cube's
+    // and the corner's three faces); everything else turns about z.
+    const bool diagonal = n == 3 && shape.dimension >= 2;
+    const Vector3d axis = annotation_axis(g).value_or(diagonal ? Vector3d(1, 1, 1).normalized() : Vector3d::UnitZ());
+    const double angle = 2.0 * M_PI / static_cast<double>(n);
+    Vector3d center;
+    if (auto c = annotation_vector(g, "center")) {
+      center = *c;
+    } else if (strokes.size() == 1 && strokes.front().size() > 1 && axis == Vector3d::UnitZ()) {
+      // A single open stroke: the center that joins the copies end to start
+      // (the square's sides, Figure 2.4): (I - R) c = end - R start.
+      const Vector3d a = strokes.front().front(), b = strokes.front().back();
+      const Eigen::Matrix2d rot = Eigen::Rotation2Dd(angle).toRotationMatrix();
+      const Eigen::Vector2d c2 = (Eigen::Matrix2d::Identity() - rot).lu().solve(b.head<2>() - rot * a.head<2>());
+      center = Vector3d(c2.x(), c2.y(), a.z());
+    } else if (shape.dimension == 2 && diagonal) {
+      center = strokes.front().front();  // the corner point e of e ≀ [R×R] ≀ Z3
+    } else {
+      center = shape.centroid;
+    }
+    Strokes next;
+    for (std::uint64_t k = 0; k < n; ++k) {
+      const Eigen::Matrix3d r = Eigen::AngleAxisd(angle * static_cast<double>(k), axis).toRotationMatrix();
+      for (const auto& s : strokes) {
+        std::vector<Vector3d> copy;
+        for (const auto& p : s) copy.push_back(center + r * (p - center));
+        next.push_back(std::move(copy));
+      }
+    }
+    strokes = std::move(next);
+  }
+
+  void rotation(const WpGroup& g, bool first) {
+    (void)first;
+    const Vector3d center = annotation_vector(g, "center").value_or(Vector3d::Zero());
+    const Vector3d axis = annotation_axis(g).value_or(Vector3d::UnitZ());
+    const double step_rad = std::max(annotation_number(g, "step").value_or(options_.angle_step_rad), 1e-6);
+    Range range{0.0, 2.0 * M_PI};
+    if (auto r = annotation_range(g)) range = *r;
+    else if (pending_range_) {
+      range = *pending_range_;
+      pending_range_.reset();
+    }
+    auto angles = samples(range, step_rad);
+    if (std::abs(range.high - range.low - 2.0 * M_PI) < 1e-12 && angles.size() > 1) angles.pop_back();  // full turn: no duplicate
+    Strokes next;
+    for (const auto& s : strokes) {
+      if (s.size() == 1) {
+        std::vector<Vector3d> arc;
+        for (double a : angles) arc.push_back(center + Eigen::AngleAxisd(a, axis) * (s.front() - center));
+        next.push_back(std::move(arc));
+      } else {
+        for (double a : angles) {
+          std::vector<Vector3d> copy;
+          for (const auto& p : s) copy.push_back(center + Eigen::AngleAxisd(a, axis) * (p - center));
+          next.push_back(std::move(copy));
+        }
+      }
+    }
+    strokes = std::move(next);
+  }
+
+  const PointOptions& options_;
+  GeneratedPoints& out_;
+  std::optional<Range> pending_range_;
+};
+
+}  // namespace
+
+Expected<GeneratedPoints> generate_points(const WpExpr& wp, const PointOptions& options) {
+  GeneratedPoints out;
+  if (wp.groups.empty()) return Error{"an empty WP generates no points", wp.range};
+  Generator generator(options, out);
+  if (auto error = generator.run(wp)) return *error;
+  for (const auto& s : generator.strokes) {
+    Stroke stroke;
+    for (const auto& p : s) stroke.points.push_back({p.x(), p.y(), p.z()});
+    out.strokes.push_back(std::move(stroke));
+  }
+  return out;
+}
+
+std::string format_points(const GeneratedPoints& points) {
+  std::string out;
+  for (std::size_t i = 0; i < points.strokes.size(); ++i) {
+    if (i) out += "\n";
+    for (const auto& p : points.strokes[i].points) {
+      auto clean = [](double v) { return std::abs(v) < 5e-5 ? 0.0 : v; };  // no "-0.0000"
+      out += fmt::format("{:.4f} {:.4f} {:.4f}\n", clean(p[0]), clean(p[1]), clean(p[2]));
+    }
+  }
+  return out;
+}
+
+}  // namespace wpca::lang

@@ -1,0 +1,98 @@
+#include <algorithm>
+#include <fmt/format.h>
+
+#include "wpca/wplang/source.hpp"
+
+namespace wpca::lang {
+
+void DiagnosticSink::error(const SourceRange& range, std::string message) {
+  diagnostics_.push_back({Severity::Error, range, std::move(message)});
+  ++error_count_;
+}
+void DiagnosticSink::warning(const SourceRange& range, std::string message) {
+  diagnostics_.push_back({Severity::Warning, range, std::move(message)});
+}
+void DiagnosticSink::note(const SourceRange& range, std::string message) {
+  diagnostics_.push_back({Severity::Note, range, std::move(message)});
+}
+
+namespace {
+std::string_view source_line(const std::string& source, int line) {
+  std::size_t start = 0;
+  for (int l = 1; l < line; ++l) {
+    start = source.find('\n', start);
+    if (start == std::string::npos) return {};
+    ++start;
+  }
+  std::size_t end = source.find('\n', start);
+  if (end == std::string::npos) end = source.size();
+  return std::string_view(source).substr(start, end - start);
+}
+
+// Length of the valid UTF-8 sequence at line[i], or 0 when the bytes there are invalid.
+std::size_t utf8_length(std::string_view line, std::size_t i) {
+  const auto c = static_cast<unsigned char>(line[i]);
+  std::size_t n = c < 0x80 ? 1 : (c >= 0xC2 && c <= 0xDF) ? 2 : (c >= 0xE0 && c <= 0xEF) ? 3 : (c >= 0xF0 && c <= 0xF4) ? 4 : 0;
+  if (n == 0 || i + n > line.size()) return 0;
+  for (std::size_t k = 1; k < n; ++k)
+    if ((static_cast<unsigned char>(line[i + k]) & 0xC0) != 0x80) return 0;
+  return n;
+}
+
+const char* severity_name(Severity s) {
+  switch (s) {
+    case Severity::Error: return "error";
+    case Severity::Warning: return "warning";
+    case Severity::Note: return "note";
+  }
+  return "error";
+}
+}  // namespace
+
+std::string DiagnosticSink::render(const std::string& source) const {
+  // Notes stay right after the diagnostic they belong to: sort groups, not lines.
+  std::vector<std::vector<const Diagnostic*>> groups;
+  for (const auto& d : diagnostics_) {
+    if (d.severity == Severity::Note && !groups.empty())
+      groups.back().push_back(&d);
+    else
+      groups.push_back({&d});
+  }
+  std::stable_sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) {
+    const SourcePoint pa = a.front()->range.begin, pb = b.front()->range.begin;
+    return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
+  });
+  std::string out;
+  for (const auto& group : groups) {
+    for (const Diagnostic* d : group) {
+      const SourceRange& r = d->range;
+      const std::string file = r.file ? *r.file : "<input>";
+      out += fmt::format("{}:{}:{}: {}: {}\n", file, r.begin.line, r.begin.column, severity_name(d->severity), d->message);
+      const std::string_view line = source_line(source, r.begin.line);
+      std::string shown, marker;
+      int column = 1;
+      for (std::size_t i = 0; i < line.size();) {
+        const auto c = static_cast<unsigned char>(line[i]);
+        const std::size_t n = utf8_length(line, i);
+        // Control and invalid bytes are shown as '?' so the output stays valid UTF-8.
+        if (n == 0 || (c < 0x20 && c != '\t')) shown += '?';
+        else shown.append(line.substr(i, n));
+        // Columns as the scanner counts them: every byte that is not a continuation byte.
+        const std::size_t step = n == 0 ? 1 : n;
+        for (std::size_t k = 0; k < step; ++k)
+          if ((static_cast<unsigned char>(line[i + k]) & 0xC0) != 0x80) {
+            if (column < r.begin.column) marker += c == '\t' ? '\t' : ' ';
+            ++column;
+          }
+        i += step;
+      }
+      int width = (r.end.line == r.begin.line) ? std::max(1, r.end.column - r.begin.column) : 1;
+      marker += '^';
+      for (int i = 1; i < width; ++i) marker += '~';
+      out += shown + "\n" + marker + "\n";
+    }
+  }
+  return out;
+}
+
+}  // namespace wpca::lang

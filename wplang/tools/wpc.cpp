@@ -1,0 +1,127 @@
+// wpc — the WP language compiler (docs/language.md).
+//   wpc FILE...              summary of what each file declares
+//   wpc --emit=plan FILE     JSON plan IR;  see --help for every back end
+//   wpc -e 'e wr Z2 wr R wr Z4' --emit=points
+// Exit status: 0 ok, 1 diagnostics, 2 usage.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "wpca/wplang/compiler.hpp"
+
+namespace {
+
+bool read_all(std::istream& in, std::string& out) {
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  out = buffer.str();
+  return !in.bad();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace wpca::lang;
+  CLI::App app{"wpc: compile WP plan files (.wp) and WP expressions"};
+  app.footer(
+      "Examples:\n"
+      "  wpc examples/robots/symmbot.wp\n"
+      "  wpc --emit=plan examples/plans/drive_square.wp\n"
+      "  wpc -e 'e wr Z2 wr R2 wr Z2 wr Z3' --emit=bn --evidence 1=true,1.1.1=true,1.2.1=true,1.3.1=true\n"
+      "Exit status: 0 ok, 1 diagnostics, 2 usage.");
+  std::vector<std::string> files;
+  std::string expression;
+  std::string emit_name = "summary";
+  bool check_only = false, ascii = false, unicode = false;
+  std::string skills_path;
+  CompileOptions options;
+  double angle_step_deg = 10.0;
+
+  app.add_option("files", files, "plan files to compile ('-' reads standard input)");
+  app.add_option("-e,--expr", expression, "compile one WP expression or WPCS string instead of files");
+  std::vector<std::string> choices;
+  for (const auto& [name, _] : emit_names()) choices.push_back(name);
+  app.add_option("--emit", emit_name, "what to emit: summary, check, tokens, ast, tree, canonical, points, plan, query, bn")
+      ->check(CLI::IsMember(choices))
+      ->capture_default_str();
+  app.add_flag("--check", check_only, "only check; print diagnostics (same as --emit=check)");
+  auto* ascii_flag = app.add_flag("--ascii", ascii, "print WPs in ASCII spelling (default)");
+  app.add_flag("--unicode", unicode, "print WPs in Unicode spelling (≀ ℜ ℜ² Z₄)")->excludes(ascii_flag);
+  app.add_option("--skills", skills_path, "skill manifest (JSON) to check skill calls against")
+      ->check(CLI::ExistingFile)
+      ->default_str(SkillManifest::default_path());
+  app.add_option("--step", options.points.step_m, "sampling step in metres for --emit=points/plan")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--angle-step", angle_step_deg, "sampling step in degrees for O")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--evidence", options.evidence, "--emit=bn evidence: NODE=true|false,... (node ids as printed)");
+  app.add_option("--shape", options.only, "restrict --emit=tree|points|bn to the shape, query or wpcs with this name");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+
+  for (const auto& [name, emit] : emit_names())
+    if (name == emit_name) options.emit = emit;
+  if (check_only) options.emit = Emit::Check;
+  options.spelling = unicode ? Spelling::Unicode : Spelling::Ascii;
+  options.points.angle_step_rad = angle_step_deg * M_PI / 180.0;
+
+  if (files.empty() && expression.empty()) {
+    std::cerr << "wpc: no input; give plan files, '-' for standard input, or -e 'WP' (see --help)\n";
+    return 2;
+  }
+  if (!files.empty() && !expression.empty()) {
+    std::cerr << "wpc: give either files or -e, not both\n";
+    return 2;
+  }
+
+  auto manifest = skills_path.empty() ? SkillManifest::load_default() : SkillManifest::load(skills_path);
+  if (!manifest) {
+    std::cerr << "wpc: " << manifest.error().message << "\n";
+    return 2;
+  }
+  options.skills = &*manifest;
+
+  int status = 0;
+  auto run = [&](const SourceFile& source, bool is_expression) {
+    const CompileResult r = compile(source, options, is_expression);
+    std::cout << r.output;
+    std::cout.flush();
+    std::cerr << r.diagnostics;
+    status = std::max(status, r.exit_code);
+  };
+
+  if (!expression.empty()) {
+    run(SourceFile{"<expr>", expression}, true);
+    return status;
+  }
+  for (const auto& path : files) {
+    SourceFile source;
+    source.name = path == "-" ? "<stdin>" : path;
+    if (path == "-") {
+      read_all(std::cin, source.text);
+    } else {
+      std::ifstream in(path, std::ios::binary);
+      if (!in || !read_all(in, source.text)) {
+        std::cerr << fmt::format("wpc: cannot read '{}'\n", path);
+        status = std::max(status, 2);
+        continue;
+      }
+    }
+    run(source, false);
+  }
+  return status;
+}
