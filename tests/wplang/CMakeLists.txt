@@ -1,1 +1,34 @@
-# tests added below
+find_package(GTest REQUIRED)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+include(GoogleTest)
+
+add_executable(wplang_tests
+  frontend_test.cpp
+  sema_test.cpp
+  tree_test.cpp
+  points_test.cpp
+  bayes_test.cpp
+  plan_ir_test.cpp
+  roundtrip_test.cpp)
+target_link_libraries(wplang_tests PRIVATE wpca::wplang GTest::gtest_main wpca::warnings)
+target_compile_definitions(wplang_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(wplang_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Golden files: each case is golden/<category>/<case>.wp beside <case>.expected.
+# Re-record after an intended change: WPCA_UPDATE_GOLDEN=1 ctest -L golden
+function(wp_golden_test case)
+  add_test(NAME golden/${case}
+    COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/golden/run_golden.py
+            $<TARGET_FILE:wpc> ${CMAKE_CURRENT_SOURCE_DIR}/golden/${case}.wp)
+  set_tests_properties(golden/${case} PROPERTIES LABELS golden)
+endfunction()
+include(golden/cases.cmake)
+
+# Every example plan file compiles without diagnostics.
+foreach(example
+    shapes/table_2_1 shapes/pan_tilt_and_arm plans/straight_line plans/drive_square
+    plans/find_world_frame robots/symmbot worlds/lab worlds/atrium)
+  add_test(NAME examples/${example}
+    COMMAND wpc --check ${PROJECT_SOURCE_DIR}/examples/${example}.wp)
+  set_tests_properties(examples/${example} PROPERTIES LABELS golden FAIL_REGULAR_EXPRESSION "error|warning")
+endforeach()

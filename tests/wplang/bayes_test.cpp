@@ -1,0 +1,85 @@
+// Bayesian WP trees: the §2.3 cube numbers, exactly.
+#include "test_util.hpp"
+#include "wpca/wplang/bayes.hpp"
+
+namespace wpca::lang {
+namespace {
+
+using test::parse_wp;
+
+TEST(Bayes, CubeNetworkHasThePlanarFacesAsLeaves) {
+  auto net = BayesNetwork::from_wp(parse_wp("e wr Z2 wr R2 wr Z2 wr Z3"));
+  ASSERT_TRUE(net);
+  ASSERT_EQ(net->nodes().size(), 10u);  // Z3, 3 x Z2, 6 faces
+  EXPECT_EQ(net->nodes()[0].group, "Z3");
+  EXPECT_DOUBLE_EQ(net->nodes()[0].prior, 0.05);
+  EXPECT_EQ(net->nodes()[net->find("1.2.1")].group, "R2");
+}
+
+TEST(Bayes, FaceProbabilityWithNoEvidence) {
+  // P(Z2) = 0.05*0.8 + 0.95*0.3 = 0.325; P(face) = 0.325*0.95 + 0.675*0.7 = 0.78125.
+  auto net = BayesNetwork::from_wp(parse_wp("e wr Z2 wr R2 wr Z2 wr Z3"));
+  auto post = net->posteriors({});
+  ASSERT_TRUE(post);
+  EXPECT_NEAR((*post)[net->find("1.1")], 0.325, 1e-12);
+  EXPECT_NEAR((*post)[net->find("1.3.2")], 0.78125, 1e-12);
+}
+
+TEST(Bayes, UnseenFaceWithThreeFacesSeenAndZ3Asserted) {
+  // P(Z2 | Z3, face) = 0.76 / 0.90; P(unseen face) = 0.8444*0.95 + 0.1556*0.7 = 0.9111 (§2.3: 91 %).
+  auto net = BayesNetwork::from_wp(parse_wp("e wr Z2 wr R2 wr Z2 wr Z3"));
+  auto post = net->posteriors({{"1", true}, {"1.1.1", true}, {"1.2.1", true}, {"1.3.1", true}});
+  ASSERT_TRUE(post);
+  const double z2 = 0.76 / 0.90;
+  EXPECT_NEAR((*post)[net->find("1.2")], z2, 1e-12);
+  EXPECT_NEAR((*post)[net->find("1.2.2")], z2 * 0.95 + (1 - z2) * 0.7, 1e-12);
+  EXPECT_NEAR((*post)[net->find("1.2.2")], 0.9111, 1e-4);
+}
+
+TEST(Bayes, EvidenceFlowsUpToTheRoot) {
+  // Seeing faces raises P(Z3) above its 5 % prior; compare with brute-force enumeration.
+  auto net = BayesNetwork::from_wp(parse_wp("e wr Z2 wr R2 wr Z2 wr Z3"));
+  const std::map<std::string, bool> evidence{{"1.1.1", true}, {"1.1.2", true}, {"1.2.1", true}};
+  auto post = net->posteriors(evidence);
+  ASSERT_TRUE(post);
+  const auto& nodes = net->nodes();
+  double joint_true = 0, joint_all = 0;
+  for (unsigned mask = 0; mask < (1u << nodes.size()); ++mask) {
+    double p = 1;
+    bool consistent = true;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const bool x = mask >> i & 1u;
+      const auto it = evidence.find(nodes[i].id);
+      if (it != evidence.end() && it->second != x) consistent = false;
+      const double pt = nodes[i].parent < 0 ? nodes[i].prior
+                        : (mask >> nodes[i].parent & 1u) ? nodes[i].p_if_parent : nodes[i].p_if_not_parent;
+      p *= x ? pt : 1 - pt;
+    }
+    if (!consistent) continue;
+    joint_all += p;
+    if (mask & 1u) joint_true += p;
+  }
+  EXPECT_NEAR((*post)[0], joint_true / joint_all, 1e-12);
+  EXPECT_GT((*post)[0], 0.05);
+}
+
+TEST(Bayes, AnnotationsOverrideTheDefaultCpts) {
+  auto net = BayesNetwork::from_wp(parse_wp("e wr Z2 wr R{cpt:(0.5, 0.25)} wr Z4{p: 0.5}"));
+  ASSERT_TRUE(net);
+  ASSERT_EQ(net->nodes().size(), 5u);
+  auto post = net->posteriors({});
+  EXPECT_NEAR((*post)[net->find("1.4")], 0.5 * 0.5 + 0.5 * 0.25, 1e-12);
+}
+
+TEST(Bayes, BadEvidenceIsAnError) {
+  auto net = BayesNetwork::from_wp(parse_wp("e wr Z2 wr R wr Z4"));
+  EXPECT_FALSE(net->posteriors({{"9.9", true}}));
+  EXPECT_FALSE(parse_evidence("1=maybe"));
+  EXPECT_FALSE(parse_evidence("1"));
+  auto ok = parse_evidence("1=true, 1.2=0");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->size(), 2u);
+}
+
+}  // namespace
+}  // namespace wpca::lang
