@@ -89,7 +89,7 @@ TEST(Points, WorldFrameIsThreeOrthogonalPlanesThroughTheCorner) {
 TEST(Points, HugeSetsAreRefused) {
   auto gen = generate_points(parse_wp("e wr Z2 wr R2{step: 0.001 m} wr Z1000"));
   ASSERT_FALSE(gen);
-  EXPECT_NE(gen.error().message.find("exceeds"), std::string::npos);
+  EXPECT_NE(gen.error().message.find("would exceed"), std::string::npos) << gen.error().message;
 }
 
 }  // namespace

@@ -111,6 +111,11 @@ class Generator {
       const WpGroup& g = wp.groups[i];
       const WpGroup* next = i + 1 < wp.groups.size() ? &wp.groups[i + 1] : nullptr;
       if (i == 0) start(g);
+      // Refuse before generating: a tiny step or a large Zn would exhaust memory.
+      const double predicted = static_cast<double>(count()) * growth(g, next);
+      if (predicted > static_cast<double>(options_.max_points))
+        return Error{fmt::format("the point set of this WP would exceed {} points ({:.3g}); use a larger step",
+                                 options_.max_points, predicted), g.range};
       if (auto e = apply(g, next, i == 0)) return e;
       if (count() > options_.max_points)
         return Error{fmt::format("the point set of this WP exceeds {} points; use a larger step", options_.max_points), g.range};
@@ -160,7 +165,37 @@ class Generator {
     return fallback;
   }
 
-  double step(const WpGroup& g) { return std::max(annotation_number(g, "step").value_or(options_.step_m), 1e-6); }
+  // How many times more points `g` makes (an estimate that is never too small).
+  double growth(const WpGroup& g, const WpGroup* next) const {
+    auto range_samples = [&](double fallback_span, double step_size) {
+      double span = fallback_span;
+      if (auto r = annotation_range(g)) span = r->high - r->low;
+      else if (pending_range_) span = pending_range_->high - pending_range_->low;
+      if (g.kind == GroupKind::Translation)
+        if (auto to = annotation_vector(g, "to")) span = (*to - strokes.front().front()).norm();
+      return std::ceil(std::abs(span) / step_size) + 1.0;
+    };
+    switch (g.kind) {
+      case GroupKind::Identity: return 1.0;
+      case GroupKind::Translation: return range_samples(1.0, step(g));
+      case GroupKind::Translation2: {
+        const double n = range_samples(1.0, step(g));
+        return n * n;
+      }
+      case GroupKind::FiniteTranslation: return std::max(1.0, annotation_number(g, "count").value_or(2.0));
+      case GroupKind::Rotation:
+        return range_samples(2.0 * M_PI, std::max(annotation_number(g, "step").value_or(options_.angle_step_rad), 1e-6));
+      case GroupKind::Cyclic: return static_cast<double>(cyclic_order(g.digits).value_or(1));
+      case GroupKind::Product: {
+        double f = 1.0;
+        for (const auto& factor : g.factors) f *= growth(factor, next);
+        return f;
+      }
+    }
+    return 1.0;
+  }
+
+  double step(const WpGroup& g) const { return std::max(annotation_number(g, "step").value_or(options_.step_m), 1e-6); }
 
   std::optional<Error> apply(const WpGroup& g, const WpGroup* next, bool first) {
     switch (g.kind) {
