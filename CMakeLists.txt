@@ -25,6 +25,15 @@ add_library(wpca_warnings INTERFACE)
 target_compile_options(wpca_warnings INTERFACE -Wall -Wextra -Werror)
 add_library(wpca::warnings ALIAS wpca_warnings)
 
+if(WPCA_FUZZ)
+  # The whole front end is instrumented; only the fuzz targets are built.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(wplang)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 add_subdirectory(wplang)
 add_subdirectory(idl)
 add_subdirectory(services)

@@ -125,7 +125,7 @@ Expected<std::vector<double>> BayesNetwork::posteriors(const std::map<std::strin
 }
 
 std::string BayesNetwork::render(const std::map<std::string, bool>& evidence) const {
-  std::string out = fmt::format("bayesian network: {} nodes\n", nodes_.size());
+  std::string out = fmt::format("bayesian network: {} node{}\n", nodes_.size(), nodes_.size() == 1 ? "" : "s");
   out += "node        group  parent      CPT\n";
   for (const auto& node : nodes_) {
     const std::string cpt = node.parent < 0 ? fmt::format("P(true) = {:.4f}", node.prior)

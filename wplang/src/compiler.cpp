@@ -39,7 +39,7 @@ std::vector<NamedWp> named_wps(const Program& program, DiagnosticSink& sink) {
   return out;
 }
 
-std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOptions& o, std::string& error) {
+std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOptions& o, std::string& error, SourceRange& where) {
   const bool unicode = o.spelling == Spelling::Unicode;
   std::string out = label.empty() ? "" : label + " = ";
   out += print(wp, o.spelling) + "\n";
@@ -53,6 +53,7 @@ std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOpt
       auto points = generate_points(wp, o.points);
       if (!points) {
         error = points.error().message;
+        if (points.error().range.file) where = points.error().range;
         return out;
       }
       out = "# " + out;
@@ -69,7 +70,7 @@ std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOpt
       }
       auto evidence = parse_evidence(o.evidence);
       if (!evidence) {
-        error = evidence.error().message;
+        error = "usage: " + evidence.error().message;
         return out;
       }
       for (const auto& [id, _] : *evidence)
@@ -77,6 +78,10 @@ std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOpt
           error = fmt::format("--evidence names node '{}', which the network of '{}' does not have", id, print(wp));
           return out;
         }
+      if (auto post = net->posteriors(*evidence); !post) {
+        error = post.error().message;
+        return out;
+      }
       out += net->render(*evidence);
       break;
     }
@@ -111,7 +116,8 @@ std::string summary(const Program& program, const std::string& file) {
           } else if constexpr (std::is_same_v<T, PlanDecl>) {
             std::size_t transitions = 0;
             for (const auto& s : b.states) transitions += s.guards.size() + 1;
-            out += fmt::format("  plan {}: {} states, {} transitions{}{}\n", d.name, b.states.size(), transitions,
+            out += fmt::format("  plan {}: {} state{}, {} transition{}{}{}\n", d.name, b.states.size(), b.states.size() == 1 ? "" : "s",
+                               transitions, transitions == 1 ? "" : "s",
                                b.priority ? ", priority " + print(*b.priority) : "", b.when ? ", when " + print(*b.when) : "");
           } else if constexpr (std::is_same_v<T, GoalDecl>) {
             out += fmt::format("  goal {}: priority {}, achieve {}{}\n", d.name, print(b.priority), b.plan,
@@ -148,6 +154,11 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
       result.exit_code = 2;
       return result;
     }
+    if (file.text.find_first_not_of(" \t\r\n") == std::string::npos) {
+      result.diagnostics = "wpc: -e needs a WP expression, like -e 'e wr Z2 wr R wr Z4'\n";
+      result.exit_code = 2;
+      return result;
+    }
     auto unit = parse_expression(file, sink);
     if (!unit || sink.has_errors()) return finish(1);
     std::vector<WpExpr> wps;
@@ -166,11 +177,19 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
       default:
         for (const auto& w : wps) {
           std::string error;
-          result.output += emit_wp("", w, {o.emit == Emit::Summary ? Emit::Tree : o.emit, o.spelling, o.skills, o.points, o.evidence, o.only}, error);
+          SourceRange where = w.range;
+          result.output += emit_wp("", w, {o.emit == Emit::Summary ? Emit::Tree : o.emit, o.spelling, o.skills, o.points, o.evidence, o.only}, error, where);
           if (!error.empty()) {
-            sink.error(w.range, error);
+            if (error.rfind("usage: ", 0) == 0) {
+              result.diagnostics = "wpc: " + error.substr(7) + "\n";
+              result.exit_code = 2;
+              result.output.clear();
+              return result;
+            }
+            sink.error(where, error);
             return finish(1);
           }
+          if (wps.size() > 1) result.output += "\n";
         }
     }
     return finish(0);
@@ -211,10 +230,17 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
         if (!o.only.empty() && n.label.substr(n.label.find(' ') + 1) != o.only) continue;
         found = true;
         std::string error;
+        SourceRange where = n.wp.range;
         if (!result.output.empty()) result.output += "\n";
-        result.output += emit_wp(n.label, n.wp, o, error);
+        result.output += emit_wp(n.label, n.wp, o, error, where);
         if (!error.empty()) {
-          sink.error(n.wp.range, error);
+          if (error.rfind("usage: ", 0) == 0) {
+            result.diagnostics = "wpc: " + error.substr(7) + "\n";
+            result.exit_code = 2;
+            result.output.clear();
+            return result;
+          }
+          sink.error(where, error);
           return finish(1);
         }
       }

@@ -54,6 +54,8 @@ class Driver {
   std::string last_text_;
   std::deque<Parser::symbol_type> pending_;
   Parser::symbol_kind_type last_kind_ = Parser::symbol_kind::S_YYEMPTY;
+  static constexpr int kMaxNesting = 256;
+  int depth_ = 0;
 };
 
 }  // namespace wpca::lang

@@ -1,4 +1,6 @@
 // The driver (bison calc++ pattern) and the public front-end entry points.
+#include <fmt/format.h>
+
 #include "driver.hpp"
 
 namespace wpca::lang {
@@ -30,6 +32,17 @@ Parser::symbol_type Driver::next_token() {
     return scan();
   }();
   last_kind_ = token.kind();
+  // Bound the nesting so recursive passes cannot exhaust the stack.
+  using K = Parser::symbol_kind;
+  const auto kind = token.kind();
+  if (kind == K::S_LPAREN || kind == K::S_LBRACKET || kind == K::S_LBRACE) {
+    if (++depth_ > kMaxNesting) {
+      error(token.location, fmt::format("brackets nested more than {} deep", kMaxNesting));
+      return Parser::make_END(token.location);
+    }
+  } else if (kind == K::S_RPAREN || kind == K::S_RBRACKET || kind == K::S_RBRACE) {
+    depth_ = depth_ > 0 ? depth_ - 1 : 0;
+  }
   return token;
 }
 
@@ -99,7 +112,7 @@ std::vector<Token> tokenize(const SourceFile& file, DiagnosticSink& sink) {
     if (t.kind() == Parser::symbol_kind::S_START_PROGRAM) continue;
     Token token;
     token.kind = Parser::symbol_name(t.kind());
-    token.text = driver.last_text();
+    token.text = t.kind() == Parser::symbol_kind::S_YYEOF ? std::string() : driver.last_text();
     token.range = t.location;
     tokens.push_back(std::move(token));
     if (t.kind() == Parser::symbol_kind::S_YYEOF) break;

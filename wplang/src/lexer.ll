@@ -23,16 +23,34 @@ YY_DECL;
 #define LOC (yyextra->location())
 
 namespace {
-std::string unescape(const char* text, std::size_t length) {
+// The string between the quotes with its escapes resolved; reports unknown
+// escapes and bytes that are not UTF-8.
+std::string unescape(const char* text, std::size_t length, wpca::lang::Driver& driver) {
   std::string out;
+  bool bad_escape = false;
   for (std::size_t i = 1; i + 1 < length; ++i) {
     char c = text[i];
     if (c == '\\' && i + 2 < length) {
       char n = text[++i];
-      out += n == 'n' ? '\n' : n == 't' ? '\t' : n;
+      if (n == 'n') out += '\n';
+      else if (n == 't') out += '\t';
+      else if (n == '"' || n == '\\') out += n;
+      else { out += n; bad_escape = true; }
     } else {
       out += c;
     }
+  }
+  if (bad_escape) driver.error(driver.location(), "unknown escape in string (use \\\" \\\\ \\n or \\t)");
+  for (std::size_t i = 0; i < out.size();) {
+    const auto b = static_cast<unsigned char>(out[i]);
+    std::size_t n = b < 0x80 ? 1 : (b >= 0xC2 && b <= 0xDF) ? 2 : (b >= 0xE0 && b <= 0xEF) ? 3 : (b >= 0xF0 && b <= 0xF4) ? 4 : 0;
+    bool ok = n > 0 && i + n <= out.size();
+    for (std::size_t k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(out[i + k]) & 0xC0) == 0x80;
+    if (!ok || (b < 0x20 && b != '\t' && b != '\n')) {
+      driver.error(driver.location(), ok ? "control character in string" : "invalid UTF-8 in string");
+      break;
+    }
+    i += n;
   }
   return out;
 }
@@ -147,7 +165,7 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
     return Parser::make_NUMBER(0.0, LOC);
   }
 
-\"([^"\\\n]|\\.)*\"     { return Parser::make_STRING(unescape(yytext, static_cast<std::size_t>(yyleng)), LOC); }
+\"([^"\\\n]|\\.)*\"     { return Parser::make_STRING(unescape(yytext, static_cast<std::size_t>(yyleng), *yyextra), LOC); }
 \"([^"\\\n]|\\.)*\\?    {
     yyextra->error(LOC, "unterminated string (a string ends with '\"' on the same line)");
     return Parser::make_STRING(std::string(yytext + 1), LOC);

@@ -67,7 +67,7 @@ Decl make_decl(std::string name, const SourceRange& name_range, const SourceRang
 
 %token END 0 "end of file"
 %token START_PROGRAM START_EXPRESSION
-%token WREATH "≀" TIMES "×" PERP "⟂" PARALLEL "∥" ARROW "->"
+%token WREATH "≀ (wreath)" TIMES "×" PERP "⟂" PARALLEL "∥" ARROW "->"
 %token LE "<=" GE ">=" EQ "==" NE "!=" LT "<" GT ">"
 %token GROUP_E "e" GROUP_R "R" GROUP_R2 "R2" GROUP_O "O" GROUP_T "T"
 %token <std::string> GROUP_Z "Zn"
@@ -258,6 +258,7 @@ simple_term
   | FALSE        { $$ = make_value(Value::Kind::Bool, @$); $$.flag = false; }
   | INF          { $$ = make_value(Value::Kind::Inf, @$); }
   | WORLD        { $$ = make_value(Value::Kind::Name, @$); $$.text = "world"; }
+  | ROBOT        { $$ = make_value(Value::Kind::Name, @$); $$.text = "robot"; }
   ;
 
 call
@@ -384,8 +385,18 @@ property
 
 plan_items
   : %empty                                { }
-  | plan_items PRIORITY value SEMICOLON   { $$ = std::move($1); $$.priority = std::move($3); }
-  | plan_items WHEN cond SEMICOLON        { $$ = std::move($1); $$.when = std::move($3); }
+  | plan_items PRIORITY value SEMICOLON
+      {
+        $$ = std::move($1);
+        if ($$.priority) driver.error(@2, "a plan has one 'priority'; this one repeats it");
+        $$.priority = std::move($3);
+      }
+  | plan_items WHEN cond SEMICOLON
+      {
+        $$ = std::move($1);
+        if ($$.when) driver.error(@2, "a plan has one 'when' condition; combine them with 'and'");
+        $$.when = std::move($3);
+      }
   | plan_items state                      { $$ = std::move($1); $$.states.push_back(std::move($2)); }
   | plan_items error SEMICOLON            { $$ = std::move($1); yyerrok; }
   ;

@@ -48,8 +48,10 @@ std::vector<BaseCommand> lower_to_base(const GeneratedPoints& points) {
       out.push_back({BaseCommand::Op::Translate, distance});
     at = p;
   };
-  for (const auto& stroke : points.strokes)
+  for (const auto& stroke : points.strokes) {
     for (const auto& p : stroke.points) go_to(p);
+    if (stroke.closed && !stroke.points.empty()) go_to(stroke.points.front());
+  }
   return out;
 }
 
@@ -78,7 +80,7 @@ std::vector<std::array<double, 2>> lower_to_arm(const GeneratedPoints& points, c
     }
     const double c2 = std::clamp(d, -1.0, 1.0);
     const double s2 = std::sqrt(1.0 - c2 * c2);
-    out.push_back({std::atan2(y, x) - std::atan2(s2, 1.0 + c2), std::atan2(s2, c2)});
+    out.push_back({wrap_angle(std::atan2(y, x) - std::atan2(s2, 1.0 + c2)), std::atan2(s2, c2)});
   }
   if (unreachable) *unreachable = skipped;
   return out;

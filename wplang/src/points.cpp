@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <optional>
+#include <set>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -42,6 +43,7 @@ using Strokes = std::vector<std::vector<Vector3d>>;
 struct Range {
   double low = 0.0;
   double high = 1.0;
+  bool angle = false;  // written in deg or rad
 };
 
 std::optional<Vector3d> vector_of(const Value& v) {
@@ -84,7 +86,7 @@ std::optional<Range> annotation_range(const WpGroup& g) {
   const auto lo = number_si(a->value.items[0], collective_unit(a->value));
   const auto hi = number_si(a->value.items[1], collective_unit(a->value));
   if (!lo || !hi) return std::nullopt;
-  return Range{*lo, *hi};
+  return Range{*lo, *hi, is_angle(collective_unit(a->value))};
 }
 
 bool is_continuous(GroupKind k) {
@@ -116,7 +118,9 @@ class Generator {
       if (predicted > static_cast<double>(options_.max_points))
         return Error{fmt::format("the point set of this WP would exceed {} points ({:.3g}); use a larger step",
                                  options_.max_points, predicted), g.range};
+      if (auto e = check_range_kind(g)) return e;
       if (auto e = apply(g, next, i == 0)) return e;
+      if (count() == 0) return Error{"this WP generates no points", g.range};
       if (count() > options_.max_points)
         return Error{fmt::format("the point set of this WP exceeds {} points; use a larger step", options_.max_points), g.range};
     }
@@ -163,6 +167,19 @@ class Generator {
     }
     out_.notes.push_back(fmt::format("{} is unbounded: sampled over [{}, {}]", what, format_number(fallback.low), format_number(fallback.high)));
     return fallback;
+  }
+
+  // A range cuts translations in lengths and rotations in angles.
+  std::optional<Error> check_range_kind(const WpGroup& g) const {
+    std::optional<Range> r = annotation_range(g);
+    if (!r && g.kind != GroupKind::Cyclic) r = pending_range_;
+    if (!r) return std::nullopt;
+    const bool translation = g.kind == GroupKind::Translation || g.kind == GroupKind::Translation2;
+    if (translation && r->angle)
+      return Error{fmt::format("{} translates, but its range is an angle: give the Z2 range in lengths (m, cm, mm)", group_symbol(g)), g.range};
+    if (g.kind == GroupKind::Rotation && !r->angle)
+      return Error{"O rotates, but its range is a length: give the Z2 range in angles (deg, rad)", g.range};
+    return std::nullopt;
   }
 
   // How many times more points `g` makes (an estimate that is never too small).
@@ -214,8 +231,7 @@ class Generator {
         const bool characteristic =
             *n == 2 && g.tag.empty() && (g.find("range") || (next && is_continuous(next->kind)));
         if (characteristic) {
-          pending_range_ = annotation_range(g).value_or(Range{0.0, 1.0});
-          if (!annotation_range(g)) out_.notes.push_back("Z2 without a range: the characteristic function keeps [0, 1]");
+          pending_range_ = annotation_range(g);  // without one, the next group notes its default
           return std::nullopt;
         }
         if (*n == 2 && g.tag != "Rot") {
@@ -249,7 +265,10 @@ class Generator {
     Range range;
     bool from_to = false;
     const Vector3d dir = translation_dir(g, range, from_to);
-    if (!from_to) range = take_range(g, Range{0.0, 1.0}, "R");
+    if (from_to)
+      pending_range_.reset();  // `to` fixes the segment
+    else
+      range = take_range(g, Range{0.0, 1.0}, "R");
     const auto ts = samples(range, step(g));
     Strokes next;
     for (const auto& s : strokes) {
@@ -266,6 +285,7 @@ class Generator {
       }
     }
     strokes = std::move(next);
+    closed_.clear();
   }
 
   void sweep2(const WpGroup& g) {
@@ -282,6 +302,7 @@ class Generator {
           next.push_back(std::move(row));
         }
     strokes = std::move(next);
+    closed_.clear();
   }
 
   void finite_translation(const WpGroup& g) {
@@ -298,6 +319,7 @@ class Generator {
         next.push_back(std::move(copy));
       }
     strokes = std::move(next);
+    closed_.clear();
   }
 
   // The plane the fiber lies in, when it is a surface (not a point or a line).
@@ -356,6 +378,7 @@ class Generator {
       next.push_back(std::move(copy));
     }
     strokes = std::move(next);
+    closed_.clear();
   }
 
   void rotate_copies(const WpGroup& g, std::uint64_t n) {
@@ -390,6 +413,7 @@ class Generator {
       }
     }
     strokes = std::move(next);
+    closed_.clear();
   }
 
   void rotation(const WpGroup& g, bool first) {
@@ -404,12 +428,15 @@ class Generator {
       pending_range_.reset();
     }
     auto angles = samples(range, step_rad);
-    if (std::abs(range.high - range.low - 2.0 * M_PI) < 1e-12 && angles.size() > 1) angles.pop_back();  // full turn: no duplicate
+    const bool full_turn = std::abs(range.high - range.low - 2.0 * M_PI) < 1e-12 && angles.size() > 1;
+    if (full_turn) angles.pop_back();  // no duplicate point; the stroke is closed instead
     Strokes next;
+    std::set<std::size_t> closed;
     for (const auto& s : strokes) {
       if (s.size() == 1) {
         std::vector<Vector3d> arc;
         for (double a : angles) arc.push_back(center + Eigen::AngleAxisd(a, axis) * (s.front() - center));
+        if (full_turn) closed.insert(next.size());
         next.push_back(std::move(arc));
       } else {
         for (double a : angles) {
@@ -420,11 +447,15 @@ class Generator {
       }
     }
     strokes = std::move(next);
+    closed_ = std::move(closed);
   }
 
   const PointOptions& options_;
   GeneratedPoints& out_;
   std::optional<Range> pending_range_;
+
+ public:
+  std::set<std::size_t> closed_;  // indices of closed strokes (full circles)
 };
 
 }  // namespace
@@ -437,6 +468,7 @@ Expected<GeneratedPoints> generate_points(const WpExpr& wp, const PointOptions& 
   for (const auto& s : generator.strokes) {
     Stroke stroke;
     for (const auto& p : s) stroke.points.push_back({p.x(), p.y(), p.z()});
+    stroke.closed = generator.closed_.count(out.strokes.size()) > 0;
     out.strokes.push_back(std::move(stroke));
   }
   return out;

@@ -59,6 +59,8 @@ namespace {
 enum class Type {
   Number,       // plain number
   Integer,      // whole number >= 0
+  Count,        // whole number >= 1
+  PositiveLength,
   Probability,  // number in [0, 1]
   Length,
   Angle,
@@ -89,6 +91,8 @@ const char* describe(Type t) {
   switch (t) {
     case Type::Number: return "a number";
     case Type::Integer: return "a whole number";
+    case Type::Count: return "a whole number of at least 1";
+    case Type::PositiveLength: return "a length greater than zero (m, cm, mm)";
     case Type::Probability: return "a probability in [0, 1]";
     case Type::Length: return "a length (m, cm, mm)";
     case Type::Angle: return "an angle (deg, rad)";
@@ -288,19 +292,20 @@ std::vector<AnnotationSpec> annotation_specs(const WpGroup& g) {
   switch (g.kind) {
     case GroupKind::Identity: add({{"at", Type::Point}, {"frame", Type::Name}}); break;
     case GroupKind::Translation:
-      add({{"dir", Type::Direction}, {"to", Type::Point}, {"step", Type::Length}, {"range", Type::LengthRange}});
+      add({{"dir", Type::Direction}, {"to", Type::Point}, {"step", Type::PositiveLength}, {"range", Type::LengthRange}});
       break;
     case GroupKind::Translation2:
-      add({{"u", Type::Direction}, {"v", Type::Direction}, {"step", Type::Length}, {"range", Type::LengthRange}});
+      add({{"u", Type::Direction}, {"v", Type::Direction}, {"step", Type::PositiveLength}, {"range", Type::LengthRange}});
       break;
     case GroupKind::FiniteTranslation:
-      add({{"dir", Type::Direction}, {"step", Type::Length}, {"count", Type::Integer}});
+      add({{"dir", Type::Direction}, {"step", Type::PositiveLength}, {"count", Type::Count}});
       break;
     case GroupKind::Rotation:
-      add({{"center", Type::Point}, {"radius", Type::Length}, {"axis", Type::Axis}, {"step", Type::Angle}});
+      add({{"center", Type::Point}, {"radius", Type::PositiveLength}, {"axis", Type::Axis}, {"step", Type::Angle}});
       break;
     case GroupKind::Cyclic:
-      add({{"range", Type::Range}, {"center", Type::Point}, {"axis", Type::Axis}, {"normal", Type::Direction}});
+      add({{"center", Type::Point}, {"axis", Type::Axis}});
+      if (g.digits == "2") add({{"range", Type::Range}, {"normal", Type::Direction}});  // Z2 only
       break;
     case GroupKind::Product: break;
   }
@@ -326,6 +331,8 @@ void Checker::annotations(const WpGroup& g) {
     }
     value(a.value, spec->type, fmt::format("annotation '{}' of {}", a.key, group_symbol(g)));
   }
+  if (g.find("dir") && g.find("to"))
+    sink_.error(g.find("to")->range, "give R either 'dir' or 'to', not both ('to' sets the direction)");
 }
 
 // ------------------------------------------------------------- values ----
@@ -339,6 +346,10 @@ bool Checker::value(const Value& v, Type t, const std::string& what) {
     case Type::Integer:
       ok = plain_number(v, Unit::None) && v.number >= 0 && std::floor(v.number) == v.number;
       break;
+    case Type::Count:
+      ok = plain_number(v, Unit::None) && v.number >= 1 && std::floor(v.number) == v.number;
+      break;
+    case Type::PositiveLength: ok = length_number(v, Unit::None) && v.number > 0; break;
     case Type::Probability: ok = unit_number(v, Unit::None); break;
     case Type::Length: ok = length_number(v, Unit::None); break;
     case Type::Angle: ok = angle_number(v, Unit::None); break;
@@ -497,9 +508,9 @@ const std::vector<ComponentSpec>& robot_specs() {
         {"cy", Type::Number, false}, {"distortion", Type::Numbers, false}, {"range", Type::LengthRange, false},
         {"fps", Type::Number, false}, {"fov", Type::Any, false}, {"mount", Type::Pose, false}}},
       // §4.5.1: the virtual pan-tilt camera above the drawing.
-      {"camera", {"pan_tilt"}, {{"position", Type::Point, false}, {"height", Type::Length, true}, {"mount", Type::Pose, false}}},
+      {"camera", {"pan_tilt"}, {{"position", Type::Point, false}, {"height", Type::PositiveLength, true}, {"mount", Type::Pose, false}}},
       // §4.5.2: the RR hand with equal links.
-      {"arm", {"rr"}, {{"link", Type::Length, true}, {"base", Type::Point, false}}},
+      {"arm", {"rr"}, {{"link", Type::PositiveLength, true}, {"base", Type::Point, false}}},
   };
   return specs;
 }
@@ -657,7 +668,8 @@ void Checker::condition(const Expr& e) {
         if (!numeric_type(left) || !numeric_type(right))
           sink_.error(e.range, fmt::format("'{}' compares {} with {}; both sides must be numbers", e.op, left, right));
         else if (left != right)
-          sink_.error(e.rhs.range, fmt::format("'{}' compares a {} with a {}: the units do not match", e.op, left, right));
+          sink_.error(e.rhs.range, fmt::format("'{}' compares {} {} with {} {}: the units do not match", e.op,
+                                               left == "angle" ? "an" : "a", left, right == "angle" ? "an" : "a", right));
       }
       break;
     }
@@ -703,7 +715,8 @@ void Checker::query_condition(const Expr& e) {
       if (!d)
         sink_.error(e.rhs.range, fmt::format("unknown name '{}': '{}' needs a VECTOR belief or a direction", e.rhs.text, e.op));
       else if (!std::holds_alternative<BeliefDecl>(d->body) || std::get<BeliefDecl>(d->body).type != "VECTOR")
-        sink_.error(e.rhs.range, fmt::format("'{}' is a {}, but '{}' needs a VECTOR belief or a direction", e.rhs.text, d->keyword(), e.op));
+        sink_.error(e.rhs.range, fmt::format("'{}' is a {}, but '{}' needs a VECTOR belief or a direction", e.rhs.text,
+                                             std::holds_alternative<BeliefDecl>(d->body) ? std::get<BeliefDecl>(d->body).type + " belief" : std::string(d->keyword()), e.op));
     } else {
       sink_.error(e.rhs.range, fmt::format("'{}' needs a VECTOR belief or a direction, got {}", e.op, describe_value(e.rhs)));
     }
@@ -840,8 +853,11 @@ std::vector<WpExpr> parse_wpcs(const std::string& text, const SourceRange& at, D
                    : item[i] == 'e' ? GroupKind::Identity : GroupKind::FiniteTranslation;
           ++i;
         } else {
-          sink.error(position(start + i, 1),
-                     fmt::format("unexpected '{}' in WPCS item '{}' (items are made of R, O, R2, e, T and Zn)", item[i], item));
+          // Show the whole character, not one byte of it.
+          std::size_t n = 1;
+          while (i + n < item.size() && (static_cast<unsigned char>(item[i + n]) & 0xC0) == 0x80) ++n;
+          sink.error(position(start + i, 1), fmt::format("unexpected '{}' in WPCS item '{}' (items are made of R, O, R2, e, T and Zn)",
+                                                         item.substr(i, n), item));
           ok = false;
         }
         if (ok) outer_first.push_back(std::move(g));

@@ -6,26 +6,27 @@
 namespace wpca::lang {
 
 void DiagnosticSink::error(const SourceRange& range, std::string message) {
-  diagnostics_.push_back({Severity::Error, range, std::move(message)});
   ++error_count_;
+  if (error_count_ < kMaxShown) {
+    diagnostics_.push_back({Severity::Error, range, std::move(message)});
+  } else if (error_count_ == kMaxShown) {
+    diagnostics_.push_back({Severity::Error, range, fmt::format("too many errors ({}); the rest are not shown", kMaxShown)});
+  }
 }
 void DiagnosticSink::warning(const SourceRange& range, std::string message) {
-  diagnostics_.push_back({Severity::Warning, range, std::move(message)});
+  if (error_count_ < kMaxShown) diagnostics_.push_back({Severity::Warning, range, std::move(message)});
 }
 void DiagnosticSink::note(const SourceRange& range, std::string message) {
-  diagnostics_.push_back({Severity::Note, range, std::move(message)});
+  if (error_count_ < kMaxShown) diagnostics_.push_back({Severity::Note, range, std::move(message)});
 }
 
 namespace {
-std::string_view source_line(const std::string& source, int line) {
-  std::size_t start = 0;
-  for (int l = 1; l < line; ++l) {
-    start = source.find('\n', start);
-    if (start == std::string::npos) return {};
-    ++start;
-  }
+std::string_view source_line(const std::string& source, const std::vector<std::size_t>& line_starts, int line) {
+  if (line < 1 || static_cast<std::size_t>(line) > line_starts.size()) return {};
+  const std::size_t start = line_starts[static_cast<std::size_t>(line) - 1];
   std::size_t end = source.find('\n', start);
   if (end == std::string::npos) end = source.size();
+  if (end > start && source[end - 1] == '\r') --end;  // CRLF files
   return std::string_view(source).substr(start, end - start);
 }
 
@@ -62,13 +63,16 @@ std::string DiagnosticSink::render(const std::string& source) const {
     const SourcePoint pa = a.front()->range.begin, pb = b.front()->range.begin;
     return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
   });
+  std::vector<std::size_t> line_starts{0};
+  for (std::size_t i = 0; i < source.size(); ++i)
+    if (source[i] == '\n') line_starts.push_back(i + 1);
   std::string out;
   for (const auto& group : groups) {
     for (const Diagnostic* d : group) {
       const SourceRange& r = d->range;
       const std::string file = r.file ? *r.file : "<input>";
       out += fmt::format("{}:{}:{}: {}: {}\n", file, r.begin.line, r.begin.column, severity_name(d->severity), d->message);
-      const std::string_view line = source_line(source, r.begin.line);
+      const std::string_view line = source_line(source, line_starts, r.begin.line);
       std::string shown, marker;
       int column = 1;
       for (std::size_t i = 0; i < line.size();) {

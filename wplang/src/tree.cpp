@@ -95,7 +95,8 @@ std::string WpTree::render(bool unicode) const {
   std::string copies;
   for (std::size_t k = 0; k < levels.size(); ++k) {
     const Level& l = levels[k];
-    const std::string nodes = l.nodes ? fmt::format("{} node{}", *l.nodes, *l.nodes == 1 ? "" : "s")
+    const std::string nodes = l.nodes ? (*l.nodes >= kSaturated ? std::string("more than 4.6e18 nodes")
+                                                                 : fmt::format("{} node{}", *l.nodes, *l.nodes == 1 ? "" : "s"))
                                       : std::string(unicode ? "∞ nodes" : "inf nodes");
     const std::string indent = k == 0 ? "" : std::string(4 * (k - 1), ' ') + "`-- ";
     out += fmt::format("{}{}{}  |G|={}  ({})\n", indent, copies, print(l.group, s), order_symbol(l.order, unicode), nodes);

@@ -17,6 +17,7 @@ using Point3 = std::array<double, 3>;
 
 struct Stroke {
   std::vector<Point3> points;
+  bool closed = false;  // a full turn of O: the last point joins the first
 };
 
 struct PointOptions {

@@ -55,6 +55,7 @@ class DiagnosticSink {
   [[nodiscard]] std::string render(const std::string& source) const;
 
  private:
+  static constexpr int kMaxShown = 50;  // like compilers: stop listing after this many errors
   std::vector<Diagnostic> diagnostics_;
   int error_count_ = 0;
 };
