@@ -1,1 +1,5 @@
-# benchmarks
+find_package(benchmark REQUIRED)
+find_package(fmt REQUIRED)
+add_executable(wplang_bench wplang_bench.cpp)
+target_link_libraries(wplang_bench PRIVATE wpca::wplang benchmark::benchmark fmt::fmt wpca::warnings)
+set_target_properties(wplang_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -108,16 +108,20 @@ class RandomProgram {
     const int k = pick(0, depth > 2 ? 1 : 4);
     if (k == 0) {
       e.kind = Expr::Kind::Value;
-      e.value.kind = Value::Kind::Call;
-      e.value.text = name();
-      for (int i = pick(0, 1); i > 0; --i) e.value.items.push_back(simple(2));
+      Value call;
+      call.kind = Value::Kind::Call;
+      call.text = name();
+      for (int i = pick(0, 1); i > 0; --i) call.items.push_back(simple(2));
+      e.operands.push_back(std::move(call));
     } else if (k == 1) {
       e.kind = Expr::Kind::Compare;
-      e.lhs.kind = Value::Kind::Name;
-      e.lhs.text = coin() ? name() : "uncertainty";
+      Value lhs;
+      lhs.kind = Value::Kind::Name;
+      lhs.text = coin() ? name() : "uncertainty";
       static const char* ops[] = {"<", "<=", ">", ">=", "==", "!=", "perp", "parallel"};
       e.op = ops[pick(0, 7)];
-      e.rhs = simple(2);
+      e.operands.push_back(std::move(lhs));
+      e.operands.push_back(simple(2));
     } else if (k == 2) {
       e.kind = Expr::Kind::Not;
       e.args.push_back(condition(depth + 1));

@@ -3,6 +3,7 @@
 // calc++ pattern). Only lexer.ll, parser.yy and frontend.cpp include this.
 
 #include <deque>
+#include <memory>
 #include <string>
 
 #include "parser.hpp"
@@ -14,8 +15,11 @@ class Driver {
  public:
   enum class Mode { Program, Expression, Tokens };
 
-  Driver(const SourceFile& file, DiagnosticSink& sink, Mode mode);
+  Driver();
   ~Driver();
+  // Starts on a new input; the scanner state and the parser are reused (a
+  // bison parser allocates its whole stack when constructed).
+  void reset(const SourceFile& file, DiagnosticSink& sink, Mode mode);
   Driver(const Driver&) = delete;
   Driver& operator=(const Driver&) = delete;
 
@@ -28,8 +32,8 @@ class Driver {
 
   // Parser callbacks.
   void add(Decl decl) { program.decls.push_back(std::move(decl)); }
-  void error(const SourceRange& range, const std::string& message) { sink_.error(range, message); }
-  void warning(const SourceRange& range, const std::string& message) { sink_.warning(range, message); }
+  void error(const SourceRange& range, const std::string& message) { sink_->error(range, message); }
+  void warning(const SourceRange& range, const std::string& message) { sink_->warning(range, message); }
 
   // Scanner callbacks.
   SourceRange& location() { return location_; }
@@ -40,13 +44,14 @@ class Driver {
 
   Program program;
   ExprUnit unit;
-  const std::string* file_name() const { return &file_.name; }
+  const std::string* file_name() const { return &file_->name; }
   const std::string& last_text() const { return last_text_; }
 
  private:
-  const SourceFile& file_;
-  DiagnosticSink& sink_;
-  Mode mode_;
+  const SourceFile* file_ = nullptr;
+  DiagnosticSink* sink_ = nullptr;
+  Mode mode_ = Mode::Program;
+  std::unique_ptr<Parser> parser_;
   bool start_sent_ = false;
   void* scanner_ = nullptr;  // yyscan_t
   void* buffer_ = nullptr;   // YY_BUFFER_STATE

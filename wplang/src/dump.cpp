@@ -52,14 +52,14 @@ class Dumper {
 
   void expr(int d, const Expr& e) {
     switch (e.kind) {
-      case Expr::Kind::Value: value(d, e.value); return;
+      case Expr::Kind::Value: value(d, e.value()); return;
       case Expr::Kind::Not: line(d, "not", e.range); break;
       case Expr::Kind::And: line(d, "and", e.range); break;
       case Expr::Kind::Or: line(d, "or", e.range); break;
       case Expr::Kind::Compare:
         line(d, "compare " + e.op, e.range);
-        value(d + 1, e.lhs);
-        value(d + 1, e.rhs);
+        value(d + 1, e.lhs());
+        value(d + 1, e.rhs());
         return;
     }
     for (const auto& a : e.args) expr(d + 1, a);

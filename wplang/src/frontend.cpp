@@ -87,25 +87,34 @@ Parser::symbol_type Driver::split_product_word(const std::string& word) {
 }
 
 bool Driver::run_parser() {
-  Parser parser(*this);
-  return parser.parse() == 0;
+  if (!parser_) parser_ = std::make_unique<Parser>(*this);
+  return parser_->parse() == 0;
 }
 
+namespace {
+// One driver (scanner + parser) per thread, reset for every input.
+Driver& driver_for(const SourceFile& file, DiagnosticSink& sink, Driver::Mode mode) {
+  thread_local Driver driver;
+  driver.reset(file, sink, mode);
+  return driver;
+}
+}  // namespace
+
 std::optional<Program> parse_program(const SourceFile& file, DiagnosticSink& sink) {
-  Driver driver(file, sink, Driver::Mode::Program);
+  Driver& driver = driver_for(file, sink, Driver::Mode::Program);
   const bool ok = driver.run_parser();
   if (!ok && driver.program.decls.empty() && sink.has_errors()) return std::nullopt;
   return std::move(driver.program);
 }
 
 std::optional<ExprUnit> parse_expression(const SourceFile& file, DiagnosticSink& sink) {
-  Driver driver(file, sink, Driver::Mode::Expression);
+  Driver& driver = driver_for(file, sink, Driver::Mode::Expression);
   if (!driver.run_parser()) return std::nullopt;
   return std::move(driver.unit);
 }
 
 std::vector<Token> tokenize(const SourceFile& file, DiagnosticSink& sink) {
-  Driver driver(file, sink, Driver::Mode::Tokens);
+  Driver& driver = driver_for(file, sink, Driver::Mode::Tokens);
   std::vector<Token> tokens;
   for (;;) {
     Parser::symbol_type t = driver.next_token();

@@ -207,18 +207,34 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
 
 namespace wpca::lang {
 
-Driver::Driver(const SourceFile& file, DiagnosticSink& sink, Mode mode) : file_(file), sink_(sink), mode_(mode) {
+Driver::Driver() {
   yyscan_t scanner = nullptr;
   if (yylex_init_extra(this, &scanner) != 0) throw std::runtime_error("cannot initialise the WP scanner");
   scanner_ = scanner;
-  buffer_ = yy_scan_bytes(file.text.data(), static_cast<int>(file.text.size()), scanner);
-  location_.file = &file_.name;
 }
 
 Driver::~Driver() {
   auto scanner = static_cast<yyscan_t>(scanner_);
-  yy_delete_buffer(static_cast<YY_BUFFER_STATE>(buffer_), scanner);
+  if (buffer_) yy_delete_buffer(static_cast<YY_BUFFER_STATE>(buffer_), scanner);
   yylex_destroy(scanner);
+}
+
+void Driver::reset(const SourceFile& file, DiagnosticSink& sink, Mode mode) {
+  auto scanner = static_cast<yyscan_t>(scanner_);
+  if (buffer_) yy_delete_buffer(static_cast<YY_BUFFER_STATE>(buffer_), scanner);
+  buffer_ = yy_scan_bytes(file.text.data(), static_cast<int>(file.text.size()), scanner);
+  file_ = &file;
+  sink_ = &sink;
+  mode_ = mode;
+  start_sent_ = false;
+  location_ = SourceRange{};
+  location_.file = &file_->name;
+  last_text_.clear();
+  pending_.clear();
+  last_kind_ = Parser::symbol_kind::S_YYEMPTY;
+  depth_ = 0;
+  program = Program{};
+  unit = ExprUnit{};
 }
 
 Parser::symbol_type Driver::scan() { return wpca_scan(static_cast<yyscan_t>(scanner_)); }

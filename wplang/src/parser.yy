@@ -10,11 +10,11 @@
 %define api.token.constructor
 %define api.location.type {wpca::lang::SourceRange}
 %define parse.error detailed
-%define parse.assert
 %locations
 %param {Driver& driver}
 
 %code requires {
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -58,8 +58,8 @@ Expr make_binary(Expr::Kind kind, Expr a, Expr b, const SourceRange& range) {
   e.range = range;
   return e;
 }
-Decl make_decl(std::string name, const SourceRange& name_range, const SourceRange& range, DeclBody body) {
-  return Decl{std::move(name), name_range, range, std::move(body)};
+std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range, const SourceRange& range, DeclBody body) {
+  return std::make_unique<Decl>(Decl{std::move(name), name_range, range, std::move(body)});
 }
 }  // namespace
 }  // namespace wpca::lang
@@ -82,7 +82,7 @@ Decl make_decl(std::string name, const SourceRange& name_range, const SourceRang
 %token LPAREN "(" RPAREN ")" LBRACKET "[" RBRACKET "]" LBRACE "{" RBRACE "}"
 %token COMMA "," SEMICOLON ";" COLON ":" ASSIGN "=" DOT "." MINUS "-"
 
-%type <Decl> decl
+%type <std::unique_ptr<Decl>> decl
 %type <WpExpr> wp
 %type <WpGroup> group atom
 %type <std::vector<WpGroup>> product
@@ -100,7 +100,7 @@ Decl make_decl(std::string name, const SourceRange& name_range, const SourceRang
 %type <Component> component
 %type <std::vector<Property>> properties
 %type <Property> property
-%type <PlanDecl> plan_items
+%type <std::unique_ptr<PlanDecl>> plan_items
 %type <State> state
 %type <State> body
 %type <Branch> branch
@@ -119,7 +119,7 @@ start
 
 program
   : %empty
-  | program decl             { driver.add(std::move($2)); }
+  | program decl             { driver.add(std::move(*$2)); }
   | program error SEMICOLON  { yyerrok; }
   ;
 
@@ -135,7 +135,7 @@ decl
   | ROBOT IDENT LBRACE components RBRACE
       { $$ = make_decl($2, @2, @$, RobotDecl{std::move($4)}); }
   | PLAN IDENT LBRACE plan_items RBRACE
-      { $$ = make_decl($2, @2, @$, std::move($4)); }
+      { $$ = make_decl($2, @2, @$, std::move(*$4)); }
   | GOAL IDENT PRIORITY value ACHIEVE IDENT opt_when SEMICOLON
       { $$ = make_decl($2, @2, @$, GoalDecl{std::move($4), $6, @6, std::move($7)}); }
   | WORLD IDENT LBRACE components RBRACE
@@ -324,18 +324,31 @@ cond_not
 cond_atom
   : LPAREN cond RPAREN       { $$ = std::move($2); }
   | IDENT opt_paren_args
-      { $$.kind = Expr::Kind::Value; $$.value = std::move($2); $$.value.text = $1; $$.value.range = @$; $$.range = @$; }
+      {
+        $$.kind = Expr::Kind::Value;
+        $2.text = std::move($1);
+        $2.range = @$;
+        $$.operands.push_back(std::move($2));
+        $$.range = @$;
+      }
   | prop_name cmp_op simple_term
       {
         $$.kind = Expr::Kind::Compare;
-        $$.lhs = make_value(Value::Kind::Name, @1);
-        $$.lhs.text = std::move($1);
+        Value lhs = make_value(Value::Kind::Name, @1);
+        lhs.text = std::move($1);
+        $$.operands.push_back(std::move(lhs));
+        $$.operands.push_back(std::move($3));
         $$.op = std::move($2);
-        $$.rhs = std::move($3);
         $$.range = @$;
       }
   | call cmp_op simple_term
-      { $$.kind = Expr::Kind::Compare; $$.lhs = std::move($1); $$.op = std::move($2); $$.rhs = std::move($3); $$.range = @$; }
+      {
+        $$.kind = Expr::Kind::Compare;
+        $$.operands.push_back(std::move($1));
+        $$.operands.push_back(std::move($3));
+        $$.op = std::move($2);
+        $$.range = @$;
+      }
   ;
 
 prop_name
@@ -384,20 +397,20 @@ property
 /* ---- plans (§3.6.7) ---- */
 
 plan_items
-  : %empty                                { }
+  : %empty                                { $$ = std::make_unique<PlanDecl>(); }
   | plan_items PRIORITY value SEMICOLON
       {
         $$ = std::move($1);
-        if ($$.priority) driver.error(@2, "a plan has one 'priority'; this one repeats it");
-        $$.priority = std::move($3);
+        if ($$->priority) driver.error(@2, "a plan has one 'priority'; this one repeats it");
+        $$->priority = std::move($3);
       }
   | plan_items WHEN cond SEMICOLON
       {
         $$ = std::move($1);
-        if ($$.when) driver.error(@2, "a plan has one 'when' condition; combine them with 'and'");
-        $$.when = std::move($3);
+        if ($$->when) driver.error(@2, "a plan has one 'when' condition; combine them with 'and'");
+        $$->when = std::move($3);
       }
-  | plan_items state                      { $$ = std::move($1); $$.states.push_back(std::move($2)); }
+  | plan_items state                      { $$ = std::move($1); $$->states.push_back(std::move($2)); }
   | plan_items error SEMICOLON            { $$ = std::move($1); yyerrok; }
   ;
 

@@ -246,16 +246,16 @@ void constraints_json(const Expr& e, nlohmann::json& out) {
       out.push_back({{"not", std::move(inner)}});
       return;
     }
-    case Expr::Kind::Value: out.push_back({{"skill", e.value.text}, {"text", print(e)}}); return;
+    case Expr::Kind::Value: out.push_back({{"skill", e.value().text}, {"text", print(e)}}); return;
     case Expr::Kind::Compare: {
       nlohmann::json target;
-      if (e.rhs.kind == Value::Kind::Name) target = {{"belief", e.rhs.text}};
-      else if (e.rhs.kind == Value::Kind::Tuple) {
+      if (e.rhs().kind == Value::Kind::Name) target = {{"belief", e.rhs().text}};
+      else if (e.rhs().kind == Value::Kind::Tuple) {
         nlohmann::json v = nlohmann::json::array();
-        for (const auto& i : e.rhs.items) v.push_back(rounded(number_si(i, collective_unit(e.rhs)).value_or(0)));
+        for (const auto& i : e.rhs().items) v.push_back(rounded(number_si(i, collective_unit(e.rhs())).value_or(0)));
         target = {{"vector", std::move(v)}};
-      } else target = value_json(e.rhs);
-      out.push_back({{"property", e.lhs.kind == Value::Kind::Name ? e.lhs.text : print(e.lhs)}, {"op", e.op}, {"target", std::move(target)}});
+      } else target = value_json(e.rhs());
+      out.push_back({{"property", e.lhs().kind == Value::Kind::Name ? e.lhs().text : print(e.lhs())}, {"op", e.op}, {"target", std::move(target)}});
       return;
     }
   }

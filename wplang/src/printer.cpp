@@ -150,7 +150,7 @@ std::string print_operand(const Expr& e, int parent, Spelling s) {
 
 std::string print(const Expr& e, Spelling s) {
   switch (e.kind) {
-    case Expr::Kind::Value: return print(e.value, s);
+    case Expr::Kind::Value: return print(e.value(), s);
     case Expr::Kind::Not: return "not " + print_operand(e.args[0], 3, s);
     case Expr::Kind::And: return print_operand(e.args[0], 2, s) + " and " + print_operand(e.args[1], 3, s);
     case Expr::Kind::Or: return print_operand(e.args[0], 1, s) + " or " + print_operand(e.args[1], 2, s);
@@ -158,7 +158,7 @@ std::string print(const Expr& e, Spelling s) {
       std::string op = e.op;
       if (unicode(s) && op == "perp") op = "⟂";
       if (unicode(s) && op == "parallel") op = "∥";
-      return print(e.lhs, s) + " " + op + " " + print(e.rhs, s);
+      return print(e.lhs(), s) + " " + op + " " + print(e.rhs(), s);
     }
   }
   return "";

@@ -649,9 +649,9 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
 void Checker::condition(const Expr& e) {
   switch (e.kind) {
     case Expr::Kind::Value: {
-      const std::string returns = call(e.value);
+      const std::string returns = call(e.value());
       if (!returns.empty() && returns != "bool")
-        sink_.error(e.range, fmt::format("skill '{}' returns {}, but a condition needs a bool", e.value.text, returns));
+        sink_.error(e.range, fmt::format("skill '{}' returns {}, but a condition needs a bool", e.value().text, returns));
       break;
     }
     case Expr::Kind::Not:
@@ -660,15 +660,15 @@ void Checker::condition(const Expr& e) {
       for (const auto& a : e.args) condition(a);
       break;
     case Expr::Kind::Compare: {
-      std::string left = e.lhs.kind == Value::Kind::Call ? call(e.lhs) : argument_type(e.lhs);
-      std::string right = argument_type(e.rhs);
+      std::string left = e.lhs().kind == Value::Kind::Call ? call(e.lhs()) : argument_type(e.lhs());
+      std::string right = argument_type(e.rhs());
       const bool numeric = e.op != "perp" && e.op != "parallel";
       auto numeric_type = [](const std::string& t) { return t == "number" || t == "length" || t == "angle"; };
       if (numeric && !left.empty() && !right.empty()) {
         if (!numeric_type(left) || !numeric_type(right))
           sink_.error(e.range, fmt::format("'{}' compares {} with {}; both sides must be numbers", e.op, left, right));
         else if (left != right)
-          sink_.error(e.rhs.range, fmt::format("'{}' compares {} {} with {} {}: the units do not match", e.op,
+          sink_.error(e.rhs().range, fmt::format("'{}' compares {} {} with {} {}: the units do not match", e.op,
                                                left == "angle" ? "an" : "a", left, right == "angle" ? "an" : "a", right));
       }
       break;
@@ -691,44 +691,44 @@ void Checker::query_condition(const Expr& e) {
     case Expr::Kind::Value: condition(e); return;
     case Expr::Kind::Compare: break;
   }
-  if (e.lhs.kind != Value::Kind::Name) {
+  if (e.lhs().kind != Value::Kind::Name) {
     condition(e);
     return;
   }
-  const auto it = properties.find(e.lhs.text);
+  const auto it = properties.find(e.lhs().text);
   if (it == properties.end()) {
     std::string known;
     for (const auto& [k, _] : properties) known += (known.empty() ? "" : ", ") + k;
-    sink_.error(e.lhs.range, fmt::format("unknown query property '{}' (known: {})", e.lhs.text, known));
+    sink_.error(e.lhs().range, fmt::format("unknown query property '{}' (known: {})", e.lhs().text, known));
     return;
   }
   const bool geometric = e.op == "perp" || e.op == "parallel";
   if (geometric) {
     if (it->second != "vector") {
-      sink_.error(e.range, fmt::format("'{}' needs a direction property (normal, dir, axis), not '{}'", e.op, e.lhs.text));
+      sink_.error(e.range, fmt::format("'{}' needs a direction property (normal, dir, axis), not '{}'", e.op, e.lhs().text));
       return;
     }
-    if (e.rhs.kind == Value::Kind::Tuple) {
-      value(e.rhs, Type::Direction, fmt::format("the target of '{}'", e.op));
-    } else if (e.rhs.kind == Value::Kind::Name) {
-      const Decl* d = lookup(e.rhs.text);
+    if (e.rhs().kind == Value::Kind::Tuple) {
+      value(e.rhs(), Type::Direction, fmt::format("the target of '{}'", e.op));
+    } else if (e.rhs().kind == Value::Kind::Name) {
+      const Decl* d = lookup(e.rhs().text);
       if (!d)
-        sink_.error(e.rhs.range, fmt::format("unknown name '{}': '{}' needs a VECTOR belief or a direction", e.rhs.text, e.op));
+        sink_.error(e.rhs().range, fmt::format("unknown name '{}': '{}' needs a VECTOR belief or a direction", e.rhs().text, e.op));
       else if (!std::holds_alternative<BeliefDecl>(d->body) || std::get<BeliefDecl>(d->body).type != "VECTOR")
-        sink_.error(e.rhs.range, fmt::format("'{}' is a {}, but '{}' needs a VECTOR belief or a direction", e.rhs.text,
+        sink_.error(e.rhs().range, fmt::format("'{}' is a {}, but '{}' needs a VECTOR belief or a direction", e.rhs().text,
                                              std::holds_alternative<BeliefDecl>(d->body) ? std::get<BeliefDecl>(d->body).type + " belief" : std::string(d->keyword()), e.op));
     } else {
-      sink_.error(e.rhs.range, fmt::format("'{}' needs a VECTOR belief or a direction, got {}", e.op, describe_value(e.rhs)));
+      sink_.error(e.rhs().range, fmt::format("'{}' needs a VECTOR belief or a direction, got {}", e.op, describe_value(e.rhs())));
     }
     return;
   }
   if (it->second == "vector") {
-    sink_.error(e.range, fmt::format("'{}' is a direction; compare it with perp or parallel", e.lhs.text));
+    sink_.error(e.range, fmt::format("'{}' is a direction; compare it with perp or parallel", e.lhs().text));
     return;
   }
-  const std::string right = argument_type(e.rhs);
+  const std::string right = argument_type(e.rhs());
   if (!right.empty() && right != it->second)
-    sink_.error(e.rhs.range, fmt::format("'{}' is a {}, so it cannot be compared with {}", e.lhs.text, it->second, describe_value(e.rhs)));
+    sink_.error(e.rhs().range, fmt::format("'{}' is a {}, so it cannot be compared with {}", e.lhs().text, it->second, describe_value(e.rhs())));
 }
 
 std::string Checker::argument_type(const Value& arg) {

@@ -91,12 +91,15 @@ inline bool Value::operator==(const Value& o) const {
 struct Expr {
   enum class Kind { Value, Not, And, Or, Compare };
   Kind kind = Kind::Value;
-  Value value;             // Value: a call or a name
-  std::string op;          // Compare: < <= > >= == != perp parallel
-  Value lhs, rhs;          // Compare
-  std::vector<Expr> args;  // Not: 1, And/Or: 2
+  std::vector<Value> operands;  // Value: [a call]; Compare: [lhs, rhs]
+  std::string op;               // Compare: < <= > >= == != perp parallel
+  std::vector<Expr> args;       // Not: 1, And/Or: 2
   SourceRange range;
   bool operator==(const Expr&) const = default;
+
+  [[nodiscard]] const Value& value() const { return operands.at(0); }
+  [[nodiscard]] const Value& lhs() const { return operands.at(0); }
+  [[nodiscard]] const Value& rhs() const { return operands.at(1); }
 };
 
 struct Action {
