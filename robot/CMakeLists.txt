@@ -1,1 +1,2 @@
-# robot: components arrive with later issues (DESIGN.md §2).
+add_subdirectory(frames)
+add_subdirectory(sim)

@@ -1,1 +1,1 @@
-# services: components arrive with later issues (DESIGN.md §2).
+add_subdirectory(perception)

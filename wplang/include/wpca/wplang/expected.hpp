@@ -10,6 +10,8 @@
 namespace wpca {
 
 struct Error {
+  Error() = default;
+  Error(std::string text, lang::SourceRange where = {}) : message(std::move(text)), range(where) {}  // NOLINT: implicit
   std::string message;
   lang::SourceRange range;  // where in the input, when known
 };

@@ -1,0 +1,154 @@
+// wpca — the robot side of WPCA.
+//   wpca sim WORLD.wp --out DIR [--pose x,y,yaw_deg]... [--random N] [--seed S]
+//       render simulated Kinect v2 frames into a recording folder
+//   wpca perceive DIR [--segmenter organized|ransac] [--png DIR]
+//       print the WPs found in each recorded frame; draw them as PNG
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "draw.hpp"
+#include "wpca/perception/perception.hpp"
+#include "wpca/robot/recording.hpp"
+#include "wpca/robot/sim/drive.hpp"
+#include "wpca/robot/sim/kinect.hpp"
+
+namespace {
+
+using namespace wpca;
+
+std::optional<robot::sim::Pose2> parse_pose(const std::string& text) {
+  std::stringstream in(text);
+  robot::sim::Pose2 p;
+  char c1 = 0, c2 = 0;
+  double yaw_deg = 0;
+  if (!(in >> p.x_m >> c1 >> p.y_m >> c2 >> yaw_deg) || c1 != ',' || c2 != ',') return std::nullopt;
+  p.yaw_rad = yaw_deg * M_PI / 180.0;
+  return p;
+}
+
+// Poses inside the room, clear of obstacles, seeded.
+std::vector<robot::sim::Pose2> random_poses(const robot::sim::World& world, std::size_t count, std::uint64_t seed) {
+  Eigen::AlignedBox2d box;
+  for (const auto& p : world.outline()) box.extend(p);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> x(box.min().x(), box.max().x()), y(box.min().y(), box.max().y()), yaw(-M_PI, M_PI);
+  std::vector<robot::sim::Pose2> out;
+  for (int tries = 0; out.size() < count && tries < 100000; ++tries) {
+    robot::sim::Pose2 p{x(rng), y(rng), yaw(rng)};
+    if (!world.collides({p.x_m, p.y_m}, 0.4)) out.push_back(p);
+  }
+  return out;
+}
+
+int run_sim(const std::string& world_path, const std::string& world_name, const std::string& out, const std::vector<std::string>& pose_texts,
+            std::size_t random_count, std::uint64_t seed, bool noise) {
+  auto world = robot::sim::World::load(world_path, world_name);
+  if (!world) {
+    std::cerr << "wpca sim: " << world.error().message << "\n";
+    return 1;
+  }
+  std::vector<robot::sim::Pose2> poses;
+  for (const auto& t : pose_texts) {
+    auto p = parse_pose(t);
+    if (!p) {
+      std::cerr << fmt::format("wpca sim: --pose '{}' must be x,y,yaw_deg (metres, degrees)\n", t);
+      return 2;
+    }
+    poses.push_back(*p);
+  }
+  if (random_count > 0) {
+    auto r = random_poses(*world, random_count, seed);
+    poses.insert(poses.end(), r.begin(), r.end());
+  }
+  if (poses.empty()) poses.push_back({1.0, 1.0, -M_PI / 4});  // facing a corner
+  robot::sim::KinectNoise noise_model;
+  noise_model.enabled = noise;
+  const robot::sim::KinectSimulator kinect(*world, robot::CameraIntrinsics::kinect_v2(), robot::kinect_mount(), noise_model);
+  std::vector<robot::DepthFrame> frames;
+  std::string trajectory = "# timestamp tx ty tz qx qy qz qw (true world_T_robot)\n";
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const double t = static_cast<double>(i) / 30.0;
+    frames.push_back(kinect.render(poses[i].isometry(), seed * 1000003 + i, t));
+    trajectory += robot::tum_pose_line(t, poses[i].isometry());
+    std::cerr << fmt::format("\rwpca sim: frame {}/{} ({:.2f}, {:.2f}, {:.0f}°): {} valid pixels", i + 1, poses.size(), poses[i].x_m,
+                             poses[i].y_m, poses[i].yaw_rad * 180 / M_PI, frames.back().valid_pixels());
+  }
+  std::cerr << "\n";
+  auto written = robot::write_recording(out, frames);
+  if (!written) {
+    std::cerr << "wpca sim: " << written.error().message << "\n";
+    return 1;
+  }
+  std::ofstream(std::filesystem::path(out) / "groundtruth.tum") << trajectory;
+  std::cout << fmt::format("wrote {} frames of world '{}' to {}\n", *written, world->name(), out);
+  return 0;
+}
+
+int run_perceive(const std::string& folder, const std::string& segmenter, const std::string& png_dir) {
+  auto frames = robot::read_recording(folder);
+  if (!frames) {
+    std::cerr << "wpca perceive: " << frames.error().message << "\n";
+    return 1;
+  }
+  perception::PerceptionConfig config;
+  config.segmenter = segmenter == "ransac" ? perception::Segmenter::Ransac : perception::Segmenter::Organized;
+  if (!png_dir.empty()) std::filesystem::create_directories(png_dir);
+  for (std::size_t i = 0; i < frames->size(); ++i) {
+    const auto& f = (*frames)[i];
+    const auto set = perception::perceive(f, config);
+    std::cout << fmt::format("frame {} (t = {:.3f} s, {} valid pixels): {} planes, {} lines, {} points{}\n", i, f.timestamp_s, f.valid_pixels(),
+                             set.planes.size(), set.lines.size(), set.points.size(), set.world_frame ? ", world frame found" : "");
+    std::cout << perception::describe(set);
+    if (!png_dir.empty()) {
+      const std::string path = fmt::format("{}/frame_{:06d}.png", png_dir, i);
+      if (!app::draw_wp_set(f, set, path)) std::cerr << "wpca perceive: cannot write " << path << "\n";
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"wpca: the simulated Symmbot and its perception"};
+  app.require_subcommand(1);
+
+  auto* sim = app.add_subcommand("sim", "render simulated Kinect v2 frames of a world into a recording folder");
+  std::string world_path, world_name, out = "recording";
+  std::vector<std::string> poses;
+  std::size_t random_count = 0;
+  std::uint64_t seed = 1;
+  bool no_noise = false;
+  sim->add_option("world", world_path, "world file (.wp)")->required()->check(CLI::ExistingFile);
+  sim->add_option("--world-name", world_name, "which world of the file (default: the first)");
+  sim->add_option("-o,--out", out, "recording folder to write")->capture_default_str();
+  sim->add_option("--pose", poses, "robot pose x,y,yaw_deg (repeatable); default 1,1,-45");
+  sim->add_option("--random", random_count, "add N seeded random poses inside the room");
+  sim->add_option("--seed", seed, "seed of the noise and the random poses")->capture_default_str();
+  sim->add_flag("--no-noise", no_noise, "ideal depth: no noise, dropout or grazing loss");
+
+  auto* perceive = app.add_subcommand("perceive", "print the WPs found in each frame of a recording (WPCA or TUM RGB-D folder)");
+  std::string folder, segmenter = "organized", png_dir;
+  perceive->add_option("folder", folder, "recording folder")->required()->check(CLI::ExistingDirectory);
+  perceive->add_option("--segmenter", segmenter, "organized (fast, default) or ransac (PCL)")
+      ->check(CLI::IsMember({"organized", "ransac"}))
+      ->capture_default_str();
+  perceive->add_option("--png", png_dir, "write one PNG per frame here: planes coloured, lines red, world frame axes");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  if (sim->parsed()) return run_sim(world_path, world_name, out, poses, random_count, seed, !no_noise);
+  return run_perceive(folder, segmenter, png_dir);
+}

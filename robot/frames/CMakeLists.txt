@@ -1,0 +1,15 @@
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs calib3d)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+
+# Depth+RGB frames, camera models and recordings: shared by the simulator,
+# the real drivers and perception (which reads live, simulated and recorded
+# frames the same way).
+add_library(wpca_robot_frames src/frame.cpp src/recording.cpp)
+add_library(wpca::robot_frames ALIAS wpca_robot_frames)
+target_compile_features(wpca_robot_frames PUBLIC cxx_std_20)
+target_include_directories(wpca_robot_frames PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(wpca_robot_frames
+  PUBLIC Eigen3::Eigen wpca::wplang
+  PRIVATE opencv_core opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)

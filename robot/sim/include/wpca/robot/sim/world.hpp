@@ -1,0 +1,89 @@
+#pragma once
+// A simulated environment built from a `world` declaration (DESIGN §6):
+// planar polygons (floor, walls, box faces, planes) and vertical cylinders
+// (pillars), each with a colour and a texture, in a BVH for ray casting.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "wpca/wplang/ast.hpp"
+#include "wpca/wplang/expected.hpp"
+
+namespace wpca::robot::sim {
+
+enum class Texture { Plain, Checker, Stripes, Bricks };
+
+struct Material {
+  Eigen::Vector3f colour{0.8f, 0.8f, 0.8f};  // linear RGB in [0, 1]
+  Texture texture = Texture::Plain;
+};
+
+// A planar polygon (convex or not) with its supporting plane n·x = d.
+struct Polygon {
+  std::string name;
+  std::vector<Eigen::Vector3d> vertices;
+  Eigen::Vector3d normal;  // unit, facing the room where that is known
+  double offset_m = 0.0;
+  Material material;
+  Eigen::Vector3d u_axis, v_axis;  // in-plane axes for texture coordinates
+  std::vector<Eigen::Vector2d> local;  // vertices in (u, v) from vertices[0]
+};
+
+struct Cylinder {
+  std::string name;
+  Eigen::Vector2d center;
+  double radius_m = 0.3;
+  double height_m = 2.5;
+  Material material;
+};
+
+struct Hit {
+  double t = 0.0;  // ray parameter
+  Eigen::Vector3d normal;
+  Eigen::Vector3f colour;
+  int primitive = -1;
+};
+
+class World {
+ public:
+  // Builds the world named `name` (or the only one) from a checked program.
+  static Expected<World> from_program(const lang::Program& program, const std::string& name = "");
+  // Reads, compiles and builds a .wp file.
+  static Expected<World> load(const std::string& path, const std::string& name = "");
+
+  [[nodiscard]] std::optional<Hit> intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_max) const;
+  // Whether a disc of `radius` at `xy` overlaps a wall or an obstacle (bumps).
+  [[nodiscard]] bool collides(const Eigen::Vector2d& xy, double radius) const;
+
+  [[nodiscard]] const std::string& name() const { return name_; }
+  [[nodiscard]] const std::vector<Polygon>& polygons() const { return polygons_; }
+  [[nodiscard]] const std::vector<Cylinder>& cylinders() const { return cylinders_; }
+  // The room outline on the floor (z = 0), counter-clockwise.
+  [[nodiscard]] const std::vector<Eigen::Vector2d>& outline() const { return outline_; }
+  [[nodiscard]] double wall_height_m() const { return wall_height_m_; }
+  // True planes of the world (floor and walls) for ground-truth checks.
+  [[nodiscard]] std::vector<const Polygon*> structural_planes() const;
+
+ private:
+  void build_bvh();
+  struct Node {
+    Eigen::AlignedBox3d box;
+    int left = -1, right = -1;  // children, or -1 for a leaf
+    int first = 0, count = 0;   // leaf: range in order_
+  };
+  std::string name_;
+  std::vector<Polygon> polygons_;
+  std::vector<Cylinder> cylinders_;
+  std::vector<Eigen::Vector2d> outline_;
+  double wall_height_m_ = 2.5;
+  std::vector<Node> nodes_;
+  std::vector<int> order_;  // primitive ids: polygons first, then cylinders (offset by polygon count)
+  std::vector<Eigen::AlignedBox3d> boxes_;
+  std::vector<Eigen::AlignedBox2d> obstacles_;  // footprints of boxes and pillars, for bumps
+  std::vector<double> obstacle_yaw_;
+};
+
+}  // namespace wpca::robot::sim

@@ -1,0 +1,91 @@
+#include "wpca/robot/sim/drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "wpca/robot/recording.hpp"
+
+namespace wpca::robot::sim {
+
+Eigen::Isometry3d Pose2::isometry() const {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  t.translation() = Eigen::Vector3d(x_m, y_m, 0.0);
+  return t;
+}
+
+RotationErrorRow MotionModel::rotation_error(double command_deg) const {
+  std::vector<RotationErrorRow> side;
+  for (const auto& r : rotation)
+    if ((r.command_deg > 0) == (command_deg > 0)) side.push_back(r);
+  if (side.empty() || command_deg == 0) return {command_deg, 0, 0};
+  std::sort(side.begin(), side.end(), [](const auto& a, const auto& b) { return std::abs(a.command_deg) < std::abs(b.command_deg); });
+  const double c = std::abs(command_deg);
+  if (c <= std::abs(side.front().command_deg)) {
+    const double s = c / std::abs(side.front().command_deg);
+    return {command_deg, side.front().mean_deg * s, side.front().variance_deg2 * s};
+  }
+  for (std::size_t i = 1; i < side.size(); ++i) {
+    const double lo = std::abs(side[i - 1].command_deg), hi = std::abs(side[i].command_deg);
+    if (c <= hi) {
+      const double f = (c - lo) / (hi - lo);
+      return {command_deg, side[i - 1].mean_deg + f * (side[i].mean_deg - side[i - 1].mean_deg),
+              side[i - 1].variance_deg2 + f * (side[i].variance_deg2 - side[i - 1].variance_deg2)};
+    }
+  }
+  return {command_deg, side.back().mean_deg, side.back().variance_deg2};
+}
+
+DifferentialDrive::DifferentialDrive(const World* world, Pose2 start, std::uint64_t seed, MotionModel model)
+    : world_(world), pose_(start), model_(std::move(model)), rng_(seed) {
+  log();
+}
+
+void DifferentialDrive::log() { trajectory_.emplace_back(time_s_, pose_); }
+
+MotionResult DifferentialDrive::rotate(double degrees) {
+  const RotationErrorRow e = model_.rotation_error(degrees);
+  std::normal_distribution<double> error(e.mean_deg, std::sqrt(e.variance_deg2));
+  const double executed = degrees == 0 ? 0.0 : degrees + error(rng_);
+  pose_.yaw_rad = std::remainder(pose_.yaw_rad + executed * M_PI / 180.0, 2 * M_PI);
+  time_s_ += std::abs(executed) / 45.0 + 0.1;  // ~45°/s
+  log();
+  return {false, degrees, executed};
+}
+
+MotionResult DifferentialDrive::translate(double metres) {
+  const double distance = std::abs(metres);
+  std::normal_distribution<double> along(model_.along_error_per_m, std::sqrt(model_.along_variance));
+  std::normal_distribution<double> drift(model_.drift_per_m, std::sqrt(model_.drift_variance));
+  const double moved = std::copysign(distance * (1.0 - along(rng_)), metres);
+  const double lateral = distance * drift(rng_);
+  const Eigen::Vector2d start(pose_.x_m, pose_.y_m);
+  const Eigen::Vector2d goal = start + moved * pose_.forward() + lateral * pose_.right();
+  // Drive in 1 cm steps and stop at the first contact (the bumper).
+  const double length = (goal - start).norm();
+  const int steps = std::max(1, static_cast<int>(std::ceil(length / 0.01)));
+  Eigen::Vector2d at = start;
+  bool bumped = false;
+  for (int i = 1; i <= steps; ++i) {
+    const Eigen::Vector2d next = start + (goal - start) * (static_cast<double>(i) / steps);
+    if (world_ && world_->collides(next, model_.robot_radius_m)) {
+      bumped = true;
+      break;
+    }
+    at = next;
+  }
+  const double executed = std::copysign((at - start).norm(), metres);
+  pose_.x_m = at.x();
+  pose_.y_m = at.y();
+  time_s_ += std::abs(executed) / 0.2 + 0.1;  // ~0.2 m/s
+  log();
+  return {bumped, metres, executed};
+}
+
+std::string DifferentialDrive::tum_trajectory() const {
+  std::string out = "# timestamp tx ty tz qx qy qz qw (true world_T_robot, simulator)\n";
+  for (const auto& [t, p] : trajectory_) out += tum_pose_line(t, p.isometry());
+  return out;
+}
+
+}  // namespace wpca::robot::sim

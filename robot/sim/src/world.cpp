@@ -1,0 +1,383 @@
+#include "wpca/robot/sim/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "wpca/wplang/frontend.hpp"
+#include "wpca/wplang/sema.hpp"
+
+namespace wpca::robot::sim {
+
+namespace {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+std::vector<Vector3d> points_of(const lang::Value& list) {
+  std::vector<Vector3d> out;
+  const lang::Unit outer = lang::collective_unit(list);
+  for (const auto& p : list.items) {
+    if (p.kind != lang::Value::Kind::Tuple) continue;
+    const lang::Unit unit = lang::collective_unit(p) != lang::Unit::None ? lang::collective_unit(p) : outer;
+    Vector3d v = Vector3d::Zero();
+    for (std::size_t i = 0; i < p.items.size() && i < 3; ++i) v[static_cast<Eigen::Index>(i)] = lang::number_si(p.items[i], unit).value_or(0);
+    out.push_back(v);
+  }
+  return out;
+}
+
+Vector3d point_of(const lang::Value& tuple) {
+  lang::Value list;
+  list.kind = lang::Value::Kind::List;
+  list.items.push_back(tuple);
+  const auto pts = points_of(list);
+  return pts.empty() ? Vector3d::Zero() : pts.front();
+}
+
+double number_of(const lang::Component& c, const char* key, double fallback) {
+  const lang::Property* p = c.find(key);
+  return p ? lang::number_si(p->value).value_or(fallback) : fallback;
+}
+
+Material material_of(const lang::Component& c, std::size_t index = 0) {
+  Material m;
+  auto colour = [&](const lang::Value& v) {
+    Eigen::Vector3f out = m.colour;
+    for (std::size_t i = 0; i < 3 && i < v.items.size(); ++i) out[static_cast<Eigen::Index>(i)] = static_cast<float>(v.items[i].number);
+    return out;
+  };
+  if (const lang::Property* p = c.find("colours"); p && !p->value.items.empty())
+    m.colour = colour(p->value.items[index % p->value.items.size()]);
+  else if (const lang::Property* q = c.find("colour"))
+    m.colour = colour(q->value);
+  std::string texture;
+  if (const lang::Property* p = c.find("textures"); p && !p->value.items.empty())
+    texture = p->value.items[index % p->value.items.size()].text;
+  else if (const lang::Property* q = c.find("texture"))
+    texture = q->value.text;
+  m.texture = texture == "checker" ? Texture::Checker : texture == "stripes" ? Texture::Stripes : texture == "bricks" ? Texture::Bricks : Texture::Plain;
+  return m;
+}
+
+Polygon make_polygon(std::string name, std::vector<Vector3d> vertices, const Material& material) {
+  Polygon p;
+  p.name = std::move(name);
+  p.vertices = std::move(vertices);
+  p.material = material;
+  // Newell's method: robust for any planar polygon.
+  Vector3d n = Vector3d::Zero();
+  for (std::size_t i = 0; i < p.vertices.size(); ++i) {
+    const Vector3d& a = p.vertices[i];
+    const Vector3d& b = p.vertices[(i + 1) % p.vertices.size()];
+    n += Vector3d((a.y() - b.y()) * (a.z() + b.z()), (a.z() - b.z()) * (a.x() + b.x()), (a.x() - b.x()) * (a.y() + b.y()));
+  }
+  p.normal = n.norm() > 0 ? n.normalized() : Vector3d::UnitZ();
+  p.offset_m = p.normal.dot(p.vertices.front());
+  p.u_axis = (std::abs(p.normal.z()) > 0.9 ? Vector3d::UnitX() : Vector3d::UnitZ().cross(p.normal)).normalized();
+  p.v_axis = p.normal.cross(p.u_axis).normalized();
+  for (const auto& v : p.vertices) p.local.emplace_back((v - p.vertices[0]).dot(p.u_axis), (v - p.vertices[0]).dot(p.v_axis));
+  return p;
+}
+
+bool inside_2d(const std::vector<Vector2d>& poly, const Vector2d& q) {
+  bool inside = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Vector2d& a = poly[i];
+    const Vector2d& b = poly[j];
+    if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < (b.x() - a.x()) * (q.y() - a.y()) / (b.y() - a.y()) + a.x()) inside = !inside;
+  }
+  return inside;
+}
+
+double signed_area(const std::vector<Vector2d>& poly) {
+  double a = 0;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Vector2d& p = poly[i];
+    const Vector2d& q = poly[(i + 1) % poly.size()];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return a / 2;
+}
+
+double segment_distance(const Vector2d& p, const Vector2d& a, const Vector2d& b) {
+  const Vector2d ab = b - a;
+  const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+  return (a + t * ab - p).norm();
+}
+
+// Texture value in [0.55, 1] from in-plane coordinates (metres).
+float texture_factor(Texture t, double u, double v) {
+  switch (t) {
+    case Texture::Plain: return 1.0f;
+    case Texture::Checker: return ((static_cast<long>(std::floor(u / 0.2)) + static_cast<long>(std::floor(v / 0.2))) & 1) ? 1.0f : 0.55f;
+    case Texture::Stripes: return (static_cast<long>(std::floor(u / 0.15)) & 1) ? 1.0f : 0.7f;
+    case Texture::Bricks: {
+      const long row = static_cast<long>(std::floor(v / 0.1));
+      const double shifted = u + (row & 1 ? 0.125 : 0.0);
+      const bool mortar = std::fmod(v, 0.1) < 0.012 || std::fmod(shifted + 100.0, 0.25) < 0.012;
+      return mortar ? 0.6f : 1.0f;
+    }
+  }
+  return 1.0f;
+}
+
+}  // namespace
+
+Expected<World> World::load(const std::string& path, const std::string& name) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{fmt::format("cannot read the world file '{}'", path)};
+  std::stringstream text;
+  text << in.rdbuf();
+  const lang::SourceFile file{path, text.str()};
+  lang::DiagnosticSink sink;
+  auto program = lang::parse_program(file, sink);
+  auto skills = lang::SkillManifest::load_default();
+  if (program && !sink.has_errors()) lang::check_program(*program, skills ? *skills : lang::SkillManifest{}, sink);
+  if (!program || sink.has_errors()) return Error{sink.render(file.text)};
+  return from_program(*program, name);
+}
+
+Expected<World> World::from_program(const lang::Program& program, const std::string& name) {
+  const lang::Decl* chosen = nullptr;
+  for (const auto& d : program.decls)
+    if (std::holds_alternative<lang::WorldDecl>(d.body) && (name.empty() || d.name == name)) {
+      chosen = &d;
+      if (!name.empty()) break;
+    }
+  if (!chosen) return Error{name.empty() ? std::string("the file declares no world") : fmt::format("no world named '{}'", name)};
+  World world;
+  world.name_ = chosen->name;
+  for (const auto& item : std::get<lang::WorldDecl>(chosen->body).items) {
+    if (item.kind == "room") {
+      std::vector<Vector2d> outline;
+      for (const auto& p : points_of(item.find("corners")->value)) outline.emplace_back(p.x(), p.y());
+      if (outline.size() < 3) return Error{fmt::format("room '{}' needs at least three corners", item.name)};
+      if (signed_area(outline) < 0) std::reverse(outline.begin(), outline.end());  // counter-clockwise
+      const double height = number_of(item, "height", 2.5);
+      world.outline_ = outline;
+      world.wall_height_m_ = height;
+      std::vector<Vector3d> floor;
+      for (const auto& p : outline) floor.emplace_back(p.x(), p.y(), 0.0);
+      Material floor_material = material_of(item);
+      floor_material.texture = Texture::Checker;  // a tiled floor
+      if (const lang::Property* fc = item.find("floor_colour"))
+        for (std::size_t i = 0; i < 3; ++i) floor_material.colour[static_cast<Eigen::Index>(i)] = static_cast<float>(fc->value.items[i].number);
+      else
+        floor_material.colour = Eigen::Vector3f(0.55f, 0.55f, 0.5f);
+      world.polygons_.push_back(make_polygon(item.name + ".floor", floor, floor_material));
+      for (std::size_t i = 0; i < outline.size(); ++i) {
+        const Vector2d a = outline[i], b = outline[(i + 1) % outline.size()];
+        // Wound so that Newell's normal points into the room.
+        world.polygons_.push_back(make_polygon(fmt::format("{}.wall{}", item.name, i + 1),
+                                               {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), height), Vector3d(b.x(), b.y(), height),
+                                                Vector3d(b.x(), b.y(), 0)},
+                                               material_of(item, i)));
+      }
+      if (const lang::Property* c = item.find("ceiling"); c && c->value.flag) {
+        std::vector<Vector3d> ceiling;
+        for (auto it = outline.rbegin(); it != outline.rend(); ++it) ceiling.emplace_back(it->x(), it->y(), height);
+        world.polygons_.push_back(make_polygon(item.name + ".ceiling", ceiling, material_of(item)));
+      }
+    } else if (item.kind == "wall") {
+      const Vector3d a = point_of(item.find("from")->value), b = point_of(item.find("to")->value);
+      const double h = number_of(item, "height", 2.5);
+      world.polygons_.push_back(make_polygon(item.name, {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), h), Vector3d(b.x(), b.y(), h), Vector3d(b.x(), b.y(), 0)},
+                                             material_of(item)));
+      world.obstacles_.emplace_back();  // walls are thin: handled as segments below
+      world.obstacles_.back().extend(Vector2d(a.x(), a.y()));
+      world.obstacles_.back().extend(Vector2d(b.x(), b.y()));
+      world.obstacle_yaw_.push_back(NAN);
+    } else if (item.kind == "box") {
+      const auto size_values = item.find("size")->value;
+      Vector3d size(0.5, 0.5, 0.5);
+      const lang::Unit unit = lang::collective_unit(size_values);
+      for (std::size_t i = 0; i < 3 && i < size_values.items.size(); ++i)
+        size[static_cast<Eigen::Index>(i)] = lang::number_si(size_values.items[i], unit).value_or(0.5);
+      const Vector3d at = point_of(item.find("at")->value);
+      const double yaw = number_of(item, "yaw", 0.0);
+      const Eigen::Rotation2Dd r(yaw);
+      std::vector<Vector2d> foot;
+      for (const Vector2d& c : {Vector2d(-1, -1), Vector2d(1, -1), Vector2d(1, 1), Vector2d(-1, 1)})
+        foot.push_back(Vector2d(at.x(), at.y()) + r * Vector2d(c.x() * size.x() / 2, c.y() * size.y() / 2));
+      const double z0 = at.z(), z1 = at.z() + size.z();
+      const Material m = material_of(item);
+      for (std::size_t i = 0; i < 4; ++i) {
+        const Vector2d a = foot[i], b = foot[(i + 1) % 4];
+        // Outward normals (counter-clockwise footprint).
+        world.polygons_.push_back(make_polygon(fmt::format("{}.side{}", item.name, i + 1),
+                                               {Vector3d(a.x(), a.y(), z0), Vector3d(b.x(), b.y(), z0), Vector3d(b.x(), b.y(), z1), Vector3d(a.x(), a.y(), z1)}, m));
+      }
+      std::vector<Vector3d> top;
+      for (const auto& c : foot) top.emplace_back(c.x(), c.y(), z1);
+      world.polygons_.push_back(make_polygon(item.name + ".top", top, m));
+      Eigen::AlignedBox2d box;
+      box.extend(Vector2d(-size.x() / 2, -size.y() / 2));
+      box.extend(Vector2d(size.x() / 2, size.y() / 2));
+      box.translate(Vector2d(at.x(), at.y()));
+      world.obstacles_.push_back(box);
+      world.obstacle_yaw_.push_back(yaw);
+    } else if (item.kind == "cylinder") {
+      const Vector3d at = point_of(item.find("at")->value);
+      world.cylinders_.push_back({item.name, Vector2d(at.x(), at.y()), number_of(item, "radius", 0.3), number_of(item, "height", 2.5), material_of(item)});
+    } else if (item.kind == "plane") {
+      world.polygons_.push_back(make_polygon(item.name, points_of(item.find("corners")->value), material_of(item)));
+    }
+    // `shape` items are generated point sets: drawn by later issues, not ray cast.
+  }
+  if (world.outline_.empty()) return Error{fmt::format("world '{}' has no room: give it a 'room' with corners", world.name_)};
+  world.build_bvh();
+  return world;
+}
+
+void World::build_bvh() {
+  boxes_.clear();
+  for (const auto& p : polygons_) {
+    Eigen::AlignedBox3d b;
+    for (const auto& v : p.vertices) b.extend(v);
+    boxes_.push_back(b);
+  }
+  for (const auto& c : cylinders_) {
+    Eigen::AlignedBox3d b;
+    b.extend(Vector3d(c.center.x() - c.radius_m, c.center.y() - c.radius_m, 0));
+    b.extend(Vector3d(c.center.x() + c.radius_m, c.center.y() + c.radius_m, c.height_m));
+    boxes_.push_back(b);
+  }
+  order_.resize(boxes_.size());
+  std::iota(order_.begin(), order_.end(), 0);
+  nodes_.clear();
+  // Median split on the longest axis of the centroids' box; leaves of <= 4.
+  std::vector<std::pair<int, int>> todo{{0, static_cast<int>(order_.size())}};
+  nodes_.push_back({});
+  std::vector<int> node_of_task{0};
+  while (!todo.empty()) {
+    const auto [first, last] = todo.back();
+    todo.pop_back();
+    const int node = node_of_task.back();
+    node_of_task.pop_back();
+    Eigen::AlignedBox3d box, centroids;
+    for (int i = first; i < last; ++i) {
+      box.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])]);
+      centroids.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])].center());
+    }
+    nodes_[static_cast<std::size_t>(node)].box = box;
+    if (last - first <= 4) {
+      nodes_[static_cast<std::size_t>(node)].first = first;
+      nodes_[static_cast<std::size_t>(node)].count = last - first;
+      continue;
+    }
+    Eigen::Index axis;
+    centroids.sizes().maxCoeff(&axis);
+    const int mid = (first + last) / 2;
+    std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + last, [&](int a, int b) {
+      return boxes_[static_cast<std::size_t>(a)].center()[axis] < boxes_[static_cast<std::size_t>(b)].center()[axis];
+    });
+    const int left = static_cast<int>(nodes_.size());
+    nodes_.push_back({});
+    nodes_.push_back({});
+    nodes_[static_cast<std::size_t>(node)].left = left;
+    nodes_[static_cast<std::size_t>(node)].right = left + 1;
+    todo.emplace_back(first, mid);
+    node_of_task.push_back(left);
+    todo.emplace_back(mid, last);
+    node_of_task.push_back(left + 1);
+  }
+}
+
+namespace {
+bool ray_box(const Eigen::AlignedBox3d& b, const Vector3d& o, const Vector3d& inv, double t_max) {
+  double t0 = 0, t1 = t_max;
+  for (int a = 0; a < 3; ++a) {
+    double near = (b.min()[a] - o[a]) * inv[a], far = (b.max()[a] - o[a]) * inv[a];
+    if (near > far) std::swap(near, far);
+    t0 = std::max(t0, near);
+    t1 = std::min(t1, far * (1 + 1e-12));
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+}  // namespace
+
+std::optional<Hit> World::intersect(const Vector3d& o, const Vector3d& d, double t_max) const {
+  const Vector3d inv(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z());
+  std::optional<Hit> best;
+  double limit = t_max;
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  const int polygon_count = static_cast<int>(polygons_.size());
+  while (top > 0) {
+    const Node& n = nodes_[static_cast<std::size_t>(stack[--top])];
+    if (!ray_box(n.box, o, inv, limit)) continue;
+    if (n.left >= 0) {
+      stack[top++] = n.left;
+      stack[top++] = n.right;
+      continue;
+    }
+    for (int k = n.first; k < n.first + n.count; ++k) {
+      const int id = order_[static_cast<std::size_t>(k)];
+      if (id < polygon_count) {
+        const Polygon& p = polygons_[static_cast<std::size_t>(id)];
+        const double denom = p.normal.dot(d);
+        if (std::abs(denom) < 1e-12) continue;
+        const double t = (p.offset_m - p.normal.dot(o)) / denom;
+        if (t <= 1e-6 || t >= limit) continue;
+        const Vector3d x = o + t * d;
+        const Vector2d q((x - p.vertices[0]).dot(p.u_axis), (x - p.vertices[0]).dot(p.v_axis));
+        if (!inside_2d(p.local, q)) continue;
+        limit = t;
+        const Vector3d facing = denom < 0 ? p.normal : Vector3d(-p.normal);
+        best = Hit{t, facing, p.material.colour * texture_factor(p.material.texture, q.x(), q.y()), id};
+      } else {
+        const Cylinder& c = cylinders_[static_cast<std::size_t>(id - polygon_count)];
+        const Vector2d oc(o.x() - c.center.x(), o.y() - c.center.y());
+        const Vector2d dd(d.x(), d.y());
+        const double a = dd.squaredNorm(), b = 2 * oc.dot(dd), cc = oc.squaredNorm() - c.radius_m * c.radius_m;
+        const double disc = b * b - 4 * a * cc;
+        if (a < 1e-15 || disc < 0) continue;
+        const double t = (-b - std::sqrt(disc)) / (2 * a);
+        if (t <= 1e-6 || t >= limit) continue;
+        const Vector3d x = o + t * d;
+        if (x.z() < 0 || x.z() > c.height_m) continue;
+        limit = t;
+        const Vector3d normal = Vector3d(x.x() - c.center.x(), x.y() - c.center.y(), 0).normalized();
+        const double angle = std::atan2(normal.y(), normal.x());
+        best = Hit{t, normal, c.material.colour * texture_factor(c.material.texture, angle * c.radius_m, x.z()), id};
+      }
+    }
+  }
+  return best;
+}
+
+bool World::collides(const Vector2d& xy, double radius) const {
+  if (!inside_2d(outline_, xy)) return true;
+  for (std::size_t i = 0; i < outline_.size(); ++i)
+    if (segment_distance(xy, outline_[i], outline_[(i + 1) % outline_.size()]) < radius) return true;
+  for (const auto& c : cylinders_)
+    if ((xy - c.center).norm() < radius + c.radius_m) return true;
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const auto& box = obstacles_[i];
+    if (std::isnan(obstacle_yaw_[i])) {  // a thin wall from min to max
+      if (segment_distance(xy, box.min(), box.max()) < radius) return true;
+      continue;
+    }
+    // Into the box's own frame, then the distance to an axis-aligned box.
+    const Vector2d local = Eigen::Rotation2Dd(-obstacle_yaw_[i]) * (xy - box.center()) + box.center();
+    const Vector2d nearest = local.cwiseMax(box.min()).cwiseMin(box.max());
+    if ((nearest - local).norm() < radius) return true;
+  }
+  return false;
+}
+
+std::vector<const Polygon*> World::structural_planes() const {
+  std::vector<const Polygon*> out;
+  for (const auto& p : polygons_)
+    if (p.name.find(".floor") != std::string::npos || p.name.find(".wall") != std::string::npos) out.push_back(&p);
+  return out;
+}
+
+}  // namespace wpca::robot::sim

@@ -1,0 +1,75 @@
+#pragma once
+// Perception: depth frame -> WP set (thesis §3.6.3, Algorithm 3; §3.7.1).
+
+#include <cstdint>
+#include <string>
+
+#include "wpca/perception/types.hpp"
+#include "wpca/robot/frame.hpp"
+#include "wpca/wplang/expected.hpp"
+
+namespace wpca::perception {
+
+// Eq. 3.1 back-projection with the camera's distortion removed, then
+// robot_T_camera (belief 6); pixels without depth stay NaN.
+[[nodiscard]] Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame = true);
+
+struct RansacConfig {
+  double distance_threshold_m = 0.02;
+  int max_iterations = 500;
+  int max_planes = 8;
+  std::size_t min_support = 800;   // smallest plane kept (points)
+  int subsample = 3;               // keep every n-th pixel in u and v (§3.7.1: 72,363 of 217,088 points)
+  double merge_angle_deg = 5.0;    // duplicate planes: similar normal ...
+  double merge_offset_m = 0.05;    // ... and similar distance (Algorithm 3 line 12)
+};
+
+// Sequential plane extraction with PCL's RANSAC (SACSegmentation, plane
+// model); each plane refit by SVD of its inliers. Deterministic.
+[[nodiscard]] std::vector<Plane> ransac_planes(const Cloud& cloud, const RansacConfig& config = {});
+
+struct OrganizedConfig {
+  int cell_px = 8;                  // cells of cell x cell pixels
+  double max_cell_rms_m = 0.012;    // a cell is planar if its fit is this good (plus depth-dependent slack)
+  double merge_angle_deg = 8.0;     // region growing between neighbouring cells
+  double merge_distance_m = 0.03;
+  std::size_t min_support = 800;
+  int min_cell_points = 20;
+};
+
+// The fast path: NaN-aware plane fits on the image grid, region growing over
+// cells, refit, then pixel-level inlier assignment.
+[[nodiscard]] std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& config = {});
+
+enum class Segmenter { Ransac, Organized };
+
+struct PerceptionConfig {
+  Segmenter segmenter = Segmenter::Organized;
+  RansacConfig ransac;
+  OrganizedConfig organized;
+  Eigen::Vector3d gravity{0, 0, -1};  // belief 2
+  double floor_angle_deg = 10.0;
+  double floor_height_tolerance_m = 0.1;  // §5.3 floor margin
+  double parallel_dot = 0.95;             // Algorithm 5: |n_i·n_j| ≈ 1
+  double corner_radius_m = 0.3;           // Algorithm 6 sphere radius R
+  double corner_min_score = 0.3;          // τ of Algorithm 5
+  double orthogonal_tolerance_deg = 15.0;
+  double floor_clean_m = 0.03;  // §5.3.2.1: points this close to the floor are floor points
+};
+
+[[nodiscard]] WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config = {});
+
+// Lines from plane pairs and points from plane triples (Algorithm 3 lines 14-21).
+void add_lines_and_points(WpSet& set, const PerceptionConfig& config);
+// The floor: normal against gravity and near the robot's z = 0 (belief 9).
+[[nodiscard]] int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config);
+// Algorithms 5-7 with the floor as one of the three planes.
+[[nodiscard]] std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
+
+// One line per element: its WP string (wplang's printer) and parameters.
+[[nodiscard]] std::string describe(const WpSet& set);
+
+// Plane fit by SVD (Algorithm 3: normal, distance to origin, RMS error).
+[[nodiscard]] Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels);
+
+}  // namespace wpca::perception

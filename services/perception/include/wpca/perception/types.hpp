@@ -1,0 +1,69 @@
+#pragma once
+// The WP primitives perception finds (thesis §3.6.3): planes [R×R] = e ≀ R²,
+// lines R = e ≀ R (plane pairs), points e (plane triples), and the world
+// frame e ≀ [R×R] ≀ Z3 (Algorithms 5-7). All in the robot frame.
+
+#include <array>
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace wpca::perception {
+
+// An organized point cloud: one point per pixel, NaN where there is no depth.
+struct Cloud {
+  int width = 0, height = 0;
+  std::vector<Eigen::Vector3f> points;
+  Eigen::Vector3f viewpoint = Eigen::Vector3f::Zero();  // the camera centre in the cloud's frame
+  [[nodiscard]] bool valid(std::size_t i) const { return std::isfinite(points[i].z()); }
+  [[nodiscard]] std::size_t valid_count() const;
+};
+
+struct Plane {
+  Eigen::Vector3d normal;      // unit; oriented towards the sensor
+  double offset_m = 0.0;       // n·x = offset: the distance to the origin when n points away from it
+  double rms_m = 0.0;          // RMS point-to-plane distance (its uncertainty, §3.6.7 state 14)
+  std::size_t support = 0;     // inlier count
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double area_m2 = 0.0;        // from the inliers' extent in the plane
+  std::vector<int> pixels;     // inlier pixel indices (row-major)
+  [[nodiscard]] double distance(const Eigen::Vector3d& x) const { return normal.dot(x) - offset_m; }
+};
+
+struct Line {
+  Eigen::Vector3d point, direction;  // direction unit
+  int plane_a = -1, plane_b = -1;
+  double uncertainty = 0.0;          // from the two planes' RMS errors
+};
+
+struct Point {
+  Eigen::Vector3d position;
+  int plane_a = -1, plane_b = -1, plane_c = -1;
+  double uncertainty = 0.0;
+};
+
+struct WorldFrame {
+  Eigen::Isometry3d robot_T_world = Eigen::Isometry3d::Identity();  // columns: x, y, z axes; origin = corner
+  std::array<int, 3> planes{-1, -1, -1};
+  double score = 0.0;                   // corner-locale score: fraction of the sphere's points on the three planes
+  std::array<double, 3> uncertainty{};  // the three planes' RMS errors (Algorithm 7 line 16)
+};
+
+enum class Status { Ok, EmptyFrame, NoPlanes, NoFloor };
+
+struct WpSet {
+  Status status = Status::Ok;
+  std::string message;
+  std::vector<Plane> planes;
+  std::vector<Line> lines;
+  std::vector<Point> points;
+  int floor = -1;  // index into planes
+  std::optional<WorldFrame> world_frame;
+};
+
+[[nodiscard]] const char* status_name(Status s);
+
+}  // namespace wpca::perception

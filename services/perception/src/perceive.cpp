@@ -1,0 +1,58 @@
+#include "wpca/perception/perception.hpp"
+
+namespace wpca::perception {
+
+WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
+  WpSet set;
+  if (frame.depth_m.size() != frame.pixels()) {
+    set.status = Status::EmptyFrame;
+    set.message = "the depth image does not match the camera size";
+    return set;
+  }
+  const Cloud cloud = back_project(frame, true);
+  if (cloud.valid_count() < 3) {
+    set.status = Status::EmptyFrame;
+    return set;
+  }
+  set.planes = config.segmenter == Segmenter::Ransac ? ransac_planes(cloud, config.ransac) : organized_planes(cloud, config.organized);
+  if (set.planes.empty()) {
+    set.status = Status::NoPlanes;
+    return set;
+  }
+  set.floor = find_floor(set.planes, config);
+  if (set.floor >= 0) {
+    // §5.3.2.1: points on the floor that another (infinite) plane claimed go back to the floor.
+    Plane& floor = set.planes[static_cast<std::size_t>(set.floor)];
+    std::vector<int> floor_pixels = floor.pixels;
+    for (std::size_t i = 0; i < set.planes.size(); ++i) {
+      if (static_cast<int>(i) == set.floor) continue;
+      std::vector<int> kept;
+      for (int px : set.planes[i].pixels) {
+        if (std::abs(floor.distance(cloud.points[static_cast<std::size_t>(px)].cast<double>())) < config.floor_clean_m)
+          floor_pixels.push_back(px);
+        else
+          kept.push_back(px);
+      }
+      if (kept.size() != set.planes[i].pixels.size()) set.planes[i] = fit_plane(cloud, kept);
+    }
+    if (floor_pixels.size() != floor.pixels.size()) floor = fit_plane(cloud, floor_pixels);
+    // Planes left with too few points after the cleaning are dropped.
+    const std::size_t min_support = config.segmenter == Segmenter::Ransac ? 50 : config.organized.min_support / 4;
+    std::vector<Plane> kept;
+    int floor_index = -1;
+    for (std::size_t i = 0; i < set.planes.size(); ++i) {
+      if (static_cast<int>(i) != set.floor && set.planes[i].support < min_support) continue;
+      if (static_cast<int>(i) == set.floor) floor_index = static_cast<int>(kept.size());
+      kept.push_back(std::move(set.planes[i]));
+    }
+    set.planes = std::move(kept);
+    set.floor = floor_index;
+  } else {
+    set.status = Status::NoFloor;
+  }
+  add_lines_and_points(set, config);
+  set.world_frame = find_world_frame(set, cloud, config);
+  return set;
+}
+
+}  // namespace wpca::perception

@@ -1,0 +1,170 @@
+// Lines, points, the floor and the world frame from planes (thesis
+// Algorithm 3 lines 12-21, Algorithms 5-7, Eq. 3.2).
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "wpca/perception/perception.hpp"
+#include "wpca/wplang/printer.hpp"
+
+namespace wpca::perception {
+
+std::vector<Plane> merge_duplicates(const Cloud& cloud, std::vector<Plane> planes, double angle_deg, double offset_m) {
+  // Algorithm 3 line 12: planes with similar normals and distances are one plane.
+  const double cos_limit = std::cos(angle_deg * M_PI / 180.0);
+  bool merged = true;
+  while (merged) {
+    merged = false;
+    for (std::size_t i = 0; i < planes.size() && !merged; ++i)
+      for (std::size_t j = i + 1; j < planes.size() && !merged; ++j) {
+        if (planes[i].normal.dot(planes[j].normal) < cos_limit) continue;
+        if (std::abs(planes[i].offset_m - planes[j].offset_m) > offset_m) continue;
+        std::vector<int> pixels = planes[i].pixels;
+        pixels.insert(pixels.end(), planes[j].pixels.begin(), planes[j].pixels.end());
+        planes[i] = fit_plane(cloud, pixels);
+        planes.erase(planes.begin() + static_cast<long>(j));
+        merged = true;
+      }
+  }
+  std::stable_sort(planes.begin(), planes.end(), [](const Plane& a, const Plane& b) { return a.support > b.support; });
+  return planes;
+}
+
+int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config) {
+  const Eigen::Vector3d up = -config.gravity.normalized();
+  const double cos_limit = std::cos(config.floor_angle_deg * M_PI / 180.0);
+  int best = -1;
+  for (std::size_t i = 0; i < planes.size(); ++i) {
+    const Plane& p = planes[i];
+    if (p.normal.dot(up) < cos_limit) continue;  // normal against gravity (belief 9)
+    if (std::abs(p.offset_m) > config.floor_height_tolerance_m) continue;  // the robot stands on it: z = 0
+    if (best < 0 || p.support > planes[static_cast<std::size_t>(best)].support) best = static_cast<int>(i);
+  }
+  return best;
+}
+
+void add_lines_and_points(WpSet& set, const PerceptionConfig& config) {
+  const auto& planes = set.planes;
+  for (std::size_t i = 0; i < planes.size(); ++i)
+    for (std::size_t j = i + 1; j < planes.size(); ++j) {
+      const Eigen::Vector3d& a = planes[i].normal;
+      const Eigen::Vector3d& b = planes[j].normal;
+      if (std::abs(a.dot(b)) > config.parallel_dot) continue;  // parallel planes do not meet
+      const Eigen::Vector3d dir = a.cross(b).normalized();
+      // The point of the line nearest the two planes' centroids.
+      Eigen::Matrix3d m;
+      m << a.transpose(), b.transpose(), dir.transpose();
+      const Eigen::Vector3d rhs(planes[i].offset_m, planes[j].offset_m, dir.dot((planes[i].centroid + planes[j].centroid) / 2));
+      set.lines.push_back({m.colPivHouseholderQr().solve(rhs), dir, static_cast<int>(i), static_cast<int>(j),
+                           std::hypot(planes[i].rms_m, planes[j].rms_m)});
+      for (std::size_t k = j + 1; k < planes.size(); ++k) {
+        const Eigen::Vector3d& c = planes[k].normal;
+        if (std::abs(a.dot(c)) > config.parallel_dot || std::abs(b.dot(c)) > config.parallel_dot) continue;
+        Eigen::Matrix3d abc;
+        abc << a.transpose(), b.transpose(), c.transpose();
+        if (std::abs(abc.determinant()) < 0.2) continue;  // nearly a pencil of planes: no stable point
+        const Eigen::Vector3d x = abc.colPivHouseholderQr().solve(Eigen::Vector3d(planes[i].offset_m, planes[j].offset_m, planes[k].offset_m));
+        set.points.push_back({x, static_cast<int>(i), static_cast<int>(j), static_cast<int>(k),
+                              std::sqrt(planes[i].rms_m * planes[i].rms_m + planes[j].rms_m * planes[j].rms_m + planes[k].rms_m * planes[k].rms_m)});
+      }
+    }
+}
+
+std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
+  if (set.floor < 0) return std::nullopt;
+  const auto& planes = set.planes;
+  const Plane& floor = planes[static_cast<std::size_t>(set.floor)];
+  const double sin_tolerance = std::sin(config.orthogonal_tolerance_deg * M_PI / 180.0);
+  std::vector<int> owner(cloud.points.size(), -1);
+  for (std::size_t p = 0; p < planes.size(); ++p)
+    for (int i : planes[p].pixels) owner[static_cast<std::size_t>(i)] = static_cast<int>(p);
+  std::optional<WorldFrame> best;
+  const double r2 = config.corner_radius_m * config.corner_radius_m;
+  for (std::size_t a = 0; a < planes.size(); ++a)
+    for (std::size_t b = a + 1; b < planes.size(); ++b) {
+      if (static_cast<int>(a) == set.floor || static_cast<int>(b) == set.floor) continue;
+      const Eigen::Vector3d& na = planes[a].normal;
+      const Eigen::Vector3d& nb = planes[b].normal;
+      // Algorithm 5 lines 2-3, tightened to a corner: walls upright and orthogonal.
+      if (std::abs(na.dot(floor.normal)) > sin_tolerance || std::abs(nb.dot(floor.normal)) > sin_tolerance) continue;
+      if (std::abs(na.dot(nb)) > sin_tolerance) continue;
+      Eigen::Matrix3d abc;
+      abc << na.transpose(), nb.transpose(), floor.normal.transpose();
+      const Eigen::Vector3d corner = abc.colPivHouseholderQr().solve(Eigen::Vector3d(planes[a].offset_m, planes[b].offset_m, floor.offset_m));
+      // Algorithm 6: the corner locale. Score = the share of the points inside
+      // the sphere that belong to the three planes, each plane present.
+      std::size_t inside = 0, on_planes = 0, counts[3] = {0, 0, 0};
+      for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+        const auto& p = cloud.points[i];
+        if (!std::isfinite(p.z()) || (p.cast<double>() - corner).squaredNorm() > r2) continue;
+        ++inside;
+        const int o = owner[i];
+        if (o == static_cast<int>(a)) ++counts[0], ++on_planes;
+        else if (o == static_cast<int>(b)) ++counts[1], ++on_planes;
+        else if (o == set.floor) ++counts[2], ++on_planes;
+      }
+      if (inside == 0) continue;
+      const std::size_t least = std::min({counts[0], counts[1], counts[2]});
+      if (least * 20 < inside) continue;  // each plane must reach the corner
+      const double score = static_cast<double>(on_planes) / static_cast<double>(inside);
+      if (score < config.corner_min_score || (best && score <= best->score)) continue;
+      // Algorithm 7: z along the floor normal; x, y from the walls so that
+      // x × y = z (right-handed); then R_ortho = R (RᵀR)^-1/2 (Eq. 3.2).
+      Eigen::Vector3d x = na, y = nb;
+      if (x.cross(y).dot(floor.normal) < 0) std::swap(x, y);
+      Eigen::Matrix3d r;
+      r.col(0) = x;
+      r.col(1) = y;
+      r.col(2) = floor.normal;
+      Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      WorldFrame frame;
+      frame.robot_T_world.linear() = svd.matrixU() * svd.matrixV().transpose();  // = R (RᵀR)^-1/2
+      frame.robot_T_world.translation() = corner;
+      frame.planes = {static_cast<int>(a), static_cast<int>(b), set.floor};
+      frame.score = score;
+      frame.uncertainty = {planes[a].rms_m, planes[b].rms_m, floor.rms_m};
+      best = frame;
+    }
+  return best;
+}
+
+namespace {
+std::string wp_string(std::initializer_list<lang::GroupKind> kinds, const std::string& order = "") {
+  lang::WpExpr wp;
+  for (auto k : kinds) {
+    lang::WpGroup g;
+    g.kind = k;
+    if (k == lang::GroupKind::Cyclic) g.digits = order;
+    wp.groups.push_back(g);
+  }
+  return lang::print(wp, lang::Spelling::Unicode);
+}
+std::string vec(const Eigen::Vector3d& v) { return fmt::format("({:.3f}, {:.3f}, {:.3f})", v.x(), v.y(), v.z()); }
+}  // namespace
+
+std::string describe(const WpSet& set) {
+  using lang::GroupKind;
+  std::string out;
+  if (set.status != Status::Ok) out += fmt::format("status: {}{}\n", status_name(set.status), set.message.empty() ? "" : " — " + set.message);
+  for (std::size_t i = 0; i < set.planes.size(); ++i) {
+    const Plane& p = set.planes[i];
+    out += fmt::format("plane {:2}  {}  normal {}  offset {:.3f} m  rms {:.4f} m  support {}  area {:.2f} m²{}\n", i,
+                       wp_string({GroupKind::Identity, GroupKind::Translation2}), vec(p.normal), p.offset_m, p.rms_m, p.support, p.area_m2,
+                       static_cast<int>(i) == set.floor ? "  (floor)" : "");
+  }
+  for (const auto& l : set.lines)
+    out += fmt::format("line  {:2}x{:<2} {}  point {}  dir {}  ±{:.4f} m\n", l.plane_a, l.plane_b,
+                       wp_string({GroupKind::Identity, GroupKind::Translation}), vec(l.point), vec(l.direction), l.uncertainty);
+  for (const auto& p : set.points)
+    out += fmt::format("point {}x{}x{}  {}  at {}  ±{:.4f} m\n", p.plane_a, p.plane_b, p.plane_c, wp_string({GroupKind::Identity}),
+                       vec(p.position), p.uncertainty);
+  if (set.world_frame) {
+    const auto& w = *set.world_frame;
+    out += fmt::format("world frame  {}  origin {}  x {}  y {}  z {}  score {:.2f}  planes {},{},{}  uncertainty ({:.4f}, {:.4f}, {:.4f}) m\n",
+                       wp_string({GroupKind::Identity, GroupKind::Translation2, GroupKind::Cyclic}, "3"), vec(w.robot_T_world.translation()),
+                       vec(w.robot_T_world.linear().col(0)), vec(w.robot_T_world.linear().col(1)), vec(w.robot_T_world.linear().col(2)),
+                       w.score, w.planes[0], w.planes[1], w.planes[2], w.uncertainty[0], w.uncertainty[1], w.uncertainty[2]);
+  }
+  return out;
+}
+
+}  // namespace wpca::perception

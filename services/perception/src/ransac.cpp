@@ -1,0 +1,61 @@
+// PCL's RANSAC, sequentially (thesis Algorithm 3). The only PCL translation unit.
+#include <pcl/ModelCoefficients.h>
+#include <pcl/point_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include "wpca/perception/perception.hpp"
+
+namespace wpca::perception {
+
+std::vector<Plane> merge_duplicates(const Cloud& cloud, std::vector<Plane> planes, double angle_deg, double offset_m);
+
+std::vector<Plane> ransac_planes(const Cloud& cloud, const RansacConfig& config) {
+  // Subsample as the thesis did (every n-th pixel in u and v) and keep the map back to pixels.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr points(new pcl::PointCloud<pcl::PointXYZ>);
+  std::vector<int> pixel_of;
+  const int step = std::max(1, config.subsample);
+  for (int v = 0; v < cloud.height; v += step)
+    for (int u = 0; u < cloud.width; u += step) {
+      const int i = v * cloud.width + u;
+      const auto& p = cloud.points[static_cast<std::size_t>(i)];
+      if (!std::isfinite(p.z())) continue;
+      points->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      pixel_of.push_back(i);
+    }
+  std::vector<Plane> planes;
+  if (points->size() < config.min_support / static_cast<std::size_t>(step * step)) return planes;
+
+  pcl::PointIndices::Ptr remaining(new pcl::PointIndices);
+  remaining->indices.resize(points->size());
+  for (std::size_t i = 0; i < points->size(); ++i) remaining->indices[i] = static_cast<int>(i);
+
+  // random = false: PCL seeds its sampler with a fixed value, so runs repeat.
+  pcl::SACSegmentation<pcl::PointXYZ> seg(false);
+  seg.setModelType(pcl::SACMODEL_PLANE);
+  seg.setMethodType(pcl::SAC_RANSAC);
+  seg.setDistanceThreshold(config.distance_threshold_m);
+  seg.setMaxIterations(config.max_iterations);
+  seg.setOptimizeCoefficients(false);  // refit by SVD below (Algorithm 3 line 5)
+  seg.setInputCloud(points);
+  const std::size_t min_inliers = std::max<std::size_t>(3, config.min_support / static_cast<std::size_t>(step * step));
+  for (int k = 0; k < config.max_planes && remaining->indices.size() >= min_inliers; ++k) {
+    seg.setIndices(remaining);
+    pcl::PointIndices inliers;
+    pcl::ModelCoefficients coefficients;
+    seg.segment(inliers, coefficients);
+    if (inliers.indices.size() < min_inliers) break;
+    std::vector<int> pixels;
+    pixels.reserve(inliers.indices.size());
+    for (int i : inliers.indices) pixels.push_back(pixel_of[static_cast<std::size_t>(i)]);
+    planes.push_back(fit_plane(cloud, pixels));
+    std::vector<char> used(points->size(), 0);
+    for (int i : inliers.indices) used[static_cast<std::size_t>(i)] = 1;
+    std::vector<int> rest;
+    for (int i : remaining->indices)
+      if (!used[static_cast<std::size_t>(i)]) rest.push_back(i);
+    remaining->indices = std::move(rest);
+  }
+  return merge_duplicates(cloud, std::move(planes), config.merge_angle_deg, config.merge_offset_m);
+}
+
+}  // namespace wpca::perception
