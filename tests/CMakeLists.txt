@@ -1,1 +1,3 @@
 add_subdirectory(wplang)
+add_subdirectory(robot)
+add_subdirectory(perception)

@@ -9,7 +9,8 @@ namespace wpca::robot::sim {
 KinectSimulator::KinectSimulator(const World& world, CameraIntrinsics camera, Eigen::Isometry3d robot_T_camera, KinectNoise noise)
     : world_(world), camera_(camera), robot_T_camera_(robot_T_camera), noise_(noise), rays_(camera.pixel_rays()) {}
 
-DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, double timestamp_s) const {
+DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, double timestamp_s,
+                                   std::vector<int>* labels) const {
   DepthFrame frame;
   frame.camera = camera_;
   frame.timestamp_s = timestamp_s;
@@ -19,6 +20,7 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
   const std::size_t n = frame.pixels();
   frame.depth_m.assign(n, NAN);
   frame.rgb.assign(3 * n, 0);
+  if (labels) labels->assign(n, -1);
 
   const Eigen::Isometry3d world_T_camera = world_T_robot * robot_T_camera_;
   const Eigen::Matrix3d r = world_T_camera.linear();
@@ -56,6 +58,7 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
     }
     // The Kinect v2 reports whole millimetres.
     frame.depth_m[i] = static_cast<float>(std::round(depth * 1000.0) / 1000.0);
+    if (labels) (*labels)[i] = hit->primitive;
   }
   return frame;
 }

@@ -157,7 +157,8 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       std::vector<Vector2d> outline;
       for (const auto& p : points_of(item.find("corners")->value)) outline.emplace_back(p.x(), p.y());
       if (outline.size() < 3) return Error{fmt::format("room '{}' needs at least three corners", item.name)};
-      if (signed_area(outline) < 0) std::reverse(outline.begin(), outline.end());  // counter-clockwise
+      const bool reversed = signed_area(outline) < 0;
+      if (reversed) std::reverse(outline.begin(), outline.end());  // counter-clockwise
       const double height = number_of(item, "height", 2.5);
       world.outline_ = outline;
       world.wall_height_m_ = height;
@@ -176,7 +177,8 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
         world.polygons_.push_back(make_polygon(fmt::format("{}.wall{}", item.name, i + 1),
                                                {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), height), Vector3d(b.x(), b.y(), height),
                                                 Vector3d(b.x(), b.y(), 0)},
-                                               material_of(item, i)));
+                                               // `colours` follow the corners as written.
+                                               material_of(item, reversed ? (2 * outline.size() - 2 - i) % outline.size() : i)));
       }
       if (const lang::Property* c = item.find("ceiling"); c && c->value.flag) {
         std::vector<Vector3d> ceiling;

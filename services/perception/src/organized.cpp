@@ -140,11 +140,14 @@ std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& c
           }
         }
     }
-    if (pixels.size() < config.min_support) {
+    Plane plane = pixels.size() >= config.min_support ? fit_plane(cloud, pixels) : Plane{};
+    // Curved surfaces (pillars) grow cell by cell; their overall fit gives them away.
+    const double depth = (plane.centroid - view).norm();
+    if (pixels.size() < config.min_support || plane.rms_m > 0.004 + 0.0015 * depth * depth) {
       for (int i : pixels) owner[static_cast<std::size_t>(i)] = -1;
       continue;
     }
-    planes.push_back(fit_plane(cloud, pixels));
+    planes.push_back(std::move(plane));
   }
   return merge_duplicates(cloud, std::move(planes), config.merge_angle_deg / 2, config.merge_distance_m);
 }

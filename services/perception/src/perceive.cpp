@@ -15,6 +15,7 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
     return set;
   }
   set.planes = config.segmenter == Segmenter::Ransac ? ransac_planes(cloud, config.ransac) : organized_planes(cloud, config.organized);
+  std::erase_if(set.planes, [&](const Plane& p) { return p.area_m2 < config.min_area_m2; });
   if (set.planes.empty()) {
     set.status = Status::NoPlanes;
     return set;

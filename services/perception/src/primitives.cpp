@@ -74,9 +74,6 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
   const auto& planes = set.planes;
   const Plane& floor = planes[static_cast<std::size_t>(set.floor)];
   const double sin_tolerance = std::sin(config.orthogonal_tolerance_deg * M_PI / 180.0);
-  std::vector<int> owner(cloud.points.size(), -1);
-  for (std::size_t p = 0; p < planes.size(); ++p)
-    for (int i : planes[p].pixels) owner[static_cast<std::size_t>(i)] = static_cast<int>(p);
   std::optional<WorldFrame> best;
   const double r2 = config.corner_radius_m * config.corner_radius_m;
   for (std::size_t a = 0; a < planes.size(); ++a)
@@ -91,16 +88,22 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       abc << na.transpose(), nb.transpose(), floor.normal.transpose();
       const Eigen::Vector3d corner = abc.colPivHouseholderQr().solve(Eigen::Vector3d(planes[a].offset_m, planes[b].offset_m, floor.offset_m));
       // Algorithm 6: the corner locale. Score = the share of the points inside
-      // the sphere that belong to the three planes, each plane present.
+      // the sphere that lie on one of the three planes (by the plane equations,
+      // so a subsampled segmentation scores the same), each plane present.
+      const Plane* three[3] = {&planes[a], &planes[b], &floor};
       std::size_t inside = 0, on_planes = 0, counts[3] = {0, 0, 0};
       for (std::size_t i = 0; i < cloud.points.size(); ++i) {
         const auto& p = cloud.points[i];
-        if (!std::isfinite(p.z()) || (p.cast<double>() - corner).squaredNorm() > r2) continue;
+        if (!std::isfinite(p.z())) continue;
+        const Eigen::Vector3d x = p.cast<double>();
+        if ((x - corner).squaredNorm() > r2) continue;
         ++inside;
-        const int o = owner[i];
-        if (o == static_cast<int>(a)) ++counts[0], ++on_planes;
-        else if (o == static_cast<int>(b)) ++counts[1], ++on_planes;
-        else if (o == set.floor) ++counts[2], ++on_planes;
+        for (int k = 0; k < 3; ++k)
+          if (std::abs(three[k]->distance(x)) < std::max(0.02, 3.0 * three[k]->rms_m)) {
+            ++counts[k];
+            ++on_planes;
+            break;
+          }
       }
       if (inside == 0) continue;
       const std::size_t least = std::min({counts[0], counts[1], counts[2]});

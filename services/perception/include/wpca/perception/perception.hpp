@@ -54,6 +54,7 @@ struct PerceptionConfig {
   double corner_radius_m = 0.3;           // Algorithm 6 sphere radius R
   double corner_min_score = 0.3;          // τ of Algorithm 5
   double orthogonal_tolerance_deg = 15.0;
+  double min_area_m2 = 0.05;    // smaller 'planes' are facets of curved surfaces (pillars)
   double floor_clean_m = 0.03;  // §5.3.2.1: points this close to the floor are floor points
 };
 

@@ -28,7 +28,9 @@ class KinectSimulator {
                            Eigen::Isometry3d robot_T_camera = kinect_mount(), KinectNoise noise = {});
 
   // One frame seen from `world_T_robot`. Same pose and seed: the same bytes.
-  [[nodiscard]] DepthFrame render(const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, double timestamp_s = 0.0) const;
+  // `labels` (optional): the world primitive seen at each pixel with depth, or -1.
+  [[nodiscard]] DepthFrame render(const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, double timestamp_s = 0.0,
+                                  std::vector<int>* labels = nullptr) const;
 
   [[nodiscard]] const CameraIntrinsics& camera() const { return camera_; }
 

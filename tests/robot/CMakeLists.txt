@@ -1,0 +1,6 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(robot_sim_tests sim_test.cpp)
+target_link_libraries(robot_sim_tests PRIVATE wpca::robot_sim wpca::robot_frames GTest::gtest_main wpca::warnings)
+target_compile_definitions(robot_sim_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(robot_sim_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

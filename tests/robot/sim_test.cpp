@@ -1,0 +1,188 @@
+// The simulated Symmbot: ray-cast geometry, determinism, recordings and the
+// Table 3.1 / Eq. 3.3 motion model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <cstring>
+#include <fstream>
+#include <numeric>
+
+#include "wpca/robot/recording.hpp"
+#include "wpca/robot/sim/drive.hpp"
+#include "wpca/robot/sim/kinect.hpp"
+
+namespace wpca::robot::sim {
+namespace {
+
+const World& lab() {
+  static const World world = [] {
+    auto w = World::load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/lab.wp");
+    if (!w) throw std::runtime_error(w.error().message);
+    return *w;
+  }();
+  return world;
+}
+
+TEST(World, LabHasFloorFourWallsAndFurniture) {
+  const World& w = lab();
+  EXPECT_EQ(w.outline().size(), 4u);
+  EXPECT_EQ(w.structural_planes().size(), 5u);  // floor + 4 walls
+  EXPECT_GT(w.polygons().size(), 20u);          // box faces, poster
+  // Walls face into the room.
+  for (const auto* p : w.structural_planes()) {
+    const Eigen::Vector3d centre(2.5, 2.0, 1.0);
+    EXPECT_GT(p->normal.dot(centre) - p->offset_m, 0.0) << p->name;
+  }
+}
+
+TEST(World, AtriumHasPillarsAndCorridors) {
+  auto w = World::load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/atrium.wp");
+  ASSERT_TRUE(w) << w.error().message;
+  EXPECT_GE(w->outline().size(), 12u);
+  EXPECT_GE(w->cylinders().size(), 4u);
+  EXPECT_TRUE(w->collides({w->cylinders()[0].center.x(), w->cylinders()[0].center.y()}, 0.17));
+}
+
+TEST(World, RayHitsTheWallAtTheRightDistance) {
+  const auto hit = lab().intersect({1.0, 3.0, 1.0}, {-1.0, 0.0, 0.0}, 10.0);  // clear of the poster
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->t, 1.0, 1e-9);  // the west wall is x = 0
+  EXPECT_NEAR(hit->normal.x(), 1.0, 1e-9);
+}
+
+TEST(Kinect, IdealDepthMatchesTheGeometry) {
+  KinectNoise none;
+  none.enabled = false;
+  const KinectSimulator kinect(lab(), CameraIntrinsics::kinect_v2(), kinect_mount(), none);
+  // The camera is tilted down 27.864°: its principal ray meets the floor.
+  const Pose2 pose{1.0, 2.5, -M_PI / 2};  // facing east (+X), nothing on the floor ahead
+  const DepthFrame f = kinect.render(pose.isometry(), 1);
+  EXPECT_EQ(f.camera.width, 512);
+  EXPECT_EQ(f.camera.height, 424);
+  // The principal ray hits the floor: z = 0.82 / sin(27.864°) along the axis, minus nothing.
+  const int u = static_cast<int>(std::lround(f.camera.cx)), v = static_cast<int>(std::lround(f.camera.cy));
+  const double expected = 0.82 / std::sin(27.864 * M_PI / 180.0);
+  EXPECT_NEAR(f.depth(u, v), expected, 0.01);
+  // Nothing closer than 0.5 m or farther than 4.5 m.
+  for (float d : f.depth_m)
+    if (std::isfinite(d)) {
+      EXPECT_GE(d, 0.5f);
+      EXPECT_LE(d, 4.5f);
+    }
+}
+
+TEST(Kinect, SameSeedSameBytesOtherSeedOtherNoise) {
+  const KinectSimulator kinect(lab());
+  const Pose2 pose{1.2, 1.2, 135.0 * M_PI / 180.0};
+  const DepthFrame a = kinect.render(pose.isometry(), 42), b = kinect.render(pose.isometry(), 42), c = kinect.render(pose.isometry(), 43);
+  ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
+  EXPECT_EQ(std::memcmp(a.depth_m.data(), b.depth_m.data(), a.depth_m.size() * sizeof(float)), 0);
+  EXPECT_EQ(a.rgb, b.rgb);
+  EXPECT_NE(std::memcmp(a.depth_m.data(), c.depth_m.data(), a.depth_m.size() * sizeof(float)), 0);
+  // Noise and dropout leave NaN holes, but most pixels have depth.
+  EXPECT_LT(a.valid_pixels(), a.pixels());
+  EXPECT_GT(a.valid_pixels(), a.pixels() * 8 / 10);
+}
+
+TEST(Recording, WriteThenReadGivesIdenticalFrames) {
+  const KinectSimulator kinect(lab());
+  std::vector<DepthFrame> frames;
+  for (int i = 0; i < 3; ++i) frames.push_back(kinect.render(Pose2{1.0 + 0.5 * i, 1.5, 0.3 * i}.isometry(), 7 + i, i / 30.0));
+  const std::string dir = (std::filesystem::temp_directory_path() / "wpca_recording_test").string();
+  std::filesystem::remove_all(dir);
+  auto written = write_recording(dir, frames);
+  ASSERT_TRUE(written) << written.error().message;
+  auto read = read_recording(dir);
+  ASSERT_TRUE(read) << read.error().message;
+  ASSERT_EQ(read->size(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto& a = frames[i];
+    const auto& b = (*read)[i];
+    ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
+    for (std::size_t p = 0; p < a.depth_m.size(); ++p) {
+      if (std::isnan(a.depth_m[p])) ASSERT_TRUE(std::isnan(b.depth_m[p])) << p;
+      else ASSERT_EQ(a.depth_m[p], b.depth_m[p]) << p;  // whole millimetres survive exactly
+    }
+    EXPECT_EQ(a.rgb, b.rgb);
+    EXPECT_DOUBLE_EQ(a.timestamp_s, b.timestamp_s);
+    EXPECT_TRUE(a.world_T_robot.isApprox(b.world_T_robot, 1e-12));
+    EXPECT_TRUE(a.robot_T_camera.isApprox(b.robot_T_camera, 1e-12));
+    EXPECT_EQ(a.camera.fx, b.camera.fx);
+    EXPECT_EQ(a.camera.k3, b.camera.k3);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Recording, BadFoldersGiveClearErrors) {
+  EXPECT_FALSE(read_recording("/nonexistent/wpca"));
+  const auto dir = std::filesystem::temp_directory_path() / "wpca_bad_recording";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "frames.json") << "{ not json";
+  auto r = read_recording(dir.string());
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("not a WPCA recording"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// Table 3.1: for each commanded angle, 100 rotations; the error's sample mean
+// and variance match the table within sampling error.
+TEST(Drive, RotationErrorFollowsTable31) {
+  const MotionModel model;
+  DifferentialDrive drive(nullptr, {}, 20161213);
+  for (const auto& row : model.rotation) {
+    std::vector<double> errors;
+    for (int i = 0; i < 100; ++i) errors.push_back(drive.rotate(row.command_deg).executed - row.command_deg);
+    const double mean = std::accumulate(errors.begin(), errors.end(), 0.0) / 100.0;
+    double var = 0;
+    for (double e : errors) var += (e - mean) * (e - mean);
+    var /= 99.0;
+    // Mean: within 4 standard errors. Variance: chi-square(99)/99 lies in [0.6, 1.5] with p > 0.999.
+    EXPECT_NEAR(mean, row.mean_deg, 4.0 * std::sqrt(row.variance_deg2 / 100.0)) << row.command_deg;
+    EXPECT_GT(var, 0.6 * row.variance_deg2) << row.command_deg;
+    EXPECT_LT(var, 1.5 * row.variance_deg2) << row.command_deg;
+  }
+  // Between rows the error is interpolated: 45° lies between 30° and 60°.
+  const auto e45 = model.rotation_error(45);
+  EXPECT_NEAR(e45.mean_deg, (-2.75 + -1.65) / 2, 1e-12);
+}
+
+TEST(Drive, TranslationFollowsEquation33) {
+  const MotionModel model;
+  std::vector<double> along, lateral;
+  for (int i = 0; i < 100; ++i) {
+    DifferentialDrive drive(nullptr, {0, 0, 0}, 1000 + static_cast<std::uint64_t>(i));
+    drive.translate(1.0);
+    along.push_back(drive.pose().y_m);  // yaw 0: forward is +Y
+    lateral.push_back(drive.pose().x_m);
+  }
+  const double mean_along = std::accumulate(along.begin(), along.end(), 0.0) / 100.0;
+  const double mean_lateral = std::accumulate(lateral.begin(), lateral.end(), 0.0) / 100.0;
+  EXPECT_NEAR(mean_along, 0.9706, 4.0 * std::sqrt(model.along_variance / 100.0));     // Eq. 3.3
+  EXPECT_NEAR(mean_lateral, 0.0176, 4.0 * std::sqrt(model.drift_variance / 100.0));   // drift to +X
+}
+
+TEST(Drive, BumpStopsAtTheWall) {
+  DifferentialDrive drive(&lab(), {1.0, 2.0, M_PI / 2}, 5);  // facing west (-X)
+  const MotionResult r = drive.translate(3.0);
+  EXPECT_TRUE(r.bumped);
+  EXPECT_LT(r.executed, 1.0);
+  EXPECT_GT(drive.pose().x_m, 0.16);  // the bumper stops the body before the wall
+  EXPECT_LT(drive.pose().x_m, 0.2);
+  const std::string tum = drive.tum_trajectory();
+  EXPECT_EQ(std::count(tum.begin(), tum.end(), '\n'), 3);  // header, start, after the move
+}
+
+TEST(Drive, SameSeedSameRun) {
+  DifferentialDrive a(&lab(), {2, 2, 0}, 9), b(&lab(), {2, 2, 0}, 9);
+  for (auto* d : {&a, &b}) {
+    d->rotate(30);
+    d->translate(0.5);
+    d->rotate(-90);
+    d->translate(1.0);
+  }
+  EXPECT_EQ(a.tum_trajectory(), b.tum_trajectory());
+}
+
+}  // namespace
+}  // namespace wpca::robot::sim
