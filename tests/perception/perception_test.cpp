@@ -9,6 +9,7 @@
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
+#include "../support/plane_truth.hpp"
 
 namespace wpca::perception {
 namespace {
@@ -109,52 +110,23 @@ TEST(Perception, RandomPosesRecallAndPrecision) {
     Eigen::AlignedBox2d box;
     for (const auto& p : w.outline()) box.extend(p);
     std::uniform_real_distribution<double> ux(box.min().x(), box.max().x()), uy(box.min().y(), box.max().y()), yaw(-M_PI, M_PI);
+    truth::Score total;
     double recall_sum = 0, precision_sum = 0;
-    int frames = 0, truths_total = 0;
+    int frames = 0;
     while (frames < 20) {
       const Pose2 pose{ux(rng), uy(rng), yaw(rng)};
       if (w.collides({pose.x_m, pose.y_m}, 0.4)) continue;
       std::vector<int> labels;
       const auto frame = kinect.render(pose.isometry(), 100 + static_cast<std::uint64_t>(frames), 0.0, &labels);
-      const Cloud cloud = back_project(frame);
-      // Visible area per world primitive: each pixel covers z² / (fx fy cos θ).
-      std::map<int, double> area;
-      for (std::size_t i = 0; i < labels.size(); ++i) {
-        if (labels[i] < 0 || labels[i] >= static_cast<int>(w.polygons().size()) || !cloud.valid(i)) continue;
-        const auto& poly = w.polygons()[static_cast<std::size_t>(labels[i])];
-        const auto [n, d] = in_robot(poly, pose.isometry());
-        const Eigen::Vector3d ray = (cloud.points[i] - cloud.viewpoint).cast<double>();
-        const double z = frame.depth_m[i];
-        area[labels[i]] += z * z / (frame.camera.fx * frame.camera.fy) / std::max(0.2, std::abs(n.dot(ray.normalized())));
-        (void)d;
-      }
-      const WpSet set = perceive(frame);
-      int truths = 0, found = 0;
-      for (const auto& [id, a] : area) {
-        if (a < 0.5) continue;
-        ++truths;
-        const auto [n, d] = in_robot(w.polygons()[static_cast<std::size_t>(id)], pose.isometry());
-        found += matching(set, n, d, 5.0, 0.05) != nullptr;
-      }
-      int correct = 0, detected = 0;
-      for (const auto& p : set.planes) {
-        if (p.area_m2 < 0.5) continue;  // precision over the planes above 0.5 m², like recall
-        ++detected;
-        bool ok = false;
-        for (const auto& poly : w.polygons()) {
-          const auto [n, d] = in_robot(poly, pose.isometry());
-          ok = ok || (angle_deg(p.normal, n) < 5.0 && std::abs(p.offset_m - d) < 0.05);
-        }
-        correct += ok;
-      }
-      if (truths > 0) recall_sum += static_cast<double>(found) / truths;
-      else recall_sum += 1.0;
-      precision_sum += detected == 0 ? 1.0 : static_cast<double>(correct) / detected;
-      truths_total += truths;
+      const truth::Score s = truth::score(perceive(frame).planes, truth::true_planes(w, frame, labels));
+      recall_sum += s.recall();
+      precision_sum += s.precision();
+      total.add(s);
       ++frames;
     }
     const double recall = recall_sum / frames, precision = precision_sum / frames;
-    std::cout << name << ": " << truths_total << " planes > 0.5 m² in 20 frames; recall " << recall << ", precision " << precision << "\n";
+    std::cout << name << ": " << total.truths << " planes > 0.5 m² in 20 frames; recall " << recall << ", precision " << precision
+              << ", normal error " << total.mean_angle_deg() << " deg, offset error " << total.mean_offset_m() * 100 << " cm\n";
     EXPECT_GE(recall, 0.8) << name;
     EXPECT_GE(precision, 0.8) << name;
   }

@@ -66,7 +66,8 @@ Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels) {
     cov += d * d.transpose();
   }
   // Algorithm 3: the normal is the direction of least variance (SVD of the centred points).
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(cov);
   Eigen::Vector3d n = eig.eigenvectors().col(0).normalized();
   if (n.dot(cloud.viewpoint.cast<double>() - mean) < 0) n = -n;  // face the sensor
   plane.normal = n;
@@ -76,9 +77,12 @@ Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels) {
   // Extent in the plane (5th-95th percentile box): an area estimate.
   const Eigen::Vector3d u = eig.eigenvectors().col(2), v = eig.eigenvectors().col(1);
   std::vector<double> us, vs;
-  us.reserve(pixels.size());
-  vs.reserve(pixels.size());
-  for (int i : pixels) {
+  // A sample of the inliers is enough for the extent.
+  const std::size_t stride = std::max<std::size_t>(1, pixels.size() / 4000);
+  us.reserve(pixels.size() / stride + 1);
+  vs.reserve(pixels.size() / stride + 1);
+  for (std::size_t k = 0; k < pixels.size(); k += stride) {
+    const int i = pixels[k];
     const Eigen::Vector3d d = cloud.points[static_cast<std::size_t>(i)].cast<double>() - mean;
     us.push_back(d.dot(u));
     vs.push_back(d.dot(v));

@@ -30,7 +30,8 @@ struct Moments {
   void fit(Eigen::Vector3d& normal, double& offset, double& rms) const {
     const Eigen::Vector3d mean = sum / count;
     const Eigen::Matrix3d cov = outer / count - mean * mean.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov);  // closed form for 3x3: thousands of cells per frame
     normal = eig.eigenvectors().col(0);
     offset = normal.dot(mean);
     rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)));
