@@ -9,9 +9,9 @@ for file in $(find examples -name '*.wp' | sort); do
   build/bin/wpc "$file" || status=1
 done
 mkdir -p build/demo
-build/bin/wpca sim examples/worlds/lab.wp --out build/demo/lab --pose 1.2,1.2,135 --pose 3.8,2.4,-135 --random 2 --seed 1
+build/bin/wpca sim examples/worlds/lab.wp --robot examples/robots/symmbot.wp --out build/demo/lab --pose 1.2,1.2,135 --pose 3.8,2.4,-135 --random 2 --seed 1
 build/bin/wpca perceive build/demo/lab --png build/demo/lab/perceived
-build/bin/wpca sim examples/worlds/atrium.wp --out build/demo/atrium --random 3 --seed 2
+build/bin/wpca sim examples/worlds/atrium.wp --robot examples/robots/symmbot.wp --out build/demo/atrium --random 3 --seed 2
 build/bin/wpca perceive build/demo/atrium --png build/demo/atrium/perceived
 echo "pictures: build/demo/lab/perceived/*.png build/demo/atrium/perceived/*.png"
 exit $status

@@ -14,6 +14,7 @@
 
 #include "draw.hpp"
 #include "wpca/perception/perception.hpp"
+#include "wpca/robot/pose_value.hpp"
 #include "wpca/robot/recording.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
@@ -46,8 +47,18 @@ std::vector<robot::sim::Pose2> random_poses(const robot::sim::World& world, std:
   return out;
 }
 
-int run_sim(const std::string& world_path, const std::string& world_name, const std::string& out, const std::vector<std::string>& pose_texts,
-            std::size_t random_count, std::uint64_t seed, bool noise) {
+int run_sim(const std::string& world_path, const std::string& world_name, const std::string& robot_path, const std::string& out,
+            const std::vector<std::string>& pose_texts, std::size_t random_count, std::uint64_t seed, bool noise) {
+  // The camera→robot transform is belief 6 (camera_pose) of the robot file.
+  Eigen::Isometry3d mount = robot::kinect_mount();
+  if (!robot_path.empty()) {
+    auto pose = robot::load_camera_pose(robot_path);
+    if (!pose) {
+      std::cerr << "wpca sim: " << pose.error().message << "\n";
+      return 1;
+    }
+    mount = *pose;
+  }
   auto world = robot::sim::World::load(world_path, world_name);
   if (!world) {
     std::cerr << "wpca sim: " << world.error().message << "\n";
@@ -69,7 +80,7 @@ int run_sim(const std::string& world_path, const std::string& world_name, const 
   if (poses.empty()) poses.push_back({1.0, 1.0, -M_PI / 4});  // facing a corner
   robot::sim::KinectNoise noise_model;
   noise_model.enabled = noise;
-  const robot::sim::KinectSimulator kinect(*world, robot::CameraIntrinsics::kinect_v2(), robot::kinect_mount(), noise_model);
+  const robot::sim::KinectSimulator kinect(*world, robot::CameraIntrinsics::kinect_v2(), mount, noise_model);
   std::vector<robot::DepthFrame> frames;
   std::string trajectory = "# timestamp tx ty tz qx qy qz qw (true world_T_robot)\n";
   for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -120,7 +131,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   auto* sim = app.add_subcommand("sim", "render simulated Kinect v2 frames of a world into a recording folder");
-  std::string world_path, world_name, out = "recording";
+  std::string world_path, world_name, robot_path, out = "recording";
   std::vector<std::string> poses;
   std::size_t random_count = 0;
   std::uint64_t seed = 1;
@@ -128,6 +139,8 @@ int main(int argc, char** argv) {
   sim->add_option("world", world_path, "world file (.wp)")->required()->check(CLI::ExistingFile);
   sim->add_option("--world-name", world_name, "which world of the file (default: the first)");
   sim->add_option("-o,--out", out, "recording folder to write")->capture_default_str();
+  sim->add_option("--robot", robot_path, "robot file whose camera_pose belief gives the Kinect mount (default: §3.4's mount)")
+      ->check(CLI::ExistingFile);
   sim->add_option("--pose", poses, "robot pose x,y,yaw_deg (repeatable); default 1,1,-45");
   sim->add_option("--random", random_count, "add N seeded random poses inside the room");
   sim->add_option("--seed", seed, "seed of the noise and the random poses")->capture_default_str();
@@ -149,6 +162,6 @@ int main(int argc, char** argv) {
     app.exit(e);
     return 2;
   }
-  if (sim->parsed()) return run_sim(world_path, world_name, out, poses, random_count, seed, !no_noise);
+  if (sim->parsed()) return run_sim(world_path, world_name, robot_path, out, poses, random_count, seed, !no_noise);
   return run_perceive(folder, segmenter, png_dir);
 }

@@ -6,7 +6,7 @@ find_package(fmt REQUIRED)
 # Depth+RGB frames, camera models and recordings: shared by the simulator,
 # the real drivers and perception (which reads live, simulated and recorded
 # frames the same way).
-add_library(wpca_robot_frames src/frame.cpp src/recording.cpp)
+add_library(wpca_robot_frames src/frame.cpp src/recording.cpp src/pose_value.cpp)
 add_library(wpca::robot_frames ALIAS wpca_robot_frames)
 target_compile_features(wpca_robot_frames PUBLIC cxx_std_20)
 target_include_directories(wpca_robot_frames PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

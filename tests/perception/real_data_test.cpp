@@ -1,6 +1,7 @@
 // Real data made by others (../shared/data, see its README.md).
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -14,8 +15,10 @@
 namespace wpca::perception {
 namespace {
 
+// ../shared/data beside the repository, or $WPCA_SHARED_DATA.
 std::string data(const std::string& relative) {
-  const std::string path = std::string(WPCA_SHARED_DATA) + "/" + relative;
+  const char* env = std::getenv("WPCA_SHARED_DATA");
+  const std::string path = std::string(env && *env ? env : WPCA_SHARED_DATA) + "/" + relative;
   if (!std::filesystem::exists(path)) ADD_FAILURE() << "missing test data " << path << " (../shared/data)";
   return path;
 }

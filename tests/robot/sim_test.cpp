@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numeric>
 
+#include "wpca/robot/pose_value.hpp"
 #include "wpca/robot/recording.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
@@ -186,3 +187,26 @@ TEST(Drive, SameSeedSameRun) {
 
 }  // namespace
 }  // namespace wpca::robot::sim
+
+namespace wpca::robot {
+namespace {
+
+TEST(Mount, CameraPoseBeliefOfTheSymmbotIsTheThesisTransform) {
+  auto pose = load_camera_pose(std::string(WPCA_SOURCE_DIR) + "/examples/robots/symmbot.wp");
+  ASSERT_TRUE(pose) << pose.error().message;
+  EXPECT_TRUE(pose->isApprox(kinect_mount(), 1e-12));
+  // §3.4: R = [[1,0,0],[0,-0.4674,0.8841],[0,-0.8841,-0.4674]], t = (0, 0.2032, 0.820).
+  const Eigen::Matrix3d r = pose->linear();
+  EXPECT_NEAR(r(1, 1), -0.4674, 1e-4);
+  EXPECT_NEAR(r(1, 2), 0.8841, 1e-4);
+  EXPECT_NEAR(r(2, 1), -0.8841, 1e-4);
+  EXPECT_NEAR(r(2, 2), -0.4674, 1e-4);
+  EXPECT_NEAR(pose->translation().y(), 0.2032, 1e-12);
+  EXPECT_NEAR(pose->translation().z(), 0.82, 1e-12);
+  // The optical axis points forward and down by 27.864°.
+  const Eigen::Vector3d axis = r * Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(std::atan2(-axis.z(), axis.y()) * 180 / M_PI, 27.864, 1e-9);
+}
+
+}  // namespace
+}  // namespace wpca::robot

@@ -1,5 +1,7 @@
 #include "wpca/wplang/compiler.hpp"
 
+#include <fstream>
+#include <sstream>
 #include <type_traits>
 
 #include <fmt/format.h>
@@ -130,6 +132,22 @@ std::string summary(const Program& program, const std::string& file) {
 }
 
 }  // namespace
+
+Expected<Program> load_program(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{fmt::format("cannot read '{}'", path)};
+  std::stringstream text;
+  text << in.rdbuf();
+  const SourceFile file{path, text.str()};
+  DiagnosticSink sink;
+  auto program = parse_program(file, sink);
+  if (program && !sink.has_errors()) {
+    auto skills = SkillManifest::load_default();
+    check_program(*program, skills ? *skills : SkillManifest{}, sink);
+  }
+  if (!program || sink.has_errors()) return Error{sink.render(file.text)};
+  return std::move(*program);
+}
 
 CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expression) {
   CompileResult result;

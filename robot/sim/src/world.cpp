@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 
-#include "wpca/wplang/frontend.hpp"
+#include "wpca/wplang/compiler.hpp"
 #include "wpca/wplang/sema.hpp"
 
 namespace wpca::robot::sim {
@@ -129,16 +129,8 @@ float texture_factor(Texture t, double u, double v) {
 }  // namespace
 
 Expected<World> World::load(const std::string& path, const std::string& name) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("cannot read the world file '{}'", path)};
-  std::stringstream text;
-  text << in.rdbuf();
-  const lang::SourceFile file{path, text.str()};
-  lang::DiagnosticSink sink;
-  auto program = lang::parse_program(file, sink);
-  auto skills = lang::SkillManifest::load_default();
-  if (program && !sink.has_errors()) lang::check_program(*program, skills ? *skills : lang::SkillManifest{}, sink);
-  if (!program || sink.has_errors()) return Error{sink.render(file.text)};
+  auto program = lang::load_program(path);
+  if (!program) return program.error();
   return from_program(*program, name);
 }
 

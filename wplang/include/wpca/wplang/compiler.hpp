@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "wpca/wplang/expected.hpp"
 #include "wpca/wplang/frontend.hpp"
 #include "wpca/wplang/points.hpp"
 #include "wpca/wplang/printer.hpp"
@@ -33,5 +34,10 @@ struct CompileResult {
 
 // `expression`: the text is one WP expression or WPCS string (wpc -e).
 [[nodiscard]] CompileResult compile(const SourceFile& file, const CompileOptions& options, bool expression = false);
+
+// Reads, parses and checks a .wp file (default skill manifest). On any
+// error, the rendered diagnostics are the Error's message. The program's
+// source ranges are not to be rendered afterwards (the file text is gone).
+[[nodiscard]] Expected<Program> load_program(const std::string& path);
 
 }  // namespace wpca::lang
