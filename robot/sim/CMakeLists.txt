@@ -1,5 +1,6 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
 
 # The default robot: a simulated world, Kinect v2 and differential drive.
 add_library(wpca_robot_sim src/world.cpp src/kinect.cpp src/drive.cpp)
@@ -8,4 +9,4 @@ target_compile_features(wpca_robot_sim PUBLIC cxx_std_20)
 target_include_directories(wpca_robot_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_robot_sim
   PUBLIC wpca::robot_frames wpca::wplang Eigen3::Eigen
-  PRIVATE fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
+  PRIVATE fmt::fmt Threads::Threads $<BUILD_INTERFACE:wpca::warnings>)

@@ -2,9 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
+#include <thread>
 
 namespace wpca::robot::sim {
+
+namespace {
+// Counter-based randomness: pixel i of frame `seed` always draws the same
+// numbers, whatever the other pixels do (splitmix64 finaliser).
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+double unit(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }  // in (0, 1)
+}  // namespace
 
 KinectSimulator::KinectSimulator(const World& world, CameraIntrinsics camera, Eigen::Isometry3d robot_T_camera, KinectNoise noise)
     : world_(world), camera_(camera), robot_T_camera_(robot_T_camera), noise_(noise), rays_(camera.pixel_rays()) {}
@@ -25,16 +37,19 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
   const Eigen::Isometry3d world_T_camera = world_T_robot * robot_T_camera_;
   const Eigen::Matrix3d r = world_T_camera.linear();
   const Eigen::Vector3d origin = world_T_camera.translation();
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const std::uint64_t frame_key = mix(seed);
   const double lateral_x = noise_.lateral_px / camera_.fx, lateral_y = noise_.lateral_px / camera_.fy;
   const double max_incidence = noise_.max_incidence_deg * M_PI / 180.0;
 
-  for (std::size_t i = 0; i < n; ++i) {
-    // Draw every random number for every pixel, so one pixel's outcome never
-    // shifts the stream of the next: frames stay comparable across poses.
-    const double jx = gauss(rng), jy = gauss(rng), jz = gauss(rng), drop = uniform(rng);
+  // Pixels are independent (counter-based noise), so rows are split across
+  // threads and the frame is the same bytes for any thread count.
+  auto render_pixels = [&](std::size_t first, std::size_t last) {
+  for (std::size_t i = first; i < last; ++i) {
+    const std::uint64_t r1 = mix(frame_key ^ (2 * i)), r2 = mix(frame_key ^ (2 * i + 1));
+    // Lateral jitter: Gaussian from Box–Muller on (r1, r2); axial noise and
+    // dropout from a third and fourth draw, only when the ray returns.
+    const double radius = std::sqrt(-2.0 * std::log(unit(r1))), angle = 2.0 * M_PI * unit(r2);
+    const double jx = radius * std::cos(angle), jy = radius * std::sin(angle);
     Eigen::Vector3d ray_c(rays_[i].x(), rays_[i].y(), 1.0);
     if (noise_.enabled) ray_c += Eigen::Vector3d(jx * lateral_x, jy * lateral_y, 0.0);
     const Eigen::Vector3d dir = r * ray_c;  // z component in the camera frame stays 1: t is depth
@@ -49,7 +64,9 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
       frame.rgb[3 * i + static_cast<std::size_t>(c)] =
           static_cast<std::uint8_t>(std::clamp(hit->colour[c] * shade * 255.0f + 0.5f, 0.0f, 255.0f));
     if (z < camera_.min_range_m || z > camera_.max_range_m) continue;  // out of range: no depth
-    if (noise_.enabled && (incidence > max_incidence || drop < noise_.dropout)) continue;
+    const std::uint64_t r3 = mix(frame_key ^ (2 * i) ^ 0x5555555555555555ull), r4 = mix(r3);
+    if (noise_.enabled && (incidence > max_incidence || unit(r4) < noise_.dropout)) continue;
+    const double jz = std::sqrt(-2.0 * std::log(unit(r3))) * std::cos(2.0 * M_PI * unit(mix(r4)));
     double depth = z;
     if (noise_.enabled) {
       const double theta = std::min(incidence, M_PI / 2 - 1e-3);
@@ -60,6 +77,12 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
     frame.depth_m[i] = static_cast<float>(std::round(depth * 1000.0) / 1000.0);
     if (labels) (*labels)[i] = hit->primitive;
   }
+  };
+  const std::size_t threads = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 4);
+  std::vector<std::thread> workers;
+  for (std::size_t t = 1; t < threads; ++t) workers.emplace_back(render_pixels, n * t / threads, n * (t + 1) / threads);
+  render_pixels(0, n / threads);
+  for (auto& w : workers) w.join();
   return frame;
 }
 

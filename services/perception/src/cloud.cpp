@@ -50,13 +50,7 @@ Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame) {
 }
 
 Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels) {
-  Plane plane;
-  plane.pixels = pixels;
-  plane.support = pixels.size();
-  if (pixels.size() < 3) {
-    plane.normal = Eigen::Vector3d::UnitZ();
-    return plane;
-  }
+  if (pixels.size() < 3) return fit_plane(cloud, pixels, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero());
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int i : pixels) mean += cloud.points[static_cast<std::size_t>(i)].cast<double>();
   mean /= static_cast<double>(pixels.size());
@@ -64,6 +58,17 @@ Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels) {
   for (int i : pixels) {
     const Eigen::Vector3d d = cloud.points[static_cast<std::size_t>(i)].cast<double>() - mean;
     cov += d * d.transpose();
+  }
+  return fit_plane(cloud, pixels, mean, cov);
+}
+
+Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels, const Eigen::Vector3d& mean, const Eigen::Matrix3d& cov) {
+  Plane plane;
+  plane.pixels = pixels;
+  plane.support = pixels.size();
+  if (pixels.size() < 3) {
+    plane.normal = Eigen::Vector3d::UnitZ();
+    return plane;
   }
   // Algorithm 3: the normal is the direction of least variance (SVD of the centred points).
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;

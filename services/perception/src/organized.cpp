@@ -61,11 +61,13 @@ std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& c
           const auto& p = cloud.points[static_cast<std::size_t>(v * cloud.width + u)];
           if (std::isfinite(p.z())) cell.moments.add(p.cast<double>());  // NaN pixels are skipped, not fatal
         }
+      if (cell.moments.count > 0) {
+        cell.centroid = cell.moments.sum / cell.moments.count;
+        cell.depth = (cell.centroid - view).norm();
+      }
       if (cell.moments.count < config.min_cell_points) continue;
       double rms;
       cell.moments.fit(cell.normal, cell.offset, rms);
-      cell.centroid = cell.moments.sum / cell.moments.count;
-      cell.depth = (cell.centroid - view).norm();
       // Kinect noise grows with depth (about z^2): so does the tolerance.
       cell.planar = rms < config.max_cell_rms_m * (0.3 + 0.25 * cell.depth * cell.depth);
     }
@@ -106,42 +108,65 @@ std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& c
     region_cells.push_back(std::move(members));
   }
 
-  // Pixel-level assignment: every valid pixel in a region's cells or their
-  // neighbours that lies on the region's plane (the cells' borders and the
-  // non-planar cells along occlusions).
+  // Regions too small to be planes release their cells, so that the pixel
+  // assignment below can give them to a large plane they lie on.
+  const double min_region = static_cast<double>(config.min_support) * 0.5;
+  for (auto& cell : cells)
+    if (cell.region >= 0 && regions[static_cast<std::size_t>(cell.region)].count < min_region) cell.region = -1;
+
+  // Pixel-level assignment: every valid pixel in a region's cells or within
+  // two cells of them that lies on the region's plane (the cells' borders,
+  // noisy far cells and the non-planar cells along occlusions).
+  constexpr int kReach = 2;
   std::vector<int> owner(cloud.points.size(), -1);
   std::vector<Plane> planes;
   for (std::size_t r = 0; r < regions.size(); ++r) {
-    if (regions[r].count < static_cast<double>(config.min_support) * 0.5) continue;
+    if (regions[r].count < min_region) continue;
     Eigen::Vector3d n;
     double d, rms;
     regions[r].fit(n, d, rms);
     std::vector<char> visit(static_cast<std::size_t>(cw * ch), 0);
     for (int c : region_cells[r]) {
       const int x = c % cw, y = c / cw;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -kReach; dy <= kReach; ++dy)
+        for (int dx = -kReach; dx <= kReach; ++dx)
           if (x + dx >= 0 && y + dy >= 0 && x + dx < cw && y + dy < ch) visit[static_cast<std::size_t>((y + dy) * cw + x + dx)] = 1;
     }
     std::vector<int> pixels;
+    // Moments about the region's centroid (well conditioned), accumulated while assigning.
+    const Eigen::Vector3f origin = (regions[r].sum / regions[r].count).cast<float>();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
     for (int c = 0; c < cw * ch; ++c) {
       if (!visit[static_cast<std::size_t>(c)]) continue;
       const int x = c % cw, y = c / cw;
       const Cell& cell = cells[static_cast<std::size_t>(c)];
       if (cell.region >= 0 && cell.region != static_cast<int>(r)) continue;
+      // The tolerance follows the Kinect's noise, which grows with depth (about z²).
+      const double z = cell.moments.count > 0 ? cell.depth : (regions[r].sum / regions[r].count - view).norm();
+      const float tolerance = static_cast<float>(0.01 + 0.004 * z * z);
+      const Eigen::Vector3f nf = n.cast<float>();
+      const auto df = static_cast<float>(d);
       for (int v = y * cs; v < (y + 1) * cs; ++v)
         for (int u = x * cs; u < (x + 1) * cs; ++u) {
           const auto i = static_cast<std::size_t>(v * cloud.width + u);
           const auto& p = cloud.points[i];
           if (!std::isfinite(p.z()) || owner[i] >= 0) continue;
-          const double z = (p.cast<double>() - view).norm();
-          if (std::abs(n.dot(p.cast<double>()) - d) < 0.01 + 0.004 * z * z) {
+          if (std::abs(nf.dot(p) - df) < tolerance) {
+            const Eigen::Vector3d q = (p - origin).cast<double>();
+            sum += q;
+            outer += q * q.transpose();
             pixels.push_back(static_cast<int>(i));
             owner[i] = static_cast<int>(planes.size());
           }
         }
     }
-    Plane plane = pixels.size() >= config.min_support ? fit_plane(cloud, pixels) : Plane{};
+    Plane plane;
+    if (pixels.size() >= config.min_support) {
+      const double count = static_cast<double>(pixels.size());
+      const Eigen::Vector3d mean_local = sum / count;
+      plane = fit_plane(cloud, pixels, origin.cast<double>() + mean_local, outer - count * mean_local * mean_local.transpose());
+    }
     // Curved surfaces (pillars) grow cell by cell; their overall fit gives them away.
     const double depth = (plane.centroid - view).norm();
     if (pixels.size() < config.min_support || plane.rms_m > 0.004 + 0.0015 * depth * depth) {

@@ -27,7 +27,8 @@ class KinectSimulator {
   explicit KinectSimulator(const World& world, CameraIntrinsics camera = CameraIntrinsics::kinect_v2(),
                            Eigen::Isometry3d robot_T_camera = kinect_mount(), KinectNoise noise = {});
 
-  // One frame seen from `world_T_robot`. Same pose and seed: the same bytes.
+  // One frame seen from `world_T_robot`. Same pose and seed: the same bytes
+  // (on up to 4 threads; the result does not depend on their number).
   // `labels` (optional): the world primitive seen at each pixel with depth, or -1.
   [[nodiscard]] DepthFrame render(const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, double timestamp_s = 0.0,
                                   std::vector<int>* labels = nullptr) const;
