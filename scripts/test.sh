@@ -14,7 +14,7 @@ cmake --build build-fuzz -j2 --target wplang_fuzz
 corpus=build-fuzz/corpus
 mkdir -p "$corpus"
 find tests/wplang/golden examples -name '*.wp' -exec cp {} "$corpus/" \;
-# Fails (nonzero exit) on any crash, timeout, leak or sanitizer report.
-build-fuzz/tests/fuzz/wplang_fuzz -max_total_time="$FUZZ_SECONDS" -timeout=10 -rss_limit_mb=2048 \
+# Fails (nonzero exit) on any crash, timeout, leak or sanitizer report. Seeded (house rule 6).
+build-fuzz/tests/fuzz/wplang_fuzz -seed=20161213 -max_total_time="$FUZZ_SECONDS" -timeout=10 -rss_limit_mb=2048 \
   -max_len=4096 -print_final_stats=1 -artifact_prefix=build-fuzz/ "$corpus" 2>&1 | tail -n 25
 echo "fuzz: no crash, hang, leak or sanitizer report in ${FUZZ_SECONDS} s"
