@@ -12,6 +12,22 @@ std::vector<Plane> merge_duplicates(const Cloud& cloud, std::vector<Plane> plane
 
 namespace {
 
+// First and second moments of a point set, accumulated in scalars that stay
+// in registers (accumulating into Eigen members in memory stalls the loop).
+struct Accumulator {
+  double n = 0, x = 0, y = 0, z = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+  void add(double px, double py, double pz) {
+    n += 1, x += px, y += py, z += pz;
+    xx += px * px, xy += px * py, xz += px * pz, yy += py * py, yz += py * pz, zz += pz * pz;
+  }
+  [[nodiscard]] Eigen::Vector3d sum() const { return {x, y, z}; }
+  [[nodiscard]] Eigen::Matrix3d outer() const {
+    Eigen::Matrix3d m;
+    m << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+    return m;
+  }
+};
+
 struct Moments {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
@@ -20,6 +36,11 @@ struct Moments {
     sum += p;
     outer += p * p.transpose();
     count += 1;
+  }
+  void add(const Accumulator& a) {
+    sum += a.sum();
+    outer += a.outer();
+    count += a.n;
   }
   void add(const Moments& m) {
     sum += m.sum;
@@ -56,11 +77,13 @@ std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& c
   for (int cy = 0; cy < ch; ++cy)
     for (int cx = 0; cx < cw; ++cx) {
       Cell& cell = cells[static_cast<std::size_t>(cy * cw + cx)];
+      Accumulator acc;
       for (int v = cy * cs; v < (cy + 1) * cs; ++v)
         for (int u = cx * cs; u < (cx + 1) * cs; ++u) {
           const auto& p = cloud.points[static_cast<std::size_t>(v * cloud.width + u)];
-          if (std::isfinite(p.z())) cell.moments.add(p.cast<double>());  // NaN pixels are skipped, not fatal
+          if (std::isfinite(p.z())) acc.add(p.x(), p.y(), p.z());  // NaN pixels are skipped, not fatal
         }
+      cell.moments.add(acc);
       if (cell.moments.count > 0) {
         cell.centroid = cell.moments.sum / cell.moments.count;
         cell.depth = (cell.centroid - view).norm();
@@ -147,19 +170,20 @@ std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& c
       const float tolerance = static_cast<float>(0.01 + 0.004 * z * z);
       const Eigen::Vector3f nf = n.cast<float>();
       const auto df = static_cast<float>(d);
+      Accumulator acc;
       for (int v = y * cs; v < (y + 1) * cs; ++v)
         for (int u = x * cs; u < (x + 1) * cs; ++u) {
           const auto i = static_cast<std::size_t>(v * cloud.width + u);
           const auto& p = cloud.points[i];
           if (!std::isfinite(p.z()) || owner[i] >= 0) continue;
           if (std::abs(nf.dot(p) - df) < tolerance) {
-            const Eigen::Vector3d q = (p - origin).cast<double>();
-            sum += q;
-            outer += q * q.transpose();
+            acc.add(p.x() - origin.x(), p.y() - origin.y(), p.z() - origin.z());
             pixels.push_back(static_cast<int>(i));
             owner[i] = static_cast<int>(planes.size());
           }
         }
+      sum += acc.sum();
+      outer += acc.outer();
     }
     Plane plane;
     if (pixels.size() >= config.min_support) {
