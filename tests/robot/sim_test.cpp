@@ -12,6 +12,7 @@
 #include "wpca/robot/recording.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
+#include "wpca/wplang/frontend.hpp"
 
 namespace wpca::robot::sim {
 namespace {
@@ -43,6 +44,22 @@ TEST(World, AtriumHasPillarsAndCorridors) {
   EXPECT_GE(w->outline().size(), 12u);
   EXPECT_GE(w->cylinders().size(), 4u);
   EXPECT_TRUE(w->collides({w->cylinders()[0].center.x(), w->cylinders()[0].center.y()}, 0.17));
+}
+
+TEST(World, UncheckedDeclarationsGiveErrorsNotCrashes) {
+  // from_program is public: a program that never went through the checker must not crash it.
+  auto build = [](const std::string& text) {
+    lang::DiagnosticSink sink;
+    const lang::SourceFile file{"w.wp", text};
+    auto program = lang::parse_program(file, sink);
+    EXPECT_TRUE(program.has_value());
+    return World::from_program(*program);
+  };
+  EXPECT_FALSE(build("world w { room r { corners: [(0,0), (1,0)] m; height: 2 m; } }"));
+  EXPECT_FALSE(build("world w { room r { corners: [(0,0), (4,0), (4,4)] m; } plane p { corners: [(1,1)] m; } }"));
+  EXPECT_FALSE(build("shape s = e;"));  // no world at all
+  auto missing = build("world w { room r { corners: [(0,0), (4,0), (4,4), (0,4)] m; } box b { } cylinder c { } }");
+  EXPECT_TRUE(missing);  // defaults stand in for what the checker would have required
 }
 
 TEST(World, RayHitsTheWallAtTheRightDistance) {

@@ -44,6 +44,13 @@ double number_of(const lang::Component& c, const char* key, double fallback) {
   return p ? lang::number_si(p->value).value_or(fallback) : fallback;
 }
 
+// The checker requires these properties; a program that skipped it gets an empty value, not a crash.
+const lang::Value& required(const lang::Component& c, const char* key) {
+  static const lang::Value none;
+  const lang::Property* p = c.find(key);
+  return p ? p->value : none;
+}
+
 Material material_of(const lang::Component& c, std::size_t index = 0) {
   Material m;
   auto colour = [&](const lang::Value& v) {
@@ -147,7 +154,7 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
   for (const auto& item : std::get<lang::WorldDecl>(chosen->body).items) {
     if (item.kind == "room") {
       std::vector<Vector2d> outline;
-      for (const auto& p : points_of(item.find("corners")->value)) outline.emplace_back(p.x(), p.y());
+      for (const auto& p : points_of(required(item, "corners"))) outline.emplace_back(p.x(), p.y());
       if (outline.size() < 3) return Error{fmt::format("room '{}' needs at least three corners", item.name)};
       const bool reversed = signed_area(outline) < 0;
       if (reversed) std::reverse(outline.begin(), outline.end());  // counter-clockwise
@@ -178,7 +185,7 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
         world.polygons_.push_back(make_polygon(item.name + ".ceiling", ceiling, material_of(item)));
       }
     } else if (item.kind == "wall") {
-      const Vector3d a = point_of(item.find("from")->value), b = point_of(item.find("to")->value);
+      const Vector3d a = point_of(required(item, "from")), b = point_of(required(item, "to"));
       const double h = number_of(item, "height", 2.5);
       world.polygons_.push_back(make_polygon(item.name, {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), h), Vector3d(b.x(), b.y(), h), Vector3d(b.x(), b.y(), 0)},
                                              material_of(item)));
@@ -187,12 +194,12 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       world.obstacles_.back().extend(Vector2d(b.x(), b.y()));
       world.obstacle_yaw_.push_back(NAN);
     } else if (item.kind == "box") {
-      const auto size_values = item.find("size")->value;
+      const auto size_values = required(item, "size");
       Vector3d size(0.5, 0.5, 0.5);
       const lang::Unit unit = lang::collective_unit(size_values);
       for (std::size_t i = 0; i < 3 && i < size_values.items.size(); ++i)
         size[static_cast<Eigen::Index>(i)] = lang::number_si(size_values.items[i], unit).value_or(0.5);
-      const Vector3d at = point_of(item.find("at")->value);
+      const Vector3d at = point_of(required(item, "at"));
       const double yaw = number_of(item, "yaw", 0.0);
       const Eigen::Rotation2Dd r(yaw);
       std::vector<Vector2d> foot;
@@ -216,10 +223,12 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       world.obstacles_.push_back(box);
       world.obstacle_yaw_.push_back(yaw);
     } else if (item.kind == "cylinder") {
-      const Vector3d at = point_of(item.find("at")->value);
+      const Vector3d at = point_of(required(item, "at"));
       world.cylinders_.push_back({item.name, Vector2d(at.x(), at.y()), number_of(item, "radius", 0.3), number_of(item, "height", 2.5), material_of(item)});
     } else if (item.kind == "plane") {
-      world.polygons_.push_back(make_polygon(item.name, points_of(item.find("corners")->value), material_of(item)));
+      auto corners = points_of(required(item, "corners"));
+      if (corners.size() < 3) return Error{fmt::format("plane '{}' needs at least three corners", item.name)};
+      world.polygons_.push_back(make_polygon(item.name, std::move(corners), material_of(item)));
     }
     // `shape` items are generated point sets: drawn by later issues, not ray cast.
   }
