@@ -119,7 +119,7 @@ class Generator {
         return Error{fmt::format("the point set of this WP would exceed {} points ({:.3g}); use a larger step",
                                  options_.max_points, predicted), g.range};
       if (auto e = check_range_kind(g)) return e;
-      if (auto e = apply(g, next, i == 0)) return e;
+      if (auto e = apply(g, next)) return e;
       if (count() == 0) return Error{"this WP generates no points", g.range};
       if (count() > options_.max_points)
         return Error{fmt::format("the point set of this WP exceeds {} points; use a larger step", options_.max_points), g.range};
@@ -214,16 +214,16 @@ class Generator {
 
   double step(const WpGroup& g) const { return std::max(annotation_number(g, "step").value_or(options_.step_m), 1e-6); }
 
-  std::optional<Error> apply(const WpGroup& g, const WpGroup* next, bool first) {
+  std::optional<Error> apply(const WpGroup& g, const WpGroup* next) {
     switch (g.kind) {
       case GroupKind::Identity: return std::nullopt;
-      case GroupKind::Translation: sweep(g, first); return std::nullopt;
+      case GroupKind::Translation: sweep(g); return std::nullopt;
       case GroupKind::Translation2: sweep2(g); return std::nullopt;
       case GroupKind::FiniteTranslation: finite_translation(g); return std::nullopt;
-      case GroupKind::Rotation: rotation(g, first); return std::nullopt;
+      case GroupKind::Rotation: rotation(g); return std::nullopt;
       case GroupKind::Product:
         for (const auto& f : g.factors)
-          if (auto e = apply(f, nullptr, false)) return e;
+          if (auto e = apply(f, nullptr)) return e;
         return std::nullopt;
       case GroupKind::Cyclic: {
         const auto n = cyclic_order(g.digits);
@@ -260,8 +260,7 @@ class Generator {
     return d && d->norm() > 0 ? d->normalized() : Vector3d::UnitX();
   }
 
-  void sweep(const WpGroup& g, bool first) {
-    (void)first;
+  void sweep(const WpGroup& g) {
     Range range;
     bool from_to = false;
     const Vector3d dir = translation_dir(g, range, from_to);
@@ -416,8 +415,7 @@ class Generator {
     closed_.clear();
   }
 
-  void rotation(const WpGroup& g, bool first) {
-    (void)first;
+  void rotation(const WpGroup& g) {
     const Vector3d center = annotation_vector(g, "center").value_or(Vector3d::Zero());
     const Vector3d axis = annotation_axis(g).value_or(Vector3d::UnitZ());
     const double step_rad = std::max(annotation_number(g, "step").value_or(options_.angle_step_rad), 1e-6);

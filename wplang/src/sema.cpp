@@ -180,7 +180,7 @@ class Checker {
 
  private:
   void names();
-  void group(const WpGroup& g, const WpGroup* next);
+  void group(const WpGroup& g);
   void annotations(const WpGroup& g);
   void belief(const Decl& d, const BeliefDecl& b);
   void components(const std::string& owner, const std::vector<Component>& list, bool robot);
@@ -254,11 +254,10 @@ void Checker::run() {
 // ----------------------------------------------------------------- WPs ----
 
 void Checker::wp(const WpExpr& w) {
-  for (std::size_t i = 0; i < w.groups.size(); ++i) group(w.groups[i], i + 1 < w.groups.size() ? &w.groups[i + 1] : nullptr);
+  for (const auto& g : w.groups) group(g);
 }
 
-void Checker::group(const WpGroup& g, const WpGroup* next) {
-  (void)next;  // reserved for checks between neighbouring groups
+void Checker::group(const WpGroup& g) {
   if (g.kind == GroupKind::Cyclic) {
     const std::string& d = g.digits;
     if (d.size() > 1 && d[0] == '0')
@@ -277,7 +276,7 @@ void Checker::group(const WpGroup& g, const WpGroup* next) {
       sink_.error(g.range, fmt::format("':Ref' (a reflection) needs Z2, not Z{}", g.digits));
   }
   if (g.kind == GroupKind::Product)
-    for (const auto& f : g.factors) group(f, nullptr);
+    for (const auto& f : g.factors) group(f);
   annotations(g);
 }
 
