@@ -158,6 +158,17 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
     if (result.exit_code != 0 && o.emit != Emit::Tokens) result.output.clear();
     return result;
   };
+  // A back end's error: "usage: ..." is the caller's mistake (exit 2), anything else a diagnostic at `where`.
+  auto fail = [&](const std::string& error, const SourceRange& where) {
+    if (error.rfind("usage: ", 0) == 0) {
+      result.diagnostics = "wpc: " + error.substr(7) + "\n";
+      result.exit_code = 2;
+      result.output.clear();
+      return result;
+    }
+    sink.error(where, error);
+    return finish(1);
+  };
 
   if (o.emit == Emit::Tokens) {
     for (const auto& t : tokenize(file, sink))
@@ -197,16 +208,7 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
           std::string error;
           SourceRange where = w.range;
           result.output += emit_wp("", w, {o.emit == Emit::Summary ? Emit::Tree : o.emit, o.spelling, o.skills, o.points, o.evidence, o.only}, error, where);
-          if (!error.empty()) {
-            if (error.rfind("usage: ", 0) == 0) {
-              result.diagnostics = "wpc: " + error.substr(7) + "\n";
-              result.exit_code = 2;
-              result.output.clear();
-              return result;
-            }
-            sink.error(where, error);
-            return finish(1);
-          }
+          if (!error.empty()) return fail(error, where);
           if (wps.size() > 1) result.output += "\n";
         }
     }
@@ -251,16 +253,7 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
         SourceRange where = n.wp.range;
         if (!result.output.empty()) result.output += "\n";
         result.output += emit_wp(n.label, n.wp, o, error, where);
-        if (!error.empty()) {
-          if (error.rfind("usage: ", 0) == 0) {
-            result.diagnostics = "wpc: " + error.substr(7) + "\n";
-            result.exit_code = 2;
-            result.output.clear();
-            return result;
-          }
-          sink.error(where, error);
-          return finish(1);
-        }
+        if (!error.empty()) return fail(error, where);
       }
       if (!found) {
         result.diagnostics = fmt::format("wpc: {} has no shape, query or wpcs named '{}'\n", file.name, o.only);
