@@ -27,6 +27,7 @@ add_library(wpca_wplang
   src/plan_ir.cpp
   src/bayes.cpp
   src/dump.cpp
+  src/loader.cpp
   src/compiler.cpp
   ${BISON_wp_parser_OUTPUTS}
   ${FLEX_wp_lexer_OUTPUTS})

@@ -9,6 +9,8 @@ add_executable(wplang_tests
   points_test.cpp
   bayes_test.cpp
   plan_ir_test.cpp
+  limits_test.cpp
+  import_test.cpp
   roundtrip_test.cpp)
 target_link_libraries(wplang_tests PRIVATE wpca::wplang GTest::gtest_main wpca::warnings)
 target_compile_definitions(wplang_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -126,9 +126,14 @@ class RandomProgram {
       e.kind = Expr::Kind::Not;
       e.args.push_back(condition(depth + 1));
     } else {
+      // And/Or are n-ary and flat: a first operand of the same kind is spliced
+      // in (as the parser does); later ones stay nested (printed in parentheses).
       e.kind = k == 3 ? Expr::Kind::And : Expr::Kind::Or;
-      e.args.push_back(condition(depth + 1));
-      e.args.push_back(condition(depth + 1));
+      for (int i = pick(2, 3); i > 0; --i) {
+        Expr operand = condition(depth + 1);
+        if (e.args.empty() && operand.kind == e.kind) e.args = std::move(operand.args);
+        else e.args.push_back(std::move(operand));
+      }
     }
     return e;
   }

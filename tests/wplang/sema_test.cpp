@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "test_util.hpp"
+#include "wpca/wplang/loader.hpp"
 
 namespace wpca::lang {
 namespace {
@@ -92,13 +93,18 @@ TEST(Sema, WpcsStrings) {
 }
 
 TEST(Sema, TheShippedExamplesHaveNoDiagnostics) {
-  for (const char* path : {"shapes/table_2_1", "plans/find_world_frame", "robots/symmbot", "worlds/lab", "worlds/atrium"}) {
-    std::ifstream in(std::string(WPCA_SOURCE_DIR) + "/examples/" + path + ".wp");
-    ASSERT_TRUE(in) << path;
-    std::stringstream text;
-    text << in.rdbuf();
-    auto c = check(text.str());
-    EXPECT_TRUE(c.sink.diagnostics().empty()) << path << "\n" << c.rendered();
+  for (const char* path : {"shapes/table_2_1", "shapes/pan_tilt_and_arm", "plans/find_world_frame", "plans/drive_square",
+                           "plans/straight_line", "robots/symmbot", "worlds/lab", "worlds/atrium"}) {
+    const std::string file = std::string(WPCA_SOURCE_DIR) + "/examples/" + path + ".wp";
+    auto text = read_source(file);
+    ASSERT_TRUE(text) << text.error().message;
+    const SourceFile source{file, *text};
+    SourceSet sources(source);
+    DiagnosticSink sink;
+    auto program = parse_with_imports(source, sources, sink);  // symmbot imports its plan
+    ASSERT_TRUE(program) << sources.render(sink);
+    check_program(*program, test::skills(), sink);
+    EXPECT_TRUE(sink.diagnostics().empty()) << path << "\n" << sources.render(sink);
   }
 }
 

@@ -8,6 +8,7 @@ const char* Decl::keyword() const {
   return std::visit(
       [](const auto& body) -> const char* {
         using T = std::decay_t<decltype(body)>;
+        if constexpr (std::is_same_v<T, ImportDecl>) return "import";
         if constexpr (std::is_same_v<T, ShapeDecl>) return "shape";
         if constexpr (std::is_same_v<T, WpcsDecl>) return "wpcs";
         if constexpr (std::is_same_v<T, QueryDecl>) return "query";

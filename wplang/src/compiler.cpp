@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "wpca/wplang/bayes.hpp"
+#include "wpca/wplang/loader.hpp"
 #include "wpca/wplang/plan_ir.hpp"
 #include "wpca/wplang/sema.hpp"
 #include "wpca/wplang/tree.hpp"
@@ -93,12 +94,21 @@ std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOpt
 }
 
 std::string summary(const Program& program, const std::string& file) {
-  std::string out = fmt::format("{}: {} declaration{}\n", file, program.decls.size(), program.decls.size() == 1 ? "" : "s");
+  std::size_t own = 0, imported = 0;
   for (const auto& d : program.decls) {
+    if (std::holds_alternative<ImportDecl>(d.body)) continue;
+    ++(d.imported ? imported : own);
+  }
+  std::string out = fmt::format("{}: {} declaration{}{}\n", file, own, own == 1 ? "" : "s",
+                                imported ? fmt::format(", {} imported", imported) : "");
+  for (const auto& d : program.decls) {
+    if (d.imported) continue;
     std::visit(
         [&](const auto& b) {
           using T = std::decay_t<decltype(b)>;
-          if constexpr (std::is_same_v<T, ShapeDecl>) {
+          if constexpr (std::is_same_v<T, ImportDecl>) {
+            out += fmt::format("  import \"{}\"\n", b.path);
+          } else if constexpr (std::is_same_v<T, ShapeDecl>) {
             out += fmt::format("  shape {} = {}\n", d.name, print(b.wp));
           } else if constexpr (std::is_same_v<T, WpcsDecl>) {
             out += fmt::format("  wpcs {} = \"{}\"\n", d.name, b.text);
@@ -134,26 +144,27 @@ std::string summary(const Program& program, const std::string& file) {
 }  // namespace
 
 Expected<Program> load_program(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("cannot read '{}'", path)};
-  std::stringstream text;
-  text << in.rdbuf();
-  const SourceFile file{path, text.str()};
+  auto text = read_source(path);
+  if (!text) return text.error();
+  const SourceFile file{path, std::move(*text)};
+  SourceSet sources(file);
   DiagnosticSink sink;
-  auto program = parse_program(file, sink);
+  auto program = parse_with_imports(file, sources, sink);
   if (program && !sink.has_errors()) {
     auto skills = SkillManifest::load_default();
     check_program(*program, skills ? *skills : SkillManifest{}, sink);
+    if (!sink.has_errors()) (void)lower_plans(*program, skills ? *skills : SkillManifest{}, {}, sink);
   }
-  if (!program || sink.has_errors()) return Error{sink.render(file.text)};
+  if (!program || sink.has_errors()) return Error{sources.render(sink)};
   return std::move(*program);
 }
 
 CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expression) {
   CompileResult result;
   DiagnosticSink sink;
+  SourceSet sources(file);
   auto finish = [&](int code) {
-    result.diagnostics = sink.render(file.text);
+    result.diagnostics = sources.render(sink);
     result.exit_code = code != 0 ? code : (sink.has_errors() ? 1 : 0);
     if (result.exit_code != 0 && o.emit != Emit::Tokens) result.output.clear();
     return result;
@@ -169,6 +180,12 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
     sink.error(where, error);
     return finish(1);
   };
+
+  if (file.text.size() > kMaxSourceBytes) {
+    sink.error(SourceRange{&file.name, {}, {}}, fmt::format("the input is {:.1f} MiB; plan files and expressions are limited to {} MiB",
+                                                         static_cast<double>(file.text.size()) / (1 << 20), kMaxSourceBytes >> 20));
+    return finish(1);
+  }
 
   if (o.emit == Emit::Tokens) {
     for (const auto& t : tokenize(file, sink))
@@ -215,16 +232,14 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
     return finish(0);
   }
 
-  auto program = parse_program(file, sink);
+  auto program = parse_with_imports(file, sources, sink);
   if (!program) return finish(1);
-  if (!sink.has_errors()) {
-    if (o.skills) {
-      check_program(*program, *o.skills, sink);
-    } else {
-      const SkillManifest none;
-      check_program(*program, none, sink);
-    }
-  }
+  const SkillManifest none;
+  const SkillManifest& skills = o.skills ? *o.skills : none;
+  if (!sink.has_errors()) check_program(*program, skills, sink);
+  if (sink.has_errors()) return finish(1);
+  // Lowering the plans finds motion-program problems, so every back end runs it.
+  const PlanProgram plans = lower_plans(*program, skills, o.points, sink);
   if (sink.has_errors()) return finish(1);
 
   switch (o.emit) {
@@ -232,15 +247,7 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
     case Emit::Check: break;
     case Emit::Ast: result.output = dump_ast(*program); break;
     case Emit::Canonical: result.output = print(*program, o.spelling); break;
-    case Emit::Plan: {
-      auto ir = plan_ir(*program, o.points);
-      if (!ir) {
-        sink.error(ir.error().range, ir.error().message);
-        return finish(1);
-      }
-      result.output = ir->dump(2) + "\n";
-      break;
-    }
+    case Emit::Plan: result.output = to_json(plans).dump(2) + "\n"; break;
     case Emit::Query: result.output = query_ir(*program).dump(2) + "\n"; break;
     case Emit::Tree:
     case Emit::Points:

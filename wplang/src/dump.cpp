@@ -70,7 +70,8 @@ class Dumper {
     for (const auto& a : b.actions) {
       if (a.kind == Action::Kind::Trace) {
         line(d + 1, "trace with " + a.actuator, a.range);
-        wp(d + 2, a.wp.front());
+        if (a.wp.empty()) line(d + 2, "shape " + a.shape, a.shape_range);
+        else wp(d + 2, a.wp.front());
       } else {
         value(d + 1, a.call, "action");
       }
@@ -85,11 +86,12 @@ class Dumper {
   }
 
   void decl(const Decl& decl) {
-    line(0, fmt::format("{} {}", decl.keyword(), decl.name), decl.range);
+    line(0, decl.name.empty() ? std::string(decl.keyword()) : fmt::format("{} {}", decl.keyword(), decl.name), decl.range);
     std::visit(
         [&](const auto& b) {
           using T = std::decay_t<decltype(b)>;
-          if constexpr (std::is_same_v<T, ShapeDecl>) wp(1, b.wp);
+          if constexpr (std::is_same_v<T, ImportDecl>) line(1, fmt::format("path {:?}", b.path), b.path_range);
+          else if constexpr (std::is_same_v<T, ShapeDecl>) wp(1, b.wp);
           else if constexpr (std::is_same_v<T, WpcsDecl>) line(1, fmt::format("wpcs {:?}", b.text), b.text_range);
           else if constexpr (std::is_same_v<T, QueryDecl>) {
             wp(1, b.wp);
@@ -134,7 +136,8 @@ class Dumper {
 
 std::string dump_ast(const Program& program) {
   Dumper d;
-  for (const auto& decl : program.decls) d.decl(decl);
+  for (const auto& decl : program.decls)
+    if (!decl.imported) d.decl(decl);
   return d.out;
 }
 

@@ -130,6 +130,7 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
 "else"                  { return Parser::make_ELSE(LOC); }
 "done"                  { return Parser::make_DONE(LOC); }
 "trace"                 { return Parser::make_TRACE(LOC); }
+"import"                { return Parser::make_IMPORT(LOC); }
 "with"                  { return Parser::make_WITH(LOC); }
 "goal"                  { return Parser::make_GOAL(LOC); }
 "achieve"               { return Parser::make_ACHIEVE(LOC); }

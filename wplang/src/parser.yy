@@ -35,6 +35,8 @@ namespace wpca::lang { class Driver; }
 }
 
 %code {
+#include <algorithm>
+#include <fmt/format.h>
 #include "driver.hpp"
 namespace wpca::lang {
 inline Parser::symbol_type yylex(Driver& driver) { return driver.next_token(); }
@@ -50,12 +52,31 @@ Value with_unit(Value v, Unit unit, const SourceRange& range) {
   v.range.end = range.end;
   return v;
 }
-Expr make_binary(Expr::Kind kind, Expr a, Expr b, const SourceRange& range) {
+// Conditions nest at most this deep (not/and/or/parentheses), so every
+// recursive pass over them is bounded.
+constexpr std::uint32_t kMaxConditionDepth = 200;
+
+// `a and b and c` is one And of three terms: chains of any length stay flat.
+// A condition deeper than the limit is reported once (depth kMax + 1 marks
+// "already reported") and its excess is dropped.
+Expr make_nary(Driver& driver, Expr::Kind kind, Expr a, Expr b, const SourceRange& range) {
+  const bool reported = a.depth > kMaxConditionDepth || b.depth > kMaxConditionDepth;
   Expr e;
-  e.kind = kind;
-  e.args.push_back(std::move(a));
-  e.args.push_back(std::move(b));
+  if (a.kind == kind) {
+    e = std::move(a);
+  } else {
+    e.kind = kind;
+    e.depth = a.depth + 1;
+    e.args.push_back(std::move(a));
+  }
   e.range = range;
+  if (std::max(e.depth, b.depth + 1) > kMaxConditionDepth) {
+    if (!reported) driver.error(range, fmt::format("condition nested more than {} deep", kMaxConditionDepth));
+    e.depth = kMaxConditionDepth + 1;
+    return e;
+  }
+  e.depth = std::max(e.depth, b.depth + 1);
+  e.args.push_back(std::move(b));
   return e;
 }
 std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range, const SourceRange& range, DeclBody body) {
@@ -74,7 +95,7 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %token SHAPE "shape" WPCS "wpcs" QUERY "query" WHERE "where" BELIEF "belief"
 %token UNCERTAINTY "uncertainty" ROBOT "robot" PLAN "plan" PRIORITY "priority"
 %token WHEN "when" IF "if" ELSE "else" DONE "done" TRACE "trace" WITH "with"
-%token GOAL "goal" ACHIEVE "achieve" WORLD "world" THEN "then"
+%token IMPORT "import" GOAL "goal" ACHIEVE "achieve" WORLD "world" THEN "then"
 %token TRUE "true" FALSE "false" INF "inf" AND "and" OR "or" NOT "not"
 %token UNIT_M "m" UNIT_CM "cm" UNIT_MM "mm" DEG "deg" UNIT_RAD "rad"
 %token <std::string> IDENT "identifier" STRING "string"
@@ -124,7 +145,9 @@ program
   ;
 
 decl
-  : SHAPE IDENT ASSIGN wp SEMICOLON
+  : IMPORT STRING SEMICOLON
+      { $$ = make_decl("", @2, @$, ImportDecl{$2, @2}); }
+  | SHAPE IDENT ASSIGN wp SEMICOLON
       { $$ = make_decl($2, @2, @$, ShapeDecl{std::move($4)}); }
   | WPCS IDENT ASSIGN STRING SEMICOLON
       { $$ = make_decl($2, @2, @$, WpcsDecl{$4, @4}); }
@@ -308,17 +331,29 @@ unit
 
 cond
   : cond_and              { $$ = std::move($1); }
-  | cond OR cond_and      { $$ = make_binary(Expr::Kind::Or, std::move($1), std::move($3), @$); }
+  | cond OR cond_and      { $$ = make_nary(driver, Expr::Kind::Or, std::move($1), std::move($3), @$); }
   ;
 
 cond_and
   : cond_not                  { $$ = std::move($1); }
-  | cond_and AND cond_not     { $$ = make_binary(Expr::Kind::And, std::move($1), std::move($3), @$); }
+  | cond_and AND cond_not     { $$ = make_nary(driver, Expr::Kind::And, std::move($1), std::move($3), @$); }
   ;
 
 cond_not
   : cond_atom          { $$ = std::move($1); }
-  | NOT cond_not       { $$.kind = Expr::Kind::Not; $$.args.push_back(std::move($2)); $$.range = @$; }
+  | NOT cond_not
+      {
+        if ($2.depth >= kMaxConditionDepth) {
+          if ($2.depth == kMaxConditionDepth) driver.error(@1, fmt::format("condition nested more than {} deep", kMaxConditionDepth));
+          $$ = std::move($2);
+          $$.depth = kMaxConditionDepth + 1;
+        } else {
+          $$.kind = Expr::Kind::Not;
+          $$.depth = $2.depth + 1;
+          $$.args.push_back(std::move($2));
+          $$.range = @$;
+        }
+      }
   ;
 
 cond_atom
@@ -415,15 +450,22 @@ plan_items
   ;
 
 state
-  : IDENT COLON body SEMICOLON   { $$ = std::move($3); $$.name = std::move($1); $$.range = @$; }
+  : IDENT COLON body SEMICOLON
+      {
+        $$ = std::move($3);
+        std::reverse($$.guards.begin(), $$.guards.end());  // body collects them last first
+        $$.name = std::move($1);
+        $$.range = @$;
+      }
   ;
 
 body
   : branch                    { $$.otherwise = std::move($1); }
   | IF cond branch ELSE body
       {
+        // Appended (not inserted at the front): an else-if chain stays linear.
         $$ = std::move($5);
-        $$.guards.insert($$.guards.begin(), Guard{std::move($2), std::move($3)});
+        $$.guards.push_back(Guard{std::move($2), std::move($3)});
       }
   ;
 
@@ -447,6 +489,8 @@ action
       { $$.kind = Action::Kind::Call; $$.call = std::move($2); $$.call.text = std::move($1); $$.call.range = @$; $$.range = @$; }
   | TRACE wp WITH IDENT
       { $$.kind = Action::Kind::Trace; $$.wp.push_back(std::move($2)); $$.actuator = std::move($4); $$.range = @$; }
+  | TRACE IDENT WITH IDENT
+      { $$.kind = Action::Kind::Trace; $$.shape = std::move($2); $$.shape_range = @2; $$.actuator = std::move($4); $$.range = @$; }
   ;
 
 %%

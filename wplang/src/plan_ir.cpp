@@ -1,6 +1,7 @@
 #include "wpca/wplang/plan_ir.hpp"
 
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -16,7 +17,7 @@ constexpr double kEpsilon = 1e-9;
 
 // Rounded so the IR is stable text (golden files) and free of -0.
 double rounded(double v) {
-  const double r = std::round(v * 1e6) / 1e6;
+  const double r = std::round(v * 1e9) / 1e9;
   return r == 0.0 ? 0.0 : r;
 }
 
@@ -95,6 +96,10 @@ nlohmann::json value_json(const Value& v) {
   return j;
 }
 
+// ------------------------------------------------------------ lowering ----
+
+constexpr double kFloorTolerance_m = 1e-9;
+
 const Component* find_component(const Program& program, const std::string& kind) {
   for (const auto& d : program.decls)
     if (const auto* r = std::get_if<RobotDecl>(&d.body))
@@ -118,110 +123,431 @@ double number_property(const Component* c, const char* key, double fallback) {
   return p ? number_si(p->value).value_or(fallback) : fallback;
 }
 
-Expected<nlohmann::json> trace_json(const Action& a, const Program& program, const PointOptions& options) {
-  const WpExpr& wp = a.wp.front();
-  nlohmann::json j;
-  j["kind"] = "trace";
-  j["wp"] = print(wp);
-  j["actuator"] = a.actuator;
-  auto points = generate_points(wp, options);
-  if (!points) return Error{points.error().message, a.range};
-  nlohmann::json commands = nlohmann::json::array();
-  if (a.actuator == "base") {
-    // §3.6.8.1: rotate [0, ±δθ, 0], translate [0, 0, ±d].
-    for (const auto& c : lower_to_base(*points)) {
-      if (c.op == BaseCommand::Op::Rotate)
-        commands.push_back({{"op", "rotate"}, {"angle_deg", rounded(c.value)}, {"action", {0, rounded(c.value), 0}}});
-      else
-        commands.push_back({{"op", "translate"}, {"distance_m", rounded(c.value)}, {"action", {0, 0, rounded(c.value)}}});
+Condition::Op compare_op(const std::string& op) {
+  if (op == "<") return Condition::Op::Less;
+  if (op == "<=") return Condition::Op::LessEqual;
+  if (op == ">") return Condition::Op::Greater;
+  if (op == ">=") return Condition::Op::GreaterEqual;
+  if (op == "!=") return Condition::Op::NotEqual;
+  if (op == "perp") return Condition::Op::Perpendicular;
+  if (op == "parallel") return Condition::Op::Parallel;
+  return Condition::Op::Equal;
+}
+
+const char* op_name(Condition::Op op) {
+  switch (op) {
+    case Condition::Op::Less: return "<";
+    case Condition::Op::LessEqual: return "<=";
+    case Condition::Op::Greater: return ">";
+    case Condition::Op::GreaterEqual: return ">=";
+    case Condition::Op::Equal: return "==";
+    case Condition::Op::NotEqual: return "!=";
+    case Condition::Op::Perpendicular: return "perp";
+    case Condition::Op::Parallel: return "parallel";
+  }
+  return "==";
+}
+
+class Lowering {
+ public:
+  Lowering(const Program& program, const SkillManifest& skills, const PointOptions& options, DiagnosticSink& sink)
+      : program_(program), skills_(skills), options_(options), sink_(sink) {
+    for (const auto& d : program.decls)
+      if (!std::holds_alternative<ImportDecl>(d.body)) decls_.emplace(d.name, &d);
+  }
+
+  PlanProgram run() {
+    PlanProgram out;
+    for (const auto& d : program_.decls)
+      if (const auto* p = std::get_if<PlanDecl>(&d.body)) out.plans.push_back(plan(d, *p));
+    for (const auto& d : program_.decls) {
+      const auto* g = std::get_if<GoalDecl>(&d.body);
+      if (!g) continue;
+      Goal goal;
+      goal.name = d.name;
+      goal.priority = static_cast<std::int64_t>(g->priority.number);
+      goal.plan = g->plan;
+      for (std::size_t i = 0; i < out.plans.size(); ++i)
+        if (out.plans[i].name == g->plan) goal.plan_index = static_cast<std::int32_t>(i);
+      if (g->when) goal.when = condition(*g->when);
+      goal.range = d.range;
+      out.goals.push_back(std::move(goal));
     }
-  } else if (a.actuator == "camera") {
-    const Component* cam = find_component(program, "camera");
-    CameraParams params{point_property(cam, "position", {0, 0, 0}), number_property(cam, "height", 1.0)};
-    j["camera"] = {{"position_m", {rounded(params.position[0]), rounded(params.position[1])}}, {"height_m", rounded(params.height_m)}};
-    for (const auto& pt : lower_to_camera(*points, params))
-      commands.push_back({{"pan_deg", rounded(pt[0] * kRadToDeg)}, {"tilt_deg", rounded(pt[1] * kRadToDeg)}});
-  } else {
-    const Component* arm = find_component(program, "arm");
-    ArmParams params{number_property(arm, "link", 0.5), point_property(arm, "base", {0, 0, 0})};
-    std::size_t unreachable = 0;
-    j["arm"] = {{"link_m", rounded(params.link_m)}, {"base_m", {rounded(params.base[0]), rounded(params.base[1])}}};
-    for (const auto& q : lower_to_arm(*points, params, &unreachable))
-      commands.push_back({{"theta1_deg", rounded(q[0] * kRadToDeg)}, {"theta2_deg", rounded(q[1] * kRadToDeg)}});
-    j["unreachable_points"] = unreachable;
+    return out;
+  }
+
+ private:
+  Plan plan(const Decl& d, const PlanDecl& p) {
+    Plan out;
+    out.name = d.name;
+    out.range = d.range;
+    if (p.priority) out.priority = static_cast<std::int64_t>(p.priority->number);
+    if (p.when) out.when = condition(*p.when);
+    std::map<std::string, std::int32_t> index;
+    for (const auto& s : p.states) index.emplace(s.name, static_cast<std::int32_t>(index.size()));
+    out.start = index.count("start") ? index["start"] : 0;
+    auto transition = [&](const Branch& b, const Expr* guard) {
+      Transition t;
+      if (guard) t.guard = condition(*guard);
+      for (const auto& a : b.actions) t.steps.push_back(step(a));
+      t.target = b.target == "done" ? kDone : index.count(b.target) ? index[b.target] : kDone;
+      t.range = b.range;
+      return t;
+    };
+    for (const auto& s : p.states) {
+      PlanState state;
+      state.name = s.name;
+      state.range = s.range;
+      for (const auto& g : s.guards) state.transitions.push_back(transition(g.branch, &g.condition));
+      state.transitions.push_back(transition(s.otherwise, nullptr));
+      out.states.push_back(std::move(state));
+    }
+    return out;
+  }
+
+  // Conditions are bounded in depth by the parser (not/and/or nest at most 200 deep).
+  Condition condition(const Expr& e) {
+    Condition c;
+    c.range = e.range;
+    switch (e.kind) {
+      case Expr::Kind::Value:
+        c.kind = Condition::Kind::Call;
+        c.call.push_back(call(e.value()));
+        break;
+      case Expr::Kind::Not:
+      case Expr::Kind::And:
+      case Expr::Kind::Or:
+        c.kind = e.kind == Expr::Kind::Not ? Condition::Kind::Not : e.kind == Expr::Kind::And ? Condition::Kind::And : Condition::Kind::Or;
+        for (const auto& a : e.args) c.operands.push_back(condition(a));
+        break;
+      case Expr::Kind::Compare:
+        c.kind = Condition::Kind::Compare;
+        c.op = compare_op(e.op);
+        c.sides.push_back(operand(e.lhs()));
+        c.sides.push_back(operand(e.rhs()));
+        break;
+    }
+    return c;
+  }
+
+  SkillCall call(const Value& v) {
+    SkillCall c;
+    c.skill = v.text;
+    c.range = v.range;
+    const Skill* skill = skills_.find(v.text);
+    if (skill) c.returns = parse_value_type(skill->returns).value_or(ValueType::Any);
+    for (std::size_t i = 0; i < v.items.size(); ++i) {
+      Argument a;
+      if (skill && i < skill->params.size()) {
+        a.param = skill->params[i].name;
+        a.param_type = parse_value_type(skill->params[i].type).value_or(ValueType::Any);
+      }
+      a.value = operand(v.items[i]);
+      c.args.push_back(std::move(a));
+    }
+    return c;
+  }
+
+  Operand operand(const Value& v) {
+    Operand o;
+    o.range = v.range;
+    switch (v.kind) {
+      case Value::Kind::Number:
+      case Value::Kind::Inf:
+        o.kind = Operand::Kind::Number;
+        o.type = is_length(v.unit) ? ValueType::Length : is_angle(v.unit) ? ValueType::Angle : ValueType::Number;
+        o.si = number_si(v).value_or(0.0);
+        break;
+      case Value::Kind::Bool:
+        o.kind = Operand::Kind::Bool;
+        o.type = ValueType::Bool;
+        o.flag = v.flag;
+        break;
+      case Value::Kind::String:
+        o.kind = Operand::Kind::String;
+        o.type = ValueType::String;
+        o.text = v.text;
+        break;
+      case Value::Kind::Tuple:
+        o.kind = Operand::Kind::Vector;
+        o.type = ValueType::Vector;
+        for (const auto& i : v.items) o.vector.push_back(number_si(i, collective_unit(v)).value_or(0.0));
+        break;
+      case Value::Kind::Wp:
+        o.kind = Operand::Kind::Wp;
+        o.type = ValueType::Wp;
+        o.text = print(v.wp.front());
+        break;
+      case Value::Kind::Call:
+        o.kind = Operand::Kind::Call;
+        o.call.push_back(call(v));
+        o.type = o.call.front().returns;
+        break;
+      case Value::Kind::Name: {
+        o.text = v.text;
+        const auto it = decls_.find(v.text);
+        if (it != decls_.end() && std::holds_alternative<ShapeDecl>(it->second->body)) {
+          o.kind = Operand::Kind::Shape;
+          o.type = ValueType::Wp;
+          o.wp = print(std::get<ShapeDecl>(it->second->body).wp);
+        } else {
+          o.kind = Operand::Kind::Belief;
+          o.type = ValueType::Belief;
+        }
+        break;
+      }
+      default:
+        // The checker only lets the kinds above through to skills and conditions.
+        sink_.error(v.range, fmt::format("{} cannot be an argument or operand", print(v)));
+        break;
+    }
+    return o;
+  }
+
+  Step step(const Action& a) {
+    Step s;
+    if (a.kind == Action::Kind::Call) {
+      s.kind = Step::Kind::Skill;
+      s.skill = call(a.call);
+      return s;
+    }
+    s.kind = Step::Kind::Trace;
+    s.trace = trace(a);
+    return s;
+  }
+
+  TraceProgram trace(const Action& a) {
+    TraceProgram t;
+    t.range = a.range;
+    t.actuator = a.actuator == "camera" ? Actuator::Camera : a.actuator == "arm" ? Actuator::Arm : Actuator::Base;
+    const WpExpr* wp = a.wp.empty() ? nullptr : &a.wp.front();
+    if (!wp) {
+      const auto it = decls_.find(a.shape);
+      if (it == decls_.end() || !std::holds_alternative<ShapeDecl>(it->second->body)) return t;  // reported by the checker
+      wp = &std::get<ShapeDecl>(it->second->body).wp;
+      t.shape = a.shape;
+    }
+    t.wp = print(*wp);
+    auto points = generate_points(*wp, options_);
+    if (!points) {
+      sink_.error(a.range, points.error().message);
+      return t;
+    }
+    t.points = points->size();
+    const std::string what = t.shape.empty() ? fmt::format("'{}'", t.wp) : fmt::format("shape '{}'", t.shape);
+    switch (t.actuator) {
+      case Actuator::Base: {
+        // The base drives in the floor plane (§3.6.8.1): a WP off z = 0 cannot be driven.
+        for (const auto& p : points->points())
+          if (std::abs(p[2]) > kFloorTolerance_m) {
+            sink_.error(a.range, fmt::format("trace with base: {} is not in the floor plane (it generates ({}, {}, {}) m); "
+                                             "the base drives only in x and y",
+                                             what, rounded(p[0]), rounded(p[1]), rounded(p[2])));
+            return t;
+          }
+        for (const auto& c : lower_to_base(*points)) {
+          if (c.op == BaseCommand::Op::Rotate) t.commands.push_back({MotionCommand::Op::Rotate, c.value / kRadToDeg, 0.0});
+          else t.commands.push_back({MotionCommand::Op::Translate, c.value, 0.0});
+        }
+        break;
+      }
+      case Actuator::Camera: {
+        const Component* cam = find_component(program_, "camera");
+        t.camera = CameraParams{point_property(cam, "position", {0, 0, 0}), number_property(cam, "height", 1.0)};
+        for (const auto& pt : lower_to_camera(*points, t.camera)) t.commands.push_back({MotionCommand::Op::Aim, pt[0], pt[1]});
+        break;
+      }
+      case Actuator::Arm: {
+        const Component* arm = find_component(program_, "arm");
+        t.arm = ArmParams{number_property(arm, "link", 0.5), point_property(arm, "base", {0, 0, 0})};
+        std::size_t unreachable = 0;
+        for (const auto& q : lower_to_arm(*points, t.arm, &unreachable)) t.commands.push_back({MotionCommand::Op::Joints, q[0], q[1]});
+        if (unreachable > 0) {
+          sink_.error(a.range, fmt::format("trace with arm: {} of the {} points of {} are out of reach (two {} m links at ({}, {}) m "
+                                           "reach at most {} m)",
+                                           unreachable, t.points, what, rounded(t.arm.link_m), rounded(t.arm.base[0]),
+                                           rounded(t.arm.base[1]), rounded(2 * t.arm.link_m)));
+          return t;
+        }
+        break;
+      }
+    }
+    if (t.commands.empty())
+      sink_.error(a.range, fmt::format("trace with {}: {} yields no commands (its {} point{} do not move the {})", a.actuator, what,
+                                       t.points, t.points == 1 ? "" : "s", a.actuator));
+    return t;
+  }
+
+  const Program& program_;
+  const SkillManifest& skills_;
+  const PointOptions& options_;
+  DiagnosticSink& sink_;
+  std::map<std::string, const Decl*> decls_;
+};
+
+// ---------------------------------------------------------------- JSON ----
+
+nlohmann::json si_json(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return rounded(v);
+}
+
+nlohmann::json call_json(const SkillCall& c);
+
+nlohmann::json operand_json(const Operand& o) {
+  nlohmann::json j;
+  switch (o.kind) {
+    case Operand::Kind::Number: j = {{"kind", "number"}, {"type", type_name(o.type)}, {"si", si_json(o.si)}}; break;
+    case Operand::Kind::Bool: j = {{"kind", "bool"}, {"value", o.flag}}; break;
+    case Operand::Kind::String: j = {{"kind", "string"}, {"value", o.text}}; break;
+    case Operand::Kind::Vector: {
+      nlohmann::json v = nlohmann::json::array();
+      for (double x : o.vector) v.push_back(si_json(x));
+      j = {{"kind", "vector"}, {"si", std::move(v)}};
+      break;
+    }
+    case Operand::Kind::Belief: j = {{"kind", "belief"}, {"name", o.text}}; break;
+    case Operand::Kind::Shape: j = {{"kind", "shape"}, {"name", o.text}, {"wp", o.wp}}; break;
+    case Operand::Kind::Wp: j = {{"kind", "wp"}, {"wp", o.text}}; break;
+    case Operand::Kind::Call: j = {{"kind", "call"}, {"type", type_name(o.type)}, {"call", call_json(o.call.front())}}; break;
+  }
+  return j;
+}
+
+nlohmann::json call_json(const SkillCall& c) {
+  nlohmann::json args = nlohmann::json::array();
+  for (const auto& a : c.args)
+    args.push_back({{"param", a.param}, {"type", type_name(a.param_type)}, {"value", operand_json(a.value)}});
+  return {{"skill", c.skill}, {"returns", type_name(c.returns)}, {"args", std::move(args)}};
+}
+
+nlohmann::json condition_json(const Condition& c) {
+  switch (c.kind) {
+    case Condition::Kind::Call: return {{"op", "call"}, {"call", call_json(c.call.front())}};
+    case Condition::Kind::Not: return {{"op", "not"}, {"operand", condition_json(c.operands.front())}};
+    case Condition::Kind::And:
+    case Condition::Kind::Or: {
+      nlohmann::json operands = nlohmann::json::array();
+      for (const auto& o : c.operands) operands.push_back(condition_json(o));
+      return {{"op", c.kind == Condition::Kind::And ? "and" : "or"}, {"operands", std::move(operands)}};
+    }
+    case Condition::Kind::Compare:
+      return {{"op", "compare"}, {"compare", op_name(c.op)}, {"left", operand_json(c.sides[0])}, {"right", operand_json(c.sides[1])}};
+  }
+  return nullptr;
+}
+
+nlohmann::json optional_condition(const std::optional<Condition>& c) { return c ? condition_json(*c) : nlohmann::json(nullptr); }
+
+nlohmann::json trace_json(const TraceProgram& t) {
+  nlohmann::json j{{"kind", "trace"}, {"actuator", actuator_name(t.actuator)}, {"wp", t.wp}};
+  if (!t.shape.empty()) j["shape"] = t.shape;
+  j["points"] = t.points;
+  if (t.actuator == Actuator::Camera)
+    j["camera"] = {{"position_m", {rounded(t.camera.position[0]), rounded(t.camera.position[1])}}, {"height_m", rounded(t.camera.height_m)}};
+  if (t.actuator == Actuator::Arm)
+    j["arm"] = {{"link_m", rounded(t.arm.link_m)}, {"base_m", {rounded(t.arm.base[0]), rounded(t.arm.base[1])}}};
+  nlohmann::json commands = nlohmann::json::array();
+  for (const auto& c : t.commands) {
+    switch (c.op) {
+      case MotionCommand::Op::Rotate: commands.push_back({{"op", "rotate"}, {"angle_rad", rounded(c.a)}}); break;
+      case MotionCommand::Op::Translate: commands.push_back({{"op", "translate"}, {"distance_m", rounded(c.a)}}); break;
+      case MotionCommand::Op::Aim: commands.push_back({{"op", "aim"}, {"pan_rad", rounded(c.a)}, {"tilt_rad", rounded(c.b)}}); break;
+      case MotionCommand::Op::Joints:
+        commands.push_back({{"op", "joints"}, {"theta1_rad", rounded(c.a)}, {"theta2_rad", rounded(c.b)}});
+        break;
+    }
   }
   j["commands"] = std::move(commands);
-  j["points"] = points->size();
-  return j;
-}
-
-nlohmann::json call_json(const Value& call) {
-  nlohmann::json j;
-  j["kind"] = "skill";
-  j["skill"] = call.text;
-  nlohmann::json args = nlohmann::json::array();
-  for (const auto& a : call.items) args.push_back(value_json(a));
-  j["args"] = std::move(args);
-  // The §3.6.8 action tuples for the three primitive actions.
-  auto arg_si = [&](double scale) { return call.items.size() == 1 ? number_si(call.items[0]).value_or(NAN) * scale : NAN; };
-  if (call.text == "take_data") j["action"] = {1, 0, 0};
-  if (call.text == "rotate" && std::isfinite(arg_si(kRadToDeg))) j["action"] = {0, rounded(arg_si(kRadToDeg)), 0};
-  if (call.text == "translate" && std::isfinite(arg_si(1.0))) j["action"] = {0, 0, rounded(arg_si(1.0))};
-  return j;
-}
-
-Expected<nlohmann::json> branch_json(const Branch& b, const Expr* guard, const Program& program, const PointOptions& options) {
-  nlohmann::json j;
-  j["guard"] = guard ? nlohmann::json(print(*guard)) : nlohmann::json(nullptr);
-  nlohmann::json actions = nlohmann::json::array();
-  for (const auto& a : b.actions) {
-    if (a.kind == Action::Kind::Trace) {
-      auto t = trace_json(a, program, options);
-      if (!t) return t.error();
-      actions.push_back(std::move(*t));
-    } else {
-      actions.push_back(call_json(a.call));
-    }
-  }
-  j["actions"] = std::move(actions);
-  j["next"] = b.target;
   return j;
 }
 
 }  // namespace
 
-Expected<nlohmann::json> plan_ir(const Program& program, const PointOptions& options) {
-  nlohmann::json plans = nlohmann::json::array(), goals = nlohmann::json::array();
-  for (const auto& d : program.decls) {
-    if (const auto* p = std::get_if<PlanDecl>(&d.body)) {
-      nlohmann::json plan;
-      plan["name"] = d.name;
-      plan["priority"] = p->priority ? nlohmann::json(p->priority->number) : nlohmann::json(nullptr);
-      plan["when"] = p->when ? nlohmann::json(print(*p->when)) : nlohmann::json(nullptr);
-      plan["start"] = "start";
-      nlohmann::json states = nlohmann::json::array();
-      for (const auto& s : p->states) {
-        nlohmann::json transitions = nlohmann::json::array();
-        for (const auto& g : s.guards) {
-          auto b = branch_json(g.branch, &g.condition, program, options);
-          if (!b) return b.error();
-          transitions.push_back(std::move(*b));
-        }
-        auto b = branch_json(s.otherwise, nullptr, program, options);
-        if (!b) return b.error();
-        transitions.push_back(std::move(*b));
-        states.push_back({{"name", s.name}, {"transitions", std::move(transitions)}});
-      }
-      plan["states"] = std::move(states);
-      plans.push_back(std::move(plan));
-    } else if (const auto* g = std::get_if<GoalDecl>(&d.body)) {
-      goals.push_back({{"name", d.name},
-                       {"priority", g->priority.number},
-                       {"plan", g->plan},
-                       {"when", g->when ? nlohmann::json(print(*g->when)) : nlohmann::json(nullptr)}});
-    }
+std::optional<ValueType> parse_value_type(std::string_view name) {
+  static const std::pair<std::string_view, ValueType> names[] = {
+      {"action", ValueType::Action}, {"bool", ValueType::Bool},     {"number", ValueType::Number}, {"length", ValueType::Length},
+      {"angle", ValueType::Angle},   {"string", ValueType::String}, {"vector", ValueType::Vector}, {"belief", ValueType::Belief},
+      {"wp", ValueType::Wp},         {"plane", ValueType::Plane},   {"line", ValueType::Line},     {"point", ValueType::Point},
+      {"pose", ValueType::Pose},     {"any", ValueType::Any}};
+  for (const auto& [n, t] : names)
+    if (n == name) return t;
+  return std::nullopt;
+}
+
+const char* type_name(ValueType type) {
+  switch (type) {
+    case ValueType::Action: return "action";
+    case ValueType::Bool: return "bool";
+    case ValueType::Number: return "number";
+    case ValueType::Length: return "length";
+    case ValueType::Angle: return "angle";
+    case ValueType::String: return "string";
+    case ValueType::Vector: return "vector";
+    case ValueType::Belief: return "belief";
+    case ValueType::Wp: return "wp";
+    case ValueType::Plane: return "plane";
+    case ValueType::Line: return "line";
+    case ValueType::Point: return "point";
+    case ValueType::Pose: return "pose";
+    case ValueType::Any: return "any";
   }
-  return nlohmann::json{{"plans", std::move(plans)}, {"goals", std::move(goals)}};
+  return "any";
+}
+
+const char* actuator_name(Actuator actuator) {
+  switch (actuator) {
+    case Actuator::Base: return "base";
+    case Actuator::Camera: return "camera";
+    case Actuator::Arm: return "arm";
+  }
+  return "base";
+}
+
+const Plan* PlanProgram::find_plan(const std::string& name) const {
+  for (const auto& p : plans)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+PlanProgram lower_plans(const Program& program, const SkillManifest& skills, const PointOptions& options, DiagnosticSink& sink) {
+  return Lowering(program, skills, options, sink).run();
+}
+
+nlohmann::json to_json(const PlanProgram& program) {
+  nlohmann::json plans = nlohmann::json::array(), goals = nlohmann::json::array();
+  for (const auto& p : program.plans) {
+    nlohmann::json states = nlohmann::json::array();
+    for (std::size_t i = 0; i < p.states.size(); ++i) {
+      const PlanState& s = p.states[i];
+      nlohmann::json transitions = nlohmann::json::array();
+      for (const auto& t : s.transitions) {
+        nlohmann::json steps = nlohmann::json::array();
+        for (const auto& step : t.steps) {
+          if (step.kind == Step::Kind::Trace) {
+            steps.push_back(trace_json(step.trace));
+          } else {
+            nlohmann::json j = call_json(step.skill);
+            j["kind"] = "skill";
+            steps.push_back(std::move(j));
+          }
+        }
+        transitions.push_back({{"guard", optional_condition(t.guard)},
+                               {"steps", std::move(steps)},
+                               {"next", t.target},
+                               {"next_name", t.target == kDone ? std::string("done") : p.states[static_cast<std::size_t>(t.target)].name}});
+      }
+      states.push_back({{"index", i}, {"name", s.name}, {"transitions", std::move(transitions)}});
+    }
+    plans.push_back({{"name", p.name},
+                     {"priority", p.priority ? nlohmann::json(*p.priority) : nlohmann::json(nullptr)},
+                     {"when", optional_condition(p.when)},
+                     {"start", p.start},
+                     {"states", std::move(states)}});
+  }
+  for (const auto& g : program.goals)
+    goals.push_back({{"name", g.name}, {"priority", g.priority}, {"plan", g.plan}, {"plan_index", g.plan_index}, {"when", optional_condition(g.when)}});
+  return nlohmann::json{{"format", kPlanIrFormat}, {"version", kPlanIrVersion}, {"plans", std::move(plans)}, {"goals", std::move(goals)}};
 }
 
 namespace {

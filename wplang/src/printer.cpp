@@ -152,8 +152,9 @@ std::string print(const Expr& e, Spelling s) {
   switch (e.kind) {
     case Expr::Kind::Value: return print(e.value(), s);
     case Expr::Kind::Not: return "not " + print_operand(e.args[0], 3, s);
-    case Expr::Kind::And: return print_operand(e.args[0], 2, s) + " and " + print_operand(e.args[1], 3, s);
-    case Expr::Kind::Or: return print_operand(e.args[0], 1, s) + " or " + print_operand(e.args[1], 2, s);
+    // n-ary and flat (the parser merges chains): an operand of the same kind was parenthesized.
+    case Expr::Kind::And: return join(e.args, " and ", [&](const Expr& a) { return print_operand(a, 3, s); });
+    case Expr::Kind::Or: return join(e.args, " or ", [&](const Expr& a) { return print_operand(a, 2, s); });
     case Expr::Kind::Compare: {
       std::string op = e.op;
       if (unicode(s) && op == "perp") op = "⟂";
@@ -165,7 +166,8 @@ std::string print(const Expr& e, Spelling s) {
 }
 
 std::string print(const Action& a, Spelling s) {
-  if (a.kind == Action::Kind::Trace) return "trace " + print(a.wp.front(), s) + " with " + a.actuator;
+  if (a.kind == Action::Kind::Trace)
+    return "trace " + (a.wp.empty() ? a.shape : print(a.wp.front(), s)) + " with " + a.actuator;
   return print(a.call, s);
 }
 
@@ -177,13 +179,17 @@ std::string print(const ExprUnit& unit, Spelling s) {
 
 std::string print(const Program& program, Spelling s) {
   std::string out;
-  for (std::size_t i = 0; i < program.decls.size(); ++i) {
-    const Decl& d = program.decls[i];
-    if (i) out += "\n";
+  bool first = true;
+  for (const Decl& d : program.decls) {
+    if (d.imported) continue;  // printed with its own file
+    if (!first) out += "\n";
+    first = false;
     std::visit(
         [&](const auto& body) {
           using T = std::decay_t<decltype(body)>;
-          if constexpr (std::is_same_v<T, ShapeDecl>) {
+          if constexpr (std::is_same_v<T, ImportDecl>) {
+            out += "import " + quote(body.path) + ";\n";
+          } else if constexpr (std::is_same_v<T, ShapeDecl>) {
             out += "shape " + d.name + " = " + print(body.wp, s) + ";\n";
           } else if constexpr (std::is_same_v<T, WpcsDecl>) {
             out += "wpcs " + d.name + " = " + quote(body.text) + ";\n";

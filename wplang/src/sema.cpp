@@ -191,6 +191,10 @@ class Checker {
   std::string call(const Value& call);
   std::string argument_type(const Value& arg);
   bool pose(const Value& v);
+  // Follows pose references (robot.component.property); reports a cycle once.
+  bool pose_cycle(const std::string& ref, const SourceRange& at);
+  const Value* pose_target(const std::string& ref) const;
+  std::vector<std::string> pose_references(const std::string& ref) const;
   const Decl* lookup(const std::string& name) const {
     auto it = decls_.find(name);
     return it == decls_.end() ? nullptr : it->second;
@@ -200,12 +204,15 @@ class Checker {
   const SkillManifest& skills_;
   DiagnosticSink& sink_;
   std::map<std::string, const Decl*> decls_;
+  enum class PoseState { Acyclic, Cyclic };
+  std::map<std::string, PoseState> pose_states_;
 };
 
 // -------------------------------------------------------------- names ----
 
 void Checker::names() {
   for (const auto& d : program_.decls) {
+    if (std::holds_alternative<ImportDecl>(d.body)) continue;
     auto [it, inserted] = decls_.emplace(d.name, &d);
     if (!inserted) {
       sink_.error(d.name_range, fmt::format("duplicate name '{}': a {} with this name is already declared", d.name,
@@ -223,6 +230,8 @@ void Checker::run() {
           using T = std::decay_t<decltype(body)>;
           if constexpr (std::is_same_v<T, ShapeDecl>) {
             wp(body.wp);
+          } else if constexpr (std::is_same_v<T, ImportDecl>) {
+            // resolved by the loader (loader.cpp) before checking
           } else if constexpr (std::is_same_v<T, WpcsDecl>) {
             for (const auto& w : parse_wpcs(body.text, body.text_range, sink_)) wp(w);
           } else if constexpr (std::is_same_v<T, QueryDecl>) {
@@ -427,6 +436,7 @@ bool Checker::pose(const Value& v) {
         if (c.name == component) {
           const Property* p = c.find(property);
           if (!p) sink_.error(v.range, fmt::format("component '{}' of robot '{}' has no property '{}'", component, robot, property));
+          else pose_cycle(v.text, v.range);
           return true;
         }
       sink_.error(v.range, fmt::format("robot '{}' has no component '{}'", robot, component));
@@ -460,6 +470,81 @@ bool Checker::pose(const Value& v) {
       return true;
     default: return false;
   }
+}
+
+const Value* Checker::pose_target(const std::string& ref) const {
+  const auto first_dot = ref.find('.');
+  const auto last_dot = ref.rfind('.');
+  if (first_dot == std::string::npos || first_dot == last_dot) return nullptr;
+  const Decl* d = lookup(ref.substr(0, first_dot));
+  if (!d || !std::holds_alternative<RobotDecl>(d->body)) return nullptr;
+  const std::string component = ref.substr(first_dot + 1, last_dot - first_dot - 1);
+  for (const auto& c : std::get<RobotDecl>(d->body).components)
+    if (c.name == component) {
+      const Property* p = c.find(ref.substr(last_dot + 1));
+      return p ? &p->value : nullptr;
+    }
+  return nullptr;
+}
+
+std::vector<std::string> Checker::pose_references(const std::string& ref) const {
+  std::vector<std::string> out;
+  const Value* v = pose_target(ref);
+  if (!v) return out;
+  auto add = [&](const Value& item) {
+    if (item.kind == Value::Kind::Name && item.text.find('.') != std::string::npos) out.push_back(item.text);
+  };
+  add(*v);
+  if (v->kind == Value::Kind::Chain)
+    for (const auto& item : v->items) add(item);
+  return out;
+}
+
+bool Checker::pose_cycle(const std::string& start, const SourceRange& at) {
+  // Depth-first over references without recursion (a chain may be very long).
+  struct Frame {
+    std::string ref;
+    std::vector<std::string> next;
+    std::size_t i = 0;
+  };
+  if (auto it = pose_states_.find(start); it != pose_states_.end()) return it->second == PoseState::Cyclic;
+  std::vector<Frame> stack;
+  std::set<std::string> on_stack{start};
+  stack.push_back({start, pose_references(start)});
+  auto mark_cyclic = [&] {
+    for (const auto& f : stack) pose_states_[f.ref] = PoseState::Cyclic;
+  };
+  while (!stack.empty()) {
+    Frame& f = stack.back();
+    if (f.i == f.next.size()) {
+      pose_states_[f.ref] = PoseState::Acyclic;
+      on_stack.erase(f.ref);
+      stack.pop_back();
+      continue;
+    }
+    const std::string next = f.next[f.i++];
+    if (on_stack.count(next)) {
+      std::string path;
+      bool in_cycle = false;
+      for (const auto& g : stack) {
+        in_cycle = in_cycle || g.ref == next;
+        if (in_cycle) path += g.ref + " -> ";
+      }
+      sink_.error(at, fmt::format("pose reference cycle: {}{} (a pose cannot be defined by itself)", path, next));
+      mark_cyclic();
+      return true;
+    }
+    if (auto it = pose_states_.find(next); it != pose_states_.end()) {
+      if (it->second == PoseState::Cyclic) {
+        mark_cyclic();
+        return true;  // that cycle is reported where it was found
+      }
+      continue;
+    }
+    on_stack.insert(next);
+    stack.push_back({next, pose_references(next)});
+  }
+  return false;
 }
 
 // ------------------------------------------------------------ beliefs ----
@@ -608,7 +693,14 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
   auto branch = [&](const Branch& b) {
     for (const auto& a : b.actions) {
       if (a.kind == Action::Kind::Trace) {
-        wp(a.wp.front());
+        if (!a.wp.empty()) {
+          wp(a.wp.front());
+        } else if (const Decl* shape = lookup(a.shape); !shape) {
+          sink_.error(a.shape_range, fmt::format("trace of '{}': no shape has that name", a.shape));
+        } else if (!std::holds_alternative<ShapeDecl>(shape->body)) {
+          sink_.error(a.shape_range, fmt::format("trace of '{}', which is a {}, not a shape", a.shape, shape->keyword()));
+          sink_.note(shape->name_range, fmt::format("'{}' is declared here", a.shape));
+        }
         if (a.actuator != "base" && a.actuator != "camera" && a.actuator != "arm")
           sink_.error(a.range, fmt::format("unknown actuator '{}': trace with base, camera or arm", a.actuator));
       } else {
@@ -641,8 +733,17 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
     for (const auto& g : s->guards) visit(g.branch);
     visit(s->otherwise);
   }
-  for (const auto& s : p.states)
-    if (!reached.count(s.name)) sink_.warning(s.range, fmt::format("state '{}' of plan '{}' is unreachable from 'start'", s.name, d.name));
+  bool reaches_done = false;
+  for (const auto& s : p.states) {
+    if (!reached.count(s.name)) {
+      sink_.warning(s.range, fmt::format("state '{}' of plan '{}' is unreachable from 'start'", s.name, d.name));
+      continue;
+    }
+    reaches_done = reaches_done || s.otherwise.target == "done";
+    for (const auto& g : s.guards) reaches_done = reaches_done || g.branch.target == "done";
+  }
+  if (!reaches_done)
+    sink_.error(d.name_range, fmt::format("plan '{}' can never reach 'done': no state reachable from 'start' has a transition to done", d.name));
 }
 
 void Checker::condition(const Expr& e) {

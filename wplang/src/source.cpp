@@ -51,6 +51,10 @@ const char* severity_name(Severity s) {
 }  // namespace
 
 std::string DiagnosticSink::render(const std::string& source) const {
+  return render([&](const std::string*) { return &source; });
+}
+
+std::string DiagnosticSink::render(const TextOf& text_of) const {
   // Notes stay right after the diagnostic they belong to: sort groups, not lines.
   std::vector<std::vector<const Diagnostic*>> groups;
   for (const auto& d : diagnostics_) {
@@ -59,17 +63,39 @@ std::string DiagnosticSink::render(const std::string& source) const {
     else
       groups.push_back({&d});
   }
-  std::stable_sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) {
+  std::vector<const std::string*> file_order;
+  auto file_index = [&](const std::string* file) {
+    for (std::size_t i = 0; i < file_order.size(); ++i)
+      if (file_order[i] == file) return i;
+    file_order.push_back(file);
+    return file_order.size() - 1;
+  };
+  for (const auto& g : groups) file_index(g.front()->range.file);
+  std::stable_sort(groups.begin(), groups.end(), [&](const auto& a, const auto& b) {
+    const std::size_t fa = file_index(a.front()->range.file), fb = file_index(b.front()->range.file);
+    if (fa != fb) return fa < fb;
     const SourcePoint pa = a.front()->range.begin, pb = b.front()->range.begin;
     return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
   });
-  std::vector<std::size_t> line_starts{0};
-  for (std::size_t i = 0; i < source.size(); ++i)
-    if (source[i] == '\n') line_starts.push_back(i + 1);
+  // Line starts of each file, computed when first needed.
+  std::vector<std::pair<const std::string*, std::vector<std::size_t>>> lines_of;
+  static const std::string kNoText;
+  auto line_starts_of = [&](const std::string& source) -> const std::vector<std::size_t>& {
+    for (const auto& [text, starts] : lines_of)
+      if (text == &source) return starts;
+    std::vector<std::size_t> starts{0};
+    for (std::size_t i = 0; i < source.size(); ++i)
+      if (source[i] == '\n') starts.push_back(i + 1);
+    lines_of.emplace_back(&source, std::move(starts));
+    return lines_of.back().second;
+  };
   std::string out;
   for (const auto& group : groups) {
     for (const Diagnostic* d : group) {
       const SourceRange& r = d->range;
+      const std::string* text = text_of(r.file);
+      const std::string& source = text ? *text : kNoText;
+      const std::vector<std::size_t>& line_starts = line_starts_of(source);
       const std::string file = r.file ? *r.file : "<input>";
       out += fmt::format("{}:{}:{}: {}: {}\n", file, r.begin.line, r.begin.column, severity_name(d->severity), d->message);
       const std::string_view line = source_line(source, line_starts, r.begin.line);

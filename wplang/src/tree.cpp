@@ -80,11 +80,13 @@ std::string order_symbol(const GroupOrder& o, bool unicode) {
 std::string WpTree::value_string(bool unicode) const {
   const Spelling s = unicode ? Spelling::Unicode : Spelling::Ascii;
   if (levels.empty()) return "";
-  // Innermost group first: v = sym(g0); then v = (v)^|g_k| ⋊ g_k.
-  std::string v = group_symbol(levels.back().group, s);
+  // Innermost group first: v = sym(g0); then v = (v)^|g_k| ⋊ g_k. Built left
+  // to right (all the opening parentheses first) so it stays linear in size.
+  std::string v(levels.size() - 1, '(');
+  v += group_symbol(levels.back().group, s);
   for (std::size_t k = levels.size() - 1; k-- > 0;) {
     const Level& l = levels[k];
-    v = fmt::format("({})^{} {} {}", v, order_symbol(l.order, unicode), unicode ? "⋊" : "x|", group_symbol(l.group, s));
+    v += fmt::format(")^{} {} {}", order_symbol(l.order, unicode), unicode ? "⋊" : "x|", group_symbol(l.group, s));
   }
   return v;
 }
@@ -98,7 +100,12 @@ std::string WpTree::render(bool unicode) const {
     const std::string nodes = l.nodes ? (*l.nodes >= kSaturated ? std::string("more than 4.6e18 nodes")
                                                                  : fmt::format("{} node{}", *l.nodes, *l.nodes == 1 ? "" : "s"))
                                       : std::string(unicode ? "∞ nodes" : "inf nodes");
-    const std::string indent = k == 0 ? "" : std::string(4 * (k - 1), ' ') + "`-- ";
+    // Indentation stops growing after kMaxIndent levels (the output stays
+    // linear in the number of groups); deeper levels are numbered instead.
+    constexpr std::size_t kMaxIndent = 16;
+    const std::string indent = k == 0          ? ""
+                               : k <= kMaxIndent ? std::string(4 * (k - 1), ' ') + "`-- "
+                                                 : std::string(4 * (kMaxIndent - 1), ' ') + fmt::format("`-- [level {}] ", k);
     out += fmt::format("{}{}{}  |G|={}  ({})\n", indent, copies, print(l.group, s), order_symbol(l.order, unicode), nodes);
     copies = fmt::format("{} x ", order_symbol(l.order, unicode));
   }

@@ -3,6 +3,7 @@
 // A WP expression is an immutable list of groups, read left to right
 // (A ≀ B ≀ C = (A ≀ B) ≀ C); the rightmost group is the root of its tree.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <variant>
@@ -93,9 +94,11 @@ struct Expr {
   Kind kind = Kind::Value;
   std::vector<Value> operands;  // Value: [a call]; Compare: [lhs, rhs]
   std::string op;               // Compare: < <= > >= == != perp parallel
-  std::vector<Expr> args;       // Not: 1, And/Or: 2
+  std::vector<Expr> args;       // Not: 1, And/Or: 2 or more (flattened: a and b and c is one And)
+  std::uint32_t depth = 1;      // nesting depth of not/and/or (the parser bounds it)
   SourceRange range;
-  bool operator==(const Expr&) const = default;
+  // Structure only: `depth` is derived from it.
+  bool operator==(const Expr& o) const { return kind == o.kind && operands == o.operands && op == o.op && args == o.args; }
 
   [[nodiscard]] const Value& value() const { return operands.at(0); }
   [[nodiscard]] const Value& lhs() const { return operands.at(0); }
@@ -106,7 +109,9 @@ struct Action {
   enum class Kind { Call, Trace };
   Kind kind = Kind::Call;
   Value call;  // Call: a Value of kind Call
-  std::vector<WpExpr> wp;  // Trace: exactly one
+  std::vector<WpExpr> wp;  // Trace: exactly one, or none when `shape` names a declared shape
+  std::string shape;       // Trace: `trace NAME with ...`
+  SourceRange shape_range;
   std::string actuator;    // Trace: base, camera, arm
   SourceRange range;
   bool operator==(const Action&) const = default;
@@ -157,6 +162,12 @@ struct Component {
   }
 };
 
+// `import "robots/symmbot.wp";` (a path relative to the importing file).
+struct ImportDecl {
+  std::string path;
+  SourceRange path_range;
+  bool operator==(const ImportDecl&) const = default;
+};
 struct ShapeDecl {
   WpExpr wp;
   bool operator==(const ShapeDecl&) const = default;
@@ -200,13 +211,15 @@ struct WorldDecl {
   bool operator==(const WorldDecl&) const = default;
 };
 
-using DeclBody = std::variant<ShapeDecl, WpcsDecl, QueryDecl, BeliefDecl, RobotDecl, PlanDecl, GoalDecl, WorldDecl>;
+using DeclBody = std::variant<ImportDecl, ShapeDecl, WpcsDecl, QueryDecl, BeliefDecl, RobotDecl, PlanDecl, GoalDecl, WorldDecl>;
 
 struct Decl {
   std::string name;
   SourceRange name_range;
   SourceRange range;
   DeclBody body;
+  // Declared in an imported file (printed and summarised with that file, not this one).
+  bool imported = false;
   bool operator==(const Decl&) const = default;
 
   [[nodiscard]] const char* keyword() const;

@@ -3,11 +3,19 @@
 // motion programs compiled to per-actuator command streams, goals, and
 // shape queries.
 
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 #include "wpca/wplang/ast.hpp"
 #include "wpca/wplang/expected.hpp"
 #include "wpca/wplang/points.hpp"
+#include "wpca/wplang/skills.hpp"
+#include "wpca/wplang/source.hpp"
 
 namespace wpca::lang {
 
@@ -39,7 +47,136 @@ struct ArmParams {
 [[nodiscard]] std::vector<std::array<double, 2>> lower_to_arm(const GeneratedPoints& points, const ArmParams& arm,
                                                               std::size_t* unreachable = nullptr);
 
-[[nodiscard]] Expected<nlohmann::json> plan_ir(const Program& program, const PointOptions& options = {});
+// ------------------------------------------------------- the plan IR ----
+// What an executor steps directly (DESIGN §4.4): indexed states and
+// transitions, condition trees, skill calls with manifest-typed arguments in
+// SI units (m, rad), and trace programs as per-actuator command streams.
+
+inline constexpr const char* kPlanIrFormat = "wpca-plan-ir";
+inline constexpr int kPlanIrVersion = 1;
+
+// The types of skill parameters and results (the manifest's type names).
+enum class ValueType { Action, Bool, Number, Length, Angle, String, Vector, Belief, Wp, Plane, Line, Point, Pose, Any };
+[[nodiscard]] std::optional<ValueType> parse_value_type(std::string_view manifest_name);
+[[nodiscard]] const char* type_name(ValueType type);
+
+struct SkillCall;
+
+// A skill argument or one side of a comparison.
+struct Operand {
+  enum class Kind { Number, Bool, String, Vector, Belief, Shape, Wp, Call };
+  Kind kind = Kind::Number;
+  ValueType type = ValueType::Number;  // Number: Number, Length or Angle; Call: the skill's result
+  double si = 0.0;                     // Number, in m or rad (may be infinite)
+  bool flag = false;                   // Bool
+  std::string text;                    // String; the Belief or Shape name; Wp: canonical text
+  std::vector<double> vector;          // Vector, in SI units
+  std::string wp;                      // Shape: its canonical WP
+  std::vector<SkillCall> call;         // Call: exactly one (a nested call)
+  SourceRange range;
+};
+
+struct Argument {
+  std::string param;            // the parameter's name in the manifest
+  ValueType param_type = ValueType::Any;
+  Operand value;
+};
+
+struct SkillCall {
+  std::string skill;
+  ValueType returns = ValueType::Action;
+  std::vector<Argument> args;
+  SourceRange range;
+};
+
+struct Condition {
+  enum class Kind { Call, Not, And, Or, Compare };
+  enum class Op { Less, LessEqual, Greater, GreaterEqual, Equal, NotEqual, Perpendicular, Parallel };
+  Kind kind = Kind::Call;
+  std::vector<SkillCall> call;      // Call: exactly one
+  std::vector<Condition> operands;  // Not: one; And, Or: two or more
+  Op op = Op::Equal;                // Compare
+  std::vector<Operand> sides;       // Compare: left, right
+  SourceRange range;
+};
+
+enum class Actuator { Base, Camera, Arm };
+[[nodiscard]] const char* actuator_name(Actuator actuator);
+
+// One step of an actuator's command stream, in SI units.
+struct MotionCommand {
+  enum class Op { Rotate, Translate, Aim, Joints };
+  Op op = Op::Rotate;
+  double a = 0.0;  // Rotate: angle in rad (+ counter-clockwise); Translate: metres; Aim: pan; Joints: θ1
+  double b = 0.0;  // Aim: tilt; Joints: θ2 (rad)
+};
+
+struct TraceProgram {
+  Actuator actuator = Actuator::Base;
+  std::string wp;     // canonical text of the traced WP
+  std::string shape;  // the declared shape traced, or empty
+  std::size_t points = 0;
+  std::vector<MotionCommand> commands;
+  CameraParams camera;  // Camera only
+  ArmParams arm;        // Arm only
+  SourceRange range;
+};
+
+struct Step {
+  enum class Kind { Skill, Trace };
+  Kind kind = Kind::Skill;
+  SkillCall skill;     // Skill
+  TraceProgram trace;  // Trace
+};
+
+inline constexpr std::int32_t kDone = -1;  // the target of a transition to `done`
+
+struct Transition {
+  std::optional<Condition> guard;  // none: taken when every earlier guard failed
+  std::vector<Step> steps;
+  std::int32_t target = kDone;     // an index into Plan::states, or kDone
+  SourceRange range;
+};
+
+struct PlanState {
+  std::string name;
+  std::vector<Transition> transitions;  // tried in order; the last has no guard
+  SourceRange range;
+};
+
+struct Plan {
+  std::string name;
+  std::optional<std::int64_t> priority;
+  std::optional<Condition> when;
+  std::vector<PlanState> states;
+  std::int32_t start = 0;
+  SourceRange range;
+};
+
+struct Goal {
+  std::string name;
+  std::int64_t priority = 0;
+  std::string plan;
+  std::int32_t plan_index = -1;  // into PlanProgram::plans
+  std::optional<Condition> when;
+  SourceRange range;
+};
+
+struct PlanProgram {
+  std::vector<Plan> plans;
+  std::vector<Goal> goals;
+  [[nodiscard]] const Plan* find_plan(const std::string& name) const;
+};
+
+// Lowers every plan and goal of a checked program (check_program without
+// errors). Motion-program problems are diagnostics in `sink`: arm points out
+// of reach, a 3D shape traced with the base, a trace that yields no commands.
+[[nodiscard]] PlanProgram lower_plans(const Program& program, const SkillManifest& skills, const PointOptions& options,
+                                      DiagnosticSink& sink);
+
+// The IR as versioned JSON (format kPlanIrFormat, version kPlanIrVersion).
+[[nodiscard]] nlohmann::json to_json(const PlanProgram& program);
+
 [[nodiscard]] nlohmann::json query_ir(const Program& program);
 
 }  // namespace wpca::lang

@@ -2,6 +2,7 @@
 // Source positions and diagnostics: every AST node carries a SourceRange, and
 // every problem the front end finds is a Diagnostic value (STYLE.md §5).
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,11 @@ class DiagnosticSink {
   // Sorted by position (stable for equal positions), rendered with `source`
   // (the whole text of the file the ranges point into).
   [[nodiscard]] std::string render(const std::string& source) const;
+  // Several files (imports): `text_of` gives the text of the file a range
+  // names, or nullptr when it is unknown. Files keep their order of first
+  // appearance; diagnostics are sorted by position within each file.
+  using TextOf = std::function<const std::string*(const std::string* file)>;
+  [[nodiscard]] std::string render(const TextOf& text_of) const;
 
  private:
   static constexpr int kMaxShown = 50;  // like compilers: stop listing after this many errors
