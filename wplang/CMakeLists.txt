@@ -20,6 +20,7 @@ add_library(wpca_wplang
   src/frontend.cpp
   src/ast.cpp
   src/printer.cpp
+  src/canonical.cpp
   src/sema.cpp
   src/skills.cpp
   src/tree.cpp

@@ -102,5 +102,48 @@ TEST(Frontend, TokensCarryTheirText) {
   EXPECT_EQ(tokens[4].kind, "end of file");
 }
 
+TEST(Frontend, Utf8ByteOrderMarkIsSkipped) {
+  // A file saved with a BOM parses as without one, and columns start after it.
+  auto c = check("\xEF\xBB\xBFshape s = e wr R;");
+  EXPECT_FALSE(c.sink.has_errors()) << c.rendered();
+  ASSERT_TRUE(c.program);
+  ASSERT_EQ(c.program->decls.size(), 1u);
+  EXPECT_EQ(c.program->decls[0].name_range.begin.column, 7);
+  EXPECT_EQ(parse_wp("\xEF\xBB\xBF" "e wr Z4"), parse_wp("e wr Z4"));
+  auto bad = check("\xEF\xBB\xBFshape $ = e;");
+  EXPECT_NE(bad.rendered().find("test.wp:1:7: error: unexpected character '$'"), std::string::npos) << bad.rendered();
+  EXPECT_NE(bad.rendered().find("\nshape $ = e;\n      ^\n"), std::string::npos) << bad.rendered();
+}
+
+TEST(Frontend, RotationSpellingsAllowSpaces) {
+  const WpExpr circle = parse_wp("O");
+  for (const char* spelling : {"O ( 2 )", "O(2 )", "O\t(2)", "O (2)"}) EXPECT_EQ(parse_wp(spelling), circle) << spelling;
+}
+
+TEST(Frontend, NumbersWithExponents) {
+  const WpExpr wp = parse_wp("O{radius: 1e3 m, step: 2.5E-1 deg}");
+  ASSERT_EQ(wp.groups[0].annotations.size(), 2u);
+  EXPECT_EQ(wp.groups[0].annotations[0].value.number, 1000.0);
+  EXPECT_EQ(wp.groups[0].annotations[0].value.unit, Unit::Metre);
+  EXPECT_EQ(wp.groups[0].annotations[1].value.number, 0.25);
+  EXPECT_EQ(parse_wp("T{count: 1e+2}").groups[0].annotations[0].value.number, 100.0);
+}
+
+TEST(Frontend, BadNumbersAndUnitsSayWhatIsWrong) {
+  auto has = [](const std::string& text, const std::string& message) {
+    auto c = check(text);
+    EXPECT_NE(c.rendered().find(message), std::string::npos) << text << "\n" << c.rendered();
+  };
+  has("shape s = O{radius: 2 kg};", "test.wp:1:23: error: unknown unit 'kg' (lengths: m, cm, mm; angles: deg, rad)");
+  has("shape s = O{radius: 0x10 m};", "hexadecimal numbers like '0x10' are not supported: write 16 in decimal");
+  has("shape s = O{radius: 0b101 m};", "binary numbers like '0b101' are not supported: write 5 in decimal");
+  has("shape s = O{radius: 1e400 m};", "number '1e400' is out of range");
+  has("shape s = O{radius: 1e-400 m};", "number '1e-400' is out of range");
+  has("shape s = O{radius: 1e m};", "malformed number '1e'");
+  has("shape s = O{radius: 1e1000 m};", "the exponent has at most 3 digits");
+  has("robot r { sensor k : depth { size: 512x424; } }", "write a size with spaces around 'x', like '512 x 424'");
+  has("robot r { sensor k : depth { size: 512 x; } }", "a size needs two numbers, like '512 x 424'");
+}
+
 }  // namespace
 }  // namespace wpca::lang

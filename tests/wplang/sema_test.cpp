@@ -102,5 +102,21 @@ TEST(Sema, TheShippedExamplesHaveNoDiagnostics) {
   }
 }
 
+TEST(Sema, RepeatedPriorityDoesNotHideOtherErrors) {
+  auto c = check("plan p {\n  priority 1;\n  priority -3;\n  when a();\n  when b();\n  start: -> nowhere;\n}\ngoal g priority 1 achieve q;\n");
+  const std::string r = c.rendered();
+  EXPECT_TRUE(has(c, "test.wp:3:12: error: plan 'p' has one 'priority'; this one repeats it")) << r;
+  EXPECT_TRUE(has(c, "test.wp:3:12: error: a plan's priority must be a whole number >= 0 (0, 1, 2, ...), got the plain number '-3'")) << r;
+  EXPECT_TRUE(has(c, "test.wp:5:8: error: plan 'p' has one 'when' condition; combine them with 'and'")) << r;
+  EXPECT_TRUE(has(c, "transition to undefined state 'nowhere'")) << r;
+  EXPECT_TRUE(has(c, "goal 'g' achieves 'q', but no plan has that name")) << r;
+}
+
+TEST(Sema, WholeNumberMessagesStateTheRule) {
+  EXPECT_TRUE(has(check("plan p { priority -3; start: -> done; }"), "must be a whole number >= 0 (0, 1, 2, ...), got the plain number '-3'"));
+  EXPECT_TRUE(has(check("plan p { start: -> done; }\ngoal g priority 1.5 achieve p;"), "a goal's priority must be a whole number >= 0"));
+  EXPECT_TRUE(has(check("shape s = e wr T{count: 0};"), "must be a whole number >= 1 (1, 2, 3, ...)"));
+}
+
 }  // namespace
 }  // namespace wpca::lang

@@ -162,6 +162,7 @@ Expected<std::map<std::string, bool>> parse_evidence(const std::string& text) {
     if (eq == std::string::npos) return Error{fmt::format("evidence item '{}' needs the form NODE=true or NODE=false", item), {}};
     const std::string id = trim(item.substr(0, eq));
     const std::string value = trim(item.substr(eq + 1));
+    if (out.count(id)) return Error{fmt::format("evidence names node '{}' twice", id), {}};
     if (value == "true" || value == "1") out[id] = true;
     else if (value == "false" || value == "0") out[id] = false;
     else return Error{fmt::format("evidence item '{}': the value must be true or false", item), {}};

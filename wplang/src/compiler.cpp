@@ -1,5 +1,6 @@
 #include "wpca/wplang/compiler.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <type_traits>
@@ -92,20 +93,20 @@ std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOpt
   return out;
 }
 
-std::string summary(const Program& program, const std::string& file) {
+std::string summary(const Program& program, const std::string& file, Spelling s) {
   std::string out = fmt::format("{}: {} declaration{}\n", file, program.decls.size(), program.decls.size() == 1 ? "" : "s");
   for (const auto& d : program.decls) {
     std::visit(
         [&](const auto& b) {
           using T = std::decay_t<decltype(b)>;
           if constexpr (std::is_same_v<T, ShapeDecl>) {
-            out += fmt::format("  shape {} = {}\n", d.name, print(b.wp));
+            out += fmt::format("  shape {} = {}\n", d.name, print(b.wp, s));
           } else if constexpr (std::is_same_v<T, WpcsDecl>) {
             out += fmt::format("  wpcs {} = \"{}\"\n", d.name, b.text);
           } else if constexpr (std::is_same_v<T, QueryDecl>) {
-            out += fmt::format("  query {} = {} where {}\n", d.name, print(b.wp), print(b.where));
+            out += fmt::format("  query {} = {} where {}\n", d.name, print(b.wp, s), print(b.where, s));
           } else if constexpr (std::is_same_v<T, BeliefDecl>) {
-            out += fmt::format("  belief {} : {} = {}\n", d.name, b.type, print(b.value));
+            out += fmt::format("  belief {} : {} = {}\n", d.name, b.type, print(b.value, s));
           } else if constexpr (std::is_same_v<T, RobotDecl> || std::is_same_v<T, WorldDecl>) {
             const auto& list = [&]() -> const std::vector<Component>& {
               if constexpr (std::is_same_v<T, RobotDecl>) return b.components;
@@ -120,10 +121,10 @@ std::string summary(const Program& program, const std::string& file) {
             for (const auto& s : b.states) transitions += s.guards.size() + 1;
             out += fmt::format("  plan {}: {} state{}, {} transition{}{}{}\n", d.name, b.states.size(), b.states.size() == 1 ? "" : "s",
                                transitions, transitions == 1 ? "" : "s",
-                               b.priority ? ", priority " + print(*b.priority) : "", b.when ? ", when " + print(*b.when) : "");
+                               b.priority ? ", priority " + print(*b.priority, s) : "", b.when ? ", when " + print(*b.when, s) : "");
           } else if constexpr (std::is_same_v<T, GoalDecl>) {
-            out += fmt::format("  goal {}: priority {}, achieve {}{}\n", d.name, print(b.priority), b.plan,
-                               b.when ? " when " + print(*b.when) : "");
+            out += fmt::format("  goal {}: priority {}, achieve {}{}\n", d.name, print(b.priority, s), b.plan,
+                               b.when ? " when " + print(*b.when, s) : "");
           }
         },
         d.body);
@@ -134,6 +135,8 @@ std::string summary(const Program& program, const std::string& file) {
 }  // namespace
 
 Expected<Program> load_program(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return Error{fmt::format("cannot read '{}': is a directory", path)};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{fmt::format("cannot read '{}'", path)};
   std::stringstream text;
@@ -201,7 +204,7 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
     if (sink.has_errors()) return finish(1);
     switch (o.emit) {
       case Emit::Ast: result.output = dump_ast(*unit); break;
-      case Emit::Canonical: result.output = print(*unit, o.spelling); break;
+      case Emit::Canonical: result.output = print(canonicalize(*unit), o.spelling); break;
       case Emit::Check: break;
       default:
         for (const auto& w : wps) {
@@ -228,10 +231,10 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
   if (sink.has_errors()) return finish(1);
 
   switch (o.emit) {
-    case Emit::Summary: result.output = summary(*program, file.name); break;
+    case Emit::Summary: result.output = summary(*program, file.name, o.spelling); break;
     case Emit::Check: break;
     case Emit::Ast: result.output = dump_ast(*program); break;
-    case Emit::Canonical: result.output = print(*program, o.spelling); break;
+    case Emit::Canonical: result.output = print(canonicalize(*program), o.spelling); break;
     case Emit::Plan: {
       auto ir = plan_ir(*program, o.points);
       if (!ir) {

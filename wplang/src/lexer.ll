@@ -8,6 +8,7 @@
 
 %{
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 
@@ -110,7 +111,7 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
 
 "ℜ²"|"R²"|"R^2"|"R2"  { return Parser::make_GROUP_R2(LOC); }
 "ℜ"|"R"                 { return Parser::make_GROUP_R(LOC); }
-"O(2)"|"O2"|"O"         { return Parser::make_GROUP_O(LOC); }
+"O"[ \t]*"("[ \t]*"2"[ \t]*")"|"O2"|"O"  { return Parser::make_GROUP_O(LOC); }
 "e"                     { return Parser::make_GROUP_E(LOC); }
 "T"                     { return Parser::make_GROUP_T(LOC); }
 "Z"{DIGIT}+|"Z_"{DIGIT}+  { return Parser::make_GROUP_Z(cyclic_digits(yytext), LOC); }
@@ -153,12 +154,37 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
   }
 {IDSTART}{IDCHAR}*      { return Parser::make_IDENT(yytext, LOC); }
 
-{DIGIT}+("."{DIGIT}+)?  {
-    if (yyleng > 18) {
-      yyextra->error(LOC, fmt::format("number '{}' is too long (at most 18 characters)", yytext));
+{DIGIT}+("."{DIGIT}+)?([eE][+-]?{DIGIT}+)?  {
+    // At most 18 characters before the exponent; the printer never needs more
+    // (format_number switches to an exponent first).
+    const std::string text(yytext, static_cast<std::size_t>(yyleng));
+    const std::size_t e = text.find_first_of("eE");
+    const std::string mantissa = text.substr(0, e);
+    if (mantissa.size() > 18) {
+      yyextra->error(LOC, fmt::format("number '{}' is too long (at most 18 characters before an exponent)", yytext));
       return Parser::make_NUMBER(0.0, LOC);
     }
-    return Parser::make_NUMBER(std::strtod(yytext, nullptr), LOC);
+    if (e != std::string::npos && text.size() - text.find_first_of("0123456789", e) > 3) {
+      yyextra->error(LOC, fmt::format("number '{}' is out of range (the exponent has at most 3 digits)", yytext));
+      return Parser::make_NUMBER(0.0, LOC);
+    }
+    const double value = std::strtod(yytext, nullptr);
+    const bool nonzero = mantissa.find_first_of("123456789") != std::string::npos;
+    if (!std::isfinite(value) || (nonzero && value == 0.0)) {
+      yyextra->error(LOC, fmt::format("number '{}' is out of range (a double holds about 1e-308 to 1e308)", yytext));
+      return Parser::make_NUMBER(0.0, LOC);
+    }
+    return Parser::make_NUMBER(value, LOC);
+  }
+{DIGIT}+("."{DIGIT}+)?[eE][+-]?  {
+    yyextra->error(LOC, fmt::format("malformed number '{}': digits must follow the exponent (like 1e3 or 2.5e-3)", yytext));
+    return Parser::make_NUMBER(0.0, LOC);
+  }
+"0"[xX][0-9A-Fa-f]+|"0"[bB][01]+  {
+    const bool hex = yytext[1] == 'x' || yytext[1] == 'X';
+    yyextra->error(LOC, fmt::format("{} numbers like '{}' are not supported: write {} in decimal", hex ? "hexadecimal" : "binary",
+                                    yytext, std::strtoull(yytext + 2, nullptr, hex ? 16 : 2)));
+    return Parser::make_NUMBER(0.0, LOC);
   }
 {DIGIT}+"."             {
     yyextra->error(LOC, fmt::format("malformed number '{}': a digit must follow the decimal point", yytext));
@@ -222,7 +248,9 @@ Driver::~Driver() {
 void Driver::reset(const SourceFile& file, DiagnosticSink& sink, Mode mode) {
   auto scanner = static_cast<yyscan_t>(scanner_);
   if (buffer_) yy_delete_buffer(static_cast<YY_BUFFER_STATE>(buffer_), scanner);
-  buffer_ = yy_scan_bytes(file.text.data(), static_cast<int>(file.text.size()), scanner);
+  // A UTF-8 byte-order mark is not part of the text (the renderer skips it too).
+  const std::size_t skip = has_utf8_bom(file.text) ? 3 : 0;
+  buffer_ = yy_scan_bytes(file.text.data() + skip, static_cast<int>(file.text.size() - skip), scanner);
   file_ = &file;
   sink_ = &sink;
   mode_ = mode;

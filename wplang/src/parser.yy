@@ -243,6 +243,16 @@ term
         $$.items.push_back(std::move($1));
         $$.items.push_back(std::move($3));
       }
+  | number IDENT
+      {
+        if ($2 == "x")
+          driver.error(@$, "a size needs two numbers, like '512 x 424'");
+        else if ($2.size() > 1 && $2[0] == 'x' && $2.find_first_not_of("0123456789", 1) == std::string::npos)
+          driver.error(@$, "write a size with spaces around 'x', like '512 x 424'");
+        else
+          driver.error(@2, "unknown unit '" + $2 + "' (lengths: m, cm, mm; angles: deg, rad)");
+        $$ = std::move($1);
+      }
   ;
 
 simple_term
@@ -401,14 +411,14 @@ plan_items
   | plan_items PRIORITY value SEMICOLON
       {
         $$ = std::move($1);
-        if ($$->priority) driver.error(@2, "a plan has one 'priority'; this one repeats it");
-        $$->priority = std::move($3);
+        if ($$->priority) $$->repeated_priorities.push_back(std::move($3));  // sema reports it
+        else $$->priority = std::move($3);
       }
   | plan_items WHEN cond SEMICOLON
       {
         $$ = std::move($1);
-        if ($$->when) driver.error(@2, "a plan has one 'when' condition; combine them with 'and'");
-        $$->when = std::move($3);
+        if ($$->when) $$->repeated_whens.push_back(std::move($3));  // sema reports it
+        else $$->when = std::move($3);
       }
   | plan_items state                      { $$ = std::move($1); $$->states.push_back(std::move($2)); }
   | plan_items error SEMICOLON            { $$ = std::move($1); yyerrok; }

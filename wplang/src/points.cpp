@@ -10,6 +10,7 @@
 //   O        rotation sampled by `step` (a circle when acting on a point)
 #include "wpca/wplang/points.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <set>
@@ -89,6 +90,22 @@ std::optional<Range> annotation_range(const WpGroup& g) {
   return Range{*lo, *hi, is_angle(collective_unit(a->value))};
 }
 
+// A unit vector perpendicular to the unit vector `axis`: the basis vector
+// least aligned with it (x for the z axis, y for the x axis), made orthogonal.
+Vector3d perpendicular(const Vector3d& axis) {
+  Eigen::Index least = 0;
+  axis.cwiseAbs().minCoeff(&least);
+  const Vector3d reference = Vector3d::Unit(least);
+  return (reference - reference.dot(axis) * axis).normalized();
+}
+
+// How many independent axes a factor of a direct product translates along.
+int translation_axes(const WpGroup& g) {
+  int n = g.kind == GroupKind::Translation ? 1 : g.kind == GroupKind::Translation2 ? 2 : 0;
+  for (const auto& f : g.factors) n += translation_axes(f);
+  return n;
+}
+
 bool is_continuous(GroupKind k) {
   return k == GroupKind::Translation || k == GroupKind::Translation2 || k == GroupKind::Rotation ||
          k == GroupKind::FiniteTranslation;
@@ -109,13 +126,18 @@ class Generator {
   Generator(const PointOptions& options, GeneratedPoints& out) : options_(options), out_(out) {}
 
   std::optional<Error> run(const WpExpr& wp) {
+    // A NaN step would make every sample count NaN and slip past the size check.
+    if (!std::isfinite(options_.step_m) || options_.step_m <= 0)
+      return Error{fmt::format("the sampling step must be a positive, finite length (got {} m)", options_.step_m), wp.range};
+    if (!std::isfinite(options_.angle_step_rad) || options_.angle_step_rad <= 0)
+      return Error{fmt::format("the angle step must be a positive, finite angle (got {} rad)", options_.angle_step_rad), wp.range};
     for (std::size_t i = 0; i < wp.groups.size(); ++i) {
       const WpGroup& g = wp.groups[i];
       const WpGroup* next = i + 1 < wp.groups.size() ? &wp.groups[i + 1] : nullptr;
       if (i == 0) start(g);
       // Refuse before generating: a tiny step or a large Zn would exhaust memory.
       const double predicted = static_cast<double>(count()) * growth(g, next);
-      if (predicted > static_cast<double>(options_.max_points))
+      if (!(predicted <= static_cast<double>(options_.max_points)))  // also NaN
         return Error{fmt::format("the point set of this WP would exceed {} points ({:.3g}); use a larger step",
                                  options_.max_points, predicted), g.range};
       if (auto e = check_range_kind(g)) return e;
@@ -147,11 +169,12 @@ class Generator {
     if (g.kind == GroupKind::Identity) {
       if (auto a = annotation_vector(g, "at")) at = *a;
     } else if (g.kind == GroupKind::Rotation) {
-      // A bare O is the circle of Table 2.1: rotate the point center + (r, 0, 0).
+      // A bare O is the circle of Table 2.1: rotate the point center + r·u,
+      // u a unit vector perpendicular to the axis ((r, 0, 0) for the z axis).
       const Vector3d center = annotation_vector(g, "center").value_or(Vector3d::Zero());
       const double radius = annotation_number(g, "radius").value_or(1.0);
       if (!annotation_number(g, "radius")) out_.notes.push_back("O without a radius: radius 1 m assumed");
-      at = center + Vector3d(radius, 0, 0);
+      at = center + radius * perpendicular(annotation_axis(g).value_or(Vector3d::UnitZ()));
     } else {
       out_.notes.push_back(fmt::format("no generating point e: the origin is assumed for {}", group_symbol(g)));
     }
@@ -165,7 +188,8 @@ class Generator {
       pending_range_.reset();
       return r;
     }
-    out_.notes.push_back(fmt::format("{} is unbounded: sampled over [{}, {}]", what, format_number(fallback.low), format_number(fallback.high)));
+    std::string note = fmt::format("{} is unbounded: sampled over [{}, {}]", what, format_number(fallback.low), format_number(fallback.high));
+    if (std::find(out_.notes.begin(), out_.notes.end(), note) == out_.notes.end()) out_.notes.push_back(std::move(note));
     return fallback;
   }
 
@@ -221,10 +245,26 @@ class Generator {
       case GroupKind::Translation2: sweep2(g); return std::nullopt;
       case GroupKind::FiniteTranslation: finite_translation(g); return std::nullopt;
       case GroupKind::Rotation: rotation(g); return std::nullopt;
-      case GroupKind::Product:
-        for (const auto& f : g.factors)
-          if (auto e = apply(f, nullptr)) return e;
+      case GroupKind::Product: {
+        // The translations of a direct product span independent axes, so that
+        // [R x R x R] = [R x R2] = R³ (x, y, z), as [R x R] is R2 (x, y).
+        // A Z2 range before the product cuts each of its translations, as it cuts both axes of R2.
+        const std::optional<int> outer = product_axis_;  // a nested product continues the axes
+        const std::optional<Range> cut = pending_range_;
+        int axis = outer.value_or(0);
+        for (const auto& f : g.factors) {
+          product_axis_ = axis;
+          axis += translation_axes(f);
+          if (translation_axes(f) > 0) pending_range_ = cut;
+          auto e = apply(f, nullptr);
+          if (e) {
+            product_axis_ = outer;
+            return e;
+          }
+        }
+        product_axis_ = outer;
         return std::nullopt;
+      }
       case GroupKind::Cyclic: {
         const auto n = cyclic_order(g.digits);
         if (!n) return Error{fmt::format("'Z{}' is not a valid cyclic group", g.digits), g.range};
@@ -257,7 +297,7 @@ class Generator {
       }
     }
     auto d = annotation_vector(g, "dir");
-    return d && d->norm() > 0 ? d->normalized() : Vector3d::UnitX();
+    return d && d->norm() > 0 ? d->normalized() : default_axis(0);
   }
 
   void sweep(const WpGroup& g) {
@@ -288,8 +328,8 @@ class Generator {
   }
 
   void sweep2(const WpGroup& g) {
-    const Vector3d u = annotation_vector(g, "u").value_or(Vector3d::UnitX()).normalized();
-    const Vector3d v = annotation_vector(g, "v").value_or(Vector3d::UnitY()).normalized();
+    const Vector3d u = annotation_vector(g, "u").value_or(default_axis(0)).normalized();
+    const Vector3d v = annotation_vector(g, "v").value_or(default_axis(1)).normalized();
     const Range range = take_range(g, Range{0.0, 1.0}, "R2");
     const auto ts = samples(range, step(g));
     Strokes next;
@@ -448,8 +488,13 @@ class Generator {
     closed_ = std::move(closed);
   }
 
+  // The default direction of a translation: x (then y for R2's v), or the
+  // next free axes inside a direct product.
+  Vector3d default_axis(int offset) const { return Vector3d::Unit((product_axis_.value_or(0) + offset) % 3); }
+
   const PointOptions& options_;
   GeneratedPoints& out_;
+  std::optional<int> product_axis_;  // inside a product: the first axis of this factor
   std::optional<Range> pending_range_;
 
  public:

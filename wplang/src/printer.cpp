@@ -8,10 +8,21 @@ namespace wpca::lang {
 
 std::string format_number(double value) {
   if (value == 0.0) return "0";  // also -0
+  if (!std::isfinite(value)) return std::isnan(value) ? "nan" : value < 0 ? "-inf" : "inf";
+  // Shortest text that reads back to the same double: fixed while the digits
+  // fit the scanner's 18 characters, otherwise with an exponent ("1e18").
   char buffer[400];
   auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed);
-  if (ec != std::errc()) return "0";
-  return std::string(buffer, end);
+  if (ec == std::errc() && end - buffer - (value < 0 ? 1 : 0) <= 18) return std::string(buffer, end);
+  const auto sci = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::scientific);
+  if (sci.ec != std::errc()) return "0";
+  std::string text(buffer, sci.ptr);  // "1.5e+20", "1e-07"
+  const std::size_t e = text.find('e');
+  std::string exponent = text.substr(e + 1);
+  const bool negative = exponent[0] == '-';
+  exponent.erase(0, exponent.find_first_not_of("+-0"));
+  if (exponent.empty()) exponent = "0";
+  return text.substr(0, e + 1) + (negative ? "-" : "") + exponent;
 }
 
 const char* unit_name(Unit unit) {

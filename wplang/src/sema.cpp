@@ -90,8 +90,8 @@ enum class Type {
 const char* describe(Type t) {
   switch (t) {
     case Type::Number: return "a number";
-    case Type::Integer: return "a whole number";
-    case Type::Count: return "a whole number of at least 1";
+    case Type::Integer: return "a whole number >= 0 (0, 1, 2, ...)";
+    case Type::Count: return "a whole number >= 1 (1, 2, 3, ...)";
     case Type::PositiveLength: return "a length greater than zero (m, cm, mm)";
     case Type::Probability: return "a probability in [0, 1]";
     case Type::Length: return "a length (m, cm, mm)";
@@ -590,6 +590,14 @@ void Checker::components(const std::string& owner, const std::vector<Component>&
 void Checker::plan(const Decl& d, const PlanDecl& p) {
   if (p.priority) value(*p.priority, Type::Integer, "a plan's priority");
   if (p.when) condition(*p.when);
+  for (const auto& extra : p.repeated_priorities) {
+    sink_.error(extra.range, fmt::format("plan '{}' has one 'priority'; this one repeats it", d.name));
+    value(extra, Type::Integer, "a plan's priority");
+  }
+  for (const auto& extra : p.repeated_whens) {
+    sink_.error(extra.range, fmt::format("plan '{}' has one 'when' condition; combine them with 'and'", d.name));
+    condition(extra);
+  }
   std::map<std::string, const State*> states;
   for (const auto& s : p.states) {
     auto [it, inserted] = states.emplace(s.name, &s);

@@ -23,7 +23,8 @@ void DiagnosticSink::note(const SourceRange& range, std::string message) {
 namespace {
 std::string_view source_line(const std::string& source, const std::vector<std::size_t>& line_starts, int line) {
   if (line < 1 || static_cast<std::size_t>(line) > line_starts.size()) return {};
-  const std::size_t start = line_starts[static_cast<std::size_t>(line) - 1];
+  std::size_t start = line_starts[static_cast<std::size_t>(line) - 1];
+  if (line == 1 && has_utf8_bom(source)) start = 3;  // the scanner does not see the mark
   std::size_t end = source.find('\n', start);
   if (end == std::string::npos) end = source.size();
   if (end > start && source[end - 1] == '\r') --end;  // CRLF files

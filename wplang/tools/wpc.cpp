@@ -3,7 +3,9 @@
 //   wpc --emit=plan FILE     JSON plan IR;  see --help for every back end
 //   wpc -e 'e wr Z2 wr R wr Z4' --emit=points
 // Exit status: 0 ok, 1 diagnostics, 2 usage.
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -12,9 +14,27 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "wpca/wplang/bayes.hpp"
 #include "wpca/wplang/compiler.hpp"
 
 namespace {
+
+// CLI11's PositiveNumber lets NaN through (and prints its range with 309
+// digits): a step must be a positive, finite number.
+const CLI::Validator kPositiveFinite(
+    [](std::string& text) -> std::string {
+      double value = 0;
+      std::size_t used = 0;
+      try {
+        value = std::stod(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != text.size()) return fmt::format("'{}' is not a number", text);
+      if (!std::isfinite(value) || value <= 0) return fmt::format("must be a positive, finite number, got '{}'", text);
+      return "";
+    },
+    "POSITIVE", "positive finite number");
 
 bool read_all(std::istream& in, std::string& out) {
   std::ostringstream buffer;
@@ -56,9 +76,11 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile)
       ->default_str(SkillManifest::default_path());
   app.add_option("--step", options.points.step_m, "sampling step in metres for --emit=points/plan")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositiveFinite)
       ->capture_default_str();
-  app.add_option("--angle-step", angle_step_deg, "sampling step in degrees for O")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--angle-step", angle_step_deg, "sampling step in degrees for O in --emit=points/plan")
+      ->check(kPositiveFinite)
+      ->capture_default_str();
   app.add_option("--evidence", options.evidence, "--emit=bn evidence: NODE=true|false,... (node ids as printed)");
   app.add_option("--shape", options.only, "restrict --emit=tree|points|bn to the shape, query or wpcs with this name");
 
@@ -88,6 +110,38 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // Options the chosen back end would ignore, or that contradict each other, are usage errors.
+  const auto given = [&](const char* option) { return app.count(option) > 0; };
+  const Emit emit = options.emit;
+  const bool samples = emit == Emit::Points || emit == Emit::Plan;
+  const bool prints_wps = emit == Emit::Summary || emit == Emit::Tree || emit == Emit::Canonical || emit == Emit::Points ||
+                          emit == Emit::Bn;
+  std::string conflict;
+  if (check_only && given("--emit") && emit_name != "check")
+    conflict = fmt::format("--check is --emit=check; it cannot be combined with --emit={}", emit_name);
+  else if (given("--evidence") && emit != Emit::Bn)
+    conflict = "--evidence applies only to --emit=bn";
+  else if (given("--shape") && !expression.empty())
+    conflict = "--shape selects a declaration of a file; it cannot be used with -e";
+  else if (given("--shape") && emit != Emit::Tree && emit != Emit::Points && emit != Emit::Bn)
+    conflict = "--shape applies only to --emit=tree, points or bn";
+  else if (given("--step") && !samples)
+    conflict = "--step applies only to --emit=points and --emit=plan";
+  else if (given("--angle-step") && !samples)
+    conflict = "--angle-step applies only to --emit=points and --emit=plan";
+  else if ((given("--ascii") || given("--unicode")) && !prints_wps)
+    conflict = fmt::format("--{} applies only to back ends that print WPs (summary, tree, canonical, points, bn), not --emit={}",
+                           unicode ? "unicode" : "ascii", check_only ? "check" : emit_name);
+  else if (given("--skills") && !expression.empty())
+    conflict = "--skills checks the plans of a file; it cannot be used with -e";
+  if (conflict.empty() && given("--evidence")) {
+    if (auto evidence = parse_evidence(options.evidence); !evidence) conflict = "--evidence: " + evidence.error().message;
+  }
+  if (!conflict.empty()) {
+    std::cerr << "wpc: " << conflict << "\n";
+    return 2;
+  }
+
   auto manifest = skills_path.empty() ? SkillManifest::load_default() : SkillManifest::load(skills_path);
   if (!manifest) {
     std::cerr << "wpc: " << manifest.error().message << "\n";
@@ -114,6 +168,12 @@ int main(int argc, char** argv) {
     if (path == "-") {
       read_all(std::cin, source.text);
     } else {
+      std::error_code ec;
+      if (std::filesystem::is_directory(path, ec)) {
+        std::cerr << fmt::format("wpc: cannot read '{}': is a directory\n", path);
+        status = std::max(status, 2);
+        continue;
+      }
       std::ifstream in(path, std::ios::binary);
       if (!in || !read_all(in, source.text)) {
         std::cerr << fmt::format("wpc: cannot read '{}'\n", path);

@@ -186,6 +186,10 @@ struct PlanDecl {
   std::optional<Value> priority;
   std::optional<Expr> when;
   std::vector<State> states;
+  // A second `priority` or `when` (an error): kept so that sema reports it
+  // and the rest of the file is still checked.
+  std::vector<Value> repeated_priorities;
+  std::vector<Expr> repeated_whens;
   bool operator==(const PlanDecl&) const = default;
 };
 struct GoalDecl {

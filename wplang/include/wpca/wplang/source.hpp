@@ -30,6 +30,9 @@ struct SourceRange {
   }
 };
 
+// A UTF-8 byte-order mark (EF BB BF) opens `text`; scanner and renderer skip it.
+[[nodiscard]] inline bool has_utf8_bom(const std::string& text) { return text.rfind("\xEF\xBB\xBF", 0) == 0; }
+
 enum class Severity { Error, Warning, Note };
 
 struct Diagnostic {
