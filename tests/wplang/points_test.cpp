@@ -1,5 +1,6 @@
 // The generative back end: Table 2.1 shapes as point sets.
 #include <cmath>
+#include <set>
 
 #include "test_util.hpp"
 #include "wpca/wplang/points.hpp"
@@ -90,6 +91,69 @@ TEST(Points, HugeSetsAreRefused) {
   auto gen = generate_points(parse_wp("e wr Z2 wr R2{step: 0.001 m} wr Z1000"));
   ASSERT_FALSE(gen);
   EXPECT_NE(gen.error().message.find("would exceed"), std::string::npos) << gen.error().message;
+}
+
+// A circle lies in the plane through `center` perpendicular to `axis`, with its radius.
+void expect_circle(const std::string& wp, const Point3& center, const Point3& axis, double radius) {
+  auto gen = generate_points(parse_wp(wp), {.angle_step_rad = M_PI / 18});
+  ASSERT_TRUE(gen) << gen.error().message;
+  const auto pts = gen->points();
+  ASSERT_EQ(pts.size(), 36u) << wp;
+  const double norm = std::hypot(axis[0], axis[1], axis[2]);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const auto& p = pts[i];
+    EXPECT_NEAR(distance(p, center), radius, kTolerance) << wp << " point " << i;
+    const double along = ((p[0] - center[0]) * axis[0] + (p[1] - center[1]) * axis[1] + (p[2] - center[2]) * axis[2]) / norm;
+    EXPECT_NEAR(along, 0.0, kTolerance) << wp << " point " << i;
+    // Neighbours are a chord of 10° apart, so no two points coincide.
+    EXPECT_NEAR(distance(p, pts[(i + 1) % pts.size()]), 2 * radius * std::sin(M_PI / 36), kTolerance) << wp << " point " << i;
+  }
+}
+
+TEST(Points, CircleLiesInThePlanePerpendicularToItsAxis) {
+  expect_circle("O{axis: x}", {0, 0, 0}, {1, 0, 0}, 1.0);
+  expect_circle("O{axis: y, radius: 2 m}", {0, 0, 0}, {0, 1, 0}, 2.0);
+  expect_circle("O{axis: z}", {0, 0, 0}, {0, 0, 1}, 1.0);
+  expect_circle("O{radius: 1 m, axis: (1, 1, 1)}", {0, 0, 0}, {1, 1, 1}, 1.0);
+  expect_circle("O{center: (1, 2, 3) m, radius: 50 cm, axis: (0, -2, 1)}", {1, 2, 3}, {0, -2, 1}, 0.5);
+  // The z axis keeps the start point (r, 0, 0) of Table 2.1.
+  auto gen = generate_points(parse_wp("O{radius: 2 m}"));
+  ASSERT_TRUE(gen);
+  EXPECT_NEAR(distance(gen->points().front(), {2, 0, 0}), 0.0, kTolerance);
+}
+
+TEST(Points, NonFiniteStepsAreErrorsNotEndlessLoops) {
+  const WpExpr square = parse_wp("e wr Z2 wr R wr Z4");
+  for (double bad : {std::nan(""), double{INFINITY}, 0.0, -1.0}) {
+    auto gen = generate_points(square, {.step_m = bad});
+    ASSERT_FALSE(gen) << bad;
+    EXPECT_NE(gen.error().message.find("sampling step must be a positive, finite length"), std::string::npos) << gen.error().message;
+    auto arc = generate_points(parse_wp("O"), {.angle_step_rad = bad});
+    ASSERT_FALSE(arc) << bad;
+    EXPECT_NE(arc.error().message.find("angle step must be a positive, finite angle"), std::string::npos) << arc.error().message;
+  }
+}
+
+TEST(Points, TranslationsOfADirectProductSpanIndependentAxes) {
+  // [R x R x R] is R³: the unit cube's lattice, the same set as [R x R2] and [R2 x R].
+  auto set_of = [](const std::string& wp) {
+    auto gen = generate_points(parse_wp(wp), {.step_m = 0.5});
+    EXPECT_TRUE(gen) << wp;
+    std::set<std::array<long, 3>> out;
+    if (gen)
+      for (const auto& p : gen->points()) out.insert({std::lround(p[0] * 2), std::lround(p[1] * 2), std::lround(p[2] * 2)});
+    return out;
+  };
+  const auto cube = set_of("e wr [R x R x R]");
+  EXPECT_EQ(cube.size(), 27u);
+  for (const auto& p : cube)
+    for (long c : p) EXPECT_TRUE(c >= 0 && c <= 2);
+  EXPECT_EQ(set_of("e wr [R x [R x R]]"), cube);
+  EXPECT_EQ(set_of("e wr [[R x R] x R]"), cube);
+  EXPECT_EQ(set_of("e wr [R2 x R]"), cube);
+  // A Z2 range cuts every translation of the product, as it cuts both axes of R2.
+  EXPECT_EQ(set_of("e wr Z2{range: [0, 2 m]} wr [R x R x R]").size(), 125u);
+  EXPECT_EQ(set_of("e wr Z2{range: [0, 2 m]} wr [R x R2]"), set_of("e wr Z2{range: [0, 2 m]} wr [R x R x R]"));
 }
 
 }  // namespace

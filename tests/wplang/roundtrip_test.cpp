@@ -1,5 +1,6 @@
 // parse(print(x)) == x: over seeded random programs, every golden input and
 // every example, in both spellings.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -250,6 +251,81 @@ TEST(RoundTrip, EveryGoldenInputAndExample) {
     }
   }
   EXPECT_GE(files, 8);
+}
+
+TEST(RoundTrip, NumbersPrintAsTheShortestTextThatReadsBack) {
+  EXPECT_EQ(format_number(0.5), "0.5");
+  EXPECT_EQ(format_number(-12.25), "-12.25");
+  EXPECT_EQ(format_number(123456789012345678.0), "123456789012345680");
+  EXPECT_EQ(format_number(1e18), "1e18");
+  EXPECT_EQ(format_number(1.5e300), "1.5e300");
+  EXPECT_EQ(format_number(1e-20), "1e-20");
+  EXPECT_EQ(format_number(0.0001), "0.0001");
+  // Everything the printer prints, the scanner reads back to the same double.
+  std::mt19937_64 rng(20161213);
+  std::uniform_real_distribution<double> exponent(-300, 300);
+  for (int i = 0; i < 2000; ++i) {
+    const double x = std::pow(10.0, exponent(rng)) * (i % 2 ? 1 : 3.7);
+    const std::string text = "shape s = T{count: " + format_number(x) + "};";
+    DiagnosticSink sink;
+    auto program = parse_program(SourceFile{"<number>", text}, sink);
+    ASSERT_FALSE(sink.has_errors()) << text << "\n" << sink.render(text);
+    const auto& g = std::get<ShapeDecl>(program->decls[0].body).wp.groups[0];
+    EXPECT_EQ(g.annotations[0].value.number, x) << text;
+  }
+}
+
+TEST(RoundTrip, LargeCountReadsBackExactly) {
+  // 999999999999999999 is the double 1e18: printed as 1e18, not as a 19-digit
+  // number the scanner refuses.
+  DiagnosticSink sink;
+  const std::string text = "shape s = e wr T{count: 999999999999999999};";
+  auto program = parse_program(SourceFile{"<count>", text}, sink);
+  ASSERT_TRUE(program && !sink.has_errors());
+  EXPECT_EQ(print(*program), "shape s = e wr T{count: 1e18};\n");
+  expect_round_trip(*program, "large count");
+}
+
+std::string canonical_text(const std::string& text) {
+  DiagnosticSink sink;
+  auto program = parse_program(SourceFile{"<canonical>", text}, sink);
+  EXPECT_TRUE(program && !sink.has_errors()) << text << "\n" << sink.render(text);
+  return program ? print(canonicalize(*program)) : "";
+}
+
+TEST(Canonical, OneTextForTheSameMeaning) {
+  const std::string cube = canonical_text("shape s = e wr [R x R x R];");
+  EXPECT_EQ(cube, "shape s = e wr [R x R x R];\n");
+  EXPECT_EQ(canonical_text("shape s = e wr [R x [R x R]];"), cube);
+  EXPECT_EQ(canonical_text("shape s = e wr [[R x R] x R];"), cube);
+  EXPECT_EQ(canonical_text("shape s = e wr [R2 x R];"), cube);
+  EXPECT_EQ(canonical_text("shape s = e wr [[Z2 x Z3] x R{dir: (0, 1)}];"), "shape s = e wr [Z2 x Z3 x R{dir: (0, 1)}];\n");
+  // An annotated or tagged inner product is kept.
+  EXPECT_EQ(canonical_text("shape s = e wr [R x [Z2 x Z3]{p: 0.5}];"), "shape s = e wr [R x [Z2 x Z3]{p: 0.5}];\n");
+  const std::string half = canonical_text("shape s = O{radius: 0.5 m};");
+  EXPECT_EQ(half, "shape s = O{radius: 0.5 m};\n");
+  EXPECT_EQ(canonical_text("shape s = O{radius: 50 cm};"), half);
+  EXPECT_EQ(canonical_text("shape s = O{radius: 500 mm};"), half);
+  EXPECT_EQ(canonical_text("shape s = O{step: 0.5 rad};"), "shape s = O{step: 28.64788975654116 deg};\n");
+  EXPECT_EQ(canonical_text("shape s = e{at: (10, 20) cm};"), "shape s = e{at: (0.1, 0.2) m};\n");
+  EXPECT_EQ(canonical_text("shape s = e{at: (1, 20 cm, 82 cm)};"), "shape s = e{at: (0.01, 0.2 m, 0.82 m)};\n");
+  EXPECT_EQ(canonical_text("world w { room r { corners: [(0, 0), (500, 0), (500, 400)] cm; height: 250 cm; } }"),
+            "world w {\n  room r {\n    corners: [(0, 0), (5, 0), (5, 4)] m;\n    height: 2.5 m;\n  }\n}\n");
+  EXPECT_EQ(canonical_text("belief b : POSE = rot_x(1, 2 rad) then translate(1, 2 cm, 3 cm);"),
+            "belief b : POSE = rot_x(57.29577951308232, 114.59155902616465 deg) then translate(0.01, 0.02 m, 0.03 m);\n");
+  // A skill's plain argument stays plain.
+  EXPECT_EQ(canonical_text("plan p { start: wait(1, 2 cm) -> done; }"), "plan p {\n  start: wait(1, 0.02 m) -> done;\n}\n");
+}
+
+TEST(Canonical, IsIdempotentAndReadsBack) {
+  constexpr std::uint32_t kSeed = 20161213;
+  for (int i = 0; i < 300; ++i) {
+    RandomProgram generator(kSeed + static_cast<std::uint32_t>(i));
+    const Program canonical = canonicalize(generator.program());
+    EXPECT_EQ(canonicalize(canonical), canonical) << "random #" << i;
+    expect_round_trip(canonical, "canonical random #" + std::to_string(i));
+    if (HasFatalFailure()) return;
+  }
 }
 
 }  // namespace

@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
   else if (given("--skills") && !expression.empty())
     conflict = "--skills checks the plans of a file; it cannot be used with -e";
   if (conflict.empty() && given("--evidence")) {
-    if (auto evidence = parse_evidence(options.evidence); !evidence) conflict = "--evidence: " + evidence.error().message;
+    if (auto evidence = parse_evidence(options.evidence); !evidence) conflict = evidence.error().message;
   }
   if (!conflict.empty()) {
     std::cerr << "wpc: " << conflict << "\n";
