@@ -215,7 +215,9 @@ std::string print(const Program& program, Spelling s) {
           } else if constexpr (std::is_same_v<T, PlanDecl>) {
             out += "plan " + d.name + " {\n";
             if (body.priority) out += "  priority " + print(*body.priority, s) + ";\n";
+            for (const auto& p : body.repeated_priorities) out += "  priority " + print(p, s) + ";\n";  // an error, kept
             if (body.when) out += "  when " + print(*body.when, s) + ";\n";
+            for (const auto& w : body.repeated_whens) out += "  when " + print(w, s) + ";\n";
             for (const auto& st : body.states) {
               out += "  " + st.name + ": ";
               for (const auto& g : st.guards) out += "if " + print(g.condition, s) + " " + print_branch(g.branch, s) + " else ";
