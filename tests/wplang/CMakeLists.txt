@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+find_package(fmt REQUIRED)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 include(GoogleTest)
 
@@ -12,7 +13,7 @@ add_executable(wplang_tests
   limits_test.cpp
   import_test.cpp
   roundtrip_test.cpp)
-target_link_libraries(wplang_tests PRIVATE wpca::wplang GTest::gtest_main wpca::warnings)
+target_link_libraries(wplang_tests PRIVATE wpca::wplang GTest::gtest_main fmt::fmt wpca::warnings)
 target_compile_definitions(wplang_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(wplang_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 

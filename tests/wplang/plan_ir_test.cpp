@@ -1,6 +1,8 @@
 // Lowering WP motion programs to actuator commands (§3.5, §3.6.8, §4.5).
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "test_util.hpp"
 #include "wpca/wplang/plan_ir.hpp"
 
@@ -198,13 +200,15 @@ TEST(PlanIr, ArmPointsOutOfReachAreAnError) {
 }
 
 TEST(PlanIr, ThreeDimensionalShapeWithTheBaseIsAnError) {
-  const std::string out = lowering_errors("plan p { start: trace e wr Z2 wr R2 wr Z2 wr Z3 with base -> done; }");
-  EXPECT_NE(out.find("error: trace with base:"), std::string::npos) << out;
-  EXPECT_NE(out.find("not in the floor plane"), std::string::npos) << out;
+  for (const char* wp : {"e wr Z2 wr R2 wr Z2 wr Z3", "O{radius: 1 m, axis: x}"}) {
+    const std::string out = lowering_errors(fmt::format("plan p {{ start: trace {} with base -> done; }}", wp));
+    EXPECT_NE(out.find("error: trace with base:"), std::string::npos) << out;
+    EXPECT_NE(out.find("not in the floor plane"), std::string::npos) << out;
+  }
 }
 
 TEST(PlanIr, TraceWithoutCommandsIsAnError) {
-  const std::string out = lowering_errors("plan p { start: trace O{radius:1 m, axis:x} with base -> done; }");
+  const std::string out = lowering_errors("plan p { start: trace e{at:(1, 2) m} with base -> done; }");
   EXPECT_NE(out.find("error: trace with base:"), std::string::npos) << out;
 }
 

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 Expected<std::string> read_source(const std::string& path) {
   std::error_code ec;
-  if (fs::is_directory(path, ec)) return Error{fmt::format("'{}' is a directory, not a plan file", path)};
+  if (fs::is_directory(path, ec)) return Error{fmt::format("cannot read '{}': is a directory", path)};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{fmt::format("cannot read '{}'", path)};
   if (const auto size = fs::file_size(path, ec); !ec && size > kMaxSourceBytes)

@@ -373,8 +373,8 @@ class Lowering {
       }
     }
     if (t.commands.empty())
-      sink_.error(a.range, fmt::format("trace with {}: {} yields no commands (its {} point{} do not move the {})", a.actuator, what,
-                                       t.points, t.points == 1 ? "" : "s", a.actuator));
+      sink_.error(a.range, fmt::format("trace with {}: {} yields no commands ({} point{} that do{} not move the {})", a.actuator, what,
+                                       t.points, t.points == 1 ? "" : "s", t.points == 1 ? "es" : "", a.actuator));
     return t;
   }
 

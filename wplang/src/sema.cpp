@@ -90,8 +90,8 @@ enum class Type {
 const char* describe(Type t) {
   switch (t) {
     case Type::Number: return "a number";
-    case Type::Integer: return "a whole number";
-    case Type::Count: return "a whole number of at least 1";
+    case Type::Integer: return "a whole number >= 0 (0, 1, 2, ...)";
+    case Type::Count: return "a whole number >= 1 (1, 2, 3, ...)";
     case Type::PositiveLength: return "a length greater than zero (m, cm, mm)";
     case Type::Probability: return "a probability in [0, 1]";
     case Type::Length: return "a length (m, cm, mm)";
@@ -675,6 +675,14 @@ void Checker::components(const std::string& owner, const std::vector<Component>&
 void Checker::plan(const Decl& d, const PlanDecl& p) {
   if (p.priority) value(*p.priority, Type::Integer, "a plan's priority");
   if (p.when) condition(*p.when);
+  for (const auto& extra : p.repeated_priorities) {
+    sink_.error(extra.range, fmt::format("plan '{}' has one 'priority'; this one repeats it", d.name));
+    value(extra, Type::Integer, "a plan's priority");
+  }
+  for (const auto& extra : p.repeated_whens) {
+    sink_.error(extra.range, fmt::format("plan '{}' has one 'when' condition; combine them with 'and'", d.name));
+    condition(extra);
+  }
   std::map<std::string, const State*> states;
   for (const auto& s : p.states) {
     auto [it, inserted] = states.emplace(s.name, &s);
@@ -690,6 +698,7 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
   const bool has_start = states.count("start") > 0;
   if (!has_start) sink_.error(d.name_range, fmt::format("plan '{}' has no 'start' state", d.name));
 
+  bool undefined_target = false;  // reported; then "never done" would only repeat it
   auto branch = [&](const Branch& b) {
     for (const auto& a : b.actions) {
       if (a.kind == Action::Kind::Trace) {
@@ -709,6 +718,7 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
           sink_.error(a.range, fmt::format("skill '{}' returns {}, so it cannot be an action", a.call.text, returns));
       }
     }
+    if (b.target != "done" && !states.count(b.target)) undefined_target = true;
     if (b.target != "done" && !states.count(b.target))
       sink_.error(b.target_range, fmt::format("transition to undefined state '{}' in plan '{}'", b.target, d.name));
   };
@@ -742,7 +752,7 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
     reaches_done = reaches_done || s.otherwise.target == "done";
     for (const auto& g : s.guards) reaches_done = reaches_done || g.branch.target == "done";
   }
-  if (!reaches_done)
+  if (!reaches_done && !undefined_target)
     sink_.error(d.name_range, fmt::format("plan '{}' can never reach 'done': no state reachable from 'start' has a transition to done", d.name));
 }
 
