@@ -22,6 +22,7 @@ add_library(wpca_wplang
   src/printer.cpp
   src/sema.cpp
   src/skills.cpp
+  src/skill_registry.cpp
   src/tree.cpp
   src/points.cpp
   src/plan_ir.cpp
@@ -38,12 +39,36 @@ target_include_directories(wpca_wplang
 target_link_libraries(wpca_wplang
   PUBLIC nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt Eigen3::Eigen $<BUILD_INTERFACE:wpca::warnings>)
-target_compile_definitions(wpca_wplang PRIVATE
-  WPCA_DEFAULT_SKILLS="${CMAKE_CURRENT_SOURCE_DIR}/skills.json")
+
+# The skill manifest the compiler reads by default: wplang/skills.json (kept
+# equal to the registry's, see below) beside the binaries, where
+# SkillManifest::default_path() looks for it: <bin>/../share/wpca/skills.json.
+include(GNUInstallDirs)
+configure_file(skills.json ${CMAKE_BINARY_DIR}/share/wpca/skills.json COPYONLY)
+install(FILES skills.json DESTINATION ${CMAKE_INSTALL_DATADIR}/wpca)
 
 if(NOT WPCA_FUZZ)
   find_package(CLI11 REQUIRED)
   add_executable(wpc tools/wpc.cpp)
   target_link_libraries(wpc PRIVATE wpca::wplang CLI11::CLI11 fmt::fmt wpca::warnings)
   set_target_properties(wpc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  install(TARGETS wpc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+  # The manifest generated from the skill registry (standard_skills.hpp), in
+  # the build tree; tests/wplang checks that wplang/skills.json equals it.
+  add_executable(wpca_skills_manifest tools/skills_manifest.cpp)
+  target_link_libraries(wpca_skills_manifest PRIVATE wpca::wplang wpca::warnings)
+  set_target_properties(wpca_skills_manifest PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  add_custom_command(OUTPUT ${gen}/skills.json
+    COMMAND wpca_skills_manifest -o ${gen}/skills.json
+    DEPENDS wpca_skills_manifest
+    COMMENT "Generating the skill manifest from the skill registry"
+    VERBATIM)
+  add_custom_target(wpca_skills_json ALL DEPENDS ${gen}/skills.json)
+  # After changing standard_skills.hpp: cmake --build build --target update_skills_json
+  add_custom_target(update_skills_json
+    COMMAND ${CMAKE_COMMAND} -E copy ${gen}/skills.json ${CMAKE_CURRENT_SOURCE_DIR}/skills.json
+    DEPENDS ${gen}/skills.json
+    COMMENT "Writing wplang/skills.json from the skill registry"
+    VERBATIM)
 endif()

@@ -143,7 +143,8 @@ Expected<Program> load_program(const std::string& path) {
   auto program = parse_program(file, sink);
   if (program && !sink.has_errors()) {
     auto skills = SkillManifest::load_default();
-    check_program(*program, skills ? *skills : SkillManifest{}, sink);
+    if (!skills) return Error{fmt::format("{}: {}", path, skills.error().message)};
+    check_program(*program, *skills, sink);
   }
   if (!program || sink.has_errors()) return Error{sink.render(file.text)};
   return std::move(*program);

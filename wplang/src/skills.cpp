@@ -1,25 +1,35 @@
 #include "wpca/wplang/skills.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <system_error>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "wpca/wplang/skill_types.hpp"
+
 namespace wpca::lang {
 
 namespace {
+
+std::set<std::string> as_set(const std::vector<std::string>& names) { return {names.begin(), names.end()}; }
 const std::set<std::string>& param_types() {
-  static const std::set<std::string> types{"number", "length", "angle", "bool",  "string", "vector", "belief",
-                                           "wp",     "plane",  "line",  "point", "pose",   "any"};
+  static const std::set<std::string> types = as_set(skill::param_kinds());
   return types;
 }
 const std::set<std::string>& return_types() {
-  static const std::set<std::string> types{"action", "bool",  "number", "length", "angle",
-                                           "plane",  "line",  "point",  "pose",   "wp"};
+  static const std::set<std::string> types = as_set(skill::result_kinds());
   return types;
+}
+std::string listing(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
 }
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -36,57 +46,173 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   }
   return row[b.size()];
 }
+
+// "a number (5)", "an array", ...: what was found where a field was expected.
+std::string found(const nlohmann::json& j) {
+  const std::string type = j.type_name();
+  const std::string article = type == "array" || type == "object" ? "an " : type == "null" ? "" : "a ";
+  if (j.is_primitive() && !j.is_null()) return article + type + " (" + j.dump() + ")";
+  return article + type;
+}
+
+// `skill` (the skill's name, once known) is named after the field.
+Expected<std::string> string_field(const nlohmann::json& object, const char* key, const std::string& at,
+                                   const std::string& skill, const std::string& fallback, bool required) {
+  const std::string of = skill.empty() ? "" : " (" + skill + ")";
+  const auto it = object.find(key);
+  if (it == object.end()) {
+    if (required) return Error{fmt::format("{}{}: missing \"{}\" (a string)", at, of, key)};
+    return fallback;
+  }
+  if (!it->is_string()) return Error{fmt::format("{}.{}{}: must be a string, not {}", at, key, of, found(*it))};
+  return it->get<std::string>();
+}
+
+// Kinds, duplicates and names: the checks shared by files and code.
+Expected<std::monostate> check_skill(const Skill& skill, const std::string& where) {
+  if (skill.name.empty()) return Error{fmt::format("{}.name: must not be empty", where)};
+  if (!return_types().count(skill.returns))
+    return Error{fmt::format("{}.returns ({}): unknown return type '{}' (known: {})", where, skill.name, skill.returns,
+                             listing(skill::result_kinds()))};
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < skill.params.size(); ++i) {
+    const SkillParam& p = skill.params[i];
+    const std::string at = fmt::format("{}.params[{}]", where, i);
+    if (p.name.empty()) return Error{fmt::format("{}.name ({}): must not be empty", at, skill.name)};
+    if (!param_types().count(p.type))
+      return Error{fmt::format("{}.type ({}): unknown parameter type '{}' (known: {})", at, skill.name, p.type,
+                               listing(skill::param_kinds()))};
+    if (!names.insert(p.name).second)
+      return Error{fmt::format("{}.name ({}): parameter '{}' is listed twice", at, skill.name, p.name)};
+  }
+  return std::monostate{};
+}
+
 }  // namespace
 
-Expected<SkillManifest> SkillManifest::from_json(const std::string& text, const std::string& origin) {
-  const nlohmann::json doc = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) return Error{fmt::format("{}: the skill manifest is not valid JSON", origin), {}};
-  if (!doc.is_object() || !doc.contains("skills") || !doc["skills"].is_array())
-    return Error{fmt::format("{}: the skill manifest needs a \"skills\" array", origin), {}};
+Expected<SkillManifest> SkillManifest::from_skills(std::vector<Skill> skills, const std::string& origin) {
   SkillManifest manifest;
-  std::size_t index = 0;
-  for (const auto& entry : doc["skills"]) {
-    const std::string where = fmt::format("{}: skills[{}]", origin, index++);
-    if (!entry.is_object() || !entry.contains("name") || !entry["name"].is_string())
-      return Error{where + ": every skill needs a \"name\" string", {}};
-    Skill skill;
-    skill.name = entry["name"].get<std::string>();
-    skill.returns = entry.value("returns", std::string("action"));
-    skill.doc = entry.value("doc", std::string());
-    if (!return_types().count(skill.returns))
-      return Error{fmt::format("{} ({}): unknown return type '{}'", where, skill.name, skill.returns), {}};
-    if (entry.contains("params")) {
-      if (!entry["params"].is_array()) return Error{where + ": \"params\" must be an array", {}};
-      for (const auto& p : entry["params"]) {
-        if (!p.is_object() || !p.contains("name") || !p.contains("type") || !p["name"].is_string() ||
-            !p["type"].is_string())
-          return Error{fmt::format("{} ({}): every parameter needs \"name\" and \"type\" strings", where, skill.name), {}};
-        SkillParam param{p["name"].get<std::string>(), p["type"].get<std::string>()};
-        if (!param_types().count(param.type))
-          return Error{fmt::format("{} ({}): unknown parameter type '{}'", where, skill.name, param.type), {}};
-        skill.params.push_back(std::move(param));
-      }
-    }
-    if (manifest.find(skill.name)) return Error{fmt::format("{}: skill '{}' is listed twice", where, skill.name), {}};
-    manifest.skills_.push_back(std::move(skill));
+  for (std::size_t i = 0; i < skills.size(); ++i) {
+    const std::string where = fmt::format("{}: skills[{}]", origin, i);
+    if (auto ok = check_skill(skills[i], where); !ok) return ok.error();
+    if (manifest.find(skills[i].name))
+      return Error{fmt::format("{}.name: skill '{}' is listed twice", where, skills[i].name)};
+    manifest.skills_.push_back(std::move(skills[i]));
   }
   return manifest;
 }
 
+Expected<SkillManifest> SkillManifest::from_json(const std::string& text, const std::string& origin) {
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // e.what() is "[json.exception.parse_error.101] parse error at line 1, column 9: ..."
+    const std::string what = e.what();
+    const auto detail = what.find("] ");
+    return Error{fmt::format("{}: the skill manifest is not valid JSON: {}", origin,
+                             detail == std::string::npos ? what : what.substr(detail + 2))};
+  }
+  if (!doc.is_object()) return Error{fmt::format("{}: the skill manifest must be an object {{\"skills\": [...]}}, not {}", origin, found(doc))};
+  const auto list = doc.find("skills");
+  if (list == doc.end()) return Error{fmt::format("{}: the skill manifest needs a \"skills\" array", origin)};
+  if (!list->is_array()) return Error{fmt::format("{}: skills: must be an array, not {}", origin, found(*list))};
+  std::vector<Skill> skills;
+  std::size_t index = 0;
+  for (const auto& entry : *list) {
+    const std::string at = fmt::format("{}: skills[{}]", origin, index++);
+    if (!entry.is_object())
+      return Error{fmt::format("{}: must be an object {{\"name\": ..., \"params\": [...], \"returns\": ..., \"doc\": ...}}, not {}",
+                               at, found(entry))};
+    auto name = string_field(entry, "name", at, "", "", true);
+    if (!name) return name.error();
+    Skill skill;
+    skill.name = *name;
+    for (const auto& [key, _] : entry.items())
+      if (key != "name" && key != "params" && key != "returns" && key != "doc")
+        return Error{fmt::format("{} ({}): unknown field \"{}\" (known: name, params, returns, doc)", at, skill.name, key)};
+    auto returns = string_field(entry, "returns", at, skill.name, "action", false);
+    if (!returns) return returns.error();
+    auto doc_text = string_field(entry, "doc", at, skill.name, "", false);
+    if (!doc_text) return doc_text.error();
+    skill.returns = *returns;
+    skill.doc = *doc_text;
+    if (const auto params = entry.find("params"); params != entry.end()) {
+      if (!params->is_array())
+        return Error{fmt::format("{}.params ({}): must be an array, not {}", at, skill.name, found(*params))};
+      std::size_t i = 0;
+      for (const auto& p : *params) {
+        const std::string pat = fmt::format("{}.params[{}]", at, i++);
+        if (!p.is_object())
+          return Error{fmt::format("{} ({}): must be an object {{\"name\": ..., \"type\": ...}}, not {}", pat, skill.name, found(p))};
+        for (const auto& [key, _] : p.items())
+          if (key != "name" && key != "type")
+            return Error{fmt::format("{} ({}): unknown field \"{}\" (known: name, type)", pat, skill.name, key)};
+        auto pname = string_field(p, "name", pat, skill.name, "", true);
+        if (!pname) return pname.error();
+        auto ptype = string_field(p, "type", pat, skill.name, "", true);
+        if (!ptype) return ptype.error();
+        skill.params.push_back({*pname, *ptype});
+      }
+    }
+    skills.push_back(std::move(skill));
+  }
+  return from_skills(std::move(skills), origin);
+}
+
 Expected<SkillManifest> SkillManifest::load(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("cannot read the skill manifest '{}'", path), {}};
+  if (!in) return Error{fmt::format("cannot read the skill manifest '{}'", path)};
   std::stringstream buffer;
   buffer << in.rdbuf();
   return from_json(buffer.str(), path);
 }
 
-const std::string& SkillManifest::default_path() {
-  static const std::string path = WPCA_DEFAULT_SKILLS;
-  return path;
+namespace {
+constexpr const char* kManifestBesideBinaries = "share/wpca/skills.json";
+constexpr int kLevelsUp = 4;  // bin/ -> prefix; tests/<component>/x -> build
+}  // namespace
+
+std::string SkillManifest::default_path() {
+  if (const char* env = std::getenv("WPCA_SKILLS"); env && *env) return env;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec || exe.empty()) return kManifestBesideBinaries;
+  const std::filesystem::path installed = exe.parent_path().parent_path() / kManifestBesideBinaries;
+  std::filesystem::path dir = exe.parent_path();
+  for (int level = 0; level < kLevelsUp && dir.has_parent_path() && dir != dir.parent_path(); ++level) {
+    dir = dir.parent_path();
+    const std::filesystem::path candidate = dir / kManifestBesideBinaries;
+    if (std::filesystem::is_regular_file(candidate, ec)) return candidate.lexically_normal().string();
+  }
+  return installed.lexically_normal().string();  // not there: the error names where it should be
 }
 
-Expected<SkillManifest> SkillManifest::load_default() { return load(default_path()); }
+const char* SkillManifest::default_description() {
+  return "$WPCA_SKILLS, else ../share/wpca/skills.json beside the executable's folder";
+}
+
+Expected<SkillManifest> SkillManifest::load_default() {
+  const std::string path = default_path();
+  auto manifest = load(path);
+  if (!manifest && !std::getenv("WPCA_SKILLS"))
+    return Error{manifest.error().message + " (the default skill manifest; set WPCA_SKILLS=FILE to read another)"};
+  return manifest;
+}
+
+std::string SkillManifest::to_json() const {
+  auto quote = [](const std::string& s) { return nlohmann::json(s).dump(); };
+  std::string out = "{\n  \"skills\": [\n";
+  for (std::size_t i = 0; i < skills_.size(); ++i) {
+    const Skill& s = skills_[i];
+    std::string params;
+    for (const auto& p : s.params)
+      params += fmt::format("{}{{\"name\": {}, \"type\": {}}}", params.empty() ? "" : ", ", quote(p.name), quote(p.type));
+    out += fmt::format("    {{\"name\": {}, \"params\": [{}], \"returns\": {}, \"doc\": {}}}{}\n", quote(s.name), params,
+                       quote(s.returns), quote(s.doc), i + 1 < skills_.size() ? "," : "");
+  }
+  return out + "  ]\n}\n";
+}
 
 const Skill* SkillManifest::find(const std::string& name) const {
   for (const auto& s : skills_)

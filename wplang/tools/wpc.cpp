@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   app.add_flag("--unicode", unicode, "print WPs in Unicode spelling (≀ ℜ ℜ² Z₄)")->excludes(ascii_flag);
   app.add_option("--skills", skills_path, "skill manifest (JSON) to check skill calls against")
       ->check(CLI::ExistingFile)
-      ->default_str(SkillManifest::default_path());
+      ->default_str(SkillManifest::default_description());
   app.add_option("--step", options.points.step_m, "sampling step in metres for --emit=points/plan")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

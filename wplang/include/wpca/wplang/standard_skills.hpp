@@ -1,0 +1,103 @@
+#pragma once
+// THE declarations of the standard skills: the one place that says which
+// skills exist, their typed parameters, result and doc. wplang/skills.json
+// is generated from this table (`cmake --build build --target update_skills_json`),
+// and a test fails when the two differ. Implementations are bound to these
+// declarations by the executor through SkillRegistry::bind.
+
+#include <array>
+#include <cstddef>
+#include <string_view>
+#include <tuple>
+#include <vector>
+
+#include "wpca/wplang/skill_types.hpp"
+
+namespace wpca::lang::skill {
+
+// In manifest order. Parameter names are what `wpc` prints in signatures.
+inline constexpr std::tuple kStandardSkills{
+    Def<Action()>{"take_data", {},
+                "acquire a Kinect depth+RGB frame: action [1,0,0] (thesis §3.6.8.2)"},
+    Def<Action(Angle)>{"rotate", {"angle"},
+                "rotate in place: action [0,±dθ,0] (§3.6.8.1)"},
+    Def<Action(Length)>{"translate", {"distance"},
+                "drive straight: action [0,0,±d] (§3.6.8.1)"},
+    Def<Action(PlaneRef)>{"rotate_to", {"target"},
+                "rotate so the robot's Y axis is perpendicular to the plane (§3.6.7 state 1)"},
+    Def<Action(PlaneRef)>{"translate_to", {"target"},
+                "drive towards the plane up to the stand-off distance"},
+    Def<Action()>{"nothing", {},
+                "do nothing this cycle (§3.6.7 state 13)"},
+    Def<bool()>{"corner_visible", {},
+                "three orthogonal planes incl. the floor meet in view (Algorithms 5-6)"},
+    Def<PlaneRef()>{"largest_plane", {},
+                "the largest plane in view apart from the floor"},
+    Def<Length(PlaneRef)>{"distance_to", {"target"},
+                "distance from the robot to the plane"},
+    Def<Length()>{"distance_to_wall", {},
+                "distance to the wall in front (1 m steps when out of range, §3.6.7 state 11)"},
+    Def<Action()>{"forget_non_floor", {},
+                "delete current WPs except the floor (§3.6.7 even states)"},
+    Def<Action()>{"adopt_world_frame", {},
+                "set the world frame and its uncertainty (§3.6.7 state 14, Algorithm 7)"},
+    Def<Action()>{"set_plan_done", {},
+                "set belief 12, plan done"},
+    Def<bool()>{"localized", {},
+                "belief 8: the robot has found the world frame"},
+    Def<bool()>{"floor_found", {},
+                "belief 9 points at a floor plane"},
+    Def<Action()>{"find_floor", {},
+                "pick the plane whose normal opposes gravity as the floor"},
+    Def<bool(BeliefRef)>{"uncertain", {"belief"},
+                "the belief's uncertainty is above its threshold"},
+    Def<bool(BeliefRef)>{"known", {"belief"},
+                "the belief's uncertainty is below its threshold"},
+    Def<bool()>{"obstacle_ahead", {},
+                "reactive check: an obstacle in the path"},
+    Def<Action()>{"avoid_obstacle", {},
+                "reactive behaviour"},
+    Def<Action()>{"terminate", {},
+                "belief 7: save the beliefs and stop"},
+    Def<Action()>{"combine_wps", {},
+                "belief 5: combine WPs into higher WPs"},
+    Def<Action()>{"extend_wps", {},
+                "belief 4: extend the WPs found so far"},
+    Def<bool(Length)>{"jump_edge_ahead", {"threshold"},
+                "floor boundary jump edge (§5.3, 0.15 m)"}
+};
+
+inline constexpr std::size_t kStandardSkillCount = std::tuple_size_v<decltype(kStandardSkills)>;
+
+// Their names, in the same order.
+inline constexpr auto kStandardSkillNames = std::apply(
+    [](const auto&... def) { return std::array<std::string_view, sizeof...(def)>{def.name...}; }, kStandardSkills);
+
+// The index of the standard skill called `name`, or kStandardSkillCount.
+constexpr std::size_t standard_index(std::string_view name) {
+  for (std::size_t i = 0; i < kStandardSkillCount; ++i)
+    if (kStandardSkillNames[i] == name) return i;
+  return kStandardSkillCount;
+}
+
+namespace detail {
+constexpr bool standard_names_are_unique() {
+  for (std::size_t i = 0; i < kStandardSkillCount; ++i)
+    if (kStandardSkillNames[i].empty() || standard_index(kStandardSkillNames[i]) != i) return false;
+  return true;
+}
+}  // namespace detail
+static_assert(detail::standard_names_are_unique(), "every standard skill needs a name of its own");
+
+// The declaration of a standard skill, by name, at compile time.
+template <Name N>
+constexpr const auto& standard() {
+  constexpr std::size_t index = standard_index(N.view());
+  static_assert(index < kStandardSkillCount, "no standard skill of this name is declared (standard_skills.hpp)");
+  return std::get<index < kStandardSkillCount ? index : 0>(kStandardSkills);
+}
+
+// The standard declarations as manifest entries, in order.
+[[nodiscard]] std::vector<Skill> standard_skills();
+
+}  // namespace wpca::lang::skill
