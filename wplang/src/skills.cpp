@@ -189,7 +189,7 @@ std::string SkillManifest::default_path() {
 }
 
 const char* SkillManifest::default_description() {
-  return "$WPCA_SKILLS, else ../share/wpca/skills.json beside the executable's folder";
+  return "$WPCA_SKILLS, else <executable's folder>/../share/wpca/skills.json";
 }
 
 Expected<SkillManifest> SkillManifest::load_default() {
