@@ -195,7 +195,8 @@ const char* SkillManifest::default_description() {
 Expected<SkillManifest> SkillManifest::load_default() {
   const std::string path = default_path();
   auto manifest = load(path);
-  if (!manifest && !std::getenv("WPCA_SKILLS"))
+  const char* env = std::getenv("WPCA_SKILLS");
+  if (!manifest && !(env && *env))
     return Error{manifest.error().message + " (the default skill manifest; set WPCA_SKILLS=FILE to read another)"};
   return manifest;
 }
