@@ -153,8 +153,9 @@ Expected<Program> load_program(const std::string& path) {
   auto program = parse_with_imports(file, sources, sink);
   if (program && !sink.has_errors()) {
     auto skills = SkillManifest::load_default();
-    check_program(*program, skills ? *skills : SkillManifest{}, sink);
-    if (!sink.has_errors()) (void)lower_plans(*program, skills ? *skills : SkillManifest{}, {}, sink);
+    if (!skills) return Error{fmt::format("{}: {}", path, skills.error().message)};
+    check_program(*program, *skills, sink);
+    if (!sink.has_errors()) (void)lower_plans(*program, *skills, {}, sink);
   }
   if (!program || sink.has_errors()) return Error{sources.render(sink)};
   return std::move(*program);
