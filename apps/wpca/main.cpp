@@ -1,8 +1,10 @@
 // wpca — the robot side of WPCA.
 //   wpca sim WORLD.wp --out DIR [--pose x,y,yaw_deg]... [--random N] [--seed S]
 //       render simulated Kinect v2 frames into a recording folder
-//   wpca perceive DIR [--segmenter organized|ransac] [--png DIR]
+//   wpca perceive DIR [--segmenter organized|ransac] [--subsample grid|thesis|full] [--png DIR]
 //       print the WPs found in each recorded frame; draw them as PNG
+// Exit status: 0 ok, 1 bad input (one line naming the file and field), 2 usage.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -29,6 +31,8 @@ std::optional<robot::sim::Pose2> parse_pose(const std::string& text) {
   char c1 = 0, c2 = 0;
   double yaw_deg = 0;
   if (!(in >> p.x_m >> c1 >> p.y_m >> c2 >> yaw_deg) || c1 != ',' || c2 != ',') return std::nullopt;
+  if (!(in >> std::ws).eof()) return std::nullopt;
+  if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(yaw_deg)) return std::nullopt;
   p.yaw_rad = yaw_deg * M_PI / 180.0;
   return p;
 }
@@ -46,6 +50,9 @@ std::vector<robot::sim::Pose2> random_poses(const robot::sim::World& world, std:
   }
   return out;
 }
+
+// Frames are held in memory before they are written (~1.5 MB each).
+constexpr std::size_t kMaxFrames = 1000;
 
 int run_sim(const std::string& world_path, const std::string& world_name, const std::string& robot_path, const std::string& out,
             const std::vector<std::string>& pose_texts, std::size_t random_count, std::uint64_t seed, bool noise) {
@@ -68,7 +75,7 @@ int run_sim(const std::string& world_path, const std::string& world_name, const 
   for (const auto& t : pose_texts) {
     auto p = parse_pose(t);
     if (!p) {
-      std::cerr << fmt::format("wpca sim: --pose '{}' must be x,y,yaw_deg (metres, degrees)\n", t);
+      std::cerr << fmt::format("wpca sim: --pose '{}' must be x,y,yaw_deg (finite metres, degrees)\n", t);
       return 2;
     }
     poses.push_back(*p);
@@ -78,6 +85,10 @@ int run_sim(const std::string& world_path, const std::string& world_name, const 
     poses.insert(poses.end(), r.begin(), r.end());
   }
   if (poses.empty()) poses.push_back({1.0, 1.0, -M_PI / 4});  // facing a corner
+  if (poses.size() > kMaxFrames) {
+    std::cerr << fmt::format("wpca sim: {} poses; at most {} frames fit in one recording\n", poses.size(), kMaxFrames);
+    return 2;
+  }
   robot::sim::KinectNoise noise_model;
   noise_model.enabled = noise;
   const robot::sim::KinectSimulator kinect(*world, robot::CameraIntrinsics::kinect_v2(), mount, noise_model);
@@ -101,7 +112,7 @@ int run_sim(const std::string& world_path, const std::string& world_name, const 
   return 0;
 }
 
-int run_perceive(const std::string& folder, const std::string& segmenter, const std::string& png_dir) {
+int run_perceive(const std::string& folder, const std::string& segmenter, const std::string& subsample, const std::string& png_dir) {
   auto frames = robot::read_recording(folder);
   if (!frames) {
     std::cerr << "wpca perceive: " << frames.error().message << "\n";
@@ -109,7 +120,16 @@ int run_perceive(const std::string& folder, const std::string& segmenter, const 
   }
   perception::PerceptionConfig config;
   config.segmenter = segmenter == "ransac" ? perception::Segmenter::Ransac : perception::Segmenter::Organized;
-  if (!png_dir.empty()) std::filesystem::create_directories(png_dir);
+  if (subsample == "thesis") config.ransac = perception::thesis_ransac();  // §3.7.1: every 3rd point, 1/3
+  if (subsample == "full") config.ransac.subsample = 1;
+  if (!png_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(png_dir, ec);
+    if (ec) {
+      std::cerr << fmt::format("wpca perceive: --png {}: cannot create the folder: {}\n", png_dir, ec.message());
+      return 1;
+    }
+  }
   for (std::size_t i = 0; i < frames->size(); ++i) {
     const auto& f = (*frames)[i];
     const auto set = perception::perceive(f, config);
@@ -124,9 +144,7 @@ int run_perceive(const std::string& folder, const std::string& segmenter, const 
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"wpca: the simulated Symmbot and its perception"};
   app.require_subcommand(1);
 
@@ -142,7 +160,8 @@ int main(int argc, char** argv) {
   sim->add_option("--robot", robot_path, "robot file whose camera_pose belief gives the Kinect mount (default: §3.4's mount)")
       ->check(CLI::ExistingFile);
   sim->add_option("--pose", poses, "robot pose x,y,yaw_deg (repeatable); default 1,1,-45");
-  sim->add_option("--random", random_count, "add N seeded random poses inside the room");
+  sim->add_option("--random", random_count, fmt::format("add N seeded random poses inside the room (at most {})", kMaxFrames))
+      ->check(CLI::Range(std::size_t{0}, kMaxFrames));
   sim->add_option("--seed", seed, "seed of the noise and the random poses")->capture_default_str();
   sim->add_flag("--no-noise", no_noise, "ideal depth: no noise, dropout or grazing loss");
 
@@ -151,6 +170,11 @@ int main(int argc, char** argv) {
   perceive->add_option("folder", folder, "recording folder")->required()->check(CLI::ExistingDirectory);
   perceive->add_option("--segmenter", segmenter, "organized (fast, default) or ransac (PCL)")
       ->check(CLI::IsMember({"organized", "ransac"}))
+      ->capture_default_str();
+  std::string subsample = "grid";
+  perceive->add_option("--subsample", subsample,
+                       "points RANSAC sees: grid (every 3rd pixel in u and v, 1/9), thesis (every 3rd point, 1/3, as §3.7.1), full")
+      ->check(CLI::IsMember({"grid", "thesis", "full"}))
       ->capture_default_str();
   perceive->add_option("--png", png_dir, "write one PNG per frame here: planes coloured, lines red, world frame axes");
 
@@ -163,5 +187,19 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (sim->parsed()) return run_sim(world_path, world_name, robot_path, out, poses, random_count, seed, !no_noise);
-  return run_perceive(folder, segmenter, png_dir);
+  return run_perceive(folder, segmenter, subsample, png_dir);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Readers return errors; this is the last line of defence: one line, exit 1, never an abort.
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "wpca: error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "wpca: error: unknown exception\n";
+  }
+  return 1;
 }

@@ -1,8 +1,10 @@
 #include "wpca/robot/recording.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -22,107 +24,241 @@ nlohmann::json pose_json(const Eigen::Isometry3d& pose) {
   return m;
 }
 
-std::optional<Eigen::Isometry3d> pose_from_json(const nlohmann::json& j) {
-  if (!j.is_array() || j.size() != 16) return std::nullopt;
-  Eigen::Isometry3d pose;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) {
-      if (!j[static_cast<std::size_t>(r * 4 + c)].is_number()) return std::nullopt;
-      pose.matrix()(r, c) = j[static_cast<std::size_t>(r * 4 + c)].get<double>();
-    }
-  return pose;
-}
-
 nlohmann::json camera_json(const CameraIntrinsics& c) {
   return {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy},
           {"distortion", {c.k1, c.k2, c.p1, c.p2, c.k3}}, {"min_range_m", c.min_range_m}, {"max_range_m", c.max_range_m}};
 }
 
-Expected<CameraIntrinsics> camera_from_json(const nlohmann::json& j) {
-  CameraIntrinsics c;
-  try {
-    c.width = j.at("width").get<int>();
-    c.height = j.at("height").get<int>();
-    c.fx = j.at("fx").get<double>();
-    c.fy = j.at("fy").get<double>();
-    c.cx = j.at("cx").get<double>();
-    c.cy = j.at("cy").get<double>();
-    const auto& d = j.at("distortion");
-    c.k1 = d.at(0).get<double>(), c.k2 = d.at(1).get<double>(), c.p1 = d.at(2).get<double>(), c.p2 = d.at(3).get<double>(),
-    c.k3 = d.at(4).get<double>();
-    c.min_range_m = j.value("min_range_m", c.min_range_m);
-    c.max_range_m = j.value("max_range_m", c.max_range_m);
-  } catch (const nlohmann::json::exception& e) {
-    return Error{fmt::format("camera: {}", e.what())};
+using nlohmann::json;
+
+// A JSON value as an error message shows it: scalars as written, containers by kind.
+std::string describe(const json& j) {
+  switch (j.type()) {
+    case json::value_t::string: {
+      const auto& s = j.get_ref<const std::string&>();
+      // Invalid UTF-8 is shown replaced, not thrown about.
+      const auto quoted = [](const std::string& t) { return json(t).dump(-1, ' ', false, json::error_handler_t::replace); };
+      return s.size() <= 40 ? quoted(s) : quoted(s.substr(0, 40)) + "...";
+    }
+    case json::value_t::number_float: return fmt::format("{}", j.get<double>());
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+    case json::value_t::boolean:
+    case json::value_t::null: return j.dump();
+    case json::value_t::array: return fmt::format("an array of {}", j.size());
+    case json::value_t::object: return "an object";
+    default: return "an unsupported value";
   }
-  if (c.width <= 0 || c.height <= 0 || c.width > 8192 || c.height > 8192 || !(c.fx > 0) || !(c.fy > 0))
-    return Error{fmt::format("camera: implausible size {}x{} or focal length", c.width, c.height)};
-  return c;
 }
 
-Expected<std::vector<float>> read_depth_png(const fs::path& path, const CameraIntrinsics& camera, double metres_per_unit) {
-  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
-  if (image.empty()) return Error{fmt::format("{}: cannot read the depth image", path.string())};
-  if (image.type() != CV_16UC1) return Error{fmt::format("{}: depth must be a 16-bit single-channel PNG", path.string())};
-  if (image.cols != camera.width || image.rows != camera.height)
-    return Error{fmt::format("{}: depth is {}x{}, the camera is {}x{}", path.string(), image.cols, image.rows, camera.width, camera.height)};
-  std::vector<float> depth(static_cast<std::size_t>(image.total()));
-  for (int v = 0; v < image.rows; ++v)
-    for (int u = 0; u < image.cols; ++u) {
-      const std::uint16_t raw = image.at<std::uint16_t>(v, u);
-      depth[static_cast<std::size_t>(v * image.cols + u)] = raw == 0 ? NAN : static_cast<float>(raw * metres_per_unit);
+// Field checks of one JSON file: every error names the file and the field path.
+struct JsonReader {
+  std::string file;
+
+  [[nodiscard]] Error bad(const std::string& field, const std::string& must, const json& got) const {
+    return Error{fmt::format("{}: {} must be {}, got {}", file, field, must, describe(got))};
+  }
+  [[nodiscard]] Error missing(const std::string& field, const std::string& must) const {
+    return Error{fmt::format("{}: {} is missing (it must be {})", file, field, must)};
+  }
+  [[nodiscard]] const json* find(const json& object, const char* key) const {
+    const auto it = object.find(key);
+    return it == object.end() ? nullptr : &*it;
+  }
+
+  // A finite number; NaN and inf (which JSON cannot write, but 1e999 parses to) are rejected.
+  [[nodiscard]] Expected<double> number(const json& j, const std::string& field) const {
+    if (!j.is_number()) return bad(field, "a number", j);
+    const double x = j.get<double>();
+    if (!std::isfinite(x)) return bad(field, "a finite number", j);
+    return x;
+  }
+  [[nodiscard]] Expected<double> number(const json& object, const char* key, const std::string& where, std::optional<double> fallback) const {
+    const std::string field = where + "." + key;
+    const json* j = find(object, key);
+    if (!j) {
+      if (fallback) return *fallback;
+      return missing(field, "a number");
     }
-  return depth;
-}
-
-std::vector<std::uint8_t> read_rgb_png(const fs::path& path, int width, int height) {
-  const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (bgr.empty() || bgr.cols != width || bgr.rows != height) return {};
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(width * height * 3));
-  for (int v = 0; v < height; ++v)
-    for (int u = 0; u < width; ++u) {
-      const auto& p = bgr.at<cv::Vec3b>(v, u);
-      const auto i = static_cast<std::size_t>((v * width + u) * 3);
-      rgb[i] = p[2], rgb[i + 1] = p[1], rgb[i + 2] = p[0];
+    return number(*j, field);
+  }
+  [[nodiscard]] Expected<int> integer(const json& object, const char* key, const std::string& where, int min, int max) const {
+    const std::string field = where + "." + key;
+    const std::string must = fmt::format("an integer in [{}, {}]", min, max);
+    const json* j = find(object, key);
+    if (!j) return missing(field, must);
+    if (!j->is_number()) return bad(field, must, *j);
+    const double x = j->get<double>();
+    if (!std::isfinite(x) || x != std::floor(x) || x < min || x > max) return bad(field, must, *j);
+    return static_cast<int>(x);
+  }
+  // 16 numbers, row-major, of a rigid transform (to the tolerance robot files allow, pose_value.cpp);
+  // absent or null: no pose (nullopt).
+  [[nodiscard]] Expected<std::optional<Eigen::Isometry3d>> pose(const json& object, const char* key, const std::string& where) const {
+    const std::string field = where + "." + key;
+    const json* j = find(object, key);
+    if (!j || j->is_null()) return std::optional<Eigen::Isometry3d>{};
+    const char* must = "an array of 16 numbers (a 4x4 row-major rigid transform) or null";
+    if (!j->is_array() || j->size() != 16) return bad(field, must, *j);
+    Eigen::Isometry3d pose;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) {
+        const auto i = static_cast<std::size_t>(r * 4 + c);
+        auto x = number((*j)[i], fmt::format("{}[{}]", field, i));
+        if (!x) return x.error();
+        pose.matrix()(r, c) = *x;
+      }
+    const Eigen::Matrix3d rotation = pose.linear();
+    if (!pose.matrix().row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1), 1e-9) ||
+        (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || rotation.determinant() < 0)
+      return Error{fmt::format("{}: {} must be a rigid transform (orthonormal rotation, last row 0, 0, 0, 1)", file, field)};
+    return std::optional<Eigen::Isometry3d>(pose);
+  }
+  [[nodiscard]] Expected<std::string> path(const json& object, const char* key, const std::string& where, bool required) const {
+    const std::string field = where + "." + key;
+    const json* j = find(object, key);
+    if (!j || (!required && j->is_null())) {
+      if (required) return missing(field, "a relative path to a PNG");
+      return std::string();
     }
-  return rgb;
+    if (!j->is_string() || j->get_ref<const std::string&>().empty()) return bad(field, "a relative path to a PNG", *j);
+    return j->get<std::string>();
+  }
+
+  [[nodiscard]] Expected<CameraIntrinsics> camera(const json& object, const std::string& where) const {
+    const std::string field = where + ".camera";
+    const json* j = find(object, "camera");
+    if (!j) return missing(field, "an object with width, height, fx, fy, cx, cy, distortion");
+    if (!j->is_object()) return bad(field, "an object with width, height, fx, fy, cx, cy, distortion", *j);
+    CameraIntrinsics c;
+    // At most 8192 pixels a side: a frame then fits in memory several times over.
+    auto width = integer(*j, "width", field, 1, 8192);
+    if (!width) return width.error();
+    auto height = integer(*j, "height", field, 1, 8192);
+    if (!height) return height.error();
+    c.width = *width, c.height = *height;
+    for (auto [key, out] : {std::pair{"fx", &c.fx}, {"fy", &c.fy}, {"cx", &c.cx}, {"cy", &c.cy}}) {
+      auto x = number(*j, key, field, std::nullopt);
+      if (!x) return x.error();
+      *out = *x;
+    }
+    if (!(c.fx > 0)) return bad(field + ".fx", "a positive number", j->at("fx"));
+    if (!(c.fy > 0)) return bad(field + ".fy", "a positive number", j->at("fy"));
+    const json* d = find(*j, "distortion");
+    const char* must = "an array of 5 numbers (k1, k2, p1, p2, k3)";
+    if (!d) return missing(field + ".distortion", must);
+    if (!d->is_array() || d->size() != 5) return bad(field + ".distortion", must, *d);
+    double* coefficients[] = {&c.k1, &c.k2, &c.p1, &c.p2, &c.k3};
+    for (std::size_t i = 0; i < 5; ++i) {
+      auto x = number((*d)[i], fmt::format("{}.distortion[{}]", field, i));
+      if (!x) return x.error();
+      *coefficients[i] = *x;
+    }
+    auto min_range = number(*j, "min_range_m", field, c.min_range_m);
+    if (!min_range) return min_range.error();
+    auto max_range = number(*j, "max_range_m", field, c.max_range_m);
+    if (!max_range) return max_range.error();
+    if (*min_range < 0 || *max_range <= *min_range)
+      return Error{fmt::format("{}: {}.min_range_m and max_range_m must satisfy 0 <= min < max, got {} and {}", file, field, *min_range, *max_range)};
+    c.min_range_m = *min_range, c.max_range_m = *max_range;
+    return c;
+  }
+};
+
+// The size and pixel format from a PNG's IHDR chunk, read before decoding so
+// that a bad header cannot make the decoder allocate an arbitrary image.
+struct PngHeader {
+  std::uint32_t width = 0, height = 0;
+  int bit_depth = 0, colour_type = 0;
+};
+Expected<PngHeader> png_header(std::string_view bytes, const std::string& file) {
+  static constexpr unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (bytes.size() < 33 || std::memcmp(bytes.data(), signature, 8) != 0 || bytes.substr(12, 4) != "IHDR")
+    return Error{fmt::format("{}: not a PNG file (no PNG signature and IHDR header)", file)};
+  auto be32 = [&](std::size_t at) {
+    std::uint32_t v = 0;
+    for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return v;
+  };
+  return PngHeader{be32(16), be32(20), static_cast<unsigned char>(bytes[24]), static_cast<unsigned char>(bytes[25])};
 }
 
-// "timestamp path" lines of a TUM list file, comments skipped.
-std::vector<std::pair<double, std::string>> read_tum_list(const fs::path& path) {
+cv::Mat decode_png(std::string_view bytes, int flags) {
+  try {
+    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
+    return cv::imdecode(buffer, flags);
+  } catch (const cv::Exception&) {
+    return {};
+  }
+}
+
+Expected<std::string> read_bytes(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return Error{fmt::format("{}: no such file", path.string())};
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream bytes;
+  bytes << in.rdbuf();
+  if (!in) return Error{fmt::format("{}: cannot read the file", path.string())};
+  return bytes.str();
+}
+
+// "timestamp path" lines of a TUM list file (depth.txt), comments skipped.
+Expected<std::vector<std::pair<double, std::string>>> read_tum_list(const fs::path& path) {
   std::vector<std::pair<double, std::string>> out;
   std::ifstream in(path);
+  if (!in) return Error{fmt::format("{}: cannot read the file", path.string())};
   std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
     std::istringstream fields(line);
-    double t;
+    double t = 0;
     std::string rest;
-    if (fields >> t >> rest) out.emplace_back(t, rest);
+    if (!(fields >> t >> rest) || !std::isfinite(t))
+      return Error{fmt::format("{}:{}: expected \"timestamp path\" (a finite number of seconds, then a PNG path), got \"{}\"", path.string(), number,
+                               line.substr(0, 60))};
+    out.emplace_back(t, rest);
   }
   return out;
 }
 
+// "t tx ty tz qx qy qz qw" lines of a TUM trajectory; a missing file is no ground truth.
+Expected<std::vector<std::pair<double, Eigen::Isometry3d>>> read_tum_trajectory(const fs::path& path) {
+  std::vector<std::pair<double, Eigen::Isometry3d>> truth;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return truth;
+  std::ifstream in(path);
+  if (!in) return Error{fmt::format("{}: cannot read the file", path.string())};
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
+    std::istringstream f(line);
+    double v[8];
+    bool ok = true;
+    for (double& x : v) ok = ok && (f >> x) && std::isfinite(x);
+    if (!ok) return Error{fmt::format("{}:{}: expected 8 finite numbers \"t tx ty tz qx qy qz qw\", got \"{}\"", path.string(), number, line.substr(0, 60))};
+    const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+    if (!(q.norm() > 1e-6)) return Error{fmt::format("{}:{}: the quaternion (qx qy qz qw) must not be zero", path.string(), number)};
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = q.normalized().toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+    truth.emplace_back(v[0], pose);
+  }
+  return truth;
+}
+
 Expected<std::vector<DepthFrame>> read_tum(const fs::path& folder) {
   const CameraIntrinsics camera = tum_intrinsics();
-  std::vector<std::pair<double, Eigen::Isometry3d>> truth;
-  {
-    std::ifstream in(folder / "groundtruth.txt");
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream f(line);
-      double t, x, y, z, qx, qy, qz, qw;
-      if (!(f >> t >> x >> y >> z >> qx >> qy >> qz >> qw)) continue;
-      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-      pose.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
-      pose.translation() = Eigen::Vector3d(x, y, z);
-      truth.emplace_back(t, pose);
-    }
-  }
+  auto truth = read_tum_trajectory(folder / "groundtruth.txt");
+  if (!truth) return truth.error();
+  auto list = read_tum_list(folder / "depth.txt");
+  if (!list) return list.error();
   std::vector<DepthFrame> frames;
-  for (const auto& [t, name] : read_tum_list(folder / "depth.txt")) {
-    auto depth = read_depth_png(folder / name, camera, 1.0 / 5000.0);  // TUM: metres = value / 5000
+  for (const auto& [t, name] : *list) {
+    auto bytes = read_bytes(folder / name);
+    if (!bytes) return Error{fmt::format("{}: {}", (folder / "depth.txt").string(), bytes.error().message)};
+    auto depth = decode_depth_png(*bytes, camera, 1.0 / 5000.0, (folder / name).string());  // TUM: metres = value / 5000
     if (!depth) return depth.error();
     DepthFrame frame;
     frame.camera = camera;
@@ -131,7 +267,7 @@ Expected<std::vector<DepthFrame>> read_tum(const fs::path& folder) {
     // Ground truth is the camera's pose: the "robot" here is the camera itself.
     frame.robot_T_camera = Eigen::Isometry3d::Identity();
     double best = 0.02;  // TUM's association rule: nearest pose within 20 ms
-    for (const auto& [tp, pose] : truth)
+    for (const auto& [tp, pose] : *truth)
       if (std::abs(tp - t) <= best) {
         best = std::abs(tp - t);
         frame.world_T_robot = pose;
@@ -167,7 +303,7 @@ Expected<std::size_t> write_recording(const std::string& folder_name, const std:
   fs::create_directories(folder / "rgb", ec);
   if (ec) return Error{fmt::format("{}: cannot create the recording folder: {}", folder_name, ec.message())};
   nlohmann::json doc;
-  doc["format"] = "wpca-recording-1";
+  doc["format"] = kRecordingFormat;
   nlohmann::json list = nlohmann::json::array();
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const DepthFrame& f = frames[i];
@@ -202,37 +338,130 @@ Expected<std::size_t> write_recording(const std::string& folder_name, const std:
   return frames.size();
 }
 
+Expected<std::vector<RecordingEntry>> parse_frames_json(std::string_view text, const std::string& file) {
+  const JsonReader in{file};
+  json doc;
+  try {
+    doc = json::parse(text.begin(), text.end());
+  } catch (const json::exception& e) {
+    std::string why = e.what();
+    if (const auto colon = why.find("]: "); colon != std::string::npos) why = why.substr(colon + 3);  // drop nlohmann's "[json.exception...]"
+    return Error{fmt::format("{}: not a WPCA recording: invalid JSON ({})", file, why)};
+  }
+  if (!doc.is_object()) return in.bad("the document", "an object with \"format\" and \"frames\"", doc);
+  const json* format = in.find(doc, "format");
+  if (!format) return in.missing("format", fmt::format("\"{}\"", kRecordingFormat));
+  if (!format->is_string() || format->get_ref<const std::string&>() != kRecordingFormat)
+    return in.bad("format", fmt::format("\"{}\" (the only recording format this wpca reads)", kRecordingFormat), *format);
+  const json* list = in.find(doc, "frames");
+  if (!list) return in.missing("frames", "an array of frames");
+  if (!list->is_array()) return in.bad("frames", "an array of frames", *list);
+  std::vector<RecordingEntry> entries;
+  entries.reserve(list->size());
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    const json& j = (*list)[i];
+    const std::string where = fmt::format("frames[{}]", i);
+    if (!j.is_object()) return in.bad(where, "an object", j);
+    RecordingEntry e;
+    auto camera = in.camera(j, where);
+    if (!camera) return camera.error();
+    e.camera = *camera;
+    auto timestamp = in.number(j, "timestamp", where, 0.0);
+    if (!timestamp) return timestamp.error();
+    e.timestamp_s = *timestamp;
+    auto depth = in.path(j, "depth", where, true);
+    if (!depth) return depth.error();
+    e.depth_path = *depth;
+    auto rgb = in.path(j, "rgb", where, false);
+    if (!rgb) return rgb.error();
+    e.rgb_path = *rgb;
+    auto mount = in.pose(j, "robot_T_camera", where);
+    if (!mount) return mount.error();
+    if (*mount) e.robot_T_camera = **mount;
+    auto truth = in.pose(j, "world_T_robot", where);
+    if (!truth) return truth.error();
+    if (*truth) {
+      e.world_T_robot = **truth;
+      e.has_true_pose = true;
+    }
+    entries.push_back(std::move(e));
+  }
+  return entries;
+}
+
+Expected<std::vector<float>> decode_depth_png(std::string_view bytes, const CameraIntrinsics& camera, double metres_per_unit, const std::string& file) {
+  auto header = png_header(bytes, file);
+  if (!header) return header.error();
+  if (header->bit_depth != 16 || header->colour_type != 0)
+    return Error{fmt::format("{}: depth must be a 16-bit single-channel PNG, got bit depth {} and colour type {}", file, header->bit_depth,
+                             header->colour_type)};
+  if (header->width != static_cast<std::uint32_t>(camera.width) || header->height != static_cast<std::uint32_t>(camera.height))
+    return Error{fmt::format("{}: depth is {}x{}, the camera is {}x{}", file, header->width, header->height, camera.width, camera.height)};
+  const cv::Mat image = decode_png(bytes, cv::IMREAD_ANYDEPTH);
+  if (image.empty()) return Error{fmt::format("{}: cannot decode the depth PNG (corrupt or truncated)", file)};
+  if (image.type() != CV_16UC1 || image.cols != camera.width || image.rows != camera.height)
+    return Error{fmt::format("{}: depth must be a 16-bit single-channel PNG of {}x{}", file, camera.width, camera.height)};
+  std::vector<float> depth(static_cast<std::size_t>(image.total()));
+  for (int v = 0; v < image.rows; ++v)
+    for (int u = 0; u < image.cols; ++u) {
+      const std::uint16_t raw = image.at<std::uint16_t>(v, u);
+      depth[static_cast<std::size_t>(v) * static_cast<std::size_t>(image.cols) + static_cast<std::size_t>(u)] =
+          raw == 0 ? NAN : static_cast<float>(raw * metres_per_unit);
+    }
+  return depth;
+}
+
+Expected<std::vector<std::uint8_t>> decode_rgb_png(std::string_view bytes, int width, int height, const std::string& file) {
+  auto header = png_header(bytes, file);
+  if (!header) return header.error();
+  if (header->width != static_cast<std::uint32_t>(width) || header->height != static_cast<std::uint32_t>(height))
+    return Error{fmt::format("{}: colour image is {}x{}, the camera is {}x{}", file, header->width, header->height, width, height)};
+  const cv::Mat bgr = decode_png(bytes, cv::IMREAD_COLOR);
+  if (bgr.empty() || bgr.cols != width || bgr.rows != height || bgr.type() != CV_8UC3)
+    return Error{fmt::format("{}: cannot decode the colour PNG (corrupt or truncated)", file)};
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3);
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      const auto& p = bgr.at<cv::Vec3b>(v, u);
+      const auto i = (static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u)) * 3;
+      rgb[i] = p[2], rgb[i + 1] = p[1], rgb[i + 2] = p[0];
+    }
+  return rgb;
+}
+
 Expected<std::vector<DepthFrame>> read_recording(const std::string& folder_name) {
   const fs::path folder(folder_name);
-  if (!fs::is_directory(folder)) return Error{fmt::format("{}: not a folder", folder_name)};
-  if (!fs::exists(folder / "frames.json") && fs::exists(folder / "depth.txt")) return read_tum(folder);
-  std::ifstream in(folder / "frames.json");
-  if (!in) return Error{fmt::format("{}: no frames.json (a WPCA recording) or depth.txt (a TUM RGB-D folder)", folder_name)};
-  std::stringstream text;
-  text << in.rdbuf();
-  const nlohmann::json doc = nlohmann::json::parse(text.str(), nullptr, false);
-  if (doc.is_discarded() || !doc.is_object() || !doc.contains("frames") || !doc["frames"].is_array())
-    return Error{fmt::format("{}/frames.json: not a WPCA recording (needs a \"frames\" array)", folder_name)};
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) return Error{fmt::format("{}: not a folder", folder_name)};
+  const fs::path index = folder / "frames.json";
+  if (!fs::exists(index, ec) && fs::exists(folder / "depth.txt", ec)) return read_tum(folder);
+  if (!fs::exists(index, ec)) return Error{fmt::format("{}: no frames.json (a WPCA recording) or depth.txt (a TUM RGB-D folder)", folder_name)};
+  auto text = read_bytes(index);
+  if (!text) return text.error();
+  const std::string file = index.string();
+  auto entries = parse_frames_json(*text, file);
+  if (!entries) return entries.error();
   std::vector<DepthFrame> frames;
-  for (const auto& entry : doc["frames"]) {
-    const std::string where = fmt::format("{}/frames.json frame {}", folder_name, frames.size());
-    if (!entry.is_object() || !entry.contains("depth") || !entry["depth"].is_string() || !entry.contains("camera"))
-      return Error{where + ": needs \"depth\" and \"camera\""};
-    auto camera = camera_from_json(entry["camera"]);
-    if (!camera) return Error{where + ": " + camera.error().message};
+  for (std::size_t i = 0; i < entries->size(); ++i) {
+    const RecordingEntry& e = (*entries)[i];
     DepthFrame f;
-    f.camera = *camera;
-    auto depth = read_depth_png(folder / entry["depth"].get<std::string>(), f.camera, 0.001);
+    f.camera = e.camera;
+    auto bytes = read_bytes(folder / e.depth_path);
+    if (!bytes) return Error{fmt::format("{}: frames[{}].depth: {}", file, i, bytes.error().message)};
+    auto depth = decode_depth_png(*bytes, f.camera, 0.001, (folder / e.depth_path).string());
     if (!depth) return depth.error();
     f.depth_m = std::move(*depth);
-    if (entry.contains("rgb") && entry["rgb"].is_string())
-      f.rgb = read_rgb_png(folder / entry["rgb"].get<std::string>(), f.camera.width, f.camera.height);
-    f.timestamp_s = entry.value("timestamp", 0.0);
-    if (auto mount = pose_from_json(entry.value("robot_T_camera", nlohmann::json()))) f.robot_T_camera = *mount;
-    if (auto truth = pose_from_json(entry.value("world_T_robot", nlohmann::json()))) {
-      f.world_T_robot = *truth;
-      f.has_true_pose = true;
+    if (!e.rgb_path.empty()) {
+      auto rgb_bytes = read_bytes(folder / e.rgb_path);
+      if (!rgb_bytes) return Error{fmt::format("{}: frames[{}].rgb: {}", file, i, rgb_bytes.error().message)};
+      auto rgb = decode_rgb_png(*rgb_bytes, f.camera.width, f.camera.height, (folder / e.rgb_path).string());
+      if (!rgb) return rgb.error();
+      f.rgb = std::move(*rgb);
     }
+    f.timestamp_s = e.timestamp_s;
+    f.robot_T_camera = e.robot_T_camera;
+    f.world_T_robot = e.world_T_robot;
+    f.has_true_pose = e.has_true_pose;
     frames.push_back(std::move(f));
   }
   return frames;

@@ -37,7 +37,7 @@ RotationErrorRow MotionModel::rotation_error(double command_deg) const {
 }
 
 DifferentialDrive::DifferentialDrive(const World* world, Pose2 start, std::uint64_t seed, MotionModel model)
-    : world_(world), pose_(start), model_(std::move(model)), rng_(seed) {
+    : world_(world), pose_(start), model_(std::move(model)), normal_(seed) {
   log();
 }
 
@@ -45,8 +45,7 @@ void DifferentialDrive::log() { trajectory_.emplace_back(time_s_, pose_); }
 
 MotionResult DifferentialDrive::rotate(double degrees) {
   const RotationErrorRow e = model_.rotation_error(degrees);
-  std::normal_distribution<double> error(e.mean_deg, std::sqrt(e.variance_deg2));
-  const double executed = degrees == 0 ? 0.0 : degrees + error(rng_);
+  const double executed = degrees == 0 ? 0.0 : degrees + normal_(e.mean_deg, e.variance_deg2);
   pose_.yaw_rad = std::remainder(pose_.yaw_rad + executed * M_PI / 180.0, 2 * M_PI);
   time_s_ += std::abs(executed) / 45.0 + 0.1;  // ~45°/s
   log();
@@ -55,10 +54,11 @@ MotionResult DifferentialDrive::rotate(double degrees) {
 
 MotionResult DifferentialDrive::translate(double metres) {
   const double distance = std::abs(metres);
-  std::normal_distribution<double> along(model_.along_error_per_m, std::sqrt(model_.along_variance));
-  std::normal_distribution<double> drift(model_.drift_per_m, std::sqrt(model_.drift_variance));
-  const double moved = std::copysign(distance * (1.0 - along(rng_)), metres);
-  const double lateral = distance * drift(rng_);
+  // Eq. 3.3 shortfall first, then the drift to +X: two draws per translation, in this order.
+  const double shortfall = normal_(model_.along_error_per_m, model_.along_variance);
+  const double drift = normal_(model_.drift_per_m, model_.drift_variance);
+  const double moved = std::copysign(distance * (1.0 - shortfall), metres);
+  const double lateral = distance * drift;
   const Eigen::Vector2d start(pose_.x_m, pose_.y_m);
   const Eigen::Vector2d goal = start + moved * pose_.forward() + lateral * pose_.right();
   // Drive in 1 cm steps and stop at the first contact (the bumper).

@@ -4,19 +4,10 @@
 #include <cmath>
 #include <thread>
 
+#include "wpca/robot/sim/random.hpp"
+
 namespace wpca::robot::sim {
 
-namespace {
-// Counter-based randomness: pixel i of frame `seed` always draws the same
-// numbers, whatever the other pixels do (splitmix64 finaliser).
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-double unit(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }  // in (0, 1)
-}  // namespace
 
 KinectSimulator::KinectSimulator(const World& world, CameraIntrinsics camera, Eigen::Isometry3d robot_T_camera, KinectNoise noise)
     : world_(world), camera_(camera), robot_T_camera_(robot_T_camera), noise_(noise), rays_(camera.pixel_rays()) {}

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
 
 #include "wpca/wplang/compiler.hpp"
+#include "wpca/wplang/printer.hpp"
 #include "wpca/wplang/sema.hpp"
 
 namespace wpca::robot::sim {
@@ -18,30 +20,61 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
-std::vector<Vector3d> points_of(const lang::Value& list) {
+// Coordinates and sizes beyond this are not a room (and would overflow the
+// ray caster's arithmetic): 10 km.
+constexpr double kMaxExtent_m = 1e4;
+
+// The first problem found in the world's values. The checker enforces types
+// and required properties; the values themselves (finite, positive, in range)
+// are checked here, so that unchecked programs (from_program is public) and
+// numbers such as 1e999 (inf) give an error, not NaN geometry.
+struct Problems {
+  std::optional<Error> first;
+  void add(const lang::Component& c, const std::string& field, const lang::Value& got, const std::string& must) {
+    if (first) return;
+    std::string text = lang::print(got);
+    if (text.size() > 60) text = text.substr(0, 60) + "...";
+    first = Error{fmt::format("{} '{}': {} must be {}, got {}", c.kind, c.name, field, must, text), got.range};
+  }
+};
+
+std::vector<Vector3d> points_of(const lang::Component& c, const char* key, const lang::Value& list, Problems& bad) {
   std::vector<Vector3d> out;
   const lang::Unit outer = lang::collective_unit(list);
   for (const auto& p : list.items) {
     if (p.kind != lang::Value::Kind::Tuple) continue;
     const lang::Unit unit = lang::collective_unit(p) != lang::Unit::None ? lang::collective_unit(p) : outer;
     Vector3d v = Vector3d::Zero();
-    for (std::size_t i = 0; i < p.items.size() && i < 3; ++i) v[static_cast<Eigen::Index>(i)] = lang::number_si(p.items[i], unit).value_or(0);
+    for (std::size_t i = 0; i < p.items.size() && i < 3; ++i) {
+      const double x = lang::number_si(p.items[i], unit).value_or(0);
+      if (!(std::abs(x) <= kMaxExtent_m)) bad.add(c, key, p.items[i], "a finite coordinate within 10 km");
+      v[static_cast<Eigen::Index>(i)] = std::isfinite(x) ? x : 0.0;
+    }
     out.push_back(v);
   }
   return out;
 }
 
-Vector3d point_of(const lang::Value& tuple) {
+Vector3d point_of(const lang::Component& c, const char* key, const lang::Value& tuple, Problems& bad) {
   lang::Value list;
   list.kind = lang::Value::Kind::List;
   list.items.push_back(tuple);
-  const auto pts = points_of(list);
+  const auto pts = points_of(c, key, list, bad);
   return pts.empty() ? Vector3d::Zero() : pts.front();
 }
 
-double number_of(const lang::Component& c, const char* key, double fallback) {
+enum class Sign { Any, Positive };
+
+double number_of(const lang::Component& c, const char* key, double fallback, Problems& bad, Sign sign = Sign::Any) {
   const lang::Property* p = c.find(key);
-  return p ? lang::number_si(p->value).value_or(fallback) : fallback;
+  if (!p) return fallback;
+  const auto x = lang::number_si(p->value);
+  if (!x) return fallback;
+  if (!(std::abs(*x) <= kMaxExtent_m) || (sign == Sign::Positive && !(*x > 0))) {
+    bad.add(c, key, p->value, sign == Sign::Positive ? "a positive finite number (within 10 km)" : "a finite number (within 10 km)");
+    return fallback;
+  }
+  return *x;
 }
 
 // The checker requires these properties; a program that skipped it gets an empty value, not a crash.
@@ -51,17 +84,22 @@ const lang::Value& required(const lang::Component& c, const char* key) {
   return p ? p->value : none;
 }
 
-Material material_of(const lang::Component& c, std::size_t index = 0) {
+Eigen::Vector3f colour_of(const lang::Component& c, const char* key, const lang::Value& v, Eigen::Vector3f fallback, Problems& bad) {
+  Eigen::Vector3f out = fallback;
+  for (std::size_t i = 0; i < 3 && i < v.items.size(); ++i) {
+    const double x = v.items[i].number;
+    if (!(x >= 0.0 && x <= 1.0)) bad.add(c, key, v.items[i], "a colour component in [0, 1]");
+    out[static_cast<Eigen::Index>(i)] = static_cast<float>(std::clamp(std::isfinite(x) ? x : 0.0, 0.0, 1.0));
+  }
+  return out;
+}
+
+Material material_of(const lang::Component& c, Problems& bad, std::size_t index = 0) {
   Material m;
-  auto colour = [&](const lang::Value& v) {
-    Eigen::Vector3f out = m.colour;
-    for (std::size_t i = 0; i < 3 && i < v.items.size(); ++i) out[static_cast<Eigen::Index>(i)] = static_cast<float>(v.items[i].number);
-    return out;
-  };
   if (const lang::Property* p = c.find("colours"); p && !p->value.items.empty())
-    m.colour = colour(p->value.items[index % p->value.items.size()]);
+    m.colour = colour_of(c, "colours", p->value.items[index % p->value.items.size()], m.colour, bad);
   else if (const lang::Property* q = c.find("colour"))
-    m.colour = colour(q->value);
+    m.colour = colour_of(c, "colour", q->value, m.colour, bad);
   std::string texture;
   if (const lang::Property* p = c.find("textures"); p && !p->value.items.empty())
     texture = p->value.items[index % p->value.items.size()].text;
@@ -138,7 +176,16 @@ float texture_factor(Texture t, double u, double v) {
 Expected<World> World::load(const std::string& path, const std::string& name) {
   auto program = lang::load_program(path);
   if (!program) return program.error();
-  return from_program(*program, name);
+  auto world = from_program(*program, name);
+  if (!world) {
+    // The program's text is gone (load_program): name the file and the line, not a caret.
+    const auto& range = world.error().range;
+    const bool located = !(range.begin.line == 1 && range.begin.column == 1 && range.end.line == 1 && range.end.column == 1);  // not the default
+    if (located)
+      return Error{fmt::format("{}:{}:{}: {}", path, range.begin.line, range.begin.column, world.error().message)};
+    return Error{fmt::format("{}: {}", path, world.error().message)};
+  }
+  return world;
 }
 
 Expected<World> World::from_program(const lang::Program& program, const std::string& name) {
@@ -151,24 +198,24 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
   if (!chosen) return Error{name.empty() ? std::string("the file declares no world") : fmt::format("no world named '{}'", name)};
   World world;
   world.name_ = chosen->name;
+  Problems bad;
   for (const auto& item : std::get<lang::WorldDecl>(chosen->body).items) {
+    if (bad.first) break;
     if (item.kind == "room") {
       std::vector<Vector2d> outline;
-      for (const auto& p : points_of(required(item, "corners"))) outline.emplace_back(p.x(), p.y());
+      for (const auto& p : points_of(item, "corners", required(item, "corners"), bad)) outline.emplace_back(p.x(), p.y());
       if (outline.size() < 3) return Error{fmt::format("room '{}' needs at least three corners", item.name)};
       const bool reversed = signed_area(outline) < 0;
       if (reversed) std::reverse(outline.begin(), outline.end());  // counter-clockwise
-      const double height = number_of(item, "height", 2.5);
+      const double height = number_of(item, "height", 2.5, bad, Sign::Positive);
       world.outline_ = outline;
       world.wall_height_m_ = height;
       std::vector<Vector3d> floor;
       for (const auto& p : outline) floor.emplace_back(p.x(), p.y(), 0.0);
-      Material floor_material = material_of(item);
+      Material floor_material = material_of(item, bad);
       floor_material.texture = Texture::Checker;  // a tiled floor
-      if (const lang::Property* fc = item.find("floor_colour"))
-        for (std::size_t i = 0; i < 3; ++i) floor_material.colour[static_cast<Eigen::Index>(i)] = static_cast<float>(fc->value.items[i].number);
-      else
-        floor_material.colour = Eigen::Vector3f(0.55f, 0.55f, 0.5f);
+      floor_material.colour = Eigen::Vector3f(0.55f, 0.55f, 0.5f);
+      if (const lang::Property* fc = item.find("floor_colour")) floor_material.colour = colour_of(item, "floor_colour", fc->value, floor_material.colour, bad);
       world.polygons_.push_back(make_polygon(item.name + ".floor", floor, floor_material));
       for (std::size_t i = 0; i < outline.size(); ++i) {
         const Vector2d a = outline[i], b = outline[(i + 1) % outline.size()];
@@ -177,18 +224,18 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
                                                {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), height), Vector3d(b.x(), b.y(), height),
                                                 Vector3d(b.x(), b.y(), 0)},
                                                // `colours` follow the corners as written.
-                                               material_of(item, reversed ? (2 * outline.size() - 2 - i) % outline.size() : i)));
+                                               material_of(item, bad, reversed ? (2 * outline.size() - 2 - i) % outline.size() : i)));
       }
       if (const lang::Property* c = item.find("ceiling"); c && c->value.flag) {
         std::vector<Vector3d> ceiling;
         for (auto it = outline.rbegin(); it != outline.rend(); ++it) ceiling.emplace_back(it->x(), it->y(), height);
-        world.polygons_.push_back(make_polygon(item.name + ".ceiling", ceiling, material_of(item)));
+        world.polygons_.push_back(make_polygon(item.name + ".ceiling", ceiling, material_of(item, bad)));
       }
     } else if (item.kind == "wall") {
-      const Vector3d a = point_of(required(item, "from")), b = point_of(required(item, "to"));
-      const double h = number_of(item, "height", 2.5);
+      const Vector3d a = point_of(item, "from", required(item, "from"), bad), b = point_of(item, "to", required(item, "to"), bad);
+      const double h = number_of(item, "height", 2.5, bad, Sign::Positive);
       world.polygons_.push_back(make_polygon(item.name, {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), h), Vector3d(b.x(), b.y(), h), Vector3d(b.x(), b.y(), 0)},
-                                             material_of(item)));
+                                             material_of(item, bad)));
       world.obstacles_.emplace_back();  // walls are thin: handled as segments below
       world.obstacles_.back().extend(Vector2d(a.x(), a.y()));
       world.obstacles_.back().extend(Vector2d(b.x(), b.y()));
@@ -197,16 +244,19 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       const auto size_values = required(item, "size");
       Vector3d size(0.5, 0.5, 0.5);
       const lang::Unit unit = lang::collective_unit(size_values);
-      for (std::size_t i = 0; i < 3 && i < size_values.items.size(); ++i)
-        size[static_cast<Eigen::Index>(i)] = lang::number_si(size_values.items[i], unit).value_or(0.5);
-      const Vector3d at = point_of(required(item, "at"));
-      const double yaw = number_of(item, "yaw", 0.0);
+      for (std::size_t i = 0; i < 3 && i < size_values.items.size(); ++i) {
+        const double x = lang::number_si(size_values.items[i], unit).value_or(0.5);
+        if (!(x > 0 && x <= kMaxExtent_m)) bad.add(item, "size", size_values.items[i], "a positive finite length (within 10 km)");
+        else size[static_cast<Eigen::Index>(i)] = x;
+      }
+      const Vector3d at = point_of(item, "at", required(item, "at"), bad);
+      const double yaw = number_of(item, "yaw", 0.0, bad);
       const Eigen::Rotation2Dd r(yaw);
       std::vector<Vector2d> foot;
       for (const Vector2d& c : {Vector2d(-1, -1), Vector2d(1, -1), Vector2d(1, 1), Vector2d(-1, 1)})
         foot.push_back(Vector2d(at.x(), at.y()) + r * Vector2d(c.x() * size.x() / 2, c.y() * size.y() / 2));
       const double z0 = at.z(), z1 = at.z() + size.z();
-      const Material m = material_of(item);
+      const Material m = material_of(item, bad);
       for (std::size_t i = 0; i < 4; ++i) {
         const Vector2d a = foot[i], b = foot[(i + 1) % 4];
         // Outward normals (counter-clockwise footprint).
@@ -223,15 +273,17 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       world.obstacles_.push_back(box);
       world.obstacle_yaw_.push_back(yaw);
     } else if (item.kind == "cylinder") {
-      const Vector3d at = point_of(required(item, "at"));
-      world.cylinders_.push_back({item.name, Vector2d(at.x(), at.y()), number_of(item, "radius", 0.3), number_of(item, "height", 2.5), material_of(item)});
+      const Vector3d at = point_of(item, "at", required(item, "at"), bad);
+      world.cylinders_.push_back({item.name, Vector2d(at.x(), at.y()), number_of(item, "radius", 0.3, bad, Sign::Positive),
+                                  number_of(item, "height", 2.5, bad, Sign::Positive), material_of(item, bad)});
     } else if (item.kind == "plane") {
-      auto corners = points_of(required(item, "corners"));
+      auto corners = points_of(item, "corners", required(item, "corners"), bad);
       if (corners.size() < 3) return Error{fmt::format("plane '{}' needs at least three corners", item.name)};
-      world.polygons_.push_back(make_polygon(item.name, std::move(corners), material_of(item)));
+      world.polygons_.push_back(make_polygon(item.name, std::move(corners), material_of(item, bad)));
     }
     // `shape` items are generated point sets: drawn by later issues, not ray cast.
   }
+  if (bad.first) return Error{fmt::format("world '{}': {}", world.name_, bad.first->message), bad.first->range};
   if (world.outline_.empty()) return Error{fmt::format("world '{}' has no room: give it a 'room' with corners", world.name_)};
   world.build_bvh();
   return world;

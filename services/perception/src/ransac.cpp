@@ -10,20 +10,28 @@ namespace wpca::perception {
 std::vector<Plane> merge_duplicates(const Cloud& cloud, std::vector<Plane> planes, double angle_deg, double offset_m);
 
 std::vector<Plane> ransac_planes(const Cloud& cloud, const RansacConfig& config) {
-  // Subsample as the thesis did (every n-th pixel in u and v) and keep the map back to pixels.
+  // Subsample (Subsample::Grid: every n-th pixel in u and v, 1/n²; Subsample::Raster: every
+  // n-th pixel in row-major order, 1/n, as the thesis did, §3.7.1) and keep the map back to pixels.
   pcl::PointCloud<pcl::PointXYZ>::Ptr points(new pcl::PointCloud<pcl::PointXYZ>);
   std::vector<int> pixel_of;
   const int step = std::max(1, config.subsample);
-  for (int v = 0; v < cloud.height; v += step)
-    for (int u = 0; u < cloud.width; u += step) {
-      const int i = v * cloud.width + u;
-      const auto& p = cloud.points[static_cast<std::size_t>(i)];
-      if (!std::isfinite(p.z())) continue;
-      points->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-      pixel_of.push_back(i);
-    }
+  auto keep = [&](int i) {
+    const auto& p = cloud.points[static_cast<std::size_t>(i)];
+    if (!std::isfinite(p.z())) return;
+    points->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    pixel_of.push_back(i);
+  };
+  std::size_t fraction = 1;  // one point kept in `fraction`: min_support scales with it
+  if (config.subsample_mode == Subsample::Raster) {
+    for (int i = 0; i < cloud.width * cloud.height; i += step) keep(i);
+    fraction = static_cast<std::size_t>(step);
+  } else {
+    for (int v = 0; v < cloud.height; v += step)
+      for (int u = 0; u < cloud.width; u += step) keep(v * cloud.width + u);
+    fraction = static_cast<std::size_t>(step) * static_cast<std::size_t>(step);
+  }
   std::vector<Plane> planes;
-  if (points->size() < config.min_support / static_cast<std::size_t>(step * step)) return planes;
+  if (points->size() < config.min_support / fraction) return planes;
 
   pcl::PointIndices::Ptr remaining(new pcl::PointIndices);
   remaining->indices.resize(points->size());
@@ -37,7 +45,7 @@ std::vector<Plane> ransac_planes(const Cloud& cloud, const RansacConfig& config)
   seg.setMaxIterations(config.max_iterations);
   seg.setOptimizeCoefficients(false);  // refit by SVD below (Algorithm 3 line 5)
   seg.setInputCloud(points);
-  const std::size_t min_inliers = std::max<std::size_t>(3, config.min_support / static_cast<std::size_t>(step * step));
+  const std::size_t min_inliers = std::max<std::size_t>(3, config.min_support / fraction);
   for (int k = 0; k < config.max_planes && remaining->indices.size() >= min_inliers; ++k) {
     seg.setIndices(remaining);
     pcl::PointIndices inliers;

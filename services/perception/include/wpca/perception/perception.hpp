@@ -14,12 +14,22 @@ namespace wpca::perception {
 // robot_T_camera (belief 6); pixels without depth stay NaN.
 [[nodiscard]] Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame = true);
 
+// Which points RANSAC sees. The thesis keeps 72,363 of a frame's 217,088
+// points (§3.7.1): exactly every 3rd point of the 512x424 frame in row-major
+// order, 1/3. This project's default keeps every 3rd pixel in u and in v,
+// 1/9 (not the thesis's ratio); bench/README.md measures both.
+enum class Subsample {
+  Grid,    // every n-th pixel in u and v: 1/n² of the points (default, n = 3: 1/9)
+  Raster,  // every n-th pixel in row-major order: 1/n (n = 3: the thesis's 1/3, §3.7.1)
+};
+
 struct RansacConfig {
   double distance_threshold_m = 0.02;
   int max_iterations = 500;
   int max_planes = 8;
   std::size_t min_support = 800;   // smallest plane kept (points)
-  int subsample = 3;               // keep every n-th pixel in u and v (§3.7.1: 72,363 of 217,088 points)
+  int subsample = 3;               // n of `subsample_mode`; 1 keeps every point
+  Subsample subsample_mode = Subsample::Grid;
   double merge_angle_deg = 5.0;    // duplicate planes: similar normal ...
   double merge_offset_m = 0.05;    // ... and similar distance (Algorithm 3 line 12)
 };
@@ -40,6 +50,14 @@ struct OrganizedConfig {
 // The fast path: NaN-aware plane fits on the image grid, region growing over
 // cells, refit, then pixel-level inlier assignment.
 [[nodiscard]] std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& config = {});
+
+// The thesis's choice (§3.7.1): every 3rd point in row-major order.
+[[nodiscard]] inline RansacConfig thesis_ransac() {
+  RansacConfig c;
+  c.subsample = 3;
+  c.subsample_mode = Subsample::Raster;
+  return c;
+}
 
 enum class Segmenter { Ransac, Organized };
 

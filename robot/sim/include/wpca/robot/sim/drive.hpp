@@ -4,12 +4,12 @@
 // bumps against walls and obstacles, and the true pose as ground truth.
 
 #include <cstdint>
-#include <random>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
 
+#include "wpca/robot/sim/random.hpp"
 #include "wpca/robot/sim/world.hpp"
 
 namespace wpca::robot::sim {
@@ -28,10 +28,10 @@ struct RotationErrorRow {
 };
 
 struct MotionModel {
-  // Table 3.1: rotation error by commanded angle (mean, variance), interpolated.
-  std::vector<RotationErrorRow> rotation{{10, -3.4, 1.82},   {30, -2.75, 1.125},  {60, -1.65, 1.225}, {90, -1.25, 0.4583},
-                                         {180, -9.35, 6.5583}, {-10, 1.8, 0.4556}, {-30, 3.3, 4.1778}, {-60, 2.1, 0.71},
-                                         {-90, 2.95, 0.8583}};
+  // Table 3.1 (§3.6.8.1), every row: rotation error by commanded angle (mean, variance), interpolated.
+  std::vector<RotationErrorRow> rotation{{10, -3.4, 1.82},     {30, -2.75, 1.125},  {60, -1.65, 1.225}, {90, -1.25, 0.4583},
+                                         {180, -9.35, 6.5583}, {-10, 1.8, 0.4556},  {-30, 3.3, 4.1778}, {-60, 2.1, 0.71},
+                                         {-90, 2.95, 0.8583},  {-180, 9.9, 23.3778}};
   // Eq. 3.3: d_moved = 0.9706 d; the 0.0294 m/m shortfall has variance 0.00004.
   double along_error_per_m = 0.0294, along_variance = 0.00004;
   // Drift towards the robot's +X: 0.0176 m (variance 0.0010) per metre driven.
@@ -66,7 +66,7 @@ class DifferentialDrive {
   const World* world_;
   Pose2 pose_;
   MotionModel model_;
-  std::mt19937_64 rng_;
+  CounterNormal normal_;  // counter-based (random.hpp): the same run on every standard library
   double time_s_ = 0.0;
   std::vector<std::pair<double, Pose2>> trajectory_;
 };
