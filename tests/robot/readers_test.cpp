@@ -106,7 +106,8 @@ TEST_F(RecordingReader, StringTimestampNamesFileAndField) {
 }
 
 TEST_F(RecordingReader, NonFiniteNumbersAreRejected) {
-  // JSON cannot spell NaN or inf, but 1e999 parses to inf.
+  // JSON cannot spell NaN or inf; nlohmann refuses 1e999 rather than make it inf, and the
+  // reader says so in one line (finite checks stay behind it for values from elsewhere).
   auto infinite = [&](const std::string& field, const std::string& raw) {
     std::string text = doc_.dump(1);
     const std::string key = "\"" + field + "\": ";
@@ -119,8 +120,10 @@ TEST_F(RecordingReader, NonFiniteNumbersAreRejected) {
     EXPECT_FALSE(r) << field;
     return r ? std::string() : r.error().message;
   };
-  EXPECT_EQ(infinite("timestamp", "1e999"), file() + ": frames[0].timestamp must be a finite number, got inf");
-  EXPECT_EQ(infinite("fx", "-1e999"), file() + ": frames[0].camera.fx must be a finite number, got -inf");
+  EXPECT_EQ(infinite("timestamp", "1e999"), file() + ": not a WPCA recording: invalid JSON (number overflow parsing '1e999')");
+  EXPECT_EQ(infinite("fx", "-1e999"), file() + ": not a WPCA recording: invalid JSON (number overflow parsing '-1e999')");
+  const std::string nan = infinite("cy", "NaN");
+  EXPECT_EQ(nan.rfind(file() + ": not a WPCA recording: invalid JSON (parse error at line ", 0), 0u) << nan;
 }
 
 TEST_F(RecordingReader, FormatIsChecked) {
@@ -362,15 +365,15 @@ TEST(PoseCycles, DepthIsBounded) {
 
 TEST(PoseValues, NonRigidAndNonFiniteArePoseErrors) {
   const auto program = parse(
-      "robot r { sensor m : depth { mount: matrix(2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1); }"
-      " sensor t : depth { mount: translate(0, inf, 0); } sensor z : depth { mount: rot_z(1e999 deg); } }");
-  auto m = evaluate_pose(mount_of(program, "m"), program);
+      "robot r { sensor mat : depth { mount: matrix(2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1); }"
+      " sensor tr : depth { mount: translate(0, inf, 0); } sensor rz : depth { mount: rot_z(inf); } }");
+  auto m = evaluate_pose(mount_of(program, "mat"), program);
   ASSERT_FALSE(m);
   EXPECT_NE(m.error().message.find("is not a rigid transform"), std::string::npos) << m.error().message;
-  auto t = evaluate_pose(mount_of(program, "t"), program);
+  auto t = evaluate_pose(mount_of(program, "tr"), program);
   ASSERT_FALSE(t);
   EXPECT_EQ(t.error().message, "'translate(0, inf, 0)': arguments must be finite numbers, got inf");
-  auto z = evaluate_pose(mount_of(program, "z"), program);
+  auto z = evaluate_pose(mount_of(program, "rz"), program);
   ASSERT_FALSE(z);
   EXPECT_NE(z.error().message.find("arguments must be finite numbers"), std::string::npos) << z.error().message;
 }
@@ -402,7 +405,7 @@ TEST(WorldValues, BadNumbersNameItemAndField) {
   auto negative = world_from("world w { room r { corners: [(0,0), (4,0), (4,4), (0,4)] m; height: -1 m; } }");
   ASSERT_FALSE(negative);
   EXPECT_EQ(negative.error().message, "world 'w': room 'r': height must be a positive finite number (within 10 km), got -1 m");
-  auto infinite = world_from("world w { " + room + "box b { size: (1, 1, 1) m; at: (1e999, 1, 0) m; } }");
+  auto infinite = world_from("world w { " + room + "box b { size: (1, 1, 1) m; at: (inf, 1, 0) m; } }");
   ASSERT_FALSE(infinite);
   EXPECT_EQ(infinite.error().message, "world 'w': box 'b': at must be a finite coordinate within 10 km, got inf");
   auto flat = world_from("world w { " + room + "box b { size: (1, 0, 1) m; at: (1, 1, 0) m; } }");

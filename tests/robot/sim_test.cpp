@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <numeric>
 
 #include "wpca/robot/pose_value.hpp"
@@ -143,12 +144,33 @@ TEST(Recording, BadFoldersGiveClearErrors) {
   std::filesystem::remove_all(dir);
 }
 
-// Table 3.1: for each commanded angle, 100 rotations; the error's sample mean
-// and variance match the table within sampling error.
-TEST(Drive, RotationErrorFollowsTable31) {
+// Table 3.1 of the thesis (§3.6.8.1, "Rotation error compensation"), typed
+// here from the thesis text, not taken from the model: command (deg), error
+// mean (deg), error variance.
+constexpr RotationErrorRow kTable31[] = {
+    {10, -3.4, 1.82},    {30, -2.75, 1.125}, {60, -1.65, 1.225}, {90, -1.25, 0.4583}, {180, -9.35, 6.5583},
+    {-10, 1.8, 0.4556},  {-30, 3.3, 4.1778}, {-60, 2.1, 0.71},   {-90, 2.95, 0.8583}, {-180, 9.9, 23.3778},
+};
+
+TEST(Drive, ModelHasEveryRowOfTable31) {
   const MotionModel model;
+  ASSERT_EQ(model.rotation.size(), std::size(kTable31));
+  for (const auto& row : kTable31) {
+    // At a tabulated command the model gives the row itself (no interpolation).
+    const RotationErrorRow e = model.rotation_error(row.command_deg);
+    EXPECT_DOUBLE_EQ(e.mean_deg, row.mean_deg) << row.command_deg;
+    EXPECT_DOUBLE_EQ(e.variance_deg2, row.variance_deg2) << row.command_deg;
+  }
+  // Between -90 and -180 the error is interpolated, not clamped to the -90 row (2.95).
+  EXPECT_NEAR(model.rotation_error(-135).mean_deg, (2.95 + 9.9) / 2, 1e-12);
+  EXPECT_NEAR(model.rotation_error(-135).variance_deg2, (0.8583 + 23.3778) / 2, 1e-12);
+}
+
+// For each commanded angle of Table 3.1, 100 rotations; the error's sample
+// mean and variance match the table within sampling error.
+TEST(Drive, RotationErrorFollowsTable31) {
   DifferentialDrive drive(nullptr, {}, 20161213);
-  for (const auto& row : model.rotation) {
+  for (const auto& row : kTable31) {
     std::vector<double> errors;
     for (int i = 0; i < 100; ++i) errors.push_back(drive.rotate(row.command_deg).executed - row.command_deg);
     const double mean = std::accumulate(errors.begin(), errors.end(), 0.0) / 100.0;
@@ -161,8 +183,36 @@ TEST(Drive, RotationErrorFollowsTable31) {
     EXPECT_LT(var, 1.5 * row.variance_deg2) << row.command_deg;
   }
   // Between rows the error is interpolated: 45° lies between 30° and 60°.
-  const auto e45 = model.rotation_error(45);
+  const auto e45 = MotionModel{}.rotation_error(45);
   EXPECT_NEAR(e45.mean_deg, (-2.75 + -1.65) / 2, 1e-12);
+}
+
+// The counter-based generator is splitmix64 (random.hpp): mix(0) is the first
+// output of the reference splitmix64 seeded with 0, and the next one follows
+// from the golden-ratio increment.
+TEST(Random, MixIsTheReferenceSplitmix64) {
+  EXPECT_EQ(mix(0), 0xE220A8397B1DCDAFull);
+  EXPECT_EQ(mix(0x9E3779B97F4A7C15ull), 0x6E789E6AA1B965F4ull);
+  CounterNormal a(5), b(5);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(a(), b());
+  EXPECT_EQ(a.draws(), 10u);
+}
+
+// A seed means the same run everywhere: no std::normal_distribution (its
+// algorithm is the standard library's choice). These values were recorded
+// from this model; if they change, replays of old seeds change too.
+TEST(Drive, SeedPinsTheRun) {
+  DifferentialDrive drive(nullptr, {0, 0, 0}, 20161213);
+  const double r1 = drive.rotate(90).executed;
+  const double r2 = drive.rotate(-180).executed;
+  const MotionResult t = drive.translate(1.0);
+  EXPECT_NEAR(r1, 88.901238029989429, 1e-9);
+  EXPECT_NEAR(r2, -175.51792368212119, 1e-9);
+  EXPECT_NEAR(t.executed, 0.97217039962796892, 1e-9);
+  // Each value is the model's mean plus sqrt(variance) times the generator's draw.
+  CounterNormal normal(20161213);
+  EXPECT_NEAR(r1, 90 - 1.25 + std::sqrt(0.4583) * normal(), 1e-12);
+  EXPECT_NEAR(r2, -180 + 9.9 + std::sqrt(23.3778) * normal(), 1e-12);
 }
 
 TEST(Drive, TranslationFollowsEquation33) {

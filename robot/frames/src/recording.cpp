@@ -345,7 +345,7 @@ Expected<std::vector<RecordingEntry>> parse_frames_json(std::string_view text, c
     doc = json::parse(text.begin(), text.end());
   } catch (const json::exception& e) {
     std::string why = e.what();
-    if (const auto colon = why.find("]: "); colon != std::string::npos) why = why.substr(colon + 3);  // drop nlohmann's "[json.exception...]"
+    if (why.rfind("[json.exception.", 0) == 0 && why.find("] ") != std::string::npos) why = why.substr(why.find("] ") + 2);  // drop nlohmann's tag
     return Error{fmt::format("{}: not a WPCA recording: invalid JSON ({})", file, why)};
   }
   if (!doc.is_object()) return in.bad("the document", "an object with \"format\" and \"frames\"", doc);
