@@ -26,10 +26,12 @@ target_compile_options(wpca_warnings INTERFACE -Wall -Wextra -Werror)
 add_library(wpca::warnings ALIAS wpca_warnings)
 
 if(WPCA_FUZZ)
-  # The whole front end is instrumented; only the fuzz targets are built.
+  # The front end and the robot's readers (recordings, worlds, poses) are
+  # instrumented; only the fuzz targets and the libraries they need are built.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   add_subdirectory(wplang)
+  add_subdirectory(robot)
   add_subdirectory(tests/fuzz)
   return()
 endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every test: unit, golden, round-trip (ctest), then the libFuzzer front-end
-# target built with clang and run for a bounded time.
+# Every test: unit, golden, round-trip (ctest), then the libFuzzer targets
+# (WP front end, recordings, worlds, robot poses) built with clang, each run
+# for WPCA_FUZZ_SECONDS / 4 with a fixed seed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FUZZ_SECONDS=${WPCA_FUZZ_SECONDS:-60}
@@ -8,13 +9,28 @@ FUZZ_SECONDS=${WPCA_FUZZ_SECONDS:-60}
 echo "== ctest"
 ctest --test-dir build --output-on-failure -j2
 
-echo "== fuzz (libFuzzer, ${FUZZ_SECONDS} s)"
+echo "== fuzz (libFuzzer, ${FUZZ_SECONDS} s over 4 targets)"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DWPCA_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build build-fuzz -j2 --target wplang_fuzz
-corpus=build-fuzz/corpus
-mkdir -p "$corpus"
-find tests/wplang/golden examples -name '*.wp' -exec cp {} "$corpus/" \;
+cmake --build build-fuzz -j2 --target wplang_fuzz recording_fuzz world_fuzz robot_fuzz
+# Seed corpora in the build tree: WP files for the front end, worlds and robots;
+# small generated recordings (plus one real TUM depth PNG) for the recording reader.
+data=${WPCA_SHARED_DATA:-../shared/data}
+for target in wplang world robot recording; do rm -rf "build-fuzz/corpus/$target"; mkdir -p "build-fuzz/corpus/$target"; done
+find tests/wplang/golden examples -name '*.wp' -exec cp {} build-fuzz/corpus/wplang/ \;
+cp examples/worlds/*.wp build-fuzz/corpus/world/
+cp examples/robots/*.wp build-fuzz/corpus/robot/
+find tests/wplang/golden -name '*.wp' \( -path '*decls*' -o -name '*robot*' -o -name '*world*' \) -exec cp {} build-fuzz/corpus/robot/ \;
+python3 tests/fuzz/make_recording_seeds.py build-fuzz/corpus/recording "$data/tum_fr1_xyz_first37"
+per_target=$(( FUZZ_SECONDS / 4 > 0 ? FUZZ_SECONDS / 4 : 1 ))
 # Fails (nonzero exit) on any crash, timeout, leak or sanitizer report. Seeded (house rule 6).
-build-fuzz/tests/fuzz/wplang_fuzz -seed=20161213 -max_total_time="$FUZZ_SECONDS" -timeout=10 -rss_limit_mb=2048 \
-  -max_len=4096 -print_final_stats=1 -artifact_prefix=build-fuzz/ "$corpus" 2>&1 | tail -n 25
+run_fuzz() {
+  local target=$1 max_len=$2
+  echo "-- ${target}_fuzz (${per_target} s)"
+  "build-fuzz/tests/fuzz/${target}_fuzz" -seed=20161213 -max_total_time="$per_target" -timeout=10 -rss_limit_mb=2048 \
+    -max_len="$max_len" -print_final_stats=1 -artifact_prefix="build-fuzz/${target}-" "build-fuzz/corpus/$target" 2>&1 | tail -n 12
+}
+run_fuzz wplang 4096
+run_fuzz world 4096
+run_fuzz robot 4096
+run_fuzz recording 200000
 echo "fuzz: no crash, hang, leak or sanitizer report in ${FUZZ_SECONDS} s"

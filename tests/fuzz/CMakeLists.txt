@@ -1,5 +1,12 @@
-# Built only with -DWPCA_FUZZ=ON and clang (see .ci/run).
-add_executable(wplang_fuzz wplang_fuzz.cpp)
-target_link_libraries(wplang_fuzz PRIVATE wpca::wplang)
-target_compile_options(wplang_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(wplang_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+# Built only with -DWPCA_FUZZ=ON and clang (see scripts/test.sh).
+function(wpca_fuzz_target name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endfunction()
+
+wpca_fuzz_target(wplang_fuzz wpca::wplang)
+wpca_fuzz_target(recording_fuzz wpca::robot_frames)   # frames.json + PNG headers
+wpca_fuzz_target(world_fuzz wpca::robot_sim)          # world files through the simulator
+wpca_fuzz_target(robot_fuzz wpca::robot_frames)       # robot files through pose evaluation
