@@ -1,7 +1,9 @@
 // Plane segmentation on the same 100 seeded simulated frames (issue 3, §4):
-//   (a) PCL RANSAC at full resolution, (b) PCL RANSAC subsampled as in the
-//   thesis (every 3rd pixel in u and v: ~1/9 of the points, §3.7.1), and
-//   (c) the pixel-based organized segmenter; plus the simulator's render time.
+//   (a) PCL RANSAC at full resolution, (b) PCL RANSAC on every 3rd pixel in u
+//   and v (1/9 of the points, this project's default), (b') PCL RANSAC on
+//   every 3rd point in row-major order (1/3: the thesis's 72,363 of 217,088,
+//   §3.7.1), and (c) the pixel-based organized segmenter; plus the
+//   simulator's render time.
 // Per-frame time, mean normal-angle and offset error of matched planes and
 // plane recall (planes > 0.5 m² in view). Prints the ratios.
 // Run: build/bin/perception_bench
@@ -92,6 +94,10 @@ void BM_RansacFull(benchmark::State& state) {
 void BM_RansacSubsampled(benchmark::State& state) {
   run_segmenter(state, "ransac_sub", [](const perception::Cloud& cloud) { return perception::ransac_planes(cloud); });
 }
+void BM_RansacThesis(benchmark::State& state) {
+  const perception::RansacConfig c = perception::thesis_ransac();  // §3.7.1: 1/3
+  run_segmenter(state, "ransac_thesis", [&](const perception::Cloud& cloud) { return perception::ransac_planes(cloud, c); });
+}
 void BM_Organized(benchmark::State& state) {
   run_segmenter(state, "organized", [](const perception::Cloud& cloud) { return perception::organized_planes(cloud); });
 }
@@ -107,6 +113,7 @@ void BM_SimRender(benchmark::State& state) {
 
 BENCHMARK(BM_RansacFull)->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK(BM_RansacSubsampled)->Unit(benchmark::kSecond)->Iterations(2);
+BENCHMARK(BM_RansacThesis)->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK(BM_Organized)->Unit(benchmark::kSecond)->Iterations(5);
 BENCHMARK(BM_SimRender)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
@@ -133,7 +140,8 @@ int main(int argc, char** argv) {
   Reporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   fmt::print("\n{:<28} {:>10} {:>8} {:>14} {:>14}\n", "method", "ms/frame", "recall", "normal err deg", "offset err mm");
-  const std::pair<const char*, const char*> rows[] = {{"BM_RansacFull", "ransac_full"}, {"BM_RansacSubsampled", "ransac_sub"}, {"BM_Organized", "organized"}};
+  const std::pair<const char*, const char*> rows[] = {{"BM_RansacFull", "ransac_full"}, {"BM_RansacSubsampled", "ransac_sub"},
+                                                      {"BM_RansacThesis", "ransac_thesis"}, {"BM_Organized", "organized"}};
   for (const auto& [bench, key] : rows) {
     if (!reporter.ms.count(bench) || !scores.count(key)) continue;
     const auto& s = scores.at(key);
@@ -145,6 +153,7 @@ int main(int argc, char** argv) {
   ratio("BM_RansacFull", "BM_Organized");
   ratio("BM_RansacSubsampled", "BM_Organized");
   ratio("BM_RansacFull", "BM_RansacSubsampled");
+  ratio("BM_RansacThesis", "BM_RansacSubsampled");
   if (reporter.ms.count("BM_SimRender")) fmt::print("simulator render: {:.2f} ms/frame (goal < 33 ms, the Kinect's 30 fps)\n", reporter.ms.at("BM_SimRender"));
   benchmark::Shutdown();
   return 0;
