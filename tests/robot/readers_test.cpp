@@ -2,6 +2,7 @@
 // a TUM folder, a world or a robot file gives an Error naming the file and
 // the field, never an exception or a crash (ground issue, part 1 and 2).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -24,10 +25,13 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// A fresh temporary folder per test, removed afterwards.
+// A fresh temporary folder per test, removed afterwards. Named by process and
+// test so tests running in parallel (ctest -j) never share one.
 class TempDir {
  public:
-  explicit TempDir(const std::string& name) : path_(fs::temp_directory_path() / ("wpca_readers_" + name)) {
+  explicit TempDir(const std::string& name)
+      : path_(fs::temp_directory_path() / ("wpca_readers_" + name + "_" + std::to_string(::getpid()) + "_" +
+                                           ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
     fs::remove_all(path_);
     fs::create_directories(path_);
   }

@@ -17,7 +17,11 @@ expect() {
   local got=$?
   local lines
   lines=$(grep -c . "$tmp/err")
-  if [[ $got -ne $code ]] || ! grep -qF -- "$text" "$tmp/err" || { [[ $code -eq 1 ]] && [[ $lines -ne 1 ]]; }; then
+  # Compiler diagnostics of a .wp file come as `file:line:col: error: ...`
+  # with the source line and a caret under it (3 lines); anything else is one line.
+  local want_lines=1
+  if head -n 1 "$tmp/err" | grep -qE '\.wp:[0-9]+:[0-9]+: error: '; then want_lines=3; fi
+  if [[ $got -ne $code ]] || ! grep -qF -- "$text" "$tmp/err" || { [[ $code -eq 1 ]] && [[ $lines -ne $want_lines ]]; }; then
     echo "FAIL: wpca $* -> exit $got (want $code), stderr:"
     cat "$tmp/err"
     echo "  (wanted one line containing: $text)"
@@ -53,7 +57,7 @@ expect 1 "no frames.json (a WPCA recording) or depth.txt" -- perceive "$tmp/empt
 
 # Robot file whose pose refers to itself (a segfault before).
 printf 'robot r {\n  sensor k : depth { mount: r.k.mount; }\n}\nbelief camera_pose : POSE = r.k.mount;\n' >"$tmp/cyclic.wp"
-expect 1 "$tmp/cyclic.wp" -- sim "$src/examples/worlds/lab.wp" --robot "$tmp/cyclic.wp" --out "$tmp/never"
+expect 1 "cyclic.wp:2:29: error: pose reference cycle: r.k.mount -> r.k.mount" -- sim "$src/examples/worlds/lab.wp" --robot "$tmp/cyclic.wp" --out "$tmp/never"
 
 # World with a bad value.
 printf 'world w {\n  room r { corners: [(0,0), (4,0), (4,4), (0,4)] m; height: -2 m; }\n}\n' >"$tmp/bad_world.wp"

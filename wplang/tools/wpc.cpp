@@ -46,7 +46,8 @@ bool read_all(std::istream& in, std::string& out) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+int run_wpc(int argc, char** argv) {
   using namespace wpca::lang;
   CLI::App app{"wpc: compile WP plan files (.wp) and WP expressions"};
   app.footer(
@@ -180,4 +181,17 @@ int main(int argc, char** argv) {
     run(source, false);
   }
   return status;
+}
+}  // namespace
+
+// Whatever escapes (out of memory, a bug) ends with one line and exit 1, never a signal.
+int main(int argc, char** argv) {
+  try {
+    return run_wpc(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "wpc: internal error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "wpc: internal error\n";
+  }
+  return 1;
 }
