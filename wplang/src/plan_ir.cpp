@@ -158,8 +158,12 @@ class Lowering {
 
   PlanProgram run() {
     PlanProgram out;
+    std::map<std::string, std::int32_t> plan_index;
     for (const auto& d : program_.decls)
-      if (const auto* p = std::get_if<PlanDecl>(&d.body)) out.plans.push_back(plan(d, *p));
+      if (const auto* p = std::get_if<PlanDecl>(&d.body)) {
+        plan_index.emplace(d.name, static_cast<std::int32_t>(out.plans.size()));
+        out.plans.push_back(plan(d, *p));
+      }
     for (const auto& d : program_.decls) {
       const auto* g = std::get_if<GoalDecl>(&d.body);
       if (!g) continue;
@@ -167,8 +171,7 @@ class Lowering {
       goal.name = d.name;
       goal.priority = static_cast<std::int64_t>(g->priority.number);
       goal.plan = g->plan;
-      for (std::size_t i = 0; i < out.plans.size(); ++i)
-        if (out.plans[i].name == g->plan) goal.plan_index = static_cast<std::int32_t>(i);
+      if (const auto it = plan_index.find(g->plan); it != plan_index.end()) goal.plan_index = it->second;
       if (g->when) goal.when = condition(*g->when);
       goal.range = d.range;
       out.goals.push_back(std::move(goal));
