@@ -105,5 +105,38 @@ TEST_F(Imports, CanonicalPrintKeepsTheImportNotTheImportedDeclarations) {
   EXPECT_EQ(r.output, "import \"robots/base.wp\";\n\nshape tri = e wr Z2 wr R wr Z3;\n");
 }
 
+TEST_F(Imports, TurnedOffEveryImportIsAnErrorAndNoFileIsRead) {
+  write("robots/base.wp", "shape square = e wr Z2 wr R wr Z4;\n");
+  // /dev/zero would never end if it were read; a missing file would be "cannot import".
+  const std::string plan = write("p.wp", "import \"robots/base.wp\";\nimport \"/dev/zero\";\nimport \"missing.wp\";\nshape tri = e wr Z2 wr R wr Z3;\n");
+  std::ifstream in(plan);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CompileOptions o;
+  o.emit = Emit::Summary;
+  SkillManifest none;
+  o.skills = &none;
+  o.allow_imports = false;
+  const auto r = compile(SourceFile{plan, text}, o);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.output, "");
+  std::size_t count = 0;
+  for (std::size_t at = r.diagnostics.find("imports are not allowed here"); at != std::string::npos;
+       at = r.diagnostics.find("imports are not allowed here", at + 1))
+    ++count;
+  EXPECT_EQ(count, 3u) << r.diagnostics;
+  EXPECT_EQ(r.diagnostics.find("cannot import"), std::string::npos) << r.diagnostics;
+  // Line 2, at the path: the diagnostic points at the import it refuses.
+  EXPECT_NE(r.diagnostics.find(":2:8"), std::string::npos) << r.diagnostics;
+  // The same file with imports on compiles (the default).
+  o.allow_imports = true;
+  const std::string ok = write("q.wp", "import \"robots/base.wp\";\nshape tri = e wr Z2 wr R wr Z3;\n");
+  std::ifstream in_ok(ok);
+  const std::string ok_text((std::istreambuf_iterator<char>(in_ok)), std::istreambuf_iterator<char>());
+  const auto r_ok = compile(SourceFile{ok, ok_text}, o);
+  EXPECT_EQ(r_ok.exit_code, 0) << r_ok.diagnostics;
+  o.allow_imports = false;
+  EXPECT_EQ(compile(SourceFile{ok, ok_text}, o).exit_code, 1);
+}
+
 }  // namespace
 }  // namespace wpca::lang

@@ -2,6 +2,8 @@
 // time or output): each is handled, linearly, or refused with a diagnostic.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
 #include <string>
 
 #include "test_util.hpp"
@@ -105,6 +107,25 @@ TEST(Limits, ReadSourceRefusesDirectories) {
   const auto text = read_source(WPCA_SOURCE_DIR);
   ASSERT_FALSE(text);
   EXPECT_NE(text.error().message.find("is a directory"), std::string::npos) << text.error().message;
+}
+
+TEST(Limits, ReadSourceOfAnEndlessDeviceEnds) {
+  // /dev/zero has no size and never ends: reading stops one byte past the limit.
+  const auto text = read_source("/dev/zero");
+  ASSERT_FALSE(text);
+  EXPECT_NE(text.error().message.find("larger than 16 MiB"), std::string::npos) << text.error().message;
+}
+
+TEST(Limits, ReadSourceReadsAFileWhole) {
+  // Larger than one read chunk, not a multiple of it.
+  const std::string path = ::testing::TempDir() + "wpca_limits_read_source.wp";
+  std::string text;
+  for (int i = 0; i < 20000; ++i) text += "shape s" + std::to_string(i) + " = e;\n";
+  std::ofstream(path, std::ios::binary) << text;
+  const auto read = read_source(path);
+  std::remove(path.c_str());
+  ASSERT_TRUE(read) << read.error().message;
+  EXPECT_EQ(*read, text);
 }
 
 }  // namespace

@@ -226,7 +226,9 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
         for (const auto& w : wps) {
           std::string error;
           SourceRange where = w.range;
-          result.output += emit_wp("", w, {o.emit == Emit::Summary ? Emit::Tree : o.emit, o.spelling, o.skills, o.points, o.evidence, o.only}, error, where);
+          CompileOptions wp_options = o;
+          if (o.emit == Emit::Summary) wp_options.emit = Emit::Tree;
+          result.output += emit_wp("", w, wp_options, error, where);
           if (!error.empty()) return fail(error, where);
           if (wps.size() > 1) result.output += "\n";
         }
@@ -234,7 +236,7 @@ CompileResult compile(const SourceFile& file, const CompileOptions& o, bool expr
     return finish(0);
   }
 
-  auto program = parse_with_imports(file, sources, sink);
+  auto program = parse_with_imports(file, sources, sink, o.allow_imports);
   if (!program) return finish(1);
   const SkillManifest none;
   const SkillManifest& skills = o.skills ? *o.skills : none;

@@ -1,9 +1,9 @@
 #include "wpca/wplang/loader.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sstream>
 #include <system_error>
 #include <vector>
 
@@ -21,11 +21,17 @@ Expected<std::string> read_source(const std::string& path) {
   if (const auto size = fs::file_size(path, ec); !ec && size > kMaxSourceBytes)
     return Error{fmt::format("'{}' is {:.1f} MiB; plan files are limited to {} MiB", path, static_cast<double>(size) / (1 << 20),
                              kMaxSourceBytes >> 20)};
-  std::ostringstream text;
-  text << in.rdbuf();
+  // Pipes and devices are not sized above, and /dev/zero never ends: read at
+  // most one byte more than the limit, in chunks.
+  std::string out;
+  char chunk[1 << 16];
+  while (out.size() <= kMaxSourceBytes) {
+    const std::size_t want = std::min(sizeof chunk, kMaxSourceBytes + 1 - out.size());
+    in.read(chunk, static_cast<std::streamsize>(want));
+    out.append(chunk, static_cast<std::size_t>(in.gcount()));
+    if (!in) break;
+  }
   if (in.bad()) return Error{fmt::format("cannot read '{}'", path)};
-  std::string out = text.str();
-  // Files that are not regular (pipes) are not sized above.
   if (out.size() > kMaxSourceBytes) return Error{fmt::format("'{}' is larger than {} MiB", path, kMaxSourceBytes >> 20)};
   return out;
 }
@@ -126,7 +132,7 @@ class Loader {
 
 }  // namespace
 
-std::optional<Program> parse_with_imports(const SourceFile& root, SourceSet& sources, DiagnosticSink& sink) {
+std::optional<Program> parse_with_imports(const SourceFile& root, SourceSet& sources, DiagnosticSink& sink, bool allow_imports) {
   if (root.text.size() > kMaxSourceBytes) {
     SourceRange at;
     at.file = &root.name;
@@ -139,6 +145,11 @@ std::optional<Program> parse_with_imports(const SourceFile& root, SourceSet& sou
   bool has_imports = false;
   for (const auto& d : program->decls) has_imports = has_imports || std::holds_alternative<ImportDecl>(d.body);
   if (!has_imports) return program;
+  if (!allow_imports) {
+    for (const auto& d : program->decls)
+      if (const auto* import = std::get_if<ImportDecl>(&d.body)) sink.error(import->path_range, "imports are not allowed here");
+    return program;
+  }
   Loader loader(sources, sink);
   std::error_code ec;
   const bool virtual_file = root.name.empty() || root.name.front() == '<';

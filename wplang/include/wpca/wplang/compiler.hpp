@@ -24,6 +24,9 @@ struct CompileOptions {
   PointOptions points;
   std::string evidence;  // --emit=bn: "1=true,1.1.1=true"
   std::string only;      // restrict tree/points/bn to one shape
+  // `import "path";` reads files relative to the input; off, each import is
+  // an error ("imports are not allowed here"), and no file is read (the fuzzer).
+  bool allow_imports = true;
 };
 
 struct CompileResult {

@@ -20,7 +20,8 @@ inline constexpr std::size_t kMaxImportDepth = 64;
 inline constexpr std::size_t kMaxImportedFiles = 1000;
 
 // The whole text of a file; refuses directories, unreadable files and files
-// over kMaxSourceBytes with a message that names the file.
+// over kMaxSourceBytes with a message that names the file. Reads at most
+// kMaxSourceBytes + 1 bytes, so pipes and devices (/dev/zero) end too.
 [[nodiscard]] Expected<std::string> read_source(const std::string& path);
 
 // The texts of one compilation: the root file and every file it imports, so
@@ -40,7 +41,9 @@ class SourceSet {
 // Parses `root` and, recursively, every file it imports. Imported
 // declarations come first (dependencies before the files that import them),
 // marked `imported`; the root's own declarations follow. Import cycles,
-// missing files and too deep nesting are errors at the import.
-[[nodiscard]] std::optional<Program> parse_with_imports(const SourceFile& root, SourceSet& sources, DiagnosticSink& sink);
+// missing files and too deep nesting are errors at the import. Without
+// `allow_imports`, every import of `root` is an error and no file is read.
+[[nodiscard]] std::optional<Program> parse_with_imports(const SourceFile& root, SourceSet& sources, DiagnosticSink& sink,
+                                                        bool allow_imports = true);
 
 }  // namespace wpca::lang
