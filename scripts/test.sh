@@ -2,34 +2,47 @@
 # Every test: unit, golden, round-trip (ctest), then the libFuzzer targets
 # (WP front end, recordings, worlds, robot poses) built with clang, each run
 # for WPCA_FUZZ_SECONDS / 4 with a fixed seed.
+#   scripts/test.sh        everything
+#   scripts/test.sh fuzz   only the fuzz phase (build-fuzz)
+# WPCA_BUILD_JOBS (default 2) is the fuzz build's -j.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FUZZ_SECONDS=${WPCA_FUZZ_SECONDS:-60}
+JOBS=${WPCA_BUILD_JOBS:-2}
+phase=${1:-all}
 
-echo "== ctest"
-ctest --test-dir build --output-on-failure -j2
+if [[ $phase != fuzz ]]; then
+  echo "== ctest"
+  ctest --test-dir build --output-on-failure -j2
+fi
 
 echo "== fuzz (libFuzzer, ${FUZZ_SECONDS} s over 4 targets)"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DWPCA_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build build-fuzz -j2 --target wplang_fuzz recording_fuzz world_fuzz robot_fuzz
+cmake --build build-fuzz -j"$JOBS" --target wplang_fuzz recording_fuzz world_fuzz robot_fuzz
 # Seed corpora in the build tree: WP files for the front end, worlds and robots;
-# small generated recordings (plus one real TUM depth PNG) for the recording reader.
+# small generated recordings (plus one real TUM depth PNG) for the recording reader;
+# for the front end also deep nesting, long chains and extreme numbers (generated,
+# up to 1 MiB each), and the golden cases' `# expr:` lines as expressions.
 data=${WPCA_SHARED_DATA:-../shared/data}
 for target in wplang world robot recording; do rm -rf "build-fuzz/corpus/$target"; mkdir -p "build-fuzz/corpus/$target"; done
 find tests/wplang/golden examples -name '*.wp' -exec cp {} build-fuzz/corpus/wplang/ \;
 cp examples/worlds/*.wp build-fuzz/corpus/world/
 cp examples/robots/*.wp build-fuzz/corpus/robot/
 find tests/wplang/golden -name '*.wp' \( -path '*decls*' -o -name '*robot*' -o -name '*world*' \) -exec cp {} build-fuzz/corpus/robot/ \;
+find tests/wplang/golden -name '*.wp' -print0 | xargs -0 python3 tests/fuzz/make_wplang_seeds.py build-fuzz/corpus/wplang
 python3 tests/fuzz/make_recording_seeds.py build-fuzz/corpus/recording "$data/tum_fr1_xyz_first37"
 per_target=$(( FUZZ_SECONDS / 4 > 0 ? FUZZ_SECONDS / 4 : 1 ))
 # Fails (nonzero exit) on any crash, timeout, leak or sanitizer report. Seeded (house rule 6).
+# Extra arguments go to libFuzzer (the WP dictionary).
 run_fuzz() {
   local target=$1 max_len=$2
+  shift 2
   echo "-- ${target}_fuzz (${per_target} s)"
   "build-fuzz/tests/fuzz/${target}_fuzz" -seed=20161213 -max_total_time="$per_target" -timeout=10 -rss_limit_mb=2048 \
-    -max_len="$max_len" -print_final_stats=1 -artifact_prefix="build-fuzz/${target}-" "build-fuzz/corpus/$target" 2>&1 | tail -n 12
+    -max_len="$max_len" -print_final_stats=1 -artifact_prefix="build-fuzz/${target}-" "$@" "build-fuzz/corpus/$target" 2>&1 | tail -n 12
 }
-run_fuzz wplang 4096
+# Up to 1 MiB: the generated seeds (30,000 `not`s, a 50k else-if chain) must fit unclipped.
+run_fuzz wplang 1048576 -dict=tests/fuzz/wp.dict
 run_fuzz world 4096
 run_fuzz robot 4096
 run_fuzz recording 200000
