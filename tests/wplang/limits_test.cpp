@@ -109,6 +109,36 @@ TEST(Limits, ReadSourceRefusesDirectories) {
   EXPECT_NE(text.error().message.find("is a directory"), std::string::npos) << text.error().message;
 }
 
+TEST(Limits, DiagnosticsOnALongLineShowAWindowOfIt) {
+  // 50,000 unknown skills on one 900 kB line: the 50 shown diagnostics used to
+  // print the whole line each (45 MB, seconds); now a window around the caret.
+  const auto r = run("plan p { start: " + repeat("if a -> done else", " ", 50000) + " -> done; }");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_LT(r.diagnostics.size(), std::size_t{40000}) << r.diagnostics.substr(0, 500);
+  // The first error is near the start: shown from column 1, clipped after.
+  const std::string first = "limits.wp:1:20: error: unknown skill 'a' (not in the skill manifest)\n"
+                            "plan p { start: if a -> done else if a";
+  ASSERT_EQ(r.diagnostics.substr(0, first.size()), first) << r.diagnostics.substr(0, 500);
+  const std::size_t line_end = r.diagnostics.find('\n', first.size());
+  const std::string shown = r.diagnostics.substr(first.size() - 38, line_end - (first.size() - 38));
+  EXPECT_EQ(shown.substr(shown.size() - 3), "...");
+  const std::size_t marker_end = r.diagnostics.find('\n', line_end + 1);
+  EXPECT_EQ(r.diagnostics.substr(line_end + 1, marker_end - line_end - 1), std::string(19, ' ') + "^");
+  // A later error is shown with the columns before it elided, its caret under it.
+  const std::size_t later = r.diagnostics.find("limits.wp:1:" + std::to_string(20 + 18 * 10) + ":");
+  ASSERT_NE(later, std::string::npos) << r.diagnostics.substr(0, 2000);
+  const std::size_t text_begin = r.diagnostics.find('\n', later) + 1;
+  const std::size_t text_end = r.diagnostics.find('\n', text_begin);
+  const std::string text = r.diagnostics.substr(text_begin, text_end - text_begin);
+  const std::string caret = r.diagnostics.substr(text_end + 1, r.diagnostics.find('\n', text_end + 1) - text_end - 1);
+  EXPECT_EQ(text.substr(0, 3), "...");
+  ASSERT_EQ(caret.size(), 3u + 80u + 1u) << caret;
+  EXPECT_EQ(text.substr(caret.size() - 1, 1), "a") << text;
+  // Short lines are shown whole, as before.
+  const auto s = run("plan p { start: if a -> done else -> done; }");
+  EXPECT_NE(s.diagnostics.find("\nplan p { start: if a -> done else -> done; }\n                   ^\n"), std::string::npos) << s.diagnostics;
+}
+
 TEST(Limits, ReadSourceOfAnEndlessDeviceEnds) {
   // /dev/zero has no size and never ends: reading stops one byte past the limit.
   const auto text = read_source("/dev/zero");

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <limits>
 #include <fmt/format.h>
 
 #include "wpca/wplang/source.hpp"
@@ -21,6 +22,11 @@ void DiagnosticSink::note(const SourceRange& range, std::string message) {
 }
 
 namespace {
+// Source lines longer than this (in bytes) are shown clipped around the caret.
+constexpr std::size_t kMaxShownColumns = 240;
+constexpr int kColumnsBeforeCaret = 80;
+constexpr int kColumnsAfterCaret = 160;
+
 std::string_view source_line(const std::string& source, const std::vector<std::size_t>& line_starts, int line) {
   if (line < 1 || static_cast<std::size_t>(line) > line_starts.size()) return {};
   std::size_t start = line_starts[static_cast<std::size_t>(line) - 1];
@@ -100,24 +106,36 @@ std::string DiagnosticSink::render(const TextOf& text_of) const {
       const std::string file = r.file ? *r.file : "<input>";
       out += fmt::format("{}:{}:{}: {}: {}\n", file, r.begin.line, r.begin.column, severity_name(d->severity), d->message);
       const std::string_view line = source_line(source, line_starts, r.begin.line);
+      // A long line (generated input, one-line files) is shown as a window
+      // around the caret, so 50 diagnostics on a 1 MB line are not 50 MB.
+      const bool clip = line.size() > kMaxShownColumns;
+      const int first = clip ? std::max(1, r.begin.column - kColumnsBeforeCaret) : 1;
+      const int last = clip ? first + kColumnsBeforeCaret + kColumnsAfterCaret : std::numeric_limits<int>::max();
       std::string shown, marker;
+      if (first > 1) shown = marker = "...";
       int column = 1;
-      for (std::size_t i = 0; i < line.size();) {
+      std::size_t i = 0;
+      for (; i < line.size() && column < last;) {
         const auto c = static_cast<unsigned char>(line[i]);
         const std::size_t n = utf8_length(line, i);
+        const bool visible = column >= first;
         // Control and invalid bytes are shown as '?' so the output stays valid UTF-8.
-        if (n == 0 || (c < 0x20 && c != '\t')) shown += '?';
-        else shown.append(line.substr(i, n));
+        if (visible) {
+          if (n == 0 || (c < 0x20 && c != '\t')) shown += '?';
+          else shown.append(line.substr(i, n));
+        }
         // Columns as the scanner counts them: every byte that is not a continuation byte.
         const std::size_t step = n == 0 ? 1 : n;
         for (std::size_t k = 0; k < step; ++k)
           if ((static_cast<unsigned char>(line[i + k]) & 0xC0) != 0x80) {
-            if (column < r.begin.column) marker += c == '\t' ? '\t' : ' ';
+            if (visible && column < r.begin.column) marker += c == '\t' ? '\t' : ' ';
             ++column;
           }
         i += step;
       }
+      if (i < line.size()) shown += "...";
       int width = (r.end.line == r.begin.line) ? std::max(1, r.end.column - r.begin.column) : 1;
+      if (clip) width = std::min(width, std::max(1, last - r.begin.column));
       marker += '^';
       for (int i = 1; i < width; ++i) marker += '~';
       out += shown + "\n" + marker + "\n";
