@@ -38,11 +38,12 @@ run_fuzz() {
   local target=$1 max_len=$2
   shift 2
   echo "-- ${target}_fuzz (${per_target} s)"
-  "build-fuzz/tests/fuzz/${target}_fuzz" -seed=20161213 -max_total_time="$per_target" -timeout=10 -rss_limit_mb=2048 \
+  "build-fuzz/tests/fuzz/${target}_fuzz" -seed=20161213 -max_total_time="$per_target" -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 \
     -max_len="$max_len" -print_final_stats=1 -artifact_prefix="build-fuzz/${target}-" "$@" "build-fuzz/corpus/$target" 2>&1 | tail -n 12
 }
 # Up to 1 MiB: the generated seeds (30,000 `not`s, a 50k else-if chain) must fit unclipped.
-run_fuzz wplang 1048576 -dict=tests/fuzz/wp.dict
+# The 50k else-if seed takes ~9 s under ASan, hence the longer -timeout for it.
+FUZZ_TIMEOUT=30 run_fuzz wplang 1048576 -dict=tests/fuzz/wp.dict
 run_fuzz world 4096
 run_fuzz robot 4096
 run_fuzz recording 200000
