@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Every test: unit, golden, round-trip (ctest), then the libFuzzer targets
-# (WP front end, recordings, worlds, robot poses) built with clang, each run
-# for WPCA_FUZZ_SECONDS / 4 with a fixed seed.
+# (WP front end, recordings, worlds, robot poses) built with clang and run
+# with a fixed seed for WPCA_FUZZ_SECONDS in all (default 180): half for the
+# WP front end, a sixth for each of the others.
 #   scripts/test.sh        everything
 #   scripts/test.sh fuzz   only the fuzz phase (build-fuzz)
 # WPCA_BUILD_JOBS (default 2) is the fuzz build's -j.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-FUZZ_SECONDS=${WPCA_FUZZ_SECONDS:-60}
+FUZZ_SECONDS=${WPCA_FUZZ_SECONDS:-180}
 JOBS=${WPCA_BUILD_JOBS:-2}
 phase=${1:-all}
 
@@ -31,20 +32,26 @@ cp examples/robots/*.wp build-fuzz/corpus/robot/
 find tests/wplang/golden -name '*.wp' \( -path '*decls*' -o -name '*robot*' -o -name '*world*' \) -exec cp {} build-fuzz/corpus/robot/ \;
 find tests/wplang/golden -name '*.wp' -print0 | xargs -0 python3 tests/fuzz/make_wplang_seeds.py build-fuzz/corpus/wplang
 python3 tests/fuzz/make_recording_seeds.py build-fuzz/corpus/recording "$data/tum_fr1_xyz_first37"
-per_target=$(( FUZZ_SECONDS / 4 > 0 ? FUZZ_SECONDS / 4 : 1 ))
+wp_seconds=$(( FUZZ_SECONDS / 2 > 0 ? FUZZ_SECONDS / 2 : 1 ))
+other_seconds=$(( FUZZ_SECONDS / 6 > 0 ? FUZZ_SECONDS / 6 : 1 ))
 # Fails (nonzero exit) on any crash, timeout, leak or sanitizer report. Seeded (house rule 6).
 # Extra arguments go to libFuzzer (the WP dictionary).
 run_fuzz() {
-  local target=$1 max_len=$2
-  shift 2
-  echo "-- ${target}_fuzz (${per_target} s)"
-  "build-fuzz/tests/fuzz/${target}_fuzz" -seed=20161213 -max_total_time="$per_target" -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 \
+  local target=$1 seconds=$2 max_len=$3
+  shift 3
+  echo "-- ${target}_fuzz (${seconds} s)"
+  "build-fuzz/tests/fuzz/${target}_fuzz" -seed=20161213 -max_total_time="$seconds" -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 \
     -max_len="$max_len" -print_final_stats=1 -artifact_prefix="build-fuzz/${target}-" "$@" "build-fuzz/corpus/$target" 2>&1 | tail -n 12
 }
 # Up to 1 MiB: the generated seeds (30,000 `not`s, a 50k else-if chain) must fit unclipped.
 # The 50k else-if seed takes ~9 s under ASan, hence the longer -timeout for it.
-FUZZ_TIMEOUT=30 run_fuzz wplang 1048576 -dict=tests/fuzz/wp.dict
-run_fuzz world 4096
-run_fuzz robot 4096
-run_fuzz recording 200000
+# Every generated seed runs once first, whatever the time budget (the regression
+# cases of the ground issue: 30,000 `not`s, long chains, deep trees, big counts).
+echo "-- wplang_fuzz on the generated seeds, each once"
+find build-fuzz/corpus/wplang -name 'deep_*' -print0 | xargs -0 build-fuzz/tests/fuzz/wplang_fuzz -timeout=60 -rss_limit_mb=2048 \
+  -artifact_prefix=build-fuzz/wplang-seed- 2>&1 | tail -n 3
+FUZZ_TIMEOUT=30 run_fuzz wplang "$wp_seconds" 1048576 -dict=tests/fuzz/wp.dict
+run_fuzz world "$other_seconds" 4096
+run_fuzz robot "$other_seconds" 4096
+run_fuzz recording "$other_seconds" 200000
 echo "fuzz: no crash, hang, leak or sanitizer report in ${FUZZ_SECONDS} s"
