@@ -74,7 +74,7 @@ nlohmann::json to_json(const WpExpr& w) {
 }
 nlohmann::json to_json(const Value& v) {
   switch (v.kind) {
-    case Value::Kind::Number: return v.unit == Unit::None ? nlohmann::json(v.number) : nlohmann::json{{"value", v.number}, {"unit", unit_name(v.unit)}};
+    case Value::Kind::Number: return v.unit == Unit::None ? nlohmann::json(v.number) : nlohmann::json{{"value", v.number}, {"unit", wpca::units::symbol(v.unit)}};
     case Value::Kind::Bool: return v.flag;
     case Value::Kind::Inf: return "inf";
     case Value::Kind::String:

@@ -39,7 +39,7 @@ target_include_directories(wpca_wplang
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${gen})
 target_link_libraries(wpca_wplang
-  PUBLIC nlohmann_json::nlohmann_json
+  PUBLIC wpca::core nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt Eigen3::Eigen $<BUILD_INTERFACE:wpca::warnings>)
 
 # The skill manifest the compiler reads by default: wplang/skills.json (kept

@@ -10,6 +10,8 @@ add_library(wpca_robot_frames src/frame.cpp src/recording.cpp src/pose_value.cpp
 add_library(wpca::robot_frames ALIAS wpca_robot_frames)
 target_compile_features(wpca_robot_frames PUBLIC cxx_std_20)
 target_include_directories(wpca_robot_frames PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+# wplang is PUBLIC only for pose_value.hpp (poses written as WP language
+# values); errors come from wpca::core.
 target_link_libraries(wpca_robot_frames
-  PUBLIC Eigen3::Eigen wpca::wplang
+  PUBLIC wpca::core Eigen3::Eigen wpca::wplang
   PRIVATE opencv_core opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)

@@ -8,5 +8,5 @@ add_library(wpca::robot_sim ALIAS wpca_robot_sim)
 target_compile_features(wpca_robot_sim PUBLIC cxx_std_20)
 target_include_directories(wpca_robot_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_robot_sim
-  PUBLIC wpca::robot_frames wpca::wplang Eigen3::Eigen
+  PUBLIC wpca::core wpca::robot_frames wpca::wplang Eigen3::Eigen
   PRIVATE fmt::fmt Threads::Threads $<BUILD_INTERFACE:wpca::warnings>)

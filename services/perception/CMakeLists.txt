@@ -9,7 +9,7 @@ add_library(wpca::perception ALIAS wpca_perception)
 target_compile_features(wpca_perception PUBLIC cxx_std_20)
 target_include_directories(wpca_perception PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_perception
-  PUBLIC wpca::robot_frames Eigen3::Eigen
+  PUBLIC wpca::core wpca::robot_frames Eigen3::Eigen
   PRIVATE wpca::wplang ${PCL_LIBRARIES} fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
 target_include_directories(wpca_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(wpca_perception PRIVATE ${PCL_DEFINITIONS})

@@ -396,7 +396,7 @@ Expected<sim::World> world_from(const std::string& text) {
   const lang::SourceFile file{"w.wp", text};
   auto program = lang::parse_program(file, sink);
   EXPECT_TRUE(program.has_value()) << sink.render(text);
-  if (!program) return Error{"unparsed"};
+  if (!program) return Error{ErrorCode::Parse, "unparsed"};
   return sim::World::from_program(*program);
 }
 

@@ -221,7 +221,7 @@ TEST(SkillRegistry, AnyParameterTakesEveryKindAndErrorsPropagate) {
     return true;
   }));
   ASSERT_TRUE(registry.bind("measure", [](const PlaneRef& p) -> Expected<Length> {
-    if (p.name.empty()) return Error{"no plane in view"};
+    if (p.name.empty()) return Error{ErrorCode::NotFound, "no plane in view"};
     return Length{2.0};
   }));
   ASSERT_TRUE(registry.invoke("describe", {std::string("hello")}));

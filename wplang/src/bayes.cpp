@@ -21,7 +21,7 @@ std::optional<std::pair<double, double>> cpt_annotation(const WpGroup& g) {
 Expected<BayesNetwork> BayesNetwork::from_wp(const WpExpr& wp) {
   const WpTree tree = WpTree::build(wp);
   BayesNetwork net;
-  if (tree.levels.empty()) return Error{"an empty WP has no Bayesian network", wp.range};
+  if (tree.levels.empty()) return Error{ErrorCode::Invalid, "an empty WP has no Bayesian network", to_location(wp.range)};
   std::vector<int> frontier;
   for (std::size_t level = 0; level < tree.levels.size(); ++level) {
     const WpTree::Level& l = tree.levels[level];
@@ -59,7 +59,7 @@ Expected<BayesNetwork> BayesNetwork::from_wp(const WpExpr& wp) {
         break;
       if (static_cast<double>(frontier.size()) * static_cast<double>(parent_order.value) + static_cast<double>(net.nodes_.size()) >
           static_cast<double>(kMaxNetworkNodes))
-        return Error{fmt::format("the Bayesian network of this WP would have more than {} nodes", kMaxNetworkNodes), wp.range};
+        return Error{ErrorCode::Unsupported, fmt::format("the Bayesian network of this WP would have more than {} nodes", kMaxNetworkNodes), to_location(wp.range)};
       for (int parent : frontier)
         for (std::uint64_t k = 1; k <= parent_order.value; ++k)
           add(parent, fmt::format("{}.{}", net.nodes_[static_cast<std::size_t>(parent)].id, k));
@@ -82,7 +82,7 @@ Expected<std::vector<double>> BayesNetwork::posteriors(const std::map<std::strin
   std::vector<std::array<double, 2>> observed(n, {1.0, 1.0});
   for (const auto& [id, value] : evidence) {
     const int i = find(id);
-    if (i < 0) return Error{fmt::format("evidence names node '{}', which this network does not have", id), {}};
+    if (i < 0) return Error{ErrorCode::NotFound, fmt::format("evidence names node '{}', which this network does not have", id)};
     observed[static_cast<std::size_t>(i)] = value ? std::array<double, 2>{0.0, 1.0} : std::array<double, 2>{1.0, 0.0};
   }
   auto cpt = [&](std::size_t child, int parent_value, int child_value) {
@@ -118,7 +118,7 @@ Expected<std::vector<double>> BayesNetwork::posteriors(const std::map<std::strin
       for (int y = 0; y < 2; ++y) pi[k][static_cast<std::size_t>(y)] = cpt(k, 0, y) * rest[0] + cpt(k, 1, y) * rest[1];
     }
     const double f = pi[k][0] * lambda[k][0], t = pi[k][1] * lambda[k][1];
-    if (f + t <= 0.0) return Error{"the evidence is impossible under this network's CPTs", {}};
+    if (f + t <= 0.0) return Error{ErrorCode::Invalid, "the evidence is impossible under this network's CPTs"};
     result[k] = t / (f + t);
   }
   return result;
@@ -159,13 +159,13 @@ Expected<std::map<std::string, bool>> parse_evidence(const std::string& text) {
     item = trim(item);
     if (item.empty()) continue;
     const auto eq = item.find('=');
-    if (eq == std::string::npos) return Error{fmt::format("evidence item '{}' needs the form NODE=true or NODE=false", item), {}};
+    if (eq == std::string::npos) return Error{ErrorCode::Parse, fmt::format("evidence item '{}' needs the form NODE=true or NODE=false", item)};
     const std::string id = trim(item.substr(0, eq));
     const std::string value = trim(item.substr(eq + 1));
-    if (out.count(id)) return Error{fmt::format("evidence names node '{}' twice", id), {}};
+    if (out.count(id)) return Error{ErrorCode::Invalid, fmt::format("evidence names node '{}' twice", id)};
     if (value == "true" || value == "1") out[id] = true;
     else if (value == "false" || value == "0") out[id] = false;
-    else return Error{fmt::format("evidence item '{}': the value must be true or false", item), {}};
+    else return Error{ErrorCode::Invalid, fmt::format("evidence item '{}': the value must be true or false", item)};
   }
   return out;
 }

@@ -57,7 +57,7 @@ std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOpt
       auto points = generate_points(wp, o.points);
       if (!points) {
         error = points.error().message;
-        if (points.error().range.file) where = points.error().range;
+        if (const auto& at = points.error().where; at && !at->file.empty()) where = to_range(*at, where.file);
         return out;
       }
       out = "# " + out;
@@ -153,11 +153,11 @@ Expected<Program> load_program(const std::string& path) {
   auto program = parse_with_imports(file, sources, sink);
   if (program && !sink.has_errors()) {
     auto skills = SkillManifest::load_default();
-    if (!skills) return Error{fmt::format("{}: {}", path, skills.error().message)};
+    if (!skills) return Error{skills.error().code, fmt::format("{}: {}", path, skills.error().message)};
     check_program(*program, *skills, sink);
     if (!sink.has_errors()) (void)lower_plans(*program, *skills, {}, sink);
   }
-  if (!program || sink.has_errors()) return Error{sources.render(sink)};
+  if (!program || sink.has_errors()) return Error{ErrorCode::Parse, sources.render(sink)};
   return std::move(*program);
 }
 

@@ -18,7 +18,7 @@ class Dumper {
 
   void value(int d, const Value& v, const std::string& label = "") {
     const std::string prefix = label.empty() ? "" : label + " ";
-    const char* unit = unit_name(v.unit);
+    const char* unit = units::symbol(v.unit);
     const std::string u = *unit ? fmt::format(" [{}]", unit) : "";
     switch (v.kind) {
       case Value::Kind::Number: line(d, fmt::format("{}number {}{}", prefix, format_number(v.number), u), v.range); return;

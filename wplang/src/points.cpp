@@ -128,9 +128,9 @@ class Generator {
   std::optional<Error> run(const WpExpr& wp) {
     // A NaN step would make every sample count NaN and slip past the size check.
     if (!std::isfinite(options_.step_m) || options_.step_m <= 0)
-      return Error{fmt::format("the sampling step must be a positive, finite length (got {} m)", options_.step_m), wp.range};
+      return Error{ErrorCode::Invalid, fmt::format("the sampling step must be a positive, finite length (got {} m)", options_.step_m), to_location(wp.range)};
     if (!std::isfinite(options_.angle_step_rad) || options_.angle_step_rad <= 0)
-      return Error{fmt::format("the angle step must be a positive, finite angle (got {} rad)", options_.angle_step_rad), wp.range};
+      return Error{ErrorCode::Invalid, fmt::format("the angle step must be a positive, finite angle (got {} rad)", options_.angle_step_rad), to_location(wp.range)};
     for (std::size_t i = 0; i < wp.groups.size(); ++i) {
       const WpGroup& g = wp.groups[i];
       const WpGroup* next = i + 1 < wp.groups.size() ? &wp.groups[i + 1] : nullptr;
@@ -138,13 +138,13 @@ class Generator {
       // Refuse before generating: a tiny step or a large Zn would exhaust memory.
       const double predicted = static_cast<double>(count()) * growth(g, next);
       if (!(predicted <= static_cast<double>(options_.max_points)))  // also NaN
-        return Error{fmt::format("the point set of this WP would exceed {} points ({:.3g}); use a larger step",
-                                 options_.max_points, predicted), g.range};
+        return Error{ErrorCode::Unsupported, fmt::format("the point set of this WP would exceed {} points ({:.3g}); use a larger step",
+                                 options_.max_points, predicted), to_location(g.range)};
       if (auto e = check_range_kind(g)) return e;
       if (auto e = apply(g, next)) return e;
-      if (count() == 0) return Error{"this WP generates no points", g.range};
+      if (count() == 0) return Error{ErrorCode::Invalid, "this WP generates no points", to_location(g.range)};
       if (count() > options_.max_points)
-        return Error{fmt::format("the point set of this WP exceeds {} points; use a larger step", options_.max_points), g.range};
+        return Error{ErrorCode::Unsupported, fmt::format("the point set of this WP exceeds {} points; use a larger step", options_.max_points), to_location(g.range)};
     }
     return std::nullopt;
   }
@@ -200,9 +200,9 @@ class Generator {
     if (!r) return std::nullopt;
     const bool translation = g.kind == GroupKind::Translation || g.kind == GroupKind::Translation2;
     if (translation && r->angle)
-      return Error{fmt::format("{} translates, but its range is an angle: give the Z2 range in lengths (m, cm, mm)", group_symbol(g)), g.range};
+      return Error{ErrorCode::Invalid, fmt::format("{} translates, but its range is an angle: give the Z2 range in lengths (m, cm, mm)", group_symbol(g)), to_location(g.range)};
     if (g.kind == GroupKind::Rotation && !r->angle)
-      return Error{"O rotates, but its range is a length: give the Z2 range in angles (deg, rad)", g.range};
+      return Error{ErrorCode::Invalid, "O rotates, but its range is a length: give the Z2 range in angles (deg, rad)", to_location(g.range)};
     return std::nullopt;
   }
 
@@ -267,7 +267,7 @@ class Generator {
       }
       case GroupKind::Cyclic: {
         const auto n = cyclic_order(g.digits);
-        if (!n) return Error{fmt::format("'Z{}' is not a valid cyclic group", g.digits), g.range};
+        if (!n) return Error{ErrorCode::Invalid, fmt::format("'Z{}' is not a valid cyclic group", g.digits), to_location(g.range)};
         const bool characteristic =
             *n == 2 && g.tag.empty() && (g.find("range") || (next && is_continuous(next->kind)));
         if (characteristic) {
@@ -505,7 +505,7 @@ class Generator {
 
 Expected<GeneratedPoints> generate_points(const WpExpr& wp, const PointOptions& options) {
   GeneratedPoints out;
-  if (wp.groups.empty()) return Error{"an empty WP generates no points", wp.range};
+  if (wp.groups.empty()) return Error{ErrorCode::Invalid, "an empty WP generates no points", to_location(wp.range)};
   Generator generator(options, out);
   if (auto error = generator.run(wp)) return *error;
   for (const auto& s : generator.strokes) {

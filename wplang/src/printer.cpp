@@ -25,18 +25,6 @@ std::string format_number(double value) {
   return text.substr(0, e + 1) + (negative ? "-" : "") + exponent;
 }
 
-const char* unit_name(Unit unit) {
-  switch (unit) {
-    case Unit::None: return "";
-    case Unit::Metre: return "m";
-    case Unit::Centimetre: return "cm";
-    case Unit::Millimetre: return "mm";
-    case Unit::Degree: return "deg";
-    case Unit::Radian: return "rad";
-  }
-  return "";
-}
-
 namespace {
 
 bool unicode(Spelling s) { return s == Spelling::Unicode; }
@@ -44,7 +32,7 @@ bool unicode(Spelling s) { return s == Spelling::Unicode; }
 std::string unit_suffix(Unit unit, Spelling s) {
   if (unit == Unit::None) return "";
   if (unit == Unit::Degree && unicode(s)) return "°";
-  return std::string(" ") + unit_name(unit);
+  return std::string(" ") + units::symbol(unit);
 }
 
 std::string quote(const std::string& text) {

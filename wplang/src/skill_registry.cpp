@@ -77,32 +77,32 @@ SkillRegistry::Result SkillRegistry::attach(std::string_view name, const std::ve
   const Skill* skill = declarations_.find(std::string(name));
   if (!skill) {
     const std::string guess = declarations_.closest(std::string(name));
-    return Error{fmt::format("cannot bind skill '{}' {}: no skill of that name is declared{}", name, given,
+    return Error{ErrorCode::NotFound, fmt::format("cannot bind skill '{}' {}: no skill of that name is declared{}", name, given,
                              guess.empty() ? "" : fmt::format("; did you mean '{}'?", guess))};
   }
   std::vector<std::string> declared;
   for (const auto& p : skill->params) declared.push_back(p.type);
   if (declared != param_kinds || skill->returns != result_kind)
-    return Error{fmt::format("cannot bind skill '{}': it is declared {}, but the function is {}", skill->name, signature(*skill),
+    return Error{ErrorCode::Invalid, fmt::format("cannot bind skill '{}': it is declared {}, but the function is {}", skill->name, signature(*skill),
                              given)};
-  if (is_bound(name)) return Error{fmt::format("cannot bind skill '{}': it is bound already", skill->name)};
+  if (is_bound(name)) return Error{ErrorCode::Invalid, fmt::format("cannot bind skill '{}': it is bound already", skill->name)};
   bound_.emplace(std::string(name), std::move(impl));
   return std::monostate{};
 }
 
 Expected<skill::Value> SkillRegistry::invoke(std::string_view name, std::span<const skill::Value> args) const {
   const Skill* skill = declarations_.find(std::string(name));
-  if (!skill) return Error{fmt::format("unknown skill '{}'", name)};
+  if (!skill) return Error{ErrorCode::NotFound, fmt::format("unknown skill '{}'", name)};
   const auto it = bound_.find(name);
-  if (it == bound_.end()) return Error{fmt::format("skill '{}' is declared but has no implementation bound", skill->name)};
+  if (it == bound_.end()) return Error{ErrorCode::Unsupported, fmt::format("skill '{}' is declared but has no implementation bound", skill->name)};
   if (args.size() != skill->params.size())
-    return Error{fmt::format("skill '{}' takes {} argument{}, {} given: {}", skill->name, skill->params.size(),
+    return Error{ErrorCode::Invalid, fmt::format("skill '{}' takes {} argument{}, {} given: {}", skill->name, skill->params.size(),
                              skill->params.size() == 1 ? "" : "s", args.size(), signature(*skill))};
   for (std::size_t i = 0; i < args.size(); ++i) {
     const SkillParam& p = skill->params[i];
     const std::string_view given = skill::kind_of(args[i]);
     if (p.type != "any" && p.type != given)
-      return Error{fmt::format("argument {} ('{}') of skill '{}' must be {} {}, got {}", i + 1, p.name, skill->name,
+      return Error{ErrorCode::Invalid, fmt::format("argument {} ('{}') of skill '{}' must be {} {}, got {}", i + 1, p.name, skill->name,
                                p.type == "angle" || p.type == "action" ? "an" : "a", p.type, given)};
   }
   return it->second(args);

@@ -61,29 +61,29 @@ Expected<std::string> string_field(const nlohmann::json& object, const char* key
   const std::string of = skill.empty() ? "" : " (" + skill + ")";
   const auto it = object.find(key);
   if (it == object.end()) {
-    if (required) return Error{fmt::format("{}{}: missing \"{}\" (a string)", at, of, key)};
+    if (required) return Error{ErrorCode::Invalid, fmt::format("{}{}: missing \"{}\" (a string)", at, of, key)};
     return fallback;
   }
-  if (!it->is_string()) return Error{fmt::format("{}.{}{}: must be a string, not {}", at, key, of, found(*it))};
+  if (!it->is_string()) return Error{ErrorCode::Invalid, fmt::format("{}.{}{}: must be a string, not {}", at, key, of, found(*it))};
   return it->get<std::string>();
 }
 
 // Kinds, duplicates and names: the checks shared by files and code.
 Expected<std::monostate> check_skill(const Skill& skill, const std::string& where) {
-  if (skill.name.empty()) return Error{fmt::format("{}.name: must not be empty", where)};
+  if (skill.name.empty()) return Error{ErrorCode::Invalid, fmt::format("{}.name: must not be empty", where)};
   if (!return_types().count(skill.returns))
-    return Error{fmt::format("{}.returns ({}): unknown return type '{}' (known: {})", where, skill.name, skill.returns,
+    return Error{ErrorCode::Invalid, fmt::format("{}.returns ({}): unknown return type '{}' (known: {})", where, skill.name, skill.returns,
                              listing(skill::result_kinds()))};
   std::set<std::string> names;
   for (std::size_t i = 0; i < skill.params.size(); ++i) {
     const SkillParam& p = skill.params[i];
     const std::string at = fmt::format("{}.params[{}]", where, i);
-    if (p.name.empty()) return Error{fmt::format("{}.name ({}): must not be empty", at, skill.name)};
+    if (p.name.empty()) return Error{ErrorCode::Invalid, fmt::format("{}.name ({}): must not be empty", at, skill.name)};
     if (!param_types().count(p.type))
-      return Error{fmt::format("{}.type ({}): unknown parameter type '{}' (known: {})", at, skill.name, p.type,
+      return Error{ErrorCode::Invalid, fmt::format("{}.type ({}): unknown parameter type '{}' (known: {})", at, skill.name, p.type,
                                listing(skill::param_kinds()))};
     if (!names.insert(p.name).second)
-      return Error{fmt::format("{}.name ({}): parameter '{}' is listed twice", at, skill.name, p.name)};
+      return Error{ErrorCode::Invalid, fmt::format("{}.name ({}): parameter '{}' is listed twice", at, skill.name, p.name)};
   }
   return std::monostate{};
 }
@@ -96,7 +96,7 @@ Expected<SkillManifest> SkillManifest::from_skills(std::vector<Skill> skills, co
     const std::string where = fmt::format("{}: skills[{}]", origin, i);
     if (auto ok = check_skill(skills[i], where); !ok) return ok.error();
     if (manifest.find(skills[i].name))
-      return Error{fmt::format("{}.name: skill '{}' is listed twice", where, skills[i].name)};
+      return Error{ErrorCode::Invalid, fmt::format("{}.name: skill '{}' is listed twice", where, skills[i].name)};
     manifest.skills_.push_back(std::move(skills[i]));
   }
   return manifest;
@@ -110,19 +110,19 @@ Expected<SkillManifest> SkillManifest::from_json(const std::string& text, const 
     // e.what() is "[json.exception.parse_error.101] parse error at line 1, column 9: ..."
     const std::string what = e.what();
     const auto detail = what.find("] ");
-    return Error{fmt::format("{}: the skill manifest is not valid JSON: {}", origin,
+    return Error{ErrorCode::Parse, fmt::format("{}: the skill manifest is not valid JSON: {}", origin,
                              detail == std::string::npos ? what : what.substr(detail + 2))};
   }
-  if (!doc.is_object()) return Error{fmt::format("{}: the skill manifest must be an object {{\"skills\": [...]}}, not {}", origin, found(doc))};
+  if (!doc.is_object()) return Error{ErrorCode::Invalid, fmt::format("{}: the skill manifest must be an object {{\"skills\": [...]}}, not {}", origin, found(doc))};
   const auto list = doc.find("skills");
-  if (list == doc.end()) return Error{fmt::format("{}: the skill manifest needs a \"skills\" array", origin)};
-  if (!list->is_array()) return Error{fmt::format("{}: skills: must be an array, not {}", origin, found(*list))};
+  if (list == doc.end()) return Error{ErrorCode::Invalid, fmt::format("{}: the skill manifest needs a \"skills\" array", origin)};
+  if (!list->is_array()) return Error{ErrorCode::Invalid, fmt::format("{}: skills: must be an array, not {}", origin, found(*list))};
   std::vector<Skill> skills;
   std::size_t index = 0;
   for (const auto& entry : *list) {
     const std::string at = fmt::format("{}: skills[{}]", origin, index++);
     if (!entry.is_object())
-      return Error{fmt::format("{}: must be an object {{\"name\": ..., \"params\": [...], \"returns\": ..., \"doc\": ...}}, not {}",
+      return Error{ErrorCode::Invalid, fmt::format("{}: must be an object {{\"name\": ..., \"params\": [...], \"returns\": ..., \"doc\": ...}}, not {}",
                                at, found(entry))};
     auto name = string_field(entry, "name", at, "", "", true);
     if (!name) return name.error();
@@ -130,7 +130,7 @@ Expected<SkillManifest> SkillManifest::from_json(const std::string& text, const 
     skill.name = *name;
     for (const auto& [key, _] : entry.items())
       if (key != "name" && key != "params" && key != "returns" && key != "doc")
-        return Error{fmt::format("{} ({}): unknown field \"{}\" (known: name, params, returns, doc)", at, skill.name, key)};
+        return Error{ErrorCode::Invalid, fmt::format("{} ({}): unknown field \"{}\" (known: name, params, returns, doc)", at, skill.name, key)};
     auto returns = string_field(entry, "returns", at, skill.name, "action", false);
     if (!returns) return returns.error();
     auto doc_text = string_field(entry, "doc", at, skill.name, "", false);
@@ -139,15 +139,15 @@ Expected<SkillManifest> SkillManifest::from_json(const std::string& text, const 
     skill.doc = *doc_text;
     if (const auto params = entry.find("params"); params != entry.end()) {
       if (!params->is_array())
-        return Error{fmt::format("{}.params ({}): must be an array, not {}", at, skill.name, found(*params))};
+        return Error{ErrorCode::Invalid, fmt::format("{}.params ({}): must be an array, not {}", at, skill.name, found(*params))};
       std::size_t i = 0;
       for (const auto& p : *params) {
         const std::string pat = fmt::format("{}.params[{}]", at, i++);
         if (!p.is_object())
-          return Error{fmt::format("{} ({}): must be an object {{\"name\": ..., \"type\": ...}}, not {}", pat, skill.name, found(p))};
+          return Error{ErrorCode::Invalid, fmt::format("{} ({}): must be an object {{\"name\": ..., \"type\": ...}}, not {}", pat, skill.name, found(p))};
         for (const auto& [key, _] : p.items())
           if (key != "name" && key != "type")
-            return Error{fmt::format("{} ({}): unknown field \"{}\" (known: name, type)", pat, skill.name, key)};
+            return Error{ErrorCode::Invalid, fmt::format("{} ({}): unknown field \"{}\" (known: name, type)", pat, skill.name, key)};
         auto pname = string_field(p, "name", pat, skill.name, "", true);
         if (!pname) return pname.error();
         auto ptype = string_field(p, "type", pat, skill.name, "", true);
@@ -162,7 +162,7 @@ Expected<SkillManifest> SkillManifest::from_json(const std::string& text, const 
 
 Expected<SkillManifest> SkillManifest::load(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("cannot read the skill manifest '{}'", path)};
+  if (!in) return Error{ErrorCode::Io, fmt::format("cannot read the skill manifest '{}'", path)};
   std::stringstream buffer;
   buffer << in.rdbuf();
   return from_json(buffer.str(), path);
@@ -197,7 +197,7 @@ Expected<SkillManifest> SkillManifest::load_default() {
   auto manifest = load(path);
   const char* env = std::getenv("WPCA_SKILLS");
   if (!manifest && !(env && *env))
-    return Error{manifest.error().message + " (the default skill manifest; set WPCA_SKILLS=FILE to read another)"};
+    return Error{manifest.error().code, manifest.error().message + " (the default skill manifest; set WPCA_SKILLS=FILE to read another)"};
   return manifest;
 }
 

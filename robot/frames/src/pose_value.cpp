@@ -29,7 +29,7 @@ struct PoseEvaluator {
 
   Expected<Eigen::Isometry3d> evaluate(const lang::Value& v) {
     if (depth >= kMaxPoseDepth)
-      return Error{fmt::format("pose nested or referenced more than {} deep: {}", kMaxPoseDepth, chain("...")), v.range};
+      return Error{ErrorCode::Invalid, fmt::format("pose nested or referenced more than {} deep: {}", kMaxPoseDepth, chain("...")), lang::to_location(v.range)};
     ++depth;
     auto result = evaluate_here(v);
     --depth;
@@ -49,7 +49,7 @@ struct PoseEvaluator {
         return pose;
       case K::Name: return reference(v);
       case K::Call: return call(v);
-      default: return Error{fmt::format("'{}' is not a pose", lang::print(v)), v.range};
+      default: return Error{ErrorCode::Invalid, fmt::format("'{}' is not a pose", lang::print(v)), lang::to_location(v.range)};
     }
   }
 
@@ -57,9 +57,9 @@ struct PoseEvaluator {
     if (v.text == "identity") return Eigen::Isometry3d::Identity();
     const auto dot = v.text.find('.'), last = v.text.rfind('.');
     if (dot == std::string::npos || dot == last)
-      return Error{fmt::format("'{}' is not a pose (identity, a transform, or robot.component.property)", v.text), v.range};
+      return Error{ErrorCode::Invalid, fmt::format("'{}' is not a pose (identity, a transform, or robot.component.property)", v.text), lang::to_location(v.range)};
     for (const auto& r : references)
-      if (r == v.text) return Error{fmt::format("pose reference cycle: {}", chain(v.text)), v.range};
+      if (r == v.text) return Error{ErrorCode::Invalid, fmt::format("pose reference cycle: {}", chain(v.text)), lang::to_location(v.range)};
     const std::string robot = v.text.substr(0, dot), component = v.text.substr(dot + 1, last - dot - 1), property = v.text.substr(last + 1);
     for (const auto& d : program.decls)
       if (const auto* r = std::get_if<lang::RobotDecl>(&d.body); r && d.name == robot)
@@ -71,7 +71,7 @@ struct PoseEvaluator {
               references.pop_back();
               return result;
             }
-    return Error{fmt::format("'{}' names no property of a robot in this file", v.text), v.range};
+    return Error{ErrorCode::Invalid, fmt::format("'{}' names no property of a robot in this file", v.text), lang::to_location(v.range)};
   }
 
   Expected<Eigen::Isometry3d> call(const lang::Value& v) {
@@ -80,8 +80,8 @@ struct PoseEvaluator {
     std::vector<double> args;
     for (const auto& a : v.items) {
       auto x = lang::number_si(a, unit);
-      if (!x) return Error{fmt::format("'{}': arguments must be numbers", lang::print(v)), v.range};
-      if (!std::isfinite(*x)) return Error{fmt::format("'{}': arguments must be finite numbers, got {}", lang::print(v), lang::print(a)), a.range};
+      if (!x) return Error{ErrorCode::Invalid, fmt::format("'{}': arguments must be numbers", lang::print(v)), lang::to_location(v.range)};
+      if (!std::isfinite(*x)) return Error{ErrorCode::Invalid, fmt::format("'{}': arguments must be finite numbers, got {}", lang::print(v), lang::print(a)), lang::to_location(a.range)};
       args.push_back(*x);
     }
     const std::string& f = v.text;
@@ -103,10 +103,10 @@ struct PoseEvaluator {
       const bool rigid = pose.matrix().row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1), 1e-9) &&
                          (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 &&
                          rotation.determinant() > 0;
-      if (!rigid) return Error{fmt::format("'{}' is not a rigid transform (rotation must be orthonormal, last row 0, 0, 0, 1)", lang::print(v)), v.range};
+      if (!rigid) return Error{ErrorCode::Invalid, fmt::format("'{}' is not a rigid transform (rotation must be orthonormal, last row 0, 0, 0, 1)", lang::print(v)), lang::to_location(v.range)};
       return pose;
     }
-    return Error{fmt::format("'{}' is not a pose: use rot_x/rot_y/rot_z(angle), translate(x, y, z) or matrix(16 numbers)", lang::print(v)), v.range};
+    return Error{ErrorCode::Invalid, fmt::format("'{}' is not a pose: use rot_x/rot_y/rot_z(angle), translate(x, y, z) or matrix(16 numbers)", lang::print(v)), lang::to_location(v.range)};
   }
 };
 
@@ -122,16 +122,17 @@ Expected<Eigen::Isometry3d> load_camera_pose(const std::string& path, const std:
   if (!program) return program.error();
   for (const auto& d : program->decls)
     if (const auto* b = std::get_if<lang::BeliefDecl>(&d.body); b && d.name == belief) {
-      if (b->type != "POSE") return Error{fmt::format("{}: belief '{}' is a {}, not a POSE", path, belief, b->type)};
+      if (b->type != "POSE") return Error{ErrorCode::Invalid, fmt::format("{}: belief '{}' is a {}, not a POSE", path, belief, b->type)};
       auto pose = evaluate_pose(b->value, *program);
       if (!pose) {
         // The program's text is gone (load_program): name the file and the line, not a caret.
-        const auto& at = pose.error().range.begin;
-        return Error{fmt::format("{}:{}:{}: belief '{}': {}", path, at.line, at.column, belief, pose.error().message)};
+        const auto& at = pose.error().where;
+        if (!at || at->line <= 0) return Error{pose.error().code, fmt::format("{}: belief '{}': {}", path, belief, pose.error().message)};
+        return Error{pose.error().code, fmt::format("{}:{}:{}: belief '{}': {}", path, at->line, at->column, belief, pose.error().message)};
       }
       return pose;
     }
-  return Error{fmt::format("{}: no belief named '{}'", path, belief)};
+  return Error{ErrorCode::NotFound, fmt::format("{}: no belief named '{}'", path, belief)};
 }
 
 }  // namespace wpca::robot

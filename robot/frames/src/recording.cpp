@@ -56,10 +56,10 @@ struct JsonReader {
   std::string file;
 
   [[nodiscard]] Error bad(const std::string& field, const std::string& must, const json& got) const {
-    return Error{fmt::format("{}: {} must be {}, got {}", file, field, must, describe(got))};
+    return Error{ErrorCode::Invalid, fmt::format("{}: {} must be {}, got {}", file, field, must, describe(got))};
   }
   [[nodiscard]] Error missing(const std::string& field, const std::string& must) const {
-    return Error{fmt::format("{}: {} is missing (it must be {})", file, field, must)};
+    return Error{ErrorCode::Invalid, fmt::format("{}: {} is missing (it must be {})", file, field, must)};
   }
   [[nodiscard]] const json* find(const json& object, const char* key) const {
     const auto it = object.find(key);
@@ -111,7 +111,7 @@ struct JsonReader {
     const Eigen::Matrix3d rotation = pose.linear();
     if (!pose.matrix().row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1), 1e-9) ||
         (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || rotation.determinant() < 0)
-      return Error{fmt::format("{}: {} must be a rigid transform (orthonormal rotation, last row 0, 0, 0, 1)", file, field)};
+      return Error{ErrorCode::Invalid, fmt::format("{}: {} must be a rigid transform (orthonormal rotation, last row 0, 0, 0, 1)", file, field)};
     return std::optional<Eigen::Isometry3d>(pose);
   }
   [[nodiscard]] Expected<std::string> path(const json& object, const char* key, const std::string& where, bool required) const {
@@ -159,7 +159,7 @@ struct JsonReader {
     auto max_range = number(*j, "max_range_m", field, c.max_range_m);
     if (!max_range) return max_range.error();
     if (*min_range < 0 || *max_range <= *min_range)
-      return Error{fmt::format("{}: {}.min_range_m and max_range_m must satisfy 0 <= min < max, got {} and {}", file, field, *min_range, *max_range)};
+      return Error{ErrorCode::Invalid, fmt::format("{}: {}.min_range_m and max_range_m must satisfy 0 <= min < max, got {} and {}", file, field, *min_range, *max_range)};
     c.min_range_m = *min_range, c.max_range_m = *max_range;
     return c;
   }
@@ -174,7 +174,7 @@ struct PngHeader {
 Expected<PngHeader> png_header(std::string_view bytes, const std::string& file) {
   static constexpr unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   if (bytes.size() < 33 || std::memcmp(bytes.data(), signature, 8) != 0 || bytes.substr(12, 4) != "IHDR")
-    return Error{fmt::format("{}: not a PNG file (no PNG signature and IHDR header)", file)};
+    return Error{ErrorCode::Parse, fmt::format("{}: not a PNG file (no PNG signature and IHDR header)", file)};
   auto be32 = [&](std::size_t at) {
     std::uint32_t v = 0;
     for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
@@ -194,11 +194,11 @@ cv::Mat decode_png(std::string_view bytes, int flags) {
 
 Expected<std::string> read_bytes(const fs::path& path) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return Error{fmt::format("{}: no such file", path.string())};
+  if (!fs::is_regular_file(path, ec)) return Error{ErrorCode::Io, fmt::format("{}: no such file", path.string())};
   std::ifstream in(path, std::ios::binary);
   std::stringstream bytes;
   bytes << in.rdbuf();
-  if (!in) return Error{fmt::format("{}: cannot read the file", path.string())};
+  if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot read the file", path.string())};
   return bytes.str();
 }
 
@@ -206,7 +206,7 @@ Expected<std::string> read_bytes(const fs::path& path) {
 Expected<std::vector<std::pair<double, std::string>>> read_tum_list(const fs::path& path) {
   std::vector<std::pair<double, std::string>> out;
   std::ifstream in(path);
-  if (!in) return Error{fmt::format("{}: cannot read the file", path.string())};
+  if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot read the file", path.string())};
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -215,7 +215,7 @@ Expected<std::vector<std::pair<double, std::string>>> read_tum_list(const fs::pa
     double t = 0;
     std::string rest;
     if (!(fields >> t >> rest) || !std::isfinite(t))
-      return Error{fmt::format("{}:{}: expected \"timestamp path\" (a finite number of seconds, then a PNG path), got \"{}\"", path.string(), number,
+      return Error{ErrorCode::Parse, fmt::format("{}:{}: expected \"timestamp path\" (a finite number of seconds, then a PNG path), got \"{}\"", path.string(), number,
                                line.substr(0, 60))};
     out.emplace_back(t, rest);
   }
@@ -228,7 +228,7 @@ Expected<std::vector<std::pair<double, Eigen::Isometry3d>>> read_tum_trajectory(
   std::error_code ec;
   if (!fs::exists(path, ec)) return truth;
   std::ifstream in(path);
-  if (!in) return Error{fmt::format("{}: cannot read the file", path.string())};
+  if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot read the file", path.string())};
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -237,9 +237,9 @@ Expected<std::vector<std::pair<double, Eigen::Isometry3d>>> read_tum_trajectory(
     double v[8];
     bool ok = true;
     for (double& x : v) ok = ok && (f >> x) && std::isfinite(x);
-    if (!ok) return Error{fmt::format("{}:{}: expected 8 finite numbers \"t tx ty tz qx qy qz qw\", got \"{}\"", path.string(), number, line.substr(0, 60))};
+    if (!ok) return Error{ErrorCode::Parse, fmt::format("{}:{}: expected 8 finite numbers \"t tx ty tz qx qy qz qw\", got \"{}\"", path.string(), number, line.substr(0, 60))};
     const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
-    if (!(q.norm() > 1e-6)) return Error{fmt::format("{}:{}: the quaternion (qx qy qz qw) must not be zero", path.string(), number)};
+    if (!(q.norm() > 1e-6)) return Error{ErrorCode::Invalid, fmt::format("{}:{}: the quaternion (qx qy qz qw) must not be zero", path.string(), number)};
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear() = q.normalized().toRotationMatrix();
     pose.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
@@ -257,7 +257,7 @@ Expected<std::vector<DepthFrame>> read_tum(const fs::path& folder) {
   std::vector<DepthFrame> frames;
   for (const auto& [t, name] : *list) {
     auto bytes = read_bytes(folder / name);
-    if (!bytes) return Error{fmt::format("{}: {}", (folder / "depth.txt").string(), bytes.error().message)};
+    if (!bytes) return Error{bytes.error().code, fmt::format("{}: {}", (folder / "depth.txt").string(), bytes.error().message)};
     auto depth = decode_depth_png(*bytes, camera, 1.0 / 5000.0, (folder / name).string());  // TUM: metres = value / 5000
     if (!depth) return depth.error();
     DepthFrame frame;
@@ -275,7 +275,7 @@ Expected<std::vector<DepthFrame>> read_tum(const fs::path& folder) {
       }
     frames.push_back(std::move(frame));
   }
-  if (frames.empty()) return Error{fmt::format("{}: depth.txt lists no frames", folder.string())};
+  if (frames.empty()) return Error{ErrorCode::Invalid, fmt::format("{}: depth.txt lists no frames", folder.string())};
   return frames;
 }
 
@@ -301,13 +301,13 @@ Expected<std::size_t> write_recording(const std::string& folder_name, const std:
   std::error_code ec;
   fs::create_directories(folder / "depth", ec);
   fs::create_directories(folder / "rgb", ec);
-  if (ec) return Error{fmt::format("{}: cannot create the recording folder: {}", folder_name, ec.message())};
+  if (ec) return Error{ErrorCode::Io, fmt::format("{}: cannot create the recording folder: {}", folder_name, ec.message())};
   nlohmann::json doc;
   doc["format"] = kRecordingFormat;
   nlohmann::json list = nlohmann::json::array();
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const DepthFrame& f = frames[i];
-    if (f.depth_m.size() != f.pixels()) return Error{fmt::format("frame {}: depth has {} values for {} pixels", i, f.depth_m.size(), f.pixels())};
+    if (f.depth_m.size() != f.pixels()) return Error{ErrorCode::Invalid, fmt::format("frame {}: depth has {} values for {} pixels", i, f.depth_m.size(), f.pixels())};
     cv::Mat depth(f.camera.height, f.camera.width, CV_16UC1);
     for (int v = 0; v < f.camera.height; ++v)
       for (int u = 0; u < f.camera.width; ++u) {
@@ -316,7 +316,7 @@ Expected<std::size_t> write_recording(const std::string& folder_name, const std:
         depth.at<std::uint16_t>(v, u) = std::isfinite(d) && mm > 0 && mm < 65535 ? static_cast<std::uint16_t>(mm) : 0;
       }
     const std::string depth_name = fmt::format("depth/{:06d}.png", i);
-    if (!cv::imwrite((folder / depth_name).string(), depth)) return Error{fmt::format("{}: cannot write {}", folder_name, depth_name)};
+    if (!cv::imwrite((folder / depth_name).string(), depth)) return Error{ErrorCode::Io, fmt::format("{}: cannot write {}", folder_name, depth_name)};
     nlohmann::json entry{{"index", i}, {"timestamp", f.timestamp_s}, {"depth", depth_name}, {"camera", camera_json(f.camera)},
                          {"robot_T_camera", pose_json(f.robot_T_camera)},
                          {"world_T_robot", f.has_true_pose ? pose_json(f.world_T_robot) : nlohmann::json(nullptr)}};
@@ -326,7 +326,7 @@ Expected<std::size_t> write_recording(const std::string& folder_name, const std:
         bgr.at<cv::Vec3b>(static_cast<int>(p) / f.camera.width, static_cast<int>(p) % f.camera.width) =
             cv::Vec3b(f.rgb[3 * p + 2], f.rgb[3 * p + 1], f.rgb[3 * p]);
       const std::string rgb_name = fmt::format("rgb/{:06d}.png", i);
-      if (!cv::imwrite((folder / rgb_name).string(), bgr)) return Error{fmt::format("{}: cannot write {}", folder_name, rgb_name)};
+      if (!cv::imwrite((folder / rgb_name).string(), bgr)) return Error{ErrorCode::Io, fmt::format("{}: cannot write {}", folder_name, rgb_name)};
       entry["rgb"] = rgb_name;
     }
     list.push_back(std::move(entry));
@@ -334,7 +334,7 @@ Expected<std::size_t> write_recording(const std::string& folder_name, const std:
   doc["frames"] = std::move(list);
   std::ofstream out(folder / "frames.json");
   out << doc.dump(1) << "\n";
-  if (!out) return Error{fmt::format("{}: cannot write frames.json", folder_name)};
+  if (!out) return Error{ErrorCode::Io, fmt::format("{}: cannot write frames.json", folder_name)};
   return frames.size();
 }
 
@@ -346,7 +346,7 @@ Expected<std::vector<RecordingEntry>> parse_frames_json(std::string_view text, c
   } catch (const json::exception& e) {
     std::string why = e.what();
     if (why.rfind("[json.exception.", 0) == 0 && why.find("] ") != std::string::npos) why = why.substr(why.find("] ") + 2);  // drop nlohmann's tag
-    return Error{fmt::format("{}: not a WPCA recording: invalid JSON ({})", file, why)};
+    return Error{ErrorCode::Parse, fmt::format("{}: not a WPCA recording: invalid JSON ({})", file, why)};
   }
   if (!doc.is_object()) return in.bad("the document", "an object with \"format\" and \"frames\"", doc);
   const json* format = in.find(doc, "format");
@@ -393,14 +393,14 @@ Expected<std::vector<float>> decode_depth_png(std::string_view bytes, const Came
   auto header = png_header(bytes, file);
   if (!header) return header.error();
   if (header->bit_depth != 16 || header->colour_type != 0)
-    return Error{fmt::format("{}: depth must be a 16-bit single-channel PNG, got bit depth {} and colour type {}", file, header->bit_depth,
+    return Error{ErrorCode::Invalid, fmt::format("{}: depth must be a 16-bit single-channel PNG, got bit depth {} and colour type {}", file, header->bit_depth,
                              header->colour_type)};
   if (header->width != static_cast<std::uint32_t>(camera.width) || header->height != static_cast<std::uint32_t>(camera.height))
-    return Error{fmt::format("{}: depth is {}x{}, the camera is {}x{}", file, header->width, header->height, camera.width, camera.height)};
+    return Error{ErrorCode::Invalid, fmt::format("{}: depth is {}x{}, the camera is {}x{}", file, header->width, header->height, camera.width, camera.height)};
   const cv::Mat image = decode_png(bytes, cv::IMREAD_ANYDEPTH);
-  if (image.empty()) return Error{fmt::format("{}: cannot decode the depth PNG (corrupt or truncated)", file)};
+  if (image.empty()) return Error{ErrorCode::Parse, fmt::format("{}: cannot decode the depth PNG (corrupt or truncated)", file)};
   if (image.type() != CV_16UC1 || image.cols != camera.width || image.rows != camera.height)
-    return Error{fmt::format("{}: depth must be a 16-bit single-channel PNG of {}x{}", file, camera.width, camera.height)};
+    return Error{ErrorCode::Invalid, fmt::format("{}: depth must be a 16-bit single-channel PNG of {}x{}", file, camera.width, camera.height)};
   std::vector<float> depth(static_cast<std::size_t>(image.total()));
   for (int v = 0; v < image.rows; ++v)
     for (int u = 0; u < image.cols; ++u) {
@@ -415,10 +415,10 @@ Expected<std::vector<std::uint8_t>> decode_rgb_png(std::string_view bytes, int w
   auto header = png_header(bytes, file);
   if (!header) return header.error();
   if (header->width != static_cast<std::uint32_t>(width) || header->height != static_cast<std::uint32_t>(height))
-    return Error{fmt::format("{}: colour image is {}x{}, the camera is {}x{}", file, header->width, header->height, width, height)};
+    return Error{ErrorCode::Invalid, fmt::format("{}: colour image is {}x{}, the camera is {}x{}", file, header->width, header->height, width, height)};
   const cv::Mat bgr = decode_png(bytes, cv::IMREAD_COLOR);
   if (bgr.empty() || bgr.cols != width || bgr.rows != height || bgr.type() != CV_8UC3)
-    return Error{fmt::format("{}: cannot decode the colour PNG (corrupt or truncated)", file)};
+    return Error{ErrorCode::Parse, fmt::format("{}: cannot decode the colour PNG (corrupt or truncated)", file)};
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3);
   for (int v = 0; v < height; ++v)
     for (int u = 0; u < width; ++u) {
@@ -432,10 +432,10 @@ Expected<std::vector<std::uint8_t>> decode_rgb_png(std::string_view bytes, int w
 Expected<std::vector<DepthFrame>> read_recording(const std::string& folder_name) {
   const fs::path folder(folder_name);
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) return Error{fmt::format("{}: not a folder", folder_name)};
+  if (!fs::is_directory(folder, ec)) return Error{ErrorCode::Io, fmt::format("{}: not a folder", folder_name)};
   const fs::path index = folder / "frames.json";
   if (!fs::exists(index, ec) && fs::exists(folder / "depth.txt", ec)) return read_tum(folder);
-  if (!fs::exists(index, ec)) return Error{fmt::format("{}: no frames.json (a WPCA recording) or depth.txt (a TUM RGB-D folder)", folder_name)};
+  if (!fs::exists(index, ec)) return Error{ErrorCode::Io, fmt::format("{}: no frames.json (a WPCA recording) or depth.txt (a TUM RGB-D folder)", folder_name)};
   auto text = read_bytes(index);
   if (!text) return text.error();
   const std::string file = index.string();
@@ -447,13 +447,13 @@ Expected<std::vector<DepthFrame>> read_recording(const std::string& folder_name)
     DepthFrame f;
     f.camera = e.camera;
     auto bytes = read_bytes(folder / e.depth_path);
-    if (!bytes) return Error{fmt::format("{}: frames[{}].depth: {}", file, i, bytes.error().message)};
+    if (!bytes) return Error{bytes.error().code, fmt::format("{}: frames[{}].depth: {}", file, i, bytes.error().message)};
     auto depth = decode_depth_png(*bytes, f.camera, 0.001, (folder / e.depth_path).string());
     if (!depth) return depth.error();
     f.depth_m = std::move(*depth);
     if (!e.rgb_path.empty()) {
       auto rgb_bytes = read_bytes(folder / e.rgb_path);
-      if (!rgb_bytes) return Error{fmt::format("{}: frames[{}].rgb: {}", file, i, rgb_bytes.error().message)};
+      if (!rgb_bytes) return Error{rgb_bytes.error().code, fmt::format("{}: frames[{}].rgb: {}", file, i, rgb_bytes.error().message)};
       auto rgb = decode_rgb_png(*rgb_bytes, f.camera.width, f.camera.height, (folder / e.rgb_path).string());
       if (!rgb) return rgb.error();
       f.rgb = std::move(*rgb);

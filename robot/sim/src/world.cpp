@@ -34,7 +34,7 @@ struct Problems {
     if (first) return;
     std::string text = lang::print(got);
     if (text.size() > 60) text = text.substr(0, 60) + "...";
-    first = Error{fmt::format("{} '{}': {} must be {}, got {}", c.kind, c.name, field, must, text), got.range};
+    first = Error{ErrorCode::Invalid, fmt::format("{} '{}': {} must be {}, got {}", c.kind, c.name, field, must, text), lang::to_location(got.range)};
   }
 };
 
@@ -179,11 +179,9 @@ Expected<World> World::load(const std::string& path, const std::string& name) {
   auto world = from_program(*program, name);
   if (!world) {
     // The program's text is gone (load_program): name the file and the line, not a caret.
-    const auto& range = world.error().range;
-    const bool located = !(range.begin.line == 1 && range.begin.column == 1 && range.end.line == 1 && range.end.column == 1);  // not the default
-    if (located)
-      return Error{fmt::format("{}:{}:{}: {}", path, range.begin.line, range.begin.column, world.error().message)};
-    return Error{fmt::format("{}: {}", path, world.error().message)};
+    const auto& at = world.error().where;
+    if (at && at->line > 0) return Error{world.error().code, fmt::format("{}:{}:{}: {}", path, at->line, at->column, world.error().message)};
+    return Error{world.error().code, fmt::format("{}: {}", path, world.error().message)};
   }
   return world;
 }
@@ -195,7 +193,7 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       chosen = &d;
       if (!name.empty()) break;
     }
-  if (!chosen) return Error{name.empty() ? std::string("the file declares no world") : fmt::format("no world named '{}'", name)};
+  if (!chosen) return Error{ErrorCode::NotFound, name.empty() ? std::string("the file declares no world") : fmt::format("no world named '{}'", name)};
   World world;
   world.name_ = chosen->name;
   Problems bad;
@@ -204,7 +202,7 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
     if (item.kind == "room") {
       std::vector<Vector2d> outline;
       for (const auto& p : points_of(item, "corners", required(item, "corners"), bad)) outline.emplace_back(p.x(), p.y());
-      if (outline.size() < 3) return Error{fmt::format("room '{}' needs at least three corners", item.name)};
+      if (outline.size() < 3) return Error{ErrorCode::Invalid, fmt::format("room '{}' needs at least three corners", item.name)};
       const bool reversed = signed_area(outline) < 0;
       if (reversed) std::reverse(outline.begin(), outline.end());  // counter-clockwise
       const double height = number_of(item, "height", 2.5, bad, Sign::Positive);
@@ -278,13 +276,13 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
                                   number_of(item, "height", 2.5, bad, Sign::Positive), material_of(item, bad)});
     } else if (item.kind == "plane") {
       auto corners = points_of(item, "corners", required(item, "corners"), bad);
-      if (corners.size() < 3) return Error{fmt::format("plane '{}' needs at least three corners", item.name)};
+      if (corners.size() < 3) return Error{ErrorCode::Invalid, fmt::format("plane '{}' needs at least three corners", item.name)};
       world.polygons_.push_back(make_polygon(item.name, std::move(corners), material_of(item, bad)));
     }
     // `shape` items are generated point sets: drawn by later issues, not ray cast.
   }
-  if (bad.first) return Error{fmt::format("world '{}': {}", world.name_, bad.first->message), bad.first->range};
-  if (world.outline_.empty()) return Error{fmt::format("world '{}' has no room: give it a 'room' with corners", world.name_)};
+  if (bad.first) return Error{bad.first->code, fmt::format("world '{}': {}", world.name_, bad.first->message), bad.first->where};
+  if (world.outline_.empty()) return Error{ErrorCode::Invalid, fmt::format("world '{}' has no room: give it a 'room' with corners", world.name_)};
   world.build_bvh();
   return world;
 }

@@ -9,11 +9,13 @@
 #include <variant>
 #include <vector>
 
+#include "wpca/core/units.hpp"
 #include "wpca/wplang/source.hpp"
 
 namespace wpca::lang {
 
-enum class Unit { None, Metre, Centimetre, Millimetre, Degree, Radian };
+// The unit enum is core's (SI conversion: wpca/core/units.hpp).
+using Unit = units::Unit;
 
 struct WpExpr;
 

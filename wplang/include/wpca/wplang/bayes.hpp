@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "wpca/wplang/ast.hpp"
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 
 namespace wpca::lang {
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 #include "wpca/wplang/frontend.hpp"
 #include "wpca/wplang/points.hpp"
 #include "wpca/wplang/printer.hpp"

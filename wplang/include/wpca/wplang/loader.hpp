@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 #include "wpca/wplang/frontend.hpp"
 
 namespace wpca::lang {

@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "wpca/wplang/ast.hpp"
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 #include "wpca/wplang/points.hpp"
 #include "wpca/wplang/skills.hpp"
 #include "wpca/wplang/source.hpp"

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "wpca/wplang/ast.hpp"
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 
 namespace wpca::lang {
 

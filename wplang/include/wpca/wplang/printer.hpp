@@ -28,7 +28,6 @@ enum class Spelling { Ascii, Unicode };
 // Shortest decimal that reads back to the same double: fixed when it has at
 // most 18 characters (the scanner's limit), else with an exponent ("1e18").
 [[nodiscard]] std::string format_number(double value);
-[[nodiscard]] const char* unit_name(Unit unit);
 // The group's symbol alone (no tag or annotations): "Z4", "ℜ²".
 [[nodiscard]] std::string group_symbol(const WpGroup& group, Spelling spelling = Spelling::Ascii);
 

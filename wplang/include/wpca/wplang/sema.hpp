@@ -25,10 +25,7 @@ void check_wp(const WpExpr& wp, DiagnosticSink& sink);
 // Errors point into the string, whose first character is at `at`.
 [[nodiscard]] std::vector<WpExpr> parse_wpcs(const std::string& text, const SourceRange& at, DiagnosticSink& sink);
 
-// Unit conversion for back ends: metres and radians.
-[[nodiscard]] double si_scale(Unit unit);
-[[nodiscard]] bool is_length(Unit unit);
-[[nodiscard]] bool is_angle(Unit unit);
+// Unit conversion (si_scale, is_length, is_angle) is core's: wpca/core/units.hpp.
 // The unit that applies to a tuple's or list's plain items: its own unit, or
 // else the one unit its items are written with ("[0, 1 m]" is [0 m, 1 m]).
 [[nodiscard]] Unit collective_unit(const Value& value);

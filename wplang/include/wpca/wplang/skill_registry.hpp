@@ -21,7 +21,7 @@
 #include <variant>
 #include <vector>
 
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 #include "wpca/wplang/skill_types.hpp"
 #include "wpca/wplang/skills.hpp"
 #include "wpca/wplang/standard_skills.hpp"
@@ -50,7 +50,7 @@ class SkillRegistry {
                     "(standard_skills.hpp); parameters may be taken by value or const&, the result may be Expected<R>");
       if constexpr (skill::Implements<F, Declared>) return bind(N.view(), std::move(fn));
     }
-    return Error{"unreachable"};
+    return Error{ErrorCode::Internal, "unreachable"};
   }
 
   // Binds `fn` to the declared skill `name`. A function whose parameter or
@@ -70,7 +70,7 @@ class SkillRegistry {
       if constexpr (skill::SkillFunction<F>)
         return attach(name, skill::param_kinds_of<F>(), skill::result_kind_of<F>(), wrap(std::move(fn)));
     }
-    return Error{"unreachable"};
+    return Error{ErrorCode::Internal, "unreachable"};
   }
 
   [[nodiscard]] const SkillManifest& declarations() const { return declarations_; }

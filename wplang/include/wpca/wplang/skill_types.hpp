@@ -14,7 +14,7 @@
 #include <variant>
 #include <vector>
 
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 #include "wpca/wplang/skills.hpp"
 
 namespace wpca::lang::skill {

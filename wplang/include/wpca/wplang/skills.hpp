@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 
 namespace wpca::lang {
 

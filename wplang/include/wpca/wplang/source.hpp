@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "wpca/core/error.hpp"
+
 namespace wpca::lang {
 
 struct SourcePoint {
@@ -30,6 +32,20 @@ struct SourceRange {
     end.column = 1;
   }
 };
+
+// Errors carry core's SourceLocation (file by name, so an Error outlives the
+// source); diagnostics need a SourceRange pointing at the file's name string.
+[[nodiscard]] inline SourceLocation to_location(const SourceRange& r) {
+  return {r.file ? *r.file : std::string(), r.begin.line, r.begin.column, r.end.line, r.end.column};
+}
+// `file` is the name string the diagnostics sink knows the file by.
+[[nodiscard]] inline SourceRange to_range(const SourceLocation& at, const std::string* file) {
+  SourceRange r;
+  r.file = file;
+  r.begin = {at.line, at.column};
+  r.end = at.end_line > 0 ? SourcePoint{at.end_line, at.end_column} : r.begin;
+  return r;
+}
 
 // A UTF-8 byte-order mark (EF BB BF) opens `text`; scanner and renderer skip it.
 [[nodiscard]] inline bool has_utf8_bom(const std::string& text) { return text.rfind("\xEF\xBB\xBF", 0) == 0; }

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "wpca/robot/frame.hpp"
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 
 namespace wpca::robot {
 

@@ -6,7 +6,7 @@
 
 #include "wpca/perception/types.hpp"
 #include "wpca/robot/frame.hpp"
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 
 namespace wpca::perception {
 

@@ -10,7 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "wpca/wplang/ast.hpp"
-#include "wpca/wplang/expected.hpp"
+#include "wpca/core/expected.hpp"
 
 namespace wpca::robot::sim {
 

@@ -1,25 +1,18 @@
 #pragma once
-// A small std::expected stand-in (g++ 12 has no <expected> in C++20 mode).
+// A small std::expected stand-in (g++ 12 has no <expected> in C++20 mode):
+// a value or a wpca::Error.
 
 #include <optional>
-#include <string>
 #include <utility>
 
-#include "wpca/wplang/source.hpp"
+#include "wpca/core/error.hpp"
 
 namespace wpca {
-
-struct Error {
-  Error() = default;
-  Error(std::string text, lang::SourceRange where = {}) : message(std::move(text)), range(where) {}  // NOLINT: implicit
-  std::string message;
-  lang::SourceRange range;  // where in the input, when known
-};
 
 template <typename T>
 class [[nodiscard]] Expected {
  public:
-  Expected(T value) : value_(std::move(value)) {}  // NOLINT: implicit like std::expected
+  Expected(T value) : value_(std::move(value)) {}      // NOLINT: implicit like std::expected
   Expected(Error error) : error_(std::move(error)) {}  // NOLINT
 
   [[nodiscard]] bool has_value() const { return value_.has_value(); }

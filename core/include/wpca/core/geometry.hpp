@@ -1,0 +1,32 @@
+#pragma once
+// Small geometry value types shared by the simulator, perception and the
+// ground-truth checks (Sophus style: plain values, passed as const&). Poses
+// are Eigen::Isometry3d named frame_T_frame (world_T_robot).
+
+#include <Eigen/Geometry>
+
+namespace wpca::geom {
+
+// The plane n·x = offset_m with a unit normal n.
+struct Plane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double offset_m = 0.0;
+
+  // Signed distance of x (positive on the side the normal points to).
+  [[nodiscard]] double distance(const Eigen::Vector3d& x) const { return normal.dot(x) - offset_m; }
+  // The same plane in frame a, given a_T_b and the plane in frame b.
+  [[nodiscard]] Plane transformed(const Eigen::Isometry3d& a_T_b) const {
+    const Eigen::Vector3d n = a_T_b.linear() * normal;
+    return {n, offset_m + n.dot(a_T_b.translation())};
+  }
+};
+
+// The line point + t·direction with a unit direction.
+struct Line {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitX();
+
+  [[nodiscard]] double distance(const Eigen::Vector3d& x) const { return (x - point).cross(direction).norm(); }
+};
+
+}  // namespace wpca::geom

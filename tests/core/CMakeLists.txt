@@ -1,0 +1,5 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(core_tests core_test.cpp)
+target_link_libraries(core_tests PRIVATE wpca::core GTest::gtest_main wpca::warnings)
+gtest_discover_tests(core_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
