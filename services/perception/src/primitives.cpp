@@ -54,7 +54,7 @@ void add_lines_and_points(WpSet& set, const PerceptionConfig& config) {
       Eigen::Matrix3d m;
       m << a.transpose(), b.transpose(), dir.transpose();
       const Eigen::Vector3d rhs(planes[i].offset_m, planes[j].offset_m, dir.dot((planes[i].centroid + planes[j].centroid) / 2));
-      set.lines.push_back({m.colPivHouseholderQr().solve(rhs), dir, static_cast<int>(i), static_cast<int>(j),
+      set.lines.push_back({{m.colPivHouseholderQr().solve(rhs), dir}, static_cast<int>(i), static_cast<int>(j),
                            std::hypot(planes[i].rms_m, planes[j].rms_m)});
       for (std::size_t k = j + 1; k < planes.size(); ++k) {
         const Eigen::Vector3d& c = planes[k].normal;

@@ -11,6 +11,8 @@
 
 #include <Eigen/Geometry>
 
+#include "wpca/core/geometry.hpp"
+
 namespace wpca::perception {
 
 // An organized point cloud: one point per pixel, NaN where there is no depth.
@@ -22,19 +24,17 @@ struct Cloud {
   [[nodiscard]] std::size_t valid_count() const;
 };
 
-struct Plane {
-  Eigen::Vector3d normal;      // unit; oriented towards the sensor
-  double offset_m = 0.0;       // n·x = offset: the distance to the origin when n points away from it
+// n·x = offset_m (geom::Plane): n unit and oriented towards the sensor; offset_m
+// is the distance to the origin when n points away from it.
+struct Plane : geom::Plane {
   double rms_m = 0.0;          // RMS point-to-plane distance (its uncertainty, §3.6.7 state 14)
   std::size_t support = 0;     // inlier count
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double area_m2 = 0.0;        // from the inliers' extent in the plane
   std::vector<int> pixels;     // inlier pixel indices (row-major)
-  [[nodiscard]] double distance(const Eigen::Vector3d& x) const { return normal.dot(x) - offset_m; }
 };
 
-struct Line {
-  Eigen::Vector3d point, direction;  // direction unit
+struct Line : geom::Line {  // point + t·direction, direction unit
   int plane_a = -1, plane_b = -1;
   double uncertainty = 0.0;          // from the two planes' RMS errors
 };

@@ -11,6 +11,7 @@
 
 #include "wpca/wplang/ast.hpp"
 #include "wpca/core/expected.hpp"
+#include "wpca/core/geometry.hpp"
 
 namespace wpca::robot::sim {
 
@@ -21,12 +22,11 @@ struct Material {
   Texture texture = Texture::Plain;
 };
 
-// A planar polygon (convex or not) with its supporting plane n·x = d.
-struct Polygon {
+// A planar polygon (convex or not) on its supporting plane n·x = offset_m
+// (geom::Plane; n unit, facing the room where that is known).
+struct Polygon : geom::Plane {
   std::string name;
   std::vector<Eigen::Vector3d> vertices;
-  Eigen::Vector3d normal;  // unit, facing the room where that is known
-  double offset_m = 0.0;
   Material material;
   Eigen::Vector3d u_axis, v_axis;  // in-plane axes for texture coordinates
   std::vector<Eigen::Vector2d> local;  // vertices in (u, v) from vertices[0]
