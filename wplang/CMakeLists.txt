@@ -21,7 +21,13 @@ add_library(wpca_wplang
   src/ast.cpp
   src/printer.cpp
   src/canonical.cpp
+  src/schema.cpp
   src/sema.cpp
+  src/sema_wps.cpp
+  src/sema_values.cpp
+  src/sema_schemas.cpp
+  src/sema_plans.cpp
+  src/wpcs.cpp
   src/skills.cpp
   src/skill_registry.cpp
   src/tree.cpp

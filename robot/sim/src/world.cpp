@@ -1,6 +1,7 @@
 #include "wpca/robot/sim/world.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <numeric>
@@ -11,6 +12,7 @@
 
 #include "wpca/wplang/compiler.hpp"
 #include "wpca/wplang/printer.hpp"
+#include "wpca/wplang/schema.hpp"
 #include "wpca/wplang/sema.hpp"
 
 namespace wpca::robot::sim {
@@ -36,7 +38,20 @@ struct Problems {
     if (text.size() > 60) text = text.substr(0, 60) + "...";
     first = Error{ErrorCode::Invalid, fmt::format("{} '{}': {} must be {}, got {}", c.kind, c.name, field, must, text), lang::to_location(got.range)};
   }
+  void add(const Error& e) {
+    if (!first) first = e;
+  }
 };
+
+// Every property is read through the schema (wpca/wplang/schema.hpp): its
+// documented default when it has one, else an error; never a local fallback.
+// On an error the value is `neutral` (the world is rejected anyway).
+template <typename T>
+T or_record(Expected<T> got, T neutral, Problems& bad) {
+  if (got) return *got;
+  bad.add(got.error());
+  return neutral;
+}
 
 std::vector<Vector3d> points_of(const lang::Component& c, const char* key, const lang::Value& list, Problems& bad) {
   std::vector<Vector3d> out;
@@ -65,23 +80,26 @@ Vector3d point_of(const lang::Component& c, const char* key, const lang::Value& 
 
 enum class Sign { Any, Positive };
 
-double number_of(const lang::Component& c, const char* key, double fallback, Problems& bad, Sign sign = Sign::Any) {
-  const lang::Property* p = c.find(key);
-  if (!p) return fallback;
-  const auto x = lang::number_si(p->value);
-  if (!x) return fallback;
-  if (!(std::abs(*x) <= kMaxExtent_m) || (sign == Sign::Positive && !(*x > 0))) {
-    bad.add(c, key, p->value, sign == Sign::Positive ? "a positive finite number (within 10 km)" : "a finite number (within 10 km)");
-    return fallback;
+// A length or angle (SI) from the schema, checked finite (and positive).
+double measure_of(const lang::PropertyReader& r, const char* key, Expected<double> got, Problems& bad, Sign sign = Sign::Any) {
+  const double x = or_record(std::move(got), 0.0, bad);
+  if (!(std::abs(x) <= kMaxExtent_m) || (sign == Sign::Positive && !(x > 0))) {
+    const lang::Property* p = r.component().find(key);
+    if (p) bad.add(r.component(), key, p->value, sign == Sign::Positive ? "a positive finite number (within 10 km)" : "a finite number (within 10 km)");
+    return 0.0;
   }
-  return *x;
+  return x;
 }
+double length_of(const lang::PropertyReader& r, const char* key, Problems& bad, Sign sign = Sign::Any) {
+  return measure_of(r, key, r.length(key), bad, sign);
+}
+double angle_of(const lang::PropertyReader& r, const char* key, Problems& bad) { return measure_of(r, key, r.angle(key), bad); }
 
-// The checker requires these properties; a program that skipped it gets an empty value, not a crash.
-const lang::Value& required(const lang::Component& c, const char* key) {
+// A required value (points, lists); an empty value when it is missing (and recorded).
+const lang::Value& required(const lang::PropertyReader& r, const char* key, Problems& bad) {
   static const lang::Value none;
-  const lang::Property* p = c.find(key);
-  return p ? p->value : none;
+  const lang::Value* v = or_record<const lang::Value*>(r.required(key), nullptr, bad);
+  return v ? *v : none;
 }
 
 Eigen::Vector3f colour_of(const lang::Component& c, const char* key, const lang::Value& v, Eigen::Vector3f fallback, Problems& bad) {
@@ -94,18 +112,42 @@ Eigen::Vector3f colour_of(const lang::Component& c, const char* key, const lang:
   return out;
 }
 
-Material material_of(const lang::Component& c, Problems& bad, std::size_t index = 0) {
+Eigen::Vector3f checked_colour(const lang::Component& c, const char* key, const std::array<double, 3>& rgb, const lang::Value* written, Problems& bad) {
+  Eigen::Vector3f out;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double x = rgb[i];
+    if (!(x >= 0.0 && x <= 1.0) && written) bad.add(c, key, written->items[i], "a colour component in [0, 1]");
+    out[static_cast<Eigen::Index>(i)] = static_cast<float>(std::clamp(std::isfinite(x) ? x : 0.0, 0.0, 1.0));
+  }
+  return out;
+}
+
+// A colour property: as written, or the schema's default.
+Eigen::Vector3f colour_property(const lang::PropertyReader& r, const char* key, Problems& bad) {
+  const auto rgb = or_record(r.colour(key), std::array<double, 3>{}, bad);
+  const lang::Property* p = r.component().find(key);
+  return checked_colour(r.component(), key, rgb, p ? &p->value : nullptr, bad);
+}
+
+Texture texture_named(const std::string& t) {
+  return t == "checker" ? Texture::Checker : t == "stripes" ? Texture::Stripes : t == "bricks" ? Texture::Bricks : Texture::Plain;
+}
+
+// Surface: the index-th of `colours`/`textures` (rooms, one per wall) when
+// given, else `colour`/`texture` (or their schema defaults).
+Material material_of(const lang::PropertyReader& r, Problems& bad, std::size_t index = 0) {
+  const lang::Component& c = r.component();
   Material m;
-  if (const lang::Property* p = c.find("colours"); p && !p->value.items.empty())
-    m.colour = colour_of(c, "colours", p->value.items[index % p->value.items.size()], m.colour, bad);
-  else if (const lang::Property* q = c.find("colour"))
-    m.colour = colour_of(c, "colour", q->value, m.colour, bad);
-  std::string texture;
-  if (const lang::Property* p = c.find("textures"); p && !p->value.items.empty())
-    texture = p->value.items[index % p->value.items.size()].text;
-  else if (const lang::Property* q = c.find("texture"))
-    texture = q->value.text;
-  m.texture = texture == "checker" ? Texture::Checker : texture == "stripes" ? Texture::Stripes : texture == "bricks" ? Texture::Bricks : Texture::Plain;
+  const lang::Value* colours = r.declares("colours") ? or_record<const lang::Value*>(r.find("colours"), nullptr, bad) : nullptr;
+  if (colours && !colours->items.empty())
+    m.colour = colour_of(c, "colours", colours->items[index % colours->items.size()], m.colour, bad);
+  else
+    m.colour = colour_property(r, "colour", bad);
+  const lang::Value* textures = r.declares("textures") ? or_record<const lang::Value*>(r.find("textures"), nullptr, bad) : nullptr;
+  if (textures && !textures->items.empty())
+    m.texture = texture_named(textures->items[index % textures->items.size()].text);
+  else
+    m.texture = texture_named(or_record(r.text("texture"), std::string(), bad));
   return m;
 }
 
@@ -199,21 +241,23 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
   Problems bad;
   for (const auto& item : std::get<lang::WorldDecl>(chosen->body).items) {
     if (bad.first) break;
+    auto reader = lang::PropertyReader::world_item(item);
+    if (!reader) continue;  // not a world item the simulator builds
+    const lang::PropertyReader& r = *reader;
     if (item.kind == "room") {
       std::vector<Vector2d> outline;
-      for (const auto& p : points_of(item, "corners", required(item, "corners"), bad)) outline.emplace_back(p.x(), p.y());
+      for (const auto& p : points_of(item, "corners", required(r, "corners", bad), bad)) outline.emplace_back(p.x(), p.y());
       if (outline.size() < 3) return Error{ErrorCode::Invalid, fmt::format("room '{}' needs at least three corners", item.name)};
       const bool reversed = signed_area(outline) < 0;
       if (reversed) std::reverse(outline.begin(), outline.end());  // counter-clockwise
-      const double height = number_of(item, "height", 2.5, bad, Sign::Positive);
+      const double height = length_of(r, "height", bad, Sign::Positive);
       world.outline_ = outline;
       world.wall_height_m_ = height;
       std::vector<Vector3d> floor;
       for (const auto& p : outline) floor.emplace_back(p.x(), p.y(), 0.0);
-      Material floor_material = material_of(item, bad);
+      Material floor_material = material_of(r, bad);
       floor_material.texture = Texture::Checker;  // a tiled floor
-      floor_material.colour = Eigen::Vector3f(0.55f, 0.55f, 0.5f);
-      if (const lang::Property* fc = item.find("floor_colour")) floor_material.colour = colour_of(item, "floor_colour", fc->value, floor_material.colour, bad);
+      floor_material.colour = colour_property(r, "floor_colour", bad);
       world.polygons_.push_back(make_polygon(item.name + ".floor", floor, floor_material));
       for (std::size_t i = 0; i < outline.size(); ++i) {
         const Vector2d a = outline[i], b = outline[(i + 1) % outline.size()];
@@ -222,24 +266,24 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
                                                {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), height), Vector3d(b.x(), b.y(), height),
                                                 Vector3d(b.x(), b.y(), 0)},
                                                // `colours` follow the corners as written.
-                                               material_of(item, bad, reversed ? (2 * outline.size() - 2 - i) % outline.size() : i)));
+                                               material_of(r, bad, reversed ? (2 * outline.size() - 2 - i) % outline.size() : i)));
       }
-      if (const lang::Property* c = item.find("ceiling"); c && c->value.flag) {
+      if (or_record(r.flag("ceiling"), false, bad)) {
         std::vector<Vector3d> ceiling;
         for (auto it = outline.rbegin(); it != outline.rend(); ++it) ceiling.emplace_back(it->x(), it->y(), height);
-        world.polygons_.push_back(make_polygon(item.name + ".ceiling", ceiling, material_of(item, bad)));
+        world.polygons_.push_back(make_polygon(item.name + ".ceiling", ceiling, material_of(r, bad)));
       }
     } else if (item.kind == "wall") {
-      const Vector3d a = point_of(item, "from", required(item, "from"), bad), b = point_of(item, "to", required(item, "to"), bad);
-      const double h = number_of(item, "height", 2.5, bad, Sign::Positive);
+      const Vector3d a = point_of(item, "from", required(r, "from", bad), bad), b = point_of(item, "to", required(r, "to", bad), bad);
+      const double h = length_of(r, "height", bad, Sign::Positive);
       world.polygons_.push_back(make_polygon(item.name, {Vector3d(a.x(), a.y(), 0), Vector3d(a.x(), a.y(), h), Vector3d(b.x(), b.y(), h), Vector3d(b.x(), b.y(), 0)},
-                                             material_of(item, bad)));
+                                             material_of(r, bad)));
       world.obstacles_.emplace_back();  // walls are thin: handled as segments below
       world.obstacles_.back().extend(Vector2d(a.x(), a.y()));
       world.obstacles_.back().extend(Vector2d(b.x(), b.y()));
       world.obstacle_yaw_.push_back(NAN);
     } else if (item.kind == "box") {
-      const auto size_values = required(item, "size");
+      const auto size_values = required(r, "size", bad);
       Vector3d size(0.5, 0.5, 0.5);
       const lang::Unit unit = lang::collective_unit(size_values);
       for (std::size_t i = 0; i < 3 && i < size_values.items.size(); ++i) {
@@ -247,14 +291,14 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
         if (!(x > 0 && x <= kMaxExtent_m)) bad.add(item, "size", size_values.items[i], "a positive finite length (within 10 km)");
         else size[static_cast<Eigen::Index>(i)] = x;
       }
-      const Vector3d at = point_of(item, "at", required(item, "at"), bad);
-      const double yaw = number_of(item, "yaw", 0.0, bad);
+      const Vector3d at = point_of(item, "at", required(r, "at", bad), bad);
+      const double yaw = angle_of(r, "yaw", bad);
       const Eigen::Rotation2Dd r(yaw);
       std::vector<Vector2d> foot;
       for (const Vector2d& c : {Vector2d(-1, -1), Vector2d(1, -1), Vector2d(1, 1), Vector2d(-1, 1)})
         foot.push_back(Vector2d(at.x(), at.y()) + r * Vector2d(c.x() * size.x() / 2, c.y() * size.y() / 2));
       const double z0 = at.z(), z1 = at.z() + size.z();
-      const Material m = material_of(item, bad);
+      const Material m = material_of(r, bad);
       for (std::size_t i = 0; i < 4; ++i) {
         const Vector2d a = foot[i], b = foot[(i + 1) % 4];
         // Outward normals (counter-clockwise footprint).
@@ -271,13 +315,13 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       world.obstacles_.push_back(box);
       world.obstacle_yaw_.push_back(yaw);
     } else if (item.kind == "cylinder") {
-      const Vector3d at = point_of(item, "at", required(item, "at"), bad);
-      world.cylinders_.push_back({item.name, Vector2d(at.x(), at.y()), number_of(item, "radius", 0.3, bad, Sign::Positive),
-                                  number_of(item, "height", 2.5, bad, Sign::Positive), material_of(item, bad)});
+      const Vector3d at = point_of(item, "at", required(r, "at", bad), bad);
+      world.cylinders_.push_back({item.name, Vector2d(at.x(), at.y()), length_of(r, "radius", bad, Sign::Positive),
+                                  length_of(r, "height", bad, Sign::Positive), material_of(r, bad)});
     } else if (item.kind == "plane") {
-      auto corners = points_of(item, "corners", required(item, "corners"), bad);
+      auto corners = points_of(item, "corners", required(r, "corners", bad), bad);
       if (corners.size() < 3) return Error{ErrorCode::Invalid, fmt::format("plane '{}' needs at least three corners", item.name)};
-      world.polygons_.push_back(make_polygon(item.name, std::move(corners), material_of(item, bad)));
+      world.polygons_.push_back(make_polygon(item.name, std::move(corners), material_of(r, bad)));
     }
     // `shape` items are generated point sets: drawn by later issues, not ray cast.
   }

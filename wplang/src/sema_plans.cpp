@@ -1,0 +1,241 @@
+// Plans (FSM checks), conditions, shape-query constraints and skill calls.
+#include "sema_internal.hpp"
+
+#include <map>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "wpca/wplang/printer.hpp"
+#include "wpca/wplang/sema.hpp"
+
+namespace wpca::lang::sema_detail {
+
+// --------------------------------------------------------------- plans ----
+
+void Checker::plan(const Decl& d, const PlanDecl& p) {
+  if (p.priority) value(*p.priority, PropertyType::Integer, "a plan's priority");
+  if (p.when) condition(*p.when);
+  for (const auto& extra : p.repeated_priorities) {
+    sink_.error(extra.range, fmt::format("plan '{}' has one 'priority'; this one repeats it", d.name));
+    value(extra, PropertyType::Integer, "a plan's priority");
+  }
+  for (const auto& extra : p.repeated_whens) {
+    sink_.error(extra.range, fmt::format("plan '{}' has one 'when' condition; combine them with 'and'", d.name));
+    condition(extra);
+  }
+  std::map<std::string, const State*> states;
+  for (const auto& s : p.states) {
+    auto [it, inserted] = states.emplace(s.name, &s);
+    if (!inserted) {
+      sink_.error(s.range, fmt::format("plan '{}' already has a state '{}'", d.name, s.name));
+      sink_.note(it->second->range, "the first one is here");
+    }
+  }
+  if (p.states.empty()) {
+    sink_.error(d.name_range, fmt::format("plan '{}' has no states", d.name));
+    return;
+  }
+  const bool has_start = states.count("start") > 0;
+  if (!has_start) sink_.error(d.name_range, fmt::format("plan '{}' has no 'start' state", d.name));
+
+  bool undefined_target = false;  // reported; then "never done" would only repeat it
+  auto branch = [&](const Branch& b) {
+    for (const auto& a : b.actions) {
+      if (a.kind == Action::Kind::Trace) {
+        if (!a.wp.empty()) {
+          wp(a.wp.front());
+        } else if (const Decl* shape = lookup(a.shape); !shape) {
+          sink_.error(a.shape_range, fmt::format("trace of '{}': no shape has that name", a.shape));
+        } else if (!std::holds_alternative<ShapeDecl>(shape->body)) {
+          sink_.error(a.shape_range, fmt::format("trace of '{}', which is a {}, not a shape", a.shape, shape->keyword()));
+          sink_.note(shape->name_range, fmt::format("'{}' is declared here", a.shape));
+        }
+        if (a.actuator != "base" && a.actuator != "camera" && a.actuator != "arm")
+          sink_.error(a.range, fmt::format("unknown actuator '{}': trace with base, camera or arm", a.actuator));
+      } else {
+        const std::string returns = call(a.call);
+        if (!returns.empty() && returns != "action")
+          sink_.error(a.range, fmt::format("skill '{}' returns {}, so it cannot be an action", a.call.text, returns));
+      }
+    }
+    if (b.target != "done" && !states.count(b.target)) undefined_target = true;
+    if (b.target != "done" && !states.count(b.target))
+      sink_.error(b.target_range, fmt::format("transition to undefined state '{}' in plan '{}'", b.target, d.name));
+  };
+  for (const auto& s : p.states) {
+    for (const auto& g : s.guards) {
+      condition(g.condition);
+      branch(g.branch);
+    }
+    branch(s.otherwise);
+  }
+  if (!has_start) return;
+  // Reachability from start (breadth first).
+  std::set<std::string> reached{"start"};
+  std::vector<const State*> frontier{states["start"]};
+  while (!frontier.empty()) {
+    const State* s = frontier.back();
+    frontier.pop_back();
+    auto visit = [&](const Branch& b) {
+      auto it = states.find(b.target);
+      if (it != states.end() && reached.insert(b.target).second) frontier.push_back(it->second);
+    };
+    for (const auto& g : s->guards) visit(g.branch);
+    visit(s->otherwise);
+  }
+  bool reaches_done = false;
+  for (const auto& s : p.states) {
+    if (!reached.count(s.name)) {
+      sink_.warning(s.range, fmt::format("state '{}' of plan '{}' is unreachable from 'start'", s.name, d.name));
+      continue;
+    }
+    reaches_done = reaches_done || s.otherwise.target == "done";
+    for (const auto& g : s.guards) reaches_done = reaches_done || g.branch.target == "done";
+  }
+  if (!reaches_done && !undefined_target)
+    sink_.error(d.name_range, fmt::format("plan '{}' can never reach 'done': no state reachable from 'start' has a transition to done", d.name));
+}
+
+void Checker::condition(const Expr& e) {
+  switch (e.kind) {
+    case Expr::Kind::Value: {
+      const std::string returns = call(e.value());
+      if (!returns.empty() && returns != "bool")
+        sink_.error(e.range, fmt::format("skill '{}' returns {}, but a condition needs a bool", e.value().text, returns));
+      break;
+    }
+    case Expr::Kind::Not:
+    case Expr::Kind::And:
+    case Expr::Kind::Or:
+      for (const auto& a : e.args) condition(a);
+      break;
+    case Expr::Kind::Compare: {
+      std::string left = e.lhs().kind == Value::Kind::Call ? call(e.lhs()) : argument_type(e.lhs());
+      std::string right = argument_type(e.rhs());
+      const bool numeric = e.op != "perp" && e.op != "parallel";
+      auto numeric_type = [](const std::string& t) { return t == "number" || t == "length" || t == "angle"; };
+      if (numeric && !left.empty() && !right.empty()) {
+        if (!numeric_type(left) || !numeric_type(right))
+          sink_.error(e.range, fmt::format("'{}' compares {} with {}; both sides must be numbers", e.op, left, right));
+        else if (left != right)
+          sink_.error(e.rhs().range, fmt::format("'{}' compares {} {} with {} {}: the units do not match", e.op,
+                                               left == "angle" ? "an" : "a", left, right == "angle" ? "an" : "a", right));
+      }
+      break;
+    }
+  }
+}
+
+void Checker::query_condition(const Expr& e) {
+  // §3.6.4 / DESIGN §4.2: the properties a shape query can constrain.
+  static const std::map<std::string, std::string> properties{
+      {"normal", "vector"}, {"dir", "vector"}, {"axis", "vector"}, {"distance", "length"}, {"area", "number"},
+      {"length", "length"}, {"radius", "length"}, {"height", "length"}, {"angle", "angle"}, {"uncertainty", "number"},
+      {"count", "number"}, {"support", "number"}};
+  switch (e.kind) {
+    case Expr::Kind::Not:
+    case Expr::Kind::And:
+    case Expr::Kind::Or:
+      for (const auto& a : e.args) query_condition(a);
+      return;
+    case Expr::Kind::Value: condition(e); return;
+    case Expr::Kind::Compare: break;
+  }
+  if (e.lhs().kind != Value::Kind::Name) {
+    condition(e);
+    return;
+  }
+  const auto it = properties.find(e.lhs().text);
+  if (it == properties.end()) {
+    std::string known;
+    for (const auto& [k, _] : properties) known += (known.empty() ? "" : ", ") + k;
+    sink_.error(e.lhs().range, fmt::format("unknown query property '{}' (known: {})", e.lhs().text, known));
+    return;
+  }
+  const bool geometric = e.op == "perp" || e.op == "parallel";
+  if (geometric) {
+    if (it->second != "vector") {
+      sink_.error(e.range, fmt::format("'{}' needs a direction property (normal, dir, axis), not '{}'", e.op, e.lhs().text));
+      return;
+    }
+    if (e.rhs().kind == Value::Kind::Tuple) {
+      value(e.rhs(), PropertyType::Direction, fmt::format("the target of '{}'", e.op));
+    } else if (e.rhs().kind == Value::Kind::Name) {
+      const Decl* d = lookup(e.rhs().text);
+      if (!d)
+        sink_.error(e.rhs().range, fmt::format("unknown name '{}': '{}' needs a VECTOR belief or a direction", e.rhs().text, e.op));
+      else if (!std::holds_alternative<BeliefDecl>(d->body) || std::get<BeliefDecl>(d->body).type != "VECTOR")
+        sink_.error(e.rhs().range, fmt::format("'{}' is a {}, but '{}' needs a VECTOR belief or a direction", e.rhs().text,
+                                             std::holds_alternative<BeliefDecl>(d->body) ? std::get<BeliefDecl>(d->body).type + " belief" : std::string(d->keyword()), e.op));
+    } else {
+      sink_.error(e.rhs().range, fmt::format("'{}' needs a VECTOR belief or a direction, got {}", e.op, describe_value(e.rhs())));
+    }
+    return;
+  }
+  if (it->second == "vector") {
+    sink_.error(e.range, fmt::format("'{}' is a direction; compare it with perp or parallel", e.lhs().text));
+    return;
+  }
+  const std::string right = argument_type(e.rhs());
+  if (!right.empty() && right != it->second)
+    sink_.error(e.rhs().range, fmt::format("'{}' is a {}, so it cannot be compared with {}", e.lhs().text, it->second, describe_value(e.rhs())));
+}
+
+std::string Checker::argument_type(const Value& arg) {
+  switch (arg.kind) {
+    case Value::Kind::Number:
+      return is_length(arg.unit) ? "length" : is_angle(arg.unit) ? "angle" : "number";
+    case Value::Kind::Inf: return "number";
+    case Value::Kind::Bool: return "bool";
+    case Value::Kind::String: return "string";
+    case Value::Kind::Tuple: return "vector";
+    case Value::Kind::Wp: wp(arg.wp.front()); return "wp";
+    case Value::Kind::Call: return call(arg);
+    case Value::Kind::Name: {
+      const Decl* d = lookup(arg.text);
+      if (!d) {
+        sink_.error(arg.range, fmt::format("unknown name '{}' (not a belief, shape or other declaration in this file)", arg.text));
+        return "";
+      }
+      if (std::holds_alternative<BeliefDecl>(d->body)) return "belief";
+      if (std::holds_alternative<ShapeDecl>(d->body)) return "wp";
+      sink_.error(arg.range, fmt::format("'{}' is a {}; only beliefs and shapes can be passed to skills", arg.text, d->keyword()));
+      return "";
+    }
+    default:
+      sink_.error(arg.range, fmt::format("{} cannot be passed to a skill", describe_value(arg)));
+      return "";
+  }
+}
+
+std::string Checker::call(const Value& c) {
+  const Skill* skill = skills_.find(c.text);
+  if (!skill) {
+    const std::string guess = skills_.closest(c.text);
+    sink_.error(c.range, guess.empty() ? fmt::format("unknown skill '{}' (not in the skill manifest)", c.text)
+                                       : fmt::format("unknown skill '{}'; did you mean '{}'?", c.text, guess));
+    for (const auto& a : c.items) argument_type(a);
+    return "";
+  }
+  if (c.items.size() != skill->params.size()) {
+    sink_.error(c.range, fmt::format("skill '{}' takes {} argument{}, {} given: {}", c.text, skill->params.size(),
+                                     skill->params.size() == 1 ? "" : "s", c.items.size(), signature(*skill)));
+    return skill->returns;
+  }
+  for (std::size_t i = 0; i < c.items.size(); ++i) {
+    const SkillParam& p = skill->params[i];
+    const std::string given = argument_type(c.items[i]);
+    if (given.empty() || p.type == "any") continue;
+    bool ok = given == p.type;
+    if (p.type == "wp" || p.type == "plane" || p.type == "line" || p.type == "point")
+      ok = ok || given == "belief" || given == "wp";
+    if (!ok)
+      sink_.error(c.items[i].range, fmt::format("argument {} ('{}') of skill '{}' must be {} {}, got {} ({})", i + 1, p.name, c.text,
+                                                p.type == "angle" ? "an" : "a", p.type, given, print(c.items[i])));
+  }
+  return skill->returns;
+}
+
+
+}  // namespace wpca::lang::sema_detail
