@@ -59,8 +59,14 @@ TEST(World, UncheckedDeclarationsGiveErrorsNotCrashes) {
   EXPECT_FALSE(build("world w { room r { corners: [(0,0), (1,0)] m; height: 2 m; } }"));
   EXPECT_FALSE(build("world w { room r { corners: [(0,0), (4,0), (4,4)] m; } plane p { corners: [(1,1)] m; } }"));
   EXPECT_FALSE(build("shape s = e;"));  // no world at all
+  // Required properties have no defaults in the schema: an error naming the item and the property.
   auto missing = build("world w { room r { corners: [(0,0), (4,0), (4,4), (0,4)] m; } box b { } cylinder c { } }");
-  EXPECT_TRUE(missing);  // defaults stand in for what the checker would have required
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().message, "world 'w': room 'r' needs the property 'height' (a length (m, cm, mm))");
+  auto no_size = build("world w { room r { corners: [(0,0), (4,0), (4,4), (0,4)] m; height: 2 m; } box b { at: (1, 1) m; } }");
+  ASSERT_FALSE(no_size);
+  EXPECT_EQ(no_size.error().message, "world 'w': box 'b' needs the property 'size' (a tuple of lengths like (1.6, 0.8, 0.75) m)");
+  EXPECT_EQ(no_size.error().code, ErrorCode::Invalid);
 }
 
 TEST(World, RayHitsTheWallAtTheRightDistance) {

@@ -80,8 +80,8 @@ const std::vector<ComponentSpec>& world_schema() {
   using D = PropertyDefault;
   // Every surface: light grey, untextured unless told otherwise.
   static const std::vector<PropertySpec> surface{
-      {"colour", T::Colour, false, D::of_colour(0.8, 0.8, 0.8)},
-      {"texture", T::Text, false, D::of_text("plain")}};  // plain | checker | stripes | bricks
+      {"colour", T::Colour, D::of_colour(0.8, 0.8, 0.8)},
+      {"texture", T::Text, D::of_text("plain")}};  // plain | checker | stripes | bricks
   auto with_surface = [&](std::vector<PropertySpec> p) {
     p.insert(p.end(), surface.begin(), surface.end());
     return p;
@@ -89,14 +89,14 @@ const std::vector<ComponentSpec>& world_schema() {
   static const std::vector<ComponentSpec> specs{
       // Walls follow the corners; `colours`/`textures` (one per wall, cycled) override colour/texture.
       {"room", {}, with_surface({{"corners", T::Points, true}, {"height", T::Length, true}, {"colours", T::Colours},
-                                 {"textures", T::Texts}, {"floor_colour", T::Colour, false, D::of_colour(0.55, 0.55, 0.5)},
-                                 {"ceiling", T::Bool, false, D::of_flag(false)}})},
+                                 {"textures", T::Texts}, {"floor_colour", T::Colour, D::of_colour(0.55, 0.55, 0.5)},
+                                 {"ceiling", T::Bool, D::of_flag(false)}})},
       {"wall", {}, with_surface({{"from", T::Point, true}, {"to", T::Point, true}, {"height", T::Length, true},
                                  {"thickness", T::Length}})},
-      {"box", {}, with_surface({{"size", T::Lengths, true}, {"at", T::Point, true}, {"yaw", T::Angle, false, D::of_number(0.0)}})},
+      {"box", {}, with_surface({{"size", T::Lengths, true}, {"at", T::Point, true}, {"yaw", T::Angle, D::of_number(0.0)}})},
       {"cylinder", {}, with_surface({{"at", T::Point, true}, {"radius", T::Length, true}, {"height", T::Length, true}})},
       {"plane", {}, with_surface({{"corners", T::Points, true}})},
-      {"shape", {}, with_surface({{"wp", T::Wp, true}, {"at", T::Point}, {"yaw", T::Angle, false, D::of_number(0.0)}})},
+      {"shape", {}, with_surface({{"wp", T::Wp, true}, {"at", T::Point}, {"yaw", T::Angle, D::of_number(0.0)}})},
   };
   return specs;
 }

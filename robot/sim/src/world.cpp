@@ -293,10 +293,10 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
       }
       const Vector3d at = point_of(item, "at", required(r, "at", bad), bad);
       const double yaw = angle_of(r, "yaw", bad);
-      const Eigen::Rotation2Dd r(yaw);
+      const Eigen::Rotation2Dd rotation(yaw);
       std::vector<Vector2d> foot;
       for (const Vector2d& c : {Vector2d(-1, -1), Vector2d(1, -1), Vector2d(1, 1), Vector2d(-1, 1)})
-        foot.push_back(Vector2d(at.x(), at.y()) + r * Vector2d(c.x() * size.x() / 2, c.y() * size.y() / 2));
+        foot.push_back(Vector2d(at.x(), at.y()) + rotation * Vector2d(c.x() * size.x() / 2, c.y() * size.y() / 2));
       const double z0 = at.z(), z1 = at.z() + size.z();
       const Material m = material_of(r, bad);
       for (std::size_t i = 0; i < 4; ++i) {

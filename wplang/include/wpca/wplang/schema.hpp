@@ -69,6 +69,10 @@ struct PropertyDefault {
 };
 
 struct PropertySpec {
+  PropertySpec(const char* k, PropertyType t, bool is_required = false) : key(k), type(t), required(is_required) {}
+  // An optional property with its documented default.
+  PropertySpec(const char* k, PropertyType t, PropertyDefault d) : key(k), type(t), fallback(d) {}
+
   const char* key;
   PropertyType type;
   bool required = false;
