@@ -102,7 +102,7 @@ TEST(Geometry, PlaneDistanceAndTransform) {
   a_T_b.linear() = Eigen::AngleAxisd(units::deg_to_rad(90), Eigen::Vector3d::UnitX()).toRotationMatrix();
   a_T_b.translation() = Eigen::Vector3d(0, 1, 0);
   const geom::Plane in_a = floor.transformed(a_T_b);
-  EXPECT_NEAR(in_a.normal.y(), 1.0, kTol);  // z of b is y of a
+  EXPECT_NEAR(in_a.normal.y(), -1.0, kTol);  // R_x(90°) maps z to -y
   EXPECT_NEAR(in_a.distance(a_T_b * p_world), 0.0, kTol);
 }
 

@@ -419,14 +419,12 @@ TEST(WorldValues, BadNumbersNameItemAndField) {
   EXPECT_EQ(bright.error().message, "world 'w': wall 'x': colour must be a colour component in [0, 1], got 2");
 }
 
-TEST(WorldValues, ShortFloorColourOfAnUncheckedProgramIsNoCrash) {
-  // floor_colour with two components used to be read as three (out of bounds).
+TEST(WorldValues, ShortFloorColourOfAnUncheckedProgramIsAnError) {
+  // floor_colour with two components used to be read as three (out of bounds),
+  // then mixed with the default; the schema reader rejects it, naming the field.
   auto w = world_from("world w { room r { corners: [(0,0), (4,0), (4,4), (0,4)] m; height: 2 m; floor_colour: (0.2, 0.3); } }");
-  ASSERT_TRUE(w) << w.error().message;
-  const Eigen::Vector3f floor = w->polygons().front().material.colour;
-  EXPECT_FLOAT_EQ(floor.x(), 0.2f);
-  EXPECT_FLOAT_EQ(floor.y(), 0.3f);
-  EXPECT_FLOAT_EQ(floor.z(), 0.5f);  // the default floor's blue stays
+  ASSERT_FALSE(w);
+  EXPECT_EQ(w.error().message, "world 'w': room 'r': floor_colour must be a colour (r, g, b), got (0.2, 0.3)");
 }
 
 TEST(WorldValues, LoadNamesFileLineAndColumn) {

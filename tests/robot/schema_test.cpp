@@ -61,8 +61,8 @@ TEST(Schema, ReaderRejectsUndeclaredKeysAndMissingRequiredOnes) {
   EXPECT_EQ(height.error().code, ErrorCode::Invalid);
   EXPECT_EQ(height.error().message, "wall 'a' needs the property 'height' (a length (m, cm, mm))");
   ASSERT_TRUE(height.error().where.has_value());
-  EXPECT_EQ(height.error().where->file, "w.wp");
   EXPECT_EQ(height.error().where->line, 1);
+  EXPECT_EQ(height.error().where->column, 11);
   auto thickness = reader->length("thickness");  // optional without a documented default
   EXPECT_FALSE(thickness);
   auto texture = reader->text("texture");  // optional with one

@@ -31,6 +31,7 @@ set_tests_properties(skills/manifest_up_to_date PROPERTIES LABELS unit)
 # compile; the same file with a matching function does (so the failure is the
 # static_assert, not something else).
 set(bind_check ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -I${PROJECT_SOURCE_DIR}/wplang/include
+    -I${PROJECT_SOURCE_DIR}/core/include
     ${CMAKE_CURRENT_SOURCE_DIR}/bind_mismatch.cpp)
 add_test(NAME skills/bind_mismatch_does_not_compile COMMAND ${bind_check})
 set_tests_properties(skills/bind_mismatch_does_not_compile PROPERTIES LABELS unit

@@ -57,7 +57,7 @@ std::string emit_wp(const std::string& label, const WpExpr& wp, const CompileOpt
       auto points = generate_points(wp, o.points);
       if (!points) {
         error = points.error().message;
-        if (const auto& at = points.error().where; at && !at->file.empty()) where = to_range(*at, where.file);
+        if (const auto& at = points.error().where; at && at->line > 0) where = to_range(*at, where.file);
         return out;
       }
       out = "# " + out;

@@ -33,10 +33,12 @@ struct SourceRange {
   }
 };
 
-// Errors carry core's SourceLocation (file by name, so an Error outlives the
-// source); diagnostics need a SourceRange pointing at the file's name string.
+// Errors carry core's SourceLocation; diagnostics need a SourceRange pointing
+// at the file's name string. The file is left empty: a range's file pointer
+// may outlive its SourceFile (an AST kept after parsing), so it is never read
+// here; the caller that knows the file names it (World::load, the compiler).
 [[nodiscard]] inline SourceLocation to_location(const SourceRange& r) {
-  return {r.file ? *r.file : std::string(), r.begin.line, r.begin.column, r.end.line, r.end.column};
+  return {std::string(), r.begin.line, r.begin.column, r.end.line, r.end.column};
 }
 // `file` is the name string the diagnostics sink knows the file by.
 [[nodiscard]] inline SourceRange to_range(const SourceLocation& at, const std::string* file) {
