@@ -21,7 +21,13 @@ add_library(wpca_wplang
   src/ast.cpp
   src/printer.cpp
   src/canonical.cpp
+  src/schema.cpp
   src/sema.cpp
+  src/sema_wps.cpp
+  src/sema_values.cpp
+  src/sema_schemas.cpp
+  src/sema_plans.cpp
+  src/wpcs.cpp
   src/skills.cpp
   src/skill_registry.cpp
   src/tree.cpp
@@ -39,7 +45,7 @@ target_include_directories(wpca_wplang
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${gen})
 target_link_libraries(wpca_wplang
-  PUBLIC nlohmann_json::nlohmann_json
+  PUBLIC wpca::core nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt Eigen3::Eigen $<BUILD_INTERFACE:wpca::warnings>)
 
 # The skill manifest the compiler reads by default: wplang/skills.json (kept

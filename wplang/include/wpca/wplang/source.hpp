@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "wpca/core/error.hpp"
+
 namespace wpca::lang {
 
 struct SourcePoint {
@@ -30,6 +32,22 @@ struct SourceRange {
     end.column = 1;
   }
 };
+
+// Errors carry core's SourceLocation; diagnostics need a SourceRange pointing
+// at the file's name string. The file is left empty: a range's file pointer
+// may outlive its SourceFile (an AST kept after parsing), so it is never read
+// here; the caller that knows the file names it (World::load, the compiler).
+[[nodiscard]] inline SourceLocation to_location(const SourceRange& r) {
+  return {std::string(), r.begin.line, r.begin.column, r.end.line, r.end.column};
+}
+// `file` is the name string the diagnostics sink knows the file by.
+[[nodiscard]] inline SourceRange to_range(const SourceLocation& at, const std::string* file) {
+  SourceRange r;
+  r.file = file;
+  r.begin = {at.line, at.column};
+  r.end = at.end_line > 0 ? SourcePoint{at.end_line, at.end_column} : r.begin;
+  return r;
+}
 
 // A UTF-8 byte-order mark (EF BB BF) opens `text`; scanner and renderer skip it.
 [[nodiscard]] inline bool has_utf8_bom(const std::string& text) { return text.rfind("\xEF\xBB\xBF", 0) == 0; }
