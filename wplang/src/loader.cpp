@@ -15,11 +15,11 @@ namespace fs = std::filesystem;
 
 Expected<std::string> read_source(const std::string& path) {
   std::error_code ec;
-  if (fs::is_directory(path, ec)) return Error{fmt::format("cannot read '{}': is a directory", path)};
+  if (fs::is_directory(path, ec)) return Error{ErrorCode::Io, fmt::format("cannot read '{}': is a directory", path)};
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("cannot read '{}'", path)};
+  if (!in) return Error{ErrorCode::Io, fmt::format("cannot read '{}'", path)};
   if (const auto size = fs::file_size(path, ec); !ec && size > kMaxSourceBytes)
-    return Error{fmt::format("'{}' is {:.1f} MiB; plan files are limited to {} MiB", path, static_cast<double>(size) / (1 << 20),
+    return Error{ErrorCode::Invalid, fmt::format("'{}' is {:.1f} MiB; plan files are limited to {} MiB", path, static_cast<double>(size) / (1 << 20),
                              kMaxSourceBytes >> 20)};
   // Pipes and devices are not sized above, and /dev/zero never ends: read at
   // most one byte more than the limit, in chunks.
@@ -31,8 +31,8 @@ Expected<std::string> read_source(const std::string& path) {
     out.append(chunk, static_cast<std::size_t>(in.gcount()));
     if (!in) break;
   }
-  if (in.bad()) return Error{fmt::format("cannot read '{}'", path)};
-  if (out.size() > kMaxSourceBytes) return Error{fmt::format("'{}' is larger than {} MiB", path, kMaxSourceBytes >> 20)};
+  if (in.bad()) return Error{ErrorCode::Io, fmt::format("cannot read '{}'", path)};
+  if (out.size() > kMaxSourceBytes) return Error{ErrorCode::Invalid, fmt::format("'{}' is larger than {} MiB", path, kMaxSourceBytes >> 20)};
   return out;
 }
 

@@ -40,9 +40,6 @@ struct Error {
   Error() = default;
   Error(ErrorCode error_code, std::string text, std::optional<SourceLocation> at = std::nullopt)
       : code(error_code), message(std::move(text)), where(std::move(at)) {}
-  // Message only (code Invalid). Kept for wplang/src/loader.cpp, which another
-  // change owns; new code passes a code.
-  Error(std::string text) : message(std::move(text)) {}  // NOLINT: implicit
 
   ErrorCode code = ErrorCode::Invalid;
   std::string message;
