@@ -43,14 +43,18 @@ run_fuzz() {
   "build-fuzz/tests/fuzz/${target}_fuzz" -seed=20161213 -max_total_time="$seconds" -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 \
     -max_len="$max_len" -print_final_stats=1 -artifact_prefix="build-fuzz/${target}-" "$@" "build-fuzz/corpus/$target" 2>&1 | tail -n 12
 }
-# Up to 1 MiB: the generated seeds (30,000 `not`s, a 50k else-if chain) must fit unclipped.
-# The 50k else-if seed takes ~9 s under ASan, hence the longer -timeout for it.
-# Every generated seed runs once first, whatever the time budget (the regression
-# cases of the ground issue: 30,000 `not`s, long chains, deep trees, big counts).
-echo "-- wplang_fuzz on the generated seeds, each once"
-find build-fuzz/corpus/wplang -name 'deep_*' -print0 | xargs -0 build-fuzz/tests/fuzz/wplang_fuzz -timeout=60 -rss_limit_mb=2048 \
-  -artifact_prefix=build-fuzz/wplang-seed- 2>&1 | tail -n 3
-FUZZ_TIMEOUT=30 run_fuzz wplang "$wp_seconds" 1048576 -dict=tests/fuzz/wp.dict
+# Inputs grow to 64 KiB (the CI run used 4 KiB before the ground issue).
+# The generated deep seeds (the regression cases of the ground issue: 30,000
+# `not`s, long chains, deep trees, big counts; up to 1 MiB) each run once,
+# through the instrumented front end and every back end their bytes select.
+# They stay out of the mutation corpus: mutating megabyte inputs would cut the
+# fuzzer from ~900 to ~40 inputs/s.
+rm -rf build-fuzz/deep && mkdir -p build-fuzz/deep
+find build-fuzz/corpus/wplang -name 'deep_*' -exec mv {} build-fuzz/deep/ \;
+echo "-- wplang_fuzz on the $(ls build-fuzz/deep | wc -l) generated deep seeds, each once"
+find build-fuzz/deep -name 'deep_*' -print0 | xargs -0 build-fuzz/tests/fuzz/wplang_fuzz -timeout=60 -rss_limit_mb=2048 \
+  -artifact_prefix=build-fuzz/wplang-deep- 2>&1 | tail -n 3
+FUZZ_TIMEOUT=30 run_fuzz wplang "$wp_seconds" 65536 -dict=tests/fuzz/wp.dict
 run_fuzz world "$other_seconds" 4096
 run_fuzz robot "$other_seconds" 4096
 run_fuzz recording "$other_seconds" 200000
