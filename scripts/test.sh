@@ -12,6 +12,17 @@ FUZZ_SECONDS=${WPCA_FUZZ_SECONDS:-180}
 JOBS=${WPCA_BUILD_JOBS:-2}
 phase=${1:-all}
 
+# Real data made by others (../shared/data beside the repository, see its
+# README.md). A clone made elsewhere (git clone . /tmp/x) finds it beside the
+# repository it was cloned from; $WPCA_SHARED_DATA overrides both.
+if [[ -z ${WPCA_SHARED_DATA:-} && ! -d ../shared/data ]]; then
+  origin=$(git config --get remote.origin.url 2>/dev/null || true)
+  if [[ -n $origin && -d $origin/../shared/data ]]; then
+    export WPCA_SHARED_DATA=$(cd "$origin/../shared/data" && pwd)
+    echo "test data: $WPCA_SHARED_DATA (beside the repository this was cloned from)"
+  fi
+fi
+
 if [[ $phase != fuzz ]]; then
   echo "== ctest"
   ctest --test-dir build --output-on-failure -j2

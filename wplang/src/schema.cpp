@@ -147,50 +147,25 @@ Expected<const Value*> PropertyReader::required(std::string_view key) const {
   return Error{ErrorCode::Internal, fmt::format("{}.{} has a default but is read as a required value", spec_.kind, key)};
 }
 
-namespace {
-enum class Measure { Length, Angle, Plain };
-
-// A number of the right kind of unit, in SI; else `bad`.
-Expected<double> measure(const Value& v, Measure m, const Error& bad) {
-  if (v.kind != Value::Kind::Number) return bad;
-  if (m == Measure::Length && !is_length(v.unit)) return bad;
-  if (m == Measure::Angle && !is_angle(v.unit)) return bad;
-  if (m == Measure::Plain && v.unit != Unit::None) return bad;
+Expected<double> PropertyReader::scalar(std::string_view key, bool (*unit_ok)(Unit), const char* must) const {
+  auto found = lookup(key);
+  if (!found) return found.error();
+  if (!found->second) {
+    auto d = default_of(*found->first, PropertyDefault::Kind::Number);
+    if (!d) return d.error();
+    return d->number;
+  }
+  const Value& v = *found->second;
+  if (v.kind != Value::Kind::Number || !unit_ok(v.unit)) return wrong(*found->first, v, must);
   return v.number * units::si_scale(v.unit);
 }
-}  // namespace
 
-Expected<double> PropertyReader::length(std::string_view key) const {
-  auto found = lookup(key);
-  if (!found) return found.error();
-  if (!found->second) {
-    auto d = default_of(*found->first, PropertyDefault::Kind::Number);
-    if (!d) return d.error();
-    return d->number;
-  }
-  return measure(*found->second, Measure::Length, wrong(*found->first, *found->second, "a length (m, cm, mm)"));
-}
+Expected<double> PropertyReader::length(std::string_view key) const { return scalar(key, units::is_length, "a length (m, cm, mm)"); }
 
-Expected<double> PropertyReader::angle(std::string_view key) const {
-  auto found = lookup(key);
-  if (!found) return found.error();
-  if (!found->second) {
-    auto d = default_of(*found->first, PropertyDefault::Kind::Number);
-    if (!d) return d.error();
-    return d->number;
-  }
-  return measure(*found->second, Measure::Angle, wrong(*found->first, *found->second, "an angle (deg, rad)"));
-}
+Expected<double> PropertyReader::angle(std::string_view key) const { return scalar(key, units::is_angle, "an angle (deg, rad)"); }
 
 Expected<double> PropertyReader::number(std::string_view key) const {
-  auto found = lookup(key);
-  if (!found) return found.error();
-  if (!found->second) {
-    auto d = default_of(*found->first, PropertyDefault::Kind::Number);
-    if (!d) return d.error();
-    return d->number;
-  }
-  return measure(*found->second, Measure::Plain, wrong(*found->first, *found->second, "a number"));
+  return scalar(key, [](Unit u) { return u == Unit::None; }, "a number");
 }
 
 Expected<std::array<double, 3>> PropertyReader::colour(std::string_view key) const {

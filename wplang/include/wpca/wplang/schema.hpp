@@ -123,6 +123,8 @@ class PropertyReader {
   [[nodiscard]] Expected<std::pair<const PropertySpec*, const Value*>> lookup(std::string_view key) const;
   [[nodiscard]] Expected<PropertyDefault> default_of(const PropertySpec& spec, PropertyDefault::Kind kind) const;
   [[nodiscard]] Error wrong(const PropertySpec& spec, const Value& got, const char* must) const;
+  // A number whose unit passes `unit_ok`, in SI; the schema's default when absent.
+  [[nodiscard]] Expected<double> scalar(std::string_view key, bool (*unit_ok)(Unit), const char* must) const;
 
   const Component& component_;
   const ComponentSpec& spec_;
