@@ -29,4 +29,10 @@ struct Line {
   [[nodiscard]] double distance(const Eigen::Vector3d& x) const { return (x - point).cross(direction).norm(); }
 };
 
+// How three planes meet at their common point (thesis §3.6.7): a concave
+// corner is the inside of a room's corner, a world-frame candidate; a convex
+// one is a box's or pillar's outer corner. The same order as
+// wpca::msg::CornerKind in idl/wpca.idl.
+enum class CornerKind : unsigned char { Unknown, Concave, Convex };
+
 }  // namespace wpca::geom

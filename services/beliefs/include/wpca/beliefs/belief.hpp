@@ -1,0 +1,71 @@
+#pragma once
+// A belief (thesis §3.2, §3.6.5, Appendix A.1): one entry of the robot's
+// belief store. Plain value type: no DDS, no SQLite; idl/ converts it to the
+// wire type wpca::msg::Belief and persistence.hpp to a table row.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "wpca/core/geometry.hpp"
+
+namespace wpca::beliefs {
+
+using BeliefId = std::uint32_t;  // 1..12 are the innate beliefs (Appendix A.1); 0 is "none"
+
+// The same order as wpca::msg::BeliefType in idl/wpca.idl.
+enum class BeliefType : std::uint8_t {
+  Pose,        // value: 16 (4x4 row-major)
+  Vector,      // value: 3
+  Action,      // value: 1 (0 not active, 1 active)
+  Fact,        // value: 1 (a flag, a count or a belief id)
+  Image2,      // value: width, height; pixels in Belief::image
+  Plane,       // e wr R2: normal(3), offset_m, centroid(3), area_m2
+  Line,        // e wr R: point(3), direction(3)
+  Point,       // e: position(3), corner kind
+  PlanePair,   // [R x R] wr Z2: normal(3) of the first child, separation_m
+  Corner,      // e wr [R x R] wr Z3: position(3), corner kind
+  Cube,        // e wr Z2 wr R2 wr Z2 wr Z3: centre(3), size(3)
+  WorldFrame,  // the adopted world frame: 16 (world_T_corner = identity, kept as robot_T_world at adoption)
+};
+inline constexpr int kBeliefTypeCount = 12;
+
+// "POSE", "VECTOR", ... "WORLD_FRAME" (Appendix A spelling for the innate kinds).
+[[nodiscard]] const char* type_name(BeliefType type);
+[[nodiscard]] std::optional<BeliefType> parse_type(std::string_view name);
+
+using geom::CornerKind;  // Unknown, Concave, Convex (core/geometry.hpp)
+[[nodiscard]] const char* corner_kind_name(CornerKind kind);
+
+// The same order as wpca::msg::BeliefFrame.
+enum class Frame : std::uint8_t { Robot, World };
+
+struct Belief {
+  BeliefId id = 0;
+  BeliefType type = BeliefType::Fact;
+  std::string name;
+  std::vector<double> value;        // layout by type (above)
+  std::vector<double> uncertainty;  // Plane: (offset_m, normal_rad); Line/Point/Corner: (position_m); innate: as declared
+  BeliefId parent = 0;
+  std::vector<BeliefId> children;   // combined WPs name the beliefs they are made of
+  std::string wp;                   // annotated WP string (wplang's ASCII printer)
+  std::string source_robot;
+  std::uint32_t revision = 0;       // bumped on every change
+  std::uint32_t observations = 0;   // frames merged into it (0 for innate beliefs)
+  Frame frame = Frame::World;
+  std::uint64_t first_seq = 0, last_seq = 0;  // frames that first and last saw it
+  std::vector<std::uint8_t> image;  // Image2: RGB bytes (width * height * 3); stays in the store
+
+  friend bool operator==(const Belief&, const Belief&) = default;
+};
+
+// Typed views of Belief::value (the caller checks the type).
+[[nodiscard]] Eigen::Vector3d vec3(const Belief& b, std::size_t at = 0);
+[[nodiscard]] Eigen::Isometry3d pose(const Belief& b);  // Pose, WorldFrame
+[[nodiscard]] std::vector<double> pose_value(const Eigen::Isometry3d& pose);
+
+}  // namespace wpca::beliefs
