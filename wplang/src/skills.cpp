@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "wpca/core/paths.hpp"
 #include "wpca/wplang/skill_types.hpp"
 
 namespace wpca::lang {
@@ -170,22 +171,11 @@ Expected<SkillManifest> SkillManifest::load(const std::string& path) {
 
 namespace {
 constexpr const char* kManifestBesideBinaries = "share/wpca/skills.json";
-constexpr int kLevelsUp = 4;  // bin/ -> prefix; tests/<component>/x -> build
 }  // namespace
 
 std::string SkillManifest::default_path() {
   if (const char* env = std::getenv("WPCA_SKILLS"); env && *env) return env;
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec || exe.empty()) return kManifestBesideBinaries;
-  const std::filesystem::path installed = exe.parent_path().parent_path() / kManifestBesideBinaries;
-  std::filesystem::path dir = exe.parent_path();
-  for (int level = 0; level < kLevelsUp && dir.has_parent_path() && dir != dir.parent_path(); ++level) {
-    dir = dir.parent_path();
-    const std::filesystem::path candidate = dir / kManifestBesideBinaries;
-    if (std::filesystem::is_regular_file(candidate, ec)) return candidate.lexically_normal().string();
-  }
-  return installed.lexically_normal().string();  // not there: the error names where it should be
+  return find_beside_binaries(kManifestBesideBinaries);
 }
 
 const char* SkillManifest::default_description() {
