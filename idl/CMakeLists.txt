@@ -22,3 +22,12 @@ add_library(wpca::idl ALIAS wpca_idl)
 target_include_directories(wpca_idl SYSTEM PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/gen>)
 target_link_libraries(wpca_idl PUBLIC fastrtps fastcdr)
 set_target_properties(wpca_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The participant with WPCA's QoS profiles, and the topic table. The profile
+# file is copied beside the binaries: load_qos_profiles() finds it there.
+find_package(fmt REQUIRED)
+add_library(wpca_dds src/participant.cpp)
+add_library(wpca::dds ALIAS wpca_dds)
+target_include_directories(wpca_dds PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(wpca_dds PUBLIC wpca::idl wpca::core PRIVATE fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
+configure_file(${PROJECT_SOURCE_DIR}/config/wpca_qos.xml ${CMAKE_BINARY_DIR}/share/wpca/wpca_qos.xml COPYONLY)

@@ -1,0 +1,5 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(dds_tests participant_test.cpp)
+target_link_libraries(dds_tests PRIVATE wpca::dds GTest::gtest_main wpca::warnings)
+gtest_discover_tests(dds_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)
