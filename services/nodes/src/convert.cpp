@@ -1,0 +1,290 @@
+#include "convert.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace wpca::nodes {
+
+namespace {
+
+template <class Range>
+bool all_finite(const Range& values) {
+  for (const auto v : values)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+Error bad(const std::string& what) { return Error{ErrorCode::Invalid, what}; }
+
+std::array<double, 3> arr3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+Eigen::Vector3d vec3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+
+const char* wire_status(perception::Status s) {
+  switch (s) {
+    case perception::Status::Ok: return "ok";
+    case perception::Status::EmptyFrame: return "empty-frame";
+    case perception::Status::NoPlanes: return "no-planes";
+    case perception::Status::NoFloor: return "no-floor";
+  }
+  return "ok";
+}
+
+}  // namespace
+
+std::array<double, 16> to_wire(const Eigen::Isometry3d& pose) {
+  std::array<double, 16> m{};
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m[static_cast<std::size_t>(r * 4 + c)] = pose.matrix()(r, c);
+  return m;
+}
+
+Expected<Eigen::Isometry3d> pose_from_wire(const std::array<double, 16>& m, const std::string& field) {
+  if (!all_finite(m)) return bad(field + " has a NaN or infinite entry");
+  Eigen::Matrix4d mat;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) mat(r, c) = m[static_cast<std::size_t>(r * 4 + c)];
+  if (mat.row(3).head<3>().norm() > 1e-9 || std::abs(mat(3, 3) - 1.0) > 1e-9) return bad(field + " is not a rigid transform (last row must be 0 0 0 1)");
+  const Eigen::Matrix3d r = mat.topLeftCorner<3, 3>();
+  if ((r.transpose() * r - Eigen::Matrix3d::Identity()).norm() > 1e-3 || r.determinant() < 0)
+    return bad(field + " is not a rigid transform (its rotation is not orthonormal)");
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.matrix() = mat;
+  return pose;
+}
+
+msg::DepthFrame to_wire(const robot::DepthFrame& frame, const std::string& robot, std::uint64_t seq) {
+  msg::DepthFrame out;
+  out.robot(robot);
+  out.seq(seq);
+  out.stamp_s(frame.timestamp_s);
+  auto& c = out.camera();
+  c.width(static_cast<std::uint16_t>(frame.camera.width));
+  c.height(static_cast<std::uint16_t>(frame.camera.height));
+  c.fx(frame.camera.fx);
+  c.fy(frame.camera.fy);
+  c.cx(frame.camera.cx);
+  c.cy(frame.camera.cy);
+  c.k1(frame.camera.k1);
+  c.k2(frame.camera.k2);
+  c.p1(frame.camera.p1);
+  c.p2(frame.camera.p2);
+  c.k3(frame.camera.k3);
+  c.min_range_m(frame.camera.min_range_m);
+  c.max_range_m(frame.camera.max_range_m);
+  out.robot_T_camera(to_wire(frame.robot_T_camera));
+  out.has_odometry(frame.has_true_pose);
+  out.odom_T_robot(to_wire(frame.world_T_robot));
+  out.depth_m(frame.depth_m);
+  out.rgb(frame.rgb);
+  return out;
+}
+
+Expected<robot::DepthFrame> from_wire(const msg::DepthFrame& in) {
+  robot::DepthFrame f;
+  const auto& c = in.camera();
+  f.camera.width = c.width();
+  f.camera.height = c.height();
+  if (f.camera.width == 0 || f.camera.height == 0) return bad(fmt::format("camera size {} x {} is empty", c.width(), c.height()));
+  const std::array<double, 13> numbers{c.fx(), c.fy(), c.cx(), c.cy(), c.k1(), c.k2(), c.p1(), c.p2(), c.k3(), c.min_range_m(), c.max_range_m(), in.stamp_s(), 0.0};
+  if (!all_finite(numbers)) return bad("camera intrinsics or stamp_s hold a NaN or infinite value");
+  // fy may be negative (ICL-NUIM); zero focal lengths cannot back-project.
+  if (c.fx() == 0 || c.fy() == 0) return bad("camera focal length fx or fy is zero");
+  if (c.min_range_m() < 0 || c.max_range_m() <= c.min_range_m()) return bad("camera range [min_range_m, max_range_m] is empty or negative");
+  f.camera.fx = c.fx();
+  f.camera.fy = c.fy();
+  f.camera.cx = c.cx();
+  f.camera.cy = c.cy();
+  f.camera.k1 = c.k1();
+  f.camera.k2 = c.k2();
+  f.camera.p1 = c.p1();
+  f.camera.p2 = c.p2();
+  f.camera.k3 = c.k3();
+  f.camera.min_range_m = c.min_range_m();
+  f.camera.max_range_m = c.max_range_m();
+  if (in.depth_m().size() != f.pixels())
+    return bad(fmt::format("depth_m has {} values, the camera has {} x {} = {} pixels", in.depth_m().size(), c.width(), c.height(), f.pixels()));
+  if (!in.rgb().empty() && in.rgb().size() != 3 * f.pixels())
+    return bad(fmt::format("rgb has {} bytes, expected 0 or 3 x {} pixels", in.rgb().size(), f.pixels()));
+  auto mount = pose_from_wire(in.robot_T_camera(), "robot_T_camera");
+  if (!mount) return mount.error();
+  f.robot_T_camera = *mount;
+  if (in.has_odometry()) {
+    auto odom = pose_from_wire(in.odom_T_robot(), "odom_T_robot");
+    if (!odom) return odom.error();
+    f.has_true_pose = true;
+    f.world_T_robot = *odom;
+  }
+  f.timestamp_s = in.stamp_s();
+  f.depth_m = in.depth_m();  // NaN means "no depth"; infinities too (perception skips non-finite depth)
+  f.rgb = in.rgb();
+  return f;
+}
+
+msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s, bool has_odometry,
+                   const Eigen::Isometry3d& odom_T_robot) {
+  msg::WpSet out;
+  out.robot(robot);
+  out.seq(seq);
+  out.stamp_s(stamp_s);
+  out.status(wire_status(set.status));
+  out.message(set.message.substr(0, 255));
+  out.has_odometry(has_odometry);
+  out.odom_T_robot(to_wire(odom_T_robot));
+  for (const auto& p : set.planes) {
+    msg::PlaneWp w;
+    w.normal(arr3(p.normal));
+    w.offset_m(p.offset_m);
+    w.rms_m(p.rms_m);
+    w.support(static_cast<std::uint32_t>(p.support));
+    w.centroid(arr3(p.centroid));
+    w.area_m2(p.area_m2);
+    out.planes().push_back(w);
+  }
+  for (const auto& l : set.lines) {
+    msg::LineWp w;
+    w.point(arr3(l.point));
+    w.direction(arr3(l.direction));
+    w.plane_a(l.plane_a);
+    w.plane_b(l.plane_b);
+    w.uncertainty(l.uncertainty);
+    out.lines().push_back(w);
+  }
+  for (const auto& p : set.points) {
+    msg::PointWp w;
+    w.position(arr3(p.position));
+    w.plane_a(p.plane_a);
+    w.plane_b(p.plane_b);
+    w.plane_c(p.plane_c);
+    w.uncertainty(p.uncertainty);
+    w.corner(static_cast<msg::CornerKind>(p.corner));
+    out.points().push_back(w);
+  }
+  out.floor(set.floor);
+  if (set.world_frame) {
+    auto& wf = out.world_frame();
+    wf.found(true);
+    wf.robot_T_world(to_wire(set.world_frame->robot_T_world));
+    wf.planes(set.world_frame->planes);
+    wf.score(set.world_frame->score);
+    wf.uncertainty(set.world_frame->uncertainty);
+  }
+  return out;
+}
+
+Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
+  perception::WpSet set;
+  const std::string status = in.status().to_string();
+  if (status == "ok") set.status = perception::Status::Ok;
+  else if (status == "empty-frame") set.status = perception::Status::EmptyFrame;
+  else if (status == "no-planes") set.status = perception::Status::NoPlanes;
+  else if (status == "no-floor") set.status = perception::Status::NoFloor;
+  else return bad(fmt::format("status '{}' is not one of ok, empty-frame, no-planes, no-floor", status));
+  set.message = in.message().to_string();
+  const auto n_planes = static_cast<long>(in.planes().size());
+  auto index_ok = [&](long i) { return i >= 0 && i < n_planes; };
+  for (std::size_t i = 0; i < in.planes().size(); ++i) {
+    const auto& w = in.planes()[i];
+    const std::array<double, 9> v{w.normal()[0], w.normal()[1], w.normal()[2], w.offset_m(), w.rms_m(), w.centroid()[0], w.centroid()[1], w.centroid()[2], w.area_m2()};
+    if (!all_finite(v)) return bad(fmt::format("planes[{}] has a NaN or infinite parameter", i));
+    perception::Plane p;
+    p.normal = vec3(w.normal());
+    p.offset_m = w.offset_m();
+    p.rms_m = w.rms_m();
+    p.support = w.support();
+    p.centroid = vec3(w.centroid());
+    p.area_m2 = w.area_m2();
+    set.planes.push_back(p);
+  }
+  for (std::size_t i = 0; i < in.lines().size(); ++i) {
+    const auto& w = in.lines()[i];
+    const std::array<double, 7> v{w.point()[0], w.point()[1], w.point()[2], w.direction()[0], w.direction()[1], w.direction()[2], w.uncertainty()};
+    if (!all_finite(v)) return bad(fmt::format("lines[{}] has a NaN or infinite parameter", i));
+    if (!index_ok(w.plane_a()) || !index_ok(w.plane_b())) return bad(fmt::format("lines[{}] names a plane that is not in the set", i));
+    perception::Line l;
+    l.point = vec3(w.point());
+    l.direction = vec3(w.direction());
+    l.plane_a = w.plane_a();
+    l.plane_b = w.plane_b();
+    l.uncertainty = w.uncertainty();
+    set.lines.push_back(l);
+  }
+  for (std::size_t i = 0; i < in.points().size(); ++i) {
+    const auto& w = in.points()[i];
+    const std::array<double, 4> v{w.position()[0], w.position()[1], w.position()[2], w.uncertainty()};
+    if (!all_finite(v)) return bad(fmt::format("points[{}] has a NaN or infinite parameter", i));
+    if (!index_ok(w.plane_a()) || !index_ok(w.plane_b()) || !index_ok(w.plane_c()))
+      return bad(fmt::format("points[{}] names a plane that is not in the set", i));
+    const auto kind = static_cast<int>(w.corner());
+    if (kind < 0 || kind > 2) return bad(fmt::format("points[{}].corner {} is not a corner kind", i, kind));
+    perception::Point p;
+    p.position = vec3(w.position());
+    p.plane_a = w.plane_a();
+    p.plane_b = w.plane_b();
+    p.plane_c = w.plane_c();
+    p.uncertainty = w.uncertainty();
+    p.corner = static_cast<geom::CornerKind>(kind);
+    set.points.push_back(p);
+  }
+  if (in.floor() != -1 && !index_ok(in.floor())) return bad(fmt::format("floor {} is not a plane of the set", in.floor()));
+  set.floor = in.floor();
+  if (in.world_frame().found()) {
+    const auto& wf = in.world_frame();
+    auto pose = pose_from_wire(wf.robot_T_world(), "world_frame.robot_T_world");
+    if (!pose) return pose.error();
+    for (const long i : wf.planes())
+      if (!index_ok(i)) return bad("world_frame names a plane that is not in the set");
+    if (!std::isfinite(wf.score()) || !all_finite(wf.uncertainty())) return bad("world_frame has a NaN or infinite score or uncertainty");
+    perception::WorldFrame frame;
+    frame.robot_T_world = *pose;
+    frame.planes = {wf.planes()[0], wf.planes()[1], wf.planes()[2]};
+    frame.score = wf.score();
+    frame.uncertainty = wf.uncertainty();
+    set.world_frame = frame;
+  }
+  return set;
+}
+
+msg::Belief to_wire(const beliefs::Belief& b, const std::string& robot) {
+  msg::Belief out;
+  out.robot(robot);
+  out.id(b.id);
+  out.type(static_cast<msg::BeliefType>(b.type));
+  out.name(b.name.substr(0, 64));
+  out.value(std::vector<double>(b.value.begin(), b.value.begin() + static_cast<long>(std::min<std::size_t>(b.value.size(), 32))));
+  out.uncertainty(std::vector<double>(b.uncertainty.begin(), b.uncertainty.begin() + static_cast<long>(std::min<std::size_t>(b.uncertainty.size(), 9))));
+  out.parent(b.parent);
+  out.children(std::vector<std::uint32_t>(b.children.begin(), b.children.begin() + static_cast<long>(std::min<std::size_t>(b.children.size(), 32))));
+  out.wp(b.wp.substr(0, 1024));
+  out.source_robot(b.source_robot.substr(0, 64));
+  out.revision(b.revision);
+  out.observations(b.observations);
+  out.frame(static_cast<msg::BeliefFrame>(b.frame));
+  return out;
+}
+
+Expected<beliefs::Belief> from_wire(const msg::Belief& in) {
+  const auto type = static_cast<int>(in.type());
+  if (type < 0 || type >= beliefs::kBeliefTypeCount) return bad(fmt::format("belief {}: type {} is not a belief type", in.id(), type));
+  const auto frame = static_cast<int>(in.frame());
+  if (frame < 0 || frame > 1) return bad(fmt::format("belief {}: frame {} is neither robot nor world", in.id(), frame));
+  if (!all_finite(in.value())) return bad(fmt::format("belief {}: value has a NaN or infinite entry", in.id()));
+  for (const double u : in.uncertainty())
+    if (std::isnan(u) || u < 0) return bad(fmt::format("belief {}: uncertainty must be >= 0 or inf", in.id()));
+  beliefs::Belief b;
+  b.id = in.id();
+  b.type = static_cast<beliefs::BeliefType>(type);
+  b.name = in.name().to_string();
+  b.value = in.value();
+  b.uncertainty = in.uncertainty();
+  b.parent = in.parent();
+  b.children = in.children();
+  b.wp = in.wp().to_string();
+  b.source_robot = in.source_robot().to_string();
+  b.revision = in.revision();
+  b.observations = in.observations();
+  b.frame = static_cast<beliefs::Frame>(frame);
+  return b;
+}
+
+}  // namespace wpca::nodes
