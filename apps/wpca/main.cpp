@@ -3,6 +3,7 @@
 //       render simulated Kinect v2 frames into a recording folder
 //   wpca perceive DIR [--segmenter organized|ransac] [--subsample grid|thesis|full] [--png DIR]
 //       print the WPs found in each recorded frame; draw them as PNG
+//   wpca replay | service | beliefs | query   (brain.hpp: beliefs over DDS)
 // Exit status: 0 ok, 1 bad input (one line naming the file and field), 2 usage.
 #include <cmath>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "brain.hpp"
 #include "draw.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/pose_value.hpp"
@@ -145,7 +147,7 @@ int run_perceive(const std::string& folder, const std::string& segmenter, const 
 }
 
 int run(int argc, char** argv) {
-  CLI::App app{"wpca: the simulated Symmbot and its perception"};
+  CLI::App app{"wpca: the simulated Symmbot, its perception and its beliefs over DDS"};
   app.require_subcommand(1);
 
   auto* sim = app.add_subcommand("sim", "render simulated Kinect v2 frames of a world into a recording folder");
@@ -178,6 +180,8 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   perceive->add_option("--png", png_dir, "write one PNG per frame here: planes coloured, lines red, world frame axes");
 
+  app::add_brain_commands(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -186,6 +190,7 @@ int run(int argc, char** argv) {
     app.exit(e);
     return 2;
   }
+  if (const int status = app::run_brain(); status >= 0) return status;
   if (sim->parsed()) return run_sim(world_path, world_name, robot_path, out, poses, random_count, seed, !no_noise);
   return run_perceive(folder, segmenter, subsample, png_dir);
 }

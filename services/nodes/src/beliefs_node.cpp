@@ -1,0 +1,300 @@
+// The belief store over DDS (thesis §3.6.4-§3.6.5; DESIGN.md §3):
+//   wpca/wp_sets, wpca/belief_proposals, wpca/query_requests in;
+//   wpca/beliefs (keyed, transient-local), wpca/belief_updates (the
+//   lockstep acknowledgement), wpca/query_replies out.
+// Each frame is revised, committed to SQLite in one transaction, and only
+// then published: what a reader sees is on disk.
+#include <mutex>
+
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "convert.hpp"
+#include "wpca/beliefs/persistence.hpp"
+#include "wpca/beliefs/store.hpp"
+#include "wpca/nodes/nodes.hpp"
+
+namespace wpca::nodes {
+
+namespace {
+constexpr std::size_t kReplyBound = 4096;      // ShapeQueryReply.matches
+constexpr std::size_t kUpdateChangeBound = 8192;  // BeliefUpdate.changes
+
+msg::QueryError query_error(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::Parse: return msg::QUERY_SYNTAX;
+    case ErrorCode::NotFound: return msg::QUERY_UNKNOWN_NAME;
+    default: return msg::QUERY_UNSUPPORTED;
+  }
+}
+
+msg::ChangeKind change_kind(beliefs::Change::Kind k) {
+  switch (k) {
+    case beliefs::Change::Kind::Added: return msg::CHANGE_ADDED;
+    case beliefs::Change::Kind::Merged: return msg::CHANGE_MERGED;
+    case beliefs::Change::Kind::Updated: return msg::CHANGE_UPDATED;
+    case beliefs::Change::Kind::Removed: return msg::CHANGE_REMOVED;
+  }
+  return msg::CHANGE_UPDATED;
+}
+}  // namespace
+
+struct BeliefsNode::Impl {
+  std::unique_ptr<dds::Participant> participant;
+  std::unique_ptr<Announcer> announcer;
+  LostSampleLogger lost_wp_sets{dds::kWpSets.name}, lost_proposals{dds::kBeliefProposals.name}, lost_queries{dds::kQueryRequests.name};
+  eprosima::fastdds::dds::DataReader *wp_sets = nullptr, *proposals = nullptr, *requests = nullptr;
+  eprosima::fastdds::dds::DataWriter *beliefs_out = nullptr, *updates = nullptr, *replies = nullptr;
+  std::unique_ptr<beliefs::BeliefStore> store;
+  std::unique_ptr<beliefs::BeliefDb> db;
+  mutable std::mutex mutex;  // the store: revised by one thread, queried by the other
+  std::function<void(const BeliefsProgress&)> on_frame;
+  std::atomic<bool> stop{false};
+  std::thread revise_worker, query_worker;
+  std::string robot;
+  std::string failure;
+  msg::BeliefUpdate last_update;
+
+  void publish(const beliefs::Belief& b) {
+    msg::Belief wire = to_wire(b, robot);
+    beliefs_out->write(&wire);
+  }
+  void dispose(beliefs::BeliefId id) {
+    msg::Belief key;
+    key.robot(robot);
+    key.id(id);
+    beliefs_out->dispose(&key, eprosima::fastdds::dds::HANDLE_NIL);
+  }
+
+  // Commits then publishes what `report` changed; false on a database failure.
+  bool apply(const beliefs::FrameReport& report, const std::string& what) {
+    std::vector<beliefs::Belief> upserts;
+    std::vector<beliefs::BeliefId> removed;
+    for (const auto& c : report.changes) {
+      if (c.kind == beliefs::Change::Kind::Removed) removed.push_back(c.id);
+      else if (const auto* b = store->find(c.id)) upserts.push_back(*b);
+    }
+    if (db) {
+      beliefs::FrameRecord record;
+      record.seq = report.seq;
+      record.wps_in = report.wps_in;
+      record.added = report.added;
+      record.merged = report.merged;
+      record.removed = report.removed;
+      record.belief_count = report.belief_count;
+      if (auto ok = db->commit(upserts, removed, store->state(), record); !ok) {
+        failure = fmt::format("belief database: {} (while committing {})", ok.error().message, what);
+        spdlog::error("beliefs: {}", failure);
+        stop = true;
+        return false;
+      }
+    }
+    for (const auto& b : upserts) publish(b);
+    for (const auto id : removed) dispose(id);
+    return true;
+  }
+
+  void acknowledge(const beliefs::FrameReport& report) {
+    msg::BeliefUpdate u;
+    u.robot(robot);
+    u.seq(report.seq);
+    u.wps_in(static_cast<std::uint32_t>(report.wps_in));
+    u.added(static_cast<std::uint32_t>(report.added));
+    u.merged(static_cast<std::uint32_t>(report.merged));
+    u.removed(static_cast<std::uint32_t>(report.removed));
+    u.belief_count(static_cast<std::uint32_t>(report.belief_count));
+    u.world_frame_known(report.world_frame_known);
+    for (const auto& c : report.changes) {
+      if (u.changes().size() >= kUpdateChangeBound) break;
+      msg::BeliefChange change;
+      change.id(c.id);
+      change.kind(change_kind(c.kind));
+      u.changes().push_back(change);
+    }
+    last_update = u;
+    updates->write(&u);
+  }
+
+  void handle(const msg::WpSet& wire) {
+    BeliefsProgress progress;
+    progress.seq = wire.seq();
+    auto reject = [&](const std::string& why) {
+      progress.rejected = why;
+      spdlog::warn("beliefs: rejected wp set seq {} from robot '{}': {}", wire.seq(), wire.robot().to_string(), why);
+      if (on_frame) on_frame(progress);
+    };
+    auto set = from_wire(wire);
+    if (!set) return reject(set.error().message);
+    beliefs::Observation obs;
+    obs.robot_id = wire.robot().to_string();
+    obs.seq = wire.seq();
+    obs.wps = std::move(*set);
+    obs.has_odometry = wire.has_odometry();
+    if (wire.has_odometry()) {
+      auto odom = pose_from_wire(wire.odom_T_robot(), "odom_T_robot");
+      if (!odom) return reject(odom.error().message);
+      obs.odom_T_robot = *odom;
+    }
+    std::scoped_lock lock(mutex);
+    auto report = store->revise(obs);
+    if (!report) return reject(report.error().message);
+    if (!report->duplicate && !apply(*report, fmt::format("frame seq {}", wire.seq()))) return;
+    acknowledge(*report);
+    progress.wps_in = report->wps_in;
+    progress.added = report->added;
+    progress.merged = report->merged;
+    progress.removed = report->removed;
+    progress.updated = report->updated;
+    progress.total = report->belief_count;
+    progress.world_frame_known = report->world_frame_known;
+    progress.duplicate = report->duplicate;
+    if (on_frame) on_frame(progress);
+  }
+
+  void handle(const msg::Belief& wire) {
+    const std::string from = wire.robot().to_string();
+    auto belief = from_wire(wire);
+    std::scoped_lock lock(mutex);
+    Expected<beliefs::FrameReport> report = belief ? store->assert_belief(*belief, from) : Expected<beliefs::FrameReport>(belief.error());
+    if (!report) {
+      spdlog::warn("beliefs: rejected belief proposal {} from robot '{}': {}", wire.id(), from, report.error().message);
+      if (on_frame) on_frame(BeliefsProgress{.rejected = report.error().message});
+      return;
+    }
+    apply(*report, fmt::format("a belief proposal from '{}'", from));
+  }
+
+  void answer(const msg::ShapeQueryRequest& request) {
+    msg::ShapeQueryReply reply;
+    reply.client(request.client());
+    reply.request_id(request.request_id());
+    reply.robot(robot);
+    const std::string asked = request.robot().to_string();
+    if (!asked.empty() && asked != robot) {
+      reply.error(msg::QUERY_UNKNOWN_ROBOT);
+      reply.error_message(fmt::format("this store belongs to robot '{}', not '{}'", robot, asked));
+      replies->write(&reply);
+      return;
+    }
+    const std::size_t limit = request.max_results() == 0 ? kReplyBound : std::min<std::size_t>(request.max_results(), kReplyBound);
+    std::scoped_lock lock(mutex);
+    auto result = store->query(request.query().to_string(), limit);
+    if (!result) {
+      reply.error(query_error(result.error().code));
+      reply.error_message(result.error().message.substr(0, 4095));
+    } else {
+      reply.error(msg::QUERY_OK);
+      reply.total_matches(static_cast<std::uint32_t>(result->total_matches));
+      for (const auto& b : result->matches) {
+        if (reply.matches().size() >= limit) break;
+        reply.matches().push_back(to_wire(b, robot));
+      }
+    }
+    replies->write(&reply);
+  }
+
+  void run_revisions() {
+    while (!stop) {
+      const bool frames = take_all<msg::WpSet>(wp_sets, [&](const msg::WpSet& s) {
+        if (!stop) handle(s);
+      }, std::chrono::milliseconds(50));
+      const bool proposed = take_all<msg::Belief>(proposals, [&](const msg::Belief& b) {
+        if (!stop) handle(b);
+      }, std::chrono::milliseconds(frames ? 0 : 50));
+      (void)proposed;
+    }
+  }
+  void run_queries() {
+    while (!stop) take_all<msg::ShapeQueryRequest>(requests, [&](const msg::ShapeQueryRequest& r) { answer(r); });
+  }
+};
+
+BeliefsNode::BeliefsNode(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+BeliefsNode::~BeliefsNode() {
+  impl_->stop = true;
+  if (impl_->revise_worker.joinable()) impl_->revise_worker.join();
+  if (impl_->query_worker.joinable()) impl_->query_worker.join();
+  impl_->announcer.reset();
+  impl_->participant.reset();
+}
+
+Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& options, std::unique_ptr<beliefs::BeliefStore> store,
+                                                          std::unique_ptr<beliefs::BeliefDb> db, std::function<void(const BeliefsProgress&)> on_frame) {
+  if (!store) return Error{ErrorCode::Invalid, "the beliefs service has no store"};
+  auto impl = std::make_unique<Impl>();
+  impl->robot = options.robot_id;
+  impl->store = std::move(store);
+  impl->db = std::move(db);
+  impl->on_frame = std::move(on_frame);
+  std::optional<beliefs::FrameRecord> resumed;
+  if (impl->db) {
+    // Every committed belief comes back; an empty db gets the innate ones.
+    auto loaded = impl->db->load();
+    if (!loaded) return loaded.error();
+    if (!loaded->beliefs.empty()) {
+      if (auto ok = impl->store->restore(std::move(loaded->beliefs), loaded->state); !ok) return ok.error();
+      resumed = loaded->last_frame;
+    } else {
+      beliefs::FrameRecord initial;
+      initial.belief_count = impl->store->size();
+      if (auto ok = impl->db->commit(impl->store->all(), {}, impl->store->state(), initial); !ok) return ok.error();
+    }
+  }
+  auto participant = dds::Participant::create(options.domain_id, "wpca-beliefs");
+  if (!participant) return participant.error();
+  impl->participant = std::move(*participant);
+  impl->announcer = std::make_unique<Announcer>(*impl->participant, options.robot_id, "beliefs");
+  auto beliefs_out = impl->participant->writer<msg::BeliefPubSubType>(dds::kBeliefs);
+  auto updates = impl->participant->writer<msg::BeliefUpdatePubSubType>(dds::kBeliefUpdates);
+  auto replies = impl->participant->writer<msg::ShapeQueryReplyPubSubType>(dds::kQueryReplies);
+  if (!beliefs_out) return beliefs_out.error();
+  if (!updates) return updates.error();
+  if (!replies) return replies.error();
+  impl->beliefs_out = *beliefs_out;
+  impl->updates = *updates;
+  impl->replies = *replies;
+  for (const auto& b : impl->store->all()) impl->publish(b);
+  if (resumed) {  // a sensor waiting for this frame's ack goes on
+    beliefs::FrameReport report;
+    report.seq = resumed->seq;
+    report.wps_in = resumed->wps_in;
+    report.added = resumed->added;
+    report.merged = resumed->merged;
+    report.removed = resumed->removed;
+    report.belief_count = impl->store->size();
+    report.world_frame_known = impl->store->world_frame_known();
+    impl->acknowledge(report);
+  }
+  auto wp_sets = impl->participant->reader<msg::WpSetPubSubType>(dds::kWpSets, &impl->lost_wp_sets);
+  auto proposals = impl->participant->reader<msg::BeliefPubSubType>(dds::kBeliefProposals, &impl->lost_proposals);
+  auto requests = impl->participant->reader<msg::ShapeQueryRequestPubSubType>(dds::kQueryRequests, &impl->lost_queries);
+  if (!wp_sets) return wp_sets.error();
+  if (!proposals) return proposals.error();
+  if (!requests) return requests.error();
+  impl->wp_sets = *wp_sets;
+  impl->proposals = *proposals;
+  impl->requests = *requests;
+  Impl* raw = impl.get();
+  impl->revise_worker = std::thread([raw] { raw->run_revisions(); });
+  impl->query_worker = std::thread([raw] { raw->run_queries(); });
+  raw->announcer->state(msg::SERVICE_RUNNING, resumed ? fmt::format("resumed after frame seq {}", resumed->seq) : std::string("started"));
+  return std::unique_ptr<BeliefsNode>(new BeliefsNode(std::move(impl)));
+}
+
+std::uint64_t BeliefsNode::last_seq() const {
+  std::scoped_lock lock(impl_->mutex);
+  return impl_->last_update.seq();
+}
+
+std::vector<beliefs::Belief> BeliefsNode::snapshot() const {
+  std::scoped_lock lock(impl_->mutex);
+  return impl_->store->all();
+}
+
+std::string BeliefsNode::failure() const {
+  std::scoped_lock lock(impl_->mutex);
+  return impl_->failure;
+}
+
+}  // namespace wpca::nodes
