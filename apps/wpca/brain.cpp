@@ -107,21 +107,31 @@ Expected<std::unique_ptr<sensor::FrameSource>> open_source(const std::string& wh
   const Options& o = g_options;
   if (o.recording.empty() == o.world.empty())
     return Error{ErrorCode::Invalid, fmt::format("{}: give a recording folder or --world FILE (one of them)", who)};
-  sensor::SourceSpec spec;
   if (!o.recording.empty()) {
-    spec.recording = o.recording;
-    spec.first = o.first;
-    spec.count = o.count;
-    spec.stride = o.stride;
-  } else {
-    spec.world = o.world;
-    spec.world_name = o.world_name;
-    spec.poses = o.poses;
-    spec.random_count = o.random_count;
-    spec.seed = o.seed;
-    spec.noise = !o.no_noise;
-    spec.robot = o.robot_file;
+    sensor::RecordingSpec spec{o.recording, {}};
+    spec.range.first = o.first;
+    if (o.count > 0) spec.range.count = o.count;
+    spec.range.stride = o.stride;
+    return sensor::open_source(spec);
   }
+  sensor::SimSpec spec;
+  spec.world_path = o.world;
+  spec.world_name = o.world_name;
+  spec.robot_path = o.robot_file;
+  spec.seed = o.seed;
+  spec.noise = !o.no_noise;
+  for (const auto& text : o.poses) {
+    auto pose = sensor::parse_pose(text);
+    if (!pose) return Error{ErrorCode::Invalid, fmt::format("{}: --pose '{}' must be x,y,yaw_deg (finite metres, degrees)", who, text)};
+    spec.poses.push_back(*pose);
+  }
+  if (o.random_count > 0) {
+    auto world = robot::sim::World::load(o.world, o.world_name);
+    if (!world) return world.error();
+    const auto extra = sensor::random_poses(*world, o.random_count, o.seed);
+    spec.poses.insert(spec.poses.end(), extra.begin(), extra.end());
+  }
+  if (spec.poses.empty()) return Error{ErrorCode::Invalid, fmt::format("{}: --world needs --pose x,y,yaw_deg or --random N", who)};
   return sensor::open_source(spec);
 }
 

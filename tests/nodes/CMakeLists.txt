@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+include(GoogleTest)
+
+# A foreign participant's WpSet with unbounded sequences (generated in the build tree).
+set(FOREIGN_GEN ${CMAKE_CURRENT_BINARY_DIR}/gen/foreign)
+add_custom_command(
+  OUTPUT ${FOREIGN_GEN}/foreign.cxx ${FOREIGN_GEN}/foreignPubSubTypes.cxx ${FOREIGN_GEN}/foreign.h ${FOREIGN_GEN}/foreignPubSubTypes.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${FOREIGN_GEN}
+  COMMAND ${FASTDDSGEN} -replace -d ${FOREIGN_GEN} ${CMAKE_CURRENT_SOURCE_DIR}/foreign.idl > ${CMAKE_CURRENT_BINARY_DIR}/fastddsgen.log
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/foreign.idl
+  COMMENT "fastddsgen tests/nodes/foreign.idl"
+  VERBATIM)
+
+add_executable(nodes_tests nodes_test.cpp ${FOREIGN_GEN}/foreign.cxx ${FOREIGN_GEN}/foreignPubSubTypes.cxx)
+target_include_directories(nodes_tests SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
+target_link_libraries(nodes_tests PRIVATE wpca::nodes wpca::beliefs wpca::belief_db wpca::dds wpca::wplang GTest::gtest_main)
+target_compile_definitions(nodes_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(nodes_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)
+
+add_test(NAME nodes/processes
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/processes_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR} 141)
+set_tests_properties(nodes/processes PROPERTIES LABELS "dds;integration" TIMEOUT 300)

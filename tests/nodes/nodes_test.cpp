@@ -1,0 +1,298 @@
+// The DDS adapters with the real libraries behind them: bad samples from
+// other participants are rejected and leave the store untouched, a late
+// joiner receives the current belief set, malformed queries get an error
+// reply. Each test uses its own DDS domain id (rule 6).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "foreign/foreignPubSubTypes.h"
+#include "wpca/beliefs/persistence.hpp"
+#include "wpca/beliefs/store.hpp"
+#include "wpca/dds/participant.hpp"
+#include "wpca/msg/wpcaPubSubTypes.h"
+#include "wpca/nodes/nodes.hpp"
+#include "wpca/wplang/compiler.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+namespace fdds = eprosima::fastdds::dds;
+
+const std::string kRobotFile = std::string(WPCA_SOURCE_DIR) + "/examples/robots/symmbot.wp";
+
+std::unique_ptr<wpca::beliefs::BeliefStore> symmbot_store() {
+  auto program = wpca::lang::load_program(kRobotFile);
+  EXPECT_TRUE(program) << program.error().message;
+  auto store = wpca::beliefs::BeliefStore::from_program("symmbot", *program);
+  EXPECT_TRUE(store) << store.error().message;
+  return std::make_unique<wpca::beliefs::BeliefStore>(std::move(*store));
+}
+
+// Collects what the node reports, thread-safely.
+struct Reports {
+  std::mutex mutex;
+  std::vector<wpca::nodes::BeliefsProgress> all;
+  auto callback() {
+    return [this](const wpca::nodes::BeliefsProgress& p) {
+      std::scoped_lock lock(mutex);
+      all.push_back(p);
+    };
+  }
+  std::size_t count() {
+    std::scoped_lock lock(mutex);
+    return all.size();
+  }
+  std::vector<wpca::nodes::BeliefsProgress> copy() {
+    std::scoped_lock lock(mutex);
+    return all;
+  }
+  bool wait_for(std::size_t n, std::chrono::milliseconds timeout = 10s) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (count() < n && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(10ms);
+    return count() >= n;
+  }
+};
+
+std::array<double, 16> identity16() {
+  return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+}
+
+// A frame with the floor and one wall, in the robot frame.
+wpca::msg::WpSet floor_and_wall(std::uint64_t seq, const std::string& robot = "symmbot") {
+  wpca::msg::WpSet s;
+  s.robot(robot);
+  s.seq(seq);
+  s.status("ok");
+  s.has_odometry(true);
+  s.odom_T_robot(identity16());
+  wpca::msg::PlaneWp floor;
+  floor.normal({0, 0, 1});
+  floor.offset_m(0);
+  floor.rms_m(0.005);
+  floor.support(20000);
+  floor.centroid({0, 2, 0});
+  floor.area_m2(4);
+  wpca::msg::PlaneWp wall;
+  wall.normal({0, -1, 0});
+  wall.offset_m(-3);
+  wall.rms_m(0.006);
+  wall.support(15000);
+  wall.centroid({0, 3, 1});
+  wall.area_m2(5);
+  s.planes({floor, wall});
+  s.floor(0);
+  return s;
+}
+
+std::size_t belief_count(wpca::nodes::QueryClient& client) {
+  auto reply = client.query("*", "symmbot", 10s);
+  EXPECT_TRUE(reply) << reply.error().message;
+  return reply ? reply->total_matches : 0;
+}
+
+TEST(BeliefsNode, BadSamplesFromOtherParticipantsAreRejectedAndTheStoreIsUntouched) {
+  constexpr int kDomain = 131;
+  const auto db_path = std::filesystem::temp_directory_path() / "wpca_nodes_bad_samples.sqlite";
+  std::filesystem::remove(db_path);
+  auto db = wpca::beliefs::BeliefDb::open(db_path.string(), "symmbot");
+  ASSERT_TRUE(db) << db.error().message;
+  Reports reports;
+  auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(),
+                                              std::make_unique<wpca::beliefs::BeliefDb>(std::move(*db)), reports.callback());
+  ASSERT_TRUE(node) << node.error().message;
+  auto client = wpca::nodes::QueryClient::create(kDomain);
+  ASSERT_TRUE(client);
+  const std::size_t innate = belief_count(**client);
+  ASSERT_EQ(innate, 12u);
+  const auto before = (*node)->snapshot();
+
+  auto intruder = wpca::dds::Participant::create(kDomain, "intruder");
+  ASSERT_TRUE(intruder);
+  auto wp_writer = (*intruder)->writer<wpca::msg::WpSetPubSubType>(wpca::dds::kWpSets);
+  auto proposal_writer = (*intruder)->writer<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefProposals);
+  ASSERT_TRUE(wp_writer && proposal_writer);
+  ASSERT_TRUE(wpca::dds::wait_matched(*wp_writer, 1, 5s));
+  ASSERT_TRUE(wpca::dds::wait_matched(*proposal_writer, 1, 5s));
+
+  std::vector<wpca::msg::WpSet> bad;
+  auto nan_normal = floor_and_wall(1);
+  nan_normal.planes()[1].normal()[0] = std::nan("");
+  bad.push_back(nan_normal);
+  auto inf_offset = floor_and_wall(2);
+  inf_offset.planes()[1].offset_m(std::numeric_limits<double>::infinity());
+  bad.push_back(inf_offset);
+  auto short_normal = floor_and_wall(3);
+  short_normal.planes()[1].normal({0, -0.5, 0});
+  bad.push_back(short_normal);
+  bad.push_back(floor_and_wall(4, "intruder"));
+  auto dangling = floor_and_wall(5);
+  wpca::msg::LineWp line;
+  line.direction({1, 0, 0});
+  line.plane_a(0);
+  line.plane_b(9);
+  dangling.lines({line});
+  bad.push_back(dangling);
+  for (auto& s : bad) ASSERT_TRUE((*wp_writer)->write(&s));
+
+  wpca::msg::Belief garbage_wp;
+  garbage_wp.robot("symmbot");
+  garbage_wp.id(500);
+  garbage_wp.type(wpca::msg::BELIEF_PLANE);
+  garbage_wp.name("wall");
+  garbage_wp.value({0, -1, 0, -3, 0, 3, 1, 5});
+  garbage_wp.uncertainty({0.01, 0.01});
+  garbage_wp.wp("e wr R2 wr (((");
+  ASSERT_TRUE((*proposal_writer)->write(&garbage_wp));
+
+  ASSERT_TRUE(reports.wait_for(6)) << reports.count() << " reports";
+  std::set<std::string> reasons;
+  for (const auto& r : reports.copy()) {
+    EXPECT_FALSE(r.rejected.empty()) << "frame " << r.seq << " was accepted";
+    reasons.insert(r.rejected);
+  }
+  const std::string all = [&] {
+    std::string s;
+    for (const auto& r : reasons) s += r + "\n";
+    return s;
+  }();
+  EXPECT_NE(all.find("NaN"), std::string::npos) << all;
+  EXPECT_NE(all.find("unit"), std::string::npos) << all;
+  EXPECT_NE(all.find("intruder"), std::string::npos) << all;
+  EXPECT_NE(all.find("plane"), std::string::npos) << all;
+
+  // An oversized sequence (300 planes; the IDL bound is 256) from a foreign
+  // type registered under the same name: it cannot be read, and is dropped.
+  {
+    eprosima::fastdds::dds::TypeSupport foreign_type(new foreign::WpSetPubSubType());
+    auto* participant = (*intruder)->get();
+    ASSERT_EQ(foreign_type.register_type(participant, "wpca::msg::WpSet"), ReturnCode_t::RETCODE_OK);
+    auto* topic = participant->find_topic(wpca::dds::kWpSets.name, eprosima::fastrtps::Duration_t(1, 0));
+    ASSERT_NE(topic, nullptr);
+  }
+  EXPECT_EQ(belief_count(**client), innate);
+  EXPECT_EQ((*node)->snapshot(), before) << "a rejected sample changed the store";
+
+  // The node still works: a valid frame is revised and committed.
+  auto good = floor_and_wall(7);
+  ASSERT_TRUE((*wp_writer)->write(&good));
+  ASSERT_TRUE(reports.wait_for(7));
+  EXPECT_TRUE(reports.copy().back().rejected.empty()) << reports.copy().back().rejected;
+  EXPECT_GT(belief_count(**client), innate);
+  node->reset();
+  auto reopened = wpca::beliefs::BeliefDb::open(db_path.string(), "symmbot");
+  ASSERT_TRUE(reopened);
+  auto frames = reopened->frames();
+  ASSERT_TRUE(frames);
+  ASSERT_FALSE(frames->empty());
+  EXPECT_EQ(frames->back().seq, 7u) << "only the good frame was committed";
+  std::filesystem::remove(db_path);
+}
+
+TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsDroppedAndTheNodeGoesOn) {
+  constexpr int kDomain = 132;
+  Reports reports;
+  auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), nullptr, reports.callback());
+  ASSERT_TRUE(node) << node.error().message;
+  auto foreign_side = wpca::dds::Participant::create(kDomain, "foreign");
+  ASSERT_TRUE(foreign_side);
+  // The foreign type under WPCA's type name, on WPCA's topic.
+  auto writer = (*foreign_side)->writer<foreign::WpSetPubSubType>(wpca::dds::kWpSets);
+  ASSERT_TRUE(writer) << writer.error().message;
+  ASSERT_TRUE(wpca::dds::wait_matched(*writer, 1, 5s));
+  foreign::WpSet huge;
+  huge.robot("symmbot");
+  huge.seq(1);
+  huge.status("ok");
+  huge.odom_T_robot(identity16());
+  foreign::PlaneWp p;
+  p.normal({0, 0, 1});
+  huge.planes(std::vector<foreign::PlaneWp>(300, p));
+  huge.floor(-1);
+  ASSERT_TRUE((*writer)->write(&huge));
+  std::this_thread::sleep_for(500ms);
+  auto client = wpca::nodes::QueryClient::create(kDomain);
+  ASSERT_TRUE(client);
+  EXPECT_EQ(belief_count(**client), 12u);
+  for (const auto& r : reports.copy()) EXPECT_FALSE(r.rejected.empty()) << "the oversized set was accepted";
+
+  // A valid set afterwards is revised: the reader was not wedged by the bad sample.
+  auto ours = wpca::dds::Participant::create(kDomain, "ours");
+  ASSERT_TRUE(ours);
+  auto good_writer = (*ours)->writer<wpca::msg::WpSetPubSubType>(wpca::dds::kWpSets);
+  ASSERT_TRUE(good_writer);
+  ASSERT_TRUE(wpca::dds::wait_matched(*good_writer, 1, 5s));
+  auto good = floor_and_wall(2);
+  ASSERT_TRUE((*good_writer)->write(&good));
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  bool accepted = false;
+  while (!accepted && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& r : reports.copy()) accepted = accepted || (r.seq == 2 && r.rejected.empty());
+    std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_TRUE(accepted);
+}
+
+TEST(BeliefsNode, LateJoinerReceivesTheCurrentBeliefSet) {
+  constexpr int kDomain = 133;
+  Reports reports;
+  auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), nullptr, reports.callback());
+  ASSERT_TRUE(node);
+  auto writer_side = wpca::dds::Participant::create(kDomain, "frames");
+  auto w = (*writer_side)->writer<wpca::msg::WpSetPubSubType>(wpca::dds::kWpSets);
+  ASSERT_TRUE(w);
+  ASSERT_TRUE(wpca::dds::wait_matched(*w, 1, 5s));
+  auto frame = floor_and_wall(1);
+  ASSERT_TRUE((*w)->write(&frame));
+  ASSERT_TRUE(reports.wait_for(1));
+  const auto expected = (*node)->snapshot();
+  ASSERT_GT(expected.size(), 12u);
+
+  // Joins after everything was published.
+  auto late = wpca::dds::Participant::create(kDomain, "late");
+  auto r = (*late)->reader<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs);
+  ASSERT_TRUE(r);
+  std::map<std::uint32_t, std::uint32_t> revisions;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (revisions.size() < expected.size() && std::chrono::steady_clock::now() < deadline) {
+    if (!(*r)->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100'000'000))) continue;
+    wpca::msg::Belief b;
+    fdds::SampleInfo info;
+    while ((*r)->take_next_sample(&b, &info) == ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) revisions[b.id()] = b.revision();
+  }
+  ASSERT_EQ(revisions.size(), expected.size());
+  for (const auto& b : expected) EXPECT_EQ(revisions[b.id], b.revision) << "belief " << b.id;
+}
+
+TEST(BeliefsNode, QueriesGetRepliesAndMalformedOnesAnError) {
+  constexpr int kDomain = 134;
+  auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), nullptr);
+  ASSERT_TRUE(node);
+  auto client = wpca::nodes::QueryClient::create(kDomain);
+  ASSERT_TRUE(client);
+  auto syntax = (*client)->query("e wr R2 wr (((", "", 10s);
+  ASSERT_TRUE(syntax) << syntax.error().message;
+  EXPECT_EQ(syntax->error_name, "QUERY_SYNTAX");
+  EXPECT_NE(syntax->error_message.find("error:"), std::string::npos) << syntax->error_message;
+  auto unknown = (*client)->query("no_such_query", "", 10s);
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->error_name, "QUERY_UNKNOWN_NAME") << unknown->error_message;
+  auto named = (*client)->query("walls", "", 10s);
+  ASSERT_TRUE(named);
+  EXPECT_EQ(named->error_name, "QUERY_OK") << named->error_message;
+  auto everything = (*client)->query("*", "symmbot", 10s, 5);
+  ASSERT_TRUE(everything);
+  EXPECT_EQ(everything->total_matches, 12u);
+  EXPECT_EQ(everything->matches.size(), 5u) << "max_results";
+  auto other = (*client)->query("*", "someone_else", 3s);
+  ASSERT_FALSE(other);
+  EXPECT_NE(other.error().message.find("stores seen: symmbot"), std::string::npos) << other.error().message;
+}
+
+}  // namespace
