@@ -20,5 +20,7 @@ add_custom_command(
 add_library(wpca_idl ${WPCA_IDL_SOURCES})
 add_library(wpca::idl ALIAS wpca_idl)
 target_include_directories(wpca_idl SYSTEM PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/gen>)
+# wpca/dds/topics.hpp: topic names, type names and QoS profiles (plain constants).
+target_include_directories(wpca_idl PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_idl PUBLIC fastrtps fastcdr)
 set_target_properties(wpca_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -9,6 +9,7 @@ packages=(
   clang libclang-rt-14-dev
   libeigen3-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  cyclonedds-dev cyclonedds-tools
   libpcl-dev
   libopencv-dev libopencv-contrib-dev
   libusb-1.0-0-dev
