@@ -88,6 +88,11 @@ done
 
 # --- the store stops cleanly on SIGINT --------------------------------------------
 kill -INT "$store_pid"
+for _ in $(seq 100); do kill -0 "$store_pid" 2>/dev/null || break; sleep 0.1; done
+if kill -0 "$store_pid" 2>/dev/null; then
+  fail "the store ignored SIGINT for 10 s"
+  kill -KILL "$store_pid"
+fi
 wait "$store_pid"
 rc=$?
 store_pid=""
