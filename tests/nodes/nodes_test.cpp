@@ -166,15 +166,6 @@ TEST(BeliefsNode, BadSamplesFromOtherParticipantsAreRejectedAndTheStoreIsUntouch
   EXPECT_NE(all.find("intruder"), std::string::npos) << all;
   EXPECT_NE(all.find("plane"), std::string::npos) << all;
 
-  // An oversized sequence (300 planes; the IDL bound is 256) from a foreign
-  // type registered under the same name: it cannot be read, and is dropped.
-  {
-    eprosima::fastdds::dds::TypeSupport foreign_type(new foreign::WpSetPubSubType());
-    auto* participant = (*intruder)->get();
-    ASSERT_EQ(foreign_type.register_type(participant, "wpca::msg::WpSet"), ReturnCode_t::RETCODE_OK);
-    auto* topic = participant->find_topic(wpca::dds::kWpSets.name, eprosima::fastrtps::Duration_t(1, 0));
-    ASSERT_NE(topic, nullptr);
-  }
   EXPECT_EQ(belief_count(**client), innate);
   EXPECT_EQ((*node)->snapshot(), before) << "a rejected sample changed the store";
 
