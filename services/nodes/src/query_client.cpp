@@ -72,9 +72,19 @@ Expected<QueryReply> QueryClient::query(const std::string& text, const std::stri
   request.max_results(max_results);
   if (!impl_->requests->write(&request)) return Error{ErrorCode::Io, "could not send the query request"};
 
+  // Matched both ways on our side is not yet matched on the store's side: a
+  // reply written in that gap is lost. Queries are read-only, so the request
+  // goes out again (after 50 ms, doubling up to 1 s) until a reply arrives.
   std::set<std::string> other_robots;
   std::optional<QueryReply> reply;
+  auto resend_in = std::chrono::milliseconds(50);
+  auto next_send = std::chrono::steady_clock::now() + resend_in;
   while (!reply && remaining().count() > 0) {
+    if (std::chrono::steady_clock::now() >= next_send) {
+      impl_->requests->write(&request);
+      resend_in = std::min(resend_in * 2, std::chrono::milliseconds(1000));
+      next_send = std::chrono::steady_clock::now() + resend_in;
+    }
     take_all<msg::ShapeQueryReply>(impl_->replies, [&](const msg::ShapeQueryReply& r) {
       if (reply || r.client().to_string() != impl_->client_id || r.request_id() != request.request_id()) return;
       if (r.error() == msg::QUERY_UNKNOWN_ROBOT) {  // another robot's store: wait for ours
@@ -93,7 +103,7 @@ Expected<QueryReply> QueryClient::query(const std::string& text, const std::stri
         else spdlog::warn("query reply from {}: skipped a malformed belief: {}", out.robot, b.error().message);
       }
       reply = std::move(out);
-    }, std::min(remaining(), std::chrono::milliseconds(100)));
+    }, std::min(remaining(), std::chrono::milliseconds(25)));
   }
   if (reply) return *reply;
   std::string seen;
