@@ -1,0 +1,18 @@
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+
+# ---- wpca::belief_db: the belief store on disk (persistence.hpp) -----------
+# SQLite (WAL, one transaction per frame) and the JSON export. A library of
+# its own so that it is tested without the store's logic: it needs only the
+# Belief value type (belief.hpp's fields, none of belief.cpp's functions).
+# SQLite and nlohmann-json stay PRIVATE: persistence.hpp includes neither.
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+add_library(wpca_belief_db src/persistence.cpp)
+add_library(wpca::belief_db ALIAS wpca_belief_db)
+target_compile_features(wpca_belief_db PUBLIC cxx_std_20)
+target_include_directories(wpca_belief_db PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(wpca_belief_db
+  PUBLIC wpca::core Eigen3::Eigen
+  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
+# ---- end wpca::belief_db ----------------------------------------------------

@@ -1,0 +1,134 @@
+#pragma once
+// Persistence of the belief store (thesis §3.6.5: "beliefs are stored on
+// disk"; Appendix A.1): one SQLite file per robot, written one transaction
+// per perception frame, so a restarted store resumes with every committed
+// belief. SQLite stays inside persistence.cpp; this header only needs the
+// Belief value type.
+//
+// Durability (DbOptions::durability): the file is in WAL mode. With the
+// default Durability::Process (synchronous=NORMAL) a commit() that returned
+// is in the WAL file in the OS page cache: it survives kill -9 / a crash of
+// the process, but the last few frames may be lost on power loss or a kernel
+// crash (the database is still consistent then: it rolls back to an earlier
+// commit, never to a torn one). Durability::PowerLoss (synchronous=FULL)
+// fsyncs the WAL on every commit, so a returned commit also survives power
+// loss, at the price of one fsync per frame.
+//
+// Not thread-safe: one thread at a time per BeliefDb. Several processes may
+// open the same file (a reader such as `wpca beliefs --json` while the robot
+// runs); writers are serialized by SQLite's lock (busy timeout 5 s).
+
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "wpca/beliefs/belief.hpp"
+#include "wpca/core/expected.hpp"
+
+namespace wpca::beliefs {
+
+// The store's own state beside its beliefs (saved with every frame).
+struct StoreState {
+  BeliefId next_id = 1;  // the id the next new belief gets
+  bool has_last_seq = false;
+  std::uint64_t last_seq = 0;  // the last frame revised into the store
+  bool world_frame_known = false;
+  Eigen::Isometry3d world_T_odom = Eigen::Isometry3d::Identity();
+};
+
+// One row of the replay log: what one commit (one frame) did.
+struct FrameRecord {
+  std::uint64_t seq = 0;  // the cycle's sequence number (several commits may share one)
+  std::uint32_t wps_in = 0;  // WPs perception delivered
+  std::uint32_t added = 0, merged = 0, removed = 0;
+  std::uint32_t belief_count = 0;  // beliefs in the store after the frame
+  std::int64_t committed_at_ms = 0;  // Unix time, given by the caller (the db reads no clock: runs stay repeatable)
+
+  friend bool operator==(const FrameRecord&, const FrameRecord&) = default;
+};
+
+enum class Durability : std::uint8_t {
+  Process,    // WAL + synchronous=NORMAL: survives a process crash or kill -9, not power loss
+  PowerLoss,  // WAL + synchronous=FULL: one fsync per commit, survives power loss too
+};
+
+struct DbOptions {
+  Durability durability = Durability::Process;
+  // PRAGMA quick_check when the file is opened: finds a truncated or
+  // damaged file at once instead of at the first read of the bad page.
+  // Reads the whole file (about 30 ms for 100k beliefs).
+  bool verify_on_open = true;
+};
+
+// What load() returns: everything a restarted store needs.
+struct Loaded {
+  std::string robot;
+  std::vector<Belief> beliefs;  // ordered by id
+  StoreState state;
+  std::optional<FrameRecord> last_frame;  // the last commit's record; none in a new store
+};
+
+// Names belief types in the JSON export (pass &type_name from belief.hpp);
+// without one the export has the type's number only.
+using TypeNamer = const char* (*)(BeliefType);
+
+struct JsonOptions {
+  TypeNamer type_name = nullptr;
+  int indent = 2;  // -1: one line
+};
+
+class BeliefDb {
+ public:
+  using Result = Expected<std::monostate>;
+
+  // Bumped when the tables change; a file with a newer version is refused.
+  static constexpr int kSchemaVersion = 1;
+
+  // Creates the file (and its tables) or opens an existing belief store of
+  // `robot_id`. ":memory:" gives a private in-memory store. Refuses a file
+  // that is not SQLite, an SQLite file that is not a belief store, a store of
+  // another robot, a newer schema version and (verify_on_open) a damaged file.
+  [[nodiscard]] static Expected<BeliefDb> open(const std::string& path, const std::string& robot_id, const DbOptions& options = {});
+
+  BeliefDb(BeliefDb&&) noexcept;
+  BeliefDb& operator=(BeliefDb&&) noexcept;
+  BeliefDb(const BeliefDb&) = delete;
+  BeliefDb& operator=(const BeliefDb&) = delete;
+  ~BeliefDb();  // closes the file (checkpoints the WAL)
+
+  // One frame, one transaction: upserts (insert or replace by id), deletes
+  // `removed`, saves `state` and appends `frame` to the replay log. All or
+  // nothing: on any error the file is as before the call. An id both upserted
+  // and removed is an error. Removing an id that is not stored is not.
+  [[nodiscard]] Result commit(const std::vector<Belief>& upserts, const std::vector<BeliefId>& removed, const StoreState& state,
+                              const FrameRecord& frame);
+
+  [[nodiscard]] Expected<Loaded> load() const;
+
+  // The replay log, oldest first: every commit whose seq >= from_seq.
+  [[nodiscard]] Expected<std::vector<FrameRecord>> frames(std::uint64_t from_seq = 0) const;
+
+  // PRAGMA integrity_check's text: "ok" for a sound file.
+  [[nodiscard]] Expected<std::string> integrity_check() const;
+
+  // `wpca beliefs --json`: {"format":"wpca-beliefs","version":1,"robot":…,
+  // "beliefs":[…],"state":{…},"last_frame":{…}|null}. Non-finite numbers are
+  // the strings "inf", "-inf", "nan"; images appear as their byte count only.
+  [[nodiscard]] static Result export_json(const Loaded& loaded, std::ostream& out, const JsonOptions& options = {});
+
+  [[nodiscard]] const std::string& path() const;
+  [[nodiscard]] const std::string& robot_id() const;
+
+ private:
+  struct Impl;
+  explicit BeliefDb(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wpca::beliefs

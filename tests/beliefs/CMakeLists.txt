@@ -1,0 +1,12 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# ---- belief_db_tests: wpca::belief_db alone (persistence_test.cpp) ----------
+# Includes a crash test (a forked child killed with SIGKILL mid-commit) and a
+# 100k-belief store; it tampers with files through SQLite directly. Files go to a fresh folder under the system temp dir.
+add_executable(belief_db_tests persistence_test.cpp)
+target_link_libraries(belief_db_tests PRIVATE wpca::belief_db SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main wpca::warnings)
+gtest_discover_tests(belief_db_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# ---- end belief_db_tests ------------------------------------------------------

@@ -1,0 +1,667 @@
+// wpca::belief_db (persistence.hpp) on its own: round trips, reopening,
+// rollback, refusal of foreign files, crash safety under SIGKILL, a 100k
+// store and the JSON export.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <random>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "wpca/beliefs/persistence.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace wpca;
+using namespace wpca::beliefs;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+class BeliefDbTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "wpca_belief_db_XXXXXX").string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  [[nodiscard]] std::string file(const std::string& name = "beliefs.db") const { return (dir_ / name).string(); }
+
+  fs::path dir_;
+};
+
+BeliefDb open_ok(const std::string& path, const std::string& robot = "r1", const DbOptions& options = {}) {
+  auto db = BeliefDb::open(path, robot, options);
+  if (!db) ADD_FAILURE() << db.error().message;
+  return std::move(*db);
+}
+
+Belief plane(BeliefId id, std::uint64_t seq) {
+  Belief b;
+  b.id = id;
+  b.type = BeliefType::Plane;
+  b.name = "plane_" + std::to_string(id);
+  b.value = {0.0, 0.0, 1.0, 0.25 * id, 1.0, 2.0, 0.0, 3.5};
+  b.uncertainty = {0.01, 0.002};
+  b.wp = "e wr R2{normal:(0, 0, 1)}";
+  b.source_robot = "r1";
+  b.revision = 1;
+  b.observations = 1;
+  b.first_seq = b.last_seq = seq;
+  return b;
+}
+
+FrameRecord frame_of(std::uint64_t seq, std::uint32_t added = 0, std::uint32_t count = 0) {
+  FrameRecord f;
+  f.seq = seq;
+  f.wps_in = added + 3;
+  f.added = added;
+  f.merged = 2;
+  f.removed = 1;
+  f.belief_count = count;
+  f.committed_at_ms = 1'700'000'000'000 + static_cast<std::int64_t>(seq);
+  return f;
+}
+
+StoreState state_at(std::uint64_t seq, BeliefId next_id) {
+  StoreState s;
+  s.next_id = next_id;
+  s.has_last_seq = true;
+  s.last_seq = seq;
+  return s;
+}
+
+// Bitwise equality of double vectors: NaN payloads and -0.0 count.
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+void expect_same(const Belief& got, const Belief& want) {
+  EXPECT_EQ(got.id, want.id);
+  EXPECT_EQ(got.type, want.type);
+  EXPECT_EQ(got.name, want.name);
+  EXPECT_TRUE(same_bits(got.value, want.value)) << "belief " << want.id;
+  EXPECT_TRUE(same_bits(got.uncertainty, want.uncertainty)) << "belief " << want.id;
+  EXPECT_EQ(got.parent, want.parent);
+  EXPECT_EQ(got.children, want.children);
+  EXPECT_EQ(got.wp, want.wp);
+  EXPECT_EQ(got.source_robot, want.source_robot);
+  EXPECT_EQ(got.revision, want.revision);
+  EXPECT_EQ(got.observations, want.observations);
+  EXPECT_EQ(got.frame, want.frame);
+  EXPECT_EQ(got.first_seq, want.first_seq);
+  EXPECT_EQ(got.last_seq, want.last_seq);
+  EXPECT_EQ(got.image, want.image);
+}
+void expect_same_state(const StoreState& got, const StoreState& want) {
+  EXPECT_EQ(got.next_id, want.next_id);
+  EXPECT_EQ(got.has_last_seq, want.has_last_seq);
+  EXPECT_EQ(got.last_seq, want.last_seq);
+  EXPECT_EQ(got.world_frame_known, want.world_frame_known);
+  EXPECT_EQ(std::memcmp(got.world_T_odom.matrix().data(), want.world_T_odom.matrix().data(), 16 * sizeof(double)), 0);
+}
+
+// Runs SQL on a closed store behind the library's back (tampering).
+void raw_sql(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
+  EXPECT_EQ(rc, SQLITE_OK) << (err != nullptr ? err : "");
+  sqlite3_free(err);
+  sqlite3_close(db);
+}
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// ---- round trips ------------------------------------------------------------
+
+TEST_F(BeliefDbTest, RoundTripsEveryFieldBitExact) {
+  const double nan_payload = std::bit_cast<double>(std::uint64_t{0x7ff8'dead'beef'0001});
+  const double neg_nan = -std::numeric_limits<double>::quiet_NaN();
+  std::vector<Belief> beliefs;
+  {
+    Belief pose;
+    pose.id = 1;
+    pose.type = BeliefType::Pose;
+    pose.name = "Robot Pose";
+    pose.value = {1, 0, 0, 0.1, 0, 1, 0, -0.2, 0, 0, 1, 0, 0, 0, 0, 1};
+    pose.uncertainty = {kInf, kInf, kInf};
+    pose.frame = Frame::World;
+    beliefs.push_back(pose);
+  }
+  {
+    Belief odd;
+    odd.id = 7;
+    odd.type = BeliefType::Corner;
+    odd.name = std::string("wall \xE2\x89\x80 corner\0with nul", 25);  // UTF-8 and an embedded NUL
+    odd.value = {-0.0, std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max(), -kInf, 0.1 + 0.2, 2.0};
+    odd.uncertainty = {nan_payload, neg_nan, kInf, -kInf, 1e-300};
+    odd.parent = 4294967295u;
+    odd.children = {3, 4, 5, 4294967295u};
+    odd.wp = "e wr [R x R] wr Z3{center:(1, 2, 0) m}";
+    odd.source_robot = "r2";
+    odd.revision = 4294967295u;
+    odd.observations = 123456;
+    odd.frame = Frame::Robot;
+    odd.first_seq = 0;
+    odd.last_seq = std::numeric_limits<std::uint64_t>::max();  // above int64's range: stored as the same bits
+    beliefs.push_back(odd);
+  }
+  {
+    Belief image;
+    image.id = 9;
+    image.type = BeliefType::Image2;
+    image.name = "wall texture";
+    image.value = {4, 3};
+    image.image.resize(4 * 3 * 3);
+    for (std::size_t i = 0; i < image.image.size(); ++i) image.image[i] = static_cast<std::uint8_t>(i * 37 + 1);
+    image.image[5] = 0;  // zero bytes inside the blob
+    beliefs.push_back(image);
+  }
+  {
+    Belief empty;  // every vector empty, every string empty
+    empty.id = 12;
+    empty.type = BeliefType::WorldFrame;
+    beliefs.push_back(empty);
+  }
+  beliefs.push_back(plane(13, 42));
+
+  StoreState state;
+  state.next_id = 14;
+  state.has_last_seq = true;
+  state.last_seq = (std::uint64_t{1} << 63) + 5;
+  state.world_frame_known = true;
+  state.world_T_odom = Eigen::Translation3d(1.5, -2.25, 0.0) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
+  const FrameRecord frame = frame_of(42, 5, 5);
+
+  BeliefDb db = open_ok(":memory:");
+  ASSERT_TRUE(db.commit(beliefs, {}, state, frame)) << "commit failed";
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  EXPECT_EQ(loaded->robot, "r1");
+  ASSERT_EQ(loaded->beliefs.size(), beliefs.size());
+  for (std::size_t i = 0; i < beliefs.size(); ++i) expect_same(loaded->beliefs[i], beliefs[i]);
+  expect_same_state(loaded->state, state);
+  ASSERT_TRUE(loaded->last_frame.has_value());
+  EXPECT_EQ(*loaded->last_frame, frame);
+}
+
+TEST_F(BeliefDbTest, NewStoreIsEmpty) {
+  BeliefDb db = open_ok(file());
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  EXPECT_TRUE(loaded->beliefs.empty());
+  EXPECT_FALSE(loaded->last_frame.has_value());
+  expect_same_state(loaded->state, StoreState{});
+  EXPECT_EQ(db.path(), file());
+  EXPECT_EQ(db.robot_id(), "r1");
+}
+
+TEST_F(BeliefDbTest, UpsertReplacesAndLoadIsOrderedById) {
+  BeliefDb db = open_ok(":memory:");
+  ASSERT_TRUE(db.commit({plane(30, 1), plane(20, 1), plane(25, 1)}, {}, state_at(1, 31), frame_of(1)));
+  Belief changed = plane(20, 2);
+  changed.first_seq = 1;
+  changed.revision = 2;
+  changed.observations = 2;
+  changed.value[3] = 9.5;
+  changed.children = {25, 30};
+  ASSERT_TRUE(db.commit({changed}, {30}, state_at(2, 31), frame_of(2)));
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_EQ(loaded->beliefs.size(), 2u);
+  expect_same(loaded->beliefs[0], changed);
+  expect_same(loaded->beliefs[1], plane(25, 1));
+}
+
+// ---- reopening ------------------------------------------------------------------
+
+TEST_F(BeliefDbTest, ReopenResumesEveryCommittedBelief) {
+  std::map<BeliefId, Belief> want;
+  StoreState state;
+  {
+    BeliefDb db = open_ok(file());
+    for (std::uint64_t seq = 1; seq <= 5; ++seq) {
+      std::vector<Belief> up;
+      for (BeliefId k = 0; k < 4; ++k) up.push_back(plane(static_cast<BeliefId>(seq * 10 + k), seq));
+      Belief pose = plane(1, seq);
+      pose.revision = static_cast<std::uint32_t>(seq);
+      up.push_back(pose);
+      std::vector<BeliefId> removed;
+      if (seq > 1) removed.push_back(static_cast<BeliefId>((seq - 1) * 10));  // drop one of the last frame's
+      for (const auto& b : up) want[b.id] = b;
+      for (const BeliefId id : removed) want.erase(id);
+      state = state_at(seq, static_cast<BeliefId>(seq * 10 + 4));
+      state.world_frame_known = seq >= 3;
+      state.world_T_odom.translation() = Eigen::Vector3d(0.1 * static_cast<double>(seq), 0, 0);
+      ASSERT_TRUE(db.commit(up, removed, state, frame_of(seq, 4, static_cast<std::uint32_t>(want.size()))));
+    }
+  }  // closed
+  BeliefDb db = open_ok(file());
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_EQ(loaded->beliefs.size(), want.size());
+  std::size_t i = 0;
+  for (const auto& [id, b] : want) expect_same(loaded->beliefs[i++], b);
+  expect_same_state(loaded->state, state);
+  ASSERT_TRUE(loaded->last_frame);
+  EXPECT_EQ(*loaded->last_frame, frame_of(5, 4, static_cast<std::uint32_t>(want.size())));
+  auto log = db.frames();
+  ASSERT_TRUE(log) << log.error().message;
+  ASSERT_EQ(log->size(), 5u);
+  for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ((*log)[k].seq, k + 1);
+  auto tail = db.frames(4);
+  ASSERT_TRUE(tail);
+  EXPECT_EQ(tail->size(), 2u);
+  EXPECT_TRUE(db.commit({plane(99, 6)}, {}, state_at(6, 100), frame_of(6)));
+  EXPECT_EQ(*db.integrity_check(), "ok");
+}
+
+TEST_F(BeliefDbTest, MovedStoreKeepsWorkingAndMovedFromOneRefuses) {
+  BeliefDb a = open_ok(file());
+  BeliefDb b = std::move(a);
+  EXPECT_TRUE(b.commit({plane(13, 1)}, {}, state_at(1, 14), frame_of(1)));
+  auto from_a = a.load();  // NOLINT(bugprone-use-after-move): the point of the test
+  ASSERT_FALSE(from_a);
+  EXPECT_EQ(from_a.error().code, ErrorCode::Internal);
+  BeliefDb c = open_ok(":memory:", "r1");
+  c = std::move(b);
+  auto loaded = c.load();
+  ASSERT_TRUE(loaded);
+  EXPECT_EQ(loaded->beliefs.size(), 1u);
+}
+
+TEST_F(BeliefDbTest, PowerLossDurabilityCommitsToo) {
+  {
+    BeliefDb db = open_ok(file(), "r1", DbOptions{Durability::PowerLoss, true});
+    ASSERT_TRUE(db.commit({plane(13, 1)}, {}, state_at(1, 14), frame_of(1)));
+  }
+  BeliefDb db = open_ok(file());
+  EXPECT_EQ(db.load()->beliefs.size(), 1u);
+}
+
+TEST_F(BeliefDbTest, SecondConnectionReadsCommittedFrames) {
+  BeliefDb writer = open_ok(file());
+  BeliefDb reader = open_ok(file());
+  ASSERT_TRUE(writer.commit({plane(13, 1), plane(14, 1)}, {}, state_at(1, 15), frame_of(1)));
+  auto seen = reader.load();
+  ASSERT_TRUE(seen) << seen.error().message;
+  EXPECT_EQ(seen->beliefs.size(), 2u);
+}
+
+// ---- rollback ---------------------------------------------------------------------
+
+TEST_F(BeliefDbTest, FailedCommitRollsBackEverything) {
+  BeliefDb db = open_ok(file());
+  std::vector<Belief> first;
+  for (BeliefId id = 1; id <= 5; ++id) first.push_back(plane(id, 1));
+  const StoreState s1 = state_at(1, 6);
+  ASSERT_TRUE(db.commit(first, {}, s1, frame_of(1, 5, 5)));
+  auto before = db.load();
+  ASSERT_TRUE(before);
+
+  // Frame 2 removes belief 2, changes 1, adds 6 — then a belief whose type
+  // violates the table's CHECK constraint fails the transaction at its end.
+  Belief changed = plane(1, 2);
+  changed.value[3] = -7.0;
+  Belief bad = plane(8, 2);
+  bad.type = static_cast<BeliefType>(200);
+  StoreState s2 = state_at(2, 9);
+  s2.world_frame_known = true;
+  auto failed = db.commit({changed, plane(6, 2), bad}, {2}, s2, frame_of(2, 2, 5));
+  ASSERT_FALSE(failed);
+  EXPECT_EQ(failed.error().code, ErrorCode::Invalid);
+  EXPECT_NE(failed.error().message.find("belief 8"), std::string::npos) << failed.error().message;
+  EXPECT_NE(failed.error().message.find("rolled back"), std::string::npos) << failed.error().message;
+  EXPECT_NE(failed.error().message.find(file()), std::string::npos) << failed.error().message;
+
+  auto after = db.load();
+  ASSERT_TRUE(after) << after.error().message;
+  ASSERT_EQ(after->beliefs.size(), before->beliefs.size());
+  for (std::size_t i = 0; i < before->beliefs.size(); ++i) expect_same(after->beliefs[i], before->beliefs[i]);
+  expect_same_state(after->state, s1);
+  EXPECT_EQ(*after->last_frame, frame_of(1, 5, 5));
+  EXPECT_EQ(db.frames()->size(), 1u);
+
+  // Id 0 ("none") is refused the same way; the store still takes good frames.
+  Belief none = plane(0, 2);
+  EXPECT_FALSE(db.commit({plane(6, 2), none}, {}, s2, frame_of(2)));
+  EXPECT_EQ(db.load()->beliefs.size(), 5u);
+  ASSERT_TRUE(db.commit({changed, plane(6, 2)}, {2}, s2, frame_of(2, 1, 5)));
+  EXPECT_EQ(db.load()->beliefs.size(), 5u);
+  EXPECT_EQ(db.frames()->size(), 2u);
+  EXPECT_EQ(*db.integrity_check(), "ok");
+}
+
+TEST_F(BeliefDbTest, UpsertAndRemoveOfOneIdIsRefused) {
+  BeliefDb db = open_ok(":memory:");
+  ASSERT_TRUE(db.commit({plane(13, 1)}, {}, state_at(1, 14), frame_of(1)));
+  auto both = db.commit({plane(13, 2)}, {13}, state_at(2, 14), frame_of(2));
+  ASSERT_FALSE(both);
+  EXPECT_NE(both.error().message.find("both upserted and removed"), std::string::npos) << both.error().message;
+  EXPECT_EQ(db.load()->last_frame->seq, 1u);
+  EXPECT_TRUE(db.commit({}, {555}, state_at(2, 14), frame_of(2)));  // removing an unknown id is fine
+}
+
+// ---- foreign files ------------------------------------------------------------------
+
+TEST_F(BeliefDbTest, RefusesAStoreOfAnotherRobot) {
+  { BeliefDb db = open_ok(file(), "symmbot_1"); }
+  auto other = BeliefDb::open(file(), "symmbot_2");
+  ASSERT_FALSE(other);
+  EXPECT_EQ(other.error().code, ErrorCode::Invalid);
+  EXPECT_NE(other.error().message.find("belongs to robot 'symmbot_1', not to robot 'symmbot_2'"), std::string::npos)
+      << other.error().message;
+  EXPECT_NE(other.error().message.find(file()), std::string::npos);
+  EXPECT_FALSE(BeliefDb::open(file(), ""));
+}
+
+TEST_F(BeliefDbTest, RefusesANewerSchemaVersion) {
+  { BeliefDb db = open_ok(file()); }
+  raw_sql(file(), "PRAGMA user_version = 2;");
+  auto newer = BeliefDb::open(file(), "r1");
+  ASSERT_FALSE(newer);
+  EXPECT_EQ(newer.error().code, ErrorCode::Unsupported);
+  EXPECT_NE(newer.error().message.find("schema version 2, newer than this build's 1"), std::string::npos) << newer.error().message;
+}
+
+TEST_F(BeliefDbTest, RefusesAnotherSqliteDatabase) {
+  raw_sql(file("other.db"), "CREATE TABLE notes(text TEXT); INSERT INTO notes VALUES('hello');");
+  const std::string bytes = read_bytes(file("other.db"));
+  auto other = BeliefDb::open(file("other.db"), "r1");
+  ASSERT_FALSE(other);
+  EXPECT_EQ(other.error().code, ErrorCode::Invalid);
+  EXPECT_NE(other.error().message.find("not a WPCA belief store"), std::string::npos) << other.error().message;
+  EXPECT_EQ(read_bytes(file("other.db")), bytes) << "a refused file must not be changed";
+  EXPECT_FALSE(fs::exists(file("other.db-wal")));
+}
+
+TEST_F(BeliefDbTest, RefusesGarbageAndTextFiles) {
+  std::mt19937 rng(20161213);
+  std::string garbage(8192, '\0');
+  for (char& c : garbage) c = static_cast<char>(rng());
+  const std::pair<const char*, std::string> files[] = {
+      {"random.db", garbage},
+      {"text.db", "this is not a database, it is a plan file\nbelief x : FACT = 1;\n"},
+      {"header_only.db", std::string("SQLite format 3\0", 16) + std::string(84, '\xff')},
+  };
+  for (const auto& [name, content] : files) {
+    {
+      std::ofstream out(file(name), std::ios::binary);
+      out << content;
+    }
+    auto db = BeliefDb::open(file(name), "r1");
+    ASSERT_FALSE(db) << name;
+    EXPECT_EQ(db.error().code, ErrorCode::Parse) << name << ": " << db.error().message;
+    EXPECT_NE(db.error().message.find(file(name)), std::string::npos) << db.error().message;
+    EXPECT_NE(db.error().message.find("not an SQLite database"), std::string::npos) << db.error().message;
+    EXPECT_EQ(read_bytes(file(name)), content) << name << " was changed";
+  }
+}
+
+TEST_F(BeliefDbTest, RefusesATruncatedStore) {
+  {
+    BeliefDb db = open_ok(file());
+    std::vector<Belief> many;
+    for (BeliefId id = 1; id <= 2000; ++id) many.push_back(plane(id, 1));
+    ASSERT_TRUE(db.commit(many, {}, state_at(1, 2001), frame_of(1)));
+  }
+  const auto size = fs::file_size(file());
+  ASSERT_GT(size, 100'000u);
+  for (const std::uintmax_t keep : {size / 2, size - 4096, std::uintmax_t{8192}, std::uintmax_t{60}}) {
+    fs::copy_file(file(), file("cut.db"), fs::copy_options::overwrite_existing);
+    fs::resize_file(file("cut.db"), keep);
+    auto db = BeliefDb::open(file("cut.db"), "r1");
+    ASSERT_FALSE(db) << "kept " << keep << " of " << size << " bytes";
+    EXPECT_EQ(db.error().code, ErrorCode::Parse) << db.error().message;
+    EXPECT_NE(db.error().message.find("cut.db"), std::string::npos) << db.error().message;
+    EXPECT_TRUE(db.error().message.find("damaged") != std::string::npos ||
+                db.error().message.find("not an SQLite database") != std::string::npos)
+        << db.error().message;
+  }
+}
+
+TEST_F(BeliefDbTest, ReportsAnUnopenablePath) {
+  auto db = BeliefDb::open((dir_ / "no" / "such" / "folder" / "b.db").string(), "r1");
+  ASSERT_FALSE(db);
+  EXPECT_EQ(db.error().code, ErrorCode::Io);
+  EXPECT_NE(db.error().message.find("cannot open"), std::string::npos) << db.error().message;
+  auto folder = BeliefDb::open(dir_.string(), "r1");
+  EXPECT_FALSE(folder);
+}
+
+// ---- crash safety -------------------------------------------------------------------
+
+// Frame f: beliefs 1..10 updated (last_seq f, revision f), belief 50 (a 64 KiB
+// image) rewritten, ten new beliefs 100 + 10 f ... 109 + 10 f.
+void commit_crash_frame(BeliefDb& db, std::uint64_t f, std::vector<std::uint8_t>& pixels) {
+  std::vector<Belief> up;
+  for (BeliefId id = 1; id <= 10; ++id) {
+    Belief b = plane(id, f);
+    b.first_seq = 1;
+    b.revision = static_cast<std::uint32_t>(f);
+    up.push_back(b);
+  }
+  Belief img;
+  img.id = 50;
+  img.type = BeliefType::Image2;
+  img.value = {128, 170};
+  pixels.assign(128 * 170 * 3, static_cast<std::uint8_t>(f));
+  img.image = pixels;
+  img.last_seq = f;
+  up.push_back(std::move(img));
+  for (BeliefId k = 0; k < 10; ++k) up.push_back(plane(static_cast<BeliefId>(100 + 10 * f + k), f));
+  const auto next = static_cast<BeliefId>(100 + 10 * (f + 1));
+  auto done = db.commit(up, {}, state_at(f, next), frame_of(f, 10, static_cast<std::uint32_t>(11 + 10 * f)));
+  if (!done) {
+    std::fprintf(stderr, "child: %s\n", done.error().message.c_str());
+    _exit(3);
+  }
+}
+
+// In a forked child: commits frames after the last one in the file, writing
+// each committed seq to `fd`; never returns (killed by the parent).
+[[noreturn]] void crash_child(const std::string& path, int fd) {
+  auto db = BeliefDb::open(path, "r1", DbOptions{Durability::Process, false});
+  if (!db) _exit(2);
+  auto loaded = db->load();
+  if (!loaded) _exit(2);
+  std::uint64_t f = loaded->last_frame ? loaded->last_frame->seq : 0;
+  std::vector<std::uint8_t> pixels;
+  for (;;) {
+    ++f;
+    commit_crash_frame(*db, f, pixels);
+    if (write(fd, &f, sizeof f) != static_cast<ssize_t>(sizeof f)) _exit(4);
+  }
+}
+
+TEST_F(BeliefDbTest, SurvivesSigkillMidCommit) {
+  const std::string path = file();
+  std::uint64_t reported = 0;
+  const std::uint64_t rounds[] = {40, 25, 60};  // frames to wait for in each round
+  for (std::size_t round = 0; round < std::size(rounds); ++round) {
+    int fds[2];
+    ASSERT_EQ(pipe(fds), 0);
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      close(fds[0]);
+      crash_child(path, fds[1]);
+    }
+    close(fds[1]);
+    const std::uint64_t start = reported;
+    std::uint64_t k = 0;
+    while (k < start + rounds[round]) {
+      std::uint64_t got = 0;
+      const ssize_t n = read(fds[0], &got, sizeof got);
+      if (n != static_cast<ssize_t>(sizeof got)) break;  // the child died
+      k = got;
+    }
+    // Usually lands inside the commit of frame k+1 (WAL append of ~20 pages).
+    if (round > 0) usleep(static_cast<useconds_t>(137 * round));
+    ASSERT_EQ(kill(child, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    close(fds[0]);
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "the child failed before the kill, status " << status;
+    ASSERT_GE(k, start + rounds[round]);
+    reported = k;
+
+    // The parent's view: sound file, every reported frame and all its beliefs.
+    BeliefDb db = open_ok(path);
+    auto check = db.integrity_check();
+    ASSERT_TRUE(check) << check.error().message;
+    EXPECT_EQ(*check, "ok");
+    auto loaded = db.load();
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    ASSERT_TRUE(loaded->last_frame);
+    const std::uint64_t m = loaded->last_frame->seq;  // may be past k: committed but not yet reported
+    EXPECT_GE(m, k);
+    EXPECT_EQ(loaded->state.last_seq, m);
+    EXPECT_EQ(loaded->state.next_id, 100 + 10 * (m + 1));
+    auto log = db.frames();
+    ASSERT_TRUE(log);
+    ASSERT_EQ(log->size(), m);
+    for (std::uint64_t f = 1; f <= m; ++f) EXPECT_EQ((*log)[f - 1].seq, f);
+    ASSERT_EQ(loaded->beliefs.size(), 11 + 10 * m);
+    for (const Belief& b : loaded->beliefs) {
+      if (b.id <= 10) {
+        EXPECT_EQ(b.last_seq, m);
+        EXPECT_EQ(b.revision, m);
+      } else if (b.id == 50) {
+        EXPECT_EQ(b.last_seq, m);
+        ASSERT_EQ(b.image.size(), 128u * 170u * 3u);
+        EXPECT_EQ(b.image.front(), static_cast<std::uint8_t>(m));
+        EXPECT_EQ(b.image.back(), static_cast<std::uint8_t>(m));
+      } else {
+        const std::uint64_t f = (b.id - 100) / 10;
+        EXPECT_EQ(b.first_seq, f);
+        EXPECT_GE(f, 1u);
+        EXPECT_LE(f, m);
+      }
+    }
+    reported = m;
+    // A further commit works (the next round's child also continues from m).
+    std::vector<std::uint8_t> pixels;
+    commit_crash_frame(db, m + 1, pixels);
+    reported = m + 1;
+  }
+}
+
+// ---- size -----------------------------------------------------------------------
+
+TEST_F(BeliefDbTest, HundredThousandBeliefs) {
+  constexpr BeliefId kCount = 100'000;
+  BeliefDb db = open_ok(file());
+  for (BeliefId start = 1; start <= kCount; start += 10'000) {
+    std::vector<Belief> chunk;
+    for (BeliefId id = start; id < start + 10'000; ++id) chunk.push_back(plane(id, 1));
+    ASSERT_TRUE(db.commit(chunk, {}, state_at(1, start + 10'000), frame_of(1)));
+  }
+  std::vector<Belief> frame;
+  for (BeliefId k = 0; k < 20; ++k) {
+    Belief b = plane(1 + k * 4999, 2);  // spread over the whole table
+    b.revision = 2;
+    frame.push_back(b);
+  }
+  ASSERT_TRUE(db.commit(frame, {kCount}, state_at(2, kCount + 1), frame_of(2)));
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_EQ(loaded->beliefs.size(), kCount - 1);
+  EXPECT_EQ(loaded->beliefs[5000].id, 5001u);
+  EXPECT_EQ(loaded->beliefs[4999].revision, 2u);  // id 5000 = 1 + 1 * 4999
+  EXPECT_EQ(loaded->beliefs.back().id, kCount - 1);
+  EXPECT_EQ(*db.integrity_check(), "ok");
+}
+
+// ---- JSON -----------------------------------------------------------------------
+
+const char* test_type_name(BeliefType t) { return t == BeliefType::Pose ? "POSE" : "OTHER"; }
+
+TEST_F(BeliefDbTest, ExportsJson) {
+  Belief pose;
+  pose.id = 1;
+  pose.type = BeliefType::Pose;
+  pose.name = "Robot Pose";
+  pose.value = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  pose.uncertainty = {kInf, -kInf, std::nan("")};
+  Belief image;
+  image.id = 9;
+  image.type = BeliefType::Image2;
+  image.name = "bad utf-8 \xff\xfe";
+  image.value = {2, 2};
+  image.image.assign(12, 200);
+  image.children = {1};
+  image.frame = Frame::Robot;
+  BeliefDb db = open_ok(":memory:", "symmbot_1");
+  StoreState s = state_at(3, 10);
+  s.world_T_odom.translation() = Eigen::Vector3d(0.1, 0.2, 0.3);
+  ASSERT_TRUE(db.commit({pose, image}, {}, s, frame_of(3, 2, 2)));
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded);
+
+  std::ostringstream out;
+  ASSERT_TRUE(BeliefDb::export_json(*loaded, out, JsonOptions{&test_type_name, 2}));
+  const auto j = nlohmann::json::parse(out.str());
+  EXPECT_EQ(j["format"], "wpca-beliefs");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["robot"], "symmbot_1");
+  ASSERT_EQ(j["beliefs"].size(), 2u);
+  const auto& p = j["beliefs"][0];
+  EXPECT_EQ(p["id"], 1);
+  EXPECT_EQ(p["type"], 0);
+  EXPECT_EQ(p["type_name"], "POSE");
+  EXPECT_EQ(p["uncertainty"], nlohmann::json::parse(R"(["inf", "-inf", "nan"])"));
+  EXPECT_EQ(p["value"].size(), 16u);
+  EXPECT_EQ(p["frame"], "world");
+  const auto& im = j["beliefs"][1];
+  EXPECT_EQ(im["type"], 4);
+  EXPECT_EQ(im["image_bytes"], 12);
+  EXPECT_EQ(im["value"], nlohmann::json::parse("[2.0, 2.0]"));
+  EXPECT_EQ(im["children"], nlohmann::json::parse("[1]"));
+  EXPECT_EQ(im["frame"], "robot");
+  EXPECT_FALSE(im.contains("image"));
+  EXPECT_EQ(j["state"]["next_id"], 10);
+  EXPECT_EQ(j["state"]["last_seq"], 3);
+  EXPECT_EQ(j["state"]["world_T_odom"][3], 0.1);
+  EXPECT_EQ(j["last_frame"]["seq"], 3);
+
+  std::ostringstream bare;
+  ASSERT_TRUE(BeliefDb::export_json(*loaded, bare, JsonOptions{nullptr, -1}));
+  const std::string one_line = bare.str();
+  EXPECT_EQ(one_line.find("type_name"), std::string::npos);
+  EXPECT_EQ(std::count(one_line.begin(), one_line.end(), '\n'), 1);
+  const auto empty = nlohmann::json::parse(one_line);
+  EXPECT_TRUE(empty["state"]["world_frame_known"] == false);
+  EXPECT_EQ(empty["state"]["last_seq"], 3);
+
+  Loaded fresh;
+  fresh.robot = "r";
+  std::ostringstream none;
+  ASSERT_TRUE(BeliefDb::export_json(fresh, none));
+  const auto nj = nlohmann::json::parse(none.str());
+  EXPECT_TRUE(nj["last_frame"].is_null());
+  EXPECT_TRUE(nj["state"]["last_seq"].is_null());
+}
+
+}  // namespace
