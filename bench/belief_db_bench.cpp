@@ -4,6 +4,8 @@
 //                 stored beliefs + 5 new ones (20 upserts) + 5 removals, so
 //                 the store keeps its size; WAL, synchronous=NORMAL (the
 //                 default), checkpoints included as they fall
+//   BM_CommitRecent/N     the same, the updates among the 500 newest beliefs
+//   BM_CommitNoCheckpoint/N  the same without autocheckpoints (checkpoint() at idle times)
 //   BM_CommitPowerLoss/N  the same with synchronous=FULL (one fsync per frame)
 //   BM_Load/N     load() of the whole store
 //   BM_Open/N     open() with verify_on_open (PRAGMA quick_check) and without
@@ -101,9 +103,16 @@ Store& store(std::int64_t n, const std::string& tag) {
   return stores.emplace(key, std::move(s)).first->second;
 }
 
-void run_commits(benchmark::State& state, Durability durability, const std::string& tag) {
+// recent > 0: the 15 updates pick among the `recent` newest beliefs (what a
+// robot re-observes frame after frame) instead of the whole store.
+void run_commits(benchmark::State& state, Durability durability, const std::string& tag, int autocheckpoint = 1000,
+                 BeliefId recent = 0) {
   Store& s = store(state.range(0), tag);
-  auto db = BeliefDb::open(s.path, "bench", DbOptions{durability, false});
+  DbOptions options;
+  options.durability = durability;
+  options.verify_on_open = false;
+  options.autocheckpoint_pages = autocheckpoint;
+  auto db = BeliefDb::open(s.path, "bench", options);
   if (!db) fail(db.error().message);
   std::mt19937 rng(20161213);
   std::vector<Belief> up;
@@ -114,7 +123,8 @@ void run_commits(benchmark::State& state, Durability durability, const std::stri
     removed.clear();
     for (int k = 0; k < 5; ++k) removed.push_back(s.lo++);
     for (int k = 0; k < 15; ++k) {
-      Belief b = plane(std::uniform_int_distribution<BeliefId>(s.lo, s.hi - 1)(rng), s.seq);
+      const BeliefId from = recent > 0 && s.hi - s.lo > recent ? s.hi - recent : s.lo;
+      Belief b = plane(std::uniform_int_distribution<BeliefId>(from, s.hi - 1)(rng), s.seq);
       b.revision = 2;
       up.push_back(std::move(b));
     }
@@ -137,6 +147,9 @@ void run_commits(benchmark::State& state, Durability durability, const std::stri
 
 void BM_Commit(benchmark::State& state) { run_commits(state, Durability::Process, "normal"); }
 void BM_CommitPowerLoss(benchmark::State& state) { run_commits(state, Durability::PowerLoss, "full"); }
+void BM_CommitRecent(benchmark::State& state) { run_commits(state, Durability::Process, "recent", 1000, 500); }
+// Autocheckpoint off: what a frame costs when checkpoint() runs at idle moments (not timed here).
+void BM_CommitNoCheckpoint(benchmark::State& state) { run_commits(state, Durability::Process, "nockpt", 0); }
 
 void BM_Load(benchmark::State& state) {
   Store& s = store(state.range(0), "normal");
@@ -165,6 +178,8 @@ void BM_Open(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Commit)->Arg(1'000)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CommitRecent)->Arg(1'000)->Arg(100'000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CommitNoCheckpoint)->Arg(1'000)->Arg(100'000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_CommitPowerLoss)->Arg(1'000)->Arg(100'000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Load)->Arg(1'000)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Open)->Args({1'000, 1})->Args({100'000, 1})->Args({100'000, 0})->Unit(benchmark::kMillisecond);
@@ -194,6 +209,8 @@ int main(int argc, char** argv) {
   };
   fmt::print("\n{:<36} {:>13} {:>13}\n", "", "1k beliefs", "100k beliefs");
   row("commit, 20 upserts (NORMAL)", "BM_Commit/1000", "BM_Commit/100000");
+  row("commit, updates among 500 newest", "BM_CommitRecent/1000", "BM_CommitRecent/100000");
+  row("commit, no autocheckpoint", "BM_CommitNoCheckpoint/1000", "BM_CommitNoCheckpoint/100000");
   row("commit, 20 upserts (FULL, fsync)", "BM_CommitPowerLoss/1000", "BM_CommitPowerLoss/100000");
   row("load()", "BM_Load/1000", "BM_Load/100000");
   row("open() with quick_check", "BM_Open/1000/1", "BM_Open/100000/1");

@@ -300,6 +300,17 @@ TEST_F(BeliefDbTest, PowerLossDurabilityCommitsToo) {
   EXPECT_EQ(db.load()->beliefs.size(), 1u);
 }
 
+TEST_F(BeliefDbTest, CheckpointEmptiesTheWal) {
+  DbOptions manual;
+  manual.autocheckpoint_pages = 0;
+  BeliefDb db = open_ok(file(), "r1", manual);
+  for (std::uint64_t seq = 1; seq <= 20; ++seq) ASSERT_TRUE(db.commit({plane(13, seq)}, {}, state_at(seq, 14), frame_of(seq)));
+  EXPECT_GT(fs::file_size(file() + "-wal"), 0u);
+  ASSERT_TRUE(db.checkpoint());
+  EXPECT_EQ(fs::file_size(file() + "-wal"), 0u);
+  EXPECT_EQ(db.load()->last_frame->seq, 20u);
+}
+
 TEST_F(BeliefDbTest, SecondConnectionReadsCommittedFrames) {
   BeliefDb writer = open_ok(file());
   BeliefDb reader = open_ok(file());
@@ -333,6 +344,7 @@ TEST_F(BeliefDbTest, FailedCommitRollsBackEverything) {
   EXPECT_EQ(failed.error().code, ErrorCode::Invalid);
   EXPECT_NE(failed.error().message.find("belief 8"), std::string::npos) << failed.error().message;
   EXPECT_NE(failed.error().message.find("rolled back"), std::string::npos) << failed.error().message;
+  EXPECT_NE(failed.error().message.find("CHECK constraint failed"), std::string::npos) << failed.error().message;
   EXPECT_NE(failed.error().message.find(file()), std::string::npos) << failed.error().message;
 
   auto after = db.load();

@@ -1,7 +1,13 @@
 // The belief store on disk (persistence.hpp): SQLite in WAL mode, one
 // transaction per frame, prepared statements kept for the life of the
-// connection. Every row access is keyed by (robot, id), so a commit costs
+// connection. Every row access is keyed by id, so a commit costs
 // O(changed beliefs × log(store size)), never a scan.
+//
+// The belief id is the table's rowid (INTEGER PRIMARY KEY): one B-tree per
+// upsert instead of a (robot, id) index plus the table (half the pages
+// touched and written per frame). The file belongs to one robot (meta
+// 'robot', checked on open), so the id alone is unique; the robot column is
+// kept in every row (and matched) so that rows stay self-describing.
 //
 // Row encoding: doubles (value, uncertainty, world_T_odom) are BLOBs of
 // little-endian IEEE-754 binary64, so every bit pattern (inf, NaN payloads,
@@ -11,6 +17,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdlib>
@@ -133,8 +140,8 @@ CREATE TABLE state(
   world_frame_known INTEGER NOT NULL CHECK(world_frame_known IN (0, 1)),
   world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128));
 CREATE TABLE beliefs(
+  id INTEGER PRIMARY KEY CHECK(id BETWEEN 1 AND 4294967295),
   robot TEXT NOT NULL,
-  id INTEGER NOT NULL CHECK(id BETWEEN 1 AND 4294967295),
   type INTEGER NOT NULL CHECK(type BETWEEN 0 AND {1}),
   name TEXT NOT NULL,
   value BLOB NOT NULL CHECK(length(value) % 8 = 0),
@@ -148,8 +155,7 @@ CREATE TABLE beliefs(
   frame INTEGER NOT NULL CHECK(frame IN (0, 1)),
   first_seq INTEGER NOT NULL,
   last_seq INTEGER NOT NULL,
-  image BLOB NOT NULL,
-  PRIMARY KEY(robot, id));
+  image BLOB NOT NULL);
 CREATE TABLE frames(
   n INTEGER PRIMARY KEY,
   seq INTEGER NOT NULL,
@@ -237,7 +243,7 @@ struct BeliefDb::Impl {
     };
     const std::string upsert_sql = fmt::format(
         "INSERT INTO beliefs(robot, {}) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16) "
-        "ON CONFLICT(robot, id) DO UPDATE SET type = excluded.type, name = excluded.name, value = excluded.value, "
+        "ON CONFLICT(id) DO UPDATE SET robot = excluded.robot, type = excluded.type, name = excluded.name, value = excluded.value, "
         "uncertainty = excluded.uncertainty, parent = excluded.parent, children = excluded.children, wp = excluded.wp, "
         "source_robot = excluded.source_robot, revision = excluded.revision, observations = excluded.observations, "
         "frame = excluded.frame, first_seq = excluded.first_seq, last_seq = excluded.last_seq, image = excluded.image",
@@ -248,7 +254,7 @@ struct BeliefDb::Impl {
         {&commit, "COMMIT"},
         {&rollback, "ROLLBACK"},
         {&upsert, upsert_sql},
-        {&remove, "DELETE FROM beliefs WHERE robot = ?1 AND id = ?2"},
+        {&remove, "DELETE FROM beliefs WHERE id = ?2 AND robot = ?1"},
         {&save_state,
          "UPDATE state SET next_id = ?1, has_last_seq = ?2, last_seq = ?3, world_frame_known = ?4, world_T_odom = ?5 WHERE one = 1"},
         {&add_frame, fmt::format("INSERT INTO frames({}) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7)", kFrameColumns)},
@@ -296,6 +302,10 @@ struct BeliefDb::Impl {
       return store_error(ErrorCode::Unsupported, path, fmt::format("cannot use WAL mode (journal_mode is '{}')", *mode));
     const char* sync = options.durability == Durability::PowerLoss ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL";
     if (const int rc = exec(sync); rc != SQLITE_OK) return error("cannot set the durability", rc);
+    if (const int rc = exec(fmt::format("PRAGMA cache_size = {}", -1024 * std::max(1, options.cache_mib))); rc != SQLITE_OK)
+      return error("cannot set the cache size", rc);
+    if (const int rc = exec(fmt::format("PRAGMA wal_autocheckpoint = {}", std::max(0, options.autocheckpoint_pages))); rc != SQLITE_OK)
+      return error("cannot set the autocheckpoint", rc);
 
     if (fresh) {
       // Another process may create the same file at the same moment: look again under the write lock.
@@ -437,9 +447,12 @@ struct BeliefDb::Impl {
     for (const Belief& b : upserts) {
       if (auto bound = bind_belief(b); !bound) return bound;
       const int rc = run(upsert.get());
-      sqlite3_clear_bindings(upsert.get());  // the BLOBs were bound SQLITE_STATIC; ?1 (robot) is bound again below
+      // Before any other call: the next API call clears SQLite's message.
+      std::optional<Error> failed;
+      if (rc != SQLITE_DONE) failed = error(fmt::format("cannot write belief {} ('{}')", b.id, b.name), rc);
+      sqlite3_clear_bindings(upsert.get());  // the BLOBs were bound SQLITE_STATIC; ?1 (robot) is bound again
       bind_text(upsert.get(), 1, robot);
-      if (rc != SQLITE_DONE) return error(fmt::format("cannot write belief {} ('{}')", b.id, b.name), rc);
+      if (failed) return *failed;
     }
     {
       sqlite3_stmt* s = save_state.get();
@@ -450,8 +463,10 @@ struct BeliefDb::Impl {
       sqlite3_bind_int(s, 4, state.world_frame_known ? 1 : 0);
       bind_vector(s, 5, pose);
       const int rc = run(s);
-      sqlite3_clear_bindings(s);
-      if (rc != SQLITE_DONE) return error("cannot save the store state", rc);
+      std::optional<Error> failed;
+      if (rc != SQLITE_DONE) failed = error("cannot save the store state", rc);
+      sqlite3_clear_bindings(s);  // `pose` goes out of scope
+      if (failed) return *failed;
       if (sqlite3_changes(db.get()) != 1) return store_error(ErrorCode::Parse, path, "has no state row (damaged?)");
     }
     {
@@ -578,6 +593,14 @@ Expected<std::vector<FrameRecord>> BeliefDb::frames(std::uint64_t from_seq) cons
   sqlite3_reset(s);
   if (rc != SQLITE_DONE) return impl_->error("cannot read the replay log", rc);
   return out;
+}
+
+BeliefDb::Result BeliefDb::checkpoint() {
+  if (!impl_) return Error{ErrorCode::Internal, "checkpoint() on a moved-from BeliefDb"};
+  int wal_pages = 0, copied = 0;
+  const int rc = sqlite3_wal_checkpoint_v2(impl_->db.get(), nullptr, SQLITE_CHECKPOINT_TRUNCATE, &wal_pages, &copied);
+  if (rc != SQLITE_OK && rc != SQLITE_BUSY) return impl_->error("cannot checkpoint the WAL", rc);
+  return std::monostate{};  // BUSY: another connection reads or writes; the rest is copied next time
 }
 
 Expected<std::string> BeliefDb::integrity_check() const {

@@ -62,8 +62,16 @@ struct DbOptions {
   Durability durability = Durability::Process;
   // PRAGMA quick_check when the file is opened: finds a truncated or
   // damaged file at once instead of at the first read of the bad page.
-  // Reads the whole file (about 30 ms for 100k beliefs).
+  // Reads the whole file (about 70 ms for 100k beliefs; open() without it: 1 ms).
   bool verify_on_open = true;
+  // SQLite's page cache for this connection (allocated as pages are used).
+  // A 100k-belief store is about 25 MB: with the whole file cached a random
+  // upsert reads no page from the OS (SQLite's default is 2 MiB).
+  int cache_mib = 64;
+  // The commit that takes the WAL past this many pages (4 KiB) copies them
+  // into the database file (SQLite's autocheckpoint). 0: only checkpoint()
+  // does, and the WAL grows until it is called.
+  int autocheckpoint_pages = 1000;
 };
 
 // What load() returns: everything a restarted store needs.
@@ -113,6 +121,12 @@ class BeliefDb {
 
   // The replay log, oldest first: every commit whose seq >= from_seq.
   [[nodiscard]] Expected<std::vector<FrameRecord>> frames(std::uint64_t from_seq = 0) const;
+
+  // Copies the WAL into the database file and empties it (PRAGMA
+  // wal_checkpoint(TRUNCATE)): for an idle moment, e.g. while the robot
+  // moves, so that frames do not pay for autocheckpoints. Readers of other
+  // connections that are still open can make it copy only part of the WAL.
+  [[nodiscard]] Result checkpoint();
 
   // PRAGMA integrity_check's text: "ok" for a sound file.
   [[nodiscard]] Expected<std::string> integrity_check() const;
