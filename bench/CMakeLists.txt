@@ -23,3 +23,10 @@ add_dependencies(dds_roundtrip_bench dds_echo)  # it starts dds_echo from beside
 # A smoke run: 100 round trips on this test's own domain.
 add_test(NAME bench/dds_roundtrip_smoke COMMAND dds_roundtrip_bench --quick --domain 93)
 set_tests_properties(bench/dds_roundtrip_smoke PROPERTIES LABELS bench TIMEOUT 120)
+
+add_executable(belief_db_bench belief_db_bench.cpp)
+target_link_libraries(belief_db_bench PRIVATE wpca::belief_db benchmark::benchmark fmt::fmt wpca::warnings)
+set_target_properties(belief_db_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# CI smoke test: every case once, briefly (stores of 1k-100k beliefs, ~5 s).
+add_test(NAME belief_db_bench_smoke COMMAND belief_db_bench --benchmark_min_time=0.01)
+set_tests_properties(belief_db_bench_smoke PROPERTIES LABELS bench TIMEOUT 300)
