@@ -8,8 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <random>
-#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -20,84 +18,53 @@
 #include "wpca/robot/recording.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
+#include "wpca/sensor/source.hpp"
 
 namespace {
 
 using namespace wpca;
-
-std::optional<robot::sim::Pose2> parse_pose(const std::string& text) {
-  std::stringstream in(text);
-  robot::sim::Pose2 p;
-  char c1 = 0, c2 = 0;
-  double yaw_deg = 0;
-  if (!(in >> p.x_m >> c1 >> p.y_m >> c2 >> yaw_deg) || c1 != ',' || c2 != ',') return std::nullopt;
-  if (!(in >> std::ws).eof()) return std::nullopt;
-  if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(yaw_deg)) return std::nullopt;
-  p.yaw_rad = yaw_deg * M_PI / 180.0;
-  return p;
-}
-
-// Poses inside the room, clear of obstacles, seeded.
-std::vector<robot::sim::Pose2> random_poses(const robot::sim::World& world, std::size_t count, std::uint64_t seed) {
-  Eigen::AlignedBox2d box;
-  for (const auto& p : world.outline()) box.extend(p);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> x(box.min().x(), box.max().x()), y(box.min().y(), box.max().y()), yaw(-M_PI, M_PI);
-  std::vector<robot::sim::Pose2> out;
-  for (int tries = 0; out.size() < count && tries < 100000; ++tries) {
-    robot::sim::Pose2 p{x(rng), y(rng), yaw(rng)};
-    if (!world.collides({p.x_m, p.y_m}, 0.4)) out.push_back(p);
-  }
-  return out;
-}
 
 // Frames are held in memory before they are written (~1.5 MB each).
 constexpr std::size_t kMaxFrames = 1000;
 
 int run_sim(const std::string& world_path, const std::string& world_name, const std::string& robot_path, const std::string& out,
             const std::vector<std::string>& pose_texts, std::size_t random_count, std::uint64_t seed, bool noise) {
-  // The camera→robot transform is belief 6 (camera_pose) of the robot file.
-  Eigen::Isometry3d mount = robot::kinect_mount();
-  if (!robot_path.empty()) {
-    auto pose = robot::load_camera_pose(robot_path);
-    if (!pose) {
-      std::cerr << "wpca sim: " << pose.error().message << "\n";
-      return 1;
-    }
-    mount = *pose;
-  }
-  auto world = robot::sim::World::load(world_path, world_name);
-  if (!world) {
-    std::cerr << "wpca sim: " << world.error().message << "\n";
-    return 1;
-  }
-  std::vector<robot::sim::Pose2> poses;
+  sensor::SimSpec spec;
+  spec.world_path = world_path;
+  spec.world_name = world_name;
+  spec.robot_path = robot_path;
+  spec.random_count = random_count;
+  spec.seed = seed;
+  spec.noise = noise;
   for (const auto& t : pose_texts) {
-    auto p = parse_pose(t);
+    auto p = sensor::parse_pose(t);
     if (!p) {
       std::cerr << fmt::format("wpca sim: --pose '{}' must be x,y,yaw_deg (finite metres, degrees)\n", t);
       return 2;
     }
-    poses.push_back(*p);
+    spec.poses.push_back(*p);
   }
-  if (random_count > 0) {
-    auto r = random_poses(*world, random_count, seed);
-    poses.insert(poses.end(), r.begin(), r.end());
+  if (spec.poses.empty() && random_count == 0) spec.poses.push_back({1.0, 1.0, -M_PI / 4});  // facing a corner
+  auto source = sensor::SimSource::open(spec);
+  if (!source) {
+    std::cerr << "wpca sim: " << source.error().message << "\n";
+    return 1;
   }
-  if (poses.empty()) poses.push_back({1.0, 1.0, -M_PI / 4});  // facing a corner
+  const auto& poses = (*source)->poses();
   if (poses.size() > kMaxFrames) {
     std::cerr << fmt::format("wpca sim: {} poses; at most {} frames fit in one recording\n", poses.size(), kMaxFrames);
     return 2;
   }
-  robot::sim::KinectNoise noise_model;
-  noise_model.enabled = noise;
-  const robot::sim::KinectSimulator kinect(*world, robot::CameraIntrinsics::kinect_v2(), mount, noise_model);
   std::vector<robot::DepthFrame> frames;
   std::string trajectory = "# timestamp tx ty tz qx qy qz qw (true world_T_robot)\n";
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    const double t = static_cast<double>(i) / 30.0;
-    frames.push_back(kinect.render(poses[i].isometry(), seed * 1000003 + i, t));
-    trajectory += robot::tum_pose_line(t, poses[i].isometry());
+    auto frame = (*source)->next();
+    if (!frame || !*frame) {
+      std::cerr << "wpca sim: " << (frame ? "the simulator stopped early" : frame.error().message) << "\n";
+      return 1;
+    }
+    frames.push_back(std::move(**frame));
+    trajectory += robot::tum_pose_line(frames.back().timestamp_s, frames.back().world_T_robot);
     std::cerr << fmt::format("\rwpca sim: frame {}/{} ({:.2f}, {:.2f}, {:.0f}°): {} valid pixels", i + 1, poses.size(), poses[i].x_m,
                              poses[i].y_m, poses[i].yaw_rad * 180 / M_PI, frames.back().valid_pixels());
   }
@@ -108,7 +75,7 @@ int run_sim(const std::string& world_path, const std::string& world_name, const 
     return 1;
   }
   std::ofstream(std::filesystem::path(out) / "groundtruth.tum") << trajectory;
-  std::cout << fmt::format("wrote {} frames of world '{}' to {}\n", *written, world->name(), out);
+  std::cout << fmt::format("wrote {} frames of world '{}' to {}\n", *written, (*source)->world().name(), out);
   return 0;
 }
 

@@ -20,6 +20,15 @@ const char* status_name(Status s) {
   return "?";
 }
 
+const char* corner_kind_name(geom::CornerKind k) {
+  switch (k) {
+    case geom::CornerKind::Unknown: return "unknown";
+    case geom::CornerKind::Concave: return "concave";
+    case geom::CornerKind::Convex: return "convex";
+  }
+  return "?";
+}
+
 Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame) {
   Cloud cloud;
   cloud.width = frame.camera.width;

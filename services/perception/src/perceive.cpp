@@ -51,7 +51,7 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
   } else {
     set.status = Status::NoFloor;
   }
-  add_lines_and_points(set, config);
+  add_lines_and_points(set, cloud, config);
   set.world_frame = find_world_frame(set, cloud, config);
   return set;
 }

@@ -42,7 +42,52 @@ int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config)
   return best;
 }
 
-void add_lines_and_points(WpSet& set, const PerceptionConfig& config) {
+EdgeEvidence classify_edge(const Cloud& cloud, const Plane& i, const Plane& j, const Eigen::Vector3d& corner, double radius_m,
+                           const PerceptionConfig& config) {
+  EdgeEvidence e;
+  const double r2 = radius_m * radius_m;
+  const double margin = std::max(config.corner_margin_m, 3.0 * i.rms_m);  // beyond plane i's noise
+  for (int px : j.pixels) {
+    if (px < 0 || static_cast<std::size_t>(px) >= cloud.points.size()) continue;
+    const auto& p = cloud.points[static_cast<std::size_t>(px)];
+    if (!std::isfinite(p.z())) continue;
+    const Eigen::Vector3d x = p.cast<double>();
+    if ((x - corner).squaredNorm() > r2) continue;
+    const double d = i.distance(x);
+    if (d > margin) ++e.positive;
+    else if (d < -margin) ++e.negative;
+  }
+  const std::size_t n = e.positive + e.negative;
+  if (n < config.corner_min_evidence) return e;
+  if (static_cast<double>(e.positive) >= config.corner_majority * static_cast<double>(n)) e.kind = geom::CornerKind::Concave;
+  else if (static_cast<double>(e.negative) >= config.corner_majority * static_cast<double>(n)) e.kind = geom::CornerKind::Convex;
+  return e;
+}
+
+geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& planes, int a, int b, int c, const Eigen::Vector3d& corner,
+                                 double radius_m, const PerceptionConfig& config) {
+  using geom::CornerKind;
+  const int ids[3] = {a, b, c};
+  for (int id : ids)
+    if (id < 0 || static_cast<std::size_t>(id) >= planes.size()) return CornerKind::Unknown;
+  int concave_edges = 0;
+  bool convex = false;
+  for (int e = 0; e < 3; ++e) {
+    const Plane& p = planes[static_cast<std::size_t>(ids[e])];
+    const Plane& q = planes[static_cast<std::size_t>(ids[(e + 1) % 3])];
+    // Both directions of the edge: q's points against p, p's against q. The
+    // floor around a box's foot is seen on both sides of a face, so one
+    // direction may be undecided; a convex verdict either way wins.
+    const CornerKind k1 = classify_edge(cloud, p, q, corner, radius_m, config).kind;
+    const CornerKind k2 = classify_edge(cloud, q, p, corner, radius_m, config).kind;
+    if (k1 == CornerKind::Convex || k2 == CornerKind::Convex) convex = true;
+    else if (k1 == CornerKind::Concave || k2 == CornerKind::Concave) ++concave_edges;
+  }
+  if (convex) return CornerKind::Convex;
+  return concave_edges == 3 ? CornerKind::Concave : CornerKind::Unknown;
+}
+
+void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
   const auto& planes = set.planes;
   for (std::size_t i = 0; i < planes.size(); ++i)
     for (std::size_t j = i + 1; j < planes.size(); ++j) {
@@ -64,7 +109,9 @@ void add_lines_and_points(WpSet& set, const PerceptionConfig& config) {
         if (std::abs(abc.determinant()) < 0.2) continue;  // nearly a pencil of planes: no stable point
         const Eigen::Vector3d x = abc.colPivHouseholderQr().solve(Eigen::Vector3d(planes[i].offset_m, planes[j].offset_m, planes[k].offset_m));
         set.points.push_back({x, static_cast<int>(i), static_cast<int>(j), static_cast<int>(k),
-                              std::sqrt(planes[i].rms_m * planes[i].rms_m + planes[j].rms_m * planes[j].rms_m + planes[k].rms_m * planes[k].rms_m)});
+                              std::sqrt(planes[i].rms_m * planes[i].rms_m + planes[j].rms_m * planes[j].rms_m + planes[k].rms_m * planes[k].rms_m),
+                              classify_corner(cloud, planes, static_cast<int>(i), static_cast<int>(j), static_cast<int>(k), x,
+                                              config.corner_radius_m, config)});
       }
     }
 }
@@ -110,6 +157,11 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       if (least * 20 < inside) continue;  // each plane must reach the corner
       const double score = static_cast<double>(on_planes) / static_cast<double>(inside);
       if (score < config.corner_min_score || (best && score <= best->score)) continue;
+      // A world frame is the inside of a room's corner: a box's or a pillar's
+      // outer corner (convex) or one without evidence is not one.
+      if (classify_corner(cloud, planes, static_cast<int>(a), static_cast<int>(b), set.floor, corner, config.corner_radius_m, config) !=
+          geom::CornerKind::Concave)
+        continue;
       // Algorithm 7: z along the floor normal; x, y from the walls so that
       // x × y = z (right-handed); then R_ortho = R (RᵀR)^-1/2 (Eq. 3.2).
       Eigen::Vector3d x = na, y = nb;
@@ -158,8 +210,8 @@ std::string describe(const WpSet& set) {
     out += fmt::format("line  {:2}x{:<2} {}  point {}  dir {}  ±{:.4f} m\n", l.plane_a, l.plane_b,
                        wp_string({GroupKind::Identity, GroupKind::Translation}), vec(l.point), vec(l.direction), l.uncertainty);
   for (const auto& p : set.points)
-    out += fmt::format("point {}x{}x{}  {}  at {}  ±{:.4f} m\n", p.plane_a, p.plane_b, p.plane_c, wp_string({GroupKind::Identity}),
-                       vec(p.position), p.uncertainty);
+    out += fmt::format("point {}x{}x{}  {}  at {}  ±{:.4f} m  {}\n", p.plane_a, p.plane_b, p.plane_c, wp_string({GroupKind::Identity}),
+                       vec(p.position), p.uncertainty, corner_kind_name(p.corner));
   if (set.world_frame) {
     const auto& w = *set.world_frame;
     out += fmt::format("world frame  {}  origin {}  x {}  y {}  z {}  score {:.2f}  planes {},{},{}  uncertainty ({:.4f}, {:.4f}, {:.4f}) m\n",

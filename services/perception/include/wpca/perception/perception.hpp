@@ -71,6 +71,11 @@ struct PerceptionConfig {
   double parallel_dot = 0.95;             // Algorithm 5: |n_i·n_j| ≈ 1
   double corner_radius_m = 0.3;           // Algorithm 6 sphere radius R
   double corner_min_score = 0.3;          // τ of Algorithm 5
+  // classify_corner: a point counts as evidence when it is this far off the
+  // other plane (beyond the depth noise), ...
+  double corner_margin_m = 0.02;
+  std::size_t corner_min_evidence = 20;   // ... an edge needs this many such points ...
+  double corner_majority = 0.75;          // ... and this share of them on one side
   double orthogonal_tolerance_deg = 15.0;
   double min_area_m2 = 0.05;    // smaller 'planes' are facets of curved surfaces (pillars)
   double floor_clean_m = 0.03;  // §5.3.2.1: points this close to the floor are floor points
@@ -78,11 +83,34 @@ struct PerceptionConfig {
 
 [[nodiscard]] WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config = {});
 
-// Lines from plane pairs and points from plane triples (Algorithm 3 lines 14-21).
-void add_lines_and_points(WpSet& set, const PerceptionConfig& config);
+// Lines from plane pairs and points from plane triples (Algorithm 3 lines
+// 14-21); every point classified by classify_corner on `cloud` (the cloud the
+// planes' pixels index).
+void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
+
+// One edge of a corner (planes i, j; normals towards the sensor): plane j's
+// inliers within `radius_m` of `corner` lie on the normal side of plane i
+// (concave, as floor and wall inside a room) or behind it (convex, as two faces
+// of a box or a corridor mouth). Points closer than `margin_m` to plane i are
+// no evidence; fewer than `min_evidence` others, or no `majority` share on one
+// side, give Unknown.
+struct EdgeEvidence {
+  std::size_t positive = 0, negative = 0;  // points beyond the margin on each side
+  geom::CornerKind kind = geom::CornerKind::Unknown;
+};
+[[nodiscard]] EdgeEvidence classify_edge(const Cloud& cloud, const Plane& i, const Plane& j, const Eigen::Vector3d& corner, double radius_m,
+                                         const PerceptionConfig& config = {});
+// Planes a, b, c meeting at `corner`: each of the six ordered pairs is an
+// edge test (both directions of the three edges). Concave iff every edge with
+// evidence is concave and each of the three edges has evidence in at least one
+// direction; Convex if any edge is convex (a box on the floor: the edge
+// between its two faces); Unknown otherwise.
+[[nodiscard]] geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& planes, int a, int b, int c,
+                                               const Eigen::Vector3d& corner, double radius_m, const PerceptionConfig& config = {});
 // The floor: normal against gravity and near the robot's z = 0 (belief 9).
 [[nodiscard]] int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config);
-// Algorithms 5-7 with the floor as one of the three planes.
+// Algorithms 5-7 with the floor as one of the three planes; only concave
+// corners (classify_corner) are candidates.
 [[nodiscard]] std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
 
 // One line per element: its WP string (wplang's printer) and parameters.

@@ -43,6 +43,9 @@ struct Point {
   Eigen::Vector3d position;
   int plane_a = -1, plane_b = -1, plane_c = -1;
   double uncertainty = 0.0;
+  // How the three planes meet here (classify_corner): only a concave corner,
+  // the inside of a room's corner, can be the world frame (§3.6.7).
+  geom::CornerKind corner = geom::CornerKind::Unknown;
 };
 
 struct WorldFrame {
@@ -65,5 +68,6 @@ struct WpSet {
 };
 
 [[nodiscard]] const char* status_name(Status s);
+[[nodiscard]] const char* corner_kind_name(geom::CornerKind k);  // "unknown", "concave", "convex"
 
 }  // namespace wpca::perception

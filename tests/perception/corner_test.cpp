@@ -1,0 +1,192 @@
+// Concave and convex corners (thesis §3.6.7): the world frame is the inside
+// of a room's corner, never a box's, a pillar's or a corridor mouth's outer
+// corner.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include "wpca/perception/perception.hpp"
+#include "wpca/robot/sim/drive.hpp"
+#include "wpca/robot/sim/kinect.hpp"
+
+namespace wpca::perception {
+namespace {
+
+using geom::CornerKind;
+using robot::sim::Pose2;
+using robot::sim::World;
+
+World load(const std::string& path) {
+  auto w = World::load(path);
+  if (!w) throw std::runtime_error(w.error().message);
+  return std::move(*w);
+}
+
+World example(const std::string& name) { return load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/" + name + ".wp"); }
+
+// A world from .wp text, through a file (World::load is the one entry point).
+World from_text(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / ("wpca_corner_test_" + name + ".wp");
+  std::ofstream(path) << text;
+  World w = load(path.string());
+  std::filesystem::remove(path);
+  return w;
+}
+
+// The point of `set` nearest to `robot_p` (robot frame), or nullptr beyond `max_m`.
+const Point* nearest_point(const WpSet& set, const Eigen::Vector3d& robot_p, double max_m) {
+  const Point* best = nullptr;
+  for (const auto& p : set.points)
+    if ((p.position - robot_p).norm() < max_m && (!best || (p.position - robot_p).norm() < (best->position - robot_p).norm())) best = &p;
+  return best;
+}
+
+Eigen::Vector3d in_robot(const Pose2& pose, const Eigen::Vector3d& world_p) { return pose.isometry().inverse() * world_p; }
+
+// The room's inside corners: outline vertices (counter-clockwise) where the
+// outline turns left. Right turns are reflex: corridor mouths, convex corners.
+std::vector<Eigen::Vector2d> outline_corners(const World& w, bool inside) {
+  std::vector<Eigen::Vector2d> out;
+  const auto& o = w.outline();
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    const Eigen::Vector2d a = o[(i + o.size() - 1) % o.size()], b = o[i], c = o[(i + 1) % o.size()];
+    const Eigen::Vector2d e1 = b - a, e2 = c - b;
+    const double cross = e1.x() * e2.y() - e1.y() * e2.x();
+    if ((cross > 0) == inside) out.push_back(b);
+  }
+  return out;
+}
+
+class Corners : public ::testing::TestWithParam<Segmenter> {
+ protected:
+  PerceptionConfig config() const {
+    PerceptionConfig c;
+    c.segmenter = GetParam();
+    return c;
+  }
+};
+
+// The lab's (0,0) room corner from (1.2, 1.2), facing it: concave, and the world frame.
+TEST_P(Corners, RoomCornerIsConcave) {
+  const World lab = example("lab");
+  const Pose2 pose{1.2, 1.2, 135.0 * M_PI / 180.0};
+  const auto frame = robot::sim::KinectSimulator(lab).render(pose.isometry(), 11);
+  const WpSet set = perceive(frame, config());
+  const Point* corner = nearest_point(set, in_robot(pose, {0, 0, 0}), 0.05);
+  ASSERT_NE(corner, nullptr) << describe(set);
+  EXPECT_EQ(corner->corner, CornerKind::Concave) << describe(set);
+  ASSERT_TRUE(set.world_frame) << describe(set);
+  EXPECT_LT((set.world_frame->robot_T_world.translation() - corner->position).norm(), 0.03);
+  EXPECT_NE(describe(set).find("concave"), std::string::npos);
+}
+
+// A box on the floor of a large room, its bottom corner in front of the
+// robot: the edge between its two faces is convex, so the corner is.
+TEST_P(Corners, BoxCornerIsConvexAndNeverTheWorldFrame) {
+  const World w = from_text("box", R"(world boxroom {
+  room walls { corners: [(0,0), (9,0), (9,9), (0,9)] m; height: 2.5 m; }
+  box crate { size: (1.0, 1.0, 0.8) m; at: (3.0, 3.0) m; colour: (0.7, 0.55, 0.35); }
+}
+)");
+  const Pose2 pose{1.5, 1.5, -45.0 * M_PI / 180.0};  // heading 45°: towards the box's (2.5, 2.5) corner
+  const auto frame = robot::sim::KinectSimulator(w).render(pose.isometry(), 21);
+  const WpSet set = perceive(frame, config());
+  ASSERT_GE(set.floor, 0) << describe(set);
+  const Point* corner = nearest_point(set, in_robot(pose, {2.5, 2.5, 0}), 0.05);
+  ASSERT_NE(corner, nullptr) << describe(set);
+  EXPECT_EQ(corner->corner, CornerKind::Convex) << describe(set);
+  if (set.world_frame) EXPECT_GT((set.world_frame->robot_T_world.translation() - corner->position).norm(), 0.3) << describe(set);
+}
+
+// The atrium's corridor mouths are convex corners of the room outline.
+TEST_P(Corners, CorridorMouthIsConvex) {
+  const World atrium = example("atrium");
+  const Pose2 pose{1.5, 3.0, -45.0 * M_PI / 180.0};  // heading 45°: towards the mouth at (3.5, 5)
+  ASSERT_FALSE(atrium.collides({pose.x_m, pose.y_m}, 0.4));
+  const auto frame = robot::sim::KinectSimulator(atrium).render(pose.isometry(), 31);
+  const WpSet set = perceive(frame, config());
+  const Point* corner = nearest_point(set, in_robot(pose, {3.5, 5.0, 0}), 0.08);
+  ASSERT_NE(corner, nullptr) << describe(set);
+  EXPECT_EQ(corner->corner, CornerKind::Convex) << describe(set);
+  if (set.world_frame) EXPECT_GT((set.world_frame->robot_T_world.translation() - corner->position).norm(), 0.3) << describe(set);
+}
+
+INSTANTIATE_TEST_SUITE_P(Segmenters, Corners, ::testing::Values(Segmenter::Organized, Segmenter::Ransac));
+
+// Seeded poses in both worlds: every world frame found is at an inside corner
+// of the room (no box, pillar or corridor mouth), and no point at a convex
+// outline corner is called concave.
+TEST(Corners, WorldFrameIsNeverAConvexCorner) {
+  for (const char* name : {"lab", "atrium"}) {
+    const World w = example(name);
+    const robot::sim::KinectSimulator kinect(w);
+    const auto inside = outline_corners(w, true), outside = outline_corners(w, false);
+    std::mt19937_64 rng(3068);
+    Eigen::AlignedBox2d box;
+    for (const auto& p : w.outline()) box.extend(p);
+    std::uniform_real_distribution<double> ux(box.min().x(), box.max().x()), uy(box.min().y(), box.max().y()), yaw(-M_PI, M_PI);
+    int frames = 0, found = 0, convex_points = 0;
+    for (int tries = 0; frames < 25 && tries < 10000; ++tries) {
+      const Pose2 pose{ux(rng), uy(rng), yaw(rng)};
+      if (w.collides({pose.x_m, pose.y_m}, 0.4)) continue;
+      const WpSet set = perceive(kinect.render(pose.isometry(), 300 + static_cast<std::uint64_t>(frames)));
+      ++frames;
+      for (const auto& p : set.points) {
+        const Eigen::Vector3d at = pose.isometry() * p.position;
+        for (const auto& c : outside)
+          if ((at - Eigen::Vector3d(c.x(), c.y(), 0)).norm() < 0.1) {
+            EXPECT_NE(p.corner, CornerKind::Concave) << name << " convex corner (" << c.transpose() << ") called concave\n" << describe(set);
+            convex_points += p.corner == CornerKind::Convex;
+          }
+      }
+      if (!set.world_frame) continue;
+      ++found;
+      const Eigen::Vector3d origin = pose.isometry() * set.world_frame->robot_T_world.translation();
+      double nearest = INFINITY;
+      for (const auto& c : inside) nearest = std::min(nearest, (origin - Eigen::Vector3d(c.x(), c.y(), 0)).norm());
+      EXPECT_LT(nearest, 0.1) << name << " world frame at (" << origin.transpose() << "), not a room corner\n" << describe(set);
+    }
+    std::cout << name << ": " << frames << " frames, " << found << " world frames, " << convex_points << " convex outline corners seen\n";
+    EXPECT_EQ(frames, 25);
+  }
+}
+
+// The classification by hand: two walls and a floor meeting inside, and the
+// same planes seen from outside (a box's foot).
+TEST(Corners, ClassifyEdgeBySides) {
+  Cloud cloud;
+  std::vector<Plane> planes(3);
+  planes[0].normal = {1, 0, 0};  // x = 0, normal +x
+  planes[1].normal = {0, 1, 0};  // y = 0, normal +y
+  planes[2].normal = {0, 0, 1};  // z = 0
+  auto add = [&](int plane, const Eigen::Vector3f& p) {
+    planes[static_cast<std::size_t>(plane)].pixels.push_back(static_cast<int>(cloud.points.size()));
+    cloud.points.push_back(p);
+  };
+  for (int i = 1; i <= 10; ++i)
+    for (int k = 1; k <= 10; ++k) {
+      const float s = 0.02f * static_cast<float>(i), t = 0.02f * static_cast<float>(k);
+      add(0, {0, s, t});  // wall x = 0 in y, z > 0
+      add(1, {s, 0, t});  // wall y = 0 in x, z > 0
+      add(2, {s, t, 0});  // floor in x, y > 0
+    }
+  cloud.width = static_cast<int>(cloud.points.size()), cloud.height = 1;
+  EXPECT_EQ(classify_corner(cloud, planes, 0, 1, 2, Eigen::Vector3d::Zero(), 0.3), CornerKind::Concave);
+  // Flip the walls' normals: the walls' points now lie behind each other (a box's two faces seen from x, y < 0).
+  planes[0].normal = {-1, 0, 0};
+  planes[1].normal = {0, -1, 0};
+  EXPECT_EQ(classify_corner(cloud, planes, 0, 1, 2, Eigen::Vector3d::Zero(), 0.3), CornerKind::Convex);
+  const EdgeEvidence e = classify_edge(cloud, planes[0], planes[1], Eigen::Vector3d::Zero(), 0.3);
+  EXPECT_EQ(e.kind, CornerKind::Convex);
+  EXPECT_GT(e.negative, 50u);
+  EXPECT_EQ(e.positive, 0u);
+  // Too few points near the corner: no evidence.
+  EXPECT_EQ(classify_corner(cloud, planes, 0, 1, 2, Eigen::Vector3d(5, 5, 5), 0.3), CornerKind::Unknown);
+  EXPECT_EQ(classify_corner(cloud, planes, 0, 1, 7, Eigen::Vector3d::Zero(), 0.3), CornerKind::Unknown);
+}
+
+}  // namespace
+}  // namespace wpca::perception
