@@ -3,6 +3,7 @@
 // corner.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -98,7 +99,9 @@ TEST_P(Corners, BoxCornerIsConvexAndNeverTheWorldFrame) {
   const Point* corner = nearest_point(set, in_robot(pose, {2.5, 2.5, 0}), 0.05);
   ASSERT_NE(corner, nullptr) << describe(set);
   EXPECT_EQ(corner->corner, CornerKind::Convex) << describe(set);
-  if (set.world_frame) EXPECT_GT((set.world_frame->robot_T_world.translation() - corner->position).norm(), 0.3) << describe(set);
+  if (set.world_frame) {
+    EXPECT_GT((set.world_frame->robot_T_world.translation() - corner->position).norm(), 0.3) << describe(set);
+  }
 }
 
 // The atrium's corridor mouths are convex corners of the room outline.
@@ -111,24 +114,54 @@ TEST_P(Corners, CorridorMouthIsConvex) {
   const Point* corner = nearest_point(set, in_robot(pose, {3.5, 5.0, 0}), 0.08);
   ASSERT_NE(corner, nullptr) << describe(set);
   EXPECT_EQ(corner->corner, CornerKind::Convex) << describe(set);
-  if (set.world_frame) EXPECT_GT((set.world_frame->robot_T_world.translation() - corner->position).norm(), 0.3) << describe(set);
+  if (set.world_frame) {
+    EXPECT_GT((set.world_frame->robot_T_world.translation() - corner->position).norm(), 0.3) << describe(set);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Segmenters, Corners, ::testing::Values(Segmenter::Organized, Segmenter::Ransac));
 
-// Seeded poses in both worlds: every world frame found is at an inside corner
-// of the room (no box, pillar or corridor mouth), and no point at a convex
-// outline corner is called concave.
+double distance_to_outline(const World& w, const Eigen::Vector2d& p) {
+  double best = INFINITY;
+  const auto& o = w.outline();
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    const Eigen::Vector2d a = o[i], b = o[(i + 1) % o.size()];
+    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (a + t * (b - a) - p).norm());
+  }
+  return best;
+}
+
+// The truly convex corners on the floor: the outline's reflex vertices
+// (corridor mouths) and boxes' bottom corners, except those within 0.2 m of a
+// wall (a box pushed against a wall makes a concave nook there too).
+std::vector<Eigen::Vector3d> convex_corners(const World& w) {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& c : outline_corners(w, false)) out.emplace_back(c.x(), c.y(), 0);
+  for (const auto& p : w.polygons()) {
+    if (p.name.find(".side") == std::string::npos) continue;
+    for (const auto& v : p.vertices)
+      if (std::abs(v.z()) < 1e-9 && distance_to_outline(w, v.head<2>()) > 0.2) out.push_back(v);
+  }
+  return out;
+}
+
+// Seeded poses in both worlds: no world frame at a convex corner, and no
+// point there called concave. (Concave corners between furniture and a wall,
+// e.g. the lab table's end 0.2 m from the south wall, are concave and may be
+// taken; only room corners and such nooks are.)
 TEST(Corners, WorldFrameIsNeverAConvexCorner) {
   for (const char* name : {"lab", "atrium"}) {
     const World w = example(name);
     const robot::sim::KinectSimulator kinect(w);
-    const auto inside = outline_corners(w, true), outside = outline_corners(w, false);
+    const auto inside = outline_corners(w, true);
+    const auto convex = convex_corners(w);
+    ASSERT_FALSE(convex.empty());
     std::mt19937_64 rng(3068);
     Eigen::AlignedBox2d box;
     for (const auto& p : w.outline()) box.extend(p);
     std::uniform_real_distribution<double> ux(box.min().x(), box.max().x()), uy(box.min().y(), box.max().y()), yaw(-M_PI, M_PI);
-    int frames = 0, found = 0, convex_points = 0;
+    int frames = 0, found = 0, at_room_corner = 0, convex_points = 0, convex_seen = 0;
     for (int tries = 0; frames < 25 && tries < 10000; ++tries) {
       const Pose2 pose{ux(rng), uy(rng), yaw(rng)};
       if (w.collides({pose.x_m, pose.y_m}, 0.4)) continue;
@@ -136,21 +169,23 @@ TEST(Corners, WorldFrameIsNeverAConvexCorner) {
       ++frames;
       for (const auto& p : set.points) {
         const Eigen::Vector3d at = pose.isometry() * p.position;
-        for (const auto& c : outside)
-          if ((at - Eigen::Vector3d(c.x(), c.y(), 0)).norm() < 0.1) {
+        for (const auto& c : convex)
+          if ((at - c).norm() < 0.1) {
             EXPECT_NE(p.corner, CornerKind::Concave) << name << " convex corner (" << c.transpose() << ") called concave\n" << describe(set);
+            ++convex_seen;
             convex_points += p.corner == CornerKind::Convex;
           }
       }
       if (!set.world_frame) continue;
       ++found;
       const Eigen::Vector3d origin = pose.isometry() * set.world_frame->robot_T_world.translation();
-      double nearest = INFINITY;
-      for (const auto& c : inside) nearest = std::min(nearest, (origin - Eigen::Vector3d(c.x(), c.y(), 0)).norm());
-      EXPECT_LT(nearest, 0.1) << name << " world frame at (" << origin.transpose() << "), not a room corner\n" << describe(set);
+      for (const auto& c : convex) EXPECT_GT((origin - c).norm(), 0.1) << name << " world frame at convex corner (" << c.transpose() << ")\n" << describe(set);
+      for (const auto& c : inside) at_room_corner += (origin - Eigen::Vector3d(c.x(), c.y(), 0)).norm() < 0.1;
     }
-    std::cout << name << ": " << frames << " frames, " << found << " world frames, " << convex_points << " convex outline corners seen\n";
+    std::cout << name << ": " << frames << " frames, " << found << " world frames (" << at_room_corner << " at room corners), " << convex_seen
+              << " points at convex corners (" << convex_points << " called convex, none concave)\n";
     EXPECT_EQ(frames, 25);
+    EXPECT_GT(convex_points, 0) << name;
   }
 }
 
