@@ -1,0 +1,174 @@
+#pragma once
+// One robot's belief store (thesis §3.2, §3.6.4 Algorithm 4, §3.6.5): the
+// innate beliefs of its .wp file, belief revision (Ψ match, Γ merge) of each
+// frame's WP set, the world frame (§3.2.3), combination into higher WPs
+// (§3.2.5) and shape queries. No DDS and no SQLite here: the DDS node and the
+// persistence layer are adapters around this class (snapshot()/restore()).
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "wpca/beliefs/belief.hpp"
+#include "wpca/core/expected.hpp"
+#include "wpca/perception/types.hpp"
+
+namespace wpca::lang {
+struct Program;
+}  // namespace wpca::lang
+
+namespace wpca::beliefs {
+
+// Success or an Error (core's Expected has no void specialisation).
+using Status = Expected<std::monostate>;
+
+// Thresholds of Ψ (match) and of combination. The defaults are about twice
+// what perception already merges within one frame (5°, 5 cm:
+// perception::RansacConfig), so that a wall re-seen from another pose (RMS
+// ~1 cm, normal error ~1-2° at 3 m, odometry drift) still matches, and small
+// enough that the faces of the lab's furniture (>= 0.3 m apart, 90° apart)
+// never merge with each other or with the walls behind them.
+struct RevisionConfig {
+  double plane_angle_deg = 10.0;   // Ψ_[R×R]: angle between normals
+  double plane_offset_m = 0.10;    // Ψ_[R×R]: |d1 - d2|
+  double line_angle_deg = 10.0;    // Ψ_R: angle between directions (either sign)
+  double line_distance_m = 0.10;   // Ψ_R: distance of the new line's point from the old line
+  double point_distance_m = 0.15;  // Ψ_E: a corner seen from two sides moves by a few cm; boxes' corners are >= 0.3 m apart
+  // Combination (§3.2.5): "parallel" / "perpendicular" within this angle.
+  double combine_angle_deg = 10.0;
+  double min_pair_separation_m = 0.3;  // thinner than this is one slab (a table top's two sides), not a Z2 pair
+  double corner_reach_m = 1.0;         // a corner lies within max(reach, sqrt(area)) of each plane's centroid
+  // Per-observation sigmas never below these: a perfect fit must not make a
+  // belief infinitely certain (inverse-variance weights stay finite).
+  double min_sigma_m = 0.005;
+  double min_sigma_rad = 0.002;
+  // Validation bounds (one frame); also what keeps one revise() bounded.
+  std::size_t max_planes = 256;
+  std::size_t max_lines = 1024;
+  std::size_t max_points = 1024;
+  // At most this many index candidates are examined per lookup (pair, corner,
+  // cube partners of one changed belief): revise() stays flat in store size
+  // even where the store is dense.
+  std::size_t max_candidates = 256;
+};
+
+// One frame for revision: the WP set perception found (robot frame) and the
+// odometry pose of the robot at that frame.
+struct Observation {
+  std::string robot_id;
+  std::uint64_t seq = 0;
+  perception::WpSet wps;
+  bool has_odometry = false;
+  Eigen::Isometry3d odom_T_robot = Eigen::Isometry3d::Identity();
+};
+
+struct Change {
+  enum class Kind : std::uint8_t { Added, Merged, Updated, Removed };  // wpca::msg::ChangeKind order
+  BeliefId id = 0;
+  Kind kind = Kind::Added;
+  friend bool operator==(const Change&, const Change&) = default;
+};
+[[nodiscard]] const char* change_kind_name(Change::Kind kind);
+
+// What one revise() (or assert_belief()) did: the BeliefUpdate message.
+struct FrameReport {
+  std::uint64_t seq = 0;
+  bool duplicate = false;  // seq <= the last revised seq: ignored, store untouched
+  std::size_t wps_in = 0;  // planes + lines + points in
+  std::size_t added = 0, merged = 0, removed = 0, updated = 0;
+  std::vector<Change> changes;  // one per belief id, by id
+  bool world_frame_known = false;
+  std::size_t belief_count = 0;
+  friend bool operator==(const FrameReport&, const FrameReport&) = default;
+};
+
+struct QueryResult {
+  std::vector<Belief> matches;  // by id, at most max_results
+  std::size_t total_matches = 0;
+};
+
+// Everything beyond the beliefs that persistence must keep to resume exactly.
+struct StoreState {
+  BeliefId next_id = 1;
+  bool any_seq = false;  // whether a frame was revised yet (seq 0 is a valid first frame)
+  std::uint64_t last_seq = 0;
+  bool world_frame_known = false;
+  Eigen::Isometry3d world_T_odom = Eigen::Isometry3d::Identity();
+  bool operator==(const StoreState& o) const {
+    return next_id == o.next_id && any_seq == o.any_seq && last_seq == o.last_seq && world_frame_known == o.world_frame_known &&
+           world_T_odom.matrix() == o.world_T_odom.matrix();
+  }
+};
+
+class BeliefStore {
+ public:
+  explicit BeliefStore(std::string robot_id, RevisionConfig config = {});
+  ~BeliefStore();
+  BeliefStore(BeliefStore&&) noexcept;
+  BeliefStore& operator=(BeliefStore&&) noexcept;
+  BeliefStore(const BeliefStore&);
+  BeliefStore& operator=(const BeliefStore&);
+
+  // A store holding the program's innate beliefs and queries (load_innate).
+  [[nodiscard]] static Expected<BeliefStore> from_program(std::string robot_id, const lang::Program& program, RevisionConfig config = {});
+  // The `belief` declarations become beliefs 1..N in declaration order
+  // (Appendix A.1); the `query` declarations become named queries. Only on
+  // an empty store; on error the store is unchanged.
+  [[nodiscard]] Status load_innate(const lang::Program& program);
+
+  // Algorithm 4 (§3.6.4) for one frame, then combination (§3.2.5).
+  [[nodiscard]] Expected<FrameReport> revise(const Observation& observation);
+  [[nodiscard]] Status validate(const Observation& observation) const;
+  // A belief another participant proposes (fleet sharing): validated, then
+  // merged like an observation of its kind (planes, lines, points), or added
+  // (combined and innate kinds replace the value of the belief with that id).
+  [[nodiscard]] Expected<FrameReport> assert_belief(const Belief& proposal, std::string_view from_robot);
+
+  // `*`, a registered query's name, a WP pattern, or a pattern with `where`
+  // constraints. max_results 0: all.
+  [[nodiscard]] Expected<QueryResult> query(std::string_view text, std::size_t max_results = 0) const;
+  [[nodiscard]] std::vector<std::string> query_names() const;
+
+  [[nodiscard]] const Belief* find(BeliefId id) const;
+  [[nodiscard]] const Belief* find(std::string_view name) const;
+  [[nodiscard]] std::vector<Belief> all() const;  // by id
+  [[nodiscard]] std::vector<BeliefId> ids_of(BeliefType type) const;  // by id
+  [[nodiscard]] std::size_t size() const;
+  [[nodiscard]] const std::string& robot_id() const;
+  [[nodiscard]] bool world_frame_known() const;
+  [[nodiscard]] const RevisionConfig& config() const;
+
+  // Persistence: the beliefs and the state; restore() replaces both and
+  // rebuilds every index, so that revising afterwards behaves exactly as if
+  // the store had never stopped. Named queries and config are kept.
+  [[nodiscard]] std::vector<Belief> snapshot() const { return all(); }
+  [[nodiscard]] StoreState state() const;
+  [[nodiscard]] Status restore(std::vector<Belief> beliefs, const StoreState& state);
+
+  [[nodiscard]] nlohmann::json to_json() const;
+  [[nodiscard]] std::string describe() const;  // one line per belief
+
+ struct Impl;  // opaque: the indexes live in src/
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// The group structure of a WP (its WpTree levels, leaves first, annotations
+// and tags ignored, R x R read as R2, leading `e` fibers dropped): "R2" for a
+// plane, "R2 wr Z3" for a corner. Error: the text is not one WP expression.
+[[nodiscard]] Expected<std::string> wp_signature(std::string_view wp_text);
+// The signature every belief of `type` has ("" for the innate kinds).
+[[nodiscard]] const char* type_signature(BeliefType type);
+
+}  // namespace wpca::beliefs

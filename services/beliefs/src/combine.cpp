@@ -1,0 +1,315 @@
+// Combining WPs (thesis §3.2.5, §3.6.5 belief 5): parallel plane pairs
+// [R×R] ≀ Z2, corners e ≀ [R×R] ≀ Z3 (the world frame's WP, §3.2.3) and
+// cubes e ≀ Z2 ≀ R² ≀ Z2 ≀ Z3 (three pairs, §2.2). Partners come from the
+// normal-direction index: antiparallel cells for pairs, the great circle of
+// perpendicular cells for corners; no step looks at all pairs or triples.
+
+#include <optional>
+
+#include "store_impl.hpp"
+
+namespace wpca::beliefs {
+
+namespace {
+
+struct Combo {
+  BeliefType type;
+  std::vector<BeliefId> children;  // sorted
+  std::vector<double> value;
+  std::vector<double> uncertainty;
+  std::string wp;
+  std::uint32_t observations = 0;
+  Frame frame = Frame::World;
+};
+
+// The normal cells within `angle` of direction n.
+void cells_near(const Eigen::Vector3d& n, double angle, std::set<CellKey>& out) {
+  const int r = normal_radius(angle);
+  const long x = cell(n.x(), kNormalCell), y = cell(n.y(), kNormalCell), z = cell(n.z(), kNormalCell);
+  for (long a = x - r; a <= x + r; ++a)
+    for (long b = y - r; b <= y + r; ++b)
+      for (long c = z - r; c <= z + r; ++c) out.insert(pack(a, b, c));
+}
+
+// The cells within `angle` of the great circle perpendicular to n: samples
+// of the circle closer than one cell, each with its neighbourhood.
+void cells_perpendicular(const Eigen::Vector3d& n, double angle, std::set<CellKey>& out) {
+  Eigen::Index least = 0;
+  n.cwiseAbs().minCoeff(&least);
+  const Eigen::Vector3d u = Eigen::Vector3d::Unit(least).cross(n).normalized(), v = n.cross(u);
+  const int samples = static_cast<int>(std::ceil(2.0 * M_PI / kNormalCell));
+  for (int i = 0; i < samples; ++i) {
+    const double t = 2.0 * M_PI * i / samples;
+    cells_near(std::cos(t) * u + std::sin(t) * v, angle, out);
+  }
+}
+
+// Candidate ids from `cells` of `index`, lowest ids first, at most `cap`.
+std::vector<BeliefId> gather(const CellIndex& index, const std::set<CellKey>& cells, std::size_t cap) {
+  std::set<BeliefId> ids;
+  for (CellKey k : cells)
+    if (const auto* v = index.at(k)) ids.insert(v->begin(), v->end());
+  std::vector<BeliefId> out(ids.begin(), ids.end());
+  if (out.size() > cap) out.resize(cap);
+  return out;
+}
+
+std::vector<BeliefId> sorted(std::vector<BeliefId> v) {
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+}  // namespace
+
+namespace {
+
+struct Geometry {
+  const BeliefStore::Impl& s;
+  double cos_par, sin_perp;
+
+  const Belief& at(BeliefId id) const { return s.beliefs.at(id); }
+
+  double max_sigma(const std::vector<BeliefId>& ids) const {
+    double u = 0;
+    for (BeliefId id : ids) u = std::max(u, at(id).uncertainty.empty() ? 0.0 : at(id).uncertainty[0]);
+    return u;
+  }
+  std::uint32_t min_observations(const std::vector<BeliefId>& ids) const {
+    std::uint32_t o = std::numeric_limits<std::uint32_t>::max();
+    for (BeliefId id : ids) o = std::min(o, at(id).observations);
+    return o;
+  }
+
+  // Two planes facing opposite ways, apart by more than a slab (opposite
+  // walls, a box's opposite faces); the floor and a table top face the same way.
+  std::optional<Combo> pair(BeliefId a, BeliefId b) const {
+    const Belief &p = at(a), &q = at(b);
+    if (p.type != BeliefType::Plane || q.type != BeliefType::Plane || p.frame != q.frame) return std::nullopt;
+    if (plane_normal(p).dot(plane_normal(q)) > -cos_par) return std::nullopt;
+    const double separation = std::abs(plane_offset(p) + plane_offset(q));  // n·x = d1 and -n·x = d2
+    if (separation <= s.config.min_pair_separation_m) return std::nullopt;
+    Combo c{BeliefType::PlanePair, sorted({a, b}), {}, {}, "", 0, p.frame};
+    const Belief& first = at(c.children[0]);
+    const Eigen::Vector3d n = plane_normal(first);
+    c.value = {n.x(), n.y(), n.z(), separation};
+    c.uncertainty = {max_sigma(c.children)};
+    c.wp = pair_wp(n);
+    c.observations = min_observations(c.children);
+    return c;
+  }
+
+  bool perpendicular(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const { return std::abs(a.dot(b)) < sin_perp; }
+
+  // Three mutually perpendicular planes meeting near all three (within the
+  // reach or the plane's extent from its centroid).
+  std::optional<Combo> corner(BeliefId a, BeliefId b, BeliefId c) const {
+    const std::array<const Belief*, 3> p{&at(a), &at(b), &at(c)};
+    for (const Belief* x : p)
+      if (x->type != BeliefType::Plane || x->frame != p[0]->frame) return std::nullopt;
+    Eigen::Matrix3d A;
+    Eigen::Vector3d d;
+    for (int i = 0; i < 3; ++i) {
+      A.row(i) = plane_normal(*p[static_cast<std::size_t>(i)]).transpose();
+      d(i) = plane_offset(*p[static_cast<std::size_t>(i)]);
+    }
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j)
+        if (!perpendicular(A.row(i).transpose(), A.row(j).transpose())) return std::nullopt;
+    const Eigen::Vector3d x = A.partialPivLu().solve(d);
+    if (!x.allFinite()) return std::nullopt;
+    for (const Belief* q : p)
+      if ((x - plane_centroid(*q)).norm() > std::max(s.config.corner_reach_m, plane_extent(*q))) return std::nullopt;
+    // Normals face the sensor: inside a room's corner every plane has the
+    // others in front of it (concave); a box's corner has them behind (convex).
+    CornerKind kind = CornerKind::Concave;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (i != j) {
+          const Belief& pi = *p[static_cast<std::size_t>(i)];
+          const double ahead = plane_normal(pi).dot(plane_centroid(*p[static_cast<std::size_t>(j)])) - plane_offset(pi);
+          if (ahead <= 0) kind = CornerKind::Convex;
+        }
+    Combo r{BeliefType::Corner, sorted({a, b, c}), {}, {}, "", 0, p[0]->frame};
+    r.value = {x.x(), x.y(), x.z(), static_cast<double>(kind)};
+    r.uncertainty = {max_sigma(r.children)};
+    r.wp = corner_wp(x, r.frame);
+    r.observations = min_observations(r.children);
+    return r;
+  }
+
+  // Six planes forming three mutually perpendicular pairs.
+  std::optional<Combo> cube(std::vector<BeliefId> planes) const {
+    planes = sorted(std::move(planes));
+    if (planes.size() != 6 || std::adjacent_find(planes.begin(), planes.end()) != planes.end()) return std::nullopt;
+    std::vector<BeliefId> rest = planes;
+    std::vector<Combo> pairs;
+    while (!rest.empty()) {
+      const BeliefId a = rest.front();
+      rest.erase(rest.begin());
+      std::optional<Combo> found;
+      for (auto it = rest.begin(); it != rest.end(); ++it)
+        if ((found = pair(a, *it))) {
+          rest.erase(it);
+          break;
+        }
+      if (!found) return std::nullopt;
+      pairs.push_back(*found);
+    }
+    Eigen::Matrix3d A;
+    Eigen::Vector3d mid, size;
+    for (int i = 0; i < 3; ++i) {
+      const Combo& c = pairs[static_cast<std::size_t>(i)];
+      const Belief &p = at(c.children[0]), &q = at(c.children[1]);
+      A.row(i) = plane_normal(p).transpose();
+      mid(i) = 0.5 * (plane_offset(p) - plane_offset(q));  // halfway between n·x = d1 and n·x = -d2
+      size(i) = c.value[3];
+    }
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j)
+        if (!perpendicular(A.row(i).transpose(), A.row(j).transpose())) return std::nullopt;
+    const Eigen::Vector3d centre = A.partialPivLu().solve(mid);
+    if (!centre.allFinite()) return std::nullopt;
+    for (BeliefId id : planes)
+      if ((centre - plane_centroid(at(id))).norm() > std::max(s.config.corner_reach_m, plane_extent(at(id))) + 0.5 * size.maxCoeff())
+        return std::nullopt;
+    Combo r{BeliefType::Cube, planes, {}, {}, "", 0, at(planes[0]).frame};
+    r.value = {centre.x(), centre.y(), centre.z(), size.x(), size.y(), size.z()};
+    r.uncertainty = {max_sigma(planes)};
+    r.wp = cube_wp(centre, r.frame);
+    r.observations = min_observations(planes);
+    return r;
+  }
+
+  std::optional<Combo> derive(BeliefType type, const std::vector<BeliefId>& children) const {
+    for (BeliefId c : children)
+      if (!s.beliefs.count(c)) return std::nullopt;
+    if (type == BeliefType::PlanePair && children.size() == 2) return pair(children[0], children[1]);
+    if (type == BeliefType::Corner && children.size() == 3) return corner(children[0], children[1], children[2]);
+    if (type == BeliefType::Cube) return cube(children);
+    return std::nullopt;
+  }
+};
+
+}  // namespace
+
+void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::uint64_t seq) {
+  const double tau = deg(config.combine_angle_deg);
+  const Geometry g{*this, std::cos(tau), std::sin(tau)};
+
+  // 1. Combined beliefs of the changed planes: update, or remove when their
+  //    planes no longer fit together.
+  std::set<BeliefId> touched;
+  for (BeliefId p : changed_planes)
+    if (auto it = combos_of.find(p); it != combos_of.end()) touched.insert(it->second.begin(), it->second.end());
+  std::set<BeliefId> changed_pairs;
+  for (BeliefId id : touched) {
+    auto it = beliefs.find(id);
+    if (it == beliefs.end()) continue;
+    const auto combo = g.derive(it->second.type, it->second.children);
+    if (!combo) {
+      remove(id);
+      continue;
+    }
+    const Belief& b = it->second;
+    if (b.type == BeliefType::PlanePair) changed_pairs.insert(id);
+    if (b.value == combo->value && b.uncertainty == combo->uncertainty && b.wp == combo->wp && b.observations == combo->observations) continue;
+    Belief& m = modify_begin(id);
+    m.value = combo->value;
+    m.uncertainty = combo->uncertainty;
+    m.wp = combo->wp;
+    m.observations = combo->observations;
+    m.last_seq = std::max(m.last_seq, seq);
+    modify_end(id, Change::Kind::Updated);
+  }
+
+  // 2. New pairs and corners with a changed plane in them. Collected first
+  //    and added in (type, children) order: ids do not depend on the order
+  //    the index visits candidates in.
+  std::map<std::pair<BeliefType, std::vector<BeliefId>>, Combo> found;
+  auto offer = [&](std::optional<Combo> c) {
+    if (!c || combo_by_children.count({c->type, c->children})) return;
+    const auto key = std::make_pair(c->type, c->children);
+    found.emplace(key, std::move(*c));
+  };
+  for (BeliefId pid : changed_planes) {
+    auto it = beliefs.find(pid);
+    if (it == beliefs.end() || it->second.type != BeliefType::Plane) continue;
+    const Eigen::Vector3d n = plane_normal(it->second);
+    std::set<CellKey> cells;
+    cells_near(-n, tau, cells);
+    for (BeliefId q : gather(plane_by_normal, cells, config.max_candidates))
+      if (q != pid) offer(g.pair(pid, q));
+    cells.clear();
+    cells_perpendicular(n, tau, cells);
+    for (BeliefId q : gather(plane_by_normal, cells, config.max_candidates)) {
+      if (q == pid) continue;
+      const Belief& bq = beliefs.at(q);
+      if (bq.frame != it->second.frame || !g.perpendicular(n, plane_normal(bq))) continue;
+      // The corner lies near both: their centroids cannot be far apart.
+      const double reach_p = std::max(config.corner_reach_m, plane_extent(it->second)), reach_q = std::max(config.corner_reach_m, plane_extent(bq));
+      if ((plane_centroid(it->second) - plane_centroid(bq)).norm() > reach_p + reach_q) continue;
+      const Eigen::Vector3d m = n.cross(plane_normal(bq)).normalized();
+      std::set<CellKey> third;
+      cells_near(m, tau, third);
+      cells_near(-m, tau, third);
+      for (BeliefId r : gather(plane_by_normal, third, config.max_candidates))
+        if (r != pid && r != q) offer(g.corner(pid, q, r));
+    }
+  }
+  for (auto& [key, c] : found) {
+    Belief b;
+    b.type = c.type;
+    b.value = std::move(c.value);
+    b.uncertainty = std::move(c.uncertainty);
+    b.children = c.children;
+    b.wp = std::move(c.wp);
+    b.source_robot = robot_id;
+    b.observations = c.observations;
+    b.frame = c.frame;
+    b.first_seq = b.last_seq = seq;
+    const BeliefId id = add(std::move(b));
+    if (c.type == BeliefType::PlanePair) changed_pairs.insert(id);
+  }
+
+  // 3. Cubes: three mutually perpendicular pairs, one of them new or changed.
+  std::map<std::vector<BeliefId>, Combo> cubes;
+  for (BeliefId aid : changed_pairs) {
+    auto it = beliefs.find(aid);
+    if (it == beliefs.end()) continue;
+    const Belief& a = it->second;
+    const Eigen::Vector3d na = vec3(a, 0);
+    std::set<CellKey> cells;
+    cells_perpendicular(na, tau, cells);
+    for (BeliefId bid : gather(pair_normal, cells, config.max_candidates)) {
+      const Belief& b = beliefs.at(bid);
+      if (!g.perpendicular(na, vec3(b, 0))) continue;
+      const Eigen::Vector3d m = na.cross(vec3(b, 0)).normalized();
+      std::set<CellKey> third;
+      cells_near(m, tau, third);
+      cells_near(-m, tau, third);
+      for (BeliefId cid : gather(pair_normal, third, config.max_candidates)) {
+        if (cid == aid || cid == bid) continue;
+        const Belief& c = beliefs.at(cid);
+        std::vector<BeliefId> six{a.children[0], a.children[1], b.children[0], b.children[1], c.children[0], c.children[1]};
+        std::sort(six.begin(), six.end());
+        if (cubes.count(six) || combo_by_children.count({BeliefType::Cube, six})) continue;
+        if (auto cube = g.cube(six)) cubes.emplace(six, std::move(*cube));
+      }
+    }
+  }
+  for (auto& [six, c] : cubes) {
+    Belief b;
+    b.type = BeliefType::Cube;
+    b.value = std::move(c.value);
+    b.uncertainty = std::move(c.uncertainty);
+    b.children = six;
+    b.wp = std::move(c.wp);
+    b.source_robot = robot_id;
+    b.observations = c.observations;
+    b.frame = c.frame;
+    b.first_seq = b.last_seq = seq;
+    add(std::move(b));
+  }
+}
+
+}  // namespace wpca::beliefs

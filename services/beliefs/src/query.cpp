@@ -1,0 +1,337 @@
+// Shape queries over the belief store (§3.6.5; DESIGN §3 "Queries from other
+// DDS apps"; idl/wpca.idl ShapeQueryRequest): the pattern's group structure
+// is looked up in the signature index, then `where` constraints filter.
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cctype>
+
+#include "store_impl.hpp"
+#include "wpca/wplang/frontend.hpp"
+#include "wpca/wplang/printer.hpp"
+#include "wpca/wplang/sema.hpp"
+
+namespace wpca::beliefs {
+
+namespace {
+
+const std::string kQueryFile = "<query>";
+
+// Property -> what it is; the known list is named in Unsupported errors.
+enum class Prop { Normal, Offset, Distance, Separation, Uncertainty, Area, Support, Kind, Position, Height };
+const std::map<std::string, Prop>& properties() {
+  static const std::map<std::string, Prop> p{
+      {"normal", Prop::Normal},       {"dir", Prop::Normal},         {"axis", Prop::Normal},      {"offset", Prop::Offset},
+      {"distance", Prop::Distance},   {"separation", Prop::Separation}, {"uncertainty", Prop::Uncertainty},
+      {"area", Prop::Area},           {"support", Prop::Support},    {"observations", Prop::Support}, {"count", Prop::Support},
+      {"kind", Prop::Kind},           {"position", Prop::Position},  {"at", Prop::Position},      {"height", Prop::Height}};
+  return p;
+}
+std::string known_properties() {
+  std::vector<std::string> names;
+  for (const auto& [k, _] : properties()) names.push_back(k);
+  return fmt::format("{}", fmt::join(names, ", "));
+}
+
+std::optional<Eigen::Vector3d> vector_of(const Belief& b, Prop p) {
+  using T = BeliefType;
+  if (p == Prop::Normal) {
+    if (b.type == T::Plane || b.type == T::PlanePair) return vec3(b, 0);
+    if (b.type == T::Line) return vec3(b, 3);
+    if (b.type == T::Vector) return vec3(b, 0);
+    return std::nullopt;
+  }
+  switch (b.type) {
+    case T::Plane: return vec3(b, 4);
+    case T::Line:
+    case T::Point:
+    case T::Corner:
+    case T::Cube: return vec3(b, 0);
+    case T::Pose:
+    case T::WorldFrame: return pose(b).translation();
+    default: return std::nullopt;
+  }
+}
+
+std::optional<double> scalar_of(const Belief& b, Prop p) {
+  using T = BeliefType;
+  switch (p) {
+    case Prop::Offset:
+      if (b.type == T::Plane) return b.value[3];
+      return std::nullopt;
+    case Prop::Distance:
+      if (b.type == T::Plane) return std::abs(b.value[3]);
+      if (b.type == T::PlanePair) return b.value[3];
+      if (b.type == T::Line) return geom::Line{vec3(b, 0), vec3(b, 3)}.distance(Eigen::Vector3d::Zero());
+      if (auto v = vector_of(b, Prop::Position)) return v->norm();
+      return std::nullopt;
+    case Prop::Separation:
+      if (b.type == T::PlanePair) return b.value[3];
+      return std::nullopt;
+    case Prop::Uncertainty: {
+      double u = 0;
+      for (double x : b.uncertainty) u = std::max(u, x);
+      return u;
+    }
+    case Prop::Area:
+      if (b.type == T::Plane) return b.value[7];
+      return std::nullopt;
+    case Prop::Support: return static_cast<double>(b.observations);
+    case Prop::Kind:
+      if (b.type == T::Corner || b.type == T::Point) return b.value[3];
+      return std::nullopt;
+    case Prop::Height:
+      if (auto v = vector_of(b, Prop::Position)) return v->z();
+      return std::nullopt;
+    default: return std::nullopt;
+  }
+}
+
+// A constraint resolved once per query: property, operator, target.
+struct Constraint {
+  Prop prop = Prop::Uncertainty;
+  std::string op;
+  double number = 0;
+  Eigen::Vector3d vector = Eigen::Vector3d::Zero();
+};
+
+struct Condition {
+  lang::Expr::Kind kind = lang::Expr::Kind::Compare;
+  Constraint c;
+  std::vector<Condition> args;
+};
+
+struct Resolver {
+  const BeliefStore::Impl& s;
+
+  Error unsupported(const lang::SourceRange& r, std::string m) const { return Error{ErrorCode::Unsupported, std::move(m), lang::to_location(r)}; }
+
+  Expected<Condition> resolve(const lang::Expr& e) const {
+    using K = lang::Expr::Kind;
+    Condition out;
+    out.kind = e.kind;
+    if (e.kind == K::And || e.kind == K::Or || e.kind == K::Not) {
+      for (const auto& a : e.args) {
+        auto r = resolve(a);
+        if (!r) return r.error();
+        out.args.push_back(std::move(*r));
+      }
+      return out;
+    }
+    if (e.kind == K::Value) return unsupported(e.range, fmt::format("'{}' is not a constraint: write PROPERTY OP TARGET", lang::print(e)));
+    if (e.lhs().kind != lang::Value::Kind::Name)
+      return unsupported(e.range, fmt::format("'{}': the left side must be a property ({})", lang::print(e), known_properties()));
+    const auto it = properties().find(e.lhs().text);
+    if (it == properties().end())
+      return unsupported(e.lhs().range, fmt::format("unknown query property '{}' (known: {})", e.lhs().text, known_properties()));
+    Constraint& c = out.c;
+    c.prop = it->second;
+    c.op = e.op;
+    const lang::Value& rhs = e.rhs();
+    const bool geometric = e.op == "perp" || e.op == "parallel";
+    if (geometric) {
+      if (c.prop != Prop::Normal)
+        return unsupported(e.range, fmt::format("'{}' needs a direction property (normal, dir, axis), not '{}'", e.op, e.lhs().text));
+      auto v = target_vector(rhs, e.op);
+      if (!v) return v.error();
+      if (v->norm() < 1e-12) return unsupported(rhs.range, fmt::format("the target of '{}' is the zero vector", e.op));
+      c.vector = v->normalized();
+      return out;
+    }
+    if (c.prop == Prop::Normal)
+      return unsupported(e.range, fmt::format("'{}' is a direction; compare it with perp or parallel", e.lhs().text));
+    if (c.prop == Prop::Position) {
+      if (e.op != "==" && e.op != "!=") return unsupported(e.range, fmt::format("'{}' is a point: compare it with == or != (within the point match distance)", e.lhs().text));
+      auto v = target_vector(rhs, e.op);
+      if (!v) return v.error();
+      c.vector = *v;
+      return out;
+    }
+    if (c.prop == Prop::Kind) {
+      if (e.op != "==" && e.op != "!=") return unsupported(e.range, "'kind' is concave, convex or unknown: compare it with == or !=");
+      if (rhs.kind == lang::Value::Kind::Name && (rhs.text == "concave" || rhs.text == "convex" || rhs.text == "unknown")) {
+        c.number = static_cast<double>(rhs.text == "concave" ? CornerKind::Concave : rhs.text == "convex" ? CornerKind::Convex : CornerKind::Unknown);
+        return out;
+      }
+      return unsupported(rhs.range, fmt::format("'kind' is concave, convex or unknown, not '{}'", lang::print(rhs)));
+    }
+    auto x = target_number(rhs);
+    if (!x) return x.error();
+    c.number = *x;
+    return out;
+  }
+
+  Expected<double> target_number(const lang::Value& v) const {
+    if (v.kind == lang::Value::Kind::Inf) return std::numeric_limits<double>::infinity();
+    if (auto x = lang::number_si(v)) return *x;
+    if (v.kind == lang::Value::Kind::Name) {
+      const Belief* b = nullptr;
+      if (auto it = s.by_name.find(v.text); it != s.by_name.end()) b = &s.beliefs.at(it->second);
+      if (!b) return Error{ErrorCode::NotFound, fmt::format("unknown name '{}' (not a belief of this store)", v.text), lang::to_location(v.range)};
+      if (b->value.size() != 1) return unsupported(v.range, fmt::format("'{}' is a {}, not a number", v.text, type_name(b->type)));
+      return b->value[0];
+    }
+    return unsupported(v.range, fmt::format("'{}' is not a number", lang::print(v)));
+  }
+
+  Expected<Eigen::Vector3d> target_vector(const lang::Value& v, const std::string& op) const {
+    if (v.kind == lang::Value::Kind::Tuple && v.items.size() == 3) {
+      const lang::Unit unit = lang::collective_unit(v);
+      Eigen::Vector3d out;
+      for (int i = 0; i < 3; ++i) {
+        auto x = lang::number_si(v.items[static_cast<std::size_t>(i)], unit);
+        if (!x) return unsupported(v.range, fmt::format("'{}' is not a 3-vector of numbers", lang::print(v)));
+        out(i) = *x;
+      }
+      return out;
+    }
+    if (v.kind == lang::Value::Kind::Name) {
+      auto it = s.by_name.find(v.text);
+      if (it == s.by_name.end())
+        return Error{ErrorCode::NotFound, fmt::format("unknown name '{}': '{}' needs a VECTOR belief or a direction", v.text, op), lang::to_location(v.range)};
+      const Belief& b = s.beliefs.at(it->second);
+      if (auto x = vector_of(b, op == "perp" || op == "parallel" ? Prop::Normal : Prop::Position)) return *x;
+      return unsupported(v.range, fmt::format("'{}' is a {} belief, but '{}' needs a direction or a point", v.text, type_name(b.type), op));
+    }
+    return unsupported(v.range, fmt::format("'{}' needs a VECTOR belief or a 3-tuple, got '{}'", op, lang::print(v)));
+  }
+};
+
+bool holds(const Condition& c, const Belief& b, const RevisionConfig& config) {
+  using K = lang::Expr::Kind;
+  switch (c.kind) {
+    case K::And:
+      for (const auto& a : c.args)
+        if (!holds(a, b, config)) return false;
+      return true;
+    case K::Or:
+      for (const auto& a : c.args)
+        if (holds(a, b, config)) return true;
+      return false;
+    case K::Not: return !holds(c.args.at(0), b, config);
+    default: break;
+  }
+  const Constraint& k = c.c;
+  const double tau = deg(config.combine_angle_deg);
+  if (k.op == "perp" || k.op == "parallel") {
+    const auto v = vector_of(b, Prop::Normal);
+    if (!v) return false;
+    const double cosine = std::abs(v->normalized().dot(k.vector));
+    return k.op == "perp" ? cosine < std::sin(tau) : cosine > std::cos(tau);
+  }
+  if (k.prop == Prop::Position) {
+    const auto v = vector_of(b, Prop::Position);
+    if (!v) return false;
+    const bool near = (*v - k.vector).norm() < config.point_distance_m;
+    return k.op == "==" ? near : !near;
+  }
+  const auto x = scalar_of(b, k.prop);
+  if (!x) return false;
+  if (k.op == "<") return *x < k.number;
+  if (k.op == "<=") return *x <= k.number;
+  if (k.op == ">") return *x > k.number;
+  if (k.op == ">=") return *x >= k.number;
+  if (k.op == "==") return k.prop == Prop::Kind || k.prop == Prop::Support ? *x == k.number : std::abs(*x - k.number) < 1e-9 + 1e-6 * std::abs(k.number);
+  if (k.op == "!=") return *x != k.number;
+  return false;
+}
+
+bool is_identifier(std::string_view t) {
+  if (t.empty() || !(std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_')) return false;
+  for (char ch : t)
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_')) return false;
+  // Group names are WPs, not query names.
+  if (t == "e" || t == "R" || t == "R2" || t == "O" || t == "O2" || t == "T") return false;
+  if (t.size() >= 2 && t[0] == 'Z' && std::all_of(t.begin() + 1, t.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)); }))
+    return false;
+  return true;
+}
+
+std::string trim(std::string_view t) {
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.front()))) t.remove_prefix(1);
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.back()))) t.remove_suffix(1);
+  while (!t.empty() && t.back() == ';') t.remove_suffix(1);
+  return std::string(t);
+}
+
+Error syntax(const lang::DiagnosticSink& sink, const std::string& text) {
+  std::string msg = sink.render(text);
+  while (!msg.empty() && msg.back() == '\n') msg.pop_back();
+  return Error{ErrorCode::Parse, msg};
+}
+
+}  // namespace
+
+Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_results) const {
+  const Impl& s = *impl_;
+  const std::string text = trim(raw);
+  QueryResult out;
+  auto take = [&](auto&& ids, const Condition* where) {
+    for (BeliefId id : ids) {
+      const Belief& b = s.beliefs.at(id);
+      if (where && !holds(*where, b, s.config)) continue;
+      ++out.total_matches;
+      if (max_results == 0 || out.matches.size() < max_results) out.matches.push_back(b);
+    }
+  };
+  if (text == "*") {
+    for (const auto& [id, b] : s.beliefs) {
+      ++out.total_matches;
+      if (max_results == 0 || out.matches.size() < max_results) out.matches.push_back(b);
+    }
+    return out;
+  }
+
+  const lang::WpExpr* pattern = nullptr;
+  const lang::Expr* where = nullptr;
+  std::optional<lang::Program> program;
+  std::optional<lang::ExprUnit> unit;
+  if (is_identifier(text)) {
+    auto it = s.queries.find(text);
+    if (it == s.queries.end()) {
+      std::vector<std::string> names;
+      for (const auto& [n, q] : s.queries) names.push_back(n);
+      return Error{ErrorCode::NotFound, fmt::format("no query named '{}' (registered: {})", text, names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", ")))};
+    }
+    pattern = &it->second.wp;
+    if (it->second.has_where) where = &it->second.where;
+  } else {
+    // Through the WP front end, so that diagnostics are the compiler's.
+    lang::DiagnosticSink sink;
+    lang::SourceFile probe{kQueryFile, text};
+    const auto tokens = lang::tokenize(probe, sink);
+    if (sink.has_errors()) return syntax(sink, probe.text);
+    const bool has_where = std::any_of(tokens.begin(), tokens.end(), [](const lang::Token& t) { return t.kind == "where"; });
+    if (has_where) {
+      lang::SourceFile file{kQueryFile, "query q = " + text + ";"};
+      program = lang::parse_program(file, sink);
+      if (sink.has_errors() || !program) return syntax(sink, file.text);
+      for (const auto& d : program->decls)
+        if (const auto* q = std::get_if<lang::QueryDecl>(&d.body)) {
+          pattern = &q->wp;
+          where = &q->where;
+        }
+      if (!pattern || program->decls.size() != 1) return Error{ErrorCode::Parse, fmt::format("{}: not one query: '{}'", kQueryFile, text)};
+    } else {
+      unit = lang::parse_expression(probe, sink);
+      if (sink.has_errors() || !unit) return syntax(sink, probe.text);
+      if (!unit->wp) return Error{ErrorCode::Unsupported, fmt::format("{}: '{}' is a WPCS string; queries take a WP pattern", kQueryFile, text)};
+      pattern = &*unit->wp;
+    }
+  }
+
+  std::optional<Condition> condition;
+  if (where) {
+    auto c = Resolver{s}.resolve(*where);
+    if (!c) return c.error();
+    condition = std::move(*c);
+  }
+  const std::string sig = signature_of(*pattern);
+  auto it = s.by_signature.find(sig);
+  if (it == s.by_signature.end()) return out;
+  take(it->second, condition ? &*condition : nullptr);
+  return out;
+}
+
+}  // namespace wpca::beliefs

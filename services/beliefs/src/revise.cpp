@@ -1,0 +1,481 @@
+// Belief revision (thesis §3.6.4, Algorithm 4) and the world frame (§3.2.3).
+
+#include <fmt/format.h>
+
+#include <limits>
+
+#include "store_impl.hpp"
+#include "wpca/wplang/frontend.hpp"
+
+namespace wpca::beliefs {
+
+namespace {
+
+bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+// Inverse-variance weighted mean (Γ of Algorithm 4): the merged sigma is
+// 1/sqrt(1/σ1² + 1/σ2²), below both, so every merge shrinks it.
+struct Weights {
+  double w1, w2, sigma;
+};
+Weights weights(double sigma1, double sigma2) {
+  const double w1 = 1.0 / (sigma1 * sigma1), w2 = 1.0 / (sigma2 * sigma2);
+  return {w1 / (w1 + w2), w2 / (w1 + w2), 1.0 / std::sqrt(w1 + w2)};
+}
+
+double angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::acos(std::clamp(a.dot(b), -1.0, 1.0)); }
+
+// For every pair (i, j), plane j's centroid in front of plane i (normals
+// face the sensor, so a room's corner is seen from inside: §3.6.7).
+CornerKind classify(const std::array<const perception::Plane*, 3>& p) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (i != j && p[static_cast<std::size_t>(i)]->distance(p[static_cast<std::size_t>(j)]->centroid) <= 0) return CornerKind::Convex;
+  return CornerKind::Concave;
+}
+
+}  // namespace
+
+// --- Ψ and Γ per kind ---------------------------------------------------------
+
+BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, Frame frame, std::uint64_t seq, const std::string& source) {
+  const RevisionConfig& c = config;
+  const double sigma_d = std::max(p.rms_m, c.min_sigma_m);
+  // A fit's normal error is about its RMS over its extent.
+  const double sigma_n = std::max(sigma_d / std::max(std::sqrt(p.area_m2), 0.1), c.min_sigma_rad);
+  const double max_angle = deg(c.plane_angle_deg);
+
+  // Ψ_[R×R] over the (normal, offset) cells that can hold a match.
+  const int rn = normal_radius(max_angle);
+  const int ro = std::max(1, static_cast<int>(std::ceil(c.plane_offset_m / kOffsetCell_m)));
+  const long nx = cell(p.normal.x(), kNormalCell), ny = cell(p.normal.y(), kNormalCell), nz = cell(p.normal.z(), kNormalCell);
+  const long od = cell(p.offset_m, kOffsetCell_m);
+  BeliefId best = 0;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (long a = nx - rn; a <= nx + rn; ++a)
+    for (long b = ny - rn; b <= ny + rn; ++b)
+      for (long z = nz - rn; z <= nz + rn; ++z)
+        for (long o = od - ro; o <= od + ro; ++o) {
+          const auto* ids = plane_by_normal_offset.at(pack(a, b, z, o));
+          if (!ids) continue;
+          for (BeliefId id : *ids) {
+            const Belief& q = beliefs.at(id);
+            if (q.frame != frame) continue;
+            const double da = angle(p.normal, plane_normal(q)), dd = std::abs(p.offset_m - plane_offset(q));
+            if (da >= max_angle || dd >= c.plane_offset_m) continue;
+            const double score = da / max_angle + dd / c.plane_offset_m;
+            if (score < best_score || (score == best_score && id < best)) best_score = score, best = id;
+          }
+        }
+
+  if (best == 0) {
+    Belief b;
+    b.type = BeliefType::Plane;
+    b.value = {p.normal.x(), p.normal.y(), p.normal.z(), p.offset_m, p.centroid.x(), p.centroid.y(), p.centroid.z(), p.area_m2};
+    b.uncertainty = {sigma_d, sigma_n};
+    b.wp = plane_wp(p.normal, p.centroid, frame);
+    b.source_robot = source;
+    b.observations = 1;
+    b.frame = frame;
+    b.first_seq = b.last_seq = seq;
+    return add(std::move(b));
+  }
+
+  Belief& b = modify_begin(best);
+  const Weights wd = weights(b.uncertainty.at(0), sigma_d), wn = weights(b.uncertainty.at(1), sigma_n);
+  const Eigen::Vector3d n = (wn.w1 * plane_normal(b) + wn.w2 * p.normal).normalized();
+  const double d = wd.w1 * plane_offset(b) + wd.w2 * p.offset_m;
+  // Extent: area-weighted centroid; the area of the union of two views is
+  // at least the larger one and grows with how far apart they are.
+  const double a1 = plane_area(b), a2 = p.area_m2;
+  const Eigen::Vector3d c1 = plane_centroid(b);
+  Eigen::Vector3d centroid = a1 + a2 > 0 ? Eigen::Vector3d((a1 * c1 + a2 * p.centroid) / (a1 + a2)) : Eigen::Vector3d(0.5 * (c1 + p.centroid));
+  centroid -= (n.dot(centroid) - d) * n;  // on the merged plane
+  const double area = std::min(a1 + a2, std::max(a1, a2) + (c1 - p.centroid).norm() * std::sqrt(std::min(a1, a2)));
+  b.value = {n.x(), n.y(), n.z(), d, centroid.x(), centroid.y(), centroid.z(), area};
+  b.uncertainty = {wd.sigma, wn.sigma};
+  b.wp = plane_wp(n, centroid, frame);
+  ++b.observations;
+  b.last_seq = std::max(b.last_seq, seq);
+  modify_end(best, Change::Kind::Merged);
+  return best;
+}
+
+BeliefId BeliefStore::Impl::revise_line(const Eigen::Vector3d& point, const Eigen::Vector3d& direction, double sigma_m, Frame frame,
+                                        std::uint64_t seq, const std::string& source) {
+  const RevisionConfig& c = config;
+  const double cos_max = std::cos(deg(c.line_angle_deg));
+  const Eigen::Vector3d f = point - point.dot(direction) * direction;
+  const long fx = cell(f.x(), kLineCell_m), fy = cell(f.y(), kLineCell_m), fz = cell(f.z(), kLineCell_m);
+  BeliefId best = 0;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (long a = fx - 1; a <= fx + 1; ++a)
+    for (long b = fy - 1; b <= fy + 1; ++b)
+      for (long z = fz - 1; z <= fz + 1; ++z) {
+        const auto* ids = line_foot.at(pack(a, b, z));
+        if (!ids) continue;
+        for (BeliefId id : *ids) {
+          const Belief& q = beliefs.at(id);
+          if (q.frame != frame) continue;
+          const double cosine = std::abs(direction.dot(vec3(q, 3)));
+          const double dist = geom::Line{vec3(q, 0), vec3(q, 3)}.distance(point);
+          if (cosine <= cos_max || dist >= c.line_distance_m) continue;
+          const double score = (1.0 - cosine) / (1.0 - cos_max) + dist / c.line_distance_m;
+          if (score < best_score || (score == best_score && id < best)) best_score = score, best = id;
+        }
+      }
+  if (best == 0) {
+    Belief b;
+    b.type = BeliefType::Line;
+    b.value = {point.x(), point.y(), point.z(), direction.x(), direction.y(), direction.z()};
+    b.uncertainty = {sigma_m};
+    b.wp = line_wp(point, direction, frame);
+    b.source_robot = source;
+    b.observations = 1;
+    b.frame = frame;
+    b.first_seq = b.last_seq = seq;
+    return add(std::move(b));
+  }
+  Belief& b = modify_begin(best);
+  const Weights w = weights(b.uncertainty.at(0), sigma_m);
+  const Eigen::Vector3d p1 = vec3(b, 0), d1 = vec3(b, 3);
+  const Eigen::Vector3d d2 = d1.dot(direction) < 0 ? Eigen::Vector3d(-direction) : direction;
+  const Eigen::Vector3d p2 = point + (p1 - point).dot(d2) * d2;  // the new line's point nearest the old one's
+  const Eigen::Vector3d d = (w.w1 * d1 + w.w2 * d2).normalized();
+  const Eigen::Vector3d p = w.w1 * p1 + w.w2 * p2;
+  b.value = {p.x(), p.y(), p.z(), d.x(), d.y(), d.z()};
+  b.uncertainty = {w.sigma};
+  b.wp = line_wp(p, d, frame);
+  ++b.observations;
+  b.last_seq = std::max(b.last_seq, seq);
+  modify_end(best, Change::Kind::Merged);
+  return best;
+}
+
+BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double sigma_m, CornerKind kind, Frame frame, std::uint64_t seq,
+                                         const std::string& source) {
+  const RevisionConfig& c = config;
+  const long px = cell(position.x(), kPointCell_m), py = cell(position.y(), kPointCell_m), pz = cell(position.z(), kPointCell_m);
+  const int r = std::max(1, static_cast<int>(std::ceil(c.point_distance_m / kPointCell_m)));
+  BeliefId best = 0;
+  double best_dist = std::numeric_limits<double>::infinity();
+  for (long a = px - r; a <= px + r; ++a)
+    for (long b = py - r; b <= py + r; ++b)
+      for (long z = pz - r; z <= pz + r; ++z) {
+        const auto* ids = point_position.at(pack(a, b, z));
+        if (!ids) continue;
+        for (BeliefId id : *ids) {
+          const Belief& q = beliefs.at(id);
+          if (q.frame != frame) continue;
+          const double dist = (vec3(q, 0) - position).norm();
+          if (dist < c.point_distance_m && (dist < best_dist || (dist == best_dist && id < best))) best_dist = dist, best = id;
+        }
+      }
+  if (best == 0) {
+    Belief b;
+    b.type = BeliefType::Point;
+    b.value = {position.x(), position.y(), position.z(), static_cast<double>(kind)};
+    b.uncertainty = {sigma_m};
+    b.wp = point_wp(position, frame);
+    b.source_robot = source;
+    b.observations = 1;
+    b.frame = frame;
+    b.first_seq = b.last_seq = seq;
+    return add(std::move(b));
+  }
+  Belief& b = modify_begin(best);
+  const Weights w = weights(b.uncertainty.at(0), sigma_m);
+  const Eigen::Vector3d p = w.w1 * vec3(b, 0) + w.w2 * position;
+  const double k = b.value.at(3) == static_cast<double>(CornerKind::Unknown) ? static_cast<double>(kind) : b.value.at(3);
+  b.value = {p.x(), p.y(), p.z(), k};
+  b.uncertainty = {w.sigma};
+  b.wp = point_wp(p, frame);
+  ++b.observations;
+  b.last_seq = std::max(b.last_seq, seq);
+  modify_end(best, Change::Kind::Merged);
+  return best;
+}
+
+// --- validation -----------------------------------------------------------------
+
+namespace {
+
+Error invalid(std::string message) { return Error{ErrorCode::Invalid, std::move(message)}; }
+
+std::optional<Error> check_vector(const Eigen::Vector3d& v, const std::string& what) {
+  if (!finite(v)) return invalid(fmt::format("{} is not finite ({}, {}, {})", what, v.x(), v.y(), v.z()));
+  return std::nullopt;
+}
+std::optional<Error> check_unit(const Eigen::Vector3d& v, const std::string& what) {
+  if (auto e = check_vector(v, what)) return e;
+  if (std::abs(1.0 - v.norm()) > 1e-3) return invalid(fmt::format("{} is not unit length (|n| = {:g})", what, v.norm()));
+  return std::nullopt;
+}
+std::optional<Error> check_scalar(double x, const std::string& what, bool non_negative = false) {
+  if (!std::isfinite(x)) return invalid(fmt::format("{} is not finite ({})", what, x));
+  if (non_negative && x < 0) return invalid(fmt::format("{} is negative ({:g})", what, x));
+  return std::nullopt;
+}
+std::optional<Error> check_index(int i, std::size_t n, const std::string& what, bool optional) {
+  if ((optional && i == -1) || (i >= 0 && static_cast<std::size_t>(i) < n)) return std::nullopt;
+  return invalid(fmt::format("{} = {} is not a plane index (the frame has {} planes)", what, i, n));
+}
+std::optional<Error> check_pose(const Eigen::Isometry3d& pose, const std::string& what) {
+  if (!pose.matrix().allFinite()) return invalid(fmt::format("{} is not finite", what));
+  const Eigen::Matrix3d r = pose.linear();
+  if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || r.determinant() < 0)
+    return invalid(fmt::format("{} is not a rigid transform (its rotation is not orthonormal and right-handed)", what));
+  if (!pose.matrix().row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1), 1e-9))
+    return invalid(fmt::format("{} is not a rigid transform (last row is not 0, 0, 0, 1)", what));
+  return std::nullopt;
+}
+
+}  // namespace
+
+Status BeliefStore::validate(const Observation& o) const {
+  const RevisionConfig& c = impl_->config;
+  if (o.robot_id != impl_->robot_id)
+    return invalid(fmt::format("robot_id '{}' is not this store's robot '{}'", o.robot_id, impl_->robot_id));
+  const auto& w = o.wps;
+  const std::size_t n = w.planes.size();
+  if (n > c.max_planes) return invalid(fmt::format("planes: {} planes, more than max_planes ({})", n, c.max_planes));
+  if (w.lines.size() > c.max_lines) return invalid(fmt::format("lines: {} lines, more than max_lines ({})", w.lines.size(), c.max_lines));
+  if (w.points.size() > c.max_points)
+    return invalid(fmt::format("points: {} points, more than max_points ({})", w.points.size(), c.max_points));
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& p = w.planes[i];
+    const std::string at = fmt::format("planes[{}]", i);
+    if (auto e = check_unit(p.normal, at + ".normal")) return *e;
+    if (auto e = check_scalar(p.offset_m, at + ".offset_m")) return *e;
+    if (auto e = check_scalar(p.rms_m, at + ".rms_m", true)) return *e;
+    if (auto e = check_vector(p.centroid, at + ".centroid")) return *e;
+    if (auto e = check_scalar(p.area_m2, at + ".area_m2", true)) return *e;
+  }
+  for (std::size_t i = 0; i < w.lines.size(); ++i) {
+    const auto& l = w.lines[i];
+    const std::string at = fmt::format("lines[{}]", i);
+    if (auto e = check_vector(l.point, at + ".point")) return *e;
+    if (auto e = check_unit(l.direction, at + ".direction")) return *e;
+    if (auto e = check_scalar(l.uncertainty, at + ".uncertainty", true)) return *e;
+    if (auto e = check_index(l.plane_a, n, at + ".plane_a", true)) return *e;
+    if (auto e = check_index(l.plane_b, n, at + ".plane_b", true)) return *e;
+  }
+  for (std::size_t i = 0; i < w.points.size(); ++i) {
+    const auto& p = w.points[i];
+    const std::string at = fmt::format("points[{}]", i);
+    if (auto e = check_vector(p.position, at + ".position")) return *e;
+    if (auto e = check_scalar(p.uncertainty, at + ".uncertainty", true)) return *e;
+    if (auto e = check_index(p.plane_a, n, at + ".plane_a", true)) return *e;
+    if (auto e = check_index(p.plane_b, n, at + ".plane_b", true)) return *e;
+    if (auto e = check_index(p.plane_c, n, at + ".plane_c", true)) return *e;
+  }
+  if (auto e = check_index(w.floor, n, "floor", true)) return *e;
+  if (w.world_frame) {
+    const auto& f = *w.world_frame;
+    if (auto e = check_pose(f.robot_T_world, "world_frame.robot_T_world")) return *e;
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (auto e = check_index(f.planes[i], n, fmt::format("world_frame.planes[{}]", i), true)) return *e;
+      if (auto e = check_scalar(f.uncertainty[i], fmt::format("world_frame.uncertainty[{}]", i), true)) return *e;
+    }
+  }
+  if (o.has_odometry)
+    if (auto e = check_pose(o.odom_T_robot, "odom_T_robot")) return *e;
+  return std::monostate{};
+}
+
+// --- one frame ----------------------------------------------------------------
+
+Expected<FrameReport> BeliefStore::revise(const Observation& o) {
+  Impl& s = *impl_;
+  const std::size_t wps_in = o.wps.planes.size() + o.wps.lines.size() + o.wps.points.size();
+  if (s.state.any_seq && o.seq <= s.state.last_seq) {
+    // A replay after a crash, or a late duplicate: already revised.
+    FrameReport r;
+    r.seq = o.seq;
+    r.duplicate = true;
+    r.wps_in = wps_in;
+    r.world_frame_known = s.state.world_frame_known;
+    r.belief_count = s.beliefs.size();
+    return r;
+  }
+  if (auto v = validate(o); !v) return v.error();
+
+  // Where is the robot? Decided before anything changes, so a frame that
+  // cannot be placed leaves the store untouched.
+  std::optional<Eigen::Isometry3d> world_T_robot;
+  const bool adopt = !s.state.world_frame_known && o.wps.world_frame.has_value();
+  if (adopt) {
+    world_T_robot = o.wps.world_frame->robot_T_world.inverse();
+  } else if (s.state.world_frame_known) {
+    if (o.has_odometry)
+      world_T_robot = s.state.world_T_odom * o.odom_T_robot;
+    else if (o.wps.world_frame)
+      world_T_robot = o.wps.world_frame->robot_T_world.inverse();  // the corner re-seen: relocalized
+    else
+      return invalid(fmt::format("frame {} has no odometry and no world frame of its own: it cannot be placed in the world frame", o.seq));
+  }
+
+  if (adopt) {
+    // §3.2.3: "All data acquired in the previous time steps before the world
+    // frame is found are deleted, and data found in the current time step are
+    // represented in this world frame."
+    std::vector<BeliefId> stale;
+    for (BeliefType t : {BeliefType::Plane, BeliefType::Line, BeliefType::Point, BeliefType::PlanePair, BeliefType::Corner, BeliefType::Cube})
+      for (BeliefId id : s.by_type[static_cast<std::size_t>(t)])
+        if (s.beliefs.at(id).frame == Frame::Robot) stale.push_back(id);
+    for (BeliefId id : stale) s.remove(id);
+    s.state.world_frame_known = true;
+    // Without odometry the odometry frame is this first frame's robot frame.
+    s.state.world_T_odom = *world_T_robot * (o.has_odometry ? o.odom_T_robot.inverse() : Eigen::Isometry3d::Identity());
+  }
+
+  const Frame frame = world_T_robot ? Frame::World : Frame::Robot;
+  const Eigen::Isometry3d T = world_T_robot.value_or(Eigen::Isometry3d::Identity());
+  const auto& w = o.wps;
+  std::vector<BeliefId> plane_ids(w.planes.size());
+  std::set<BeliefId> changed;
+  for (std::size_t i = 0; i < w.planes.size(); ++i) {
+    perception::Plane p = w.planes[i];
+    static_cast<geom::Plane&>(p) = p.transformed(T);
+    p.centroid = T * p.centroid;
+    plane_ids[i] = s.revise_plane(p, frame, o.seq, s.robot_id);
+    changed.insert(plane_ids[i]);
+  }
+  for (const auto& l : w.lines)
+    s.revise_line(T * l.point, T.linear() * l.direction, std::max(l.uncertainty, s.config.min_sigma_m), frame, o.seq, s.robot_id);
+  for (const auto& p : w.points) {
+    CornerKind kind = CornerKind::Unknown;
+    if (p.plane_a >= 0 && p.plane_b >= 0 && p.plane_c >= 0)
+      kind = classify({&w.planes[static_cast<std::size_t>(p.plane_a)], &w.planes[static_cast<std::size_t>(p.plane_b)],
+                       &w.planes[static_cast<std::size_t>(p.plane_c)]});
+    s.revise_point(T * p.position, std::max(p.uncertainty, s.config.min_sigma_m), kind, frame, o.seq, s.robot_id);
+  }
+
+  // Belief 9 holds the id of the floor plane (§3.6.5).
+  if (w.floor >= 0) s.set_innate("floor", 9, {static_cast<double>(plane_ids[static_cast<std::size_t>(w.floor)])});
+
+  if (adopt) {
+    const auto& f = *w.world_frame;
+    Belief b;
+    b.type = BeliefType::WorldFrame;
+    b.name = "";
+    b.value = pose_value(f.robot_T_world);
+    b.uncertainty = {f.uncertainty[0], f.uncertainty[1], f.uncertainty[2]};
+    for (int i : f.planes)
+      if (i >= 0) b.children.push_back(plane_ids[static_cast<std::size_t>(i)]);
+    std::sort(b.children.begin(), b.children.end());
+    b.children.erase(std::unique(b.children.begin(), b.children.end()), b.children.end());
+    b.wp = world_frame_wp();
+    b.source_robot = s.robot_id;
+    b.observations = 1;
+    b.frame = Frame::World;
+    b.first_seq = b.last_seq = o.seq;
+    s.add(std::move(b));
+    s.set_innate("ever_localized", 8, {1.0});
+  }
+  if (world_T_robot) s.set_innate("robot_pose", 1, pose_value(*world_T_robot));
+
+  s.combine(changed, o.seq);
+  s.state.any_seq = true;
+  s.state.last_seq = o.seq;
+  return s.finish(o.seq, wps_in);
+}
+
+// --- beliefs proposed by other participants ---------------------------------------
+
+Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_view from_robot) {
+  Impl& s = *impl_;
+  if (from_robot != s.robot_id)
+    return invalid(fmt::format("from_robot '{}' is not this store's robot '{}'", from_robot, s.robot_id));
+  if (static_cast<int>(b.type) >= kBeliefTypeCount) return invalid(fmt::format("type {} is not a belief type", static_cast<int>(b.type)));
+  const char* tn = type_name(b.type);
+  const std::size_t want = value_size(b.type);
+  if (b.value.size() != want) return invalid(fmt::format("value has {} numbers; a {} has {}", b.value.size(), tn, want));
+  for (std::size_t i = 0; i < b.value.size(); ++i)
+    if (!std::isfinite(b.value[i])) return invalid(fmt::format("value[{}] is not finite ({})", i, b.value[i]));
+  for (std::size_t i = 0; i < b.uncertainty.size(); ++i)
+    if (std::isnan(b.uncertainty[i]) || b.uncertainty[i] < 0)
+      return invalid(fmt::format("uncertainty[{}] is not a non-negative number ({})", i, b.uncertainty[i]));
+  if (b.type == BeliefType::Plane)
+    if (auto e = check_unit(vec3(b, 0), "value[0..2] (the plane's normal)")) return *e;
+  if (b.type == BeliefType::Line)
+    if (auto e = check_unit(vec3(b, 3), "value[3..5] (the line's direction)")) return *e;
+  if (b.type == BeliefType::Image2 && b.image.size() != static_cast<std::size_t>(b.value[0] * b.value[1] * 3))
+    return invalid(fmt::format("image has {} bytes; {} x {} RGB needs {}", b.image.size(), b.value[0], b.value[1], b.value[0] * b.value[1] * 3));
+  const std::string want_sig = type_signature(b.type);
+  if (!b.wp.empty() || !want_sig.empty()) {
+    auto sig = wp_signature(b.wp);
+    if (!sig) return Error{ErrorCode::Parse, fmt::format("wp '{}' does not parse: {}", b.wp, sig.error().message)};
+    if (*sig != want_sig)
+      return invalid(fmt::format("wp '{}' has the structure '{}'; a {} is '{}'", b.wp, *sig, tn, want_sig.empty() ? "(no WP)" : want_sig));
+  }
+  const Frame mode = s.state.world_frame_known ? Frame::World : Frame::Robot;
+  const std::string source = b.source_robot.empty() ? std::string(from_robot) : b.source_robot;
+  const std::uint64_t seq = b.last_seq;
+  std::set<BeliefId> changed;
+  auto frame_ok = [&]() -> Status {
+    if (b.frame != mode)
+      return invalid(fmt::format("frame is {} but this store holds {}-frame beliefs", b.frame == Frame::World ? "world" : "robot",
+                                 mode == Frame::World ? "world" : "robot"));
+    return std::monostate{};
+  };
+  switch (b.type) {
+    case BeliefType::Plane: {
+      if (auto r = frame_ok(); !r) return r.error();
+      perception::Plane p;
+      p.normal = vec3(b, 0);
+      p.offset_m = b.value[3];
+      p.centroid = vec3(b, 4);
+      p.area_m2 = std::max(0.0, b.value[7]);
+      p.rms_m = b.uncertainty.empty() ? s.config.min_sigma_m : b.uncertainty[0];
+      changed.insert(s.revise_plane(p, mode, seq, source));
+      break;
+    }
+    case BeliefType::Line:
+      if (auto r = frame_ok(); !r) return r.error();
+      s.revise_line(vec3(b, 0), vec3(b, 3), std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], s.config.min_sigma_m), mode, seq, source);
+      break;
+    case BeliefType::Point: {
+      if (auto r = frame_ok(); !r) return r.error();
+      const int k = static_cast<int>(b.value[3]);
+      if (k < 0 || k > 2) return invalid(fmt::format("value[3] = {} is not a corner kind (0 unknown, 1 concave, 2 convex)", b.value[3]));
+      s.revise_point(vec3(b, 0), std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], s.config.min_sigma_m), static_cast<CornerKind>(k),
+                     mode, seq, source);
+      break;
+    }
+    case BeliefType::PlanePair:
+    case BeliefType::Corner:
+    case BeliefType::Cube: {
+      // Combined WPs are derived, not trusted: this store re-derives them
+      // from its own planes, the children named.
+      const std::size_t need = b.type == BeliefType::PlanePair ? 2 : b.type == BeliefType::Corner ? 3 : 6;
+      if (b.children.size() != need) return invalid(fmt::format("children: a {} has {} planes, got {}", tn, need, b.children.size()));
+      for (BeliefId c : b.children) {
+        const Belief* child = find(c);
+        if (!child || child->type != BeliefType::Plane) return Error{ErrorCode::NotFound, fmt::format("children: {} is not a plane belief of this store", c)};
+        changed.insert(c);
+      }
+      break;
+    }
+    case BeliefType::WorldFrame:
+      return Error{ErrorCode::Unsupported, "a WORLD_FRAME is adopted from perception, not asserted (sharing matches world frames)"};
+    default: {
+      const Belief* target = find(b.id);
+      if (!target && !b.name.empty()) target = find(b.name);
+      if (!target) return Error{ErrorCode::NotFound, fmt::format("no belief with id {} or name '{}' to update", b.id, b.name)};
+      if (target->type != b.type) return invalid(fmt::format("belief {} is a {}, not a {}", target->id, type_name(target->type), tn));
+      if (target->value != b.value || target->uncertainty != b.uncertainty || target->image != b.image) {
+        Belief& m = s.modify_begin(target->id);
+        m.value = b.value;
+        m.uncertainty = b.uncertainty;
+        m.image = b.image;
+        s.modify_end(m.id, Change::Kind::Updated);
+      }
+      break;
+    }
+  }
+  s.combine(changed, seq);
+  return s.finish(seq, 1);
+}
+
+}  // namespace wpca::beliefs

@@ -1,0 +1,141 @@
+#pragma once
+// BeliefStore internals: the beliefs, the indexes over them, and the helpers
+// the revision, combination and query sources share.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "wpca/beliefs/store.hpp"
+#include "wpca/wplang/ast.hpp"
+
+namespace wpca::beliefs {
+
+// Hash cells: up to four small signed integers packed into 64 bits.
+using CellKey = std::uint64_t;
+[[nodiscard]] inline CellKey pack(long a, long b, long c, long d = 0) {
+  auto u = [](long v) { return static_cast<std::uint64_t>(std::clamp(v, -32767L, 32767L) + 32768L) & 0xffffu; };
+  return u(a) | (u(b) << 16) | (u(c) << 32) | (u(d) << 48);
+}
+
+// cell -> belief ids, each cell's ids sorted, so that every lookup visits
+// candidates in id order whatever the history of inserts (restore() then
+// revise() must choose exactly what an uninterrupted store chooses).
+class CellIndex {
+ public:
+  void insert(CellKey key, BeliefId id) {
+    auto& v = cells_[key];
+    v.insert(std::lower_bound(v.begin(), v.end(), id), id);
+  }
+  void erase(CellKey key, BeliefId id) {
+    auto it = cells_.find(key);
+    if (it == cells_.end()) return;
+    auto& v = it->second;
+    auto at = std::lower_bound(v.begin(), v.end(), id);
+    if (at != v.end() && *at == id) v.erase(at);
+    if (v.empty()) cells_.erase(it);
+  }
+  [[nodiscard]] const std::vector<BeliefId>* at(CellKey key) const {
+    auto it = cells_.find(key);
+    return it == cells_.end() ? nullptr : &it->second;
+  }
+  void clear() { cells_.clear(); }
+
+ private:
+  std::unordered_map<CellKey, std::vector<BeliefId>> cells_;
+};
+
+// Normals (unit vectors) are bucketed by their components in cubes of this
+// size: a normal within angle a of another is at chord 2 sin(a/2) from it,
+// so the ±r neighbourhood with r = ceil(chord / cell) holds every match.
+inline constexpr double kNormalCell = 0.25;
+inline constexpr double kOffsetCell_m = 0.25;  // plane offsets (Ψ lookups)
+inline constexpr double kLineCell_m = 1.0;     // a line's foot point (closest to the origin)
+inline constexpr double kPointCell_m = 0.5;    // point and corner positions
+
+[[nodiscard]] inline long cell(double x, double size) { return static_cast<long>(std::floor(x / size)); }
+[[nodiscard]] inline int normal_radius(double angle_rad) {
+  return std::max(1, static_cast<int>(std::ceil(2.0 * std::sin(angle_rad / 2.0) / kNormalCell)));
+}
+
+struct NamedQuery {
+  lang::WpExpr wp;
+  lang::Expr where;
+  bool has_where = false;
+};
+
+struct BeliefStore::Impl {
+  std::string robot_id;
+  RevisionConfig config;
+
+  std::map<BeliefId, Belief> beliefs;
+  StoreState state;
+  std::unordered_map<std::string, BeliefId> by_name;
+  std::array<std::set<BeliefId>, kBeliefTypeCount> by_type;
+  std::unordered_map<std::string, std::set<BeliefId>> by_signature;
+
+  CellIndex plane_by_normal_offset;  // (normal cell, offset cell): Ψ_[R×R]
+  CellIndex plane_by_normal;         // normal cell: pair and corner partners
+  CellIndex line_foot;            // Ψ_R
+  CellIndex point_position;       // Ψ_E (points)
+  CellIndex pair_normal;          // plane pairs by their axis (sign-free): cube partners
+  // Combined beliefs: (type, sorted children) -> id, and child -> combined ids.
+  std::map<std::pair<BeliefType, std::vector<BeliefId>>, BeliefId> combo_by_children;
+  std::unordered_map<BeliefId, std::set<BeliefId>> combos_of;
+
+  std::map<std::string, NamedQuery> queries;
+
+  // The changes of the operation under way, consolidated per id.
+  std::map<BeliefId, Change::Kind> changes;
+
+  // --- bookkeeping (store.cpp)
+  void index(const Belief& b);
+  void unindex(const Belief& b);
+  void rebuild_indexes();
+  BeliefId add(Belief b);            // assigns the id, indexes, records Added
+  void remove(BeliefId id);          // unindexes, records Removed
+  Belief& modify_begin(BeliefId id);  // unindexes; the caller changes it and calls modify_end
+  void modify_end(BeliefId id, Change::Kind kind);
+  void note(BeliefId id, Change::Kind kind);
+  FrameReport finish(std::uint64_t seq, std::size_t wps_in);
+  const Belief* named(const std::string& name, BeliefId fallback_id) const;
+  void set_innate(const std::string& name, BeliefId fallback_id, std::vector<double> value);
+
+  // --- revision (revise.cpp)
+  BeliefId revise_plane(const perception::Plane& plane, Frame frame, std::uint64_t seq, const std::string& source);
+  BeliefId revise_line(const Eigen::Vector3d& point, const Eigen::Vector3d& direction, double sigma_m, Frame frame,
+                       std::uint64_t seq, const std::string& source);
+  BeliefId revise_point(const Eigen::Vector3d& position, double sigma_m, CornerKind kind, Frame frame, std::uint64_t seq,
+                        const std::string& source);
+
+  // --- combination (combine.cpp): over the planes changed by this operation.
+  void combine(const std::set<BeliefId>& changed_planes, std::uint64_t seq);
+};
+
+// --- shared helpers (wp.cpp)
+[[nodiscard]] std::string num(double x);  // at most 4 decimals, no trailing zeros
+[[nodiscard]] std::string tuple(const Eigen::Vector3d& v);
+[[nodiscard]] std::string plane_wp(const Eigen::Vector3d& normal, const Eigen::Vector3d& centroid, Frame frame);
+[[nodiscard]] std::string line_wp(const Eigen::Vector3d& point, const Eigen::Vector3d& direction, Frame frame);
+[[nodiscard]] std::string point_wp(const Eigen::Vector3d& position, Frame frame);
+[[nodiscard]] std::string pair_wp(const Eigen::Vector3d& normal);
+[[nodiscard]] std::string corner_wp(const Eigen::Vector3d& position, Frame frame);
+[[nodiscard]] std::string cube_wp(const Eigen::Vector3d& centre, Frame frame);
+[[nodiscard]] std::string world_frame_wp();
+[[nodiscard]] std::string signature_of(const lang::WpExpr& wp);
+[[nodiscard]] std::size_t value_size(BeliefType type);  // 0: any (innate kinds checked elsewhere)
+
+// Plane belief views (value: normal(3), offset_m, centroid(3), area_m2).
+[[nodiscard]] inline Eigen::Vector3d plane_normal(const Belief& b) { return vec3(b, 0); }
+[[nodiscard]] inline double plane_offset(const Belief& b) { return b.value.at(3); }
+[[nodiscard]] inline Eigen::Vector3d plane_centroid(const Belief& b) { return vec3(b, 4); }
+[[nodiscard]] inline double plane_area(const Belief& b) { return b.value.at(7); }
+[[nodiscard]] inline double plane_extent(const Belief& b) { return std::sqrt(std::max(0.0, plane_area(b))); }
+[[nodiscard]] inline double deg(double d) { return d * M_PI / 180.0; }
+
+}  // namespace wpca::beliefs
