@@ -66,6 +66,12 @@ namespace {
 struct Geometry {
   const BeliefStore::Impl& s;
   double cos_par, sin_perp;
+  // The world frame's planes (sorted): perception saw them meet (the corner
+  // locale test of Algorithm 6), so their corner needs no extent test.
+  std::vector<BeliefId> world_corner;
+  bool trusted(BeliefId a, BeliefId b) const {
+    return std::binary_search(world_corner.begin(), world_corner.end(), a) && std::binary_search(world_corner.begin(), world_corner.end(), b);
+  }
 
   const Belief& at(BeliefId id) const { return s.beliefs.at(id); }
 
@@ -98,6 +104,8 @@ struct Geometry {
     return c;
   }
 
+  double reach(const Belief& plane) const { return std::max(s.config.corner_reach_m, s.config.corner_extent_factor * plane_extent(plane)); }
+
   bool perpendicular(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const { return std::abs(a.dot(b)) < sin_perp; }
 
   // Three mutually perpendicular planes meeting near all three (within the
@@ -117,8 +125,9 @@ struct Geometry {
         if (!perpendicular(A.row(i).transpose(), A.row(j).transpose())) return std::nullopt;
     const Eigen::Vector3d x = A.partialPivLu().solve(d);
     if (!x.allFinite()) return std::nullopt;
-    for (const Belief* q : p)
-      if ((x - plane_centroid(*q)).norm() > std::max(s.config.corner_reach_m, plane_extent(*q))) return std::nullopt;
+    if (sorted({a, b, c}) != world_corner)
+      for (const Belief* q : p)
+        if ((x - plane_centroid(*q)).norm() > reach(*q)) return std::nullopt;
     // Normals face the sensor: inside a room's corner every plane has the
     // others in front of it (concave); a box's corner has them behind (convex).
     CornerKind kind = CornerKind::Concave;
@@ -170,7 +179,7 @@ struct Geometry {
     const Eigen::Vector3d centre = A.partialPivLu().solve(mid);
     if (!centre.allFinite()) return std::nullopt;
     for (BeliefId id : planes)
-      if ((centre - plane_centroid(at(id))).norm() > std::max(s.config.corner_reach_m, plane_extent(at(id))) + 0.5 * size.maxCoeff())
+      if ((centre - plane_centroid(at(id))).norm() > reach(at(id)) + 0.5 * size.maxCoeff())
         return std::nullopt;
     Combo r{BeliefType::Cube, planes, {}, {}, "", 0, at(planes[0]).frame};
     r.value = {centre.x(), centre.y(), centre.z(), size.x(), size.y(), size.z()};
@@ -194,7 +203,11 @@ struct Geometry {
 
 void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::uint64_t seq) {
   const double tau = deg(config.combine_angle_deg);
-  const Geometry g{*this, std::cos(tau), std::sin(tau)};
+  Geometry g{*this, std::cos(tau), std::sin(tau), {}};
+  if (const auto& frames = by_type[static_cast<std::size_t>(BeliefType::WorldFrame)]; !frames.empty()) {
+    const Belief& wf = beliefs.at(*frames.begin());
+    if (wf.children.size() == 3) g.world_corner = wf.children;
+  }
 
   // 1. Combined beliefs of the changed planes: update, or remove when their
   //    planes no longer fit together.
@@ -246,8 +259,7 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
       const Belief& bq = beliefs.at(q);
       if (bq.frame != it->second.frame || !g.perpendicular(n, plane_normal(bq))) continue;
       // The corner lies near both: their centroids cannot be far apart.
-      const double reach_p = std::max(config.corner_reach_m, plane_extent(it->second)), reach_q = std::max(config.corner_reach_m, plane_extent(bq));
-      if ((plane_centroid(it->second) - plane_centroid(bq)).norm() > reach_p + reach_q) continue;
+      if (!g.trusted(pid, q) && (plane_centroid(it->second) - plane_centroid(bq)).norm() > g.reach(it->second) + g.reach(bq)) continue;
       const Eigen::Vector3d m = n.cross(plane_normal(bq)).normalized();
       std::set<CellKey> third;
       cells_near(m, tau, third);
@@ -310,6 +322,8 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     b.first_seq = b.last_seq = seq;
     add(std::move(b));
   }
+  // Belief 10 (§3.6.5): WPs have been combined into higher level WPs.
+  if (!combo_by_children.empty()) set_innate("wps_combined", 10, {1.0});
 }
 
 }  // namespace wpca::beliefs

@@ -47,7 +47,13 @@ struct RevisionConfig {
   // Combination (§3.2.5): "parallel" / "perpendicular" within this angle.
   double combine_angle_deg = 10.0;
   double min_pair_separation_m = 0.3;  // thinner than this is one slab (a table top's two sides), not a Z2 pair
-  double corner_reach_m = 1.0;         // a corner lies within max(reach, sqrt(area)) of each plane's centroid
+  // A corner lies within max(reach, extent_factor * sqrt(area)) of each of
+  // its planes' centroids. The factor: perception sees walls as long low
+  // strips (the Kinect looks 28° down), whose ends are ~1.3 sqrt(area) from
+  // their centroid for a 1:3 strip; 1.5 leaves margin. 1 m lets small
+  // box faces (0.1 m²) meet at their own corners and not at a wall 2 m away.
+  double corner_reach_m = 1.0;
+  double corner_extent_factor = 1.5;
   // Per-observation sigmas never below these: a perfect fit must not make a
   // belief infinitely certain (inverse-variance weights stay finite).
   double min_sigma_m = 0.005;

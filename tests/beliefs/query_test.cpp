@@ -1,0 +1,157 @@
+// Shape queries (§3.6.5; idl/wpca.idl ShapeQueryRequest): patterns, Unicode
+// spellings, where-constraints, named queries, and their errors.
+#include <gtest/gtest.h>
+
+#include "scenes.hpp"
+
+namespace wpca::beliefs {
+namespace {
+
+using namespace test;
+
+// A room seen from inside, localized at its (0,0) corner, plus a box.
+class Queries : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
+    ASSERT_TRUE(store.revise(frame(1, {floor_plane(), west_wall(), south_wall(), east_wall(), north_wall()}, T, true)));
+    const WorldPlane top{{0, 0, 1}, 0.3, {3.25, 1.2, 0.3}, 0.2};
+    const WorldPlane west{{-1, 0, 0}, -3.0, {3.0, 1.2, 0.15}, 0.12};
+    const WorldPlane south{{0, -1, 0}, -1.0, {3.25, 1.0, 0.15}, 0.15};
+    ASSERT_TRUE(store.revise(frame(2, {top, west, south}, T)));
+  }
+  std::vector<BeliefType> types(const QueryResult& r) {
+    std::vector<BeliefType> t;
+    for (const auto& b : r.matches) t.push_back(b.type);
+    return t;
+  }
+  BeliefStore store = symmbot_store();
+};
+
+TEST_F(Queries, CornerPatternFindsCornersAndTheWorldFrame) {
+  auto r = store.query("e wr [R x R] wr Z3");
+  ASSERT_TRUE(r) << r.error().message;
+  std::size_t corners = 0, frames = 0;
+  for (const auto& b : r->matches) {
+    corners += b.type == BeliefType::Corner;
+    frames += b.type == BeliefType::WorldFrame;
+  }
+  EXPECT_EQ(corners, 6u);  // four room corners, the box's top corner and where it stands on the floor
+  EXPECT_EQ(frames, 1u);
+  EXPECT_EQ(r->total_matches, r->matches.size());
+  EXPECT_TRUE(std::is_sorted(r->matches.begin(), r->matches.end(), [](const Belief& a, const Belief& b) { return a.id < b.id; }));
+}
+
+TEST_F(Queries, UnicodeAndAsciiSpellingsAgree) {
+  auto ascii = store.query("e wr [R x R] wr Z3"), unicode = store.query("e ≀ [ℜ×ℜ] ≀ Z₃"), plain = store.query("R2 wr Z3");
+  ASSERT_TRUE(ascii && unicode && plain) << (unicode ? "" : unicode.error().message);
+  EXPECT_EQ(unicode->matches, ascii->matches);
+  EXPECT_EQ(plain->matches, ascii->matches);
+}
+
+TEST_F(Queries, PairPatternFindsOppositeWalls) {
+  auto r = store.query("[RxR] wr Z2");
+  ASSERT_TRUE(r);
+  std::size_t walls = 0;
+  for (const auto& b : r->matches) {
+    EXPECT_EQ(b.type, BeliefType::PlanePair);
+    walls += std::abs(b.value[3] - 5.0) < 1e-6 || std::abs(b.value[3] - 4.0) < 1e-6;
+  }
+  EXPECT_EQ(walls, 2u);  // west-east (5 m) and south-north (4 m)
+  EXPECT_EQ(r->total_matches, 4u);  // and each wall with the box face opposite it
+}
+
+TEST_F(Queries, PlaneSpellingsAreOneSignature) {
+  const std::size_t planes = store.ids_of(BeliefType::Plane).size();
+  for (const char* q : {"R2", "[R x R]", "e wr R2", "e ≀ ℜ²"}) {
+    auto r = store.query(q);
+    ASSERT_TRUE(r) << q;
+    EXPECT_EQ(r->total_matches, planes) << q;
+  }
+}
+
+TEST_F(Queries, WhereConstraintsFilter) {
+  auto walls = store.query("e wr R2 where normal perp gravity");
+  ASSERT_TRUE(walls) << walls.error().message;
+  EXPECT_EQ(walls->total_matches, 6u);  // four walls, two box sides
+  auto horizontal = store.query("e wr R2 where normal parallel gravity");
+  ASSERT_TRUE(horizontal);
+  EXPECT_EQ(horizontal->total_matches, 2u);  // floor and box top
+  auto big = store.query("e wr R2 where normal perp gravity and area > 1");
+  ASSERT_TRUE(big);
+  EXPECT_EQ(big->total_matches, 4u);
+  auto concave = store.query("e wr [R x R] wr Z3 where kind == concave");
+  ASSERT_TRUE(concave) << concave.error().message;
+  EXPECT_EQ(concave->total_matches, 4u);
+  auto convex = store.query("e wr [R x R] wr Z3 where kind == convex");
+  ASSERT_TRUE(convex);
+  EXPECT_EQ(convex->total_matches, 2u);
+  auto low = store.query("R2 where height < 50 cm and normal parallel (0, 0, 1)");
+  ASSERT_TRUE(low) << low.error().message;
+  EXPECT_EQ(low->total_matches, 2u);
+  auto far = store.query("[R x R] wr Z2 where separation >= 4 m and uncertainty < 0.1");
+  ASSERT_TRUE(far);
+  EXPECT_EQ(far->total_matches, 2u);
+}
+
+TEST_F(Queries, NamedQueriesFromTheRobotFile) {
+  auto walls = store.query("walls"), same = store.query("e wr R2 where normal perp gravity");
+  ASSERT_TRUE(walls && same);
+  EXPECT_EQ(walls->matches, same->matches);
+  auto opposite = store.query("opposite_walls");
+  ASSERT_TRUE(opposite);
+  EXPECT_GE(opposite->total_matches, 2u);
+  for (const auto& b : opposite->matches) EXPECT_EQ(b.type, BeliefType::PlanePair);
+  auto missing = store.query("no_such_query");
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, ErrorCode::NotFound);
+  EXPECT_NE(missing.error().message.find("opposite_walls, walls"), std::string::npos) << missing.error().message;
+}
+
+TEST_F(Queries, StarIsEveryBeliefAndMaxResultsBoundsTheReply) {
+  auto all = store.query("*");
+  ASSERT_TRUE(all);
+  EXPECT_EQ(all->total_matches, store.size());
+  EXPECT_EQ(all->matches, store.all());
+  auto three = store.query("*", 3);
+  ASSERT_TRUE(three);
+  EXPECT_EQ(three->matches.size(), 3u);
+  EXPECT_EQ(three->total_matches, store.size());
+  auto walls = store.query("walls", 2);
+  ASSERT_TRUE(walls);
+  EXPECT_EQ(walls->matches.size(), 2u);
+  EXPECT_EQ(walls->total_matches, 6u);
+}
+
+TEST_F(Queries, SyntaxErrorsCarryTheCompilersDiagnostic) {
+  for (const char* bad : {"e wr wr R2", "e wr R2 where normal perp", "e wr [R x"}) {
+    auto r = store.query(bad);
+    ASSERT_FALSE(r) << bad;
+    EXPECT_EQ(r.error().code, ErrorCode::Parse) << bad;
+    EXPECT_NE(r.error().message.find("<query>:1:"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("error:"), std::string::npos) << r.error().message;
+  }
+}
+
+TEST_F(Queries, UnknownPropertyIsUnsupportedAndNamesTheKnownOnes) {
+  auto r = store.query("e wr R2 where colour < 3");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
+  EXPECT_NE(r.error().message.find("unknown query property 'colour'"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("normal"), std::string::npos);
+  auto name = store.query("e wr R2 where normal perp levity");
+  ASSERT_FALSE(name);
+  EXPECT_EQ(name.error().code, ErrorCode::NotFound);
+  auto vec = store.query("e wr R2 where normal < 3");
+  ASSERT_FALSE(vec);
+  EXPECT_EQ(vec.error().code, ErrorCode::Unsupported);
+}
+
+TEST_F(Queries, AnUnknownStructureMatchesNothing) {
+  auto r = store.query("e wr Z2 wr R wr Z4");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->total_matches, 0u);
+}
+
+}  // namespace
+}  // namespace wpca::beliefs
