@@ -63,6 +63,20 @@ struct Belief {
   friend bool operator==(const Belief&, const Belief&) = default;
 };
 
+// Everything beyond the beliefs that a store must keep to resume exactly:
+// the BeliefStore's state, saved by BeliefDb with every frame.
+struct StoreState {
+  BeliefId next_id = 1;        // the id the next new belief gets
+  bool has_last_seq = false;   // whether a frame was revised yet (seq 0 is a valid first frame)
+  std::uint64_t last_seq = 0;  // the last frame revised into the store
+  bool world_frame_known = false;
+  Eigen::Isometry3d world_T_odom = Eigen::Isometry3d::Identity();
+  bool operator==(const StoreState& o) const {
+    return next_id == o.next_id && has_last_seq == o.has_last_seq && last_seq == o.last_seq && world_frame_known == o.world_frame_known &&
+           world_T_odom.matrix() == o.world_T_odom.matrix();
+  }
+};
+
 // Typed views of Belief::value (the caller checks the type).
 [[nodiscard]] Eigen::Vector3d vec3(const Belief& b, std::size_t at = 0);
 [[nodiscard]] Eigen::Isometry3d pose(const Belief& b);  // Pose, WorldFrame

@@ -33,14 +33,8 @@
 
 namespace wpca::beliefs {
 
-// The store's own state beside its beliefs (saved with every frame).
-struct StoreState {
-  BeliefId next_id = 1;  // the id the next new belief gets
-  bool has_last_seq = false;
-  std::uint64_t last_seq = 0;  // the last frame revised into the store
-  bool world_frame_known = false;
-  Eigen::Isometry3d world_T_odom = Eigen::Isometry3d::Identity();
-};
+// StoreState, the store's own state beside its beliefs (saved with every
+// frame), is in belief.hpp.
 
 // One row of the replay log: what one commit (one frame) did.
 struct FrameRecord {
