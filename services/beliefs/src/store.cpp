@@ -404,6 +404,26 @@ nlohmann::json numbers(const std::vector<double>& v) {
 }
 }  // namespace
 
+nlohmann::json to_json(const Belief& b) {
+  nlohmann::json j;
+  j["id"] = b.id;
+  j["type"] = type_name(b.type);
+  j["name"] = b.name;
+  j["value"] = numbers(b.value);
+  j["uncertainty"] = numbers(b.uncertainty);
+  j["parent"] = b.parent;
+  j["children"] = b.children;
+  j["wp"] = b.wp;
+  j["source_robot"] = b.source_robot;
+  j["revision"] = b.revision;
+  j["observations"] = b.observations;
+  j["frame"] = b.frame == Frame::World ? "world" : "robot";
+  j["first_seq"] = b.first_seq;
+  j["last_seq"] = b.last_seq;
+  if (b.type == BeliefType::Image2) j["image_bytes"] = b.image.size();
+  return j;
+}
+
 nlohmann::json BeliefStore::to_json() const {
   const Impl& s = *impl_;
   nlohmann::json out;
@@ -413,25 +433,7 @@ nlohmann::json BeliefStore::to_json() const {
   out["next_id"] = s.state.next_id;
   out["world_T_odom"] = numbers(pose_value(s.state.world_T_odom));
   nlohmann::json list = nlohmann::json::array();
-  for (const auto& [id, b] : s.beliefs) {
-    nlohmann::json j;
-    j["id"] = b.id;
-    j["type"] = type_name(b.type);
-    j["name"] = b.name;
-    j["value"] = numbers(b.value);
-    j["uncertainty"] = numbers(b.uncertainty);
-    j["parent"] = b.parent;
-    j["children"] = b.children;
-    j["wp"] = b.wp;
-    j["source_robot"] = b.source_robot;
-    j["revision"] = b.revision;
-    j["observations"] = b.observations;
-    j["frame"] = b.frame == Frame::World ? "world" : "robot";
-    j["first_seq"] = b.first_seq;
-    j["last_seq"] = b.last_seq;
-    if (b.type == BeliefType::Image2) j["image_bytes"] = b.image.size();
-    list.push_back(std::move(j));
-  }
+  for (const auto& [id, b] : s.beliefs) list.push_back(beliefs::to_json(b));
   out["beliefs"] = std::move(list);
   return out;
 }

@@ -159,6 +159,10 @@ class BeliefStore {
   std::unique_ptr<Impl> impl_;
 };
 
+// One belief as JSON (non-finite numbers as "inf", "-inf", "nan"; images as
+// their byte count): the rows of BeliefStore::to_json() and of `wpca query --json`.
+[[nodiscard]] nlohmann::json to_json(const Belief& belief);
+
 // The group structure of a WP (its WpTree levels, leaves first, annotations
 // and tags ignored, R x R read as R2, leading `e` fibers dropped): "R2" for a
 // plane, "R2 wr Z3" for a corner. Error: the text is not one WP expression.
