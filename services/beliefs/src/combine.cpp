@@ -22,18 +22,20 @@ struct Combo {
   Frame frame = Frame::World;
 };
 
+using NormalCells = std::set<std::array<long, 3>>;
+
 // The normal cells within `angle` of direction n.
-void cells_near(const Eigen::Vector3d& n, double angle, std::set<CellKey>& out) {
+void cells_near(const Eigen::Vector3d& n, double angle, NormalCells& out) {
   const int r = normal_radius(angle);
   const long x = cell(n.x(), kNormalCell), y = cell(n.y(), kNormalCell), z = cell(n.z(), kNormalCell);
   for (long a = x - r; a <= x + r; ++a)
     for (long b = y - r; b <= y + r; ++b)
-      for (long c = z - r; c <= z + r; ++c) out.insert(pack(a, b, c));
+      for (long c = z - r; c <= z + r; ++c) out.insert({a, b, c});
 }
 
 // The cells within `angle` of the great circle perpendicular to n: samples
 // of the circle closer than one cell, each with its neighbourhood.
-void cells_perpendicular(const Eigen::Vector3d& n, double angle, std::set<CellKey>& out) {
+void cells_perpendicular(const Eigen::Vector3d& n, double angle, NormalCells& out) {
   Eigen::Index least = 0;
   n.cwiseAbs().minCoeff(&least);
   const Eigen::Vector3d u = Eigen::Vector3d::Unit(least).cross(n).normalized(), v = n.cross(u);
@@ -44,14 +46,44 @@ void cells_perpendicular(const Eigen::Vector3d& n, double angle, std::set<CellKe
   }
 }
 
-// Candidate ids from `cells` of `index`, lowest ids first, at most `cap`.
-std::vector<BeliefId> gather(const CellIndex& index, const std::set<CellKey>& cells, std::size_t cap) {
-  std::set<BeliefId> ids;
-  for (CellKey k : cells)
-    if (const auto* v = index.at(k)) ids.insert(v->begin(), v->end());
-  std::vector<BeliefId> out(ids.begin(), ids.end());
-  if (out.size() > cap) out.resize(cap);
+// Ids in `cells` of a normal-only index, in key order, at most `cap`: each
+// cell's ids are sorted, so the result does not depend on insert history.
+std::vector<BeliefId> gather(const CellIndex& index, const NormalCells& cells, std::size_t cap) {
+  std::vector<BeliefId> out;
+  for (const auto& c : cells) {
+    const auto* v = index.at(pack(c[0], c[1], c[2]));
+    if (!v) continue;
+    for (BeliefId id : *v) {
+      if (out.size() >= cap) return out;
+      out.push_back(id);
+    }
+  }
   return out;
+}
+
+// Plane ids with a normal in `cells` and a centroid in the 3x3x3 spatial
+// cells around `at` (the (normal, space) index).
+std::vector<BeliefId> gather_near(const CellIndex& index, const NormalCells& cells, const Eigen::Vector3d& at) {
+  std::vector<BeliefId> out;
+  const long sx = cell(at.x(), kSpaceCell_m), sy = cell(at.y(), kSpaceCell_m), sz = cell(at.z(), kSpaceCell_m);
+  for (const auto& c : cells)
+    for (long a = sx - 1; a <= sx + 1; ++a)
+      for (long b = sy - 1; b <= sy + 1; ++b)
+        for (long z = sz - 1; z <= sz + 1; ++z)
+          if (const auto* v = index.at(pack_normal_space(c[0], c[1], c[2], a, b, z))) out.insert(out.end(), v->begin(), v->end());
+  return out;
+}
+
+// The nearest `cap` of `ids` to `at` (ties by id): deterministic and bounded.
+void keep_nearest(std::vector<BeliefId>& ids, const BeliefStore::Impl& s, const Eigen::Vector3d& at, std::size_t cap) {
+  std::vector<std::pair<double, BeliefId>> d;
+  d.reserve(ids.size());
+  for (BeliefId id : ids) d.emplace_back((plane_centroid(s.beliefs.at(id)) - at).norm(), id);
+  std::sort(d.begin(), d.end());
+  d.erase(std::unique(d.begin(), d.end()), d.end());
+  if (d.size() > cap) d.resize(cap);
+  ids.clear();
+  for (const auto& [dist, id] : d) ids.push_back(id);
 }
 
 std::vector<BeliefId> sorted(std::vector<BeliefId> v) {
@@ -104,7 +136,9 @@ struct Geometry {
     return c;
   }
 
-  double reach(const Belief& plane) const { return std::max(s.config.corner_reach_m, s.config.corner_extent_factor * plane_extent(plane)); }
+  double reach(const Belief& plane) const {
+    return std::min(kMaxReach_m, std::max(s.config.corner_reach_m, s.config.corner_extent_factor * plane_extent(plane)));
+  }
 
   bool perpendicular(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const { return std::abs(a.dot(b)) < sin_perp; }
 
@@ -247,26 +281,31 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
   for (BeliefId pid : changed_planes) {
     auto it = beliefs.find(pid);
     if (it == beliefs.end() || it->second.type != BeliefType::Plane) continue;
-    const Eigen::Vector3d n = plane_normal(it->second);
-    std::set<CellKey> cells;
+    const Belief& p = it->second;
+    const Eigen::Vector3d n = plane_normal(p), at = plane_centroid(p);
+    NormalCells cells;
     cells_near(-n, tau, cells);
-    for (BeliefId q : gather(plane_by_normal, cells, config.max_candidates))
+    std::vector<BeliefId> partners = gather_near(plane_by_normal, cells, at);
+    keep_nearest(partners, *this, at, config.max_candidates);
+    for (BeliefId q : partners)
       if (q != pid) offer(g.pair(pid, q));
+    // Corners: the perpendicular partners near it, then pairs of those
+    // perpendicular to each other (the third plane is perpendicular to p too).
     cells.clear();
     cells_perpendicular(n, tau, cells);
-    for (BeliefId q : gather(plane_by_normal, cells, config.max_candidates)) {
+    std::vector<BeliefId> perp;
+    for (BeliefId q : gather_near(plane_by_normal, cells, at)) {
       if (q == pid) continue;
       const Belief& bq = beliefs.at(q);
-      if (bq.frame != it->second.frame || !g.perpendicular(n, plane_normal(bq))) continue;
+      if (bq.frame != p.frame || !g.perpendicular(n, plane_normal(bq))) continue;
       // The corner lies near both: their centroids cannot be far apart.
-      if (!g.trusted(pid, q) && (plane_centroid(it->second) - plane_centroid(bq)).norm() > g.reach(it->second) + g.reach(bq)) continue;
-      const Eigen::Vector3d m = n.cross(plane_normal(bq)).normalized();
-      std::set<CellKey> third;
-      cells_near(m, tau, third);
-      cells_near(-m, tau, third);
-      for (BeliefId r : gather(plane_by_normal, third, config.max_candidates))
-        if (r != pid && r != q) offer(g.corner(pid, q, r));
+      if (!g.trusted(pid, q) && (at - plane_centroid(bq)).norm() > g.reach(p) + g.reach(bq)) continue;
+      perp.push_back(q);
     }
+    keep_nearest(perp, *this, at, config.max_candidates);
+    for (std::size_t i = 0; i < perp.size(); ++i)
+      for (std::size_t j = i + 1; j < perp.size(); ++j)
+        if (g.perpendicular(plane_normal(beliefs.at(perp[i])), plane_normal(beliefs.at(perp[j])))) offer(g.corner(pid, perp[i], perp[j]));
   }
   for (auto& [key, c] : found) {
     Belief b;
@@ -290,13 +329,13 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     if (it == beliefs.end()) continue;
     const Belief& a = it->second;
     const Eigen::Vector3d na = vec3(a, 0);
-    std::set<CellKey> cells;
+    NormalCells cells;
     cells_perpendicular(na, tau, cells);
     for (BeliefId bid : gather(pair_normal, cells, config.max_candidates)) {
       const Belief& b = beliefs.at(bid);
       if (!g.perpendicular(na, vec3(b, 0))) continue;
       const Eigen::Vector3d m = na.cross(vec3(b, 0)).normalized();
-      std::set<CellKey> third;
+      NormalCells third;
       cells_near(m, tau, third);
       cells_near(-m, tau, third);
       for (BeliefId cid : gather(pair_normal, third, config.max_candidates)) {

@@ -267,7 +267,13 @@ Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_r
   const Impl& s = *impl_;
   const std::string text = trim(raw);
   QueryResult out;
-  auto take = [&](auto&& ids, const Condition* where) {
+  auto take = [&](const std::set<BeliefId>& ids, const Condition* where) {
+    if (!where) {  // the index alone answers: no belief is looked at beyond those returned
+      out.total_matches = ids.size();
+      for (auto it = ids.begin(); it != ids.end() && (max_results == 0 || out.matches.size() < max_results); ++it)
+        out.matches.push_back(s.beliefs.at(*it));
+      return;
+    }
     for (BeliefId id : ids) {
       const Belief& b = s.beliefs.at(id);
       if (where && !holds(*where, b, s.config)) continue;

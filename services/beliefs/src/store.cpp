@@ -29,6 +29,10 @@ namespace {
 CellKey normal_offset_key(const Eigen::Vector3d& n, double d) {
   return pack(cell(n.x(), kNormalCell), cell(n.y(), kNormalCell), cell(n.z(), kNormalCell), cell(d, kOffsetCell_m));
 }
+CellKey normal_space_key(const Eigen::Vector3d& n, const Eigen::Vector3d& c) {
+  return pack_normal_space(cell(n.x(), kNormalCell), cell(n.y(), kNormalCell), cell(n.z(), kNormalCell), cell(c.x(), kSpaceCell_m),
+                           cell(c.y(), kSpaceCell_m), cell(c.z(), kSpaceCell_m));
+}
 CellKey normal_key(const Eigen::Vector3d& n) { return pack(cell(n.x(), kNormalCell), cell(n.y(), kNormalCell), cell(n.z(), kNormalCell)); }
 CellKey position_key(const Eigen::Vector3d& p, double size) { return pack(cell(p.x(), size), cell(p.y(), size), cell(p.z(), size)); }
 Eigen::Vector3d foot(const Eigen::Vector3d& p, const Eigen::Vector3d& d) { return p - p.dot(d) * d; }
@@ -42,7 +46,7 @@ void BeliefStore::Impl::index(const Belief& b) {
   switch (b.type) {
     case BeliefType::Plane:
       plane_by_normal_offset.insert(normal_offset_key(plane_normal(b), plane_offset(b)), b.id);
-      plane_by_normal.insert(normal_key(plane_normal(b)), b.id);
+      plane_by_normal.insert(normal_space_key(plane_normal(b), plane_centroid(b)), b.id);
       break;
     case BeliefType::Line: line_foot.insert(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
     case BeliefType::Point: point_position.insert(position_key(vec3(b, 0), kPointCell_m), b.id); break;
@@ -71,7 +75,7 @@ void BeliefStore::Impl::unindex(const Belief& b) {
   switch (b.type) {
     case BeliefType::Plane:
       plane_by_normal_offset.erase(normal_offset_key(plane_normal(b), plane_offset(b)), b.id);
-      plane_by_normal.erase(normal_key(plane_normal(b)), b.id);
+      plane_by_normal.erase(normal_space_key(plane_normal(b), plane_centroid(b)), b.id);
       break;
     case BeliefType::Line: line_foot.erase(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
     case BeliefType::Point: point_position.erase(position_key(vec3(b, 0), kPointCell_m), b.id); break;

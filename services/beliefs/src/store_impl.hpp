@@ -23,6 +23,13 @@ using CellKey = std::uint64_t;
   return u(a) | (u(b) << 16) | (u(c) << 32) | (u(d) << 48);
 }
 
+// A normal cell (components in [-4, 4]) and a spatial cell in one key.
+[[nodiscard]] inline CellKey pack_normal_space(long nx, long ny, long nz, long sx, long sy, long sz) {
+  auto n = [](long v) { return static_cast<std::uint64_t>(std::clamp(v, -8L, 7L) + 8L) & 0xfu; };
+  auto c = [](long v) { return static_cast<std::uint64_t>(std::clamp(v, -65535L, 65535L) + 65536L) & 0x1ffffu; };
+  return n(nx) | (n(ny) << 4) | (n(nz) << 8) | (c(sx) << 12) | (c(sy) << 29) | (c(sz) << 46);
+}
+
 // cell -> belief ids, each cell's ids sorted, so that every lookup visits
 // candidates in id order whatever the history of inserts (restore() then
 // revise() must choose exactly what an uninterrupted store chooses).
@@ -57,6 +64,11 @@ inline constexpr double kNormalCell = 0.25;
 inline constexpr double kOffsetCell_m = 0.25;  // plane offsets (Ψ lookups)
 inline constexpr double kLineCell_m = 1.0;     // a line's foot point (closest to the origin)
 inline constexpr double kPointCell_m = 0.5;    // point and corner positions
+// Combination partners are looked up among planes whose centroids lie in the
+// 3x3x3 spatial cells of this size around the changed plane's: a corner's
+// planes are within 2 x kMaxReach_m of each other, a pair's within one cell.
+inline constexpr double kSpaceCell_m = 10.0;
+inline constexpr double kMaxReach_m = kSpaceCell_m / 2;
 
 [[nodiscard]] inline long cell(double x, double size) { return static_cast<long>(std::floor(x / size)); }
 [[nodiscard]] inline int normal_radius(double angle_rad) {
@@ -80,7 +92,7 @@ struct BeliefStore::Impl {
   std::unordered_map<std::string, std::set<BeliefId>> by_signature;
 
   CellIndex plane_by_normal_offset;  // (normal cell, offset cell): Ψ_[R×R]
-  CellIndex plane_by_normal;         // normal cell: pair and corner partners
+  CellIndex plane_by_normal;         // (normal cell, spatial cell of the centroid): pair and corner partners
   CellIndex line_foot;            // Ψ_R
   CellIndex point_position;       // Ψ_E (points)
   CellIndex pair_normal;          // plane pairs by their axis (sign-free): cube partners

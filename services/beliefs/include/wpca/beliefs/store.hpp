@@ -62,10 +62,10 @@ struct RevisionConfig {
   std::size_t max_planes = 256;
   std::size_t max_lines = 1024;
   std::size_t max_points = 1024;
-  // At most this many index candidates are examined per lookup (pair, corner,
+  // At most this many index candidates (the nearest) are examined per lookup (pair, corner,
   // cube partners of one changed belief): revise() stays flat in store size
   // even where the store is dense.
-  std::size_t max_candidates = 256;
+  std::size_t max_candidates = 64;
 };
 
 // One frame for revision: the WP set perception found (robot frame) and the
