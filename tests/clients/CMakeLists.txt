@@ -1,13 +1,10 @@
-# The query clients (examples/clients) against a store: fake_store until the
-# real belief store lands, then STORE_CMD names it (clients_test.sh).
-add_executable(fake_store fake_store.cpp)
-target_link_libraries(fake_store PRIVATE wpca::idl wpca::warnings)
-target_compile_definitions(fake_store PRIVATE WPCA_QOS_FILE="${PROJECT_SOURCE_DIR}/config/wpca_qos.xml")
-set_target_properties(fake_store PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-
+# The query clients (examples/clients) against the live belief store:
+# `wpca replay` of simulated lab frames, answering queries until SIGINT.
 # Domain 91 is this test's own (DESIGN.md §3: parallel tests never share one).
+set(lab_poses --pose 1,1,-45 --pose 1,1,-20 --pose 1,1,-70 --pose 4,3,135)
+list(JOIN lab_poses " " lab_poses_text)
 add_test(NAME clients/query_fastdds_and_cyclone
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/clients_test.sh
     $<TARGET_FILE:wpca_query_fastdds> $<TARGET_FILE:wpca_query_cyclone>)
-set_tests_properties(clients/query_fastdds_and_cyclone PROPERTIES LABELS integration TIMEOUT 120
-  ENVIRONMENT "WPCA_TEST_DOMAIN=91;FAKE_STORE=$<TARGET_FILE:fake_store>;WPCA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+set_tests_properties(clients/query_fastdds_and_cyclone PROPERTIES LABELS "integration;dds" TIMEOUT 180
+  ENVIRONMENT "WPCA_TEST_DOMAIN=91;STORE_READY=frames replayed;STORE_CMD=$<TARGET_FILE:wpca> replay --world ${PROJECT_SOURCE_DIR}/examples/worlds/lab.wp --seed 3 ${lab_poses_text} --store :memory: --domain {domain}")

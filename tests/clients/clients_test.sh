@@ -6,9 +6,10 @@
 # Environment:
 #   WPCA_TEST_DOMAIN  the DDS domain of this test (CMake passes 91); every
 #                     process gets it, so parallel tests never meet
-#   STORE_CMD         the store to start, "{domain}" replaced by the domain;
-#                     default: "$FAKE_STORE --domain {domain}". The real store
-#                     replaces fake_store by changing this one line in CMake.
+#   STORE_CMD         the store to start, "{domain}" replaced by the domain
+#                     (CMake: `wpca replay` of simulated lab frames)
+#   STORE_READY       a line the store prints once its beliefs are in
+#                     (CMake: "frames replayed"); the clients ask after it
 #
 # Checks: both clients print the corners and the wall (and the same table);
 # a syntax error exits 1 with the store's message; no store exits 2 within
@@ -18,7 +19,8 @@ set -uo pipefail
 fastdds_client=$1
 cyclone_client=$2
 domain=${WPCA_TEST_DOMAIN:-91}
-store_cmd=${STORE_CMD:-"${FAKE_STORE:?FAKE_STORE or STORE_CMD must be set} --domain {domain}"}
+store_cmd=${STORE_CMD:?STORE_CMD must name the store to start}
+store_ready=${STORE_READY:-}
 store_cmd=${store_cmd//\{domain\}/$domain}
 
 work=$(mktemp -d)
@@ -51,6 +53,10 @@ done
 echo "store: $store_cmd"
 $store_cmd >"$work/store.out" 2>&1 &
 store_pid=$!
+if [ -n "$store_ready" ]; then
+  for _ in $(seq 600); do grep -qF -- "$store_ready" "$work/store.out" && break; sleep 0.1; done
+  grep -qF -- "$store_ready" "$work/store.out" || { fail "the store never printed '$store_ready'"; cat "$work/store.out"; }
+fi
 
 # --- both clients: the corners and the wall ----------------------------------
 for client in "$fastdds_client" "$cyclone_client"; do
@@ -60,11 +66,11 @@ for client in "$fastdds_client" "$cyclone_client"; do
   [ "$rc" -eq 0 ] || { fail "$name: exit $rc, expected 0"; cat "$work/$name.err"; }
   expect_in "$work/$name.out" "query: e wr [R x R] wr Z3" "$name"
   expect_in "$work/$name.out" "query: e wr R2 where normal perp gravity" "$name"
-  expect_in "$work/$name.out" "corner_a" "$name"
-  expect_in "$work/$name.out" "corner_b" "$name"
+  expect_in "$work/$name.out" "WORLD_FRAME" "$name"
   expect_in "$work/$name.out" "CORNER" "$name"
-  expect_in "$work/$name.out" "wall_north" "$name"
+  expect_in "$work/$name.out" "e wr [R x R] wr Z3" "$name"
   expect_in "$work/$name.out" "PLANE" "$name"
+  expect_in "$work/$name.out" "wr R2{" "$name"
 done
 # The two clients print the same table (the C twin follows the C++ one).
 diff -u "$work/$(basename "$fastdds_client").out" "$work/$(basename "$cyclone_client").out" \

@@ -138,7 +138,11 @@ TEST(BeliefsNode, BadSamplesFromOtherParticipantsAreRejectedAndTheStoreIsUntouch
   line.plane_b(9);
   dangling.lines({line});
   bad.push_back(dangling);
-  for (auto& s : bad) ASSERT_TRUE((*wp_writer)->write(&s));
+  // Frames are keep-last 1 per robot (the lockstep cycle): one at a time.
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    ASSERT_TRUE((*wp_writer)->write(&bad[i]));
+    ASSERT_TRUE(reports.wait_for(i + 1)) << "no report for bad set " << i;
+  }
 
   wpca::msg::Belief garbage_wp;
   garbage_wp.robot("symmbot");

@@ -118,7 +118,10 @@ if wait_for_line "$tmp/c1.out" "frame 4:" 60; then
   wait_for_line "$tmp/c2.err" "at frame" 20 && resumed=$(sed -n 's/.* at frame \([0-9]*\).*/\1/p' "$tmp/c2.err" | head -1)
   (( resumed >= committed && resumed > 0 )) \
     && ok "restarted store resumes at frame $resumed ($committed printed before the kill)" || { fail "restart: resumed at '$resumed', $committed printed"; cat "$tmp/c2.err"; }
-  if wait "$spid"; then ok "the replay continued to the end after the restart"; else fail "sensor exited $? after the restart"; cat "$tmp/cs.err"; fi
+  if wait "$spid"; then ok "the replay continued to the end after the restart"; else
+    fail "sensor exited $? after the restart"; cat "$tmp/cs.err"
+    echo "--- restarted store:"; cat "$tmp/c2.out" "$tmp/c2.err"; echo "--- perception:"; cat "$tmp/cp.out" "$tmp/cp.err"
+  fi
   kill -INT "$bpid" "$ppid"; wait "$bpid"; wait "$ppid"
   if diff <(normalize "$tmp/one.json") <(normalize "$tmp/crash.json") >"$tmp/diffc"; then
     ok "killed and resumed store ends with the same beliefs as the uninterrupted run"
