@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job: compile every example plan file and print what each
 # declares; then run the simulated Symmbot: render Kinect v2 frames in the
-# lab and the atrium, and perceive them (WPs printed, PNGs under build/demo).
+# lab and the atrium, and perceive them (WPs printed, PNGs under build/demo);
+# replay lab frames into the belief store over DDS and ask it, from another
+# process, for its corners and walls with the Cyclone DDS example client.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 status=0
@@ -14,4 +16,18 @@ build/bin/wpca perceive build/demo/lab --png build/demo/lab/perceived
 build/bin/wpca sim examples/worlds/atrium.wp --robot examples/robots/symmbot.wp --out build/demo/atrium --random 3 --seed 2
 build/bin/wpca perceive build/demo/atrium --png build/demo/atrium/perceived
 echo "pictures: build/demo/lab/perceived/*.png build/demo/atrium/perceived/*.png"
+
+# Beliefs over DDS: the store answers queries until it is stopped.
+domain=${WPCA_DOMAIN:-0}
+rm -f build/demo/lab_beliefs.sqlite*
+build/bin/wpca replay --world examples/worlds/lab.wp --robot examples/robots/symmbot.wp --seed 3 \
+  --pose 1,1,-45 --pose 1,1,-20 --pose 1,1,-70 --pose 1.2,1,-100 --pose 4,1,45 --pose 4,3,135 --pose 1,3,-135 --pose 2.5,2,0 \
+  --store build/demo/lab_beliefs.sqlite --domain "$domain" >build/demo/replay.log 2>&1 &
+replay=$!
+for _ in $(seq 600); do grep -q "frames replayed" build/demo/replay.log && break; sleep 0.1; done
+cat build/demo/replay.log
+build/bin/wpca_query_cyclone --domain "$domain" || status=1
+build/bin/wpca query opposite_walls --domain "$domain" || status=1
+kill -INT "$replay"; wait "$replay" || status=1
+echo "belief store: build/demo/lab_beliefs.sqlite (build/bin/wpca replay --help, build/bin/wpca query --help)"
 exit $status

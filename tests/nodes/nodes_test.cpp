@@ -189,7 +189,7 @@ TEST(BeliefsNode, BadSamplesFromOtherParticipantsAreRejectedAndTheStoreIsUntouch
   std::filesystem::remove(db_path);
 }
 
-TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsDroppedAndTheNodeGoesOn) {
+TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsRejectedAndTheNodeGoesOn) {
   constexpr int kDomain = 132;
   Reports reports;
   auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), nullptr, reports.callback());
@@ -210,7 +210,10 @@ TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsDroppedAndTheNodeGoesOn) {
   huge.planes(std::vector<foreign::PlaneWp>(300, p));
   huge.floor(-1);
   ASSERT_TRUE((*writer)->write(&huge));
-  std::this_thread::sleep_for(500ms);
+  // fastddsgen 2.3 does not check sequence bounds when reading, so the set
+  // arrives; the store's validation refuses it (more than max_planes).
+  ASSERT_TRUE(reports.wait_for(1));
+  EXPECT_NE(reports.copy()[0].rejected.find("max_planes"), std::string::npos) << reports.copy()[0].rejected;
   auto client = wpca::nodes::QueryClient::create(kDomain);
   ASSERT_TRUE(client);
   EXPECT_EQ(belief_count(**client), 12u);

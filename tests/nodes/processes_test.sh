@@ -108,7 +108,8 @@ ppid=$!; pids+=("$ppid")
 spid=$!; pids+=("$spid")
 if wait_for_line "$tmp/c1.out" "frame 4:" 60; then
   kill -9 "$bpid"; wait "$bpid" 2>/dev/null
-  committed=$(grep -c "^frame" "$tmp/c1.out")
+  # The highest frame it reported committed (resends are reported as "already committed").
+  committed=$(grep -v "already committed" "$tmp/c1.out" | sed -n 's/^frame \([0-9]*\):.*/\1/p' | sort -n | tail -1)
   check=$(sqlite3 "$tmp/crash.sqlite" "PRAGMA integrity_check;" 2>&1)
   [[ $check == ok ]] && ok "after kill -9 at frame $committed: integrity_check ok" || fail "integrity_check after kill -9: $check"
   "$wpca" service beliefs "${robot[@]}" --store "$tmp/crash.sqlite" --export "$tmp/crash.json" --domain "$d3" >"$tmp/c2.out" 2>"$tmp/c2.err" &
@@ -117,7 +118,7 @@ if wait_for_line "$tmp/c1.out" "frame 4:" 60; then
   resumed=0
   wait_for_line "$tmp/c2.err" "at frame" 20 && resumed=$(sed -n 's/.* at frame \([0-9]*\).*/\1/p' "$tmp/c2.err" | head -1)
   (( resumed >= committed && resumed > 0 )) \
-    && ok "restarted store resumes at frame $resumed ($committed printed before the kill)" || { fail "restart: resumed at '$resumed', $committed printed"; cat "$tmp/c2.err"; }
+    && ok "restarted store resumes at frame $resumed (frame $committed reported before the kill)" || { fail "restart: resumed at '$resumed', frame $committed reported"; cat "$tmp/c2.err"; }
   if wait "$spid"; then ok "the replay continued to the end after the restart"; else
     fail "sensor exited $? after the restart"; cat "$tmp/cs.err"
     echo "--- restarted store:"; cat "$tmp/c2.out" "$tmp/c2.err"; echo "--- perception:"; cat "$tmp/cp.out" "$tmp/cp.err"
