@@ -147,9 +147,8 @@ std::vector<Eigen::Vector3d> convex_corners(const World& w) {
 }
 
 // Seeded poses in both worlds: no world frame at a convex corner, and no
-// point there called concave. (Concave corners between furniture and a wall,
-// e.g. the lab table's end 0.2 m from the south wall, are concave and may be
-// taken; only room corners and such nooks are.)
+// point there called concave; every world frame is a room corner (not the
+// concave nook between a table's end and a wall: is_room_wall).
 TEST(Corners, WorldFrameIsNeverAConvexCorner) {
   for (const char* name : {"lab", "atrium"}) {
     const World w = example(name);
@@ -186,6 +185,8 @@ TEST(Corners, WorldFrameIsNeverAConvexCorner) {
               << " points at convex corners (" << convex_points << " called convex, none concave)\n";
     EXPECT_EQ(frames, 25);
     EXPECT_GT(convex_points, 0) << name;
+    EXPECT_GT(found, 0) << name;
+    EXPECT_EQ(at_room_corner, found) << name << ": world frames away from the room's corners";
   }
 }
 

@@ -116,6 +116,21 @@ void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig
     }
 }
 
+bool is_room_wall(const Cloud& cloud, const Plane& plane, const Plane& floor, const PerceptionConfig& config) {
+  // A room's wall rises out of the camera's view (its inliers reach the top
+  // rows of the image) or above min_wall_height_m; the side of a table or a
+  // desk (0.75 m) ends below both, with the wall behind it seen above. Without
+  // this, the nook between a table's end and the wall is a concave corner too.
+  if (plane.pixels.empty() || cloud.width <= 0) return false;
+  const int top_rows = std::max(1, static_cast<int>(config.wall_top_rows * cloud.height));
+  double top_m = -INFINITY;
+  for (const int px : plane.pixels) {
+    if (px / cloud.width < top_rows) return true;
+    top_m = std::max(top_m, floor.distance(cloud.points[static_cast<std::size_t>(px)].cast<double>()));
+  }
+  return top_m >= config.min_wall_height_m;
+}
+
 std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
   if (set.floor < 0) return std::nullopt;
   const auto& planes = set.planes;
@@ -131,6 +146,7 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       // Algorithm 5 lines 2-3, tightened to a corner: walls upright and orthogonal.
       if (std::abs(na.dot(floor.normal)) > sin_tolerance || std::abs(nb.dot(floor.normal)) > sin_tolerance) continue;
       if (std::abs(na.dot(nb)) > sin_tolerance) continue;
+      if (!is_room_wall(cloud, planes[a], floor, config) || !is_room_wall(cloud, planes[b], floor, config)) continue;
       Eigen::Matrix3d abc;
       abc << na.transpose(), nb.transpose(), floor.normal.transpose();
       const Eigen::Vector3d corner = abc.colPivHouseholderQr().solve(Eigen::Vector3d(planes[a].offset_m, planes[b].offset_m, floor.offset_m));

@@ -71,6 +71,10 @@ struct PerceptionConfig {
   double parallel_dot = 0.95;             // Algorithm 5: |n_i·n_j| ≈ 1
   double corner_radius_m = 0.3;           // Algorithm 6 sphere radius R
   double corner_min_score = 0.3;          // τ of Algorithm 5
+  // A world-frame wall rises out of view (into the top wall_top_rows share of
+  // the image) or above min_wall_height_m over the floor: furniture does not.
+  double wall_top_rows = 0.05;
+  double min_wall_height_m = 1.2;
   // classify_corner: a point counts as evidence when it is this far off the
   // other plane (beyond the depth noise), ...
   double corner_margin_m = 0.02;
@@ -109,8 +113,11 @@ struct EdgeEvidence {
                                                const Eigen::Vector3d& corner, double radius_m, const PerceptionConfig& config = {});
 // The floor: normal against gravity and near the robot's z = 0 (belief 9).
 [[nodiscard]] int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config);
+// Whether a plane is a room's wall rather than a furniture face (see
+// PerceptionConfig::min_wall_height_m).
+[[nodiscard]] bool is_room_wall(const Cloud& cloud, const Plane& plane, const Plane& floor, const PerceptionConfig& config);
 // Algorithms 5-7 with the floor as one of the three planes; only concave
-// corners (classify_corner) are candidates.
+// corners (classify_corner) between two room walls (is_room_wall) are candidates.
 [[nodiscard]] std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
 
 // One line per element: its WP string (wplang's printer) and parameters.
