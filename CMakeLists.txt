@@ -26,13 +26,16 @@ target_compile_options(wpca_warnings INTERFACE -Wall -Wextra -Werror)
 add_library(wpca::warnings ALIAS wpca_warnings)
 
 if(WPCA_FUZZ)
-  # The front end and the robot's readers (recordings, worlds, poses) are
-  # instrumented; only the fuzz targets and the libraries they need are built.
+  # The front end, the robot's readers (recordings, worlds, poses) and the
+  # wire conversions and belief store are instrumented; only the fuzz targets
+  # and the libraries they need are built.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   add_subdirectory(core)
   add_subdirectory(wplang)
   add_subdirectory(robot)
+  add_subdirectory(idl)
+  add_subdirectory(services)
   add_subdirectory(tests/fuzz)
   return()
 endif()

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Every test: unit, golden, round-trip (ctest), then the libFuzzer targets
-# (WP front end, recordings, worlds, robot poses) built with clang and run
-# with a fixed seed for WPCA_FUZZ_SECONDS in all (default 180): half for the
-# WP front end, a sixth for each of the others.
+# (WP front end, recordings, worlds, robot poses, DDS samples from peers)
+# built with clang and run with a fixed seed for WPCA_FUZZ_SECONDS in all
+# (default 180): half for the WP front end, an eighth for each of the others.
 #   scripts/test.sh        everything
 #   scripts/test.sh fuzz   only the fuzz phase (build-fuzz)
 # WPCA_BUILD_JOBS (default 2) is the fuzz build's -j.
@@ -28,15 +28,15 @@ if [[ $phase != fuzz ]]; then
   ctest --test-dir build --output-on-failure -j2
 fi
 
-echo "== fuzz (libFuzzer, ${FUZZ_SECONDS} s over 4 targets)"
+echo "== fuzz (libFuzzer, ${FUZZ_SECONDS} s over 5 targets)"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DWPCA_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build build-fuzz -j"$JOBS" --target wplang_fuzz recording_fuzz world_fuzz robot_fuzz
+cmake --build build-fuzz -j"$JOBS" --target wplang_fuzz recording_fuzz world_fuzz robot_fuzz wire_fuzz
 # Seed corpora in the build tree: WP files for the front end, worlds and robots;
 # small generated recordings (plus one real TUM depth PNG) for the recording reader;
 # for the front end also deep nesting, long chains and extreme numbers (generated,
 # up to 1 MiB each), and the golden cases' `# expr:` lines as expressions.
 data=${WPCA_SHARED_DATA:-../shared/data}
-for target in wplang world robot recording; do rm -rf "build-fuzz/corpus/$target"; mkdir -p "build-fuzz/corpus/$target"; done
+for target in wplang world robot recording wire; do rm -rf "build-fuzz/corpus/$target"; mkdir -p "build-fuzz/corpus/$target"; done
 find tests/wplang/golden examples -name '*.wp' -exec cp {} build-fuzz/corpus/wplang/ \;
 cp examples/worlds/*.wp build-fuzz/corpus/world/
 cp examples/robots/*.wp build-fuzz/corpus/robot/
@@ -44,7 +44,7 @@ find tests/wplang/golden -name '*.wp' \( -path '*decls*' -o -name '*robot*' -o -
 find tests/wplang/golden -name '*.wp' -print0 | xargs -0 python3 tests/fuzz/make_wplang_seeds.py build-fuzz/corpus/wplang
 python3 tests/fuzz/make_recording_seeds.py build-fuzz/corpus/recording "$data/tum_fr1_xyz_first37"
 wp_seconds=$(( FUZZ_SECONDS / 2 > 0 ? FUZZ_SECONDS / 2 : 1 ))
-other_seconds=$(( FUZZ_SECONDS / 6 > 0 ? FUZZ_SECONDS / 6 : 1 ))
+other_seconds=$(( FUZZ_SECONDS / 8 > 0 ? FUZZ_SECONDS / 8 : 1 ))
 # Fails (nonzero exit) on any crash, timeout, leak or sanitizer report. Seeded (house rule 6).
 # Extra arguments go to libFuzzer (the WP dictionary).
 run_fuzz() {
@@ -69,4 +69,5 @@ FUZZ_TIMEOUT=30 run_fuzz wplang "$wp_seconds" 65536 -dict=tests/fuzz/wp.dict
 run_fuzz world "$other_seconds" 4096
 run_fuzz robot "$other_seconds" 4096
 run_fuzz recording "$other_seconds" 200000
+run_fuzz wire "$other_seconds" 16384
 echo "fuzz: no crash, hang, leak or sanitizer report in ${FUZZ_SECONDS} s"
