@@ -10,17 +10,19 @@ target_include_directories(perception_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(perception_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(perception_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-# Shape-query round trips over Fast DDS between two processes (README): the raw
-# floor (dds_echo) and, with --store, the belief store beside it.
+# Shape-query round trips over Fast DDS between two processes (README): the
+# real belief store (wpca service beliefs on a store wpca replay filled) beside
+# the raw floor (dds_echo carrying the store's own reply), in one run.
 add_executable(dds_echo dds_echo.cpp)
 add_executable(dds_roundtrip_bench dds_roundtrip_bench.cpp)
 foreach(target dds_echo dds_roundtrip_bench)
   target_link_libraries(${target} PRIVATE wpca::idl wpca::warnings)
-  target_compile_definitions(${target} PRIVATE WPCA_QOS_FILE="${PROJECT_SOURCE_DIR}/config/wpca_qos.xml")
+  target_compile_definitions(${target} PRIVATE WPCA_QOS_FILE="${PROJECT_SOURCE_DIR}/config/wpca_qos.xml"
+                                                WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endforeach()
-add_dependencies(dds_roundtrip_bench dds_echo)  # it starts dds_echo from beside itself
-# A smoke run: 100 round trips on this test's own domain.
+add_dependencies(dds_roundtrip_bench dds_echo wpca)  # it starts both from beside itself
+# A smoke run: 100 round trips per row on this test's own domains (raw 93, store 94).
 add_test(NAME bench/dds_roundtrip_smoke COMMAND dds_roundtrip_bench --quick --domain 93)
 set_tests_properties(bench/dds_roundtrip_smoke PROPERTIES LABELS bench TIMEOUT 120)
 

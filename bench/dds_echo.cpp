@@ -1,9 +1,13 @@
 // dds_echo -- the raw responder of bench/dds_roundtrip_bench: answers every
-// ShapeQueryRequest on wpca/query_requests with a ShapeQueryReply carrying the
-// same N beliefs (default 8), built once; no query is parsed, no store is
+// ShapeQueryRequest on wpca/query_requests with one ShapeQueryReply built
+// once (only client and request_id change); no query is parsed, no store is
 // searched. It is the floor under the belief store's query path.
 //
-//   dds_echo [--domain N] [--beliefs N]
+//   dds_echo [--domain N] [--beliefs N | --reply FILE]
+//
+// --beliefs N: N made-up corner beliefs (default 8). --reply FILE: the reply
+// read from FILE, a CDR-serialized ShapeQueryReply (what the bench captured
+// from the real store), so that both rows carry the same bytes.
 //
 // Prints "dds_echo: ready" once its entities exist; SIGINT or SIGTERM ends it
 // (the participant is deleted).
@@ -22,10 +26,14 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -72,18 +80,35 @@ std::vector<Belief> beliefs(unsigned count) {
   return result;
 }
 
+// The reply in `path`: CDR bytes of a ShapeQueryReply, as the bench wrote them.
+ShapeQueryReply read_reply(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in || bytes.empty()) throw std::runtime_error("cannot read the reply file " + path);
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::memcpy(payload.data, bytes.data(), bytes.size());
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  ShapeQueryReply reply;
+  ShapeQueryReplyPubSubType type;
+  if (!type.deserialize(&payload, &reply)) throw std::runtime_error(path + " is not a serialized ShapeQueryReply");
+  return reply;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int domain = 0;
   unsigned belief_count = 8;
+  std::string reply_file;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--domain") == 0 && i + 1 < argc) {
       domain = std::atoi(argv[++i]);
     } else if (std::strcmp(argv[i], "--beliefs") == 0 && i + 1 < argc) {
       belief_count = static_cast<unsigned>(std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--reply") == 0 && i + 1 < argc) {
+      reply_file = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: dds_echo [--domain N] [--beliefs N]\n");
+      std::fprintf(stderr, "usage: dds_echo [--domain N] [--beliefs N | --reply FILE]\n");
       return 2;
     }
   }
@@ -118,11 +143,15 @@ int main(int argc, char** argv) {
     ensure(replies, "reply writer");
 
     ShapeQueryReply reply;
-    reply.robot("echo");
-    reply.error(QUERY_OK);
-    reply.total_matches(belief_count);
-    reply.matches(beliefs(belief_count));
-    std::printf("dds_echo: ready on domain %d, %u beliefs per reply\n", domain, belief_count);
+    if (!reply_file.empty()) {
+      reply = read_reply(reply_file);
+    } else {
+      reply.robot("echo");
+      reply.error(QUERY_OK);
+      reply.total_matches(belief_count);
+      reply.matches(beliefs(belief_count));
+    }
+    std::printf("dds_echo: ready on domain %d, %zu beliefs per reply\n", domain, reply.matches().size());
     std::fflush(stdout);
 
     ShapeQueryRequest request;

@@ -147,6 +147,28 @@ TEST_F(Queries, UnknownPropertyIsUnsupportedAndNamesTheKnownOnes) {
   EXPECT_EQ(vec.error().code, ErrorCode::Unsupported);
 }
 
+// The store keeps each text's parse (a per-text cache): what comes back must
+// still be this store's answer now, and errors must stay errors.
+TEST_F(Queries, ARepeatedTextIsAnsweredAfreshByEachStore) {
+  const char* text = "e wr R2 where normal perp gravity";
+  auto first = store.query(text), again = store.query(text);
+  ASSERT_TRUE(first && again);
+  EXPECT_EQ(again->matches, first->matches);
+  EXPECT_EQ(again->total_matches, 6u);
+  const BeliefStore fresh = symmbot_store();  // no walls yet; gravity is innate
+  auto none = fresh.query(text);
+  ASSERT_TRUE(none) << none.error().message;
+  EXPECT_EQ(none->total_matches, 0u);
+  for (int i = 0; i < 2; ++i) {
+    auto bad = store.query("e wr R2 where normal perp levity");
+    ASSERT_FALSE(bad);
+    EXPECT_EQ(bad.error().code, ErrorCode::NotFound);
+    auto syntax = store.query("e wr wr R2");
+    ASSERT_FALSE(syntax);
+    EXPECT_EQ(syntax.error().code, ErrorCode::Parse);
+  }
+}
+
 TEST_F(Queries, AnUnknownStructureMatchesNothing) {
   auto r = store.query("e wr Z2 wr R wr Z4");
   ASSERT_TRUE(r);

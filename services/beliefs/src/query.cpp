@@ -6,6 +6,8 @@
 #include <fmt/ranges.h>
 
 #include <cctype>
+#include <memory>
+#include <unordered_map>
 
 #include "store_impl.hpp"
 #include "wpca/wplang/frontend.hpp"
@@ -261,6 +263,61 @@ Error syntax(const lang::DiagnosticSink& sink, const std::string& text) {
   return Error{ErrorCode::Parse, msg};
 }
 
+// A query text through the WP front end: its pattern, its `where` (or none)
+// and the pattern's signature. Independent of the store's contents (names in
+// `where` are resolved per query, by Resolver), so it can be kept per text.
+struct ParsedQuery {
+  std::optional<lang::Program> program;  // with `where`: "query q = TEXT;"
+  std::optional<lang::ExprUnit> unit;    // without
+  const lang::WpExpr* pattern = nullptr;  // into program or unit
+  const lang::Expr* where = nullptr;
+  std::string signature;
+};
+
+Expected<std::shared_ptr<const ParsedQuery>> parse_query(const std::string& text) {
+  auto out = std::make_shared<ParsedQuery>();  // on the heap: pattern and where point into it
+  // Through the WP front end, so that diagnostics are the compiler's.
+  lang::DiagnosticSink sink;
+  lang::SourceFile probe{kQueryFile, text};
+  const auto tokens = lang::tokenize(probe, sink);
+  if (sink.has_errors()) return syntax(sink, probe.text);
+  const bool has_where = std::any_of(tokens.begin(), tokens.end(), [](const lang::Token& t) { return t.kind == "where"; });
+  if (has_where) {
+    lang::SourceFile file{kQueryFile, "query q = " + text + ";"};
+    out->program = lang::parse_program(file, sink);
+    if (sink.has_errors() || !out->program) return syntax(sink, file.text);
+    for (const auto& d : out->program->decls)
+      if (const auto* q = std::get_if<lang::QueryDecl>(&d.body)) {
+        out->pattern = &q->wp;
+        out->where = &q->where;
+      }
+    if (!out->pattern || out->program->decls.size() != 1) return Error{ErrorCode::Parse, fmt::format("{}: not one query: '{}'", kQueryFile, text)};
+  } else {
+    out->unit = lang::parse_expression(probe, sink);
+    if (sink.has_errors() || !out->unit) return syntax(sink, probe.text);
+    if (!out->unit->wp) return Error{ErrorCode::Unsupported, fmt::format("{}: '{}' is a WPCS string; queries take a WP pattern", kQueryFile, text)};
+    out->pattern = &*out->unit->wp;
+  }
+  out->signature = signature_of(*out->pattern);
+  return std::shared_ptr<const ParsedQuery>(std::move(out));
+}
+
+// Clients ask the same few texts again and again (a robot's skills poll
+// theirs): parsing one was the largest part of the store's time per request.
+// One cache per thread (no lock; a store's queries come from one thread),
+// successes only, emptied when it reaches kParsedCacheSize texts.
+constexpr std::size_t kParsedCacheSize = 256;
+
+Expected<std::shared_ptr<const ParsedQuery>> parse_cached(const std::string& text) {
+  thread_local std::unordered_map<std::string, std::shared_ptr<const ParsedQuery>> cache;
+  if (auto it = cache.find(text); it != cache.end()) return it->second;
+  auto parsed = parse_query(text);
+  if (!parsed) return parsed.error();
+  if (cache.size() >= kParsedCacheSize) cache.clear();
+  cache.emplace(text, *parsed);
+  return *parsed;
+}
+
 }  // namespace
 
 Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_results) const {
@@ -291,8 +348,8 @@ Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_r
 
   const lang::WpExpr* pattern = nullptr;
   const lang::Expr* where = nullptr;
-  std::optional<lang::Program> program;
-  std::optional<lang::ExprUnit> unit;
+  std::string sig;
+  std::shared_ptr<const ParsedQuery> parsed;
   if (is_identifier(text)) {
     auto it = s.queries.find(text);
     if (it == s.queries.end()) {
@@ -302,29 +359,14 @@ Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_r
     }
     pattern = &it->second.wp;
     if (it->second.has_where) where = &it->second.where;
+    sig = signature_of(*pattern);
   } else {
-    // Through the WP front end, so that diagnostics are the compiler's.
-    lang::DiagnosticSink sink;
-    lang::SourceFile probe{kQueryFile, text};
-    const auto tokens = lang::tokenize(probe, sink);
-    if (sink.has_errors()) return syntax(sink, probe.text);
-    const bool has_where = std::any_of(tokens.begin(), tokens.end(), [](const lang::Token& t) { return t.kind == "where"; });
-    if (has_where) {
-      lang::SourceFile file{kQueryFile, "query q = " + text + ";"};
-      program = lang::parse_program(file, sink);
-      if (sink.has_errors() || !program) return syntax(sink, file.text);
-      for (const auto& d : program->decls)
-        if (const auto* q = std::get_if<lang::QueryDecl>(&d.body)) {
-          pattern = &q->wp;
-          where = &q->where;
-        }
-      if (!pattern || program->decls.size() != 1) return Error{ErrorCode::Parse, fmt::format("{}: not one query: '{}'", kQueryFile, text)};
-    } else {
-      unit = lang::parse_expression(probe, sink);
-      if (sink.has_errors() || !unit) return syntax(sink, probe.text);
-      if (!unit->wp) return Error{ErrorCode::Unsupported, fmt::format("{}: '{}' is a WPCS string; queries take a WP pattern", kQueryFile, text)};
-      pattern = &*unit->wp;
-    }
+    auto p = parse_cached(text);
+    if (!p) return p.error();
+    parsed = std::move(*p);
+    pattern = parsed->pattern;
+    where = parsed->where;
+    sig = parsed->signature;
   }
 
   std::optional<Condition> condition;
@@ -333,7 +375,6 @@ Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_r
     if (!c) return c.error();
     condition = std::move(*c);
   }
-  const std::string sig = signature_of(*pattern);
   auto it = s.by_signature.find(sig);
   if (it == s.by_signature.end()) return out;
   take(it->second, condition ? &*condition : nullptr);
