@@ -52,6 +52,7 @@ struct BeliefsNode::Impl {
   std::atomic<bool> stop{false};
   std::thread revise_worker, query_worker;
   std::string robot;
+  mutable std::mutex failure_mutex;  // its own: polling it must not wait for a revision
   std::string failure;
   msg::BeliefUpdate last_update;
 
@@ -83,8 +84,12 @@ struct BeliefsNode::Impl {
       record.removed = report.removed;
       record.belief_count = report.belief_count;
       if (auto ok = db->commit(upserts, removed, store->state(), record); !ok) {
-        failure = fmt::format("belief database: {} (while committing {})", ok.error().message, what);
-        spdlog::error("beliefs: {}", failure);
+        const std::string why = fmt::format("belief database: {} (while committing {})", ok.error().message, what);
+        spdlog::error("beliefs: {}", why);
+        {
+          std::scoped_lock lock(failure_mutex);
+          failure = why;
+        }
         stop = true;
         return false;
       }
@@ -293,7 +298,7 @@ std::vector<beliefs::Belief> BeliefsNode::snapshot() const {
 }
 
 std::string BeliefsNode::failure() const {
-  std::scoped_lock lock(impl_->mutex);
+  std::scoped_lock lock(impl_->failure_mutex);
   return impl_->failure;
 }
 
