@@ -30,3 +30,10 @@ set_target_properties(belief_db_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAK
 # CI smoke test: every case once, briefly (stores of 1k-100k beliefs, ~5 s).
 add_test(NAME belief_db_bench_smoke COMMAND belief_db_bench --benchmark_min_time=0.01)
 set_tests_properties(belief_db_bench_smoke PROPERTIES LABELS bench TIMEOUT 300)
+
+add_executable(beliefs_bench beliefs_bench.cpp)
+target_link_libraries(beliefs_bench PRIVATE wpca::beliefs benchmark::benchmark fmt::fmt wpca::warnings)
+set_target_properties(beliefs_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# CI smoke test: every case briefly (the stores are grown by revise() first).
+add_test(NAME bench/beliefs_smoke COMMAND beliefs_bench --benchmark_min_time=0.001)
+set_tests_properties(bench/beliefs_smoke PROPERTIES LABELS bench TIMEOUT 120)

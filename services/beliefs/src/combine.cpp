@@ -22,28 +22,53 @@ struct Combo {
   Frame frame = Frame::World;
 };
 
-using NormalCells = std::set<std::array<long, 3>>;
+// A set of normal cells, sorted and without duplicates (key order: what
+// gather() visits first). A sorted vector, not a std::set: the cube step
+// builds thousands of these per frame.
+using NormalCell = std::array<long, 3>;
+using NormalCells = std::vector<NormalCell>;
+
+NormalCell normal_cell(const Eigen::Vector3d& n) { return {cell(n.x(), kNormalCell), cell(n.y(), kNormalCell), cell(n.z(), kNormalCell)}; }
+
+// The cells within `angle` of a direction in cell c (the neighbourhood
+// depends on the direction's cell only), appended unsorted.
+void append_near(const NormalCell& c, double angle, NormalCells& out) {
+  const int r = normal_radius(angle);
+  for (long a = c[0] - r; a <= c[0] + r; ++a)
+    for (long b = c[1] - r; b <= c[1] + r; ++b)
+      for (long z = c[2] - r; z <= c[2] + r; ++z) out.push_back({a, b, z});
+}
+void sort_cells(NormalCells& cells) {
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+}
 
 // The normal cells within `angle` of direction n.
-void cells_near(const Eigen::Vector3d& n, double angle, NormalCells& out) {
-  const int r = normal_radius(angle);
-  const long x = cell(n.x(), kNormalCell), y = cell(n.y(), kNormalCell), z = cell(n.z(), kNormalCell);
-  for (long a = x - r; a <= x + r; ++a)
-    for (long b = y - r; b <= y + r; ++b)
-      for (long c = z - r; c <= z + r; ++c) out.insert({a, b, c});
+NormalCells cells_near(const Eigen::Vector3d& n, double angle) {
+  NormalCells out;
+  append_near(normal_cell(n), angle, out);
+  sort_cells(out);
+  return out;
 }
 
 // The cells within `angle` of the great circle perpendicular to n: samples
-// of the circle closer than one cell, each with its neighbourhood.
-void cells_perpendicular(const Eigen::Vector3d& n, double angle, NormalCells& out) {
+// of the circle closer than one cell, each with its neighbourhood (once per
+// sample cell: neighbouring samples often share one).
+NormalCells cells_perpendicular(const Eigen::Vector3d& n, double angle) {
   Eigen::Index least = 0;
   n.cwiseAbs().minCoeff(&least);
   const Eigen::Vector3d u = Eigen::Vector3d::Unit(least).cross(n).normalized(), v = n.cross(u);
   const int samples = static_cast<int>(std::ceil(2.0 * M_PI / kNormalCell));
+  NormalCells out, seen;
   for (int i = 0; i < samples; ++i) {
     const double t = 2.0 * M_PI * i / samples;
-    cells_near(std::cos(t) * u + std::sin(t) * v, angle, out);
+    const NormalCell c = normal_cell(std::cos(t) * u + std::sin(t) * v);
+    if (std::find(seen.begin(), seen.end(), c) != seen.end()) continue;
+    seen.push_back(c);
+    append_near(c, angle, out);
   }
+  sort_cells(out);
+  return out;
 }
 
 // Ids in `cells` of a normal-only index, in key order, at most `cap`: each
@@ -283,16 +308,14 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     if (it == beliefs.end() || it->second.type != BeliefType::Plane) continue;
     const Belief& p = it->second;
     const Eigen::Vector3d n = plane_normal(p), at = plane_centroid(p);
-    NormalCells cells;
-    cells_near(-n, tau, cells);
+    NormalCells cells = cells_near(-n, tau);
     std::vector<BeliefId> partners = gather_near(plane_by_normal, cells, at);
     keep_nearest(partners, *this, at, config.max_candidates);
     for (BeliefId q : partners)
       if (q != pid) offer(g.pair(pid, q));
     // Corners: the perpendicular partners near it, then pairs of those
     // perpendicular to each other (the third plane is perpendicular to p too).
-    cells.clear();
-    cells_perpendicular(n, tau, cells);
+    cells = cells_perpendicular(n, tau);
     std::vector<BeliefId> perp;
     for (BeliefId q : gather_near(plane_by_normal, cells, at)) {
       if (q == pid) continue;
@@ -324,21 +347,28 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
 
   // 3. Cubes: three mutually perpendicular pairs, one of them new or changed.
   std::map<std::vector<BeliefId>, Combo> cubes;
+  // The third pairs' candidates depend only on the cells of m and -m, and
+  // pair_normal does not change in this loop: looked up once per cell pair.
+  std::map<std::array<long, 6>, std::vector<BeliefId>> third_pairs;
   for (BeliefId aid : changed_pairs) {
     auto it = beliefs.find(aid);
     if (it == beliefs.end()) continue;
     const Belief& a = it->second;
     const Eigen::Vector3d na = vec3(a, 0);
-    NormalCells cells;
-    cells_perpendicular(na, tau, cells);
-    for (BeliefId bid : gather(pair_normal, cells, config.max_candidates)) {
+    for (BeliefId bid : gather(pair_normal, cells_perpendicular(na, tau), config.max_candidates)) {
       const Belief& b = beliefs.at(bid);
       if (!g.perpendicular(na, vec3(b, 0))) continue;
       const Eigen::Vector3d m = na.cross(vec3(b, 0)).normalized();
-      NormalCells third;
-      cells_near(m, tau, third);
-      cells_near(-m, tau, third);
-      for (BeliefId cid : gather(pair_normal, third, config.max_candidates)) {
+      const NormalCell cm = normal_cell(m), cn = normal_cell(-m);
+      auto [memo, fresh] = third_pairs.try_emplace({cm[0], cm[1], cm[2], cn[0], cn[1], cn[2]});
+      if (fresh) {
+        NormalCells third;
+        append_near(cm, tau, third);
+        append_near(cn, tau, third);
+        sort_cells(third);
+        memo->second = gather(pair_normal, third, config.max_candidates);
+      }
+      for (BeliefId cid : memo->second) {
         if (cid == aid || cid == bid) continue;
         const Belief& c = beliefs.at(cid);
         std::vector<BeliefId> six{a.children[0], a.children[1], b.children[0], b.children[1], c.children[0], c.children[1]};
