@@ -52,22 +52,28 @@ NormalCells cells_near(const Eigen::Vector3d& n, double angle) {
 }
 
 // The cells within `angle` of the great circle perpendicular to n: samples
-// of the circle closer than one cell, each with its neighbourhood (once per
-// sample cell: neighbouring samples often share one).
+// of the circle closer than one cell, each with its neighbourhood. Marked in
+// a dense grid (a unit vector's cells are -4..4 per component) and read out
+// in key order: no sort.
 NormalCells cells_perpendicular(const Eigen::Vector3d& n, double angle) {
   Eigen::Index least = 0;
   n.cwiseAbs().minCoeff(&least);
   const Eigen::Vector3d u = Eigen::Vector3d::Unit(least).cross(n).normalized(), v = n.cross(u);
   const int samples = static_cast<int>(std::ceil(2.0 * M_PI / kNormalCell));
-  NormalCells out, seen;
+  const long r = normal_radius(angle), lo = -4 - r, dim = 2 * (4 + r) + 1;
+  std::vector<char> mark(static_cast<std::size_t>(dim * dim * dim), 0);
   for (int i = 0; i < samples; ++i) {
     const double t = 2.0 * M_PI * i / samples;
     const NormalCell c = normal_cell(std::cos(t) * u + std::sin(t) * v);
-    if (std::find(seen.begin(), seen.end(), c) != seen.end()) continue;
-    seen.push_back(c);
-    append_near(c, angle, out);
+    for (long a = c[0] - r; a <= c[0] + r; ++a)
+      for (long b = c[1] - r; b <= c[1] + r; ++b)
+        for (long z = c[2] - r; z <= c[2] + r; ++z) mark[static_cast<std::size_t>(((a - lo) * dim + (b - lo)) * dim + (z - lo))] = 1;
   }
-  sort_cells(out);
+  NormalCells out;
+  for (long a = 0; a < dim; ++a)
+    for (long b = 0; b < dim; ++b)
+      for (long z = 0; z < dim; ++z)
+        if (mark[static_cast<std::size_t>((a * dim + b) * dim + z)]) out.push_back({a + lo, b + lo, z + lo});
   return out;
 }
 
