@@ -121,6 +121,7 @@ if wait_for_line "$tmp/c1.out" "frame 4:" 60; then
     && ok "restarted store resumes at frame $resumed (frame $committed reported before the kill)" || { fail "restart: resumed at '$resumed', frame $committed reported"; cat "$tmp/c2.err"; }
   if wait "$spid"; then ok "the replay continued to the end after the restart"; else
     fail "sensor exited $? after the restart"; cat "$tmp/cs.err"
+    kill -0 "$ppid" 2>/dev/null || echo "--- the perception process is gone"
     echo "--- restarted store:"; cat "$tmp/c2.out" "$tmp/c2.err"; echo "--- perception:"; cat "$tmp/cp.out" "$tmp/cp.err"
   fi
   kill -INT "$bpid" "$ppid"; wait "$bpid"; wait "$ppid"
