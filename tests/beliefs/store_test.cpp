@@ -2,7 +2,6 @@
 // the world frame (§3.2.3), combination (§3.2.5), validation, persistence.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <iostream>
 
@@ -380,57 +379,6 @@ TEST(Export, JsonAndDescribeListEveryBelief) {
   const std::string table = s.describe();
   EXPECT_EQ(static_cast<std::size_t>(std::count(table.begin(), table.end(), '\n')), s.size());
   EXPECT_NE(table.find("WORLD_FRAME"), std::string::npos);
-}
-
-}  // namespace
-}  // namespace wpca::beliefs
-
-namespace wpca::beliefs {
-namespace {
-
-// Not a unit test: how one revise() and a corner query scale with store size
-// (run with --gtest_also_run_disabled_tests; bench/ measures it properly).
-TEST(Scale, DISABLED_ReviseAndCornerQueryAreFlatInStoreSize) {
-  for (std::size_t n : {1000u, 10000u, 100000u}) {
-    BeliefStore s = test::symmbot_store();
-    std::vector<Belief> beliefs = s.snapshot();
-    std::uint64_t x = 88172645463325252ull;
-    auto rnd = [&] { x ^= x << 13; x ^= x >> 7; x ^= x << 17; return static_cast<double>(x % 1000000) / 1e6; };
-    BeliefId id = 13;
-    for (std::size_t i = 0; i < n; ++i, ++id) {
-      Belief b;
-      b.id = id;
-      b.frame = Frame::World;
-      const Eigen::Vector3d c(100 * rnd(), 100 * rnd(), 3 * rnd());
-      if (i % 4 == 3) {
-        b.type = BeliefType::Corner;
-        b.value = {c.x(), c.y(), c.z(), 1};
-        b.wp = "e wr [R x R] wr Z3";
-      } else {
-        b.type = BeliefType::Plane;
-        const Eigen::Vector3d nrm = Eigen::Vector3d(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalized();
-        b.value = {nrm.x(), nrm.y(), nrm.z(), nrm.dot(c), c.x(), c.y(), c.z(), 0.5};
-        b.wp = "e wr R2";
-      }
-      b.uncertainty = {0.01, 0.01};
-      b.observations = 1;
-      beliefs.push_back(b);
-    }
-    StoreState st = s.state();
-    st.next_id = id;
-    st.world_frame_known = true;
-    ASSERT_TRUE(s.restore(std::move(beliefs), st));
-    const auto t0 = std::chrono::steady_clock::now();
-    for (std::uint64_t seq = 1; seq <= 20; ++seq)
-      ASSERT_TRUE(s.revise(test::frame(seq, {test::floor_plane(), test::west_wall(), test::south_wall(), test::east_wall()},
-                                       test::robot_at(1.2, 1.2, 0.1 * static_cast<double>(seq)))));
-    const auto t1 = std::chrono::steady_clock::now();
-    auto q = s.query("e wr [R x R] wr Z3", 100);
-    const auto t2 = std::chrono::steady_clock::now();
-    ASSERT_TRUE(q);
-    std::cout << n << " beliefs: revise " << std::chrono::duration<double, std::micro>(t1 - t0).count() / 20 << " us/frame, corner query "
-              << std::chrono::duration<double, std::micro>(t2 - t1).count() << " us (" << q->total_matches << " matches)\n";
-  }
 }
 
 }  // namespace

@@ -1,10 +1,13 @@
 // Combining WPs (thesis §3.2.5, §3.6.5 belief 5): parallel plane pairs
 // [R×R] ≀ Z2, corners e ≀ [R×R] ≀ Z3 (the world frame's WP, §3.2.3) and
-// cubes e ≀ Z2 ≀ R² ≀ Z2 ≀ Z3 (three pairs, §2.2). Partners come from the
-// normal-direction index: antiparallel cells for pairs, the great circle of
-// perpendicular cells for corners; no step looks at all pairs or triples.
+// cubes e ≀ Z2 ≀ R² ≀ Z2 ≀ Z3 (three pairs, §2.2). Every rule is local:
+// partners come from the (normal, space) index around the changed belief,
+// nearest first (antiparallel cells for pairs, the great circle of
+// perpendicular cells for corners); a cube's pairs are found through the
+// corners its faces share. No step looks at all pairs or triples.
 
 #include <optional>
+#include <tuple>
 
 #include "store_impl.hpp"
 
@@ -23,8 +26,7 @@ struct Combo {
 };
 
 // A set of normal cells, sorted and without duplicates (key order: what
-// gather() visits first). A sorted vector, not a std::set: the cube step
-// builds thousands of these per frame.
+// the index is read in). A sorted vector, not a std::set.
 using NormalCell = std::array<long, 3>;
 using NormalCells = std::vector<NormalCell>;
 
@@ -74,21 +76,6 @@ NormalCells cells_perpendicular(const Eigen::Vector3d& n, double angle) {
     for (long b = 0; b < dim; ++b)
       for (long z = 0; z < dim; ++z)
         if (mark[static_cast<std::size_t>((a * dim + b) * dim + z)]) out.push_back({a + lo, b + lo, z + lo});
-  return out;
-}
-
-// Ids in `cells` of a normal-only index, in key order, at most `cap`: each
-// cell's ids are sorted, so the result does not depend on insert history.
-std::vector<BeliefId> gather(const CellIndex& index, const NormalCells& cells, std::size_t cap) {
-  std::vector<BeliefId> out;
-  for (const auto& c : cells) {
-    const auto* v = index.at(pack(c[0], c[1], c[2]));
-    if (!v) continue;
-    for (BeliefId id : *v) {
-      if (out.size() >= cap) return out;
-      out.push_back(id);
-    }
-  }
   return out;
 }
 
@@ -157,6 +144,18 @@ struct Geometry {
     if (plane_normal(p).dot(plane_normal(q)) > -cos_par) return std::nullopt;
     const double separation = std::abs(plane_offset(p) + plane_offset(q));  // n·x = d1 and -n·x = d2
     if (separation <= s.config.min_pair_separation_m) return std::nullopt;
+    // Facing each other (a room: each centroid in front of the other plane)
+    // or back to back (an object's faces: each behind the other), never one
+    // of each (a plane seen from both sides is not a pair).
+    const Eigen::Vector3d cp = plane_centroid(p), cq = plane_centroid(q), np = plane_normal(p);
+    const double q_ahead = np.dot(cq) - plane_offset(p), p_ahead = plane_normal(q).dot(cp) - plane_offset(q);
+    const bool facing = q_ahead > 0 && p_ahead > 0, back_to_back = q_ahead < 0 && p_ahead < 0;
+    if (!facing && !back_to_back) return std::nullopt;
+    if (separation > (facing ? s.config.max_pair_separation_m : s.config.max_object_pair_separation_m)) return std::nullopt;
+    // The extents overlap seen along the normal: the centroids' distance in
+    // the plane at most the sum of the extents (sqrt(area)).
+    const Eigen::Vector3d apart = cq - cp;
+    if ((apart - np.dot(apart) * np).norm() > plane_extent(p) + plane_extent(q)) return std::nullopt;
     Combo c{BeliefType::PlanePair, sorted({a, b}), {}, {}, "", 0, p.frame};
     const Belief& first = at(c.children[0]);
     const Eigen::Vector3d n = plane_normal(first);
@@ -332,9 +331,20 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
       perp.push_back(q);
     }
     keep_nearest(perp, *this, at, config.max_candidates);
+    // The third plane meets the second near both (the corner is within
+    // reach of each): pairs of candidates far apart are no corner.
+    std::vector<std::tuple<Eigen::Vector3d, Eigen::Vector3d, double>> seen;  // normal, centroid, reach
+    seen.reserve(perp.size());
+    for (BeliefId q : perp) seen.emplace_back(plane_normal(beliefs.at(q)), plane_centroid(beliefs.at(q)), g.reach(beliefs.at(q)));
+    const bool any_trusted = !g.world_corner.empty() && std::binary_search(g.world_corner.begin(), g.world_corner.end(), pid);
     for (std::size_t i = 0; i < perp.size(); ++i)
-      for (std::size_t j = i + 1; j < perp.size(); ++j)
-        if (g.perpendicular(plane_normal(beliefs.at(perp[i])), plane_normal(beliefs.at(perp[j])))) offer(g.corner(pid, perp[i], perp[j]));
+      for (std::size_t j = i + 1; j < perp.size(); ++j) {
+        const auto &[ni, ci, ri] = seen[i];
+        const auto &[nj, cj, rj] = seen[j];
+        if (!g.perpendicular(ni, nj)) continue;
+        if (!any_trusted && (ci - cj).norm() > ri + rj) continue;
+        offer(g.corner(pid, perp[i], perp[j]));
+      }
   }
   for (auto& [key, c] : found) {
     Belief b;
@@ -351,38 +361,65 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     if (c.type == BeliefType::PlanePair) changed_pairs.insert(id);
   }
 
-  // 3. Cubes: three mutually perpendicular pairs, one of them new or changed.
+  // 3. Cubes: three mutually perpendicular pairs, one of them new or changed,
+  //    close to each other (a box's pairs share its centre; a room's, seen in
+  //    part, are apart by a fraction of its size). A cube's adjacent faces
+  //    meet in its corners, so the other two pairs are those of the planes
+  //    that share a corner with the changed pair's planes: local, whatever
+  //    the store's size; nearest first by the pairs' centres.
+  auto pair_centre = [&](const Belief& pair) {
+    return Eigen::Vector3d(0.5 * (plane_centroid(beliefs.at(pair.children[0])) + plane_centroid(beliefs.at(pair.children[1]))));
+  };
+  auto close = [&](double sep_x, const Eigen::Vector3d& cx, double sep_y, const Eigen::Vector3d& cy) {
+    return (cx - cy).norm() <= 0.5 * std::min(sep_x, sep_y) + config.corner_reach_m;
+  };
+  auto combos_of_type = [&](BeliefId child, BeliefType type, std::vector<BeliefId>& out) {
+    if (auto c = combos_of.find(child); c != combos_of.end())
+      for (BeliefId id : c->second)
+        if (beliefs.at(id).type == type) out.push_back(id);
+  };
+  struct Partner {
+    double distance;
+    BeliefId id;
+    Eigen::Vector3d normal, centre;
+    double separation;
+  };
   std::map<std::vector<BeliefId>, Combo> cubes;
-  // The third pairs' candidates depend only on the cells of m and -m, and
-  // pair_normal does not change in this loop: looked up once per cell pair.
-  std::map<std::array<long, 6>, std::vector<BeliefId>> third_pairs;
   for (BeliefId aid : changed_pairs) {
     auto it = beliefs.find(aid);
     if (it == beliefs.end()) continue;
     const Belief& a = it->second;
-    const Eigen::Vector3d na = vec3(a, 0);
-    for (BeliefId bid : gather(pair_normal, cells_perpendicular(na, tau), config.max_candidates)) {
+    const Eigen::Vector3d na = vec3(a, 0), ca = pair_centre(a);
+    std::vector<BeliefId> corners, planes, pairs;
+    for (BeliefId x : a.children) combos_of_type(x, BeliefType::Corner, corners);
+    for (BeliefId k : corners)
+      for (BeliefId y : beliefs.at(k).children)
+        if (y != a.children[0] && y != a.children[1]) planes.push_back(y);
+    std::sort(planes.begin(), planes.end());
+    planes.erase(std::unique(planes.begin(), planes.end()), planes.end());
+    for (BeliefId y : planes)
+      if (auto q = pairs_of.find(y); q != pairs_of.end()) pairs.insert(pairs.end(), q->second.begin(), q->second.end());
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    std::vector<Partner> near;
+    for (BeliefId bid : pairs) {
       const Belief& b = beliefs.at(bid);
-      if (!g.perpendicular(na, vec3(b, 0))) continue;
-      const Eigen::Vector3d m = na.cross(vec3(b, 0)).normalized();
-      const NormalCell cm = normal_cell(m), cn = normal_cell(-m);
-      auto [memo, fresh] = third_pairs.try_emplace({cm[0], cm[1], cm[2], cn[0], cn[1], cn[2]});
-      if (fresh) {
-        NormalCells third;
-        append_near(cm, tau, third);
-        append_near(cn, tau, third);
-        sort_cells(third);
-        memo->second = gather(pair_normal, third, config.max_candidates);
-      }
-      for (BeliefId cid : memo->second) {
-        if (cid == aid || cid == bid) continue;
-        const Belief& c = beliefs.at(cid);
-        std::vector<BeliefId> six{a.children[0], a.children[1], b.children[0], b.children[1], c.children[0], c.children[1]};
+      if (bid == aid || !g.perpendicular(na, vec3(b, 0))) continue;
+      const Eigen::Vector3d cb = pair_centre(b);
+      if (close(a.value[3], ca, b.value[3], cb)) near.push_back({(cb - ca).norm(), bid, vec3(b, 0), cb, b.value[3]});
+    }
+    std::sort(near.begin(), near.end(), [](const Partner& x, const Partner& y) { return std::tie(x.distance, x.id) < std::tie(y.distance, y.id); });
+    if (near.size() > config.max_candidates) near.resize(config.max_candidates);
+    for (std::size_t i = 0; i < near.size(); ++i)
+      for (std::size_t j = i + 1; j < near.size(); ++j) {
+        const Partner &b = near[i], &c = near[j];
+        if (!g.perpendicular(b.normal, c.normal) || !close(b.separation, b.centre, c.separation, c.centre)) continue;
+        const Belief &pb = beliefs.at(b.id), &pc = beliefs.at(c.id);
+        std::vector<BeliefId> six{a.children[0], a.children[1], pb.children[0], pb.children[1], pc.children[0], pc.children[1]};
         std::sort(six.begin(), six.end());
         if (cubes.count(six) || combo_by_children.count({BeliefType::Cube, six})) continue;
         if (auto cube = g.cube(six)) cubes.emplace(six, std::move(*cube));
       }
-    }
   }
   for (auto& [six, c] : cubes) {
     Belief b;

@@ -33,7 +33,6 @@ CellKey normal_space_key(const Eigen::Vector3d& n, const Eigen::Vector3d& c) {
   return pack_normal_space(cell(n.x(), kNormalCell), cell(n.y(), kNormalCell), cell(n.z(), kNormalCell), cell(c.x(), kSpaceCell_m),
                            cell(c.y(), kSpaceCell_m), cell(c.z(), kSpaceCell_m));
 }
-CellKey normal_key(const Eigen::Vector3d& n) { return pack(cell(n.x(), kNormalCell), cell(n.y(), kNormalCell), cell(n.z(), kNormalCell)); }
 CellKey position_key(const Eigen::Vector3d& p, double size) { return pack(cell(p.x(), size), cell(p.y(), size), cell(p.z(), size)); }
 Eigen::Vector3d foot(const Eigen::Vector3d& p, const Eigen::Vector3d& d) { return p - p.dot(d) * d; }
 bool is_combined(BeliefType t) { return t == BeliefType::PlanePair || t == BeliefType::Corner || t == BeliefType::Cube; }
@@ -50,7 +49,12 @@ void BeliefStore::Impl::index(const Belief& b) {
       break;
     case BeliefType::Line: line_foot.insert(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
     case BeliefType::Point: point_position.insert(position_key(vec3(b, 0), kPointCell_m), b.id); break;
-    case BeliefType::PlanePair: pair_normal.insert(normal_key(vec3(b, 0)), b.id); break;
+    case BeliefType::PlanePair:
+      for (BeliefId c : b.children) {
+        auto& v = pairs_of[c];
+        v.insert(std::lower_bound(v.begin(), v.end(), b.id), b.id);
+      }
+      break;
     default: break;
   }
   if (is_combined(b.type)) {
@@ -79,7 +83,14 @@ void BeliefStore::Impl::unindex(const Belief& b) {
       break;
     case BeliefType::Line: line_foot.erase(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
     case BeliefType::Point: point_position.erase(position_key(vec3(b, 0), kPointCell_m), b.id); break;
-    case BeliefType::PlanePair: pair_normal.erase(normal_key(vec3(b, 0)), b.id); break;
+    case BeliefType::PlanePair:
+      for (BeliefId c : b.children) {
+        auto it = pairs_of.find(c);
+        if (it == pairs_of.end()) continue;
+        std::erase(it->second, b.id);
+        if (it->second.empty()) pairs_of.erase(it);
+      }
+      break;
     default: break;
   }
   if (is_combined(b.type)) {
@@ -101,7 +112,7 @@ void BeliefStore::Impl::rebuild_indexes() {
   plane_by_normal.clear();
   line_foot.clear();
   point_position.clear();
-  pair_normal.clear();
+  pairs_of.clear();
   combo_by_children.clear();
   combos_of.clear();
   for (const auto& [id, b] : beliefs) index(b);

@@ -95,7 +95,7 @@ struct BeliefStore::Impl {
   CellIndex plane_by_normal;         // (normal cell, spatial cell of the centroid): pair and corner partners
   CellIndex line_foot;            // Ψ_R
   CellIndex point_position;       // Ψ_E (points)
-  CellIndex pair_normal;          // plane pairs by their axis (sign-free): cube partners
+  std::unordered_map<BeliefId, std::vector<BeliefId>> pairs_of;  // plane -> its plane pairs (sorted): cube partners
   // Combined beliefs: (type, sorted children) -> id, and child -> combined ids.
   std::map<std::pair<BeliefType, std::vector<BeliefId>>, BeliefId> combo_by_children;
   std::unordered_map<BeliefId, std::set<BeliefId>> combos_of;

@@ -47,6 +47,16 @@ struct RevisionConfig {
   // Combination (§3.2.5): "parallel" / "perpendicular" within this angle.
   double combine_angle_deg = 10.0;
   double min_pair_separation_m = 0.3;  // thinner than this is one slab (a table top's two sides), not a Z2 pair
+  // A pair is local (§3.2.5: "opposite walls of a room"): its planes face
+  // each other (normals towards the sensor: both centroids in front of the
+  // other plane, a room) or turn their backs on each other (both behind: an
+  // object's opposite faces), their extents overlap seen along the normal
+  // (centroids apart in the plane by at most the sum of sqrt(area)), and they
+  // are at most this far apart: a room (the thesis's atrium is ~12 x 5 m), or
+  // an object (a box, a cabinet; a room seen from outside, across the next
+  // room, is not one).
+  double max_pair_separation_m = 15.0;
+  double max_object_pair_separation_m = 2.5;
   // A corner lies within max(reach, extent_factor * sqrt(area)) of each of
   // its planes' centroids. The factor: perception sees walls as long low
   // strips (the Kinect looks 28° down), whose ends are ~1.3 sqrt(area) from
