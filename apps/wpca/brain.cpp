@@ -247,6 +247,9 @@ int run_replay() {
   const nodes::NodeOptions node{g_options.domain, robot->robot_id};
   auto beliefs_node = nodes::BeliefsNode::start(node, std::move(robot->store), std::move(*db), [total](const nodes::BeliefsProgress& p) { print_frame(p, total); });
   if (!beliefs_node) return std::cerr << "wpca replay: " << beliefs_node.error().message << "\n", 1;
+  if (const auto resumed = (*beliefs_node)->last_seq(); resumed > 0)
+    std::cerr << fmt::format("wpca replay: {} already holds frames 1..{}; they are skipped (another --store starts over)\n", g_options.store,
+                             resumed);
   auto perception_node = nodes::PerceptionNode::start(node, perception_config());
   if (!perception_node) return std::cerr << "wpca replay: " << perception_node.error().message << "\n", 1;
   auto sensor_node = nodes::SensorNode::start(node, std::move(*source), sensor_options());
