@@ -19,6 +19,9 @@ cleanup() {
   for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
   sleep 0.5
   for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
+  # A process killed with -9 leaves its shared-memory segments in /dev/shm;
+  # this removes those of dead processes only.
+  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1
   rm -rf "$tmp"
 }
 trap cleanup EXIT
