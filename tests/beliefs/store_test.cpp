@@ -144,6 +144,33 @@ TEST(WorldFrame, AdoptionRemovesEarlierRobotFrameDataAndLocalizes) {
   EXPECT_TRUE(pose(*s.find("robot_pose")).isApprox(T3, 1e-9));
 }
 
+TEST(WorldFrame, TheFrameThatFixesItGivesTheWorldFrameImage) {
+  BeliefStore s = symmbot_store();
+  const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
+  Observation o = frame(1, {floor_plane(), west_wall(), south_wall()}, T, true);
+  o.rgb_width = 4;
+  o.rgb_height = 2;
+  o.rgb = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24};
+  // A wrong size is refused and changes nothing.
+  Observation bad = o;
+  bad.rgb.pop_back();
+  const auto before = s.all();
+  auto refused = s.revise(bad);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("rgb"), std::string::npos) << refused.error().message;
+  EXPECT_EQ(s.all(), before);
+
+  auto r = s.revise(o);
+  ASSERT_TRUE(r) << r.error().message;
+  const Belief* image = s.find("world_frame_image");
+  ASSERT_NE(image, nullptr);
+  EXPECT_EQ(image->id, 11u);  // Appendix A.1
+  EXPECT_EQ(image->type, BeliefType::Image2);
+  EXPECT_EQ(image->value, (std::vector<double>{4, 2}));
+  EXPECT_EQ(image->image, o.rgb);
+  EXPECT_NE(std::find(r->changes.begin(), r->changes.end(), Change{11, Change::Kind::Updated}), r->changes.end());
+}
+
 TEST(WorldFrame, WithoutOdometryAFrameWithoutItsOwnWorldFrameCannotBePlaced) {
   BeliefStore s = symmbot_store();
   const auto T = robot_at(1.2, 1.2, 2.0);

@@ -56,6 +56,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       obs.robot_id = wire.robot().to_string();
       obs.seq = wire.seq();
       obs.wps = std::move(*set);
+      obs.rgb_width = wire.world_frame_rgb_width();
+      obs.rgb_height = wire.world_frame_rgb_height();
+      obs.rgb = wire.world_frame_rgb();
       if (wire.has_odometry()) {
         auto odom = wpca::nodes::pose_from_wire(wire.odom_T_robot(), "odom_T_robot");
         if (!odom) return 0;

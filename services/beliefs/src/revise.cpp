@@ -242,6 +242,13 @@ Status BeliefStore::validate(const Observation& o) const {
   if (w.lines.size() > c.max_lines) return invalid(fmt::format("lines: {} lines, more than max_lines ({})", w.lines.size(), c.max_lines));
   if (w.points.size() > c.max_points)
     return invalid(fmt::format("points: {} points, more than max_points ({})", w.points.size(), c.max_points));
+  if (!o.rgb.empty()) {
+    // The world frame image: a Kinect-sized RGB frame or smaller (2 Mpx, the DepthFrame bound).
+    if (o.rgb_width <= 0 || o.rgb_height <= 0 || static_cast<long>(o.rgb_width) * o.rgb_height > 2097152 ||
+        o.rgb.size() != static_cast<std::size_t>(o.rgb_width) * static_cast<std::size_t>(o.rgb_height) * 3)
+      return invalid(fmt::format("rgb: {} bytes for a {} x {} RGB image (3 bytes a pixel, at most 2 Mpx)", o.rgb.size(), o.rgb_width, o.rgb_height));
+    if (!w.world_frame) return invalid("rgb: a world frame image comes with a world frame; this set has none");
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const auto& p = w.planes[i];
     const std::string at = fmt::format("planes[{}]", i);
@@ -372,6 +379,7 @@ Expected<FrameReport> BeliefStore::revise(const Observation& o) {
     b.first_seq = b.last_seq = o.seq;
     s.add(std::move(b));
     s.set_innate("ever_localized", 8, {1.0});
+    if (!o.rgb.empty()) s.set_image("world_frame_image", 11, o.rgb_width, o.rgb_height, o.rgb);
   }
   if (world_T_robot) s.set_innate("robot_pose", 1, pose_value(*world_T_robot));
 

@@ -135,6 +135,9 @@ struct BeliefsNode::Impl {
     obs.seq = wire.seq();
     obs.wps = std::move(*set);
     obs.has_odometry = wire.has_odometry();
+    obs.rgb_width = wire.world_frame_rgb_width();
+    obs.rgb_height = wire.world_frame_rgb_height();
+    obs.rgb = wire.world_frame_rgb();  // the store checks its size
     if (wire.has_odometry()) {
       auto odom = pose_from_wire(wire.odom_T_robot(), "odom_T_robot");
       if (!odom) return reject(odom.error().message);

@@ -35,6 +35,11 @@ struct PerceptionNode::Impl {
     }
     const perception::WpSet set = perception::perceive(*frame, config);
     msg::WpSet out = to_wire(set, robot, wire.seq(), wire.stamp_s(), frame->has_true_pose, frame->world_T_robot);
+    if (set.world_frame && !frame->rgb.empty()) {  // belief 11: the world frame image
+      out.world_frame_rgb_width(static_cast<std::uint16_t>(frame->camera.width));
+      out.world_frame_rgb_height(static_cast<std::uint16_t>(frame->camera.height));
+      out.world_frame_rgb(frame->rgb);
+    }
     wp_sets->write(&out);
     progress.planes = set.planes.size();
     progress.lines = set.lines.size();

@@ -86,6 +86,11 @@ struct Observation {
   perception::WpSet wps;
   bool has_odometry = false;
   Eigen::Isometry3d odom_T_robot = Eigen::Isometry3d::Identity();
+  // The frame's registered RGB image (3 bytes a pixel, row-major) when the
+  // frame carries the world frame: it becomes the world frame image, belief
+  // 11 (§3.6.5), which sharing matches between robots. Empty: none.
+  int rgb_width = 0, rgb_height = 0;
+  std::vector<std::uint8_t> rgb;
 };
 
 struct Change {
