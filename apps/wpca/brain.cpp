@@ -207,7 +207,7 @@ int export_beliefs(const std::string& robot_id, const std::vector<beliefs::Belie
     loaded.beliefs = snapshot;
   }
   std::ofstream out(g_options.export_json);
-  if (!out || !beliefs::BeliefDb::export_json(loaded, out, {&beliefs::type_name, 2}) || !out) {
+  if (!out || !beliefs::BeliefDb::export_json(loaded, out, {2}) || !out) {
     std::cerr << fmt::format("wpca: cannot write {}\n", g_options.export_json);
     return 1;
   }

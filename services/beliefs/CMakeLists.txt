@@ -3,8 +3,8 @@ find_package(fmt REQUIRED)
 
 # ---- wpca::belief_db: the belief store on disk (persistence.hpp) -----------
 # SQLite (WAL, one transaction per frame) and the JSON export. A library of
-# its own so that it is tested without the store's logic: it needs only the
-# Belief value type (belief.hpp's fields, none of belief.cpp's functions).
+# its own so that it is tested without a BeliefStore; it uses wpca::beliefs
+# only for the one belief JSON (to_json) that every export shares.
 # SQLite and nlohmann-json stay PRIVATE: persistence.hpp includes neither.
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -14,7 +14,7 @@ target_compile_features(wpca_belief_db PUBLIC cxx_std_20)
 target_include_directories(wpca_belief_db PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_belief_db
   PUBLIC wpca::core Eigen3::Eigen
-  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
+  PRIVATE wpca::beliefs SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)  # beliefs: to_json(Belief)
 # ---- end wpca::belief_db ----------------------------------------------------
 find_package(nlohmann_json 3 REQUIRED)
 

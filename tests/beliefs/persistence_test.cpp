@@ -608,8 +608,6 @@ TEST_F(BeliefDbTest, HundredThousandBeliefs) {
 
 // ---- JSON -----------------------------------------------------------------------
 
-const char* test_type_name(BeliefType t) { return t == BeliefType::Pose ? "POSE" : "OTHER"; }
-
 TEST_F(BeliefDbTest, ExportsJson) {
   Belief pose;
   pose.id = 1;
@@ -633,7 +631,7 @@ TEST_F(BeliefDbTest, ExportsJson) {
   ASSERT_TRUE(loaded);
 
   std::ostringstream out;
-  ASSERT_TRUE(BeliefDb::export_json(*loaded, out, JsonOptions{&test_type_name, 2}));
+  ASSERT_TRUE(BeliefDb::export_json(*loaded, out, JsonOptions{2}));
   const auto j = nlohmann::json::parse(out.str());
   EXPECT_EQ(j["format"], "wpca-beliefs");
   EXPECT_EQ(j["version"], 1);
@@ -641,13 +639,12 @@ TEST_F(BeliefDbTest, ExportsJson) {
   ASSERT_EQ(j["beliefs"].size(), 2u);
   const auto& p = j["beliefs"][0];
   EXPECT_EQ(p["id"], 1);
-  EXPECT_EQ(p["type"], 0);
-  EXPECT_EQ(p["type_name"], "POSE");
+  EXPECT_EQ(p["type"], "POSE");
   EXPECT_EQ(p["uncertainty"], nlohmann::json::parse(R"(["inf", "-inf", "nan"])"));
   EXPECT_EQ(p["value"].size(), 16u);
   EXPECT_EQ(p["frame"], "world");
   const auto& im = j["beliefs"][1];
-  EXPECT_EQ(im["type"], 4);
+  EXPECT_EQ(im["type"], "IMAGE2");
   EXPECT_EQ(im["image_bytes"], 12);
   EXPECT_EQ(im["value"], nlohmann::json::parse("[2.0, 2.0]"));
   EXPECT_EQ(im["children"], nlohmann::json::parse("[1]"));
@@ -659,9 +656,8 @@ TEST_F(BeliefDbTest, ExportsJson) {
   EXPECT_EQ(j["last_frame"]["seq"], 3);
 
   std::ostringstream bare;
-  ASSERT_TRUE(BeliefDb::export_json(*loaded, bare, JsonOptions{nullptr, -1}));
+  ASSERT_TRUE(BeliefDb::export_json(*loaded, bare, JsonOptions{-1}));
   const std::string one_line = bare.str();
-  EXPECT_EQ(one_line.find("type_name"), std::string::npos);
   EXPECT_EQ(std::count(one_line.begin(), one_line.end(), '\n'), 1);
   const auto empty = nlohmann::json::parse(one_line);
   EXPECT_TRUE(empty["state"]["world_frame_known"] == false);

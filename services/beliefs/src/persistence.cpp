@@ -15,6 +15,8 @@
 // sequence numbers are stored as the int64 with the same bits.
 #include "wpca/beliefs/persistence.hpp"
 
+#include "wpca/beliefs/store.hpp"
+
 #include <sqlite3.h>
 
 #include <algorithm>
@@ -620,47 +622,18 @@ const std::string& BeliefDb::robot_id() const {
 // ---- JSON export ----------------------------------------------------------------
 
 namespace {
-
-using Json = nlohmann::ordered_json;
-
-Json number(double d) {
-  if (std::isfinite(d)) return d;
-  if (std::isnan(d)) return "nan";
-  return d > 0 ? "inf" : "-inf";
-}
+using Json = nlohmann::json;
 Json numbers(const std::vector<double>& v) {
   Json out = Json::array();
-  for (const double d : v) out.push_back(number(d));
+  for (const double d : v) out.push_back(std::isfinite(d) ? Json(d) : Json(std::isnan(d) ? "nan" : d > 0 ? "inf" : "-inf"));
   return out;
 }
-
 }  // namespace
 
 BeliefDb::Result BeliefDb::export_json(const Loaded& loaded, std::ostream& out, const JsonOptions& options) {
+  // One belief JSON for every export: the store's (store.hpp).
   Json beliefs = Json::array();
-  for (const Belief& b : loaded.beliefs) {
-    Json j;
-    j["id"] = b.id;
-    j["type"] = static_cast<int>(b.type);
-    if (options.type_name != nullptr) {
-      const char* name = options.type_name(b.type);
-      j["type_name"] = name != nullptr ? name : "";
-    }
-    j["name"] = b.name;
-    j["value"] = numbers(b.value);
-    j["uncertainty"] = numbers(b.uncertainty);
-    j["parent"] = b.parent;
-    j["children"] = b.children;
-    j["wp"] = b.wp;
-    j["source_robot"] = b.source_robot;
-    j["revision"] = b.revision;
-    j["observations"] = b.observations;
-    j["frame"] = b.frame == Frame::World ? "world" : "robot";
-    j["first_seq"] = b.first_seq;
-    j["last_seq"] = b.last_seq;
-    j["image_bytes"] = b.image.size();  // Image2: width and height are in value
-    beliefs.push_back(std::move(j));
-  }
+  for (const Belief& b : loaded.beliefs) beliefs.push_back(beliefs::to_json(b));
   const StoreState& s = loaded.state;
   Json state;
   state["next_id"] = s.next_id;

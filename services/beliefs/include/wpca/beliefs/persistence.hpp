@@ -76,12 +76,7 @@ struct Loaded {
   std::optional<FrameRecord> last_frame;  // the last commit's record; none in a new store
 };
 
-// Names belief types in the JSON export (pass &type_name from belief.hpp);
-// without one the export has the type's number only.
-using TypeNamer = const char* (*)(BeliefType);
-
 struct JsonOptions {
-  TypeNamer type_name = nullptr;
   int indent = 2;  // -1: one line
 };
 
