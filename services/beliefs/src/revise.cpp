@@ -38,18 +38,14 @@ CornerKind classify(const std::array<const perception::Plane*, 3>& p) {
 
 // --- Ψ and Γ per kind ---------------------------------------------------------
 
-BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, Frame frame, std::uint64_t seq, const std::string& source) {
+BeliefId BeliefStore::Impl::match_plane(const Eigen::Vector3d& normal, double offset_m, Frame frame, BeliefId exclude) const {
   const RevisionConfig& c = config;
-  const double sigma_d = std::max(p.rms_m, c.min_sigma_m);
-  // A fit's normal error is about its RMS over its extent.
-  const double sigma_n = std::max(sigma_d / std::max(std::sqrt(p.area_m2), 0.1), c.min_sigma_rad);
   const double max_angle = deg(c.plane_angle_deg);
-
   // Ψ_[R×R] over the (normal, offset) cells that can hold a match.
   const int rn = normal_radius(max_angle);
   const int ro = std::max(1, static_cast<int>(std::ceil(c.plane_offset_m / kOffsetCell_m)));
-  const long nx = cell(p.normal.x(), kNormalCell), ny = cell(p.normal.y(), kNormalCell), nz = cell(p.normal.z(), kNormalCell);
-  const long od = cell(p.offset_m, kOffsetCell_m);
+  const long nx = cell(normal.x(), kNormalCell), ny = cell(normal.y(), kNormalCell), nz = cell(normal.z(), kNormalCell);
+  const long od = cell(offset_m, kOffsetCell_m);
   BeliefId best = 0;
   double best_score = std::numeric_limits<double>::infinity();
   for (long a = nx - rn; a <= nx + rn; ++a)
@@ -59,14 +55,25 @@ BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, Frame frame
           const auto* ids = plane_by_normal_offset.at(pack(a, b, z, o));
           if (!ids) continue;
           for (BeliefId id : *ids) {
+            if (id == exclude) continue;
             const Belief& q = beliefs.at(id);
             if (q.frame != frame) continue;
-            const double da = angle(p.normal, plane_normal(q)), dd = std::abs(p.offset_m - plane_offset(q));
+            const double da = angle(normal, plane_normal(q)), dd = std::abs(offset_m - plane_offset(q));
             if (da >= max_angle || dd >= c.plane_offset_m) continue;
             const double score = da / max_angle + dd / c.plane_offset_m;
             if (score < best_score || (score == best_score && id < best)) best_score = score, best = id;
           }
         }
+  return best;
+}
+
+BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, Frame frame, std::uint64_t seq, const std::string& source) {
+  const RevisionConfig& c = config;
+  const double sigma_d = std::max(p.rms_m, c.min_sigma_m);
+  // A fit's normal error is about its RMS over its extent.
+  const double sigma_n = std::max(sigma_d / std::max(std::sqrt(p.area_m2), 0.1), c.min_sigma_rad);
+
+  const BeliefId best = match_plane(p.normal, p.offset_m, frame);
 
   if (best == 0) {
     Belief b;
@@ -293,7 +300,14 @@ Status BeliefStore::validate(const Observation& o) const {
 // --- one frame ----------------------------------------------------------------
 
 Expected<FrameReport> BeliefStore::revise(const Observation& o) {
-  Impl& s = *impl_;
+  const StoreState& st = impl_->state;
+  if (!(st.has_last_seq && o.seq <= st.last_seq))
+    if (auto v = validate(o); !v) return v.error();
+  return impl_->revise(o, false);
+}
+
+Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt_pending) {
+  Impl& s = *this;
   const std::size_t wps_in = o.wps.planes.size() + o.wps.lines.size() + o.wps.points.size();
   if (s.state.has_last_seq && o.seq <= s.state.last_seq) {
     // A replay after a crash, or a late duplicate: already revised.
@@ -305,12 +319,15 @@ Expected<FrameReport> BeliefStore::revise(const Observation& o) {
     r.belief_count = s.beliefs.size();
     return r;
   }
-  if (auto v = validate(o); !v) return v.error();
 
   // Where is the robot? Decided before anything changes, so a frame that
   // cannot be placed leaves the store untouched.
   std::optional<Eigen::Isometry3d> world_T_robot;
-  const bool adopt = !s.state.world_frame_known && o.wps.world_frame.has_value();
+  const bool adopt = !s.state.world_frame_known && o.wps.world_frame.has_value() && (adopt_pending || s.config.adopt_world_frame_on_sight);
+  // The brain adopts in state 14 (§3.6.7): until then the candidate waits.
+  if (!adopt_pending && !s.config.adopt_world_frame_on_sight)
+    s.pending_world_frame = !s.state.world_frame_known && o.wps.world_frame ? std::optional<Observation>(o) : std::nullopt;
+  if (adopt) s.pending_world_frame.reset();
   if (adopt) {
     world_T_robot = o.wps.world_frame->robot_T_world.inverse();
   } else if (s.state.world_frame_known) {

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <unordered_map>
@@ -101,6 +102,8 @@ struct BeliefStore::Impl {
   std::unordered_map<BeliefId, std::set<BeliefId>> combos_of;
 
   std::map<std::string, NamedQuery> queries;
+  // The last frame's world frame when adopt_world_frame_on_sight is off.
+  std::optional<Observation> pending_world_frame;
 
   // The changes of the operation under way, consolidated per id.
   std::map<BeliefId, Change::Kind> changes;
@@ -126,6 +129,10 @@ struct BeliefStore::Impl {
                        std::uint64_t seq, const std::string& source);
   BeliefId revise_point(const Eigen::Vector3d& position, double sigma_m, CornerKind kind, Frame frame, std::uint64_t seq,
                         const std::string& source);
+
+  // Ψ_[R×R]: the best matching plane belief in `frame` (0: none), `exclude` skipped.
+  BeliefId match_plane(const Eigen::Vector3d& normal, double offset_m, Frame frame, BeliefId exclude = 0) const;
+  Expected<FrameReport> revise(const Observation& o, bool adopt_pending);
 
   // --- combination (combine.cpp): over the planes changed by this operation.
   void combine(const std::set<BeliefId>& changed_planes, std::uint64_t seq);

@@ -161,6 +161,8 @@ msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::
     out.points().push_back(w);
   }
   out.floor(set.floor);
+  out.clear_ahead_m(set.clear_ahead_m);
+  out.floor_ahead_m(set.floor_ahead_m);
   if (set.world_frame) {
     auto& wf = out.world_frame();
     wf.found(true);
@@ -228,6 +230,11 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
   }
   if (in.floor() != -1 && !index_ok(in.floor())) return bad(fmt::format("floor {} is not a plane of the set", in.floor()));
   set.floor = in.floor();
+  // clear_ahead_m is infinite when nothing is in the way; never NaN or negative.
+  if (std::isnan(in.clear_ahead_m()) || in.clear_ahead_m() < 0 || !std::isfinite(in.floor_ahead_m()) || in.floor_ahead_m() < 0)
+    return bad(fmt::format("clear_ahead_m {} / floor_ahead_m {}: not distances", in.clear_ahead_m(), in.floor_ahead_m()));
+  set.clear_ahead_m = in.clear_ahead_m();
+  set.floor_ahead_m = in.floor_ahead_m();
   if (in.world_frame().found()) {
     const auto& wf = in.world_frame();
     auto pose = pose_from_wire(wf.robot_T_world(), "world_frame.robot_T_world");

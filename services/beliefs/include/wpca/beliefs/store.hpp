@@ -76,6 +76,11 @@ struct RevisionConfig {
   // cube partners of one changed belief): revise() stays flat in store size
   // even where the store is dense.
   std::size_t max_candidates = 64;
+  // A world frame perception found is adopted by the frame that carries it
+  // (replaying a recording). The BDI brain turns this off: a candidate is
+  // kept pending and adopted by the AdoptWorldFrame command of state 14
+  // (§3.6.7), or dropped by the next frame without one.
+  bool adopt_world_frame_on_sight = true;
 };
 
 // One frame for revision: the WP set perception found (robot frame) and the
@@ -113,6 +118,20 @@ struct FrameReport {
   friend bool operator==(const FrameReport&, const FrameReport&) = default;
 };
 
+// What the executor asks of the store in one cycle (the belief-changing
+// actions of the plans, thesis §3.6.7 and Appendix A.1).
+enum class StoreCommand : std::uint8_t {
+  Nothing,          // state 13: "Do Nothing" (still one acknowledged cycle)
+  ForgetNonFloor,   // even states: drop the robot-frame WPs but the floor (only it stays fixed as the robot moves)
+  FindFloor,        // belief 9's floor confirmed: its uncertainty from the plane's, gravity (2) = -its normal
+  AdoptWorldFrame,  // state 14: adopt the pending world frame (Algorithm 7, §3.2.3)
+  SetPlanDone,      // belief 12
+  CombineWps,       // belief 5 / 10: combine every plane into higher WPs (§3.2.5)
+  ExtendWps,        // belief 4: merge plane beliefs that now match each other (Ψ), then combine
+  Terminate,        // belief 7
+};
+[[nodiscard]] const char* store_command_name(StoreCommand command);
+
 struct QueryResult {
   std::vector<Belief> matches;  // by id, at most max_results
   std::size_t total_matches = 0;
@@ -139,6 +158,20 @@ class BeliefStore {
   // Algorithm 4 (§3.6.4) for one frame, then combination (§3.2.5).
   [[nodiscard]] Expected<FrameReport> revise(const Observation& observation);
   [[nodiscard]] Status validate(const Observation& observation) const;
+  // One plan action on the store, as cycle `seq` (a seq already done is a
+  // duplicate: nothing changes). AdoptWorldFrame without a pending world
+  // frame is an Error (NotFound) and changes nothing.
+  [[nodiscard]] Expected<FrameReport> apply(StoreCommand command, std::uint64_t seq);
+  // Whether the last frame carried a world frame not adopted yet.
+  [[nodiscard]] bool world_frame_pending() const;
+  // The motion update (Algorithm 9's result, §5.4.1): the robot pose belief
+  // (1) from odometry, in the world frame once it is known (else the
+  // odometry frame), its uncertainty the 3x3 (x, y, yaw) covariance.
+  [[nodiscard]] Expected<FrameReport> motion_update(std::uint64_t seq, const Eigen::Isometry3d& odom_T_robot, const Eigen::Matrix3d& covariance);
+  // The uncertainty level the plans' known()/uncertain() compare with a threshold:
+  // the largest entry (a 9-entry covariance: sqrt of its largest diagonal
+  // entry); infinite for a belief without uncertainty numbers.
+  [[nodiscard]] static double uncertainty_level(const Belief& belief);
   // A belief another participant proposes (fleet sharing): validated, then
   // merged like an observation of its kind (planes, lines, points), or added
   // (combined and innate kinds replace the value of the belief with that id).

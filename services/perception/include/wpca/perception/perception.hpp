@@ -83,6 +83,13 @@ struct PerceptionConfig {
   double orthogonal_tolerance_deg = 15.0;
   double min_area_m2 = 0.05;    // smaller 'planes' are facets of curved surfaces (pillars)
   double floor_clean_m = 0.03;  // §5.3.2.1: points this close to the floor are floor points
+  // The path ahead (WpSet::clear_ahead_m, floor_ahead_m): a corridor of the
+  // Create's radius (0.17 m) plus a margin; obstacles are points between
+  // these heights over the floor; a gap in the floor longer than the jump
+  // edge threshold (§5.3: 0.15 m) ends it.
+  double path_half_width_m = 0.22;
+  double obstacle_min_height_m = 0.05, obstacle_max_height_m = 1.0;
+  double floor_gap_m = 0.15;
 };
 
 [[nodiscard]] WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config = {});
@@ -111,6 +118,8 @@ struct EdgeEvidence {
 // between its two faces); Unknown otherwise.
 [[nodiscard]] geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& planes, int a, int b, int c,
                                                const Eigen::Vector3d& corner, double radius_m, const PerceptionConfig& config = {});
+// WpSet::clear_ahead_m and floor_ahead_m from the robot-frame cloud.
+void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
 // The floor: normal against gravity and near the robot's z = 0 (belief 9).
 [[nodiscard]] int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config);
 // Whether a plane is a room's wall rather than a furniture face (see

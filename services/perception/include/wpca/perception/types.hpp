@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -65,6 +66,11 @@ struct WpSet {
   std::vector<Point> points;
   int floor = -1;  // index into planes
   std::optional<WorldFrame> world_frame;
+  // The robot's path straight ahead (+Y, a corridor as wide as the robot):
+  // where the first obstacle is, and how far the floor is seen without a gap
+  // (a jump edge, §5.3: stairs, a drop). Infinite / 0 when nothing is seen.
+  double clear_ahead_m = std::numeric_limits<double>::infinity();
+  double floor_ahead_m = 0.0;
 };
 
 [[nodiscard]] const char* status_name(Status s);

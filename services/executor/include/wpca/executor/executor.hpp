@@ -1,0 +1,152 @@
+#pragma once
+// The plan executor: the BDI cycle of thesis Algorithm 2 (§3.6.2) over the
+// typed plan IR (wplang/plan_ir.hpp). Each cycle the analyzer runs the
+// reactive check first (§3.6.6: a bump stops the robot and it backs off),
+// then options come from the goals whose `when` holds (highest priority
+// first; a plan's own priority orders plans of equal goals), the filter keeps
+// the first whose plan's own `when` holds, and the intention's FSM is stepped
+// state by state (§3.6.7). Every step is one action, one cycle: a robot
+// action (take data, rotate, translate: §3.6.8) or a plan action on the
+// belief store. No DDS here: Ports carries a cycle to the services (the DDS
+// executor node) or runs them in process (services/embedded).
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "wpca/beliefs/belief.hpp"
+#include "wpca/beliefs/store.hpp"
+#include "wpca/core/expected.hpp"
+#include "wpca/perception/types.hpp"
+#include "wpca/wplang/plan_ir.hpp"
+#include "wpca/wplang/skill_registry.hpp"
+
+namespace wpca::executor {
+
+// One cycle's action (thesis §3.6.8: take data [1,0,0], rotate [0,±δθ,0],
+// translate [0,0,±d]) or a plan action on the belief store.
+struct Command {
+  enum class Kind : std::uint8_t { TakeData, Rotate, Translate, Store };
+  Kind kind = Kind::TakeData;
+  double value = 0.0;  // Rotate: radians (+ counter-clockwise); Translate: metres (+ forward)
+  beliefs::StoreCommand store = beliefs::StoreCommand::Nothing;
+  friend bool operator==(const Command&, const Command&) = default;
+};
+[[nodiscard]] Command take_data();
+[[nodiscard]] Command rotate(double radians);
+[[nodiscard]] Command translate(double metres);
+[[nodiscard]] Command store_command(beliefs::StoreCommand command);
+// "take_data", "rotate(45 deg)", "translate(1.20 m)", "forget_non_floor".
+[[nodiscard]] std::string describe(const Command& command);
+
+// The executor's copy of the belief store, kept current by the Ports after
+// every cycle (from the store's change list).
+class BeliefView {
+ public:
+  void upsert(beliefs::Belief belief);
+  void erase(beliefs::BeliefId id);
+  void clear();
+  [[nodiscard]] const beliefs::Belief* find(beliefs::BeliefId id) const;
+  [[nodiscard]] const beliefs::Belief* find(std::string_view name) const;
+  [[nodiscard]] const std::map<beliefs::BeliefId, beliefs::Belief>& all() const { return beliefs_; }
+  [[nodiscard]] std::size_t size() const { return beliefs_.size(); }
+  [[nodiscard]] std::size_t count(beliefs::BeliefType type) const;
+  [[nodiscard]] bool world_frame_known() const;
+
+ private:
+  std::map<beliefs::BeliefId, beliefs::Belief> beliefs_;
+  std::map<std::string, beliefs::BeliefId, std::less<>> by_name_;
+};
+
+// What a cycle brought back.
+struct CycleResult {
+  std::optional<perception::WpSet> percept;  // TakeData: what perception found (robot frame)
+  bool bumped = false;                       // Translate: the bumper stopped it
+  double executed = 0.0;                     // Rotate / Translate: what the base reports it did
+  bool world_frame_known = false;
+  std::size_t belief_count = 0;
+};
+
+// How a cycle reaches the services. run() blocks until the cycle's results
+// have arrived (lockstep, DESIGN.md §3) and beliefs() reflects them; an Error
+// names what failed (a service that is gone, a rejected action).
+class Ports {
+ public:
+  virtual ~Ports() = default;
+  [[nodiscard]] virtual Expected<CycleResult> run(std::uint64_t seq, const Command& command) = 0;
+  [[nodiscard]] virtual const BeliefView& beliefs() const = 0;
+};
+
+// Numbers the skills use (thesis §3.6.7, §5.3).
+struct SkillConfig {
+  double standoff_m = 1.5;          // §5.3 stand-off distance: drive up to this far from a plane or wall
+  double wall_step_m = 1.0;         // §3.6.7 state 11: no wall in range, move 1 m
+  double max_range_m = 4.5;         // the Kinect's rated range (§3.4)
+  double backoff_m = 0.3;           // the reactive behaviour: back off this far after a bump
+  double obstacle_distance_m = 0.35;  // obstacle_ahead(): something in the path nearer than this
+  double wall_min_area_m2 = 0.5;    // distance_to_wall(): a wall is at least this large
+  double vertical_tolerance = 0.3;  // |n_z| below this: a vertical plane
+  double search_turn_rad = 0.7853981633974483;  // rotate_to() with no plane in view: turn 45° and look again
+  // known() / uncertain(): a belief is known when its uncertainty level
+  // (BeliefStore::uncertainty_level) is at most this, in metres or radians.
+  double known_threshold = 0.1;
+};
+
+struct ExecutorOptions {
+  std::string plan;                // run this plan once instead of letting the goals choose (--plan)
+  std::uint64_t max_cycles = 400;  // then stop (a plan that cannot finish)
+  std::uint64_t first_seq = 1;     // the first cycle's number (resuming continues after the saved one)
+  int max_plan_failures = 3;       // a plan whose skills fail this often in a row stops the run
+  SkillConfig skills;
+};
+
+// One cycle as the progress line prints it.
+struct CycleReport {
+  std::uint64_t seq = 0;
+  std::string goal, plan, state;
+  Command command;
+  std::string action;  // describe(command), or the reactive behaviour
+  bool reactive = false;
+  CycleResult result;
+};
+
+enum class Finish { Running, Terminated, PlanDone, NoGoal, MaxCycles, Stopped, Failed };
+[[nodiscard]] const char* finish_name(Finish finish);
+
+class Executor {
+ public:
+  // Binds every standard skill (an unbound one does not compile, see
+  // src/skills.cpp) and checks the program: an Error names a plan that
+  // --plan asks for and the program lacks, or a skill the registry refuses.
+  [[nodiscard]] static Expected<std::unique_ptr<Executor>> create(lang::PlanProgram program, Ports& ports, ExecutorOptions options = {});
+  ~Executor();
+  Executor(const Executor&) = delete;
+  Executor& operator=(const Executor&) = delete;
+
+  // Decides and runs one cycle. Finish::Running: call again. Errors from the
+  // ports (a dead service) end the run: Failed, with why() saying what.
+  [[nodiscard]] Finish step(CycleReport& report);
+  // step() until the run finishes or `stop` says so (Ctrl-C: Stopped).
+  Finish run(const std::function<void(const CycleReport&)>& on_cycle = {}, const std::function<bool()>& stop = {});
+
+  [[nodiscard]] const std::string& why() const;
+  [[nodiscard]] std::uint64_t next_seq() const;
+  [[nodiscard]] std::uint64_t cycles() const;
+  [[nodiscard]] const std::string& current_goal() const;
+  [[nodiscard]] const std::string& current_plan() const;
+  [[nodiscard]] const std::vector<std::string>& plans_done() const;  // in order
+  [[nodiscard]] const lang::SkillRegistry& registry() const;
+
+  struct Impl;
+
+ private:
+  explicit Executor(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wpca::executor
