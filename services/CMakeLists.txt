@@ -1,4 +1,5 @@
 add_subdirectory(perception)
 add_subdirectory(beliefs)
 add_subdirectory(sensor)
+add_subdirectory(motion)
 add_subdirectory(nodes)

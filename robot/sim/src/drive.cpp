@@ -41,6 +41,16 @@ DifferentialDrive::DifferentialDrive(const World* world, Pose2 start, std::uint6
   log();
 }
 
+DriveState DifferentialDrive::state() const { return {pose_, time_s_, normal_.draws()}; }
+
+void DifferentialDrive::restore(const DriveState& state) {
+  pose_ = state.pose;
+  time_s_ = state.time_s;
+  normal_.set_draws(state.draws);
+  trajectory_.clear();  // a resumed run's ground truth starts where it resumes
+  log();
+}
+
 void DifferentialDrive::log() { trajectory_.emplace_back(time_s_, pose_); }
 
 MotionResult DifferentialDrive::rotate(double degrees) {

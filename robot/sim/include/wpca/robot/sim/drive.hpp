@@ -49,6 +49,14 @@ struct MotionResult {
   double executed = 0.0;   // what the robot really did
 };
 
+// What resuming a run needs: the true pose, the clock and how far the
+// counter-based generator has gone (the seed is the constructor's).
+struct DriveState {
+  Pose2 pose;
+  double time_s = 0;
+  std::uint64_t draws = 0;
+};
+
 class DifferentialDrive {
  public:
   DifferentialDrive(const World* world, Pose2 start, std::uint64_t seed, MotionModel model = {});
@@ -58,6 +66,10 @@ class DifferentialDrive {
 
   [[nodiscard]] const Pose2& pose() const { return pose_; }
   [[nodiscard]] double time_s() const { return time_s_; }
+  // Snapshot and resume: after restore(state()) on a drive built with the
+  // same seed, the same commands give the same poses as the uninterrupted run.
+  [[nodiscard]] DriveState state() const;
+  void restore(const DriveState& state);  // the trajectory restarts at the restored pose
   // Ground truth so far, one TUM line per pose.
   [[nodiscard]] std::string tum_trajectory() const;
 

@@ -36,6 +36,8 @@ class CounterNormal {
   // mean + sqrt(variance) * N(0, 1)
   double operator()(double mean, double variance) { return mean + std::sqrt(variance) * (*this)(); }
   [[nodiscard]] std::uint64_t draws() const { return draws_; }
+  // Resumes the stream at draw n (draws are a pure function of the counter).
+  void set_draws(std::uint64_t n) { draws_ = n; }
 
  private:
   std::uint64_t key_;

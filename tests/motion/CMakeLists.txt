@@ -1,0 +1,6 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(motion_tests motion_test.cpp)
+target_link_libraries(motion_tests PRIVATE wpca::motion wpca::robot_sim GTest::gtest_main wpca::warnings)
+target_compile_definitions(motion_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(motion_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

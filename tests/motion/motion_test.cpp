@@ -1,0 +1,363 @@
+// Motion (thesis §3.6.8.1, §5.4.1): bias compensation against Table 3.1 and
+// Eq. 3.3, the Algorithm 9 motion update, MotionService on the simulated
+// Create, and resuming the simulated drive.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "wpca/motion/motion.hpp"
+#include "wpca/robot/sim/drive.hpp"
+#include "wpca/robot/sim/world.hpp"
+
+namespace wpca::motion {
+namespace {
+
+using robot::sim::DifferentialDrive;
+using robot::sim::DriveState;
+using robot::sim::Pose2;
+using robot::sim::World;
+
+constexpr double kDeg = M_PI / 180.0;
+
+const World& lab() {
+  static const World world = [] {
+    auto w = World::load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/lab.wp");
+    if (!w) throw std::runtime_error(w.error().message);
+    return *w;
+  }();
+  return world;
+}
+
+// A service on a simulated drive; nullptr world: nothing to bump into.
+MotionService sim_service(std::uint64_t seed, bool compensate = true, const World* world = nullptr, Pose2 start = {}) {
+  MotionConfig config;
+  config.compensate = compensate;
+  return MotionService(std::make_unique<SimBase>(std::make_unique<DifferentialDrive>(world, start, seed)), config);
+}
+
+const DifferentialDrive& drive_of(const MotionService& service) {
+  return dynamic_cast<const SimBase&>(service.base()).drive();
+}
+
+// ---- Compensation (§3.6.8.1) ----
+
+TEST(Compensation, RotationInvertsTable31) {
+  const MotionModel model;
+  for (double wanted : {10.0, 30.0, 45.0, 60.0, 90.0, 135.0, -10.0, -30.0, -45.0, -60.0, -90.0, -135.0}) {
+    const double c = compensate_rotation_deg(wanted, model);
+    EXPECT_NEAR(c + model.rotation_error(c).mean_deg, wanted, 1e-6) << wanted;
+    // Every row of Table 3.1 falls short of the command (the error opposes the
+    // motion), so the compensated command is larger in magnitude.
+    EXPECT_GT(std::abs(c), std::abs(wanted)) << wanted;
+    EXPECT_EQ(c > 0, wanted > 0) << wanted;
+  }
+  EXPECT_EQ(compensate_rotation_deg(0.0, model), 0.0);
+}
+
+TEST(Compensation, NinetyDegreesNeedsAboutNinetyOneAndAQuarter) {
+  const MotionModel model;
+  const double c = compensate_rotation_deg(90.0, model);
+  EXPECT_NEAR(c, 91.25, 0.2);
+  // Between the 90° and 180° rows the error is linear: 90 + x - 1.25 - 8.1 x / 90 = 90.
+  EXPECT_NEAR(c, 90.0 + 1.25 / (1.0 - 8.1 / 90.0), 1e-6);
+  // -90° executes 2.95° short of the command's magnitude (the -90 row), so the command is beyond -90.
+  EXPECT_LT(compensate_rotation_deg(-90.0, model), -92.0);
+}
+
+TEST(Compensation, TranslationDividesByEquation33) {
+  const MotionModel model;
+  EXPECT_NEAR(compensate_translation_m(0.9706, model), 1.0, 1e-12);
+  EXPECT_NEAR(compensate_translation_m(-2.0, model), -2.0 / 0.9706, 1e-12);
+  EXPECT_EQ(compensate_translation_m(0.0, model), 0.0);
+}
+
+// ---- SimBase: compensation removes the simulated bias ----
+
+double mean_rotation_deg(bool compensate) {
+  MotionService service = sim_service(31, compensate);
+  double sum = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const auto out = service.execute({Control::Kind::Rotate, 90.0 * kDeg});
+    EXPECT_TRUE(out.has_value());
+    sum += out->report.executed;
+  }
+  return sum / 200.0;
+}
+
+TEST(SimBase, CompensatedRotationIsUnbiased) {
+  EXPECT_NEAR(mean_rotation_deg(true), 90.0, 0.3);
+  EXPECT_NEAR(mean_rotation_deg(false), 90.0 - 1.25, 0.3);  // Table 3.1: 90° -> -1.25° mean
+}
+
+// Distance moved along the heading, from the true poses (not the report, so
+// the drift across the heading does not count).
+double mean_translation_m(bool compensate) {
+  MotionService service = sim_service(32, compensate);
+  double sum = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const Pose2 before = drive_of(service).pose();
+    const auto out = service.execute({Control::Kind::Translate, 1.0});
+    EXPECT_TRUE(out.has_value());
+    EXPECT_FALSE(out->report.bumped);
+    const Pose2& after = drive_of(service).pose();
+    sum += (Eigen::Vector2d(after.x_m, after.y_m) - Eigen::Vector2d(before.x_m, before.y_m)).dot(before.forward());
+  }
+  return sum / 200.0;
+}
+
+TEST(SimBase, CompensatedTranslationIsUnbiased) {
+  EXPECT_NEAR(mean_translation_m(true), 1.0, 0.005);
+  EXPECT_NEAR(mean_translation_m(false), 0.9706, 0.005);  // Eq. 3.3
+}
+
+TEST(SimBase, ReportsWhatTheDriveDid) {
+  SimBase base(std::make_unique<DifferentialDrive>(nullptr, Pose2{}, 3));
+  const BaseReport r = base.rotate_deg(45.0);
+  EXPECT_FALSE(r.bumped);
+  EXPECT_NEAR(base.drive().pose().yaw_rad, r.executed * kDeg, 1e-12);
+  EXPECT_TRUE(base.has_truth());
+  EXPECT_TRUE(base.truth().isApprox(base.drive().pose().isometry()));
+}
+
+// ---- Algorithm 9 (§5.4.1) ----
+
+TEST(Algorithm9, TranslationMovesAlongRobotPlusY) {
+  const MotionModel model;
+  const PoseEstimate a = update_pose({}, {Control::Kind::Translate, 1.0}, model);
+  EXPECT_NEAR(a.x_m, 0.0, 1e-12);
+  EXPECT_NEAR(a.y_m, 1.0, 1e-12);
+  EXPECT_NEAR(a.yaw_rad, 0.0, 1e-12);
+  PoseEstimate west;
+  west.yaw_rad = M_PI / 2;
+  const PoseEstimate b = update_pose(west, {Control::Kind::Translate, 1.0}, model);
+  EXPECT_NEAR(b.x_m, -1.0, 1e-12);
+  EXPECT_NEAR(b.y_m, 0.0, 1e-12);
+  // Backwards from yaw 0 goes -Y.
+  EXPECT_NEAR(update_pose({}, {Control::Kind::Translate, -0.5}, model).y_m, -0.5, 1e-12);
+}
+
+TEST(Algorithm9, RotationTurnsAndWraps) {
+  const MotionModel model;
+  PoseEstimate p;
+  p.yaw_rad = 170 * kDeg;
+  const PoseEstimate q = update_pose(p, {Control::Kind::Rotate, 20 * kDeg}, model);
+  EXPECT_NEAR(q.yaw_rad, -170 * kDeg, 1e-12);
+  EXPECT_EQ(q.x_m, 0.0);
+  EXPECT_EQ(q.y_m, 0.0);
+  // Exactly -π is reported as π: the interval is (-π, π].
+  p.yaw_rad = -M_PI / 2;
+  EXPECT_NEAR(update_pose(p, {Control::Kind::Rotate, -M_PI / 2}, model).yaw_rad, M_PI, 1e-12);
+  EXPECT_GT(update_pose(p, {Control::Kind::Rotate, -M_PI / 2}, model).yaw_rad, 0.0);
+}
+
+TEST(Algorithm9, RotationAddsTheTableVariance) {
+  const MotionModel model;
+  PoseEstimate p;
+  p.covariance << 0.01, 0.002, 0.001, 0.002, 0.02, 0.003, 0.001, 0.003, 0.004;
+  for (double deg : {90.0, -30.0, 45.0}) {
+    const PoseEstimate q = update_pose(p, {Control::Kind::Rotate, deg * kDeg}, model);
+    const double added = q.covariance(2, 2) - p.covariance(2, 2);
+    EXPECT_NEAR(added, model.rotation_error(deg).variance_deg2 * kDeg * kDeg, 1e-15) << deg;
+    // Nothing else changes: G = I for a rotation in place.
+    Eigen::Matrix3d rest = q.covariance - p.covariance;
+    rest(2, 2) = 0.0;
+    EXPECT_LT(rest.cwiseAbs().maxCoeff(), 1e-15) << deg;
+  }
+  EXPECT_NEAR(update_pose({}, {Control::Kind::Rotate, 90 * kDeg}, model).covariance(2, 2), 0.4583 * kDeg * kDeg, 1e-15);
+}
+
+TEST(Algorithm9, TranslationCarriesYawUncertaintyIntoPosition) {
+  const MotionModel model;
+  PoseEstimate p;
+  const double yaw_var = 0.01;
+  p.covariance(2, 2) = yaw_var;
+  const Eigen::Matrix3d s = update_pose(p, {Control::Kind::Translate, 2.0}, model).covariance;
+  // From yaw 0 the heading is +Y: dx/dyaw = -d, and the drift is across (along X).
+  EXPECT_NEAR(s(0, 0), 4.0 * yaw_var + model.drift_variance * 2.0, 1e-15);
+  EXPECT_NEAR(s(1, 1), model.along_variance * 2.0, 1e-15);
+  EXPECT_NEAR(s(0, 1), 0.0, 1e-15);
+  EXPECT_NEAR(s(0, 2), -2.0 * yaw_var, 1e-15);
+  EXPECT_NEAR(s(1, 2), 0.0, 1e-15);
+  EXPECT_NEAR(s(2, 2), yaw_var, 1e-15);
+}
+
+TEST(Algorithm9, CovarianceStaysPsdAndGrows) {
+  const MotionModel model;
+  PoseEstimate p;
+  double trace = 0.0;
+  const std::vector<Control> controls{{Control::Kind::Translate, 1.0}, {Control::Kind::Rotate, 30 * kDeg},
+                                      {Control::Kind::Translate, 0.7}, {Control::Kind::Rotate, -90 * kDeg},
+                                      {Control::Kind::Translate, -1.5}, {Control::Kind::Rotate, 135 * kDeg},
+                                      {Control::Kind::Translate, 2.0}};
+  for (const Control& u : controls) {
+    p = update_pose(p, u, model);
+    EXPECT_EQ(p.covariance, p.covariance.transpose());
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(p.covariance);
+    EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-15);
+    EXPECT_GT(p.covariance.trace(), trace);
+    trace = p.covariance.trace();
+  }
+}
+
+TEST(Algorithm9, IsometryIsTheEstimate) {
+  PoseEstimate p;
+  p.x_m = 1.5;
+  p.y_m = -2.0;
+  p.yaw_rad = M_PI / 2;
+  const Eigen::Isometry3d t = p.isometry();
+  // Robot +Y (forward) points to world -X at yaw 90°.
+  EXPECT_TRUE((t * Eigen::Vector3d(0, 1, 0)).isApprox(Eigen::Vector3d(0.5, -2.0, 0), 1e-12));
+}
+
+// ---- MotionService on the simulated Create ----
+
+// Four sides of a 1 m square, turning left: odometry closes the loop (its
+// mean), the truth ends near the start, and the covariance predicts the spread.
+TEST(MotionService, SquareClosesAndCovariancePredictsSpread) {
+  constexpr int kRuns = 100;
+  std::vector<Eigen::Vector2d> ends;
+  PoseEstimate odometry;
+  for (int run = 0; run < kRuns; ++run) {
+    MotionService service = sim_service(5000 + static_cast<std::uint64_t>(run));
+    for (int side = 0; side < 4; ++side) {
+      ASSERT_TRUE(service.execute({Control::Kind::Translate, 1.0}).has_value());
+      ASSERT_TRUE(service.execute({Control::Kind::Rotate, M_PI / 2}).has_value());
+    }
+    odometry = service.odometry();
+    const Pose2& truth = drive_of(service).pose();
+    ends.emplace_back(truth.x_m, truth.y_m);
+  }
+  EXPECT_NEAR(odometry.x_m, 0.0, 1e-12);
+  EXPECT_NEAR(odometry.y_m, 0.0, 1e-12);
+  EXPECT_NEAR(odometry.yaw_rad, 0.0, 1e-12);
+
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& e : ends) mean += e;
+  mean /= kRuns;
+  EXPECT_LT(mean.norm(), 0.03);  // compensation removes the bias; the mean drift cancels around the square
+  double spread = 0.0;            // trace of the sample covariance of the end positions
+  for (const auto& e : ends) spread += (e - mean).squaredNorm();
+  spread /= kRuns - 1;
+  const double predicted = odometry.covariance.topLeftCorner<2, 2>().trace();
+  EXPECT_GT(spread, predicted / 3.0) << "predicted " << predicted;
+  EXPECT_LT(spread, predicted * 3.0) << "predicted " << predicted;
+}
+
+TEST(MotionService, RejectsBadControlsNamingTheValue) {
+  MotionService service = sim_service(1);
+  const struct {
+    Control control;
+    const char* named;
+  } bad[] = {{{Control::Kind::Rotate, std::nan("")}, "nan"},
+             {{Control::Kind::Translate, std::nan("")}, "nan"},
+             {{Control::Kind::Rotate, std::numeric_limits<double>::infinity()}, "inf"},
+             {{Control::Kind::Translate, -std::numeric_limits<double>::infinity()}, "-inf"},
+             {{Control::Kind::Rotate, 7.0}, "7 rad"},
+             {{Control::Kind::Rotate, -7.0}, "-7 rad"},
+             {{Control::Kind::Translate, 25.0}, "25 m"}};
+  for (const auto& b : bad) {
+    const auto out = service.execute(b.control);
+    ASSERT_FALSE(out.has_value()) << b.named;
+    EXPECT_EQ(out.error().code, ErrorCode::Invalid) << b.named;
+    EXPECT_NE(out.error().message.find(b.named), std::string::npos) << out.error().message;
+  }
+  // Nothing reached the base and the odometry did not move.
+  EXPECT_EQ(drive_of(service).time_s(), 0.0);
+  EXPECT_EQ(service.odometry().covariance, Eigen::Matrix3d::Zero());
+  // The limits themselves are allowed.
+  EXPECT_TRUE(service.execute({Control::Kind::Rotate, 2 * M_PI}).has_value());
+  EXPECT_TRUE(service.execute({Control::Kind::Translate, -20.0}).has_value());
+}
+
+TEST(MotionService, UncompensatedSendsTheRequest) {
+  MotionService service = sim_service(2, false);
+  const auto out = service.execute({Control::Kind::Rotate, 90 * kDeg});
+  ASSERT_TRUE(out.has_value());
+  EXPECT_NEAR(out->sent, 90.0, 1e-12);
+  const auto compensated = sim_service(2).execute({Control::Kind::Rotate, 90 * kDeg});
+  ASSERT_TRUE(compensated.has_value());
+  EXPECT_NEAR(compensated->sent, compensate_rotation_deg(90.0, MotionModel{}), 1e-12);
+  EXPECT_NEAR(compensated->odometry.yaw_rad, M_PI / 2, 1e-12);  // odometry integrates the request
+}
+
+// Lab wall x = 0; from (1, 2) facing west the bumper hits after ~0.83 m.
+TEST(MotionService, BumpAdvancesOdometryByTheReportedDistance) {
+  const Pose2 start{1.0, 2.0, M_PI / 2};
+  MotionService service = sim_service(5, true, &lab(), start);
+  PoseEstimate at_start;
+  at_start.x_m = start.x_m;
+  at_start.y_m = start.y_m;
+  at_start.yaw_rad = start.yaw_rad;
+  service.set_odometry(at_start);  // odometry in the world frame, to compare with the truth
+  const auto out = service.execute({Control::Kind::Translate, 3.0});
+  ASSERT_TRUE(out.has_value());
+  EXPECT_TRUE(out->report.bumped);
+  EXPECT_GT(out->report.executed, 0.5);
+  EXPECT_LT(out->report.executed, 1.0);
+  // West by the reported distance, not by 3 m (or the compensated 3.09 m).
+  EXPECT_NEAR(out->odometry.x_m, start.x_m - out->report.executed, 1e-12);
+  EXPECT_NEAR(out->odometry.y_m, start.y_m, 1e-12);
+  const Pose2& truth = drive_of(service).pose();
+  EXPECT_NEAR(out->odometry.x_m, truth.x_m, 0.01);
+  EXPECT_NEAR(out->odometry.y_m, truth.y_m, 0.05);  // the drift, across the heading
+  EXPECT_EQ(service.odometry().x_m, out->odometry.x_m);
+}
+
+// ---- Resuming the simulated drive ----
+
+void drive_second_half(DifferentialDrive& d, std::vector<Pose2>& poses) {
+  d.rotate(45);
+  d.translate(0.3);
+  poses.push_back(d.pose());
+  d.rotate(-120);
+  d.translate(0.4);
+  poses.push_back(d.pose());
+}
+
+TEST(DriveState, RestoreContinuesTheUninterruptedRun) {
+  DifferentialDrive whole(&lab(), {2, 2, 0}, 9);
+  whole.rotate(30);
+  whole.translate(0.5);
+  whole.rotate(-90);
+  whole.translate(1.0);
+  const DriveState saved = whole.state();
+  EXPECT_EQ(saved.draws, 6u);  // one per rotation, two per translation
+  EXPECT_EQ(saved.time_s, whole.time_s());
+  std::vector<Pose2> uninterrupted, resumed, unseeded;
+  drive_second_half(whole, uninterrupted);
+
+  DifferentialDrive resume(&lab(), {0.5, 0.5, 1.0}, 9);  // any start: restore overrides it
+  resume.restore(saved);
+  EXPECT_EQ(resume.pose().x_m, saved.pose.x_m);
+  drive_second_half(resume, resumed);
+  ASSERT_EQ(resumed.size(), uninterrupted.size());
+  for (std::size_t i = 0; i < resumed.size(); ++i) {
+    EXPECT_EQ(resumed[i].x_m, uninterrupted[i].x_m) << i;
+    EXPECT_EQ(resumed[i].y_m, uninterrupted[i].y_m) << i;
+    EXPECT_EQ(resumed[i].yaw_rad, uninterrupted[i].yaw_rad) << i;
+  }
+  EXPECT_EQ(resume.time_s(), whole.time_s());
+  EXPECT_EQ(resume.state().draws, whole.state().draws);
+  // The resumed trajectory starts at the restore: header, restored pose, four motions.
+  const std::string tum = resume.tum_trajectory();
+  EXPECT_EQ(std::count(tum.begin(), tum.end(), '\n'), 6);
+
+  // Without the generator's position the run differs: the draws matter.
+  DriveState no_draws = saved;
+  no_draws.draws = 0;
+  DifferentialDrive fresh(&lab(), {}, 9);
+  fresh.restore(no_draws);
+  drive_second_half(fresh, unseeded);
+  EXPECT_NE(unseeded.back().x_m, uninterrupted.back().x_m);
+}
+
+}  // namespace
+}  // namespace wpca::motion
