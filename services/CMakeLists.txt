@@ -1,5 +1,7 @@
 add_subdirectory(perception)
 add_subdirectory(beliefs)
 add_subdirectory(sensor)
+add_subdirectory(motion)
 add_subdirectory(executor)
+add_subdirectory(embedded)
 add_subdirectory(nodes)
