@@ -422,3 +422,22 @@ const std::vector<std::string>& Executor::plans_done() const { return impl_->don
 const lang::SkillRegistry& Executor::registry() const { return impl_->registry; }
 
 }  // namespace wpca::executor
+
+#include "wpca/wplang/compiler.hpp"
+#include "wpca/wplang/standard_skills.hpp"
+
+namespace wpca::executor {
+
+Expected<LoadedProgram> load_program(const std::string& path) {
+  auto program = lang::load_program(path);  // parsed, imports resolved, checked, lowered once for diagnostics
+  if (!program) return program.error();
+  auto skills = lang::SkillManifest::from_skills(lang::skill::standard_skills(), "standard skills");
+  if (!skills) return skills.error();
+  lang::DiagnosticSink sink;
+  LoadedProgram loaded{std::move(*program), {}};
+  loaded.plans = lang::lower_plans(loaded.program, *skills, {}, sink);
+  if (sink.has_errors()) return Error{ErrorCode::Parse, fmt::format("{}: the plans do not lower to the IR", path)};
+  return loaded;
+}
+
+}  // namespace wpca::executor

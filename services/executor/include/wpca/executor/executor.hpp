@@ -150,3 +150,16 @@ class Executor {
 };
 
 }  // namespace wpca::executor
+
+namespace wpca::executor {
+
+// A program to run: the checked .wp file with its imports, and its plans and
+// goals lowered to the IR against the standard skills.
+struct LoadedProgram {
+  lang::Program program;
+  lang::PlanProgram plans;
+};
+// Errors carry the compiler's rendered diagnostics (file:line:col: ...).
+[[nodiscard]] Expected<LoadedProgram> load_program(const std::string& path);
+
+}  // namespace wpca::executor
