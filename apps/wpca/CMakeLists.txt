@@ -2,8 +2,19 @@ find_package(CLI11 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# What a run leaves behind: TUM trajectories and the bird's-eye PNG (report.hpp).
+add_library(wpca_report report.cpp)
+add_library(wpca::report ALIAS wpca_report)
+target_compile_features(wpca_report PUBLIC cxx_std_20)
+target_include_directories(wpca_report PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+target_link_libraries(wpca_report
+  PUBLIC wpca::core wpca::beliefs wpca::robot_sim Eigen3::Eigen
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
+
 add_executable(wpca main.cpp draw.cpp brain.cpp)
-target_link_libraries(wpca PRIVATE wpca::robot_sim wpca::perception wpca::robot_frames wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes
+target_link_libraries(wpca PRIVATE wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes
   wpca::wplang CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d wpca::warnings)
 set_target_properties(wpca PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

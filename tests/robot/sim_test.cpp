@@ -2,6 +2,7 @@
 // Table 3.1 / Eq. 3.3 motion model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <cstring>
@@ -45,6 +46,68 @@ TEST(World, AtriumHasPillarsAndCorridors) {
   EXPECT_GE(w->outline().size(), 12u);
   EXPECT_GE(w->cylinders().size(), 4u);
   EXPECT_TRUE(w->collides({w->cylinders()[0].center.x(), w->cylinders()[0].center.y()}, 0.17));
+}
+
+// Even-odd test against the outline (the world's own is private).
+bool inside_outline(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& q) {
+  bool inside = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[j];
+    if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < (b.x() - a.x()) * (q.y() - a.y()) / (b.y() - a.y()) + a.x()) inside = !inside;
+  }
+  return inside;
+}
+
+// Every room corner: on the floor and an outline vertex, axes horizontal,
+// orthonormal (these rooms have right-angled walls), right-handed and pointing
+// into the room.
+void expect_room_corners_are_frames(const World& w) {
+  for (const auto& c : w.room_corners()) {
+    SCOPED_TRACE(::testing::Message() << "corner (" << c.position.x() << ", " << c.position.y() << ")");
+    EXPECT_EQ(c.position.z(), 0.0);
+    EXPECT_TRUE(std::any_of(w.outline().begin(), w.outline().end(), [&](const Eigen::Vector2d& v) { return (v - c.position.head<2>()).norm() < 1e-12; }));
+    EXPECT_NEAR(c.x_axis.norm(), 1.0, 1e-12);
+    EXPECT_NEAR(c.y_axis.norm(), 1.0, 1e-12);
+    EXPECT_NEAR(c.x_axis.z(), 0.0, 1e-12);
+    EXPECT_NEAR(c.y_axis.z(), 0.0, 1e-12);
+    EXPECT_NEAR(c.x_axis.dot(c.y_axis), 0.0, 1e-12);
+    EXPECT_TRUE(c.x_axis.cross(c.y_axis).isApprox(Eigen::Vector3d::UnitZ(), 1e-12));
+    const Eigen::Vector3d in = c.position + 0.2 * (c.x_axis + c.y_axis);
+    EXPECT_TRUE(inside_outline(w.outline(), in.head<2>()));
+  }
+}
+
+TEST(World, LabHasFourRoomCorners) {
+  const auto corners = lab().room_corners();
+  EXPECT_EQ(corners.size(), 4u);
+  expect_room_corners_are_frames(lab());
+  // The origin corner: x along the west wall's normal (east), y along the south wall's (north).
+  const auto origin = std::find_if(corners.begin(), corners.end(), [](const RoomCorner& c) { return c.position.isZero(); });
+  ASSERT_NE(origin, corners.end());
+  EXPECT_TRUE(origin->x_axis.isApprox(Eigen::Vector3d::UnitX()));
+  EXPECT_TRUE(origin->y_axis.isApprox(Eigen::Vector3d::UnitY()));
+}
+
+TEST(World, AtriumHasEightConcaveCornersAndFourReflexOnesExcluded) {
+  auto w = World::load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/atrium.wp");
+  ASSERT_TRUE(w) << w.error().message;
+  EXPECT_EQ(w->room_corners().size(), 8u);  // 12 outline vertices; the corridors' 4 mouths are reflex
+  expect_room_corners_are_frames(*w);
+  for (const auto& c : w->room_corners()) EXPECT_FALSE(c.position.y() == 5.0 && c.position.x() > 1.0 && c.position.x() < 11.0);
+}
+
+TEST(World, LShapedRoomWrittenClockwiseHasFiveRoomCorners) {
+  lang::DiagnosticSink sink;
+  const lang::SourceFile file{"l.wp", "world w { room r { corners: [(0,4), (2,4), (2,2), (4,2), (4,0), (0,0)] m; height: 2 m; } }"};
+  auto program = lang::parse_program(file, sink);
+  ASSERT_TRUE(program.has_value());
+  auto w = World::from_program(*program);
+  ASSERT_TRUE(w) << w.error().message;
+  const auto corners = w->room_corners();
+  EXPECT_EQ(corners.size(), 5u);
+  for (const auto& c : corners) EXPECT_FALSE(c.position.isApprox(Eigen::Vector3d(2, 2, 0))) << "the reflex corner";
+  expect_room_corners_are_frames(*w);
 }
 
 TEST(World, UncheckedDeclarationsGiveErrorsNotCrashes) {

@@ -470,6 +470,27 @@ bool World::collides(const Vector2d& xy, double radius) const {
   return false;
 }
 
+std::vector<RoomCorner> World::room_corners() const {
+  std::vector<RoomCorner> out;
+  const std::size_t n = outline_.size();
+  // Inward normal of a wall from a to b: the left normal, as the outline is counter-clockwise.
+  const auto inward = [](const Vector2d& a, const Vector2d& b) {
+    const Vector2d d = (b - a).normalized();
+    return Vector3d(-d.y(), d.x(), 0.0);
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vector2d& prev = outline_[(i + n - 1) % n];
+    const Vector2d& at = outline_[i];
+    const Vector2d& next = outline_[(i + 1) % n];
+    if ((at - prev).norm() < 1e-9 || (next - at).norm() < 1e-9) continue;  // a repeated vertex is no corner
+    const Vector3d x = inward(prev, at), y = inward(at, next);
+    // A left turn (interior < 180°) gives x × y = +z; collinear walls (about 0.06°) are no corner.
+    if (x.cross(y).z() <= 1e-3) continue;
+    out.push_back({Vector3d(at.x(), at.y(), 0.0), x, y});
+  }
+  return out;
+}
+
 std::vector<const Polygon*> World::structural_planes() const {
   std::vector<const Polygon*> out;
   for (const auto& p : polygons_)

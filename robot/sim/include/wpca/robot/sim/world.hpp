@@ -40,6 +40,13 @@ struct Cylinder {
   Material material;
 };
 
+// A concave corner of the room where two walls meet the floor: the true
+// candidates for the world frame (thesis §3.6.7, Algorithm 7).
+struct RoomCorner {
+  Eigen::Vector3d position;        // on the floor (z = 0)
+  Eigen::Vector3d x_axis, y_axis;  // horizontal unit inward normals of the two walls; x × y = +z
+};
+
 struct Hit {
   double t = 0.0;  // ray parameter
   Eigen::Vector3d normal;
@@ -64,6 +71,11 @@ class World {
   // The room outline on the floor (z = 0), counter-clockwise.
   [[nodiscard]] const std::vector<Eigen::Vector2d>& outline() const { return outline_; }
   [[nodiscard]] double wall_height_m() const { return wall_height_m_; }
+  // The outline's vertices whose interior angle is < 180° (concave as seen
+  // from inside), in outline order. x_axis is the inward normal of the wall
+  // arriving at the vertex, y_axis that of the wall leaving it; they are
+  // orthogonal only where the walls are.
+  [[nodiscard]] std::vector<RoomCorner> room_corners() const;
   // True planes of the world (floor and walls) for ground-truth checks.
   [[nodiscard]] std::vector<const Polygon*> structural_planes() const;
 

@@ -1,0 +1,7 @@
+find_package(GTest REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+include(GoogleTest)
+add_executable(report_tests report_test.cpp)
+target_link_libraries(report_tests PRIVATE wpca::report opencv_core opencv_imgcodecs GTest::gtest_main wpca::warnings)
+target_compile_definitions(report_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(report_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
