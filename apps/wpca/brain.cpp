@@ -14,6 +14,7 @@
 #include "wpca/beliefs/store.hpp"
 #include "wpca/core/paths.hpp"
 #include "wpca/nodes/nodes.hpp"
+#include "wpca/robot/pose_value.hpp"
 #include "wpca/sensor/source.hpp"
 #include "wpca/wplang/compiler.hpp"
 
@@ -43,6 +44,11 @@ struct Options {
   std::uint64_t seed = 1;
   bool no_noise = false;
   double ack_timeout_s = 5.0;
+  // The brain's sensor (service sensor --on-actions): render on the executor's take-data actions.
+  bool on_actions = false;
+  std::string start;
+  // service beliefs --executor: a plan adopts the world frame (state 14), not the first frame that shows one.
+  bool executor_store = false;
   // Beliefs (replay, service beliefs)
   std::string robot_file = find_beside_binaries("share/wpca/examples/robots/symmbot.wp");
   std::string store = kDefaultStore;
@@ -151,7 +157,9 @@ Expected<LoadedRobot> load_robot() {
         break;
       }
   if (id.empty()) return Error{ErrorCode::Invalid, fmt::format("{}: declares no robot; give --robot-id", g_options.robot_file)};
-  auto store = beliefs::BeliefStore::from_program(id, *program);
+  beliefs::RevisionConfig config;
+  config.adopt_world_frame_on_sight = !g_options.executor_store;
+  auto store = beliefs::BeliefStore::from_program(id, *program, config);
   if (!store) return store.error();
   return LoadedRobot{std::make_unique<beliefs::BeliefStore>(std::move(*store)), id};
 }
@@ -274,7 +282,40 @@ int run_replay() {
   return status;
 }
 
+// The brain's sensor: frames when the executor asks (ACTION_TAKE_DATA), at
+// the pose the motion service reports.
+int run_service_sensor_on_actions() {
+  const Options& o = g_options;
+  if (o.world.empty()) return std::cerr << "wpca service sensor: --on-actions needs --world FILE\n", 1;
+  auto world = robot::sim::World::load(o.world, o.world_name);
+  if (!world) return std::cerr << "wpca service sensor: " << world.error().message << "\n", 1;
+  nodes::SimRobotSpec spec;
+  spec.world_path = o.world;
+  spec.world_name = o.world_name;
+  spec.seed = o.seed;
+  spec.noise = !o.no_noise;
+  auto mount = robot::load_camera_pose(o.robot_file);
+  if (!mount) return std::cerr << "wpca service sensor: " << mount.error().message << "\n", 1;
+  spec.robot_T_camera = *mount;
+  if (!o.start.empty()) {
+    auto p = sensor::parse_pose(o.start);
+    if (!p) return std::cerr << fmt::format("wpca service sensor: --start '{}' must be x,y,yaw_deg\n", o.start), 1;
+    spec.start = *p;
+  } else {
+    const auto poses = sensor::random_poses(*world, 1, o.seed);
+    if (poses.empty()) return std::cerr << "wpca service sensor: no free start pose\n", 1;
+    spec.start = poses.front();
+  }
+  const nodes::NodeOptions node{o.domain, robot_id_or_default()};
+  auto sensor_node = nodes::SimSensorNode::start(node, spec);
+  if (!sensor_node) return std::cerr << "wpca service sensor: " << sensor_node.error().message << "\n", 1;
+  wait_for_stop(fmt::format("wpca service sensor: simulated Kinect of '{}' in world '{}', rendering on the executor's actions", node.robot_id,
+                            world->name()));
+  return 0;
+}
+
 int run_service_sensor() {
+  if (g_options.on_actions) return run_service_sensor_on_actions();
   auto source = open_source("wpca service sensor");
   if (!source) return std::cerr << "wpca service sensor: " << source.error().message << "\n", 1;
   const nodes::NodeOptions node{g_options.domain, robot_id_or_default()};
@@ -372,7 +413,7 @@ int run_client(const std::string& text) {
 
 }  // namespace
 
-void add_brain_commands(CLI::App& app) {
+CLI::App* add_brain_commands(CLI::App& app) {
   g_replay = app.add_subcommand("replay",
                                 "replay a recording (or simulated frames of --world) through sensor -> perception -> beliefs over DDS in one "
                                 "process, print a line per frame, then answer shape queries until Ctrl-C");
@@ -389,6 +430,10 @@ void add_brain_commands(CLI::App& app) {
   add_source(g_service_sensor);
   g_service_sensor->add_option("--robot", g_options.robot_file, "robot file (its robot name is the default --robot-id; its mount for --world)")
       ->check(CLI::ExistingFile)->capture_default_str();
+  g_service_sensor->add_flag("--on-actions", g_options.on_actions,
+                             "with --world: render a frame on each take-data action of a plan executor (`wpca service executor`), at the pose "
+                             "the motion service reports, instead of replaying --pose/--random");
+  g_service_sensor->add_option("--start", g_options.start, "with --on-actions: the start pose x,y,yaw_deg (default: random by --seed; give the motion service the same)");
   add_domain(g_service_sensor);
   add_robot_id(g_service_sensor);
   g_service_perception = g_service->add_subcommand("perception", "turn depth frames into WP sets (planes, lines, points, the world frame)");
@@ -399,6 +444,9 @@ void add_brain_commands(CLI::App& app) {
   add_robot_id(g_service_perception);
   g_service_beliefs = g_service->add_subcommand("beliefs", "the belief store: revise WP sets, persist, answer shape queries");
   add_store(g_service_beliefs);
+  g_service_beliefs->add_flag("--executor", g_options.executor_store,
+                              "a plan executor drives this store: its plan adopts the world frame (Find World Frame state 14) instead of the "
+                              "first frame that shows one");
   add_domain(g_service_beliefs);
   add_robot_id(g_service_beliefs);
 
@@ -412,6 +460,7 @@ void add_brain_commands(CLI::App& app) {
   add_client(g_query);
   add_domain(g_query);
   g_query->add_option("--robot-id", g_options.robot_id, "whose store (default: the first to answer)");
+  return g_service;
 }
 
 int run_brain() {

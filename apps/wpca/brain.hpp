@@ -9,8 +9,9 @@
 
 namespace wpca::app {
 
-// Adds the subcommands; `run_brain` runs whichever was parsed (-1: none).
-void add_brain_commands(CLI::App& app);
+// Adds the subcommands (returns `service`, which run.hpp extends); `run_brain`
+// runs whichever was parsed (-1: none).
+CLI::App* add_brain_commands(CLI::App& app);
 [[nodiscard]] int run_brain();
 
 }  // namespace wpca::app

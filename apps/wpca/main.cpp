@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "brain.hpp"
+#include "run.hpp"
 #include "draw.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/pose_value.hpp"
@@ -147,7 +148,8 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   perceive->add_option("--png", png_dir, "write one PNG per frame here: planes coloured, lines red, world frame axes");
 
-  app::add_brain_commands(app);
+  CLI::App* service = app::add_brain_commands(app);
+  app::add_run_commands(app, *service);
 
   try {
     app.parse(argc, argv);
@@ -157,6 +159,7 @@ int run(int argc, char** argv) {
     app.exit(e);
     return 2;
   }
+  if (const int status = app::run_run(); status >= 0) return status;
   if (const int status = app::run_brain(); status >= 0) return status;
   if (sim->parsed()) return run_sim(world_path, world_name, robot_path, out, poses, random_count, seed, !no_noise);
   return run_perceive(folder, segmenter, subsample, png_dir);

@@ -43,7 +43,7 @@ struct BeliefsNode::Impl {
   std::unique_ptr<dds::Participant> participant;
   std::unique_ptr<Announcer> announcer;
   LostSampleLogger lost_wp_sets{dds::kWpSets.name}, lost_proposals{dds::kBeliefProposals.name}, lost_queries{dds::kQueryRequests.name};
-  eprosima::fastdds::dds::DataReader *wp_sets = nullptr, *proposals = nullptr, *requests = nullptr;
+  eprosima::fastdds::dds::DataReader *wp_sets = nullptr, *proposals = nullptr, *requests = nullptr, *actions = nullptr, *results = nullptr;
   eprosima::fastdds::dds::DataWriter *beliefs_out = nullptr, *updates = nullptr, *replies = nullptr;
   std::unique_ptr<beliefs::BeliefStore> store;
   std::unique_ptr<beliefs::BeliefDb> db;
@@ -114,6 +114,7 @@ struct BeliefsNode::Impl {
       msg::BeliefChange change;
       change.id(c.id);
       change.kind(change_kind(c.kind));
+      if (const auto* b = store->find(c.id)) change.revision(b->revision);
       u.changes().push_back(change);
     }
     last_update = u;
@@ -201,15 +202,79 @@ struct BeliefsNode::Impl {
     replies->write(&reply);
   }
 
+  // Commits, publishes and acknowledges one cycle's report (or the reason it was refused).
+  void finish_cycle(const Expected<beliefs::FrameReport>& report, std::uint64_t seq, const std::string& what) {
+    BeliefsProgress progress;
+    progress.seq = seq;
+    if (!report) {
+      progress.rejected = report.error().message;
+      spdlog::warn("beliefs: {} (cycle {}) refused: {}", what, seq, report.error().message);
+      if (on_frame) on_frame(progress);
+      return;
+    }
+    if (!report->duplicate && !apply(*report, fmt::format("{} (cycle {})", what, seq))) return;
+    acknowledge(*report);
+    progress.added = report->added;
+    progress.merged = report->merged;
+    progress.removed = report->removed;
+    progress.updated = report->updated;
+    progress.total = report->belief_count;
+    progress.world_frame_known = report->world_frame_known;
+    progress.duplicate = report->duplicate;
+    if (on_frame) on_frame(progress);
+  }
+
+  // The plan actions on the store (thesis §3.6.7); take data and motions are
+  // acknowledged when their WP set or their ActionResult arrives.
+  void handle(const msg::Action& a) {
+    if (a.robot().to_string() != robot) return;
+    std::optional<beliefs::StoreCommand> command;
+    switch (a.kind()) {
+      case msg::ACTION_NOTHING: command = beliefs::StoreCommand::Nothing; break;
+      case msg::ACTION_FORGET_NON_FLOOR: command = beliefs::StoreCommand::ForgetNonFloor; break;
+      case msg::ACTION_FIND_FLOOR: command = beliefs::StoreCommand::FindFloor; break;
+      case msg::ACTION_ADOPT_WORLD_FRAME: command = beliefs::StoreCommand::AdoptWorldFrame; break;
+      case msg::ACTION_SET_PLAN_DONE: command = beliefs::StoreCommand::SetPlanDone; break;
+      case msg::ACTION_COMBINE_WPS: command = beliefs::StoreCommand::CombineWps; break;
+      case msg::ACTION_EXTEND_WPS: command = beliefs::StoreCommand::ExtendWps; break;
+      case msg::ACTION_TERMINATE: command = beliefs::StoreCommand::Terminate; break;
+      default: return;
+    }
+    std::scoped_lock lock(mutex);
+    finish_cycle(store->apply(*command, a.seq()), a.seq(), beliefs::store_command_name(*command));
+  }
+
+  // Algorithm 9's result becomes the pose belief (§5.4.1).
+  void handle(const msg::ActionResult& r) {
+    if (r.robot().to_string() != robot) return;
+    std::scoped_lock lock(mutex);
+    auto odom = pose_from_wire(r.odom_T_robot(), "odom_T_robot");
+    if (!odom) return finish_cycle(odom.error(), r.seq(), "a motion result");
+    Eigen::Matrix3d covariance;
+    for (int i = 0; i < 9; ++i) covariance(i / 3, i % 3) = r.covariance()[static_cast<std::size_t>(i)];
+    // A refused motion did not move the robot: the cycle still ends here.
+    finish_cycle(r.ok() ? store->motion_update(r.seq(), *odom, covariance) : store->apply(beliefs::StoreCommand::Nothing, r.seq()), r.seq(),
+                 "a motion result");
+  }
+
   void run_revisions() {
+    DataWaiter waiter;
+    for (auto* r : {wp_sets, actions, results, proposals}) waiter.attach(r);
+    constexpr auto now = std::chrono::milliseconds(0);
     while (!stop) {
-      const bool frames = take_all<msg::WpSet>(wp_sets, [&](const msg::WpSet& s) {
+      waiter.wait(std::chrono::milliseconds(100));
+      take_all<msg::WpSet>(wp_sets, [&](const msg::WpSet& s) {
         if (!stop) handle(s);
-      }, std::chrono::milliseconds(50));
-      const bool proposed = take_all<msg::Belief>(proposals, [&](const msg::Belief& b) {
+      }, now);
+      take_all<msg::Action>(actions, [&](const msg::Action& a) {
+        if (!stop) handle(a);
+      }, now);
+      take_all<msg::ActionResult>(results, [&](const msg::ActionResult& r) {
+        if (!stop) handle(r);
+      }, now);
+      take_all<msg::Belief>(proposals, [&](const msg::Belief& b) {
         if (!stop) handle(b);
-      }, std::chrono::milliseconds(frames ? 0 : 50));
-      (void)proposed;
+      }, now);
     }
   }
   void run_queries() {
@@ -280,6 +345,12 @@ Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& opt
   if (!wp_sets) return wp_sets.error();
   if (!proposals) return proposals.error();
   if (!requests) return requests.error();
+  auto actions = impl->participant->reader<msg::ActionPubSubType>(dds::kActions);
+  auto results = impl->participant->reader<msg::ActionResultPubSubType>(dds::kActionResults);
+  if (!actions) return actions.error();
+  if (!results) return results.error();
+  impl->actions = *actions;
+  impl->results = *results;
   impl->wp_sets = *wp_sets;
   impl->proposals = *proposals;
   impl->requests = *requests;
@@ -298,6 +369,11 @@ std::uint64_t BeliefsNode::last_seq() const {
 std::vector<beliefs::Belief> BeliefsNode::snapshot() const {
   std::scoped_lock lock(impl_->mutex);
   return impl_->store->all();
+}
+
+beliefs::StoreState BeliefsNode::state() const {
+  std::scoped_lock lock(impl_->mutex);
+  return impl_->store->state();
 }
 
 std::string BeliefsNode::failure() const {

@@ -16,7 +16,10 @@
 
 #include "wpca/beliefs/belief.hpp"
 #include "wpca/core/expected.hpp"
+#include "wpca/executor/executor.hpp"
+#include "wpca/motion/motion.hpp"
 #include "wpca/perception/perception.hpp"
+#include "wpca/robot/sim/drive.hpp"
 
 namespace wpca::sensor {
 class FrameSource;
@@ -124,11 +127,116 @@ class BeliefsNode {
   [[nodiscard]] std::vector<beliefs::Belief> snapshot() const;
   // Non-empty when the node stopped on a fatal error (e.g. the database failed).
   [[nodiscard]] std::string failure() const;
+  // The store's state (world_T_odom once the world frame is known).
+  [[nodiscard]] beliefs::StoreState state() const;
 
   struct Impl;
 
  private:
   explicit BeliefsNode(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// --- the simulated robot: sensor and motion, driven by the executor's actions
+
+// One simulated Symmbot (DESIGN.md §6): the world, where it starts, its seed.
+// The sensor and the motion node of one robot get the same spec.
+struct SimRobotSpec {
+  std::string world_path;  // a .wp file with a world
+  std::string world_name;  // which world of it; empty: the first
+  Eigen::Isometry3d robot_T_camera = robot::kinect_mount();  // belief 6 of the robot file
+  robot::sim::Pose2 start;
+  std::uint64_t seed = 1;  // the drive's noise; frame k is rendered with seed * 1000003 + k (as embedded::SimRig)
+  bool noise = true;
+  // Resuming a run: where the drive was and what its odometry said.
+  std::optional<robot::sim::DriveState> drive;
+  std::optional<motion::PoseEstimate> odometry;
+};
+
+// The simulated Kinect as a service: on each ACTION_TAKE_DATA it renders the
+// frame at the true pose the motion node reported for the action's pose_seq
+// (waiting for that ActionResult), with that result's odometry, and publishes
+// it on wpca/depth_frames with the action's seq.
+class SimSensorNode {
+ public:
+  [[nodiscard]] static Expected<std::unique_ptr<SimSensorNode>> start(const NodeOptions& options, const SimRobotSpec& spec);
+  ~SimSensorNode();
+  SimSensorNode(const SimSensorNode&) = delete;
+  SimSensorNode& operator=(const SimSensorNode&) = delete;
+  [[nodiscard]] std::string failure() const;
+  struct Impl;
+
+ private:
+  explicit SimSensorNode(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// Motion as a service (thesis §3.6.8.1): ACTION_ROTATE / ACTION_TRANSLATE
+// executed once per seq on the simulated Create (compensated, Table 3.1 /
+// Eq. 3.3), the result (odometry by Algorithm 9, bump, ground truth) on
+// wpca/action_results. A resent action gets the same result again.
+class MotionNode {
+ public:
+  [[nodiscard]] static Expected<std::unique_ptr<MotionNode>> start(const NodeOptions& options, const SimRobotSpec& spec,
+                                                                   const motion::MotionConfig& config = {});
+  ~MotionNode();
+  MotionNode(const MotionNode&) = delete;
+  MotionNode& operator=(const MotionNode&) = delete;
+  // For saving a run to resume: the drive and the odometry now.
+  [[nodiscard]] robot::sim::DriveState drive_state() const;
+  [[nodiscard]] motion::PoseEstimate odometry() const;
+  struct Impl;
+
+ private:
+  explicit MotionNode(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// --- executor -----------------------------------------------------------------
+
+struct ExecutorNodeOptions {
+  // Lockstep: without the cycle's results in this time the action is sent
+  // again (a restarted service picks it up) ...
+  std::chrono::milliseconds ack_timeout{5000};
+  // ... and the services the cycle waits for are checked: one that stopped or
+  // fell silent (ServiceAnnouncement heartbeats) is named, and the run stops
+  // (or, with wait_for_lost_services, waits for it to come back).
+  std::chrono::milliseconds liveness_timeout{3000};
+  bool wait_for_lost_services = false;
+  // How long to wait at the start for the services of the robot.
+  std::chrono::milliseconds discovery_timeout{15000};
+  // A simulator's true start pose, when the caller knows it (the embedded
+  // run): the truth of frames taken before the first motion.
+  std::optional<Eigen::Isometry3d> start_truth;
+};
+
+// The executor's end of the DDS cycle: executor::Ports over wpca/actions out
+// and wpca/belief_updates, wpca/beliefs (a mirror of the store),
+// wpca/wp_sets and wpca/action_results in; wpca/plan_status out.
+class ExecutorNode {
+ public:
+  [[nodiscard]] static Expected<std::unique_ptr<ExecutorNode>> start(const NodeOptions& options, const ExecutorNodeOptions& executor = {});
+  ~ExecutorNode();
+  ExecutorNode(const ExecutorNode&) = delete;
+  ExecutorNode& operator=(const ExecutorNode&) = delete;
+  // Waits until the belief store has announced itself and the mirror holds
+  // its beliefs; returns the last cycle it acknowledged (0: a fresh store).
+  [[nodiscard]] Expected<std::uint64_t> wait_for_store();
+  [[nodiscard]] executor::Ports& ports();
+  void publish_status(const executor::CycleReport& report, bool done, const std::string& message);
+  // Per cycle, from the action results: the odometry and, in a simulator, the truth.
+  struct Stamped {
+    std::uint64_t seq = 0;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  };
+  [[nodiscard]] const std::vector<Stamped>& odometry() const;
+  [[nodiscard]] const std::vector<Stamped>& truth() const;
+  // The truth at the last frame taken (a simulator; identity otherwise).
+  [[nodiscard]] bool truth_at_last_frame(Eigen::Isometry3d& world_T_robot) const;
+  struct Impl;
+
+ private:
+  explicit ExecutorNode(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
 
