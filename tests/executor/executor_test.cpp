@@ -1,0 +1,984 @@
+// Unit tests of the plan executor (services/executor): the BDI cycle over the
+// plan IR against a fake Ports that records every cycle, serves scripted
+// percepts and bumps, and applies the store commands to a BeliefView the test
+// controls (or, where the beliefs themselves matter, to a real BeliefStore).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "wpca/beliefs/store.hpp"
+#include "wpca/executor/executor.hpp"
+#include "wpca/perception/types.hpp"
+#include "wpca/wplang/standard_skills.hpp"
+
+namespace {
+using namespace wpca;
+using executor::Command;
+using executor::CycleReport;
+using executor::Finish;
+using Kind = executor::Command::Kind;
+
+const std::string kSource = WPCA_SOURCE_DIR;
+const std::string kSymmbot = kSource + "/examples/robots/symmbot.wp";
+
+constexpr double deg(double d) { return d * M_PI / 180.0; }
+
+// --- the fake ports ----------------------------------------------------------
+
+// Records every (seq, Command); TakeData serves the next scripted percept (an
+// empty WpSet once the script is used up), Translate the next scripted bump
+// (none once used up). The view starts with the program's innate beliefs.
+// Without a real store the store commands are applied by hand: SetPlanDone
+// sets belief 12 (plan_done), Terminate belief 7 (terminate), AdoptWorldFrame
+// adds a WorldFrame belief. With a real store (real_store = true) percepts are
+// revised into it and store commands applied by BeliefStore::apply, and the
+// view follows the store's change list.
+class FakePorts final : public executor::Ports {
+ public:
+  explicit FakePorts(const lang::Program& program, bool real_store = false) {
+    auto s = beliefs::BeliefStore::from_program("fake", program);
+    if (!s) {
+      setup_error = s.error().message;
+      return;
+    }
+    for (const auto& b : s->all()) view.upsert(b);
+    if (real_store) store.emplace(std::move(*s));
+  }
+
+  Expected<executor::CycleResult> run(std::uint64_t seq, const Command& command) override {
+    received.emplace_back(seq, command);
+    if (auto it = fail_at.find(seq); it != fail_at.end()) return Error{ErrorCode::Io, it->second};
+    executor::CycleResult result;
+    switch (command.kind) {
+      case Kind::TakeData: {
+        perception::WpSet wps;
+        if (!percepts.empty()) {
+          wps = std::move(percepts.front());
+          percepts.pop_front();
+        }
+        if (store) {
+          beliefs::Observation o;
+          o.robot_id = "fake";
+          o.seq = seq;
+          o.wps = wps;
+          auto report = store->revise(o);
+          if (!report) return report.error();
+          refresh(*report);
+        }
+        result.percept = std::move(wps);
+        break;
+      }
+      case Kind::Translate:
+        if (!bumps.empty()) {
+          result.bumped = bumps.front();
+          bumps.pop_front();
+        }
+        result.executed = result.bumped ? command.value / 2 : command.value;
+        break;
+      case Kind::Rotate: result.executed = command.value; break;
+      case Kind::Store:
+        if (store) {
+          auto report = store->apply(command.store, seq);
+          if (!report) return report.error();
+          refresh(*report);
+        } else {
+          apply_by_hand(command.store, seq);
+        }
+        break;
+    }
+    if (on_command) on_command(seq, command, view);
+    result.world_frame_known = view.world_frame_known();
+    result.belief_count = view.size();
+    return result;
+  }
+  const executor::BeliefView& beliefs() const override { return view; }
+
+  std::vector<Command> commands() const {
+    std::vector<Command> out;
+    for (const auto& [seq, c] : received) out.push_back(c);
+    return out;
+  }
+
+  std::string setup_error;
+  std::vector<std::pair<std::uint64_t, Command>> received;
+  std::deque<perception::WpSet> percepts;
+  std::deque<bool> bumps;
+  std::map<std::uint64_t, std::string> fail_at;  // seq -> the error the cycle returns
+  std::function<void(std::uint64_t, const Command&, executor::BeliefView&)> on_command;
+  std::optional<beliefs::BeliefStore> store;
+  executor::BeliefView view;
+
+ private:
+  void refresh(const beliefs::FrameReport& report) {
+    for (const auto& c : report.changes) {
+      if (c.kind == beliefs::Change::Kind::Removed)
+        view.erase(c.id);
+      else if (const auto* b = store->find(c.id))
+        view.upsert(*b);
+    }
+  }
+  void set_flag(beliefs::BeliefId id, double value) {
+    const beliefs::Belief* b = view.find(id);
+    beliefs::Belief copy = b ? *b : beliefs::Belief{};
+    copy.id = id;
+    copy.value = {value};
+    ++copy.revision;
+    view.upsert(std::move(copy));
+  }
+  void apply_by_hand(beliefs::StoreCommand command, std::uint64_t seq) {
+    switch (command) {
+      case beliefs::StoreCommand::SetPlanDone: set_flag(12, 1.0); break;
+      case beliefs::StoreCommand::Terminate: set_flag(7, 1.0); break;
+      case beliefs::StoreCommand::AdoptWorldFrame: {
+        beliefs::Belief w;
+        w.id = 1000;
+        w.type = beliefs::BeliefType::WorldFrame;
+        w.name = "world_frame";
+        w.value = beliefs::pose_value(Eigen::Isometry3d::Identity());
+        w.first_seq = w.last_seq = seq;
+        view.upsert(std::move(w));
+        break;
+      }
+      default: break;
+    }
+  }
+};
+
+// Sets the uncertainty of the named belief (so known()/uncertain() change).
+void set_uncertainty(executor::BeliefView& view, const std::string& name, double u) {
+  const beliefs::Belief* b = view.find(name);
+  ASSERT_NE(b, nullptr) << name;
+  beliefs::Belief copy = *b;
+  copy.uncertainty = {u};
+  view.upsert(std::move(copy));
+}
+
+// --- programs ----------------------------------------------------------------
+
+// Writes `text` to a fresh file in a temp dir of its own and loads it.
+Expected<executor::LoadedProgram> load_text(const std::string& name, const std::string& text) {
+  namespace fs = std::filesystem;
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::path(testing::TempDir()) / fmt::format("wpca_executor_{}_{}_{}", info->test_suite_name(), info->name(), name);
+  fs::create_directories(dir);
+  const fs::path file = dir / (name + ".wp");
+  std::ofstream(file) << text;
+  return executor::load_program(file.string());
+}
+
+std::string import_symmbot() { return fmt::format("import \"{}\";\n", kSymmbot); }
+
+// Runs `plans` to the end against `ports`; the reports in order.
+struct RunLog {
+  Finish finish = Finish::Running;
+  std::string why;
+  std::vector<CycleReport> reports;
+  std::vector<std::string> done;
+};
+RunLog run_all(const lang::PlanProgram& plans, FakePorts& ports, executor::ExecutorOptions options = {}) {
+  RunLog r;
+  auto brain = executor::Executor::create(plans, ports, options);
+  if (!brain) {
+    r.finish = Finish::Failed;
+    r.why = "create: " + brain.error().message;
+    return r;
+  }
+  r.finish = (*brain)->run([&](const CycleReport& c) { r.reports.push_back(c); });
+  r.why = (*brain)->why();
+  r.done = (*brain)->plans_done();
+  return r;
+}
+
+std::string trace_of(const RunLog& r) {
+  std::string s = fmt::format("finish: {} ({})\n", executor::finish_name(r.finish), r.why);
+  for (const auto& c : r.reports) s += fmt::format("{} {}/{}/{} {}{}\n", c.seq, c.goal, c.plan, c.state, c.action, c.reactive ? " REACTIVE" : "");
+  return s;
+}
+
+perception::Plane plane(Eigen::Vector3d normal, double offset_m, double area_m2, double rms_m = 0.01) {
+  perception::Plane p;
+  p.normal = normal.normalized();
+  p.offset_m = offset_m;
+  p.area_m2 = area_m2;
+  p.rms_m = rms_m;
+  p.support = 1000;
+  p.centroid = p.normal * p.offset_m;  // the foot of the perpendicular from the robot
+  return p;
+}
+perception::Plane floor_plane(double rms_m = 0.01) {
+  perception::Plane p = plane({0, 0, 1}, 0.0, 20.0, rms_m);
+  p.centroid = {0, 2, 0};
+  return p;
+}
+// A WP set with the floor (index 0) and the given planes.
+perception::WpSet percept(std::vector<perception::Plane> others = {}, bool world_frame = false) {
+  perception::WpSet w;
+  w.planes.push_back(floor_plane());
+  w.floor = 0;
+  for (auto& p : others) w.planes.push_back(std::move(p));
+  if (world_frame) {
+    perception::WorldFrame f;
+    f.planes = {0, 1, 2};
+    f.uncertainty = {0.01, 0.01, 0.01};
+    w.world_frame = f;
+  }
+  return w;
+}
+
+#define LOAD(var, expr)                              \
+  auto var##_loaded = (expr);                        \
+  ASSERT_TRUE(var##_loaded) << var##_loaded.error().message; \
+  auto& var = *var##_loaded
+
+// --- 1. goal choice ---------------------------------------------------------
+
+// Beliefs open (uncertainty inf: uncertain() holds) until the fake closes them.
+const char* kGoalBeliefs = R"(
+belief a_open : FACT = 0 uncertainty inf;
+belief b_open : FACT = 0 uncertainty inf;
+belief never  : FACT = 0 uncertainty 0;
+)";
+
+TEST(GoalChoice, HigherPriorityGoalRunsFirstAndAFalseGoalIsSkipped) {
+  LOAD(p, load_text("goals", std::string(kGoalBeliefs) + R"(
+plan pa { start: rotate(1 deg) -> done; }
+plan pb { start: rotate(2 deg) -> done; }
+plan pc { start: rotate(3 deg) -> done; }
+goal gb priority 2 achieve pb when uncertain(b_open);
+goal gc priority 0 achieve pc when uncertain(never);
+goal ga priority 1 achieve pa when uncertain(a_open);
+)"));
+  FakePorts ports(p.program);
+  ASSERT_EQ(ports.setup_error, "");
+  // Each plan closes its goal: pa's rotation a_open, pb's b_open.
+  ports.on_command = [](std::uint64_t, const Command& c, executor::BeliefView& v) {
+    if (c.kind != Kind::Rotate) return;
+    if (std::abs(c.value - deg(1)) < 1e-12) set_uncertainty(v, "a_open", 0.0);
+    if (std::abs(c.value - deg(2)) < 1e-12) set_uncertainty(v, "b_open", 0.0);
+  };
+  const RunLog r = run_all(p.plans, ports);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::NoGoal);
+  ASSERT_EQ(r.reports.size(), 2u);
+  EXPECT_EQ(r.reports[0].goal, "ga");
+  EXPECT_EQ(r.reports[0].plan, "pa");
+  EXPECT_NEAR(r.reports[0].command.value, deg(1), 1e-12);
+  EXPECT_EQ(r.reports[1].goal, "gb");
+  EXPECT_EQ(r.reports[1].plan, "pb");
+  EXPECT_NEAR(r.reports[1].command.value, deg(2), 1e-12);
+  EXPECT_EQ(r.done, (std::vector<std::string>{"pa", "pb"}));
+}
+
+TEST(GoalChoice, EqualGoalPrioritiesAreOrderedByThePlansOwnPriority) {
+  LOAD(p, load_text("goals", std::string(kGoalBeliefs) + R"(
+plan p_low  { priority 5; start: rotate(1 deg) -> done; }
+plan p_high { priority 2; start: rotate(2 deg) -> done; }
+plan p_none { start: rotate(3 deg) -> done; }
+goal g_none priority 1 achieve p_none when uncertain(a_open) or uncertain(b_open);
+goal g_low  priority 1 achieve p_low  when uncertain(a_open);
+goal g_high priority 1 achieve p_high when uncertain(b_open);
+)"));
+  FakePorts ports(p.program);
+  ASSERT_EQ(ports.setup_error, "");
+  ports.on_command = [](std::uint64_t, const Command& c, executor::BeliefView& v) {
+    if (c.kind != Kind::Rotate) return;
+    if (std::abs(c.value - deg(1)) < 1e-12) set_uncertainty(v, "a_open", 0.0);
+    if (std::abs(c.value - deg(2)) < 1e-12) set_uncertainty(v, "b_open", 0.0);
+  };
+  const RunLog r = run_all(p.plans, ports);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::NoGoal);
+  // p_high (2) before p_low (5); a plan without a priority comes last, and
+  // by then its goal no longer holds.
+  EXPECT_EQ(r.done, (std::vector<std::string>{"p_high", "p_low"}));
+  ASSERT_EQ(r.reports.size(), 2u);
+  EXPECT_EQ(r.reports[0].goal, "g_high");
+  EXPECT_EQ(r.reports[1].goal, "g_low");
+}
+
+TEST(GoalChoice, APlanWhoseOwnWhenIsFalseIsFilteredOut) {
+  LOAD(p, load_text("goals", std::string(kGoalBeliefs) + R"(
+plan p_blocked { priority 0; when uncertain(never); start: rotate(9 deg) -> done; }
+plan p_ok { start: rotate(1 deg) -> done; }
+goal g_blocked priority 0 achieve p_blocked when uncertain(a_open);
+goal g_ok priority 1 achieve p_ok when uncertain(a_open);
+)"));
+  FakePorts ports(p.program);
+  ASSERT_EQ(ports.setup_error, "");
+  ports.on_command = [](std::uint64_t, const Command& c, executor::BeliefView& v) {
+    if (c.kind == Kind::Rotate) set_uncertainty(v, "a_open", 0.0);
+  };
+  const RunLog r = run_all(p.plans, ports);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::NoGoal);
+  ASSERT_EQ(r.reports.size(), 1u);
+  EXPECT_EQ(r.reports[0].goal, "g_ok");
+  EXPECT_EQ(r.reports[0].plan, "p_ok");
+  EXPECT_NEAR(r.reports[0].command.value, deg(1), 1e-12);
+}
+
+TEST(GoalChoice, NoGoalWhoseWhenHoldsFinishesWithNoGoal) {
+  LOAD(p, load_text("goals", std::string(kGoalBeliefs) + R"(
+plan pa { start: rotate(1 deg) -> done; }
+goal ga priority 1 achieve pa when uncertain(never);
+)"));
+  FakePorts ports(p.program);
+  const RunLog r = run_all(p.plans, ports);
+  EXPECT_EQ(r.finish, Finish::NoGoal) << trace_of(r);
+  EXPECT_TRUE(ports.received.empty());
+}
+
+TEST(GoalChoice, APlanThatEndsWithoutActingWhileItsGoalHoldsFailsTheRun) {
+  // idle reaches `done` without an action; nothing changed, so its goal
+  // would be chosen again and again within one step: the run must end, not spin.
+  LOAD(p, load_text("goals", std::string(kGoalBeliefs) + R"(
+plan idle { start: if known(never) -> done else rotate(1 deg) -> done; }
+goal g_idle priority 1 achieve idle when known(never);
+)"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.max_cycles = 10;
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::Failed);
+  EXPECT_NE(r.why.find("idle"), std::string::npos) << r.why;
+  EXPECT_NE(r.why.find("without an action"), std::string::npos) << r.why;
+  EXPECT_TRUE(ports.received.empty());
+  {
+    // Under --plan it is simply done.
+    FakePorts forced(p.program);
+    executor::ExecutorOptions f;
+    f.plan = "idle";
+    const RunLog d = run_all(p.plans, forced, f);
+    EXPECT_EQ(d.finish, Finish::PlanDone) << trace_of(d);
+    EXPECT_EQ(d.done, std::vector<std::string>{"idle"});
+    EXPECT_TRUE(forced.received.empty());
+  }
+}
+
+TEST(GoalChoice, APlanMayEndWithoutActingAfterItHasActed) {
+  // The last transition has no action, but the plan acted in an earlier
+  // cycle: it is done normally, and the goals choose again.
+  LOAD(p, load_text("goals", std::string(kGoalBeliefs) + R"(
+plan pa { start: rotate(1 deg) -> s1; s1: if known(never) -> done else rotate(2 deg) -> done; }
+goal ga priority 1 achieve pa when uncertain(a_open);
+)"));
+  FakePorts ports(p.program);
+  ports.on_command = [](std::uint64_t, const Command&, executor::BeliefView& v) { set_uncertainty(v, "a_open", 0.0); };
+  const RunLog r = run_all(p.plans, ports);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::NoGoal);
+  EXPECT_EQ(r.done, std::vector<std::string>{"pa"});
+  ASSERT_EQ(ports.received.size(), 1u);
+  EXPECT_NEAR(ports.received[0].second.value, deg(1), 1e-12);
+}
+
+// --- 2. --plan ----------------------------------------------------------------
+
+TEST(ForcedPlan, RunsThatPlanOnceAndFinishesWithPlanDone) {
+  LOAD(p, load_text("forced", std::string(kGoalBeliefs) + R"(
+plan pa { start: rotate(1 deg) -> done; }
+plan pb { start: rotate(2 deg) -> s1; s1: translate(1 m) -> done; }
+goal ga priority 1 achieve pa when uncertain(a_open);
+)"));
+  {
+    // The goal would run pa again and again.
+    FakePorts ports(p.program);
+    executor::ExecutorOptions o;
+    o.max_cycles = 5;
+    const RunLog r = run_all(p.plans, ports, o);
+    EXPECT_EQ(r.finish, Finish::MaxCycles) << trace_of(r);
+    EXPECT_EQ(ports.received.size(), 5u);
+  }
+  for (const std::string name : {"pa", "pb"}) {
+    FakePorts ports(p.program);
+    executor::ExecutorOptions o;
+    o.plan = name;
+    const RunLog r = run_all(p.plans, ports, o);
+    SCOPED_TRACE(trace_of(r));
+    EXPECT_EQ(r.finish, Finish::PlanDone);
+    EXPECT_EQ(r.done, std::vector<std::string>{name});
+    EXPECT_EQ(ports.received.size(), name == "pa" ? 1u : 2u);
+    for (const auto& c : r.reports) {
+      EXPECT_EQ(c.plan, name);
+      EXPECT_EQ(c.goal, "");
+    }
+  }
+}
+
+TEST(ForcedPlan, AnUnknownPlanIsAnErrorNamingItAndListingThePlans) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "drive_circle";
+  auto brain = executor::Executor::create(p.plans, ports, o);
+  ASSERT_FALSE(brain);
+  const std::string& m = brain.error().message;
+  EXPECT_NE(m.find("drive_circle"), std::string::npos) << m;
+  for (const char* plan : {"drive_square", "drive_square_ccw", "drive_square_by_hand", "find_floor_plane", "shutdown"})
+    EXPECT_NE(m.find(plan), std::string::npos) << plan << " is not listed: " << m;
+  EXPECT_TRUE(ports.received.empty());
+}
+
+TEST(ForcedPlan, AProgramWithoutGoalsNeedsAPlan) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  ASSERT_TRUE(p.plans.goals.empty());
+  FakePorts ports(p.program);
+  auto brain = executor::Executor::create(p.plans, ports);
+  ASSERT_FALSE(brain);
+  EXPECT_NE(brain.error().message.find("goal"), std::string::npos) << brain.error().message;
+  EXPECT_NE(brain.error().message.find("--plan"), std::string::npos) << brain.error().message;
+}
+
+// --- 3. FSM stepping -----------------------------------------------------------
+
+TEST(FsmStepping, DriveSquareByHandIsFourTranslationsAndRotationsInSeqOrder) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "drive_square_by_hand";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  ASSERT_EQ(ports.received.size(), 8u);
+  const std::vector<std::string> states{"start", "s1", "s2", "s3", "s4", "s5", "s6", "s7"};
+  ASSERT_EQ(r.reports.size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) {
+    const auto& [seq, c] = ports.received[i];
+    EXPECT_EQ(seq, i + 1);
+    EXPECT_EQ(r.reports[i].seq, i + 1);
+    EXPECT_EQ(r.reports[i].state, states[i]);
+    if (i % 2 == 0) {
+      EXPECT_EQ(c.kind, Kind::Translate) << i;
+      EXPECT_NEAR(c.value, 1.0, 1e-12) << i;
+    } else {
+      EXPECT_EQ(c.kind, Kind::Rotate) << i;
+      EXPECT_NEAR(c.value, M_PI / 2, 1e-12) << i;
+    }
+  }
+}
+
+TEST(FsmStepping, FirstSeqNumbersTheCycles) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "drive_square_by_hand";
+  o.first_seq = 41;
+  auto brain = executor::Executor::create(p.plans, ports, o);
+  ASSERT_TRUE(brain) << brain.error().message;
+  EXPECT_EQ((*brain)->run(), Finish::PlanDone) << (*brain)->why();
+  ASSERT_EQ(ports.received.size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) EXPECT_EQ(ports.received[i].first, 41 + i);
+  EXPECT_EQ((*brain)->next_seq(), 49u);
+  EXPECT_EQ((*brain)->cycles(), 8u);
+}
+
+TEST(FsmStepping, DriveSquareTraceGivesFourOneMetreSidesAndQuarterTurns) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  for (const std::string name : {"drive_square", "drive_square_ccw"}) {
+    SCOPED_TRACE(name);
+    FakePorts ports(p.program);
+    executor::ExecutorOptions o;
+    o.plan = name;
+    const RunLog r = run_all(p.plans, ports, o);
+    SCOPED_TRACE(trace_of(r));
+    EXPECT_EQ(r.finish, Finish::PlanDone);
+    int translations = 0, rotations = 0;
+    for (std::size_t i = 0; i < ports.received.size(); ++i) {
+      const auto& [seq, c] = ports.received[i];
+      EXPECT_EQ(seq, i + 1);
+      EXPECT_EQ(r.reports[i].state, "start");  // one transition, several cycles
+      if (c.kind == Kind::Translate) {
+        ++translations;
+        EXPECT_NEAR(c.value, 1.0, 1e-9) << i;
+        if (i > 0) {
+          EXPECT_EQ(ports.received[i - 1].second.kind, Kind::Rotate) << "two translations in a row at " << i;
+        }
+      } else {
+        ASSERT_EQ(c.kind, Kind::Rotate) << i;
+        ++rotations;
+        EXPECT_NEAR(std::abs(c.value), M_PI / 2, 1e-9) << i;
+      }
+    }
+    EXPECT_EQ(translations, 4);
+    EXPECT_GE(rotations, 3);
+    EXPECT_LE(rotations, 4);
+    ASSERT_FALSE(ports.received.empty());
+    EXPECT_EQ(ports.received.front().second.kind, Kind::Translate);  // the first side is straight ahead (dir (0,1))
+  }
+}
+
+TEST(FsmStepping, ATransitionWithSeveralStepsIsOneCycleEachInOrder) {
+  LOAD(p, load_text("steps", import_symmbot() + R"(
+plan steps {
+  start: forget_non_floor(), take_data -> s1;
+  s1:    rotate(10 deg), translate(0.5 m), set_plan_done() -> done;
+}
+)"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "steps";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  ASSERT_EQ(r.reports.size(), 5u);
+  EXPECT_EQ(r.reports[0].command, executor::store_command(beliefs::StoreCommand::ForgetNonFloor));
+  EXPECT_EQ(r.reports[1].command, executor::take_data());
+  EXPECT_EQ(r.reports[0].state, "start");
+  EXPECT_EQ(r.reports[1].state, "start");
+  EXPECT_EQ(r.reports[2].command.kind, Kind::Rotate);
+  EXPECT_NEAR(r.reports[2].command.value, deg(10), 1e-12);
+  EXPECT_EQ(r.reports[3].command.kind, Kind::Translate);
+  EXPECT_NEAR(r.reports[3].command.value, 0.5, 1e-12);
+  EXPECT_EQ(r.reports[4].command, executor::store_command(beliefs::StoreCommand::SetPlanDone));
+  for (std::size_t i = 2; i < 5; ++i) EXPECT_EQ(r.reports[i].state, "s1");
+  EXPECT_EQ(r.reports[0].action, "forget_non_floor");
+  EXPECT_EQ(r.reports[1].action, "take_data");
+  EXPECT_EQ(r.reports[4].action, "set_plan_done");
+  // The fake applied it: belief 12 is set.
+  ASSERT_NE(ports.view.find("plan_done"), nullptr);
+  EXPECT_EQ(ports.view.find("plan_done")->value, std::vector<double>{1.0});
+}
+
+// --- 4. Find World Frame against scripted percepts -------------------------------
+
+TEST(FindWorldFrame, WalksTheStatesUntilACornerIsInViewThenAdoptsIt) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  FakePorts ports(p.program);
+  // Seven frames without a world frame (only the floor: rotate_to turns 45°,
+  // translate_to stays, distance_to_wall is the 1 m step), then one with it.
+  for (int i = 0; i < 7; ++i) ports.percepts.push_back(percept());
+  ports.percepts.push_back(percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true));
+  executor::ExecutorOptions o;
+  o.plan = "find_world_frame";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  const std::vector<std::pair<std::string, std::string>> expected{
+      {"start", "take_data"},
+      {"s1", "rotate(45.0 deg)"},
+      {"s2", "forget_non_floor"},
+      {"s2", "take_data"},
+      {"s3", "translate(0.00 m)"},
+      {"s4", "forget_non_floor"},
+      {"s4", "take_data"},
+      {"s5", "rotate(45.0 deg)"},
+      {"s6", "forget_non_floor"},
+      {"s6", "take_data"},
+      {"s7", "rotate(-90.0 deg)"},
+      {"s8", "forget_non_floor"},
+      {"s8", "take_data"},
+      {"s9", "rotate(-45.0 deg)"},
+      {"s10", "forget_non_floor"},
+      {"s10", "take_data"},
+      {"s11", "translate(1.00 m)"},
+      {"s12", "forget_non_floor"},
+      {"s12", "take_data"},
+      {"s5", "rotate(45.0 deg)"},  // s13: no corner, "-> s5" without an action
+      {"s6", "forget_non_floor"},
+      {"s6", "take_data"},  // the frame with the world frame
+      {"s14", "adopt_world_frame"},
+      {"s14", "set_plan_done"},
+  };
+  ASSERT_EQ(r.reports.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(r.reports[i].seq, i + 1);
+    EXPECT_EQ(r.reports[i].plan, "find_world_frame");
+    EXPECT_EQ(r.reports[i].state, expected[i].first) << "cycle " << i + 1;
+    EXPECT_EQ(r.reports[i].action, expected[i].second) << "cycle " << i + 1;
+  }
+  EXPECT_TRUE(ports.percepts.empty());
+  EXPECT_TRUE(ports.view.world_frame_known());
+  EXPECT_EQ(ports.view.find("plan_done")->value, std::vector<double>{1.0});
+  EXPECT_EQ(r.done, std::vector<std::string>{"find_world_frame"});
+}
+
+TEST(FindWorldFrame, ACornerInTheFirstFrameGoesStraightToState14) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  FakePorts ports(p.program);
+  ports.percepts.push_back(percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true));
+  executor::ExecutorOptions o;
+  o.plan = "find_world_frame";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  ASSERT_EQ(r.reports.size(), 3u);
+  EXPECT_EQ(r.reports[0].action, "take_data");
+  EXPECT_EQ(r.reports[1].state, "s14");
+  EXPECT_EQ(r.reports[1].action, "adopt_world_frame");
+  EXPECT_EQ(r.reports[2].state, "s14");
+  EXPECT_EQ(r.reports[2].action, "set_plan_done");
+}
+
+TEST(FindWorldFrame, GoalsRunFindFloorFirstThenTheWorldFrameThenShutdown) {
+  // With a real store: the floor is found from the first frame (find_floor_plane),
+  // then find_world_frame (the corner is in its first frame), then shutdown.
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  FakePorts ports(p.program, /*real_store=*/true);
+  ASSERT_EQ(ports.setup_error, "");
+  ports.percepts.push_back(percept());
+  perception::WpSet corner = percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true);
+  corner.world_frame->robot_T_world.translation() = Eigen::Vector3d(-1, -1, 0);
+  ports.percepts.push_back(corner);
+  const RunLog r = run_all(p.plans, ports);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::Terminated);
+  EXPECT_EQ(r.done, (std::vector<std::string>{"find_floor_plane", "find_world_frame", "shutdown"}));
+  ASSERT_FALSE(r.reports.empty());
+  EXPECT_EQ(r.reports.front().goal, "gravity_vector");
+  EXPECT_EQ(r.reports.back().goal, "finish");
+  EXPECT_EQ(r.reports.back().action, "terminate");
+  EXPECT_TRUE(ports.store->world_frame_known());
+}
+
+// --- 5. rotate_to / translate_to -----------------------------------------------
+
+struct Facing {
+  Eigen::Vector3d normal;
+  double expected_rad;
+};
+
+TEST(Skills, RotateToLargestPlaneFacesIt) {
+  LOAD(p, load_text("rotate_to", import_symmbot() + R"(
+plan face { start: take_data -> s1; s1: rotate_to(largest_plane()) -> done; }
+)"));
+  // The plane's normal points back at the robot; the robot must face -normal.
+  // A CCW turn θ takes +Y to (-sin θ, cos θ).
+  const std::vector<Facing> cases{
+      {{1, 0, 0}, M_PI / 2},                         // a wall on the left (-X): turn left 90°
+      {{-1, 0, 0}, -M_PI / 2},                       // on the right: turn right 90°
+      {{0, -1, 0}, 0.0},                             // straight ahead: no turn
+      {{1, -1, 0}, M_PI / 4},                        // ahead on the left
+      {{-std::sqrt(3.0), -1, 0}, -M_PI / 3},         // 60° to the right
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(fmt::format("normal ({}, {}, {})", c.normal.x(), c.normal.y(), c.normal.z()));
+    FakePorts ports(p.program);
+    // The floor is larger but is not a candidate; a smaller plane straight ahead loses.
+    ports.percepts.push_back(percept({plane({0, -1, 0}, -3.0, 1.0), plane(c.normal, -2.0, 6.0)}));
+    executor::ExecutorOptions o;
+    o.plan = "face";
+    const RunLog r = run_all(p.plans, ports, o);
+    SCOPED_TRACE(trace_of(r));
+    EXPECT_EQ(r.finish, Finish::PlanDone);
+    ASSERT_EQ(ports.received.size(), 2u);
+    const Command& turn = ports.received[1].second;
+    EXPECT_EQ(turn.kind, Kind::Rotate);
+    EXPECT_NEAR(turn.value, c.expected_rad, 1e-9);
+    // The turn does take +Y to -normal.
+    const Eigen::Vector2d forward(-std::sin(turn.value), std::cos(turn.value));
+    const Eigen::Vector2d want = -Eigen::Vector2d(c.normal.x(), c.normal.y()).normalized();
+    EXPECT_NEAR((forward - want).norm(), 0.0, 1e-9);
+  }
+}
+
+TEST(Skills, RotateToWithOnlyTheFloorInViewTurns45Degrees) {
+  LOAD(p, load_text("rotate_to", import_symmbot() + R"(
+plan face { start: take_data -> s1; s1: rotate_to(largest_plane()) -> done; }
+)"));
+  FakePorts ports(p.program);
+  ports.percepts.push_back(percept());
+  executor::ExecutorOptions o;
+  o.plan = "face";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  ASSERT_EQ(ports.received.size(), 2u);
+  EXPECT_EQ(ports.received[1].second.kind, Kind::Rotate);
+  EXPECT_NEAR(ports.received[1].second.value, M_PI / 4, 1e-12);
+}
+
+TEST(Skills, TranslateToStopsAtTheStandOff) {
+  LOAD(p, load_text("translate_to", import_symmbot() + R"(
+plan approach { start: take_data -> s1; s1: translate_to(largest_plane()) -> done; }
+plan approach_wall { start: take_data -> s1; s1: translate(distance_to_wall()) -> done; }
+)"));
+  for (const std::string name : {"approach", "approach_wall"}) {
+    SCOPED_TRACE(name);
+    FakePorts ports(p.program);
+    // A wall straight ahead at 4 m: n = (0,-1,0), n·x = d at y = 4: d = -4.
+    ports.percepts.push_back(percept({plane({0, -1, 0}, -4.0, 8.0)}));
+    executor::ExecutorOptions o;
+    o.plan = name;
+    const RunLog r = run_all(p.plans, ports, o);
+    SCOPED_TRACE(trace_of(r));
+    EXPECT_EQ(r.finish, Finish::PlanDone);
+    ASSERT_EQ(ports.received.size(), 2u);
+    EXPECT_EQ(ports.received[1].second.kind, Kind::Translate);
+    EXPECT_NEAR(ports.received[1].second.value, 2.5, 1e-9);
+  }
+  {
+    // Nearer than the stand-off: no move (never backwards).
+    FakePorts ports(p.program);
+    ports.percepts.push_back(percept({plane({0, -1, 0}, -1.0, 8.0)}));
+    executor::ExecutorOptions o;
+    o.plan = "approach";
+    const RunLog r = run_all(p.plans, ports, o);
+    ASSERT_EQ(ports.received.size(), 2u) << trace_of(r);
+    EXPECT_NEAR(ports.received[1].second.value, 0.0, 1e-12);
+  }
+}
+
+// --- 6. the reactive check ---------------------------------------------------
+
+TEST(Reactive, ABumpIsFollowedByABackOffAndThePlanContinues) {
+  LOAD(p, load_text("reactive", import_symmbot() + R"(
+plan drive {
+  start: translate(1 m) -> s1;
+  s1:    rotate(90 deg) -> s2;
+  s2:    translate(2 m), translate(3 m) -> s3;
+  s3:    rotate(-90 deg) -> done;
+}
+)"));
+  FakePorts ports(p.program);
+  // The first translation bumps (end of a transition), and the first of s2's
+  // two (in the middle of one). The back-offs are translations too: they
+  // take the script's entries in between.
+  ports.bumps = {true, false, true, false};
+  executor::ExecutorOptions o;
+  o.plan = "drive";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  struct Want {
+    Kind kind;
+    double value;
+    bool reactive;
+    std::string state;
+  };
+  const std::vector<Want> want{
+      {Kind::Translate, 1.0, false, "start"}, {Kind::Translate, -0.3, true, ""},  {Kind::Rotate, M_PI / 2, false, "s1"},
+      {Kind::Translate, 2.0, false, "s2"},    {Kind::Translate, -0.3, true, ""},  {Kind::Translate, 3.0, false, "s2"},
+      {Kind::Rotate, -M_PI / 2, false, "s3"},
+  };
+  ASSERT_EQ(r.reports.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(r.reports[i].seq, i + 1);
+    EXPECT_EQ(r.reports[i].command.kind, want[i].kind);
+    EXPECT_NEAR(r.reports[i].command.value, want[i].value, 1e-12);
+    EXPECT_EQ(r.reports[i].reactive, want[i].reactive);
+    if (want[i].reactive) {
+      EXPECT_EQ(r.reports[i].plan, "avoid_obstacle");
+      EXPECT_EQ(r.reports[i].action, "translate(-0.30 m)");
+    } else {
+      EXPECT_EQ(r.reports[i].plan, "drive");
+      EXPECT_EQ(r.reports[i].state, want[i].state);
+    }
+  }
+  EXPECT_TRUE(r.reports[0].result.bumped);
+  EXPECT_EQ(r.done, std::vector<std::string>{"drive"});
+}
+
+TEST(Reactive, NoBumpNoBackOff) {
+  LOAD(p, load_text("reactive", import_symmbot() + R"(
+plan drive { start: translate(1 m) -> s1; s1: translate(1 m) -> done; }
+)"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "drive";
+  const RunLog r = run_all(p.plans, ports, o);
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  ASSERT_EQ(r.reports.size(), 2u) << trace_of(r);
+  for (const auto& c : r.reports) EXPECT_FALSE(c.reactive);
+}
+
+// --- 7. how a run ends --------------------------------------------------------
+
+TEST(RunEnd, APortsErrorFailsTheRunNamingTheCycle) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  FakePorts ports(p.program);
+  ports.fail_at[3] = "motion service is gone";
+  executor::ExecutorOptions o;
+  o.plan = "drive_square_by_hand";
+  auto brain = executor::Executor::create(p.plans, ports, o);
+  ASSERT_TRUE(brain) << brain.error().message;
+  EXPECT_EQ((*brain)->run(), Finish::Failed);
+  const std::string& why = (*brain)->why();
+  EXPECT_NE(why.find("cycle 3"), std::string::npos) << why;
+  EXPECT_NE(why.find("motion service is gone"), std::string::npos) << why;
+  EXPECT_EQ(ports.received.size(), 3u);
+  // Finished: a further step does nothing.
+  CycleReport report;
+  EXPECT_EQ((*brain)->step(report), Finish::Failed);
+  EXPECT_EQ(ports.received.size(), 3u);
+}
+
+TEST(RunEnd, MaxCyclesEndsTheRun) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  FakePorts ports(p.program, /*real_store=*/true);
+  ASSERT_EQ(ports.setup_error, "");
+  // The floor is found, then the world frame never: find_world_frame loops.
+  executor::ExecutorOptions o;
+  o.max_cycles = 50;
+  for (int i = 0; i < 100; ++i) ports.percepts.push_back(percept());
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::MaxCycles);
+  EXPECT_EQ(ports.received.size(), 50u);
+  EXPECT_NE(r.why.find("50"), std::string::npos) << r.why;
+  EXPECT_EQ(r.reports.back().plan, "find_world_frame");
+}
+
+TEST(RunEnd, TheStopCallbackStopsTheRun) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "drive_square_by_hand";
+  auto brain = executor::Executor::create(p.plans, ports, o);
+  ASSERT_TRUE(brain) << brain.error().message;
+  int seen = 0;
+  const Finish f = (*brain)->run([&](const CycleReport&) { ++seen; }, [&] { return seen >= 3; });
+  EXPECT_EQ(f, Finish::Stopped);
+  EXPECT_EQ(seen, 3);
+  EXPECT_EQ(ports.received.size(), 3u);
+  EXPECT_FALSE((*brain)->why().empty());
+  CycleReport report;
+  EXPECT_EQ((*brain)->step(report), Finish::Stopped);
+  EXPECT_EQ(ports.received.size(), 3u);
+}
+
+TEST(RunEnd, TerminateEndsTheRun) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "shutdown";
+  const RunLog r = run_all(p.plans, ports, o);
+  EXPECT_EQ(r.finish, Finish::Terminated) << trace_of(r);
+  ASSERT_EQ(ports.received.size(), 1u);
+  EXPECT_EQ(ports.received[0].second, executor::store_command(beliefs::StoreCommand::Terminate));
+  EXPECT_EQ(ports.view.find("terminate")->value, std::vector<double>{1.0});
+}
+
+// --- 8. a trace with an actuator the robot lacks --------------------------------
+
+TEST(Actuators, ACameraTraceFailsTheRobotHasNoCamera) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/straight_line.wp"));
+  {
+    FakePorts ports(p.program);
+    executor::ExecutorOptions o;
+    o.plan = "scan_path";
+    const RunLog r = run_all(p.plans, ports, o);
+    SCOPED_TRACE(trace_of(r));
+    EXPECT_EQ(r.finish, Finish::Failed);
+    EXPECT_NE(r.why.find("scan_path"), std::string::npos) << r.why;
+    EXPECT_NE(r.why.find("no camera actuator"), std::string::npos) << r.why;
+    EXPECT_TRUE(ports.received.empty());  // nothing reached the robot
+  }
+  {
+    // go_then_scan drives the base first, then fails at the camera trace.
+    FakePorts ports(p.program);
+    executor::ExecutorOptions o;
+    o.plan = "go_then_scan";
+    const RunLog r = run_all(p.plans, ports, o);
+    SCOPED_TRACE(trace_of(r));
+    EXPECT_EQ(r.finish, Finish::Failed);
+    EXPECT_NE(r.why.find("no camera actuator"), std::string::npos) << r.why;
+    ASSERT_EQ(ports.received.size(), 2u);
+    EXPECT_EQ(ports.received[0].second.kind, Kind::Rotate);
+    EXPECT_NEAR(ports.received[0].second.value, -M_PI / 4, 1e-9);  // dir (1,1): 45° right of forward
+    EXPECT_EQ(ports.received[1].second.kind, Kind::Translate);
+    EXPECT_NEAR(ports.received[1].second.value, 2.0, 1e-9);
+  }
+}
+
+// --- 9. every standard skill is bound -------------------------------------------
+
+TEST(Registry, EveryStandardSkillIsBound) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  FakePorts ports(p.program);
+  auto brain = executor::Executor::create(p.plans, ports);
+  ASSERT_TRUE(brain) << brain.error().message;
+  const auto& registry = (*brain)->registry();
+  EXPECT_TRUE(registry.unbound().empty()) << fmt::format("{}", fmt::join(registry.unbound(), ", "));
+  ASSERT_EQ(lang::skill::kStandardSkillNames.size(), lang::skill::kStandardSkillCount);
+  for (const auto name : lang::skill::kStandardSkillNames) EXPECT_TRUE(registry.is_bound(name)) << name;
+  EXPECT_FALSE(registry.is_bound("fly"));
+}
+
+// --- 10. uncertain() / known() ---------------------------------------------------
+
+TEST(Beliefs, UncertainUntilFindFloorThenKnown) {
+  LOAD(p, load_text("known", import_symmbot() + R"(
+plan probe {
+  start: if uncertain(floor) and not known(floor) take_data -> s1 else rotate(-1 deg) -> done;
+  s1:    find_floor() -> s2;
+  s2:    if known(floor) and not uncertain(floor) and known(gravity) rotate(1 deg) -> done else rotate(2 deg) -> done;
+}
+)"));
+  FakePorts ports(p.program, /*real_store=*/true);
+  ASSERT_EQ(ports.setup_error, "");
+  ASSERT_NE(ports.view.find("floor"), nullptr);
+  EXPECT_TRUE(std::isinf(beliefs::BeliefStore::uncertainty_level(*ports.view.find("floor"))));
+  perception::WpSet w;
+  w.planes.push_back(floor_plane(0.005));
+  w.floor = 0;
+  ports.percepts.push_back(w);
+  executor::ExecutorOptions o;
+  o.plan = "probe";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  ASSERT_EQ(r.reports.size(), 3u);
+  EXPECT_EQ(r.reports[0].action, "take_data");  // uncertain(floor) held
+  EXPECT_EQ(r.reports[1].action, "find_floor");
+  EXPECT_EQ(r.reports[2].command.kind, Kind::Rotate);
+  EXPECT_NEAR(r.reports[2].command.value, deg(1), 1e-12);  // known(floor) held
+  const auto* floor = ports.view.find("floor");
+  ASSERT_NE(floor, nullptr);
+  EXPECT_NEAR(beliefs::BeliefStore::uncertainty_level(*floor), 0.005, 1e-9);
+}
+
+TEST(Beliefs, WithoutAFloorInViewItStaysUncertain) {
+  LOAD(p, load_text("known", import_symmbot() + R"(
+plan probe {
+  start: take_data -> s1;
+  s1:    find_floor() -> s2;
+  s2:    if known(floor) rotate(1 deg) -> done else rotate(2 deg) -> done;
+}
+)"));
+  FakePorts ports(p.program, /*real_store=*/true);
+  ASSERT_EQ(ports.setup_error, "");
+  perception::WpSet w;
+  w.planes.push_back(plane({0, -1, 0}, -3.0, 8.0));  // a wall, no floor
+  ports.percepts.push_back(w);
+  executor::ExecutorOptions o;
+  o.plan = "probe";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::PlanDone);
+  ASSERT_EQ(r.reports.size(), 3u);
+  EXPECT_NEAR(r.reports[2].command.value, deg(2), 1e-12);
+}
+
+TEST(Beliefs, KnownThresholdComesFromTheOptions) {
+  LOAD(p, load_text("threshold", R"(
+belief half : FACT = 0 uncertainty 0.05;
+plan probe { start: if known(half) rotate(1 deg) -> done else rotate(2 deg) -> done; }
+)"));
+  for (const double threshold : {0.1, 0.01}) {
+    FakePorts ports(p.program);
+    ASSERT_EQ(ports.setup_error, "");
+    executor::ExecutorOptions o;
+    o.plan = "probe";
+    o.skills.known_threshold = threshold;
+    const RunLog r = run_all(p.plans, ports, o);
+    ASSERT_EQ(r.reports.size(), 1u) << trace_of(r);
+    EXPECT_NEAR(r.reports[0].command.value, threshold > 0.05 ? deg(1) : deg(2), 1e-12) << threshold;
+  }
+}
+
+}  // namespace

@@ -307,6 +307,7 @@ struct Executor::Impl {
       context.out.clear();
       reactive = true;
     } else {
+      bool selected_now = false;  // the intention was chosen in this step (no cycle has run since)
       while (queue.empty()) {
         if (plan < 0) {
           auto chosen = select();
@@ -323,6 +324,7 @@ struct Executor::Impl {
             return finish = Finish::NoGoal;
           }
           state = program.plans[static_cast<std::size_t>(plan)].start;
+          selected_now = true;
         }
         if (auto r = plan_ahead(); !r) {
           fail_plan(r.error().message);
@@ -331,6 +333,13 @@ struct Executor::Impl {
         }
         if (queue.empty()) {  // reached `done` without a further action
           done.push_back(plan_name());
+          if (selected_now && options.plan.empty()) {
+            // Chosen and done without a cycle: nothing changed, so the same
+            // goal would choose it again, forever, inside this one step.
+            why = fmt::format("plan {} (goal {}) reached done without an action while its goal still holds", plan_name(), goal_name());
+            plan = goal = -1;
+            return finish = Finish::Failed;
+          }
           plan = goal = -1;
         }
       }
