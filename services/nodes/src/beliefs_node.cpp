@@ -60,11 +60,12 @@ struct BeliefsNode::Impl {
     msg::Belief wire = to_wire(b, robot);
     beliefs_out->write(&wire);
   }
-  void dispose(beliefs::BeliefId id) {
+  void publish_removal(beliefs::BeliefId id) {
     msg::Belief key;
     key.robot(robot);
     key.id(id);
-    beliefs_out->dispose(&key, eprosima::fastdds::dds::HANDLE_NIL);
+    key.removed(true);  // a tombstone: see idl/wpca.idl, Belief.removed
+    beliefs_out->write(&key);
   }
 
   // Commits then publishes what `report` changed; false on a database failure.
@@ -95,7 +96,7 @@ struct BeliefsNode::Impl {
       }
     }
     for (const auto& b : upserts) publish(b);
-    for (const auto id : removed) dispose(id);
+    for (const auto id : removed) publish_removal(id);
     return true;
   }
 
@@ -162,7 +163,7 @@ struct BeliefsNode::Impl {
 
   void handle(const msg::Belief& wire) {
     const std::string from = wire.robot().to_string();
-    auto belief = from_wire(wire);
+    auto belief = wire.removed() ? Expected<beliefs::Belief>(Error{ErrorCode::Invalid, "removed: a proposal cannot remove a belief"}) : from_wire(wire);
     std::scoped_lock lock(mutex);
     Expected<beliefs::FrameReport> report = belief ? store->assert_belief(*belief, from) : Expected<beliefs::FrameReport>(belief.error());
     if (!report) {

@@ -46,10 +46,10 @@ struct ExecutorNode::Impl final : executor::Ports {
   eprosima::fastdds::dds::DataWriter *actions = nullptr, *status = nullptr;
   eprosima::fastdds::dds::DataReader *updates = nullptr, *beliefs_in = nullptr, *wp_sets = nullptr, *results = nullptr;
   DataWaiter waiter;
+  LostSampleLogger lost_beliefs{dds::kBeliefs.name}, lost_wp_sets{dds::kWpSets.name};
   std::string robot;
   ExecutorNodeOptions options;
   executor::BeliefView view;
-  std::map<eprosima::fastdds::dds::InstanceHandle_t, beliefs::BeliefId> instances;  // beliefs by their DDS instance
   bool has_update = false;
   msg::BeliefUpdate last_update;
   std::map<std::uint64_t, perception::WpSet> percepts;
@@ -67,25 +67,22 @@ struct ExecutorNode::Impl final : executor::Ports {
       if (u.robot().to_string() != robot) return;
       if (!has_update || u.seq() >= last_update.seq()) last_update = u, has_update = true;
     }, std::chrono::milliseconds(0));
-    // Beliefs: samples and disposals (a removed belief).
+    // Beliefs, and tombstones of removed ones (Belief.removed).
     msg::Belief sample;
     eprosima::fastdds::dds::SampleInfo info;
     while (beliefs_in->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) {
         if (sample.robot().to_string() != robot) continue;
+        if (sample.removed()) {
+          view.erase(sample.id());
+          continue;
+        }
         auto b = from_wire(sample);
         if (!b) {
           spdlog::warn("executor: rejected belief {}: {}", sample.id(), b.error().message);
           continue;
         }
-        instances[info.instance_handle] = b->id;
         view.upsert(std::move(*b));
-      } else if (info.instance_state != eprosima::fastdds::dds::ALIVE_INSTANCE_STATE) {
-        // A disposal carries no data: the instance handle names the belief.
-        if (auto it = instances.find(info.instance_handle); it != instances.end()) {
-          view.erase(it->second);
-          instances.erase(it);
-        }
       }
     }
     take_all<msg::WpSet>(wp_sets, [&](const msg::WpSet& w) {
@@ -106,15 +103,17 @@ struct ExecutorNode::Impl final : executor::Ports {
     }, std::chrono::milliseconds(0));
   }
 
-  // Whether the mirror shows every change the acknowledgement of `seq` lists.
-  bool mirror_has(const msg::BeliefUpdate& u) const {
+  // Whether the mirror shows every change the acknowledgement of `seq` lists
+  // (`missing`: the first that it does not show).
+  bool mirror_has(const msg::BeliefUpdate& u, std::string* missing = nullptr) const {
     for (const auto& c : u.changes()) {
       const auto* b = view.find(static_cast<beliefs::BeliefId>(c.id()));
-      if (c.kind() == msg::CHANGE_REMOVED) {
-        if (b) return false;
-      } else if (!b || b->revision < c.revision()) {
-        return false;
-      }
+      const bool removed = c.kind() == msg::CHANGE_REMOVED;
+      if (removed ? b == nullptr : b != nullptr && b->revision >= c.revision()) continue;
+      if (missing)
+        *missing = removed ? fmt::format("belief {} is still there after its removal", c.id())
+                           : fmt::format("belief {} revision {} (have {})", c.id(), c.revision(), b ? static_cast<long>(b->revision) : -1L);
+      return false;
     }
     return true;
   }
@@ -154,7 +153,13 @@ struct ExecutorNode::Impl final : executor::Ports {
         if (reported.insert(service).second) spdlog::warn("executor: waiting for service '{}' of robot '{}' ({})", service, robot, why);
       }
       if (Clock::now() - sent > options.ack_timeout) {
-        spdlog::warn("executor: cycle {} ({}) not done after {} ms, sending it again", seq, executor::describe(command), options.ack_timeout.count());
+        spdlog::warn("executor: cycle {} ({}) not done after {} ms ({}), sending it again", seq, executor::describe(command), options.ack_timeout.count(),
+                     !acked ? "no acknowledgement from the belief store" : !percept ? "no WP set from perception" : !result ? "no result from motion"
+                                                                                                                   : "the store's beliefs have not all arrived: " + [&] {
+                                                                                                                       std::string m;
+                                                                                                                       mirror_has(last_update, &m);
+                                                                                                                       return m;
+                                                                                                                     }());
         actions->write(&a);
         sent = Clock::now();
       }
@@ -212,8 +217,8 @@ Expected<std::unique_ptr<ExecutorNode>> ExecutorNode::start(const NodeOptions& o
   auto actions = impl->participant->writer<msg::ActionPubSubType>(dds::kActions);
   auto status = impl->participant->writer<msg::PlanStatusPubSubType>(dds::kPlanStatus);
   auto updates = impl->participant->reader<msg::BeliefUpdatePubSubType>(dds::kBeliefUpdates);
-  auto beliefs_in = impl->participant->reader<msg::BeliefPubSubType>(dds::kBeliefs);
-  auto wp_sets = impl->participant->reader<msg::WpSetPubSubType>(dds::kWpSets);
+  auto beliefs_in = impl->participant->reader<msg::BeliefPubSubType>(dds::kBeliefs, &impl->lost_beliefs);
+  auto wp_sets = impl->participant->reader<msg::WpSetPubSubType>(dds::kWpSets, &impl->lost_wp_sets);
   auto results = impl->participant->reader<msg::ActionResultPubSubType>(dds::kActionResults);
   if (!actions) return actions.error();
   if (!status) return status.error();
