@@ -39,3 +39,13 @@ set_target_properties(beliefs_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_
 # CI smoke test: every case briefly (the stores are grown by revise() first).
 add_test(NAME bench/beliefs_smoke COMMAND beliefs_bench --benchmark_min_time=0.001)
 set_tests_properties(bench/beliefs_smoke PROPERTIES LABELS bench TIMEOUT 120)
+
+# The BDI brain's embedded cycle per stage (render, perceive, revise, decide,
+# act) against the Kinect's 33.3 ms frame period (README, issue 8).
+add_executable(brain_bench brain_bench.cpp)
+target_link_libraries(brain_bench PRIVATE wpca::embedded wpca::executor wpca::sensor fmt::fmt wpca::warnings)
+target_compile_definitions(brain_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(brain_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# A smoke run: Find World Frame from 2 start poses in each world.
+add_test(NAME bench/brain_smoke COMMAND brain_bench --quick)
+set_tests_properties(bench/brain_smoke PROPERTIES LABELS bench TIMEOUT 120)
