@@ -104,17 +104,18 @@ fi
 d3=$((domain + 2))
 cat >"$tmp/spin.wp" <<WP
 import "$src/examples/robots/symmbot.wp";
-# Look around for ever: a run long enough to kill a service in.
+# Look around until localized (never: nothing here adopts a world frame),
+# a run long enough to kill a service in.
 plan spin {
   start: take_data -> s1;
-  s1:    rotate(10 deg) -> start;
+  s1:    if localized() -> done else rotate(10 deg) -> start;
 }
 WP
 start_services "$d3" dead
 "$wpca" service executor "$tmp/spin.wp" --plan spin --max-cycles 100000 --domain "$d3" >"$tmp/dead-x.out" 2>"$tmp/dead-x.err" &
 xpid=$!; pids+=("$xpid")
 if wait_for_line "$tmp/dead-x.out" "cycle   6" 60; then
-  kill -9 "$ppid"
+  { kill -9 "$ppid"; wait "$ppid"; } 2>/dev/null
   killed=$(date +%s.%N)
   for ((i = 0; i < 300; i++)); do kill -0 "$xpid" 2>/dev/null || break; sleep 0.05; done
   if kill -0 "$xpid" 2>/dev/null; then
@@ -164,6 +165,16 @@ if wait_for_line "$tmp/stop.out" "cycle   5" 60; then
   fi
 else
   fail "the run did not reach cycle 5"; cat "$tmp/stop.out" "$tmp/stop.err"
+fi
+
+# --- 4. a malformed plan stops before anything runs ----------------------------------------------
+printf 'import "%s/examples/robots/symmbot.wp";\nplan broken {\n  start: rotate(45 deg) -> nowhere;\n}\n' "$src" >"$tmp/broken.wp"
+if "$wpca" run "$tmp/broken.wp" --plan broken --out "$tmp/broken-out" --domain "$d4" >"$tmp/broken.out" 2>"$tmp/broken.err"; then
+  fail "a malformed plan ran"
+elif grep -q "broken.wp:3:.*error" "$tmp/broken.err" && grep -q "nothing was run" "$tmp/broken.err" && [ ! -e "$tmp/broken-out" ]; then
+  ok "a malformed plan: the compiler's diagnostic ($(grep -m1 'error' "$tmp/broken.err")), nothing run, no output folder"
+else
+  fail "a malformed plan: no diagnostic with its location"; cat "$tmp/broken.err"
 fi
 
 echo "$failures failure(s)"
