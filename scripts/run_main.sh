@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
-# The main job: compile every example plan file and print what each
-# declares; then run the simulated Symmbot: render Kinect v2 frames in the
-# lab and the atrium, and perceive them (WPs printed, PNGs under build/demo);
+# The main job: `wpca run` of Find World Frame on the simulated Symmbot in the
+# lab (one line per BDI cycle; the world frame found; a bird's-eye PNG, the
+# beliefs and the trajectories in build/demo/run). Then compile every example
+# plan file and print what each declares; render Kinect v2 frames in the lab
+# and the atrium and perceive them (WPs printed, PNGs under build/demo);
 # replay lab frames into the belief store over DDS and ask it, from another
 # process, for its corners and walls with the Cyclone DDS example client.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 status=0
+domain=${WPCA_DOMAIN:-0}
+mkdir -p build/demo
+build/bin/wpca run examples/plans/find_world_frame.wp --world examples/worlds/lab.wp --start 1.6,2.6,-6 --seed 100 \
+  --out build/demo/run --domain "$domain" || status=1
+echo "bird's-eye view: build/demo/run/birdseye.png"
+echo
 for file in $(find examples -name '*.wp' | sort); do
   build/bin/wpc "$file" || status=1
 done
@@ -18,7 +26,6 @@ build/bin/wpca perceive build/demo/atrium --png build/demo/atrium/perceived
 echo "pictures: build/demo/lab/perceived/*.png build/demo/atrium/perceived/*.png"
 
 # Beliefs over DDS: the store answers queries until it is stopped.
-domain=${WPCA_DOMAIN:-0}
 rm -f build/demo/lab_beliefs.sqlite*
 build/bin/wpca replay --world examples/worlds/lab.wp --robot examples/robots/symmbot.wp --seed 3 \
   --pose 1,1,-45 --pose 1,1,-20 --pose 1,1,-70 --pose 1.2,1,-100 --pose 4,1,45 --pose 4,3,135 --pose 1,3,-135 --pose 2.5,2,0 \

@@ -167,6 +167,19 @@ else
   fail "the run did not reach cycle 5"; cat "$tmp/stop.out" "$tmp/stop.err"
 fi
 
+# --- 3b. a WP motion program over DDS: every cycle completes at once (the
+# pose belief's covariance, with its negative off-diagonal terms, reaches the executor)
+if "$wpca" run "$src/examples/plans/drive_square.wp" --plan drive_square_by_hand --world "$src/examples/worlds/atrium.wp" --start 6,2,0 \
+    --out "$tmp/square" --domain "$d4" >"$tmp/square.out" 2>&1; then
+  if grep -q "^wpca run: plan done after 8 cycles" "$tmp/square.out" && ! grep -q "sending it again\|rejected" "$tmp/square.out"; then
+    ok "drive_square_by_hand over DDS: 8 cycles, none resent; $(tail -1 "$tmp/square/trajectory_true.tum" | cut -c1-60)"
+  else
+    fail "drive_square_by_hand over DDS"; cat "$tmp/square.out"
+  fi
+else
+  fail "wpca run drive_square.wp exited $?"; cat "$tmp/square.out"
+fi
+
 # --- 4. a malformed plan stops before anything runs ----------------------------------------------
 printf 'import "%s/examples/robots/symmbot.wp";\nplan broken {\n  start: rotate(45 deg) -> nowhere;\n}\n' "$src" >"$tmp/broken.wp"
 if "$wpca" run "$tmp/broken.wp" --plan broken --out "$tmp/broken-out" --domain "$d4" >"$tmp/broken.out" 2>"$tmp/broken.err"; then

@@ -276,8 +276,21 @@ Expected<beliefs::Belief> from_wire(const msg::Belief& in) {
   const auto frame = static_cast<int>(in.frame());
   if (frame < 0 || frame > 1) return bad(fmt::format("belief {}: frame {} is neither robot nor world", in.id(), frame));
   if (!all_finite(in.value())) return bad(fmt::format("belief {}: value has a NaN or infinite entry", in.id()));
-  for (const double u : in.uncertainty())
-    if (std::isnan(u) || u < 0) return bad(fmt::format("belief {}: uncertainty must be >= 0 or inf", in.id()));
+  const auto& u = in.uncertainty();
+  if (in.type() == msg::BELIEF_POSE && u.size() == 9) {
+    // The pose belief's 3x3 (x, y, yaw) covariance (Algorithm 9): finite,
+    // symmetric, a non-negative diagonal; off-diagonal terms may be negative.
+    if (!all_finite(u)) return bad(fmt::format("belief {}: the pose covariance has a NaN or infinite entry", in.id()));
+    for (int r = 0; r < 3; ++r) {
+      if (u[static_cast<std::size_t>(r * 4)] < 0) return bad(fmt::format("belief {}: the pose covariance has a negative variance", in.id()));
+      for (int k = r + 1; k < 3; ++k)
+        if (std::abs(u[static_cast<std::size_t>(r * 3 + k)] - u[static_cast<std::size_t>(k * 3 + r)]) > 1e-9)
+          return bad(fmt::format("belief {}: the pose covariance is not symmetric", in.id()));
+    }
+  } else {
+    for (const double x : u)
+      if (std::isnan(x) || x < 0) return bad(fmt::format("belief {}: uncertainty must be >= 0 or inf", in.id()));
+  }
   beliefs::Belief b;
   b.id = in.id();
   b.type = static_cast<beliefs::BeliefType>(type);
