@@ -80,6 +80,13 @@ TEST_P(FindWorldFrame, AdoptsAConcaveRoomCornerWithin5cmAnd2Degrees) {
   // The store agrees: the world frame is known, the floor and gravity are known.
   EXPECT_TRUE((*rig)->store().world_frame_known());
   EXPECT_LE(beliefs::BeliefStore::uncertainty_level(*(*rig)->store().find("floor")), 0.1);
+  // State 14 also kept the registered RGB of the corner's frame: belief 11 (IMAGE2).
+  const auto* image = (*rig)->store().find("world_frame_image");
+  ASSERT_NE(image, nullptr);
+  ASSERT_EQ(image->value.size(), 2u);
+  EXPECT_EQ(image->value[0], 512);
+  EXPECT_EQ(image->value[1], 424);
+  EXPECT_EQ(image->image.size(), 512u * 424u * 3u);
   RecordProperty("cycles", static_cast<int>((*brain)->cycles()));
   std::printf("%s start (%.2f, %.2f, %.0f deg): %llu cycles, corner (%.2f, %.2f) off by %.3f m\n", name_of({c, 0}).c_str(), options.start.x_m,
               options.start.y_m, options.start.yaw_rad * 180 / M_PI, static_cast<unsigned long long>((*brain)->cycles()), nearest->position.x(),

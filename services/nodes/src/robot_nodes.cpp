@@ -48,8 +48,6 @@ struct SimSensorNode::Impl {
   msg::DepthFrame last;
   std::atomic<bool> stop{false};
   std::thread worker;
-  mutable std::mutex failure_mutex;
-  std::string failure;
 
   void read_results() {
     take_all<msg::ActionResult>(results, [&](const msg::ActionResult& r) {
@@ -138,11 +136,6 @@ Expected<std::unique_ptr<SimSensorNode>> SimSensorNode::start(const NodeOptions&
   impl->worker = std::thread([raw] { raw->run(); });
   raw->announcer->state(msg::SERVICE_RUNNING, fmt::format("simulated Kinect v2 in world '{}'", raw->world->name()));
   return std::unique_ptr<SimSensorNode>(new SimSensorNode(std::move(impl)));
-}
-
-std::string SimSensorNode::failure() const {
-  std::scoped_lock lock(impl_->failure_mutex);
-  return impl_->failure;
 }
 
 // --- motion -------------------------------------------------------------------------

@@ -163,7 +163,6 @@ class SimSensorNode {
   ~SimSensorNode();
   SimSensorNode(const SimSensorNode&) = delete;
   SimSensorNode& operator=(const SimSensorNode&) = delete;
-  [[nodiscard]] std::string failure() const;
   struct Impl;
 
  private:
