@@ -70,6 +70,9 @@ start_services() {  # DOMAIN PREFIX
   pids+=($!); spid=$!
   "$wpca" service motion "${sim[@]}" --domain "$1" >"$tmp/$2-m.out" 2>"$tmp/$2-m.err" &
   pids+=($!); mpid=$!
+  # Each says so once it runs (the executor would also wait for them).
+  wait_for_line "$tmp/$2-b.err" "Ctrl-C to stop" 60 && wait_for_line "$tmp/$2-p.err" "Ctrl-C to stop" 60 &&
+    wait_for_line "$tmp/$2-s.err" "Ctrl-C to stop" 60 && wait_for_line "$tmp/$2-m.err" "Ctrl-C to stop" 60 || fail "the services of $2 did not start"
 }
 stop_services() {
   kill -INT "$bpid" "$ppid" "$spid" "$mpid" 2>/dev/null

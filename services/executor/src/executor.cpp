@@ -3,11 +3,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "context.hpp"
+#include "wpca/wplang/compiler.hpp"
+#include "wpca/wplang/standard_skills.hpp"
 
 namespace wpca::executor {
 
@@ -431,9 +435,6 @@ const std::vector<std::string>& Executor::plans_done() const { return impl_->don
 const lang::SkillRegistry& Executor::registry() const { return impl_->registry; }
 
 }  // namespace wpca::executor
-
-#include "wpca/wplang/compiler.hpp"
-#include "wpca/wplang/standard_skills.hpp"
 
 namespace wpca::executor {
 

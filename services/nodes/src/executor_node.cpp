@@ -142,15 +142,19 @@ struct ExecutorNode::Impl final : executor::Ports {
       const bool percept = command.kind != K::TakeData || percepts.count(seq);
       const bool result = !motion || motion_results.count(seq);
       if (acked && percept && result && (last_update.seq() > seq || mirror_has(last_update))) break;
-      // Liveness: name a service the cycle waits for that is gone.
+      // Liveness: name a service the cycle waits for that is gone. One that
+      // never announced itself may still be starting: it gets the discovery timeout.
       for (const auto& service : needed) {
         const std::string why = watch->gone(service);
         if (why.empty()) continue;
-        const bool long_enough = Clock::now() - started > options.liveness_timeout;
-        if (!long_enough && why == "it has not announced itself") continue;
-        if (!options.wait_for_lost_services)
-          return Error{ErrorCode::NotFound, fmt::format("service '{}' of robot '{}' is gone ({}); cycle {} needs it", service, robot, why, seq)};
-        if (reported.insert(service).second) spdlog::warn("executor: waiting for service '{}' of robot '{}' ({})", service, robot, why);
+        const bool never = !watch->seen(service);
+        const auto waited = Clock::now() - started;
+        if (never && waited < options.discovery_timeout) continue;
+        const std::string what = never ? fmt::format("service '{}' of robot '{}' has not announced itself within {} ms (is it running on this domain?)", service,
+                                                     robot, options.discovery_timeout.count())
+                                       : fmt::format("service '{}' of robot '{}' is gone ({})", service, robot, why);
+        if (!options.wait_for_lost_services) return Error{ErrorCode::NotFound, fmt::format("{}; cycle {} needs it", what, seq)};
+        if (reported.insert(service).second) spdlog::warn("executor: waiting: {}", what);
       }
       if (Clock::now() - sent > options.ack_timeout) {
         spdlog::warn("executor: cycle {} ({}) not done after {} ms ({}), sending it again", seq, executor::describe(command), options.ack_timeout.count(),
