@@ -42,21 +42,70 @@ int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config)
   return best;
 }
 
-EdgeEvidence classify_edge(const Cloud& cloud, const Plane& i, const Plane& j, const Eigen::Vector3d& corner, double radius_m,
+namespace {
+
+// Points near a corner, found without scanning every inlier: pixels grouped
+// into image tiles, each with the 3D box of its points. A tile whose box lies
+// farther than the radius from the corner holds no point within it, so the
+// counts are exactly those of a full scan (this is only faster: a corner test
+// looked at both planes' every inlier, half of perception's time on wide
+// views with a dozen planes, bench/README.md).
+constexpr int kTilePx = 16;
+
+struct TiledPixels {
+  struct Tile {
+    int begin = 0, end = 0;  // range in `pixels`
+    Eigen::AlignedBox3d box;
+  };
+  std::vector<int> pixels;  // valid pixels, grouped by tile
+  std::vector<Tile> tiles;  // non-empty ones
+};
+
+TiledPixels tile_pixels(const Cloud& cloud, const std::vector<int>& pixels) {
+  TiledPixels out;
+  if (cloud.width <= 0 || cloud.height <= 0) return out;
+  const int tiles_x = (cloud.width + kTilePx - 1) / kTilePx;
+  const int tiles_y = (cloud.height + kTilePx - 1) / kTilePx;
+  std::vector<int> count(static_cast<std::size_t>(tiles_x * tiles_y) + 1, 0);
+  auto key = [&](int px) { return (px / cloud.width / kTilePx) * tiles_x + (px % cloud.width) / kTilePx; };
+  auto valid = [&](int px) { return px >= 0 && static_cast<std::size_t>(px) < cloud.points.size() && std::isfinite(cloud.points[static_cast<std::size_t>(px)].z()); };
+  for (int px : pixels)
+    if (valid(px)) ++count[static_cast<std::size_t>(key(px)) + 1];
+  for (std::size_t t = 1; t < count.size(); ++t) count[t] += count[t - 1];  // count[t]: where tile t begins
+  out.pixels.resize(static_cast<std::size_t>(count.back()));
+  std::vector<int> next(count.begin(), count.end() - 1);
+  for (int px : pixels)
+    if (valid(px)) out.pixels[static_cast<std::size_t>(next[static_cast<std::size_t>(key(px))]++)] = px;
+  for (std::size_t t = 0; t + 1 < count.size(); ++t) {
+    if (count[t] == count[t + 1]) continue;
+    TiledPixels::Tile tile{count[t], count[t + 1], {}};
+    for (int k = tile.begin; k < tile.end; ++k) tile.box.extend(cloud.points[static_cast<std::size_t>(out.pixels[static_cast<std::size_t>(k)])].cast<double>());
+    out.tiles.push_back(tile);
+  }
+  return out;
+}
+
+// Calls visit(x) for every point of `tiled` within sqrt(r2) of `corner`.
+template <class Visit>
+void for_points_near(const Cloud& cloud, const TiledPixels& tiled, const Eigen::Vector3d& corner, double r2, Visit&& visit) {
+  for (const auto& tile : tiled.tiles) {
+    if (tile.box.squaredExteriorDistance(corner) > r2) continue;
+    for (int k = tile.begin; k < tile.end; ++k) {
+      const Eigen::Vector3d x = cloud.points[static_cast<std::size_t>(tiled.pixels[static_cast<std::size_t>(k)])].cast<double>();
+      if ((x - corner).squaredNorm() <= r2) visit(x);
+    }
+  }
+}
+
+EdgeEvidence edge_evidence(const Cloud& cloud, const Plane& i, const TiledPixels& j, const Eigen::Vector3d& corner, double radius_m,
                            const PerceptionConfig& config) {
   EdgeEvidence e;
-  const double r2 = radius_m * radius_m;
   const double margin = std::max(config.corner_margin_m, 3.0 * i.rms_m);  // beyond plane i's noise
-  for (int px : j.pixels) {
-    if (px < 0 || static_cast<std::size_t>(px) >= cloud.points.size()) continue;
-    const auto& p = cloud.points[static_cast<std::size_t>(px)];
-    if (!std::isfinite(p.z())) continue;
-    const Eigen::Vector3d x = p.cast<double>();
-    if ((x - corner).squaredNorm() > r2) continue;
+  for_points_near(cloud, j, corner, radius_m * radius_m, [&](const Eigen::Vector3d& x) {
     const double d = i.distance(x);
     if (d > margin) ++e.positive;
     else if (d < -margin) ++e.negative;
-  }
+  });
   const std::size_t n = e.positive + e.negative;
   if (n < config.corner_min_evidence) return e;
   if (static_cast<double>(e.positive) >= config.corner_majority * static_cast<double>(n)) e.kind = geom::CornerKind::Concave;
@@ -64,22 +113,22 @@ EdgeEvidence classify_edge(const Cloud& cloud, const Plane& i, const Plane& j, c
   return e;
 }
 
-geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& planes, int a, int b, int c, const Eigen::Vector3d& corner,
-                                 double radius_m, const PerceptionConfig& config) {
+// classify_corner over planes whose pixels are already tiled (tiles[i] for planes[i]).
+geom::CornerKind corner_kind(const Cloud& cloud, const std::vector<Plane>& planes, const std::vector<TiledPixels>& tiles, int a, int b, int c,
+                             const Eigen::Vector3d& corner, double radius_m, const PerceptionConfig& config) {
   using geom::CornerKind;
   const int ids[3] = {a, b, c};
   for (int id : ids)
-    if (id < 0 || static_cast<std::size_t>(id) >= planes.size()) return CornerKind::Unknown;
+    if (id < 0 || static_cast<std::size_t>(id) >= planes.size() || static_cast<std::size_t>(id) >= tiles.size()) return CornerKind::Unknown;
   int concave_edges = 0;
   bool convex = false;
   for (int e = 0; e < 3; ++e) {
-    const Plane& p = planes[static_cast<std::size_t>(ids[e])];
-    const Plane& q = planes[static_cast<std::size_t>(ids[(e + 1) % 3])];
+    const auto p = static_cast<std::size_t>(ids[e]), q = static_cast<std::size_t>(ids[(e + 1) % 3]);
     // Both directions of the edge: q's points against p, p's against q. The
     // floor around a box's foot is seen on both sides of a face, so one
     // direction may be undecided; a convex verdict either way wins.
-    const CornerKind k1 = classify_edge(cloud, p, q, corner, radius_m, config).kind;
-    const CornerKind k2 = classify_edge(cloud, q, p, corner, radius_m, config).kind;
+    const CornerKind k1 = edge_evidence(cloud, planes[p], tiles[q], corner, radius_m, config).kind;
+    const CornerKind k2 = edge_evidence(cloud, planes[q], tiles[p], corner, radius_m, config).kind;
     if (k1 == CornerKind::Convex || k2 == CornerKind::Convex) convex = true;
     else if (k1 == CornerKind::Concave || k2 == CornerKind::Concave) ++concave_edges;
   }
@@ -87,8 +136,33 @@ geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& p
   return concave_edges == 3 ? CornerKind::Concave : CornerKind::Unknown;
 }
 
+std::vector<TiledPixels> tile_planes(const Cloud& cloud, const std::vector<Plane>& planes) {
+  std::vector<TiledPixels> tiles;
+  tiles.reserve(planes.size());
+  for (const auto& p : planes) tiles.push_back(tile_pixels(cloud, p.pixels));
+  return tiles;
+}
+
+}  // namespace
+
+EdgeEvidence classify_edge(const Cloud& cloud, const Plane& i, const Plane& j, const Eigen::Vector3d& corner, double radius_m,
+                           const PerceptionConfig& config) {
+  return edge_evidence(cloud, i, tile_pixels(cloud, j.pixels), corner, radius_m, config);
+}
+
+geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& planes, int a, int b, int c, const Eigen::Vector3d& corner,
+                                 double radius_m, const PerceptionConfig& config) {
+  for (int id : {a, b, c})
+    if (id < 0 || static_cast<std::size_t>(id) >= planes.size()) return geom::CornerKind::Unknown;
+  // Only the three planes' pixels are tiled; the others stay empty.
+  std::vector<TiledPixels> tiles(planes.size());
+  for (int id : {a, b, c}) tiles[static_cast<std::size_t>(id)] = tile_pixels(cloud, planes[static_cast<std::size_t>(id)].pixels);
+  return corner_kind(cloud, planes, tiles, a, b, c, corner, radius_m, config);
+}
+
 void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
   const auto& planes = set.planes;
+  const std::vector<TiledPixels> tiles = tile_planes(cloud, planes);
   for (std::size_t i = 0; i < planes.size(); ++i)
     for (std::size_t j = i + 1; j < planes.size(); ++j) {
       const Eigen::Vector3d& a = planes[i].normal;
@@ -110,8 +184,8 @@ void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig
         const Eigen::Vector3d x = abc.colPivHouseholderQr().solve(Eigen::Vector3d(planes[i].offset_m, planes[j].offset_m, planes[k].offset_m));
         set.points.push_back({x, static_cast<int>(i), static_cast<int>(j), static_cast<int>(k),
                               std::sqrt(planes[i].rms_m * planes[i].rms_m + planes[j].rms_m * planes[j].rms_m + planes[k].rms_m * planes[k].rms_m),
-                              classify_corner(cloud, planes, static_cast<int>(i), static_cast<int>(j), static_cast<int>(k), x,
-                                              config.corner_radius_m, config)});
+                              corner_kind(cloud, planes, tiles, static_cast<int>(i), static_cast<int>(j), static_cast<int>(k), x,
+                                          config.corner_radius_m, config)});
       }
     }
 }
@@ -138,6 +212,9 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
   const double sin_tolerance = std::sin(config.orthogonal_tolerance_deg * M_PI / 180.0);
   std::optional<WorldFrame> best;
   const double r2 = config.corner_radius_m * config.corner_radius_m;
+  const std::vector<TiledPixels> tiles = tile_planes(cloud, planes);
+  TiledPixels every_pixel;  // the whole cloud, tiled once, for the corner locale (Algorithm 6)
+  bool every_pixel_tiled = false;
   for (std::size_t a = 0; a < planes.size(); ++a)
     for (std::size_t b = a + 1; b < planes.size(); ++b) {
       if (static_cast<int>(a) == set.floor || static_cast<int>(b) == set.floor) continue;
@@ -155,11 +232,13 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       // so a subsampled segmentation scores the same), each plane present.
       const Plane* three[3] = {&planes[a], &planes[b], &floor};
       std::size_t inside = 0, on_planes = 0, counts[3] = {0, 0, 0};
-      for (std::size_t i = 0; i < cloud.points.size(); ++i) {
-        const auto& p = cloud.points[i];
-        if (!std::isfinite(p.z())) continue;
-        const Eigen::Vector3d x = p.cast<double>();
-        if ((x - corner).squaredNorm() > r2) continue;
+      if (!every_pixel_tiled) {
+        std::vector<int> all(cloud.points.size());
+        for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+        every_pixel = tile_pixels(cloud, all);
+        every_pixel_tiled = true;
+      }
+      for_points_near(cloud, every_pixel, corner, r2, [&](const Eigen::Vector3d& x) {
         ++inside;
         for (int k = 0; k < 3; ++k)
           if (std::abs(three[k]->distance(x)) < std::max(0.02, 3.0 * three[k]->rms_m)) {
@@ -167,7 +246,7 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
             ++on_planes;
             break;
           }
-      }
+      });
       if (inside == 0) continue;
       const std::size_t least = std::min({counts[0], counts[1], counts[2]});
       if (least * 20 < inside) continue;  // each plane must reach the corner
@@ -175,7 +254,7 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       if (score < config.corner_min_score || (best && score <= best->score)) continue;
       // A world frame is the inside of a room's corner: a box's or a pillar's
       // outer corner (convex) or one without evidence is not one.
-      if (classify_corner(cloud, planes, static_cast<int>(a), static_cast<int>(b), set.floor, corner, config.corner_radius_m, config) !=
+      if (corner_kind(cloud, planes, tiles, static_cast<int>(a), static_cast<int>(b), set.floor, corner, config.corner_radius_m, config) !=
           geom::CornerKind::Concave)
         continue;
       // Algorithm 7: z along the floor normal; x, y from the walls so that
