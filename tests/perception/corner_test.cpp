@@ -26,6 +26,47 @@ World load(const std::string& path) {
   return std::move(*w);
 }
 
+// classify_edge skips image tiles whose points all lie beyond the radius; it
+// must count exactly the points a scan of every inlier counts.
+TEST(ClassifyEdge, CountsExactlyWhatAFullScanCounts) {
+  std::mt19937 rng(20261214);
+  std::uniform_real_distribution<float> coord(-1.5f, 1.5f);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Cloud cloud;
+  cloud.width = 97;  // not a multiple of the tile size
+  cloud.height = 61;
+  for (int i = 0; i < cloud.width * cloud.height; ++i)
+    cloud.points.push_back(unit(rng) < 0.05 ? Eigen::Vector3f(NAN, NAN, NAN) : Eigen::Vector3f(coord(rng), coord(rng), coord(rng)));
+  Plane i;
+  i.normal = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
+  i.offset_m = 0.1;
+  i.rms_m = 0.004;
+  Plane j;
+  for (int px = 0; px < cloud.width * cloud.height; ++px)
+    if (unit(rng) < 0.6) j.pixels.push_back(px);
+  j.pixels.push_back(3);  // a duplicate counts twice, as before
+  j.pixels.push_back(-7);  // out of range: ignored
+  PerceptionConfig config;
+  config.corner_min_evidence = 1;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d corner(coord(rng), coord(rng), coord(rng));
+    const double radius = 0.1 + 0.8 * unit(rng);
+    std::size_t positive = 0, negative = 0;
+    const double margin = std::max(config.corner_margin_m, 3.0 * i.rms_m);
+    for (int px : j.pixels) {
+      if (px < 0 || static_cast<std::size_t>(px) >= cloud.points.size() || !std::isfinite(cloud.points[static_cast<std::size_t>(px)].z())) continue;
+      const Eigen::Vector3d x = cloud.points[static_cast<std::size_t>(px)].cast<double>();
+      if ((x - corner).squaredNorm() > radius * radius) continue;
+      const double d = i.distance(x);
+      positive += d > margin;
+      negative += d < -margin;
+    }
+    const EdgeEvidence e = classify_edge(cloud, i, j, corner, radius, config);
+    EXPECT_EQ(e.positive, positive) << "trial " << trial;
+    EXPECT_EQ(e.negative, negative) << "trial " << trial;
+  }
+}
+
 World example(const std::string& name) { return load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/" + name + ".wp"); }
 
 // A world from .wp text, through a file (World::load is the one entry point).
