@@ -35,8 +35,12 @@ TEST(ClassifyEdge, CountsExactlyWhatAFullScanCounts) {
   Cloud cloud;
   cloud.width = 97;  // not a multiple of the tile size
   cloud.height = 61;
-  for (int i = 0; i < cloud.width * cloud.height; ++i)
-    cloud.points.push_back(unit(rng) < 0.05 ? Eigen::Vector3f(NAN, NAN, NAN) : Eigen::Vector3f(coord(rng), coord(rng), coord(rng)));
+  // An organized cloud: neighbouring pixels are neighbouring points (a wavy
+  // surface), so most tiles lie far from a given corner and are skipped.
+  for (int v = 0; v < cloud.height; ++v)
+    for (int u = 0; u < cloud.width; ++u)
+      cloud.points.push_back(unit(rng) < 0.05 ? Eigen::Vector3f(NAN, NAN, NAN)
+                                              : Eigen::Vector3f(0.03f * u - 1.5f, 0.03f * v - 0.9f, 0.2f * std::sin(0.15f * u) + 0.01f * coord(rng)));
   Plane i;
   i.normal = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
   i.offset_m = 0.1;
@@ -48,9 +52,10 @@ TEST(ClassifyEdge, CountsExactlyWhatAFullScanCounts) {
   j.pixels.push_back(-7);  // out of range: ignored
   PerceptionConfig config;
   config.corner_min_evidence = 1;
+  std::size_t counted = 0;
   for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::Vector3d corner(coord(rng), coord(rng), coord(rng));
-    const double radius = 0.1 + 0.8 * unit(rng);
+    const Eigen::Vector3d corner(coord(rng), 0.6 * coord(rng), 0.1 * coord(rng));
+    const double radius = 0.1 + 0.5 * unit(rng);
     std::size_t positive = 0, negative = 0;
     const double margin = std::max(config.corner_margin_m, 3.0 * i.rms_m);
     for (int px : j.pixels) {
@@ -64,7 +69,9 @@ TEST(ClassifyEdge, CountsExactlyWhatAFullScanCounts) {
     const EdgeEvidence e = classify_edge(cloud, i, j, corner, radius, config);
     EXPECT_EQ(e.positive, positive) << "trial " << trial;
     EXPECT_EQ(e.negative, negative) << "trial " << trial;
+    counted += positive + negative;
   }
+  EXPECT_GT(counted, 1000u) << "the trials must find points near their corners";
 }
 
 World example(const std::string& name) { return load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/" + name + ".wp"); }
