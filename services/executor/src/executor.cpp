@@ -299,9 +299,10 @@ struct Executor::Impl {
     }
     Command command;
     bool reactive = false;
-    // The analyzer's reactive check comes first (§3.6.6).
-    auto obstacle = registry.invoke("obstacle_ahead", {});
-    if (obstacle && std::get<bool>(*obstacle) && context.last_bumped) {
+    // The analyzer's reactive check comes first (§3.6.6): the bumper stopped
+    // the last translation, so the robot backs off before the plan goes on.
+    // (Something merely seen ahead is the plans' business: obstacle_ahead().)
+    if (context.last_bumped) {
       context.out.clear();
       if (auto r = registry.invoke("avoid_obstacle", {}); !r) {
         why = r.error().message;

@@ -146,19 +146,7 @@ struct BeliefsNode::Impl {
       obs.odom_T_robot = *odom;
     }
     std::scoped_lock lock(mutex);
-    auto report = store->revise(obs);
-    if (!report) return reject(report.error().message);
-    if (!report->duplicate && !apply(*report, fmt::format("frame seq {}", wire.seq()))) return;
-    acknowledge(*report);
-    progress.wps_in = report->wps_in;
-    progress.added = report->added;
-    progress.merged = report->merged;
-    progress.removed = report->removed;
-    progress.updated = report->updated;
-    progress.total = report->belief_count;
-    progress.world_frame_known = report->world_frame_known;
-    progress.duplicate = report->duplicate;
-    if (on_frame) on_frame(progress);
+    finish_cycle(store->revise(obs), wire.seq(), fmt::format("the wp set of robot '{}'", wire.robot().to_string()));
   }
 
   void handle(const msg::Belief& wire) {
@@ -209,12 +197,13 @@ struct BeliefsNode::Impl {
     progress.seq = seq;
     if (!report) {
       progress.rejected = report.error().message;
-      spdlog::warn("beliefs: {} (cycle {}) refused: {}", what, seq, report.error().message);
+      spdlog::warn("beliefs: rejected {} (cycle {}): {}", what, seq, report.error().message);
       if (on_frame) on_frame(progress);
       return;
     }
     if (!report->duplicate && !apply(*report, fmt::format("{} (cycle {})", what, seq))) return;
     acknowledge(*report);
+    progress.wps_in = report->wps_in;
     progress.added = report->added;
     progress.merged = report->merged;
     progress.removed = report->removed;
