@@ -15,6 +15,8 @@
 
 #include "brain.hpp"
 #include "run.hpp"
+#include "fleet.hpp"
+#include "wpca/nodes/fleet.hpp"
 #include "draw.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/pose_value.hpp"
@@ -150,6 +152,13 @@ int run(int argc, char** argv) {
 
   CLI::App* service = app::add_brain_commands(app);
   app::add_run_commands(app, *service);
+  app::add_fleet_commands(app);
+  // Every DDS command: a Discovery Server instead of multicast (issue 10).
+  std::string discovery_server;
+  app.add_option("--discovery-server", discovery_server,
+                 "HOST[:PORT] of a Fast DDS Discovery Server (`wpca fleet serve`) for networks without multicast; every DDS command takes it")
+      ->envname("WPCA_DISCOVERY_SERVER");
+  app.fallthrough();
 
   try {
     app.parse(argc, argv);
@@ -159,6 +168,15 @@ int run(int argc, char** argv) {
     app.exit(e);
     return 2;
   }
+  if (!discovery_server.empty()) {
+    auto server = nodes::use_discovery_server(discovery_server);
+    if (!server) {
+      std::cerr << "wpca: --discovery-server: " << server.error().message << "\n";
+      return 2;
+    }
+    std::cerr << "wpca: discovery through the Discovery Server at " << *server << "\n";
+  }
+  if (const int status = app::run_fleet(); status >= 0) return status;
   if (const int status = app::run_run(); status >= 0) return status;
   if (const int status = app::run_brain(); status >= 0) return status;
   if (sim->parsed()) return run_sim(world_path, world_name, robot_path, out, poses, random_count, seed, !no_noise);

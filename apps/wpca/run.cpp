@@ -16,6 +16,7 @@
 #include "wpca/beliefs/store.hpp"
 #include "wpca/core/paths.hpp"
 #include "wpca/executor/executor.hpp"
+#include "wpca/nodes/fleet.hpp"
 #include "wpca/nodes/nodes.hpp"
 #include "wpca/sensor/source.hpp"
 
@@ -51,6 +52,10 @@ struct RunOptions {
   double ack_timeout_s = 5.0;
   double liveness_s = 3.0;
   std::string store;  // service executor: nothing; run: out/beliefs.db
+  // Fleet sharing (issue 10): keep serving the beliefs this long after the
+  // plan ends; join a peer's world frame (thesis §5.5.1).
+  double serve_for_s = 0.0;
+  std::string join;
 };
 
 RunOptions g_run;
@@ -252,6 +257,16 @@ int run_embedded() {
   auto beliefs_node = nodes::BeliefsNode::start(node, std::make_unique<beliefs::BeliefStore>(std::move(*store)),
                                                 std::make_unique<beliefs::BeliefDb>(std::move(*db)));
   if (!beliefs_node) return fail(beliefs_node.error().message);
+  // The fleet (issue 10): this robot's heartbeat, its peers, its belief set served to them.
+  auto fleet = nodes::FleetNode::start(
+      node, {}, [&beliefs_node](const std::string& query) { return (*beliefs_node)->belief_set(query); },
+      [](const nodes::FleetEvent& e) {
+        std::cerr << fmt::format("wpca run: fleet: {} {}{}\n", e.robot, nodes::fleet_event_name(e.kind), e.detail.empty() ? "" : " (" + e.detail + ")");
+      });
+  if (!fleet) return fail(fleet.error().message);
+  nodes::RobotState fleet_state;
+  fleet_state.program = o.program;
+  (*fleet)->update(fleet_state);
   auto perception_node = nodes::PerceptionNode::start(node);
   if (!perception_node) return fail(perception_node.error().message);
   auto sensor_node = nodes::SimSensorNode::start(node, spec);
@@ -290,6 +305,14 @@ int run_embedded() {
       [&](const executor::CycleReport& r) {
         print_cycle(r, view);
         (*executor_node)->publish_status(r, false, "");
+        fleet_state.goal = r.goal;
+        fleet_state.plan = r.plan;
+        fleet_state.state = r.state;
+        fleet_state.last_cycle = r.seq;
+        fleet_state.belief_count = r.result.belief_count;
+        fleet_state.world_frame_known = r.result.world_frame_known;
+        fleet_state.message = r.action;
+        (*fleet)->update(fleet_state);
         ++run.cycles;
         if (!adopted && r.command.kind == executor::Command::Kind::Store && r.command.store == beliefs::StoreCommand::AdoptWorldFrame &&
             r.result.world_frame_known) {
@@ -308,6 +331,14 @@ int run_embedded() {
   executor::CycleReport last_report;
   last_report.seq = (*brain)->next_seq() - 1;
   (*executor_node)->publish_status(last_report, true, (*brain)->why());
+  fleet_state.done = true;
+  fleet_state.message = fmt::format("{}: {}", finish_text, (*brain)->why());
+  (*fleet)->update(fleet_state);
+  if (o.serve_for_s > 0 && !g_stop) {
+    std::cerr << fmt::format("wpca run: serving the beliefs to the fleet for {:.0f} s (Ctrl-C ends it)\n", o.serve_for_s);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long long>(o.serve_for_s * 1000));
+    while (!g_stop && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
 
   // What the run leaves behind.
   const auto state = (*beliefs_node)->state();
@@ -316,6 +347,7 @@ int run_embedded() {
   for (const auto& t : (*executor_node)->truth()) truth.push_back({static_cast<double>(t.seq), t.pose});
   for (const auto& t : (*executor_node)->odometry())
     estimated.push_back({static_cast<double>(t.seq), state.world_frame_known ? Eigen::Isometry3d(state.world_T_odom * t.pose) : t.pose});
+  fleet->reset();
   executor_node->reset();
   motion_node->reset();
   sensor_node->reset();
@@ -465,6 +497,12 @@ void add_run_commands(CLI::App& app, CLI::App& service) {
   g_run_cmd->add_option("--resume", g_run.resume, "continue a stopped run from its --out folder (its beliefs.db and run.json)")->check(CLI::ExistingDirectory);
   g_run_cmd->add_option("--max-cycles", g_run.max_cycles, "stop after this many cycles")->check(CLI::PositiveNumber)->capture_default_str();
   g_run_cmd->add_option("--robot-id", g_run.robot_id, "the robot's id on DDS (default: the robot the program declares)");
+  g_run_cmd->add_option("--serve-for", g_run.serve_for_s,
+                        "after the run, stay in the fleet and serve the beliefs to peers this many seconds (Ctrl-C ends it)")
+      ->check(CLI::NonNegativeNumber);
+  g_run_cmd->add_option("--join", g_run.join,
+                        "scenario 1 (thesis §5.5.1): take PEER's world-frame image, find that corner by image correlation (Eq. 5.6), "
+                        "localize in PEER's world frame and adopt PEER's belief set instead of building one");
   add_domain(g_run_cmd);
 
   g_executor_cmd = service.add_subcommand("executor", "the plan executor alone: the BDI cycle over DDS (sensor, perception, beliefs, motion run elsewhere)");

@@ -1,11 +1,19 @@
 #include "wpca/dds/participant.hpp"
 
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/common/InstanceHandle.h>
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -25,6 +33,114 @@ std::string qos_file() {
   return find_beside_binaries(kQosFileBesideBinaries);
 }
 }  // namespace
+
+namespace {
+std::mutex g_discovery_mutex;
+Discovery g_discovery;
+}  // namespace
+
+Expected<Discovery> parse_discovery_server(std::string_view address, Discovery::Kind kind) {
+  Discovery d;
+  d.kind = kind;
+  std::string text(address);
+  if (const auto colon = text.rfind(':'); colon != std::string::npos) {
+    const std::string port = text.substr(colon + 1);
+    text = text.substr(0, colon);
+    char* end = nullptr;
+    const long value = std::strtol(port.c_str(), &end, 10);
+    if (port.empty() || *end != '\0' || value < 1 || value > 65535)
+      return Error{ErrorCode::Invalid, fmt::format("discovery server '{}': the port '{}' is not a number in 1..65535", address, port)};
+    d.port = static_cast<int>(value);
+  }
+  if (text.empty()) return Error{ErrorCode::Invalid, fmt::format("discovery server '{}': no host (HOST:PORT, e.g. 127.0.0.1:11811)", address)};
+  eprosima::fastrtps::rtps::Locator_t locator;
+  if (!eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, text) || !eprosima::fastrtps::rtps::IPLocator::isIPv4(text))
+    return Error{ErrorCode::Invalid, fmt::format("discovery server '{}': '{}' is not an IPv4 address", address, text)};
+  d.host = text;
+  return d;
+}
+
+void set_discovery(const Discovery& discovery) {
+  std::scoped_lock lock(g_discovery_mutex);
+  g_discovery = discovery;
+}
+
+Discovery discovery() {
+  std::scoped_lock lock(g_discovery_mutex);
+  return g_discovery;
+}
+
+Expected<std::string> check_robot_id(std::string_view robot) {
+  if (robot.empty() || robot.size() > 63)
+    return Error{ErrorCode::Invalid, fmt::format("robot id '{}' must have 1 to 63 characters", robot)};
+  for (const char c : robot)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
+      return Error{ErrorCode::Invalid, fmt::format("robot id '{}': '{}' is not allowed (letters, digits, '_', '-', '.'): the id names a DDS partition", robot, c)};
+  return std::string(robot);
+}
+
+std::string partition_of(std::string_view robot) { return std::string(kPartitionPrefix) + std::string(robot); }
+
+// Remote writers and the partition each writes in, from DDS discovery: the
+// SampleInfo of a sample names its writer (publication_handle), and
+// Fast DDS 2.9 does not implement get_matched_publication_data.
+class Participant::WriterPartitions : public fdds::DomainParticipantListener {
+ public:
+  void on_publisher_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    const fdds::InstanceHandle_t handle(info.info.guid());
+    std::scoped_lock lock(mutex_);
+    if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::REMOVED_WRITER) {
+      robots_.erase(handle);
+      return;
+    }
+    // Exactly one partition, wpca/<robot> with no wildcard: that robot's writer.
+    std::string robot;
+    const auto names = info.info.m_qos.m_partition.names();
+    if (names.size() == 1) {
+      const std::string& n = names.front();
+      const std::string prefix = kPartitionPrefix;
+      if (n.size() > prefix.size() && n.compare(0, prefix.size(), prefix) == 0 && check_robot_id(n.substr(prefix.size())))
+        robot = n.substr(prefix.size());
+    }
+    robots_[handle] = robot;
+  }
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    std::scoped_lock lock(mutex_);
+    const fdds::InstanceHandle_t handle(info.info.m_guid);
+    if (info.status == Status::DISCOVERED_PARTICIPANT) participants_.insert(handle);
+    else if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) participants_.erase(handle);
+  }
+  std::size_t participants() const {
+    std::scoped_lock lock(mutex_);
+    return participants_.size();
+  }
+  std::optional<std::string> robot_of(const fdds::InstanceHandle_t& writer) const {
+    std::scoped_lock lock(mutex_);
+    auto it = robots_.find(writer);
+    if (it == robots_.end()) return std::nullopt;
+    return it->second;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<fdds::InstanceHandle_t, std::string> robots_;
+  std::set<fdds::InstanceHandle_t> participants_;
+};
+
+std::size_t Participant::discovered_participants() const { return writers_->participants(); }
+
+std::string Participant::sample_robot(const fdds::SampleInfo& info) const {
+  // A writer of this participant (the robot's own): its partition is ours.
+  const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle);
+  if (guid.guidPrefix == participant_->guid().guidPrefix) return robot_;
+  // Discovery of a writer precedes its samples; allow the discovery thread a moment.
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    if (auto robot = writers_->robot_of(info.publication_handle)) return *robot;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return {};
+}
 
 Expected<std::string> load_qos_profiles() {
   static std::mutex mutex;
@@ -50,20 +166,55 @@ Expected<int> parse_domain_id(long long value) {
   return static_cast<int>(value);
 }
 
-Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const std::string& name) {
+Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const std::string& name, const ParticipantOptions& options) {
   if (auto d = parse_domain_id(domain_id); !d) return d.error();
+  if (!options.robot.empty())
+    if (auto r = check_robot_id(options.robot); !r) return r.error();
   if (auto qos = load_qos_profiles(); !qos) return qos.error();
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) != ReturnCode_t::RETCODE_OK)
     return Error{ErrorCode::Invalid, fmt::format("QoS profile '{}' is missing from {}", kParticipantProfile, qos_file())};
   qos.name(name);
+  const Discovery disc = discovery();
+  if (disc.kind != Discovery::Kind::Multicast) {
+    namespace rtps = eprosima::fastrtps::rtps;
+    rtps::Locator_t locator;
+    rtps::IPLocator::setIPv4(locator, disc.host);
+    locator.port = static_cast<std::uint32_t>(disc.port);
+    rtps::GuidPrefix_t server_prefix;
+    rtps::get_server_client_default_guidPrefix(disc.server_id, server_prefix);
+    auto& builtin = qos.wire_protocol().builtin;
+    if (disc.kind == Discovery::Kind::Server) {
+      builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::SERVER;
+      qos.wire_protocol().prefix = server_prefix;
+      builtin.metatrafficUnicastLocatorList.push_back(locator);
+    } else {
+      builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+      rtps::RemoteServerAttributes server;
+      server.guidPrefix = server_prefix;
+      server.metatrafficUnicastLocatorList.push_back(locator);
+      builtin.discovery_config.m_DiscoveryServers.push_back(server);
+    }
+  }
   std::unique_ptr<Participant> p(new Participant());  // private constructor
   p->domain_id_ = domain_id;
-  p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id), qos);
-  if (!p->participant_) return Error{ErrorCode::Io, fmt::format("cannot create a DDS participant on domain {}", domain_id)};
-  p->publisher_ = p->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  p->subscriber_ = p->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  p->robot_ = options.robot;
+  p->writers_ = std::make_unique<WriterPartitions>();
+  // Discovery callbacks only: no data status reaches this listener.
+  p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id), qos, p->writers_.get(), fdds::StatusMask::none());
+  if (!p->participant_)
+    return Error{ErrorCode::Io, disc.kind == Discovery::Kind::Server
+                                    ? fmt::format("cannot start a discovery server on {}:{} (is the port in use?)", disc.host, disc.port)
+                                    : fmt::format("cannot create a DDS participant on domain {}", domain_id)};
+  fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
+  fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  if (!options.robot.empty()) {
+    pub_qos.partition().push_back(partition_of(options.robot).c_str());
+    sub_qos.partition().push_back(partition_of(options.robot).c_str());
+  }
+  p->publisher_ = p->participant_->create_publisher(pub_qos);
+  p->subscriber_ = p->participant_->create_subscriber(sub_qos);
   if (!p->publisher_ || !p->subscriber_) return Error{ErrorCode::Io, "cannot create a DDS publisher or subscriber"};
   return p;
 }
@@ -71,6 +222,7 @@ Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const 
 Participant::~Participant() {
   if (!participant_) return;
   participant_->delete_contained_entities();
+  participant_->set_listener(nullptr);
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
@@ -87,15 +239,35 @@ Expected<fdds::Topic*> Participant::topic(const TopicSpec& spec, fdds::TypeSuppo
 Expected<fdds::DataWriter*> Participant::make_writer(const TopicSpec& spec, fdds::TypeSupport type, fdds::DataWriterListener* listener) {
   auto t = topic(spec, type);
   if (!t) return t.error();
-  fdds::DataWriter* w = publisher_->create_datawriter_with_profile(*t, spec.profile, listener);
+  fdds::Publisher* publisher = publisher_;
+  if (spec.scope == Scope::Public && !robot_.empty()) {
+    if (!public_publisher_) public_publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    publisher = public_publisher_;
+  }
+  if (!publisher) return Error{ErrorCode::Io, "cannot create a DDS publisher"};
+  fdds::DataWriter* w = publisher->create_datawriter_with_profile(*t, spec.profile, listener);
   if (!w) return Error{ErrorCode::Io, fmt::format("cannot create a writer of {} with QoS profile '{}'", spec.name, spec.profile)};
   return w;
 }
 
-Expected<fdds::DataReader*> Participant::make_reader(const TopicSpec& spec, fdds::TypeSupport type, fdds::DataReaderListener* listener) {
+Expected<fdds::DataReader*> Participant::make_reader(const TopicSpec& spec, fdds::TypeSupport type, fdds::DataReaderListener* listener,
+                                                     bool fleet) {
   auto t = topic(spec, type);
   if (!t) return t.error();
-  fdds::DataReader* r = subscriber_->create_datareader_with_profile(*t, spec.profile, listener);
+  fdds::Subscriber* subscriber = subscriber_;
+  if (fleet && spec.scope == Scope::Robot) {
+    if (!fleet_subscriber_) {
+      fdds::SubscriberQos q = fdds::SUBSCRIBER_QOS_DEFAULT;
+      q.partition().push_back(kFleetPartition);
+      fleet_subscriber_ = participant_->create_subscriber(q);
+    }
+    subscriber = fleet_subscriber_;
+  } else if (spec.scope == Scope::Public && !robot_.empty()) {
+    if (!public_subscriber_) public_subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    subscriber = public_subscriber_;
+  }
+  if (!subscriber) return Error{ErrorCode::Io, "cannot create a DDS subscriber"};
+  fdds::DataReader* r = subscriber->create_datareader_with_profile(*t, spec.profile, listener);
   if (!r) return Error{ErrorCode::Io, fmt::format("cannot create a reader of {} with QoS profile '{}'", spec.name, spec.profile)};
   return r;
 }

@@ -8,7 +8,7 @@ find_package(Threads REQUIRED)
 add_library(wpca_nodes
   src/common.cpp src/convert.cpp
   src/sensor_node.cpp src/perception_node.cpp src/beliefs_node.cpp src/query_client.cpp
-  src/robot_nodes.cpp src/executor_node.cpp)
+  src/robot_nodes.cpp src/executor_node.cpp src/fleet_node.cpp)
 add_library(wpca::nodes ALIAS wpca_nodes)
 target_include_directories(wpca_nodes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -21,3 +21,8 @@ gtest_discover_tests(nodes_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)
 add_test(NAME nodes/processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/processes_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR} 141)
 set_tests_properties(nodes/processes PROPERTIES LABELS "dds;integration" TIMEOUT 300)
+
+# Fleet sharing over DDS (issue 10): discovery, liveness, ownership, transfers.
+add_executable(fleet_tests fleet_test.cpp)
+target_link_libraries(fleet_tests PRIVATE wpca::nodes wpca::dds GTest::gtest_main)
+gtest_discover_tests(fleet_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)

@@ -112,7 +112,7 @@ TEST(BeliefsNode, BadSamplesFromOtherParticipantsAreRejectedAndTheStoreIsUntouch
   ASSERT_EQ(innate, 12u);
   const auto before = (*node)->snapshot();
 
-  auto intruder = wpca::dds::Participant::create(kDomain, "intruder");
+  auto intruder = wpca::dds::Participant::create(kDomain, "intruder", {"symmbot"});
   ASSERT_TRUE(intruder);
   auto wp_writer = (*intruder)->writer<wpca::msg::WpSetPubSubType>(wpca::dds::kWpSets);
   auto proposal_writer = (*intruder)->writer<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefProposals);
@@ -194,7 +194,7 @@ TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsRejectedAndTheNodeGoesOn) {
   Reports reports;
   auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), nullptr, reports.callback());
   ASSERT_TRUE(node) << node.error().message;
-  auto foreign_side = wpca::dds::Participant::create(kDomain, "foreign");
+  auto foreign_side = wpca::dds::Participant::create(kDomain, "foreign", {"symmbot"});
   ASSERT_TRUE(foreign_side);
   // The foreign type under WPCA's type name, on WPCA's topic.
   auto writer = (*foreign_side)->writer<foreign::WpSetPubSubType>(wpca::dds::kWpSets);
@@ -220,7 +220,7 @@ TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsRejectedAndTheNodeGoesOn) {
   for (const auto& r : reports.copy()) EXPECT_FALSE(r.rejected.empty()) << "the oversized set was accepted";
 
   // A valid set afterwards is revised: the reader was not wedged by the bad sample.
-  auto ours = wpca::dds::Participant::create(kDomain, "ours");
+  auto ours = wpca::dds::Participant::create(kDomain, "ours", {"symmbot"});
   ASSERT_TRUE(ours);
   auto good_writer = (*ours)->writer<wpca::msg::WpSetPubSubType>(wpca::dds::kWpSets);
   ASSERT_TRUE(good_writer);
@@ -241,7 +241,7 @@ TEST(BeliefsNode, LateJoinerReceivesTheCurrentBeliefSet) {
   Reports reports;
   auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), nullptr, reports.callback());
   ASSERT_TRUE(node);
-  auto writer_side = wpca::dds::Participant::create(kDomain, "frames");
+  auto writer_side = wpca::dds::Participant::create(kDomain, "frames", {"symmbot"});
   auto w = (*writer_side)->writer<wpca::msg::WpSetPubSubType>(wpca::dds::kWpSets);
   ASSERT_TRUE(w);
   ASSERT_TRUE(wpca::dds::wait_matched(*w, 1, 5s));
@@ -251,9 +251,9 @@ TEST(BeliefsNode, LateJoinerReceivesTheCurrentBeliefSet) {
   const auto expected = (*node)->snapshot();
   ASSERT_GT(expected.size(), 12u);
 
-  // Joins after everything was published.
+  // Joins after everything was published: a fleet reader (every robot's partition).
   auto late = wpca::dds::Participant::create(kDomain, "late");
-  auto r = (*late)->reader<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs);
+  auto r = (*late)->fleet_reader<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs);
   ASSERT_TRUE(r);
   std::map<std::uint32_t, std::uint32_t> revisions;
   const auto deadline = std::chrono::steady_clock::now() + 10s;

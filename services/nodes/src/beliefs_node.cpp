@@ -304,7 +304,7 @@ Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& opt
       if (auto ok = impl->db->commit(impl->store->all(), {}, impl->store->state(), initial); !ok) return ok.error();
     }
   }
-  auto participant = dds::Participant::create(options.domain_id, "wpca-beliefs");
+  auto participant = dds::Participant::create(options.domain_id, "wpca-beliefs", {options.robot_id});
   if (!participant) return participant.error();
   impl->participant = std::move(*participant);
   impl->announcer = std::make_unique<Announcer>(*impl->participant, options.robot_id, "beliefs");
@@ -354,6 +354,13 @@ Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& opt
 std::uint64_t BeliefsNode::last_seq() const {
   std::scoped_lock lock(impl_->mutex);
   return impl_->last_update.seq();
+}
+
+Expected<std::vector<beliefs::Belief>> BeliefsNode::belief_set(const std::string& query) const {
+  std::scoped_lock lock(impl_->mutex);
+  auto result = impl_->store->query(query);
+  if (!result) return result.error();
+  return std::move(result->matches);
 }
 
 std::vector<beliefs::Belief> BeliefsNode::snapshot() const {

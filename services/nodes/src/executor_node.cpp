@@ -213,7 +213,7 @@ Expected<std::unique_ptr<ExecutorNode>> ExecutorNode::start(const NodeOptions& o
     impl->current_truth = *executor_options.start_truth;
     impl->truth.push_back({0, *executor_options.start_truth});
   }
-  auto participant = dds::Participant::create(options.domain_id, "wpca-executor");
+  auto participant = dds::Participant::create(options.domain_id, "wpca-executor", {options.robot_id});
   if (!participant) return participant.error();
   impl->participant = std::move(*participant);
   impl->announcer = std::make_unique<Announcer>(*impl->participant, options.robot_id, "executor");

@@ -65,7 +65,7 @@ PerceptionNode::~PerceptionNode() {
 Expected<std::unique_ptr<PerceptionNode>> PerceptionNode::start(const NodeOptions& options, const perception::PerceptionConfig& config,
                                                                 std::function<void(const PerceptionProgress&)> on_frame) {
   auto impl = std::make_unique<Impl>();
-  auto participant = dds::Participant::create(options.domain_id, "wpca-perception");
+  auto participant = dds::Participant::create(options.domain_id, "wpca-perception", {options.robot_id});
   if (!participant) return participant.error();
   impl->participant = std::move(*participant);
   impl->config = config;

@@ -119,7 +119,7 @@ Expected<std::unique_ptr<SimSensorNode>> SimSensorNode::start(const NodeOptions&
   impl->robot = options.robot_id;
   const robot::sim::Pose2 start = spec.drive ? spec.drive->pose : spec.start;
   impl->poses[0] = {start.isometry(), spec.odometry ? spec.odometry->isometry() : Eigen::Isometry3d::Identity(), 0.0};
-  auto participant = dds::Participant::create(options.domain_id, "wpca-sensor");
+  auto participant = dds::Participant::create(options.domain_id, "wpca-sensor", {options.robot_id});
   if (!participant) return participant.error();
   impl->participant = std::move(*participant);
   impl->announcer = std::make_unique<Announcer>(*impl->participant, options.robot_id, "sensor");
@@ -222,7 +222,7 @@ Expected<std::unique_ptr<MotionNode>> MotionNode::start(const NodeOptions& optio
   impl->service = std::make_unique<motion::MotionService>(std::make_unique<motion::SimBase>(std::move(drive)), config);
   if (spec.odometry) impl->service->set_odometry(*spec.odometry);
   impl->robot = options.robot_id;
-  auto participant = dds::Participant::create(options.domain_id, "wpca-motion");
+  auto participant = dds::Participant::create(options.domain_id, "wpca-motion", {options.robot_id});
   if (!participant) return participant.error();
   impl->participant = std::move(*participant);
   impl->announcer = std::make_unique<Announcer>(*impl->participant, options.robot_id, "motion");

@@ -41,7 +41,7 @@ Expected<std::unique_ptr<SensorNode>> SensorNode::start(const NodeOptions& optio
                                                         const SensorOptions& sensor_options, std::function<void(const SensorProgress&)> on_frame) {
   if (!source) return Error{ErrorCode::Invalid, "the sensor has no frame source"};
   auto impl = std::make_unique<Impl>();
-  auto participant = dds::Participant::create(options.domain_id, "wpca-sensor");
+  auto participant = dds::Participant::create(options.domain_id, "wpca-sensor", {options.robot_id});
   if (!participant) return participant.error();
   impl->participant = std::move(*participant);
   impl->source = std::move(source);

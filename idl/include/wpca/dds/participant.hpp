@@ -6,13 +6,17 @@
 #include <chrono>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "wpca/core/expected.hpp"
@@ -23,6 +27,34 @@ namespace wpca::dds {
 // Fast DDS accepts domain ids 0..232 with its default port mapping.
 inline constexpr int kMaxDomainId = 232;
 
+// How participants discover each other, for the whole process (issue 10):
+// DDS's own multicast discovery (the default), or Fast DDS's Discovery
+// Server for networks without multicast: `Client` participants register with
+// the server at `address`, a `Server` participant is one (`wpca fleet serve`).
+struct Discovery {
+  enum class Kind { Multicast, Client, Server };
+  Kind kind = Kind::Multicast;
+  std::string host = "127.0.0.1";
+  int port = 11811;
+  int server_id = 0;  // the server's GUID prefix is Fast DDS's default for this id (as `fastdds discovery -i ID`)
+};
+// "HOST:PORT" or "HOST" (port 11811); the error names what is wrong.
+[[nodiscard]] Expected<Discovery> parse_discovery_server(std::string_view address, Discovery::Kind kind = Discovery::Kind::Client);
+// Every participant created afterwards uses it.
+void set_discovery(const Discovery& discovery);
+[[nodiscard]] Discovery discovery();
+
+// A robot id is the name of its partition: letters, digits, '_', '-' and '.', 1..63.
+[[nodiscard]] Expected<std::string> check_robot_id(std::string_view robot);
+[[nodiscard]] std::string partition_of(std::string_view robot);  // "wpca/<robot>"
+
+struct ParticipantOptions {
+  // Non-empty: the robot this participant belongs to; its Robot-scope topics
+  // are written and read in the partition `wpca/<robot>`. Empty: the default
+  // partition (tools and tests that stand outside every robot).
+  std::string robot;
+};
+
 // Loads the profiles once per process: $WPCA_QOS, else
 // <prefix>/share/wpca/wpca_qos.xml beside the binaries. Calls load_profiles()
 // first: without it Fast DDS silently ignores XML profiles. Returns the file.
@@ -31,7 +63,8 @@ inline constexpr int kMaxDomainId = 232;
 class Participant {
  public:
   // `name` shows in discovery tools (e.g. "wpca-beliefs").
-  [[nodiscard]] static Expected<std::unique_ptr<Participant>> create(int domain_id, const std::string& name);
+  [[nodiscard]] static Expected<std::unique_ptr<Participant>> create(int domain_id, const std::string& name,
+                                                                    const ParticipantOptions& options = {});
   ~Participant();  // deletes every entity, then the participant (a live one at exit crashes)
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -48,7 +81,24 @@ class Participant {
     return make_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), listener);
   }
 
+  // A reader of a Robot-scope topic across the fleet: every robot's
+  // partition (`wpca/*`). Check each sample with sample_robot().
+  template <class PubSubType>
+  [[nodiscard]] Expected<eprosima::fastdds::dds::DataReader*> fleet_reader(const TopicSpec& topic,
+                                                                          eprosima::fastdds::dds::DataReaderListener* listener = nullptr) {
+    return make_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), listener, true);
+  }
+  // The robot whose partition the sample's writer writes in (from DDS
+  // discovery of that writer); empty when the writer is unknown or writes in
+  // no robot's partition. The ownership rule of the fleet: a sample whose
+  // robot field differs from this is dropped.
+  [[nodiscard]] std::string sample_robot(const eprosima::fastdds::dds::SampleInfo& info) const;
+
+  // Remote participants discovered and not gone (for a Discovery Server: its clients).
+  [[nodiscard]] std::size_t discovered_participants() const;
+
   [[nodiscard]] int domain_id() const { return domain_id_; }
+  [[nodiscard]] const std::string& robot() const { return robot_; }
   [[nodiscard]] eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
 
  private:
@@ -57,12 +107,19 @@ class Participant {
   Expected<eprosima::fastdds::dds::DataWriter*> make_writer(const TopicSpec& spec, eprosima::fastdds::dds::TypeSupport type,
                                                             eprosima::fastdds::dds::DataWriterListener* listener);
   Expected<eprosima::fastdds::dds::DataReader*> make_reader(const TopicSpec& spec, eprosima::fastdds::dds::TypeSupport type,
-                                                            eprosima::fastdds::dds::DataReaderListener* listener);
+                                                            eprosima::fastdds::dds::DataReaderListener* listener, bool fleet = false);
+
+  class WriterPartitions;  // DomainParticipantListener: remote writer GUID -> its robot partition
 
   int domain_id_ = 0;
+  std::string robot_;
+  std::unique_ptr<WriterPartitions> writers_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
-  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;          // the robot's partition (or the default one)
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::Publisher* public_publisher_ = nullptr;   // the default partition: Public topics
+  eprosima::fastdds::dds::Subscriber* public_subscriber_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* fleet_subscriber_ = nullptr;  // wpca/*
   std::map<std::string, eprosima::fastdds::dds::Topic*, std::less<>> topics_;
 };
 

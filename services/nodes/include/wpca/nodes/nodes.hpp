@@ -125,6 +125,9 @@ class BeliefsNode {
   [[nodiscard]] std::uint64_t last_seq() const;
   // A copy of the store's beliefs (for export on exit).
   [[nodiscard]] std::vector<beliefs::Belief> snapshot() const;
+  // The beliefs matching a shape query ("*": all), with IMAGE2 pixels: what
+  // the fleet node serves to a peer (issue 10 §2).
+  [[nodiscard]] Expected<std::vector<beliefs::Belief>> belief_set(const std::string& query) const;
   // Non-empty when the node stopped on a fatal error (e.g. the database failed).
   [[nodiscard]] std::string failure() const;
   // The store's state (world_T_odom once the world frame is known).

@@ -1,0 +1,524 @@
+// Fleet sharing over DDS (issue 10, thesis §5.5; idl/README.md "Fleet"):
+//   wpca/fleet               RobotStatus, once a second, in wpca/<robot>
+//   wpca/belief_set_requests a peer asks for this robot's belief set
+//   wpca/belief_set_chunks   the set, in bounded chunks (sharing::split)
+//   wpca/belief_set_acks     the requester's credit (sharing::SendWindow)
+// Every robot writes in its own partition and reads the fleet's (wpca/*);
+// a sample whose robot field is not the robot of its writer's partition is
+// dropped (the ownership rule the security issue enforces with permissions).
+#include "wpca/nodes/fleet.hpp"
+
+#include <atomic>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include "common.hpp"
+#include "convert.hpp"
+#include "wpca/sharing/transfer.hpp"
+
+namespace wpca::nodes {
+
+namespace fdds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+const char* fleet_event_name(FleetEvent::Kind kind) {
+  switch (kind) {
+    case FleetEvent::Kind::Joined: return "joined";
+    case FleetEvent::Kind::Gone: return "gone";
+    case FleetEvent::Kind::Back: return "back";
+  }
+  return "?";
+}
+
+namespace {
+constexpr std::size_t kChunkBeliefBound = 4096;  // BeliefSetChunk.beliefs
+constexpr std::size_t kChunkImageBound = 4;      // BeliefSetChunk.images
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+std::string host_name() {
+  char buf[256] = {};
+  if (::gethostname(buf, sizeof(buf) - 1) != 0) return {};
+  return buf;
+}
+
+// Takes every valid sample with its SampleInfo (the writer's identity).
+template <class Msg, class Handle>
+void take_with_info(fdds::DataReader* reader, Handle&& handle) {
+  Msg sample;
+  fdds::SampleInfo info;
+  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK)
+    if (info.valid_data) handle(sample, info);
+}
+
+std::size_t wire_bytes(const msg::BeliefSetChunk& chunk) {
+  std::size_t n = 0;
+  for (const auto& b : chunk.beliefs()) n += 200 + b.wp().size() + 8 * (b.value().size() + b.uncertainty().size());
+  for (const auto& i : chunk.images()) n += i.rgb().size();
+  return n;
+}
+}  // namespace
+
+struct FleetNode::Impl {
+  std::unique_ptr<dds::Participant> participant;
+  std::string robot;  // empty: an observer
+  FleetOptions options;
+  Provider provider;
+  std::function<void(const FleetEvent&)> on_event;
+
+  fdds::DataWriter *status_out = nullptr, *requests_out = nullptr, *chunks_out = nullptr, *acks_out = nullptr;
+  fdds::DataReader *status_in = nullptr, *requests_in = nullptr, *chunks_in = nullptr, *acks_in = nullptr;
+
+  std::atomic<bool> stop{false};
+  std::thread worker;
+  std::atomic<std::size_t> drops{0}, served{0};
+
+  // Peers.
+  struct Peer {
+    PeerInfo info;
+    Clock::time_point heard;
+  };
+  mutable std::mutex peers_mutex;
+  std::map<std::string, Peer> peers;
+
+  // This robot's heartbeat.
+  std::mutex state_mutex;
+  RobotState state;
+  std::uint64_t heartbeat = 0;
+
+  // Transfers served: (requester, request id) -> what is left to send.
+  struct Outgoing {
+    std::string requester;
+    std::uint64_t request_id = 0;
+    std::vector<msg::BeliefSetChunk> chunks;
+    sharing::SendWindow window;
+    Clock::time_point progress;
+  };
+  std::map<std::pair<std::string, std::uint64_t>, Outgoing> outgoing;
+
+  // One fetch at a time.
+  std::mutex fetch_mutex;
+  std::uint64_t next_request = 1;
+
+  bool owned(const std::string& claimed, const fdds::SampleInfo& info, const char* topic) {
+    const std::string writer_robot = participant->sample_robot(info);
+    if (!writer_robot.empty() && writer_robot == claimed) return true;
+    ++drops;
+    spdlog::warn("fleet: dropped a {} sample claiming robot '{}' from a writer in {} (the ownership rule)", topic, claimed,
+                 writer_robot.empty() ? std::string("no robot's partition") : "partition " + dds::partition_of(writer_robot));
+    return false;
+  }
+
+  void event(FleetEvent::Kind kind, const std::string& peer, std::string detail = {}) {
+    spdlog::info("fleet: {} {}{}", peer, fleet_event_name(kind), detail.empty() ? "" : " (" + detail + ")");
+    if (on_event) on_event(FleetEvent{kind, peer, std::move(detail)});
+  }
+
+  void publish_status() {
+    msg::RobotStatus s;
+    {
+      std::scoped_lock lock(state_mutex);
+      s.robot(robot);
+      s.pid(static_cast<std::uint32_t>(::getpid()));
+      s.host(host_name().substr(0, 64));
+      s.stamp_s(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+      s.heartbeat(++heartbeat);
+      s.program(state.program.substr(0, 256));
+      s.goal(state.goal.substr(0, 64));
+      s.plan(state.plan.substr(0, 64));
+      s.state(state.state.substr(0, 64));
+      s.last_cycle(state.last_cycle);
+      s.belief_count(static_cast<std::uint32_t>(state.belief_count));
+      s.world_frame_known(state.world_frame_known);
+      s.done(state.done);
+      s.message(state.message.substr(0, 256));
+    }
+    status_out->write(&s);
+  }
+
+  void read_status() {
+    take_with_info<msg::RobotStatus>(status_in, [&](const msg::RobotStatus& s, const fdds::SampleInfo& info) {
+      const std::string who = s.robot().to_string();
+      if (who == robot || !owned(who, info, dds::kFleet.name)) return;
+      std::optional<FleetEvent::Kind> kind;
+      std::string detail;
+      {
+        std::scoped_lock lock(peers_mutex);
+        auto [it, fresh] = peers.try_emplace(who);
+        Peer& p = it->second;
+        if (fresh) {
+          kind = FleetEvent::Kind::Joined;
+        } else if (!p.info.alive) {
+          kind = FleetEvent::Kind::Back;
+          ++p.info.comebacks;
+          detail = fmt::format("after {:.1f} s", seconds(Clock::now() - p.heard));
+        }
+        p.heard = Clock::now();
+        p.info.robot = who;
+        p.info.alive = true;
+        p.info.silent_s = 0;
+        p.info.pid = s.pid();
+        p.info.host = s.host().to_string();
+        p.info.heartbeat = s.heartbeat();
+        p.info.state = RobotState{s.program().to_string(), s.goal().to_string(), s.plan().to_string(), s.state().to_string(), s.last_cycle(),
+                                  s.belief_count(), s.world_frame_known(), s.done(), s.message().to_string()};
+      }
+      if (kind) event(*kind, who, detail);
+    });
+  }
+
+  void check_liveness() {
+    std::vector<std::pair<std::string, double>> gone;
+    {
+      std::scoped_lock lock(peers_mutex);
+      for (auto& [name, p] : peers) {
+        p.info.silent_s = seconds(Clock::now() - p.heard);
+        if (p.info.alive && Clock::now() - p.heard > options.gone_after) {
+          p.info.alive = false;
+          gone.emplace_back(name, p.info.silent_s);
+        }
+      }
+    }
+    for (const auto& [name, silent] : gone) event(FleetEvent::Kind::Gone, name, fmt::format("silent for {:.1f} s", silent));
+  }
+
+  // --- serving --------------------------------------------------------------
+
+  msg::BeliefSetChunk chunk_header(const std::string& requester, std::uint64_t id) {
+    msg::BeliefSetChunk c;
+    c.robot(robot);
+    c.requester(requester);
+    c.request_id(id);
+    c.error(msg::QUERY_OK);
+    return c;
+  }
+
+  void serve(const msg::BeliefSetRequest& r) {
+    const std::string requester = r.requester().to_string();
+    const auto key = std::make_pair(requester, r.request_id());
+    if (outgoing.count(key)) return;  // a repeated request: already being served
+    const std::size_t per_chunk = std::clamp<std::size_t>(r.beliefs_per_chunk() ? r.beliefs_per_chunk() : options.beliefs_per_chunk, 1, kChunkBeliefBound);
+    const std::size_t window = std::max<std::size_t>(1, r.window() ? r.window() : options.window);
+    Outgoing out{requester, r.request_id(), {}, sharing::SendWindow(0, window), Clock::now()};
+    Expected<std::vector<beliefs::Belief>> set = provider ? provider(r.query().to_string())
+                                                         : Expected<std::vector<beliefs::Belief>>(Error{ErrorCode::Unsupported, "this robot serves no beliefs"});
+    if (!set) {
+      msg::BeliefSetChunk c = chunk_header(requester, r.request_id());
+      c.error(set.error().code == ErrorCode::Parse ? msg::QUERY_SYNTAX : set.error().code == ErrorCode::NotFound ? msg::QUERY_UNKNOWN_NAME : msg::QUERY_UNSUPPORTED);
+      c.error_message(set.error().message.substr(0, 1024));
+      out.chunks.push_back(std::move(c));
+    } else {
+      if (!r.with_images())
+        for (auto& b : *set) b.image.clear();
+      const auto pieces = sharing::split(*set, per_chunk, options.max_chunk_bytes);
+      for (const auto& piece : pieces) {
+        msg::BeliefSetChunk c = chunk_header(requester, r.request_id());
+        c.index(static_cast<std::uint32_t>(piece.index));
+        c.count(static_cast<std::uint32_t>(piece.count));
+        c.total_beliefs(static_cast<std::uint32_t>(piece.total_beliefs));
+        c.world_frame_known(world_frame_known());
+        for (const auto& b : piece.beliefs) {
+          c.beliefs().push_back(to_wire(b, robot));
+          if (!b.image.empty() && c.images().size() < kChunkImageBound) {
+            msg::BeliefImage image;
+            image.id(b.id);
+            image.rgb(b.image);
+            c.images().push_back(std::move(image));
+          }
+        }
+        out.chunks.push_back(std::move(c));
+      }
+      if (out.chunks.empty()) {  // an empty set is one empty chunk
+        msg::BeliefSetChunk c = chunk_header(requester, r.request_id());
+        c.count(1);
+        out.chunks.push_back(std::move(c));
+      }
+    }
+    out.window = sharing::SendWindow(out.chunks.size(), window);
+    spdlog::info("fleet: serving {} belief(s) in {} chunk(s) to {} (request {}, query '{}')", set ? set->size() : 0, out.chunks.size(), requester,
+                 r.request_id(), r.query().to_string());
+    outgoing.emplace(key, std::move(out));
+  }
+
+  bool world_frame_known() {
+    std::scoped_lock lock(state_mutex);
+    return state.world_frame_known;
+  }
+
+  void send_ready() {
+    for (auto it = outgoing.begin(); it != outgoing.end();) {
+      Outgoing& o = it->second;
+      for (const std::size_t i : o.window.ready()) chunks_out->write(&o.chunks[i]);
+      if (o.window.done()) {
+        ++served;
+        spdlog::info("fleet: request {} of {} served ({} chunk(s))", o.request_id, o.requester, o.chunks.size());
+        it = outgoing.erase(it);
+      } else if (Clock::now() - o.progress > options.transfer_timeout) {
+        spdlog::warn("fleet: request {} of {} given up: no acknowledgement for {:.1f} s", o.request_id, o.requester, seconds(options.transfer_timeout));
+        it = outgoing.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+
+  void read_requests() {
+    take_with_info<msg::BeliefSetRequest>(requests_in, [&](const msg::BeliefSetRequest& r, const fdds::SampleInfo& info) {
+      if (r.peer().to_string() != robot) return;
+      if (!owned(r.requester().to_string(), info, dds::kBeliefSetRequests.name)) return;
+      serve(r);
+    });
+    take_with_info<msg::BeliefSetAck>(acks_in, [&](const msg::BeliefSetAck& a, const fdds::SampleInfo& info) {
+      if (a.peer().to_string() != robot) return;
+      if (!owned(a.requester().to_string(), info, dds::kBeliefSetAcks.name)) return;
+      auto it = outgoing.find({a.requester().to_string(), a.request_id()});
+      if (it == outgoing.end()) return;
+      if (a.abort()) {
+        spdlog::info("fleet: request {} of {} aborted by the requester", a.request_id(), a.requester().to_string());
+        outgoing.erase(it);
+        return;
+      }
+      if (auto ok = it->second.window.acked(a.next_index()); !ok) {
+        spdlog::warn("fleet: request {} of {}: {}", a.request_id(), a.requester().to_string(), ok.error().message);
+        return;
+      }
+      it->second.progress = Clock::now();
+    });
+  }
+
+  void run() {
+    DataWaiter waiter;
+    waiter.attach(status_in);
+    if (requests_in) waiter.attach(requests_in);
+    if (acks_in) waiter.attach(acks_in);
+    auto next_beat = Clock::now();
+    while (!stop) {
+      if (status_out && Clock::now() >= next_beat) {
+        publish_status();
+        next_beat = Clock::now() + options.heartbeat;
+      }
+      waiter.wait(std::chrono::milliseconds(outgoing.empty() ? 100 : 5));
+      read_status();
+      if (requests_in) {
+        read_requests();
+        send_ready();
+      }
+      check_liveness();
+    }
+  }
+
+  // --- fetching ---------------------------------------------------------------
+
+  void ack(const std::string& peer, std::uint64_t id, std::size_t next, bool abort) {
+    msg::BeliefSetAck a;
+    a.requester(robot);
+    a.request_id(id);
+    a.peer(peer);
+    a.next_index(static_cast<std::uint32_t>(next));
+    a.abort(abort);
+    acks_out->write(&a);
+  }
+
+  Expected<ReceivedSet> fetch(const std::string& peer, const FetchOptions& f) {
+    if (robot.empty()) return Error{ErrorCode::Unsupported, "an observer cannot fetch belief sets (start the fleet node with a robot id)"};
+    if (peer == robot) return Error{ErrorCode::Invalid, fmt::format("robot '{}' cannot fetch its own belief set", robot)};
+    std::scoped_lock lock(fetch_mutex);
+    // The peer's endpoints: its request reader must match ours before we write.
+    if (!dds::wait_matched(requests_out, 1, options.discovery_timeout) || !dds::wait_matched(chunks_in, 1, options.discovery_timeout))
+      return Error{ErrorCode::Io, fmt::format("no peer serves belief sets on this domain within {:.1f} s (is '{}' running?)",
+                                                   seconds(options.discovery_timeout), peer)};
+    const std::uint64_t id = next_request++;
+    msg::BeliefSetRequest r;
+    r.requester(robot);
+    r.request_id(id);
+    r.peer(peer);
+    r.query(f.query.substr(0, 4096));
+    r.beliefs_per_chunk(static_cast<std::uint32_t>(f.beliefs_per_chunk));
+    r.window(static_cast<std::uint32_t>(f.window));
+    r.with_images(f.with_images);
+    const auto started = Clock::now();
+    requests_out->write(&r);
+
+    sharing::Assembler assembler(peer);
+    ReceivedSet out;
+    out.peer = peer;
+    out.request_id = id;
+    std::map<std::uint32_t, std::vector<std::uint8_t>> images;
+    auto progress = Clock::now();
+    auto resent = Clock::now();
+    auto fail = [&](Error e) -> Expected<ReceivedSet> {
+      ack(peer, id, assembler.next_expected(), true);
+      spdlog::warn("fleet: {}", assembler.abort(e.message));
+      return e;
+    };
+    while (!stop) {
+      if (Clock::now() - started > f.timeout)
+        return fail(Error{ErrorCode::Io, fmt::format("the transfer from '{}' did not complete in {:.1f} s ({} chunk(s) received)", peer,
+                                                          seconds(f.timeout), assembler.received())});
+      if (Clock::now() - progress > options.transfer_timeout)
+        return fail(Error{ErrorCode::Io, fmt::format("'{}' stopped sending: nothing for {:.1f} s after {} chunk(s) of {} (is it gone?)", peer,
+                                                          seconds(options.transfer_timeout), assembler.received(),
+                                                          assembler.count() ? std::to_string(assembler.count()) : std::string("?"))});
+      // The request may have been lost to a peer that was still discovering us: repeat it until the first chunk.
+      if (assembler.received() == 0 && Clock::now() - resent > std::chrono::seconds(1)) {
+        requests_out->write(&r);
+        resent = Clock::now();
+      }
+      fdds::Duration_t wait(0, 50'000'000);
+      if (!chunks_in->wait_for_unread_message(wait)) continue;
+      std::optional<Error> bad;
+      take_with_info<msg::BeliefSetChunk>(chunks_in, [&](const msg::BeliefSetChunk& c, const fdds::SampleInfo& info) {
+        if (bad || c.requester().to_string() != robot || c.request_id() != id) return;
+        if (c.robot().to_string() != peer) return;  // another peer's answer to someone
+        if (!owned(c.robot().to_string(), info, dds::kBeliefSetChunks.name)) return;
+        if (c.error() != msg::QUERY_OK) {
+          bad = Error{ErrorCode::Invalid, fmt::format("'{}' refused the request: {}", peer, c.error_message().to_string())};
+          return;
+        }
+        sharing::Chunk chunk;
+        chunk.index = c.index();
+        chunk.count = c.count();
+        chunk.total_beliefs = c.total_beliefs();
+        for (const auto& image : c.images()) images[image.id()] = image.rgb();
+        for (const auto& wb : c.beliefs()) {
+          if (wb.robot().to_string() != peer) {
+            bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}' holds belief {} of robot '{}'", c.index(), peer, wb.id(), wb.robot().to_string())};
+            return;
+          }
+          auto b = from_wire(wb);
+          if (!b) {
+            bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}': {}", c.index(), peer, b.error().message)};
+            return;
+          }
+          chunk.beliefs.push_back(std::move(*b));
+        }
+        if (auto added = assembler.add(chunk); !added) {
+          bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}': {}", c.index(), peer, added.error().message)};
+          return;
+        }
+        out.bytes += wire_bytes(c);
+        out.world_frame_known = c.world_frame_known();
+        progress = Clock::now();
+      });
+      if (bad) return fail(*bad);
+      ack(peer, id, assembler.next_expected(), false);
+      if (assembler.complete()) break;
+    }
+    if (stop) return fail(Error{ErrorCode::Io, "the fleet node is stopping"});
+    auto set = assembler.take();
+    if (!set) return fail(set.error());
+    for (auto& b : *set)
+      if (auto it = images.find(b.id); it != images.end()) b.image = std::move(it->second);
+    if (auto ok = sharing::validate_set(*set, peer); !ok) return fail(Error{ErrorCode::Invalid, fmt::format("from '{}': {}", peer, ok.error().message)});
+    out.beliefs = std::move(*set);
+    out.chunks = assembler.count();
+    out.seconds = seconds(Clock::now() - started);
+    spdlog::info("fleet: received {} belief(s) from {} in {} chunk(s), {:.3f} s", out.beliefs.size(), peer, out.chunks, out.seconds);
+    return out;
+  }
+};
+
+Expected<std::unique_ptr<FleetNode>> FleetNode::start(const NodeOptions& options, const FleetOptions& fleet, Provider provider,
+                                                      std::function<void(const FleetEvent&)> on_event) {
+  auto impl = std::make_unique<Impl>();
+  impl->robot = options.robot_id;
+  impl->options = fleet;
+  impl->provider = std::move(provider);
+  impl->on_event = std::move(on_event);
+  auto participant = dds::Participant::create(options.domain_id, impl->robot.empty() ? "wpca-fleet-observer" : "wpca-fleet", {impl->robot});
+  if (!participant) return participant.error();
+  impl->participant = std::move(*participant);
+  auto& p = *impl->participant;
+  auto status_in = p.fleet_reader<msg::RobotStatusPubSubType>(dds::kFleet);
+  if (!status_in) return status_in.error();
+  impl->status_in = *status_in;
+  if (!impl->robot.empty()) {
+    auto status_out = p.writer<msg::RobotStatusPubSubType>(dds::kFleet);
+    auto requests_out = p.writer<msg::BeliefSetRequestPubSubType>(dds::kBeliefSetRequests);
+    auto chunks_out = p.writer<msg::BeliefSetChunkPubSubType>(dds::kBeliefSetChunks);
+    auto acks_out = p.writer<msg::BeliefSetAckPubSubType>(dds::kBeliefSetAcks);
+    auto requests_in = p.fleet_reader<msg::BeliefSetRequestPubSubType>(dds::kBeliefSetRequests);
+    auto chunks_in = p.fleet_reader<msg::BeliefSetChunkPubSubType>(dds::kBeliefSetChunks);
+    auto acks_in = p.fleet_reader<msg::BeliefSetAckPubSubType>(dds::kBeliefSetAcks);
+    for (const auto* e : {&status_out, &requests_out, &chunks_out, &acks_out})
+      if (!*e) return e->error();
+    for (const auto* e : {&requests_in, &chunks_in, &acks_in})
+      if (!*e) return e->error();
+    impl->status_out = *status_out;
+    impl->requests_out = *requests_out;
+    impl->chunks_out = *chunks_out;
+    impl->acks_out = *acks_out;
+    impl->requests_in = *requests_in;
+    impl->chunks_in = *chunks_in;
+    impl->acks_in = *acks_in;
+  }
+  Impl* raw = impl.get();
+  impl->worker = std::thread([raw] { raw->run(); });
+  return std::unique_ptr<FleetNode>(new FleetNode(std::move(impl)));
+}
+
+FleetNode::FleetNode(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+FleetNode::~FleetNode() {
+  impl_->stop = true;
+  if (impl_->worker.joinable()) impl_->worker.join();
+}
+
+void FleetNode::update(const RobotState& state) {
+  std::scoped_lock lock(impl_->state_mutex);
+  impl_->state = state;
+}
+
+std::vector<PeerInfo> FleetNode::peers() const {
+  std::scoped_lock lock(impl_->peers_mutex);
+  std::vector<PeerInfo> out;
+  for (const auto& [name, p] : impl_->peers) {
+    PeerInfo info = p.info;
+    info.silent_s = seconds(Clock::now() - p.heard);
+    out.push_back(std::move(info));
+  }
+  return out;
+}
+
+Expected<ReceivedSet> FleetNode::fetch(const std::string& peer, const FetchOptions& options) { return impl_->fetch(peer, options); }
+std::size_t FleetNode::ownership_drops() const { return impl_->drops; }
+std::size_t FleetNode::transfers_served() const { return impl_->served; }
+
+Expected<std::string> use_discovery_server(const std::string& address) {
+  auto d = dds::parse_discovery_server(address, dds::Discovery::Kind::Client);
+  if (!d) return d.error();
+  dds::set_discovery(*d);
+  return fmt::format("{}:{}", d->host, d->port);
+}
+
+struct DiscoveryServer::Impl {
+  std::unique_ptr<dds::Participant> participant;
+};
+
+Expected<std::unique_ptr<DiscoveryServer>> DiscoveryServer::start(const std::string& listen_address) {
+  auto d = dds::parse_discovery_server(listen_address, dds::Discovery::Kind::Server);
+  if (!d) return d.error();
+  const dds::Discovery before = dds::discovery();
+  dds::set_discovery(*d);
+  auto participant = dds::Participant::create(0, "wpca-discovery-server");
+  dds::set_discovery(before);  // only this participant is the server
+  if (!participant) return participant.error();
+  auto impl = std::make_unique<Impl>();
+  impl->participant = std::move(*participant);
+  return std::unique_ptr<DiscoveryServer>(new DiscoveryServer(std::move(impl), fmt::format("{}:{}", d->host, d->port)));
+}
+
+DiscoveryServer::DiscoveryServer(std::unique_ptr<Impl> impl, std::string address) : impl_(std::move(impl)), address_(std::move(address)) {}
+DiscoveryServer::~DiscoveryServer() = default;
+
+std::size_t DiscoveryServer::clients() const {
+  return impl_->participant->discovered_participants();
+}
+
+}  // namespace wpca::nodes

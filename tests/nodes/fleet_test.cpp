@@ -1,0 +1,281 @@
+// Fleet sharing over DDS (issue 10 §1, §2, §4): robots in their own
+// partitions find each other, see each other go and come back, drop samples
+// that claim another robot, and trade belief sets in chunks; a peer that
+// stops mid-transfer fails the transfer and nothing partial is returned.
+// Each test has its own DDS domain id (rule 6): 161..169.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "wpca/dds/participant.hpp"
+#include "wpca/msg/wpcaPubSubTypes.h"
+#include "wpca/nodes/fleet.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+using wpca::nodes::FleetNode;
+using wpca::nodes::FleetOptions;
+using wpca::nodes::PeerInfo;
+
+FleetOptions fast_options() {
+  FleetOptions o;
+  o.heartbeat = 200ms;
+  o.gone_after = 1000ms;
+  o.transfer_timeout = 1500ms;
+  o.discovery_timeout = 10s;
+  return o;
+}
+
+std::optional<PeerInfo> peer(const FleetNode& node, const std::string& name) {
+  for (const auto& p : node.peers())
+    if (p.robot == name) return p;
+  return std::nullopt;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout = 10s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(20ms);
+  }
+  return true;
+}
+
+// n plane beliefs of a robot's store, ids 13.., in its world frame.
+std::vector<wpca::beliefs::Belief> planes(std::size_t n, const std::string& source) {
+  std::vector<wpca::beliefs::Belief> out;
+  for (std::size_t i = 0; i < n; ++i) {
+    wpca::beliefs::Belief b;
+    b.id = static_cast<wpca::beliefs::BeliefId>(13 + i);
+    b.type = wpca::beliefs::BeliefType::Plane;
+    b.name = "plane_" + std::to_string(b.id);
+    const double offset = 0.5 + 0.01 * static_cast<double>(i);
+    b.value = {1, 0, 0, offset, offset, 0.5, 1.0, 2.0};
+    b.uncertainty = {0.01, 0.01};
+    b.wp = "e wr R2";
+    b.source_robot = source;
+    b.revision = 1;
+    b.observations = 1;
+    b.frame = wpca::beliefs::Frame::World;
+    out.push_back(b);
+  }
+  return out;
+}
+
+TEST(Fleet, RobotsDiscoverEachOtherAndSeeWhatTheOthersRunAndKnow) {
+  constexpr int kDomain = 161;
+  auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options());
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(alpha) << alpha.error().message;
+  ASSERT_TRUE(bravo) << bravo.error().message;
+  wpca::nodes::RobotState s;
+  s.program = "examples/plans/find_world_frame.wp";
+  s.plan = "find_world_frame";
+  s.state = "s5";
+  s.last_cycle = 17;
+  s.belief_count = 42;
+  s.world_frame_known = true;
+  (*bravo)->update(s);
+  ASSERT_TRUE(eventually([&] {
+    auto p = peer(**alpha, "bravo");
+    return p && p->state.last_cycle == 17;
+  }));
+  const auto p = *peer(**alpha, "bravo");
+  EXPECT_TRUE(p.alive);
+  EXPECT_EQ(p.state.plan, "find_world_frame");
+  EXPECT_EQ(p.state.state, "s5");
+  EXPECT_EQ(p.state.belief_count, 42u);
+  EXPECT_TRUE(p.state.world_frame_known);
+  EXPECT_GT(p.pid, 0u);
+  ASSERT_TRUE(eventually([&] { return peer(**bravo, "alpha").has_value(); }));
+  EXPECT_FALSE(peer(**alpha, "alpha")) << "a robot does not list itself";
+  // An observer (wpca fleet) sees both and is seen by neither.
+  auto observer = FleetNode::start({kDomain, ""}, fast_options());
+  ASSERT_TRUE(observer);
+  ASSERT_TRUE(eventually([&] { return (*observer)->peers().size() == 2; }));
+  std::this_thread::sleep_for(500ms);
+  EXPECT_EQ((*alpha)->peers().size(), 1u);
+}
+
+TEST(Fleet, ARobotThatDisappearsIsGoneWithinSecondsAndSeenAgainWhenItComesBack) {
+  constexpr int kDomain = 162;
+  std::mutex mutex;
+  std::vector<std::string> events;
+  auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), {}, [&](const wpca::nodes::FleetEvent& e) {
+    std::scoped_lock lock(mutex);
+    events.push_back(std::string(wpca::nodes::fleet_event_name(e.kind)) + " " + e.robot);
+  });
+  ASSERT_TRUE(alpha);
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(bravo);
+  ASSERT_TRUE(eventually([&] { return peer(**alpha, "bravo") && peer(**alpha, "bravo")->alive; }));
+  bravo->reset();  // gone: no goodbye
+  const auto gone_at = std::chrono::steady_clock::now();
+  ASSERT_TRUE(eventually([&] { return !peer(**alpha, "bravo")->alive; }, 5s));
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - gone_at).count();
+  EXPECT_LT(took_s, 3.0) << "gone_after is 1 s";
+  EXPECT_GE(took_s, 0.5) << "not gone before its heartbeats stopped for a while";
+
+  wpca::nodes::RobotState s;
+  s.last_cycle = 99;
+  auto again = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(again);
+  (*again)->update(s);
+  ASSERT_TRUE(eventually([&] {
+    auto p = peer(**alpha, "bravo");
+    return p && p->alive && p->state.last_cycle == 99;
+  }));
+  EXPECT_EQ(peer(**alpha, "bravo")->comebacks, 1);
+  std::scoped_lock lock(mutex);
+  EXPECT_EQ(events, (std::vector<std::string>{"joined bravo", "gone bravo", "back bravo"}));
+}
+
+TEST(Fleet, ASampleClaimingAnotherRobotThanItsPartitionIsDropped) {
+  constexpr int kDomain = 163;
+  auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options());
+  ASSERT_TRUE(alpha);
+  // Mallory writes in her own partition but claims to be bravo.
+  auto mallory = wpca::dds::Participant::create(kDomain, "mallory", {"mallory"});
+  ASSERT_TRUE(mallory);
+  auto w = (*mallory)->writer<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet);
+  ASSERT_TRUE(w);
+  ASSERT_TRUE(wpca::dds::wait_matched(*w, 1, 10s));
+  wpca::msg::RobotStatus forged;
+  forged.robot("bravo");
+  forged.heartbeat(1);
+  forged.belief_count(1000);
+  ASSERT_TRUE((*w)->write(&forged));
+  ASSERT_TRUE(eventually([&] { return (*alpha)->ownership_drops() >= 1; }));
+  EXPECT_FALSE(peer(**alpha, "bravo")) << "the forged status was accepted";
+  // The same writer telling the truth is heard.
+  wpca::msg::RobotStatus honest;
+  honest.robot("mallory");
+  honest.heartbeat(2);
+  ASSERT_TRUE((*w)->write(&honest));
+  ASSERT_TRUE(eventually([&] { return peer(**alpha, "mallory").has_value(); }));
+}
+
+TEST(Fleet, PartitionsKeepOneRobotsTopicsFromAnother) {
+  constexpr int kDomain = 164;
+  auto a = wpca::dds::Participant::create(kDomain, "a", {"alpha"});
+  auto b = wpca::dds::Participant::create(kDomain, "b", {"bravo"});
+  auto watcher = wpca::dds::Participant::create(kDomain, "watcher");
+  ASSERT_TRUE(a && b && watcher);
+  auto writer = (*a)->writer<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs);
+  auto same_robot = (*a)->reader<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs);
+  auto other_robot = (*b)->reader<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs);
+  auto fleet = (*watcher)->fleet_reader<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs);
+  ASSERT_TRUE(writer && same_robot && other_robot && fleet);
+  ASSERT_TRUE(wpca::dds::wait_matched(*fleet, 1, 10s));
+  wpca::msg::Belief belief;
+  belief.robot("alpha");
+  belief.id(13);
+  ASSERT_TRUE((*writer)->write(&belief));
+  wpca::msg::Belief got;
+  eprosima::fastdds::dds::SampleInfo info;
+  ASSERT_TRUE((*fleet)->wait_for_unread_message(eprosima::fastrtps::Duration_t(10, 0)));
+  ASSERT_EQ((*fleet)->take_next_sample(&got, &info), ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ((*watcher)->sample_robot(info), "alpha") << "the writer's partition names its robot";
+  ASSERT_TRUE((*same_robot)->wait_for_unread_message(eprosima::fastrtps::Duration_t(10, 0)));
+  EXPECT_FALSE((*other_robot)->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 500'000'000)))
+      << "robot bravo's services received robot alpha's belief";
+  eprosima::fastdds::dds::SubscriptionMatchedStatus matched;
+  (*other_robot)->get_subscription_matched_status(matched);
+  EXPECT_EQ(matched.current_count, 0);
+}
+
+TEST(Fleet, ABeliefSetArrivesWholeInBoundedChunksUnderFlowControl) {
+  constexpr int kDomain = 165;
+  const auto set = planes(1000, "alpha");
+  std::atomic<int> served{0};
+  auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), [&](const std::string& query) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> {
+    ++served;
+    if (query != "*") return wpca::Error{wpca::ErrorCode::Parse, "1:1: syntax error in '" + query + "'"};
+    return set;
+  });
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(alpha && bravo);
+  wpca::nodes::FetchOptions f;
+  f.beliefs_per_chunk = 64;
+  f.window = 2;
+  auto got = (*bravo)->fetch("alpha", f);
+  ASSERT_TRUE(got) << got.error().message;
+  EXPECT_EQ(got->chunks, 16u) << "1000 beliefs in chunks of 64";
+  ASSERT_EQ(got->beliefs.size(), set.size());
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    EXPECT_EQ(got->beliefs[i].id, set[i].id);
+    EXPECT_EQ(got->beliefs[i].value, set[i].value);
+    EXPECT_EQ(got->beliefs[i].source_robot, "alpha");
+  }
+  EXPECT_TRUE(eventually([&] { return (*alpha)->transfers_served() == 1; }));
+
+  // A query the peer cannot answer: an error naming it, nothing received.
+  f.query = "e wr wr";
+  auto bad = (*bravo)->fetch("alpha", f);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("syntax error"), std::string::npos) << bad.error().message;
+}
+
+TEST(Fleet, APeerThatStopsMidTransferFailsItAndNothingPartialIsReturned) {
+  constexpr int kDomain = 166;
+  const auto set = planes(3000, "alpha");
+  auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> {
+    return set;
+  });
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(alpha && bravo);
+  wpca::nodes::FetchOptions f;
+  f.beliefs_per_chunk = 10;  // 300 chunks, one in flight at a time: slow enough to interrupt
+  f.window = 1;
+  std::thread killer([&] {
+    eventually([&] { return false; }, 300ms);
+    alpha->reset();
+  });
+  auto got = (*bravo)->fetch("alpha", f);
+  killer.join();
+  ASSERT_FALSE(got) << "a transfer interrupted after 300 ms completed: " << got->beliefs.size() << " beliefs";
+  EXPECT_NE(got.error().message.find("stopped sending"), std::string::npos) << got.error().message;
+}
+
+TEST(Fleet, WithTheDiscoveryServerRobotsFindEachOtherOnlyThroughIt) {
+  constexpr int kDomain = 167;
+  // Clients of a server that is not running yet discover nobody: multicast is off.
+  ASSERT_TRUE(wpca::nodes::use_discovery_server("127.0.0.1:11967"));
+  auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options());
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(alpha && bravo);
+  std::this_thread::sleep_for(1500ms);
+  EXPECT_TRUE((*alpha)->peers().empty()) << "discovered a peer without the Discovery Server";
+  // Once the server runs, the clients (which retry) register and meet.
+  auto server = wpca::nodes::DiscoveryServer::start("127.0.0.1:11967");
+  ASSERT_TRUE(server) << server.error().message;
+  EXPECT_TRUE(eventually([&] { return peer(**alpha, "bravo").has_value() && peer(**bravo, "alpha").has_value(); }, 20s));
+  EXPECT_GE((*server)->clients(), 2u);
+  wpca::dds::set_discovery({});
+}
+
+TEST(Fleet, DiscoveryServerAddressesAreChecked) {
+  EXPECT_FALSE(wpca::nodes::use_discovery_server("localhost:99999"));
+  EXPECT_FALSE(wpca::nodes::use_discovery_server(":11811"));
+  auto bad_host = wpca::nodes::use_discovery_server("not-an-ip");
+  ASSERT_FALSE(bad_host);
+  EXPECT_NE(bad_host.error().message.find("IPv4"), std::string::npos) << bad_host.error().message;
+  auto ok = wpca::nodes::use_discovery_server("10.0.0.7");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(*ok, "10.0.0.7:11811");
+  wpca::dds::set_discovery({});
+}
+
+TEST(Fleet, RobotIdsThatCannotNameAPartitionAreRefused) {
+  auto star = FleetNode::start({168, "robot*"}, fast_options());
+  ASSERT_FALSE(star);
+  EXPECT_NE(star.error().message.find("robot*"), std::string::npos);
+  EXPECT_FALSE(FleetNode::start({168, std::string(64, 'a')}, fast_options()));
+}
+
+}  // namespace
