@@ -18,6 +18,7 @@
 #include "wpca/executor/executor.hpp"
 #include "wpca/nodes/fleet.hpp"
 #include "wpca/nodes/nodes.hpp"
+#include "wpca/sharing/matching.hpp"
 #include "wpca/sensor/source.hpp"
 
 namespace wpca::app {
@@ -168,9 +169,16 @@ void print_cycle(const executor::CycleReport& r, const executor::BeliefView& vie
     const auto& p = *r.result.percept;
     what += fmt::format(": {} planes{}", p.planes.size(), p.world_frame ? ", corner in view" : "");
   }
-  std::cout << fmt::format("cycle {:>3}  {:<44} {:<34} {}{}\n", r.seq, where, what, counts(view), r.result.world_frame_known ? ", world frame known" : "")
-            << std::flush;
+  std::cout << fmt::format("cycle {:>3}  {:<44} {:<34} {}{}\n", r.seq, where, what, counts(view), r.result.world_frame_known ? ", world frame known" : "");
+  if (!r.match.empty()) std::cout << fmt::format("           world-frame match: {}\n", r.match);
+  std::cout << std::flush;
 }
+
+// The adopted world frames of two robots at one corner differ by both
+// corners' errors: 2-5 mm and < 2 deg in the Find World Frame tests
+// (tests/executor/brain_e2e_tests.cpp); adopted beliefs carry this much more.
+constexpr double kJoinSigmaM = 0.02;
+constexpr double kJoinSigmaRad = 2.0 * M_PI / 180.0;
 
 // --- wpca run --------------------------------------------------------------------
 
@@ -286,6 +294,34 @@ int run_embedded() {
   xo.plan = o.plan;
   xo.max_cycles = o.max_cycles;
   xo.first_seq = *last + 1;
+
+  // Scenario 1 (thesis §5.5.1): the peer's belief set with its world-frame
+  // image (belief 11); the corners this robot finds are scored against it.
+  std::optional<nodes::ReceivedSet> joined;
+  if (!o.join.empty()) {
+    std::cerr << fmt::format("wpca run: joining '{}': waiting for it to know its world frame\n", o.join);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    bool ready = false;
+    while (!ready && !g_stop && std::chrono::steady_clock::now() < deadline) {
+      for (const auto& p : (*fleet)->peers()) ready = ready || (p.robot == o.join && p.alive && p.state.world_frame_known);
+      if (!ready) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (!ready) return fail(fmt::format("--join {}: no live robot '{}' that knows its world frame on DDS domain {} within 120 s (wpca fleet lists the robots)",
+                                        o.join, o.join, o.domain));
+    auto got = (*fleet)->fetch(o.join);
+    if (!got) return fail(fmt::format("--join {}: {}", o.join, got.error().message));
+    const beliefs::Belief* image = nullptr;
+    for (const auto& b : got->beliefs)
+      if (b.id == beliefs::kWorldFrameImageId && b.type == beliefs::BeliefType::Image2 && !b.image.empty()) image = &b;
+    if (!image) return fail(fmt::format("--join {}: its belief set holds no world-frame image (belief 11 is empty)", o.join));
+    auto corner = sharing::corner_image_from_belief(*image);
+    if (!corner) return fail(fmt::format("--join {}: its world-frame image: {}", o.join, corner.error().message));
+    xo.fleet_reference = executor::ExecutorOptions::FleetReference{*corner, {}, {}};
+    std::cerr << fmt::format("wpca run: took {} beliefs of '{}' ({} chunk(s), {:.2f} s); its world-frame image is {}x{}: every corner found is scored "
+                             "against it (Eq. 5.6)\n",
+                             got->beliefs.size(), o.join, got->chunks, got->seconds, corner->width, corner->height);
+    joined = std::move(*got);
+  }
   auto brain = executor::Executor::create(loaded->plans, (*executor_node)->ports(), xo);
   if (!brain) return fail(brain.error().message);
 
@@ -299,6 +335,8 @@ int run_embedded() {
   save("running");
 
   bool adopted = false;
+  std::optional<beliefs::AdoptReport> adoption;
+  std::string adoption_error;
   Eigen::Isometry3d sim_T_world = Eigen::Isometry3d::Identity();
   const auto& view = (*executor_node)->ports().beliefs();
   const auto finish = (*brain)->run(
@@ -322,6 +360,22 @@ int run_embedded() {
               sim_T_world = truth * beliefs::pose(b);
               adopted = true;
             }
+          // Localized at the peer's corner: its world frame is ours; take its beliefs (§5.5.1).
+          if (joined) {
+            beliefs::Adoption how;
+            how.source_robot = o.join;
+            how.transform_sigma_m = kJoinSigmaM;
+            how.transform_sigma_rad = kJoinSigmaRad;
+            auto a = (*beliefs_node)->adopt(joined->beliefs, how);
+            if (a) {
+              adoption = *a;
+              std::cout << fmt::format("           adopted the belief set of '{}': {} received, {} added, {} merged, {} skipped\n", o.join, a->received,
+                                       a->added, a->merged, a->skipped.size());
+            } else {
+              adoption_error = a.error().message;
+              std::cout << fmt::format("           could not adopt the belief set of '{}': {}\n", o.join, adoption_error);
+            }
+          }
         }
         save("running");
       },
@@ -355,6 +409,20 @@ int run_embedded() {
   beliefs_node->reset();
 
   int status = finish == executor::Finish::Terminated || finish == executor::Finish::PlanDone || finish == executor::Finish::Stopped ? 0 : 1;
+  if (joined) {
+    const auto* matcher = (*brain)->matcher();
+    std::cout << fmt::format("\nworld-frame match against '{}': {}\n", o.join, (*brain)->match_decision().describe());
+    if (matcher)
+      for (std::size_t i = 0; i < matcher->corners().size(); ++i) {
+        const auto& c = matcher->corners()[i];
+        std::cout << fmt::format("  corner {} at ({:.2f}, {:.2f}) m in the odometry frame: best score {:.3f} over {} view(s)\n", i, c.position_in_odom_m.x(),
+                                 c.position_in_odom_m.y(), c.best_score, c.sightings);
+      }
+    if (!adoption) {
+      std::cout << fmt::format("nothing adopted from '{}'{}\n", o.join, adoption_error.empty() ? "" : ": " + adoption_error);
+      status = finish == executor::Finish::Ambiguous ? 3 : 1;
+    }
+  }
   std::cout << fmt::format("\nwpca run: {} after {} cycles: {}\n", finish_text, (*brain)->cycles(), (*brain)->why());
   if (!(*brain)->plans_done().empty()) {
     std::string plans;

@@ -296,7 +296,7 @@ Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& opt
     auto loaded = impl->db->load();
     if (!loaded) return loaded.error();
     if (!loaded->beliefs.empty()) {
-      if (auto ok = impl->store->restore(std::move(loaded->beliefs), loaded->state); !ok) return ok.error();
+      if (auto ok = impl->store->restore(std::move(loaded->beliefs), loaded->state, std::move(loaded->adopted)); !ok) return ok.error();
       resumed = loaded->last_frame;
     } else {
       beliefs::FrameRecord initial;
@@ -354,6 +354,38 @@ Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& opt
 std::uint64_t BeliefsNode::last_seq() const {
   std::scoped_lock lock(impl_->mutex);
   return impl_->last_update.seq();
+}
+
+Expected<beliefs::AdoptReport> BeliefsNode::adopt(const std::vector<beliefs::Belief>& set, const beliefs::Adoption& how) {
+  std::scoped_lock lock(impl_->mutex);
+  Impl& m = *impl_;
+  // The store is copied first: should the database refuse the transaction,
+  // the store goes back to what is on disk (all or nothing, rule 5).
+  const beliefs::BeliefStore before = *m.store;
+  auto report = m.store->adopt(set, how);
+  if (!report) return report.error();
+  std::vector<beliefs::Belief> upserts;
+  std::vector<beliefs::BeliefId> removed;
+  for (const auto& c : report->changes.changes) {
+    if (c.kind == beliefs::Change::Kind::Removed) removed.push_back(c.id);
+    else if (const auto* b = m.store->find(c.id)) upserts.push_back(*b);
+  }
+  if (m.db) {
+    beliefs::FrameRecord record;
+    record.seq = report->changes.seq;
+    record.added = report->added;
+    record.merged = report->merged;
+    record.belief_count = m.store->size();
+    if (auto ok = m.db->commit_adoption(upserts, removed, m.store->state(), report->adopted, record); !ok) {
+      *m.store = before;
+      return Error{ok.error().code, fmt::format("belief database: {} (the adoption from '{}' was rolled back)", ok.error().message, how.source_robot)};
+    }
+  }
+  for (const auto& b : upserts) m.publish(b);
+  for (const auto id : removed) m.publish_removal(id);
+  spdlog::info("beliefs: adopted {} belief(s) of '{}': {} added, {} merged, {} skipped", report->received, how.source_robot, report->added,
+               report->merged, report->skipped.size());
+  return report;
 }
 
 Expected<std::vector<beliefs::Belief>> BeliefsNode::belief_set(const std::string& query) const {

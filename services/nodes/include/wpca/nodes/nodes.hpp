@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "wpca/beliefs/belief.hpp"
+#include "wpca/beliefs/store.hpp"
 #include "wpca/core/expected.hpp"
 #include "wpca/executor/executor.hpp"
 #include "wpca/motion/motion.hpp"
@@ -128,6 +129,10 @@ class BeliefsNode {
   // The beliefs matching a shape query ("*": all), with IMAGE2 pixels: what
   // the fleet node serves to a peer (issue 10 §2).
   [[nodiscard]] Expected<std::vector<beliefs::Belief>> belief_set(const std::string& query) const;
+  // Adopts a peer's belief set (BeliefStore::adopt) and commits it in one
+  // transaction (BeliefDb::commit_adoption); then publishes what changed. On
+  // an error nothing changed, in memory or on disk.
+  [[nodiscard]] Expected<beliefs::AdoptReport> adopt(const std::vector<beliefs::Belief>& set, const beliefs::Adoption& how);
   // Non-empty when the node stopped on a fatal error (e.g. the database failed).
   [[nodiscard]] std::string failure() const;
   // The store's state (world_T_odom once the world frame is known).
