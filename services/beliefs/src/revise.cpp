@@ -255,6 +255,11 @@ Status BeliefStore::validate(const Observation& o) const {
         o.rgb.size() != static_cast<std::size_t>(o.rgb_width) * static_cast<std::size_t>(o.rgb_height) * 3)
       return invalid(fmt::format("rgb: {} bytes for a {} x {} RGB image (3 bytes a pixel, at most 2 Mpx)", o.rgb.size(), o.rgb_width, o.rgb_height));
     if (!w.world_frame) return invalid("rgb: a world frame image comes with a world frame; this set has none");
+    if (!(std::isfinite(o.rgb_fx) && std::isfinite(o.rgb_fy) && std::isfinite(o.rgb_cx) && std::isfinite(o.rgb_cy)) ||
+        (o.rgb_fx == 0.0) != (o.rgb_fy == 0.0))
+      return invalid(fmt::format("rgb camera: fx {} fy {} cx {} cy {} are not finite, or only one focal length is zero", o.rgb_fx, o.rgb_fy, o.rgb_cx,
+                                 o.rgb_cy));
+    if (!o.robot_T_camera.matrix().allFinite()) return invalid("rgb camera: robot_T_camera is not finite");
   }
   for (std::size_t i = 0; i < n; ++i) {
     const auto& p = w.planes[i];
@@ -396,7 +401,16 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     b.first_seq = b.last_seq = o.seq;
     s.add(std::move(b));
     s.set_innate("ever_localized", 8, {1.0});
-    if (!o.rgb.empty()) s.set_image("world_frame_image", 11, o.rgb_width, o.rgb_height, o.rgb);
+    if (!o.rgb.empty()) {
+      // Belief 11 (§3.6.5) with its camera (§5.5.1): [w, h, fx, fy, cx, cy, camera_T_world].
+      std::vector<double> value{static_cast<double>(o.rgb_width), static_cast<double>(o.rgb_height)};
+      if (o.rgb_fx != 0.0) {
+        value.insert(value.end(), {o.rgb_fx, o.rgb_fy, o.rgb_cx, o.rgb_cy});
+        const auto pose = pose_value(o.robot_T_camera.inverse() * f.robot_T_world);
+        value.insert(value.end(), pose.begin(), pose.end());
+      }
+      s.set_image("world_frame_image", 11, std::move(value), o.rgb);
+    }
   }
   if (world_T_robot) s.set_innate("robot_pose", 1, pose_value(*world_T_robot));
 
@@ -415,7 +429,10 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
   if (static_cast<int>(b.type) >= kBeliefTypeCount) return invalid(fmt::format("type {} is not a belief type", static_cast<int>(b.type)));
   const char* tn = type_name(b.type);
   const std::size_t want = value_size(b.type);
-  if (b.value.size() != want) return invalid(fmt::format("value has {} numbers; a {} has {}", b.value.size(), tn, want));
+  // An IMAGE2 is [w, h] or, with its camera (belief 11, §5.5.1), [w, h, fx, fy, cx, cy, camera_T_world (16)].
+  const bool image_with_camera = b.type == BeliefType::Image2 && b.value.size() == 22;
+  if (b.value.size() != want && !image_with_camera)
+    return invalid(fmt::format("value has {} numbers; a {} has {}{}", b.value.size(), tn, want, b.type == BeliefType::Image2 ? " (or 22 with its camera)" : ""));
   for (std::size_t i = 0; i < b.value.size(); ++i)
     if (!std::isfinite(b.value[i])) return invalid(fmt::format("value[{}] is not finite ({})", i, b.value[i]));
   for (std::size_t i = 0; i < b.uncertainty.size(); ++i)

@@ -211,11 +211,11 @@ void BeliefStore::Impl::set_innate(const std::string& name, BeliefId fallback_id
   modify_end(m.id, Change::Kind::Updated);
 }
 
-void BeliefStore::Impl::set_image(const std::string& name, BeliefId fallback_id, int width, int height, const std::vector<std::uint8_t>& rgb) {
+void BeliefStore::Impl::set_image(const std::string& name, BeliefId fallback_id, std::vector<double> value, const std::vector<std::uint8_t>& rgb) {
   const Belief* b = named(name, fallback_id);
   if (!b || b->type != BeliefType::Image2) return;
   Belief& m = modify_begin(b->id);
-  m.value = {static_cast<double>(width), static_cast<double>(height)};
+  m.value = std::move(value);
   m.image = rgb;
   modify_end(m.id, Change::Kind::Updated);
 }

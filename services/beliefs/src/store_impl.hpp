@@ -120,8 +120,8 @@ struct BeliefStore::Impl {
   FrameReport finish(std::uint64_t seq, std::size_t wps_in);
   const Belief* named(const std::string& name, BeliefId fallback_id) const;
   void set_innate(const std::string& name, BeliefId fallback_id, std::vector<double> value);
-  // An IMAGE2 belief's pixels (value: width, height).
-  void set_image(const std::string& name, BeliefId fallback_id, int width, int height, const std::vector<std::uint8_t>& rgb);
+  // An IMAGE2 belief's pixels (value: width, height[, fx, fy, cx, cy, camera_T_world]).
+  void set_image(const std::string& name, BeliefId fallback_id, std::vector<double> value, const std::vector<std::uint8_t>& rgb);
 
   // --- revision (revise.cpp)
   BeliefId revise_plane(const perception::Plane& plane, Frame frame, std::uint64_t seq, const std::string& source);

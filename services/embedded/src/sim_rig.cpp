@@ -84,6 +84,22 @@ Expected<executor::CycleResult> SimRig::run(std::uint64_t seq, const executor::C
         o.rgb_width = frame.camera.width;
         o.rgb_height = frame.camera.height;
         o.rgb = frame.rgb;
+        // The camera, so that belief 11 can be matched by another robot (§5.5.1).
+        o.rgb_fx = frame.camera.fx;
+        o.rgb_fy = frame.camera.fy;
+        o.rgb_cx = frame.camera.cx;
+        o.rgb_cy = frame.camera.cy;
+        o.robot_T_camera = frame.robot_T_camera;
+        sharing::CornerImage image;
+        image.width = frame.camera.width;
+        image.height = frame.camera.height;
+        image.fx = frame.camera.fx;
+        image.fy = frame.camera.fy;
+        image.cx = frame.camera.cx;
+        image.cy = frame.camera.cy;
+        image.camera_T_world = frame.robot_T_camera.inverse() * wps.world_frame->robot_T_world;
+        image.rgb = frame.rgb;
+        result.corner_image = std::move(image);
       }
       report = store_->revise(o);
       times_.revise_s += seconds_since(t0);

@@ -39,6 +39,7 @@ const char* finish_name(Finish f) {
     case Finish::MaxCycles: return "cycle limit reached";
     case Finish::Stopped: return "stopped";
     case Finish::Failed: return "failed";
+    case Finish::Ambiguous: return "ambiguous world frame match";
   }
   return "?";
 }
@@ -118,6 +119,38 @@ struct Executor::Impl {
   int failures = 0;
   std::vector<std::string> done;
   std::string no_goal = "", no_plan = "";
+  std::optional<sharing::CornerMatcher> matcher;  // with options.fleet_reference
+
+  // Fleet sharing, scenario 1 (thesis §5.5.1): scores this TakeData's world
+  // frame candidate against the reference (Eq. 5.6) and hides it from the
+  // skills unless the matcher accepts it. Returns the report line.
+  std::string match(CycleResult& result) {
+    if (!matcher || !result.percept || !result.percept->world_frame) return {};
+    if (result.world_frame_known) return {};  // adopted already: nothing left to choose
+    auto hide = [&](std::string line) {
+      result.percept->world_frame.reset();
+      return line;
+    };
+    if (!result.corner_image) return hide("world frame candidate without its image: hidden (the fleet reference needs the RGB to compare)");
+    auto patch = sharing::corner_patch(*result.corner_image, options.fleet_reference->patch);
+    if (!patch) return hide(fmt::format("world frame candidate not comparable ({}): hidden", patch.error().message));
+    // Where the candidate is in the odometry frame: the pose belief (1) is
+    // odom_T_robot until the world frame is known (BeliefStore::motion_update).
+    Eigen::Isometry3d odom_T_robot = Eigen::Isometry3d::Identity();
+    if (const auto* pose = ports->beliefs().find("robot_pose"); pose && pose->type == beliefs::BeliefType::Pose && pose->value.size() == 16)
+      odom_T_robot = beliefs::pose(*pose);
+    const Eigen::Vector3d at = odom_T_robot * result.percept->world_frame->robot_T_world.translation();
+    const auto scored = matcher->add(*patch, at);
+    const auto decision = matcher->decision();
+    const double threshold = matcher->config().accept_threshold;
+    if (matcher->accepts(scored.corner))
+      return fmt::format("corner {}: score {:.2f} >= {:.2f}, accepted ({})", scored.corner, scored.score, threshold, decision.describe());
+    if (decision.kind == sharing::CornerMatcher::Decision::Kind::Ambiguous)
+      return hide(fmt::format("corner {}: score {:.2f}, hidden: {}", scored.corner, scored.score, decision.describe()));
+    if (!std::isfinite(scored.score)) return hide(fmt::format("corner {}: not comparable (too little of it in view), rejected", scored.corner));
+    if (scored.score < threshold) return hide(fmt::format("corner {}: score {:.2f} < {:.2f}, rejected", scored.corner, scored.score, threshold));
+    return hide(fmt::format("corner {}: score {:.2f}, rejected: {}", scored.corner, scored.score, decision.describe()));
+  }
 
   const std::string& goal_name() const { return goal >= 0 ? program.goals[static_cast<std::size_t>(goal)].name : no_goal; }
   const std::string& plan_name() const { return plan >= 0 ? program.plans[static_cast<std::size_t>(plan)].name : no_plan; }
@@ -367,6 +400,7 @@ struct Executor::Impl {
       why = fmt::format("cycle {} ({}): {}", report.seq, report.action, result.error().message);
       return finish = Finish::Failed;
     }
+    if (command.kind == Command::Kind::TakeData) report.match = match(*result);
     report.result = *result;
     if (command.kind == Command::Kind::TakeData) context.percept = result->percept;
     if (command.kind == Command::Kind::Translate) context.last_bumped = result->bumped;
@@ -384,6 +418,11 @@ struct Executor::Impl {
     if (command.kind == Command::Kind::Store && command.store == beliefs::StoreCommand::Terminate) {
       why = "the plan terminated the run (belief 7)";
       return finish = Finish::Terminated;
+    }
+    // Two corners look alike (§5.5.1: "no solution with the 2D approach"): never guess.
+    if (matcher && matcher->decision().kind == sharing::CornerMatcher::Decision::Kind::Ambiguous) {
+      why = matcher->decision().describe();
+      return finish = Finish::Ambiguous;
     }
     return Finish::Running;
   }
@@ -409,6 +448,13 @@ Expected<std::unique_ptr<Executor>> Executor::create(lang::PlanProgram program, 
   if (options.plan.empty() && impl->program.goals.empty())
     return Error{ErrorCode::NotFound, "the program declares no goal: name a plan to run with --plan"};
   if (auto bound = bind_standard_skills(impl->registry, impl->context); !bound) return bound.error();
+  if (options.fleet_reference) {
+    auto reference = sharing::corner_patch(options.fleet_reference->image, options.fleet_reference->patch);
+    if (!reference) return Error{reference.error().code, fmt::format("fleet reference: {}", reference.error().message)};
+    auto matcher = sharing::CornerMatcher::create(std::move(*reference), options.fleet_reference->match);
+    if (!matcher) return matcher.error();
+    impl->matcher = std::move(*matcher);
+  }
   return std::unique_ptr<Executor>(new Executor(std::move(impl)));
 }
 
@@ -434,6 +480,13 @@ const std::string& Executor::current_goal() const { return impl_->goal_name(); }
 const std::string& Executor::current_plan() const { return impl_->plan_name(); }
 const std::vector<std::string>& Executor::plans_done() const { return impl_->done; }
 const lang::SkillRegistry& Executor::registry() const { return impl_->registry; }
+sharing::CornerMatcher::Decision Executor::match_decision() const {
+  if (impl_->matcher) return impl_->matcher->decision();
+  sharing::CornerMatcher::Decision d;
+  d.reason = "no fleet reference";
+  return d;
+}
+const sharing::CornerMatcher* Executor::matcher() const { return impl_->matcher ? &*impl_->matcher : nullptr; }
 
 }  // namespace wpca::executor
 

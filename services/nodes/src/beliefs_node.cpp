@@ -140,6 +140,16 @@ struct BeliefsNode::Impl {
     obs.rgb_width = wire.world_frame_rgb_width();
     obs.rgb_height = wire.world_frame_rgb_height();
     obs.rgb = wire.world_frame_rgb();  // the store checks its size
+    if (!obs.rgb.empty() && wire.world_frame_camera()[0] != 0.0) {  // the camera of belief 11 (§5.5.1)
+      const auto& k = wire.world_frame_camera();
+      obs.rgb_fx = k[0];
+      obs.rgb_fy = k[1];
+      obs.rgb_cx = k[2];
+      obs.rgb_cy = k[3];
+      auto mount = pose_from_wire(wire.world_frame_robot_T_camera(), "world_frame_robot_T_camera");
+      if (!mount) return reject(mount.error().message);
+      obs.robot_T_camera = *mount;
+    }
     if (wire.has_odometry()) {
       auto odom = pose_from_wire(wire.odom_T_robot(), "odom_T_robot");
       if (!odom) return reject(odom.error().message);

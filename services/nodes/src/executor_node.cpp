@@ -53,6 +53,7 @@ struct ExecutorNode::Impl final : executor::Ports {
   bool has_update = false;
   msg::BeliefUpdate last_update;
   std::map<std::uint64_t, perception::WpSet> percepts;
+  std::map<std::uint64_t, sharing::CornerImage> corner_images;  // by seq: the world frame candidates' images
   std::map<std::uint64_t, msg::ActionResult> motion_results;
   std::uint64_t last_motion_seq = 0;
   std::vector<Stamped> odometry, truth;
@@ -93,8 +94,30 @@ struct ExecutorNode::Impl final : executor::Ports {
         return;
       }
       for (auto& p : set->planes) p.pixels.clear();
+      // The candidate's image and camera, for world-frame matching (§5.5.1).
+      corner_images.erase(w.seq());
+      if (set->world_frame && !w.world_frame_rgb().empty() && w.world_frame_camera()[0] != 0.0) {
+        auto mount = pose_from_wire(w.world_frame_robot_T_camera(), "world_frame_robot_T_camera");
+        const std::size_t pixels = static_cast<std::size_t>(w.world_frame_rgb_width()) * w.world_frame_rgb_height();
+        if (!mount || w.world_frame_rgb().size() != 3 * pixels) {
+          spdlog::warn("executor: wp set seq {}: world frame image unusable: {}", w.seq(),
+                       !mount ? mount.error().message : fmt::format("{} bytes for {} pixels", w.world_frame_rgb().size(), pixels));
+        } else {
+          sharing::CornerImage image;
+          image.width = w.world_frame_rgb_width();
+          image.height = w.world_frame_rgb_height();
+          image.rgb = w.world_frame_rgb();
+          image.fx = w.world_frame_camera()[0];
+          image.fy = w.world_frame_camera()[1];
+          image.cx = w.world_frame_camera()[2];
+          image.cy = w.world_frame_camera()[3];
+          image.camera_T_world = mount->inverse() * set->world_frame->robot_T_world;
+          corner_images[w.seq()] = std::move(image);
+        }
+      }
       percepts[w.seq()] = std::move(*set);
       while (percepts.size() > 4) percepts.erase(percepts.begin());
+      while (corner_images.size() > 4) corner_images.erase(corner_images.begin());
     }, std::chrono::milliseconds(0));
     take_all<msg::ActionResult>(results, [&](const msg::ActionResult& r) {
       if (r.robot().to_string() != robot) return;
@@ -171,6 +194,7 @@ struct ExecutorNode::Impl final : executor::Ports {
     executor::CycleResult out;
     if (command.kind == K::TakeData) {
       out.percept = percepts.at(seq);
+      if (auto it = corner_images.find(seq); it != corner_images.end()) out.corner_image = it->second;
       has_frame_truth = has_truth;
       frame_truth = current_truth;
     }

@@ -39,6 +39,8 @@ struct PerceptionNode::Impl {
       out.world_frame_rgb_width(static_cast<std::uint16_t>(frame->camera.width));
       out.world_frame_rgb_height(static_cast<std::uint16_t>(frame->camera.height));
       out.world_frame_rgb(frame->rgb);
+      out.world_frame_camera({frame->camera.fx, frame->camera.fy, frame->camera.cx, frame->camera.cy});
+      out.world_frame_robot_T_camera(to_wire(frame->robot_T_camera));
     }
     wp_sets->write(&out);
     progress.planes = set.planes.size();

@@ -96,6 +96,14 @@ struct Observation {
   // 11 (§3.6.5), which sharing matches between robots. Empty: none.
   int rgb_width = 0, rgb_height = 0;
   std::vector<std::uint8_t> rgb;
+  // The camera that took it, so that another robot can find the corner in
+  // the image (§5.5.1): the pinhole intrinsics of the depth camera the RGB
+  // is registered to, and its mount. Belief 11 then holds [width, height,
+  // fx, fy, cx, cy, camera_T_world (16, row-major)], camera_T_world =
+  // robot_T_camera⁻¹ · robot_T_world of the adopted corner. fx = 0: unknown
+  // (belief 11 keeps [width, height]).
+  double rgb_fx = 0.0, rgb_fy = 0.0, rgb_cx = 0.0, rgb_cy = 0.0;
+  Eigen::Isometry3d robot_T_camera = Eigen::Isometry3d::Identity();
 };
 
 struct Change {

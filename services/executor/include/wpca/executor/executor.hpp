@@ -23,6 +23,7 @@
 #include "wpca/beliefs/store.hpp"
 #include "wpca/core/expected.hpp"
 #include "wpca/perception/types.hpp"
+#include "wpca/sharing/matching.hpp"
 #include "wpca/wplang/plan_ir.hpp"
 #include "wpca/wplang/skill_registry.hpp"
 
@@ -70,6 +71,10 @@ struct CycleResult {
   double executed = 0.0;                     // Rotate / Translate: what the base reports it did
   bool world_frame_known = false;
   std::size_t belief_count = 0;
+  // TakeData whose percept has a world frame candidate: the frame's
+  // registered RGB, its camera and the candidate in it (what belief 11 keeps
+  // when it is adopted), for world-frame matching (thesis §5.5.1).
+  std::optional<sharing::CornerImage> corner_image;
 };
 
 // How a cycle reaches the services. run() blocks until the cycle's results
@@ -103,6 +108,18 @@ struct ExecutorOptions {
   std::uint64_t first_seq = 1;     // the first cycle's number (resuming continues after the saved one)
   int max_plan_failures = 3;       // a plan whose skills fail this often in a row stops the run
   SkillConfig skills;
+  // Fleet sharing, scenario 1 (thesis §5.5.1): another robot's world frame
+  // image. Every world frame candidate is scored against it (Eq. 5.6); one
+  // the matcher does not accept is hidden from the skills for that cycle
+  // (corner_visible() is false, Find World Frame searches on), an accepted
+  // one stays (state 14 adopts it: the other robot's world frame). An
+  // ambiguous decision ends the run (Finish::Ambiguous).
+  struct FleetReference {
+    sharing::CornerImage image;
+    sharing::PatchConfig patch;
+    sharing::MatchConfig match;
+  };
+  std::optional<FleetReference> fleet_reference;
 };
 
 // One cycle as the progress line prints it.
@@ -113,9 +130,12 @@ struct CycleReport {
   std::string action;  // describe(command), or the reactive behaviour
   bool reactive = false;
   CycleResult result;
+  // With a fleet reference, a world frame candidate's score and what became
+  // of it: "corner 2: score 0.41 < 0.65, rejected"; empty otherwise.
+  std::string match;
 };
 
-enum class Finish { Running, Terminated, PlanDone, NoGoal, MaxCycles, Stopped, Failed };
+enum class Finish { Running, Terminated, PlanDone, NoGoal, MaxCycles, Stopped, Failed, Ambiguous };
 [[nodiscard]] const char* finish_name(Finish finish);
 
 class Executor {
@@ -141,6 +161,10 @@ class Executor {
   [[nodiscard]] const std::string& current_plan() const;
   [[nodiscard]] const std::vector<std::string>& plans_done() const;  // in order
   [[nodiscard]] const lang::SkillRegistry& registry() const;
+  // The fleet reference's matcher decision so far (Kind::None without a reference).
+  [[nodiscard]] sharing::CornerMatcher::Decision match_decision() const;
+  // The matcher itself; nullptr without a fleet reference.
+  [[nodiscard]] const sharing::CornerMatcher* matcher() const;
 
   struct Impl;
 
