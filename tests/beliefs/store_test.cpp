@@ -171,6 +171,44 @@ TEST(WorldFrame, TheFrameThatFixesItGivesTheWorldFrameImage) {
   EXPECT_NE(std::find(r->changes.begin(), r->changes.end(), Change{11, Change::Kind::Updated}), r->changes.end());
 }
 
+TEST(WorldFrame, TheWorldFrameImageKeepsItsCameraForMatching) {
+  // Thesis §5.5.1: another robot finds the corner in belief 11 by the camera
+  // that took it: [w, h, fx, fy, cx, cy, camera_T_world (16, row-major)].
+  BeliefStore s = symmbot_store();
+  const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
+  Observation o = frame(1, {floor_plane(), west_wall(), south_wall()}, T, true);
+  o.rgb_width = 4;
+  o.rgb_height = 2;
+  o.rgb.assign(24, 7);
+  o.rgb_fx = 362.3;
+  o.rgb_fy = -362.5;  // no sign assumed
+  o.rgb_cx = 2.0;
+  o.rgb_cy = 1.0;
+  o.robot_T_camera = robot::kinect_mount();
+  Observation broken = o;
+  broken.rgb_fy = 0.0;  // one focal length zero: not a camera
+  auto refused = s.revise(broken);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("focal"), std::string::npos) << refused.error().message;
+  ASSERT_TRUE(s.revise(o));
+  const Belief* image = s.find("world_frame_image");
+  ASSERT_NE(image, nullptr);
+  ASSERT_EQ(image->value.size(), 22u);
+  EXPECT_EQ((std::vector<double>(image->value.begin(), image->value.begin() + 6)), (std::vector<double>{4, 2, 362.3, -362.5, 2.0, 1.0}));
+  const auto frames = s.ids_of(BeliefType::WorldFrame);
+  ASSERT_EQ(frames.size(), 1u);
+  const Eigen::Isometry3d camera_T_world = o.robot_T_camera.inverse() * pose(*s.find(frames[0]));
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(image->value[static_cast<std::size_t>(6 + 4 * r + c)], camera_T_world.matrix()(r, c), 1e-12);
+  // The belief, proposed to another store as it is (fleet sharing), is a valid IMAGE2.
+  BeliefStore other = symmbot_store();
+  Belief proposal = *image;
+  auto asserted = other.assert_belief(proposal, other.robot_id());
+  ASSERT_TRUE(asserted) << asserted.error().message;
+  EXPECT_EQ(BeliefStore::uncertainty_level(*image), BeliefStore::uncertainty_level(*symmbot_store().find("world_frame_image")));
+  EXPECT_EQ(to_json(*image)["image_bytes"], 24);
+}
+
 TEST(WorldFrame, WithoutOdometryAFrameWithoutItsOwnWorldFrameCannotBePlaced) {
   BeliefStore s = symmbot_store();
   const auto T = robot_at(1.2, 1.2, 2.0);

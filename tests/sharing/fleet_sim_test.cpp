@@ -171,13 +171,14 @@ Scores score_candidates(const sharing::CornerImage& reference, int true_corner, 
 }
 
 TEST(FleetMatching, TheTrueCornerScoresHighestAndIsAcceptedInNineOfTenSeeds) {
-  RobotA a;
-  ASSERT_NO_FATAL_FAILURE(run_robot_a("fleet_room", 0, a));
   auto world = robot::sim::World::load(kFleetWorlds, "fleet_room");
   ASSERT_TRUE(world);
   int correct = 0, wrong_accepted = 0;
   double min_true = 1.0, max_wrong = -1.0;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    // Seed k: A starts from the k-th seeded pose (so A's corner varies), B looks around with seed k.
+    RobotA a;
+    ASSERT_NO_FATAL_FAILURE(run_robot_a("fleet_room", static_cast<std::size_t>(seed - 1), a));
     const auto candidates = look_at_corners(*world, seed);
     const Scores s = score_candidates(a.reference, a.corner, candidates);
     const std::string line = fmt::format("seed {}: A's corner {}; true {:.3f}, best wrong {:.3f}; {}; candidates:{}", seed, a.corner, s.true_score,

@@ -77,8 +77,10 @@ struct CornerPatch {
 [[nodiscard]] double correlate(const CornerPatch& a, const CornerPatch& b, std::size_t min_common = 16);
 
 struct MatchConfig {
-  // Scores of the true corner in tests/sharing (fleet_room, 10 seeds) are
-  // >= 0.8, wrong corners <= 0.45 (thesis §5.5.1: 0.85 / 0.90 vs 0.36-0.46).
+  // Measured in tests/sharing (fleet_room, 10 seeds, views 1.6-2.6 m away):
+  // the true corner 0.93-0.98, wrong corners <= 0.41; inside Find World
+  // Frame runs (less central views) the true corner scored 0.76-0.89.
+  // Thesis §5.5.1: 0.85 / 0.90 vs 0.36-0.46. 0.65 sits between with margin.
   double accept_threshold = 0.65;
   double ambiguity_margin = 0.10;  // a second distinct corner within this of the best: ambiguous
   double same_corner_m = 0.5;      // candidates this close in the odometry frame are one corner
