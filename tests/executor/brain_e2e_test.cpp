@@ -83,9 +83,11 @@ TEST_P(FindWorldFrame, AdoptsAConcaveRoomCornerWithin5cmAnd2Degrees) {
   // State 14 also kept the registered RGB of the corner's frame: belief 11 (IMAGE2).
   const auto* image = (*rig)->store().find("world_frame_image");
   ASSERT_NE(image, nullptr);
-  ASSERT_EQ(image->value.size(), 2u);
+  // [w, h, fx, fy, cx, cy, camera_T_world (16)]: the camera that took it, for matching (§5.5.1).
+  ASSERT_EQ(image->value.size(), 22u);
   EXPECT_EQ(image->value[0], 512);
   EXPECT_EQ(image->value[1], 424);
+  EXPECT_EQ(image->value[2], robot::CameraIntrinsics::kinect_v2().fx);
   EXPECT_EQ(image->image.size(), 512u * 424u * 3u);
   RecordProperty("cycles", static_cast<int>((*brain)->cycles()));
   std::printf("%s start (%.2f, %.2f, %.0f deg): %llu cycles, corner (%.2f, %.2f) off by %.3f m\n", name_of({c, 0}).c_str(), options.start.x_m,
