@@ -79,8 +79,8 @@ struct CornerPatch {
 struct MatchConfig {
   // Measured in tests/sharing (fleet_room, 10 seeds, views 1.6-2.6 m away):
   // the true corner 0.84-0.97, wrong corners <= 0.35 (<= 0.41 over other
-  // A runs); inside Find World
-  // Frame runs (less central views) the true corner scored 0.76-0.89.
+  // A runs); inside Find World Frame runs (less central views) the true
+  // corner scored 0.76-0.89.
   // Thesis §5.5.1: 0.85 / 0.90 vs 0.36-0.46. 0.65 sits between with margin.
   double accept_threshold = 0.65;
   double ambiguity_margin = 0.10;  // a second distinct corner within this of the best: ambiguous
