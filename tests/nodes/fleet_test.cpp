@@ -5,7 +5,11 @@
 // Each test has its own DDS domain id (rule 6): 161..169.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <csignal>
 #include <thread>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -240,6 +244,43 @@ TEST(Fleet, APeerThatStopsMidTransferFailsItAndNothingPartialIsReturned) {
   killer.join();
   ASSERT_FALSE(got) << "a transfer interrupted after 300 ms completed: " << got->beliefs.size() << " beliefs";
   EXPECT_NE(got.error().message.find("stopped sending"), std::string::npos) << got.error().message;
+}
+
+TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
+  constexpr int kDomain = 169;
+  // The peer is another process (forked before this one touches DDS: each
+  // test runs in its own process), killed with -9 while it sends.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const auto set = planes(20000, "alpha");
+    auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> {
+      return set;
+    });
+    if (!alpha) _exit(1);
+    for (;;) std::this_thread::sleep_for(1s);
+  }
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(bravo);
+  ASSERT_TRUE(eventually([&] { return peer(**bravo, "alpha").has_value(); }, 20s));
+  wpca::nodes::FetchOptions f;
+  f.beliefs_per_chunk = 10;
+  f.window = 1;
+  std::thread killer([&] {
+    std::this_thread::sleep_for(700ms);
+    kill(child, SIGKILL);
+  });
+  const auto started = std::chrono::steady_clock::now();
+  auto got = (*bravo)->fetch("alpha", f);
+  killer.join();
+  int status = 0;
+  waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFSIGNALED(status)) << "the peer was not killed mid-transfer (it finished first?)";
+  ASSERT_FALSE(got) << "a transfer from a killed peer completed with " << got->beliefs.size() << " beliefs";
+  EXPECT_NE(got.error().message.find("stopped sending"), std::string::npos) << got.error().message;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 10.0);
+  // And the fleet reports the peer gone.
+  EXPECT_TRUE(eventually([&] { return !peer(**bravo, "alpha")->alive; }, 5s));
 }
 
 TEST(Fleet, WithTheDiscoveryServerRobotsFindEachOtherOnlyThroughIt) {
