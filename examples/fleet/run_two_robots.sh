@@ -40,7 +40,7 @@ echo "the fleet: $(grep -c '"robot"' "$out/fleet.json") robot(s) live (see $out/
 echo
 echo "== bravo: joins alpha's world frame from ($bravo_start)"
 status=0
-"$wpca" run "$plan" --world "$world" --robot-id bravo --start "$bravo_start" --seed 12 --out "$out/bravo" \
+"$wpca" run examples/fleet/plans/join_world_frame.wp --world "$world" --robot-id bravo --start "$bravo_start" --seed 12 --out "$out/bravo" \
   --domain "$domain" --join alpha 2>&1 | tee "$out/bravo.log" || status=1
 
 echo
