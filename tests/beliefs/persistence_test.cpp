@@ -388,13 +388,144 @@ TEST_F(BeliefDbTest, RefusesAStoreOfAnotherRobot) {
   EXPECT_FALSE(BeliefDb::open(file(), ""));
 }
 
+// ---- schema versions and provenance (fleet sharing, §5.5) -----------------------------
+
+TEST_F(BeliefDbTest, ProvenanceOfAnAdoptedBeliefRoundTrips) {
+  BeliefDb db = open_ok(file());
+  Belief adopted = plane(13, 1);
+  adopted.source_robot = "bob";
+  adopted.provenance.source_id = 42;
+  adopted.provenance.source_revision = 7;
+  adopted.provenance.transform = {0, -1, 0, 1, 1, 0, 0, 2, 0, 0, 1, 0, 0, 0, 0, 1};
+  adopted.provenance.transform_sigma_m = 0.05;
+  adopted.provenance.transform_sigma_rad = 0.01;
+  const Belief own = plane(14, 1);
+  const std::vector<AdoptedRecord> ledger{{"bob", 42, 7, 13}, {"bob", 43, 2, 14}};
+  ASSERT_TRUE(db.commit_adoption({adopted, own}, {}, state_at(1, 15), ledger, frame_of(1)));
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_EQ(loaded->beliefs.size(), 2u);
+  EXPECT_EQ(loaded->beliefs[0], adopted);
+  EXPECT_EQ(loaded->beliefs[1], own);
+  EXPECT_EQ(loaded->beliefs[1].provenance, Provenance{});
+  EXPECT_EQ(loaded->adopted, ledger);
+  // A newer revision of the same source belief replaces its ledger entry.
+  ASSERT_TRUE(db.commit_adoption({}, {}, state_at(2, 15), {{"bob", 42, 9, 13}}, frame_of(2)));
+  EXPECT_EQ(db.load()->adopted, (std::vector<AdoptedRecord>{{"bob", 42, 9, 13}, {"bob", 43, 2, 14}}));
+  // A transform that is neither empty nor 4x4 is refused, and nothing of the commit stays.
+  Belief bad = plane(15, 3);
+  bad.provenance.transform = {1, 2, 3};
+  auto refused = db.commit_adoption({plane(16, 3), bad}, {}, state_at(3, 17), {}, frame_of(3));
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("belief 15: provenance.transform has 3 numbers"), std::string::npos) << refused.error().message;
+  EXPECT_EQ(db.load()->beliefs.size(), 2u);
+  EXPECT_EQ(db.load()->last_frame->seq, 2u);
+}
+
+// A file written by schema 1 (before provenance), byte for byte as that
+// version created it: opened, migrated to 2, read, and written again.
+TEST_F(BeliefDbTest, MigratesASchemaVersion1Store) {
+  raw_sql(file(), R"sql(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE state(
+  one INTEGER PRIMARY KEY CHECK(one = 1),
+  next_id INTEGER NOT NULL CHECK(next_id BETWEEN 0 AND 4294967295),
+  has_last_seq INTEGER NOT NULL CHECK(has_last_seq IN (0, 1)),
+  last_seq INTEGER NOT NULL,
+  world_frame_known INTEGER NOT NULL CHECK(world_frame_known IN (0, 1)),
+  world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128));
+CREATE TABLE beliefs(
+  id INTEGER PRIMARY KEY CHECK(id BETWEEN 1 AND 4294967295),
+  robot TEXT NOT NULL,
+  type INTEGER NOT NULL CHECK(type BETWEEN 0 AND 11),
+  name TEXT NOT NULL,
+  value BLOB NOT NULL CHECK(length(value) % 8 = 0),
+  uncertainty BLOB NOT NULL CHECK(length(uncertainty) % 8 = 0),
+  parent INTEGER NOT NULL CHECK(parent BETWEEN 0 AND 4294967295),
+  children BLOB NOT NULL CHECK(length(children) % 4 = 0),
+  wp TEXT NOT NULL,
+  source_robot TEXT NOT NULL,
+  revision INTEGER NOT NULL CHECK(revision BETWEEN 0 AND 4294967295),
+  observations INTEGER NOT NULL CHECK(observations BETWEEN 0 AND 4294967295),
+  frame INTEGER NOT NULL CHECK(frame IN (0, 1)),
+  first_seq INTEGER NOT NULL,
+  last_seq INTEGER NOT NULL,
+  image BLOB NOT NULL);
+CREATE TABLE frames(
+  n INTEGER PRIMARY KEY,
+  seq INTEGER NOT NULL,
+  wps_in INTEGER NOT NULL,
+  added INTEGER NOT NULL,
+  merged INTEGER NOT NULL,
+  removed INTEGER NOT NULL,
+  belief_count INTEGER NOT NULL,
+  committed_at INTEGER NOT NULL);
+CREATE INDEX frames_seq ON frames(seq);
+PRAGMA application_id = 1464877890;
+PRAGMA user_version = 1;
+INSERT INTO meta(key, value) VALUES('format', 'wpca-beliefs'), ('robot', 'r1'), ('created_by', 'wpca belief_db schema 1');
+INSERT INTO state VALUES(1, 14, 1, 7, 1, zeroblob(128));
+INSERT INTO beliefs VALUES(13, 'r1', 5, 'wall', zeroblob(64), zeroblob(16), 0, x'', 'e wr R2', 'r1', 3, 2, 1, 5, 7, x'');
+INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_at) VALUES(7, 4, 1, 0, 0, 1, 1700000000000);
+)sql");
+  {
+    BeliefDb db = open_ok(file());
+    auto loaded = db.load();
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    ASSERT_EQ(loaded->beliefs.size(), 1u);
+    const Belief& b = loaded->beliefs[0];
+    EXPECT_EQ(b.id, 13u);
+    EXPECT_EQ(b.name, "wall");
+    EXPECT_EQ(b.type, BeliefType::Plane);
+    EXPECT_EQ(b.value, std::vector<double>(8, 0.0));
+    EXPECT_EQ(b.revision, 3u);
+    EXPECT_EQ(b.last_seq, 7u);
+    EXPECT_EQ(b.provenance, Provenance{});  // the defaults: observed by the robot itself
+    EXPECT_TRUE(loaded->adopted.empty());
+    EXPECT_EQ(loaded->state.next_id, 14u);
+    ASSERT_TRUE(loaded->last_frame);
+    EXPECT_EQ(loaded->last_frame->seq, 7u);
+    EXPECT_EQ(*db.integrity_check(), "ok");
+    Belief adopted = plane(14, 8);
+    adopted.provenance.source_id = 5;
+    adopted.provenance.source_revision = 1;
+    ASSERT_TRUE(db.commit_adoption({adopted}, {}, state_at(8, 15), {{"bob", 5, 1, 14}}, frame_of(8)));
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(file().c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);
+  EXPECT_EQ(BeliefDb::kSchemaVersion, 2);
+  sqlite3_finalize(s);
+  sqlite3_close(raw);
+  BeliefDb again = open_ok(file());
+  auto loaded = again.load();
+  ASSERT_TRUE(loaded);
+  ASSERT_EQ(loaded->beliefs.size(), 2u);
+  EXPECT_EQ(loaded->beliefs[1].provenance.source_id, 5u);
+  EXPECT_EQ(loaded->adopted, (std::vector<AdoptedRecord>{{"bob", 5, 1, 14}}));
+}
+
+TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
+  { BeliefDb db = open_ok(file(), "symmbot_7"); }
+  auto existing = BeliefDb::open_existing(file());
+  ASSERT_TRUE(existing) << existing.error().message;
+  EXPECT_EQ(existing->robot_id(), "symmbot_7");
+  auto missing = BeliefDb::open_existing(file("nope.db"));
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("nope.db"), std::string::npos) << missing.error().message;
+  EXPECT_FALSE(fs::exists(file("nope.db")));
+}
+
 TEST_F(BeliefDbTest, RefusesANewerSchemaVersion) {
   { BeliefDb db = open_ok(file()); }
-  raw_sql(file(), "PRAGMA user_version = 2;");
+  raw_sql(file(), "PRAGMA user_version = 3;");
   auto newer = BeliefDb::open(file(), "r1");
   ASSERT_FALSE(newer);
   EXPECT_EQ(newer.error().code, ErrorCode::Unsupported);
-  EXPECT_NE(newer.error().message.find("schema version 2, newer than this build's 1"), std::string::npos) << newer.error().message;
+  EXPECT_NE(newer.error().message.find("schema version 3, newer than this build's 2"), std::string::npos) << newer.error().message;
 }
 
 TEST_F(BeliefDbTest, RefusesAnotherSqliteDatabase) {

@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <set>
 #include <thread>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include "convert.hpp"
 #include "foreign/foreignPubSubTypes.h"
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
@@ -32,6 +34,72 @@ std::unique_ptr<wpca::beliefs::BeliefStore> symmbot_store() {
   auto store = wpca::beliefs::BeliefStore::from_program("symmbot", *program);
   EXPECT_TRUE(store) << store.error().message;
   return std::make_unique<wpca::beliefs::BeliefStore>(std::move(*store));
+}
+
+// The provenance of an adopted belief (fleet sharing, §5.5) on the wire:
+// to_wire / from_wire and the CDR encoding of wpca::msg::Belief.
+TEST(Convert, ProvenanceOfABeliefRoundTripsThroughTheWire) {
+  wpca::beliefs::Belief b;
+  b.id = 20;
+  b.type = wpca::beliefs::BeliefType::Plane;
+  b.value = {0, 1, 0, 4, 0, 4, 1, 4};
+  b.uncertainty = {0.05, 0.01};
+  b.wp = "e{at:(0, 4, 1) m} wr R2{u:(0, 0, 1), v:(1, 0, 0)}";
+  b.source_robot = "bob";
+  b.revision = 2;
+  b.observations = 4;
+  b.frame = wpca::beliefs::Frame::World;
+  b.provenance.source_id = 17;
+  b.provenance.source_revision = 3;
+  b.provenance.transform = {0, -1, 0, 1, 1, 0, 0, 2, 0, 0, 1, 0, 0, 0, 0, 1};
+  b.provenance.transform_sigma_m = 0.05;
+  b.provenance.transform_sigma_rad = 0.01;
+
+  const wpca::msg::Belief wire = wpca::nodes::to_wire(b, "alice");
+  EXPECT_EQ(wire.source_id(), 17u);
+  EXPECT_EQ(wire.source_revision(), 3u);
+  EXPECT_EQ(wire.source_transform(), b.provenance.transform);
+  EXPECT_EQ(wire.transform_sigma_m(), 0.05);
+  EXPECT_EQ(wire.transform_sigma_rad(), 0.01);
+
+  // Through CDR: the fields are in the type, after `removed`.
+  wpca::msg::BeliefPubSubType type;
+  wpca::msg::Belief copy = wire;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+  ASSERT_TRUE(type.serialize(&copy, &payload));
+  wpca::msg::Belief decoded;
+  ASSERT_TRUE(type.deserialize(&payload, &decoded));
+  auto back = wpca::nodes::from_wire(decoded);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->provenance, b.provenance);
+  EXPECT_EQ(back->source_robot, "bob");
+  EXPECT_EQ(back->value, b.value);
+
+  // A belief the robot observed itself: no provenance either way.
+  wpca::beliefs::Belief own = b;
+  own.provenance = {};
+  auto own_back = wpca::nodes::from_wire(wpca::nodes::to_wire(own, "alice"));
+  ASSERT_TRUE(own_back);
+  EXPECT_EQ(own_back->provenance, wpca::beliefs::Provenance{});
+
+  // Bad provenance from a peer is rejected, naming the field.
+  wpca::msg::Belief bad = wire;
+  bad.source_transform({1, 2, 3});
+  auto r = wpca::nodes::from_wire(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("belief 20: source_transform has 3 numbers"), std::string::npos) << r.error().message;
+  bad = wire;
+  bad.transform_sigma_rad(std::numeric_limits<double>::quiet_NaN());
+  r = wpca::nodes::from_wire(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("belief 20: transform_sigma_m / transform_sigma_rad"), std::string::npos) << r.error().message;
+  bad = wire;
+  std::vector<double> t = b.provenance.transform;
+  t[3] = std::numeric_limits<double>::infinity();
+  bad.source_transform(t);
+  r = wpca::nodes::from_wire(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("belief 20: source_transform has a NaN or infinite entry"), std::string::npos) << r.error().message;
 }
 
 // Collects what the node reports, thread-safely.

@@ -13,6 +13,13 @@
 // little-endian IEEE-754 binary64, so every bit pattern (inf, NaN payloads,
 // -0.0) round-trips; children are BLOBs of little-endian uint32; uint64
 // sequence numbers are stored as the int64 with the same bits.
+//
+// Schema versions: 1 the beliefs, state and replay log; 2 adds the
+// provenance of adopted beliefs (source_id, source_revision,
+// source_transform, transform_sigma_m/_rad: belief.hpp Provenance) and the
+// adoption ledger (table `adopted`). A version-1 file is migrated when it is
+// opened: ALTER TABLE ADD COLUMN with the defaults of a belief the robot
+// observed itself, in one transaction.
 #include "wpca/beliefs/persistence.hpp"
 
 #include "wpca/beliefs/store.hpp"
@@ -29,6 +36,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 namespace wpca::beliefs {
@@ -130,6 +138,22 @@ Eigen::Isometry3d blob_pose(const std::vector<double>& v) {
 
 // ---- schema -----------------------------------------------------------------
 
+// Schema 2: the provenance of adopted beliefs (the defaults: not adopted).
+std::vector<std::string> provenance_columns() {
+  return {"source_id INTEGER NOT NULL DEFAULT 0 CHECK(source_id BETWEEN 0 AND 4294967295)",
+          "source_revision INTEGER NOT NULL DEFAULT 0 CHECK(source_revision BETWEEN 0 AND 4294967295)",
+          "source_transform BLOB NOT NULL DEFAULT x'' CHECK(length(source_transform) IN (0, 128))",
+          "transform_sigma_m REAL NOT NULL DEFAULT 0",
+          "transform_sigma_rad REAL NOT NULL DEFAULT 0"};
+}
+constexpr const char* kAdoptedTable = R"sql(CREATE TABLE adopted(
+  source_robot TEXT NOT NULL,
+  source_id INTEGER NOT NULL CHECK(source_id BETWEEN 1 AND 4294967295),
+  source_revision INTEGER NOT NULL CHECK(source_revision BETWEEN 0 AND 4294967295),
+  into_id INTEGER NOT NULL CHECK(into_id BETWEEN 0 AND 4294967295),
+  PRIMARY KEY(source_robot, source_id)) WITHOUT ROWID;
+)sql";
+
 std::string schema_sql() {
   constexpr const char* u32 = "BETWEEN 0 AND 4294967295";
   return fmt::format(R"sql(
@@ -157,7 +181,9 @@ CREATE TABLE beliefs(
   frame INTEGER NOT NULL CHECK(frame IN (0, 1)),
   first_seq INTEGER NOT NULL,
   last_seq INTEGER NOT NULL,
-  image BLOB NOT NULL);
+  image BLOB NOT NULL,
+  {4});
+{5}
 CREATE TABLE frames(
   n INTEGER PRIMARY KEY,
   seq INTEGER NOT NULL,
@@ -171,11 +197,22 @@ CREATE INDEX frames_seq ON frames(seq);
 PRAGMA application_id = {2};
 PRAGMA user_version = {3};
 )sql",
-                     u32, kBeliefTypeCount - 1, kApplicationId, BeliefDb::kSchemaVersion);
+                     u32, kBeliefTypeCount - 1, kApplicationId, BeliefDb::kSchemaVersion, fmt::join(provenance_columns(), ",\n  "),
+                     kAdoptedTable);
+}
+
+// Version 1 -> 2 (run inside BEGIN IMMEDIATE).
+std::string migrate_v1_sql() {
+  std::string sql;
+  for (const auto& column : provenance_columns()) sql += fmt::format("ALTER TABLE beliefs ADD COLUMN {};\n", column);
+  sql += kAdoptedTable;
+  sql += "PRAGMA user_version = 2;\n";
+  return sql;
 }
 
 constexpr const char* kBeliefColumns =
-    "id, type, name, value, uncertainty, parent, children, wp, source_robot, revision, observations, frame, first_seq, last_seq, image";
+    "id, type, name, value, uncertainty, parent, children, wp, source_robot, revision, observations, frame, first_seq, last_seq, image, "
+    "source_id, source_revision, source_transform, transform_sigma_m, transform_sigma_rad";
 constexpr const char* kFrameColumns = "seq, wps_in, added, merged, removed, belief_count, committed_at";
 
 }  // namespace
@@ -186,8 +223,8 @@ struct BeliefDb::Impl {
   std::string path, robot;
   DbHandle db;
   Stmt begin_write, begin_read, commit, rollback;
-  Stmt upsert, remove, save_state, add_frame;
-  Stmt select_beliefs, select_state, select_last_frame, select_frames;
+  Stmt upsert, remove, save_state, add_frame, upsert_adopted;
+  Stmt select_beliefs, select_state, select_last_frame, select_frames, select_adopted;
 
   Error error(std::string_view what, int rc) const { return sql_error(path, what, db.get(), rc); }
 
@@ -244,11 +281,13 @@ struct BeliefDb::Impl {
       std::string sql;
     };
     const std::string upsert_sql = fmt::format(
-        "INSERT INTO beliefs(robot, {}) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16) "
+        "INSERT INTO beliefs(robot, {}) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21) "
         "ON CONFLICT(id) DO UPDATE SET robot = excluded.robot, type = excluded.type, name = excluded.name, value = excluded.value, "
         "uncertainty = excluded.uncertainty, parent = excluded.parent, children = excluded.children, wp = excluded.wp, "
         "source_robot = excluded.source_robot, revision = excluded.revision, observations = excluded.observations, "
-        "frame = excluded.frame, first_seq = excluded.first_seq, last_seq = excluded.last_seq, image = excluded.image",
+        "frame = excluded.frame, first_seq = excluded.first_seq, last_seq = excluded.last_seq, image = excluded.image, "
+        "source_id = excluded.source_id, source_revision = excluded.source_revision, source_transform = excluded.source_transform, "
+        "transform_sigma_m = excluded.transform_sigma_m, transform_sigma_rad = excluded.transform_sigma_rad",
         kBeliefColumns);
     const Item items[] = {
         {&begin_write, "BEGIN IMMEDIATE"},
@@ -264,6 +303,10 @@ struct BeliefDb::Impl {
         {&select_state, "SELECT next_id, has_last_seq, last_seq, world_frame_known, world_T_odom FROM state WHERE one = 1"},
         {&select_last_frame, fmt::format("SELECT {} FROM frames ORDER BY n DESC LIMIT 1", kFrameColumns)},
         {&select_frames, fmt::format("SELECT {} FROM frames WHERE seq >= ?1 ORDER BY n", kFrameColumns)},
+        {&upsert_adopted,
+         "INSERT INTO adopted(source_robot, source_id, source_revision, into_id) VALUES(?1, ?2, ?3, ?4) "
+         "ON CONFLICT(source_robot, source_id) DO UPDATE SET source_revision = excluded.source_revision, into_id = excluded.into_id"},
+        {&select_adopted, "SELECT source_robot, source_id, source_revision, into_id FROM adopted ORDER BY source_robot, source_id"},
     };
     for (const auto& item : items) {
       auto s = prepare(item.sql, true);
@@ -361,6 +404,9 @@ struct BeliefDb::Impl {
       return store_error(ErrorCode::Unsupported, path,
                          fmt::format("has schema version {}, newer than this build's {}: open it with a newer wpca", v, kSchemaVersion));
     if (v < 1) return store_error(ErrorCode::Invalid, path, fmt::format("has an unknown schema version {}", v));
+    if (v == 1) {
+      if (auto migrated = migrate_from_v1(); !migrated) return migrated;
+    }
 
     auto format = scalar("SELECT value FROM meta WHERE key = 'format'");
     if (!format) return format.error();
@@ -379,7 +425,34 @@ struct BeliefDb::Impl {
     return std::monostate{};
   }
 
+  // Schema 1 -> 2 in one transaction (another process may be migrating the
+  // same file: the version is read again under the write lock).
+  Result migrate_from_v1() const {
+    if (const int rc = exec("BEGIN IMMEDIATE"); rc != SQLITE_OK) return error("cannot start migrating schema 1 to 2", rc);
+    auto again = scalar("PRAGMA user_version");
+    if (!again) {
+      rollback_if_open();
+      return again.error();
+    }
+    if (*again == "1") {
+      if (const int rc = exec(migrate_v1_sql()); rc != SQLITE_OK) {
+        const Error e = error("cannot migrate schema 1 to 2", rc);
+        rollback_if_open();
+        return e;
+      }
+    }
+    if (const int rc = exec("COMMIT"); rc != SQLITE_OK) {
+      const Error e = error("cannot commit the migration of schema 1 to 2", rc);
+      rollback_if_open();
+      return e;
+    }
+    return std::monostate{};
+  }
+
   Result bind_belief(const Belief& b) const {
+    if (!b.provenance.transform.empty() && b.provenance.transform.size() != 16)
+      return store_error(ErrorCode::Invalid, path,
+                         fmt::format("belief {}: provenance.transform has {} numbers, not 0 or 16 (4x4 row-major)", b.id, b.provenance.transform.size()));
     sqlite3_stmt* s = upsert.get();
     int rc = SQLITE_OK;
     auto ok = [&](int r) {
@@ -400,6 +473,11 @@ struct BeliefDb::Impl {
     ok(bind_u64(s, 14, b.first_seq));
     ok(bind_u64(s, 15, b.last_seq));
     ok(bind_vector(s, 16, b.image));
+    ok(sqlite3_bind_int64(s, 17, b.provenance.source_id));
+    ok(sqlite3_bind_int64(s, 18, b.provenance.source_revision));
+    ok(bind_vector(s, 19, b.provenance.transform));
+    ok(sqlite3_bind_double(s, 20, b.provenance.transform_sigma_m));
+    ok(sqlite3_bind_double(s, 21, b.provenance.transform_sigma_rad));
     if (rc != SQLITE_OK) return error(fmt::format("cannot bind belief {}", b.id), rc);
     return std::monostate{};
   }
@@ -422,8 +500,12 @@ struct BeliefDb::Impl {
     b.first_seq = column_u64(s, 12);
     b.last_seq = column_u64(s, 13);
     if (!column_vector(s, 3, b.value) || !column_vector(s, 4, b.uncertainty) || !column_vector(s, 6, b.children) ||
-        !column_vector(s, 14, b.image))
+        !column_vector(s, 14, b.image) || !column_vector(s, 17, b.provenance.transform))
       return store_error(ErrorCode::Parse, path, fmt::format("belief {} has a BLOB of a bad length", b.id));
+    b.provenance.source_id = column_u32(s, 15);
+    b.provenance.source_revision = column_u32(s, 16);
+    b.provenance.transform_sigma_m = sqlite3_column_double(s, 18);
+    b.provenance.transform_sigma_rad = sqlite3_column_double(s, 19);
     return b;
   }
 
@@ -485,6 +567,24 @@ struct BeliefDb::Impl {
     return std::monostate{};
   }
 
+  Result write_adopted(const std::vector<AdoptedRecord>& adopted) const {
+    sqlite3_stmt* s = upsert_adopted.get();
+    for (const AdoptedRecord& a : adopted) {
+      if (a.source_robot.empty() || a.source_id == 0)
+        return store_error(ErrorCode::Invalid, path, fmt::format("an adoption record has no source (robot '{}', id {})", a.source_robot, a.source_id));
+      bind_text(s, 1, a.source_robot);
+      sqlite3_bind_int64(s, 2, a.source_id);
+      sqlite3_bind_int64(s, 3, a.source_revision);
+      sqlite3_bind_int64(s, 4, a.into);
+      const int rc = run(s);
+      std::optional<Error> failed;
+      if (rc != SQLITE_DONE) failed = error(fmt::format("cannot record the adoption of belief {} of '{}'", a.source_id, a.source_robot), rc);
+      sqlite3_clear_bindings(s);
+      if (failed) return *failed;
+    }
+    return std::monostate{};
+  }
+
   Expected<Loaded> read_all() const {
     Loaded out;
     out.robot = robot;
@@ -524,6 +624,12 @@ struct BeliefDb::Impl {
     if (rc == SQLITE_ROW) out.last_frame = read_frame(s);
     sqlite3_reset(s);
     if (rc != SQLITE_ROW && rc != SQLITE_DONE) return error("cannot read the replay log", rc);
+
+    s = select_adopted.get();
+    while ((rc = sqlite3_step(s)) == SQLITE_ROW)
+      out.adopted.push_back(AdoptedRecord{column_text(s, 0), column_u32(s, 1), column_u32(s, 2), column_u32(s, 3)});
+    sqlite3_reset(s);
+    if (rc != SQLITE_DONE) return error("cannot read the adoption ledger", rc);
     return out;
   }
 };
@@ -551,6 +657,24 @@ Expected<BeliefDb> BeliefDb::open(const std::string& path, const std::string& ro
   return BeliefDb(std::move(impl));
 }
 
+Expected<BeliefDb> BeliefDb::open_existing(const std::string& path, const DbOptions& options) {
+  std::string robot;
+  {
+    sqlite3* raw = nullptr;
+    const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr);
+    DbHandle db(raw);
+    if (rc != SQLITE_OK) return sql_error(path, "cannot open", raw, rc);
+    sqlite3_busy_timeout(raw, 5000);
+    sqlite3_stmt* stmt = nullptr;
+    const int prc = sqlite3_prepare_v2(raw, "SELECT value FROM meta WHERE key = 'robot'", -1, &stmt, nullptr);
+    Stmt s(stmt);
+    if (prc != SQLITE_OK) return store_error(ErrorCode::Invalid, path, fmt::format("is not a WPCA belief store ({})", sqlite3_errmsg(raw)));
+    if (sqlite3_step(stmt) == SQLITE_ROW) robot = column_text(stmt, 0);
+    if (robot.empty()) return store_error(ErrorCode::Invalid, path, "is not a WPCA belief store (no robot in its meta table)");
+  }
+  return open(path, robot, options);
+}
+
 BeliefDb::Result BeliefDb::commit(const std::vector<Belief>& upserts, const std::vector<BeliefId>& removed, const StoreState& state,
                                   const FrameRecord& frame) {
   if (!impl_) return Error{ErrorCode::Internal, "commit() on a moved-from BeliefDb"};
@@ -569,6 +693,32 @@ BeliefDb::Result BeliefDb::commit(const std::vector<Belief>& upserts, const std:
   }
   if (const int rc = db.run(db.commit.get()); rc != SQLITE_DONE) {
     const Error e = db.error(fmt::format("frame {}: cannot commit", frame.seq), rc);
+    db.rollback_if_open();
+    return e;
+  }
+  return std::monostate{};
+}
+
+BeliefDb::Result BeliefDb::commit_adoption(const std::vector<Belief>& upserts, const std::vector<BeliefId>& removed, const StoreState& state,
+                                           const std::vector<AdoptedRecord>& adopted, const FrameRecord& frame) {
+  if (!impl_) return Error{ErrorCode::Internal, "commit_adoption() on a moved-from BeliefDb"};
+  const Impl& db = *impl_;
+  for (const BeliefId id : removed)
+    for (const Belief& b : upserts)
+      if (b.id == id)
+        return store_error(ErrorCode::Invalid, db.path, fmt::format("adoption at frame {}: belief {} is both upserted and removed", frame.seq, id));
+  if (const int rc = db.run(db.begin_write.get()); rc != SQLITE_DONE)
+    return db.error(fmt::format("adoption at frame {}: cannot begin", frame.seq), rc);
+  auto written = db.write_frame(upserts, removed, state, frame);
+  if (written) written = db.write_adopted(adopted);
+  if (!written) {
+    db.rollback_if_open();
+    Error e = written.error();
+    e.message = fmt::format("{} (adoption at frame {} rolled back)", e.message, frame.seq);
+    return e;
+  }
+  if (const int rc = db.run(db.commit.get()); rc != SQLITE_DONE) {
+    const Error e = db.error(fmt::format("adoption at frame {}: cannot commit", frame.seq), rc);
     db.rollback_if_open();
     return e;
   }

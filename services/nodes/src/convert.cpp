@@ -267,6 +267,12 @@ msg::Belief to_wire(const beliefs::Belief& b, const std::string& robot) {
   out.revision(b.revision);
   out.observations(b.observations);
   out.frame(static_cast<msg::BeliefFrame>(b.frame));
+  // Provenance (§5.5): a transform that is not 16 numbers is not sent (the store never holds one).
+  out.source_id(b.provenance.source_id);
+  out.source_revision(b.provenance.source_revision);
+  if (b.provenance.transform.size() == 16) out.source_transform(b.provenance.transform);
+  out.transform_sigma_m(b.provenance.transform_sigma_m);
+  out.transform_sigma_rad(b.provenance.transform_sigma_rad);
   return out;
 }
 
@@ -304,6 +310,18 @@ Expected<beliefs::Belief> from_wire(const msg::Belief& in) {
   b.revision = in.revision();
   b.observations = in.observations();
   b.frame = static_cast<beliefs::Frame>(frame);
+  const auto& t = in.source_transform();
+  if (!t.empty() && t.size() != 16)
+    return bad(fmt::format("belief {}: source_transform has {} numbers; it is empty or 16 (4x4 row-major)", in.id(), t.size()));
+  if (!all_finite(t)) return bad(fmt::format("belief {}: source_transform has a NaN or infinite entry", in.id()));
+  if (!std::isfinite(in.transform_sigma_m()) || in.transform_sigma_m() < 0 || !std::isfinite(in.transform_sigma_rad()) ||
+      in.transform_sigma_rad() < 0)
+    return bad(fmt::format("belief {}: transform_sigma_m / transform_sigma_rad must be finite and >= 0", in.id()));
+  b.provenance.source_id = in.source_id();
+  b.provenance.source_revision = in.source_revision();
+  b.provenance.transform = t;
+  b.provenance.transform_sigma_m = in.transform_sigma_m();
+  b.provenance.transform_sigma_rad = in.transform_sigma_rad();
   return b;
 }
 

@@ -44,6 +44,22 @@ using geom::CornerKind;  // Unknown, Concave, Convex (core/geometry.hpp)
 // The same order as wpca::msg::BeliefFrame.
 enum class Frame : std::uint8_t { Robot, World };
 
+// Where an adopted belief came from (fleet sharing, thesis §5.5; issue 10
+// §2). The source robot is Belief::source_robot; this is the rest. A belief
+// the robot observed itself has the default (source_id 0, no transform); a
+// belief adopted from a peer's set has the id and revision it had in the
+// peer's store and the transform that carried it into this robot's world
+// frame (§5.5.2's B_T_A), with that transform's uncertainty.
+struct Provenance {
+  BeliefId source_id = 0;             // the belief's id in the source store; 0: not adopted
+  std::uint32_t source_revision = 0;  // its revision there when it was adopted
+  std::vector<double> transform;      // 16, row-major own_world_T_source_world; empty: none
+  double transform_sigma_m = 0.0;     // the transform's translation sigma
+  double transform_sigma_rad = 0.0;   // the transform's rotation sigma
+  [[nodiscard]] bool adopted() const { return source_id != 0; }
+  friend bool operator==(const Provenance&, const Provenance&) = default;
+};
+
 struct Belief {
   BeliefId id = 0;
   BeliefType type = BeliefType::Fact;
@@ -59,8 +75,22 @@ struct Belief {
   Frame frame = Frame::World;
   std::uint64_t first_seq = 0, last_seq = 0;  // frames that first and last saw it
   std::vector<std::uint8_t> image;  // Image2: RGB bytes (width * height * 3); stays in the store
+  Provenance provenance;            // adopted from a peer: where from (above)
 
   friend bool operator==(const Belief&, const Belief&) = default;
+};
+
+// One entry of the adoption ledger (issue 10 §2): a peer's belief, as it
+// was when adopted, and the belief of this store it was added as or merged
+// into. Adopting the same (source_robot, source_id) at the same or an older
+// revision again is recognised and skipped, so a set adopted twice is not
+// counted twice; a newer revision is revised in again.
+struct AdoptedRecord {
+  std::string source_robot;
+  BeliefId source_id = 0;
+  std::uint32_t source_revision = 0;
+  BeliefId into = 0;  // the belief of this store
+  friend bool operator==(const AdoptedRecord&, const AdoptedRecord&) = default;
 };
 
 // Everything beyond the beliefs that a store must keep to resume exactly:

@@ -74,6 +74,7 @@ struct Loaded {
   std::vector<Belief> beliefs;  // ordered by id
   StoreState state;
   std::optional<FrameRecord> last_frame;  // the last commit's record; none in a new store
+  std::vector<AdoptedRecord> adopted;     // the adoption ledger, by (source robot, source id)
 };
 
 struct JsonOptions {
@@ -85,13 +86,19 @@ class BeliefDb {
   using Result = Expected<std::monostate>;
 
   // Bumped when the tables change; a file with a newer version is refused.
-  static constexpr int kSchemaVersion = 1;
+  // 2: provenance of adopted beliefs and the adoption ledger; a version-1
+  // file is migrated on open (ALTER TABLE ADD COLUMN with defaults).
+  static constexpr int kSchemaVersion = 2;
 
   // Creates the file (and its tables) or opens an existing belief store of
   // `robot_id`. ":memory:" gives a private in-memory store. Refuses a file
   // that is not SQLite, an SQLite file that is not a belief store, a store of
   // another robot, a newer schema version and (verify_on_open) a damaged file.
   [[nodiscard]] static Expected<BeliefDb> open(const std::string& path, const std::string& robot_id, const DbOptions& options = {});
+
+  // An existing belief store file, whichever robot's it is (meta 'robot'):
+  // for readers such as `wpca beliefs --db FILE`. Never creates a file.
+  [[nodiscard]] static Expected<BeliefDb> open_existing(const std::string& path, const DbOptions& options = {});
 
   BeliefDb(BeliefDb&&) noexcept;
   BeliefDb& operator=(BeliefDb&&) noexcept;
@@ -105,6 +112,12 @@ class BeliefDb {
   // and removed is an error. Removing an id that is not stored is not.
   [[nodiscard]] Result commit(const std::vector<Belief>& upserts, const std::vector<BeliefId>& removed, const StoreState& state,
                               const FrameRecord& frame);
+
+  // An adoption of a peer's set (BeliefStore::adopt, AdoptReport) as one
+  // transaction: what commit() writes plus the ledger entries (upserted by
+  // (source robot, source id)). All or nothing, like commit().
+  [[nodiscard]] Result commit_adoption(const std::vector<Belief>& upserts, const std::vector<BeliefId>& removed, const StoreState& state,
+                                       const std::vector<AdoptedRecord>& adopted, const FrameRecord& frame);
 
   [[nodiscard]] Expected<Loaded> load() const;
 
