@@ -20,7 +20,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # The belief store (thesis §3.2, §3.6.4-§3.6.5): revision, world frame,
 # combination, queries. No DDS or SQLite: their adapters link this.
-add_library(wpca_beliefs src/belief.cpp src/store.cpp src/revise.cpp src/combine.cpp src/query.cpp src/wp.cpp src/commands.cpp)
+add_library(wpca_beliefs src/belief.cpp src/store.cpp src/revise.cpp src/combine.cpp src/query.cpp src/wp.cpp src/commands.cpp src/adopt.cpp)
 add_library(wpca::beliefs ALIAS wpca_beliefs)
 target_compile_features(wpca_beliefs PUBLIC cxx_std_20)
 target_include_directories(wpca_beliefs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -72,7 +72,11 @@ BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, Frame frame
   const double sigma_d = std::max(p.rms_m, c.min_sigma_m);
   // A fit's normal error is about its RMS over its extent.
   const double sigma_n = std::max(sigma_d / std::max(std::sqrt(p.area_m2), 0.1), c.min_sigma_rad);
+  return revise_plane(p, sigma_d, sigma_n, frame, seq, source);
+}
 
+BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
+                                         const std::string& source) {
   const BeliefId best = match_plane(p.normal, p.offset_m, frame);
 
   if (best == 0) {

@@ -390,7 +390,14 @@ std::vector<std::string> BeliefStore::query_names() const {
   return out;
 }
 
-Status BeliefStore::restore(std::vector<Belief> beliefs, const StoreState& state) {
+std::vector<AdoptedRecord> BeliefStore::adopted() const {
+  std::vector<AdoptedRecord> out;
+  out.reserve(impl_->adopted.size());
+  for (const auto& [key, record] : impl_->adopted) out.push_back(record);
+  return out;
+}
+
+Status BeliefStore::restore(std::vector<Belief> beliefs, const StoreState& state, std::vector<AdoptedRecord> adopted) {
   std::map<BeliefId, Belief> by_id;
   BeliefId max_id = 0;
   for (auto& b : beliefs) {
@@ -407,7 +414,16 @@ Status BeliefStore::restore(std::vector<Belief> beliefs, const StoreState& state
   }
   if (state.next_id <= max_id)
     return Error{ErrorCode::Invalid, fmt::format("restore: next_id {} is not above the largest id {}", state.next_id, max_id)};
+  std::map<std::pair<std::string, BeliefId>, AdoptedRecord> ledger;
+  for (auto& a : adopted) {
+    if (a.source_robot.empty() || a.source_id == 0)
+      return Error{ErrorCode::Invalid, fmt::format("restore: an adoption record has no source (robot '{}', id {})", a.source_robot, a.source_id)};
+    auto key = std::make_pair(a.source_robot, a.source_id);
+    if (!ledger.emplace(std::move(key), std::move(a)).second)
+      return Error{ErrorCode::Invalid, "restore: an adoption record appears twice"};
+  }
   impl_->beliefs = std::move(by_id);
+  impl_->adopted = std::move(ledger);
   impl_->state = state;
   impl_->changes.clear();
   impl_->rebuild_indexes();
@@ -445,6 +461,15 @@ nlohmann::json to_json(const Belief& b) {
   j["first_seq"] = b.first_seq;
   j["last_seq"] = b.last_seq;
   if (b.type == BeliefType::Image2) j["image_bytes"] = b.image.size();
+  if (b.provenance != Provenance{}) {
+    // Adopted from a peer (§5.5; belief.hpp Provenance).
+    const Provenance& p = b.provenance;
+    j["provenance"] = {{"source_id", p.source_id},
+                       {"source_revision", p.source_revision},
+                       {"transform", numbers(p.transform)},
+                       {"transform_sigma_m", number(p.transform_sigma_m)},
+                       {"transform_sigma_rad", number(p.transform_sigma_rad)}};
+  }
   return j;
 }
 

@@ -105,6 +105,9 @@ struct BeliefStore::Impl {
   // The last frame's world frame when adopt_world_frame_on_sight is off.
   std::optional<Observation> pending_world_frame;
 
+  // The adoption ledger (fleet sharing): (source robot, source id) -> record.
+  std::map<std::pair<std::string, BeliefId>, AdoptedRecord> adopted;
+
   // The changes of the operation under way, consolidated per id.
   std::map<BeliefId, Change::Kind> changes;
 
@@ -125,6 +128,9 @@ struct BeliefStore::Impl {
 
   // --- revision (revise.cpp)
   BeliefId revise_plane(const perception::Plane& plane, Frame frame, std::uint64_t seq, const std::string& source);
+  // The same with the observation's sigmas given (offset_m, normal_rad): adopted beliefs bring their own.
+  BeliefId revise_plane(const perception::Plane& plane, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
+                        const std::string& source);
   BeliefId revise_line(const Eigen::Vector3d& point, const Eigen::Vector3d& direction, double sigma_m, Frame frame,
                        std::uint64_t seq, const std::string& source);
   BeliefId revise_point(const Eigen::Vector3d& position, double sigma_m, CornerKind kind, Frame frame, std::uint64_t seq,

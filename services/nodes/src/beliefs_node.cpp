@@ -296,7 +296,7 @@ Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& opt
     auto loaded = impl->db->load();
     if (!loaded) return loaded.error();
     if (!loaded->beliefs.empty()) {
-      if (auto ok = impl->store->restore(std::move(loaded->beliefs), loaded->state); !ok) return ok.error();
+      if (auto ok = impl->store->restore(std::move(loaded->beliefs), loaded->state, std::move(loaded->adopted)); !ok) return ok.error();
       resumed = loaded->last_frame;
     } else {
       beliefs::FrameRecord initial;

@@ -139,6 +139,51 @@ struct QueryResult {
 
 // StoreState (what persistence keeps beside the beliefs) is in belief.hpp.
 
+// --- fleet sharing: adopting a peer's belief set (thesis §5.5; issue 10 §2) ---
+
+// Bounds of one foreign belief: those of wpca::msg::Belief (idl/wpca.idl)
+// and of the world frame image (2 Mpx RGB, the DepthFrame bound).
+inline constexpr std::size_t kMaxValues = 32, kMaxUncertainties = 9, kMaxChildren = 32, kMaxWpChars = 1024, kMaxNameChars = 64;
+inline constexpr std::size_t kMaxImageBytes = 2097152u * 3u;  // 6 MiB
+inline constexpr BeliefId kInnateCount = 12;                  // beliefs 1..12 (§3.6.5, Appendix A.1)
+inline constexpr BeliefId kWorldFrameImageId = 11;            // belief 11: the world frame image (IMAGE2)
+
+// A peer's belief on its own, before anything is done with it: type, value
+// size for the type, finite numbers (uncertainties of the innate kinds may
+// be inf: "unknown"), the sequence bounds above, an IMAGE2's bytes =
+// width * height * 3, a WP that parses and whose group structure is the
+// type's (type_signature), unit normals and directions, a sane provenance.
+// The Error names the belief id and the field: "belief 17: value[2] is not finite (nan)".
+[[nodiscard]] Status check_foreign(const Belief& belief);
+
+// How to adopt a peer's set.
+struct Adoption {
+  std::string source_robot;  // the peer whose store the set is (not this store's robot)
+  Eigen::Isometry3d own_world_T_source_world = Eigen::Isometry3d::Identity();  // §5.5.2's B_T_A (sharing finds it)
+  double transform_sigma_m = 0.0, transform_sigma_rad = 0.0;  // its uncertainty (1 sigma)
+  // The innate kinds are the robot's own (§3.6.5) and never taken, except
+  // belief 11, the world frame image, when this is set (§5.5.1: B acquires A's image).
+  bool take_world_frame_image = false;
+  std::size_t max_beliefs = 65536;  // a larger set is refused
+};
+
+struct SkippedBelief {
+  BeliefId source_id = 0;
+  std::string reason;
+  friend bool operator==(const SkippedBelief&, const SkippedBelief&) = default;
+};
+
+// What one adopt() did.
+struct AdoptReport {
+  std::string source_robot;
+  std::size_t received = 0;                     // beliefs in the set
+  std::size_t added = 0, merged = 0, updated = 0;  // by foreign belief (several may merge into one)
+  std::vector<SkippedBelief> skipped;           // by source id, with the reason
+  std::vector<AdoptedRecord> adopted;           // the ledger entries this adoption wrote (for BeliefDb::commit_adoption)
+  FrameReport changes;                          // the store's changes by id (the BeliefUpdate), seq = the store's last frame
+  friend bool operator==(const AdoptReport&, const AdoptReport&) = default;
+};
+
 class BeliefStore {
  public:
   explicit BeliefStore(std::string robot_id, RevisionConfig config = {});
@@ -177,6 +222,25 @@ class BeliefStore {
   // (combined and innate kinds replace the value of the belief with that id).
   [[nodiscard]] Expected<FrameReport> assert_belief(const Belief& proposal, std::string_view from_robot);
 
+  // Adopts a peer's belief set (thesis §5.5; issue 10 §2). The whole set is
+  // validated first (check_foreign, unique ids, the Adoption itself); on any
+  // error nothing changes. Then each world-frame PLANE, LINE and POINT of
+  // the peer is carried into this world frame by own_world_T_source_world,
+  // its uncertainty grown by the transform's (variances add; the rotation
+  // sigma times the distance from the peer's origin for positions), and
+  // revised in like an observation (Algorithm 4, §3.6.4: Ψ match, Γ merge):
+  // a match merges into this store's belief (its id, source_robot and
+  // provenance stay; observations grow by the peer's count, revision bumps),
+  // else it is added with full provenance. Combined WPs (PLANE_PAIR, CORNER,
+  // CUBE) are re-derived here from the adopted planes (§3.2.5), the peer's
+  // are skipped; so are its innate beliefs (1..12, innate kinds; belief 11
+  // is taken when asked), its WORLD_FRAME and its robot-frame beliefs. A
+  // belief already in the ledger at this revision or newer is skipped: the
+  // same set twice changes nothing. Needs this store's world frame (§3.2.3).
+  [[nodiscard]] Expected<AdoptReport> adopt(const std::vector<Belief>& foreign, const Adoption& how);
+  // The adoption ledger, by (source robot, source id).
+  [[nodiscard]] std::vector<AdoptedRecord> adopted() const;
+
   // `*`, a registered query's name, a WP pattern, or a pattern with `where`
   // constraints. max_results 0: all.
   [[nodiscard]] Expected<QueryResult> query(std::string_view text, std::size_t max_results = 0) const;
@@ -196,7 +260,7 @@ class BeliefStore {
   // the store had never stopped. Named queries and config are kept.
   [[nodiscard]] std::vector<Belief> snapshot() const { return all(); }
   [[nodiscard]] StoreState state() const;
-  [[nodiscard]] Status restore(std::vector<Belief> beliefs, const StoreState& state);
+  [[nodiscard]] Status restore(std::vector<Belief> beliefs, const StoreState& state, std::vector<AdoptedRecord> adopted = {});
 
   [[nodiscard]] nlohmann::json to_json() const;
   [[nodiscard]] std::string describe() const;  // one line per belief

@@ -1,0 +1,286 @@
+// Adopting a peer's belief set (thesis §5.5 multirobot knowledge sharing;
+// issue 10 §2): validation of foreign beliefs, the transform into this
+// robot's world frame (§5.5.2: "once this transform is determined, it can be
+// applied to the first dataset ... to align the WP datasets"), and belief
+// revision of the carried-over WPs (§3.6.4, Algorithm 4).
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <set>
+
+#include "store_impl.hpp"
+
+namespace wpca::beliefs {
+
+namespace {
+
+Error bad(BeliefId id, const std::string& what) { return Error{ErrorCode::Invalid, fmt::format("belief {}: {}", id, what)}; }
+
+bool innate_kind(BeliefType t) {
+  return t == BeliefType::Pose || t == BeliefType::Vector || t == BeliefType::Action || t == BeliefType::Fact || t == BeliefType::Image2;
+}
+bool combined_kind(BeliefType t) { return t == BeliefType::PlanePair || t == BeliefType::Corner || t == BeliefType::Cube; }
+
+std::optional<Error> unit(BeliefId id, const Belief& b, std::size_t at, const char* what) {
+  const Eigen::Vector3d v = vec3(b, at);
+  if (std::abs(1.0 - v.norm()) > 1e-3)
+    return bad(id, fmt::format("value[{}..{}] ({}) is not unit length (|v| = {:g})", at, at + 2, what, v.norm()));
+  return std::nullopt;
+}
+
+std::optional<Error> corner_kind(BeliefId id, double k) {
+  if (k != 0.0 && k != 1.0 && k != 2.0) return bad(id, fmt::format("value[3] = {:g} is not a corner kind (0 unknown, 1 concave, 2 convex)", k));
+  return std::nullopt;
+}
+
+}  // namespace
+
+Status check_foreign(const Belief& b) {
+  const BeliefId id = b.id;
+  if (id == 0) return bad(0, "id is 0 (belief ids start at 1)");
+  const auto type = static_cast<int>(b.type);
+  if (type < 0 || type >= kBeliefTypeCount) return bad(id, fmt::format("type {} is not a belief type (0..{})", type, kBeliefTypeCount - 1));
+  const char* tn = type_name(b.type);
+  // Sequence bounds first: nothing below walks an oversized sequence.
+  if (b.value.size() > kMaxValues) return bad(id, fmt::format("value has {} numbers, more than {}", b.value.size(), kMaxValues));
+  if (b.uncertainty.size() > kMaxUncertainties)
+    return bad(id, fmt::format("uncertainty has {} numbers, more than {}", b.uncertainty.size(), kMaxUncertainties));
+  if (b.children.size() > kMaxChildren) return bad(id, fmt::format("children has {} ids, more than {}", b.children.size(), kMaxChildren));
+  if (b.wp.size() > kMaxWpChars) return bad(id, fmt::format("wp has {} characters, more than {}", b.wp.size(), kMaxWpChars));
+  if (b.name.size() > kMaxNameChars) return bad(id, fmt::format("name has {} characters, more than {}", b.name.size(), kMaxNameChars));
+  if (b.source_robot.size() > kMaxNameChars)
+    return bad(id, fmt::format("source_robot has {} characters, more than {}", b.source_robot.size(), kMaxNameChars));
+  if (b.image.size() > kMaxImageBytes) return bad(id, fmt::format("image has {} bytes, more than {} (6 MiB)", b.image.size(), kMaxImageBytes));
+  if (static_cast<int>(b.frame) > 1) return bad(id, fmt::format("frame {} is neither robot (0) nor world (1)", static_cast<int>(b.frame)));
+
+  const std::size_t want = value_size(b.type);
+  if (b.value.size() != want) return bad(id, fmt::format("value has {} numbers; a {} has {}", b.value.size(), tn, want));
+  for (std::size_t i = 0; i < b.value.size(); ++i)
+    if (!std::isfinite(b.value[i])) return bad(id, fmt::format("value[{}] is not finite ({})", i, b.value[i]));
+
+  // Uncertainties: >= 0; inf ("unknown", Appendix A) only on the innate
+  // kinds; the pose covariance (9, Algorithm 9) may have negative off-diagonal terms.
+  const bool covariance = b.type == BeliefType::Pose && b.uncertainty.size() == 9;
+  for (std::size_t i = 0; i < b.uncertainty.size(); ++i) {
+    const double u = b.uncertainty[i];
+    if (std::isnan(u)) return bad(id, fmt::format("uncertainty[{}] is NaN", i));
+    if (std::isinf(u) && !innate_kind(b.type)) return bad(id, fmt::format("uncertainty[{}] is not finite ({}); a {} needs a number", i, u, tn));
+    const bool diagonal = !covariance || i % 4 == 0;
+    if (u < 0 && diagonal) return bad(id, fmt::format("uncertainty[{}] is negative ({:g})", i, u));
+  }
+
+  switch (b.type) {
+    case BeliefType::Plane:
+      if (auto e = unit(id, b, 0, "the plane's normal")) return *e;
+      if (b.value[7] < 0) return bad(id, fmt::format("value[7] (the plane's area) is negative ({:g})", b.value[7]));
+      break;
+    case BeliefType::Line:
+      if (auto e = unit(id, b, 3, "the line's direction")) return *e;
+      break;
+    case BeliefType::Point:
+    case BeliefType::Corner:
+      if (auto e = corner_kind(id, b.value[3])) return *e;
+      break;
+    case BeliefType::Image2: {
+      const double w = b.value[0], h = b.value[1];
+      if (w < 0 || h < 0 || w != std::floor(w) || h != std::floor(h) || w > 65535 || h > 65535)
+        return bad(id, fmt::format("value ({:g} x {:g}) is not an image size (whole numbers 0..65535)", w, h));
+      const auto need = static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3;
+      if (need > kMaxImageBytes) return bad(id, fmt::format("image: {:g} x {:g} RGB is {} bytes, more than {} (6 MiB)", w, h, need, kMaxImageBytes));
+      if (b.image.size() != need) return bad(id, fmt::format("image has {} bytes; {:g} x {:g} RGB needs {}", b.image.size(), w, h, need));
+      break;
+    }
+    default: break;
+  }
+  if (b.type != BeliefType::Image2 && !b.image.empty()) return bad(id, fmt::format("image: a {} carries no image ({} bytes)", tn, b.image.size()));
+
+  const std::string want_sig = type_signature(b.type);
+  if (!b.wp.empty() || !want_sig.empty()) {
+    auto sig = wp_signature(b.wp);
+    if (!sig) return Error{ErrorCode::Parse, fmt::format("belief {}: wp '{}' does not parse: {}", id, b.wp, sig.error().message)};
+    if (*sig != want_sig)
+      return bad(id, fmt::format("wp '{}' has the structure '{}'; a {} is '{}'", b.wp, *sig, tn, want_sig.empty() ? "(no WP)" : want_sig));
+  }
+
+  const Provenance& p = b.provenance;
+  if (!p.transform.empty() && p.transform.size() != 16)
+    return bad(id, fmt::format("provenance.transform has {} numbers; it is empty or 16 (4x4 row-major)", p.transform.size()));
+  for (std::size_t i = 0; i < p.transform.size(); ++i)
+    if (!std::isfinite(p.transform[i])) return bad(id, fmt::format("provenance.transform[{}] is not finite ({})", i, p.transform[i]));
+  if (!std::isfinite(p.transform_sigma_m) || p.transform_sigma_m < 0)
+    return bad(id, fmt::format("provenance.transform_sigma_m is not a finite number >= 0 ({})", p.transform_sigma_m));
+  if (!std::isfinite(p.transform_sigma_rad) || p.transform_sigma_rad < 0)
+    return bad(id, fmt::format("provenance.transform_sigma_rad is not a finite number >= 0 ({})", p.transform_sigma_rad));
+  return std::monostate{};
+}
+
+namespace {
+
+Error invalid(std::string message) { return Error{ErrorCode::Invalid, std::move(message)}; }
+
+Status check_adoption(const Adoption& how, const std::string& own_robot) {
+  if (how.source_robot.empty()) return invalid("adopt: the source robot is empty");
+  if (how.source_robot.size() > kMaxNameChars)
+    return invalid(fmt::format("adopt: the source robot has {} characters, more than {}", how.source_robot.size(), kMaxNameChars));
+  if (how.source_robot == own_robot)
+    return invalid(fmt::format("adopt: the source robot '{}' is this store's own robot (a store does not adopt its own beliefs)", own_robot));
+  const Eigen::Matrix4d& m = how.own_world_T_source_world.matrix();
+  if (!m.allFinite()) return invalid("adopt: own_world_T_source_world is not finite");
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || r.determinant() < 0)
+    return invalid("adopt: own_world_T_source_world is not a rigid transform (its rotation is not orthonormal and right-handed)");
+  if (!m.row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1), 1e-12))
+    return invalid("adopt: own_world_T_source_world is not a rigid transform (last row is not 0, 0, 0, 1)");
+  if (!std::isfinite(how.transform_sigma_m) || how.transform_sigma_m < 0)
+    return invalid(fmt::format("adopt: transform_sigma_m is not a finite number >= 0 ({})", how.transform_sigma_m));
+  if (!std::isfinite(how.transform_sigma_rad) || how.transform_sigma_rad < 0)
+    return invalid(fmt::format("adopt: transform_sigma_rad is not a finite number >= 0 ({})", how.transform_sigma_rad));
+  return std::monostate{};
+}
+
+// A position's sigma after the transform: variances add; a rotation error
+// δθ moves a point at distance r from the peer's origin by r·δθ (§5.5.2:
+// the transform is found from a shift angle and one plane pair's translation).
+double carried_sigma(double sigma, const Eigen::Vector3d& in_source, const Adoption& how) {
+  const double lever = in_source.norm() * how.transform_sigma_rad;
+  return std::sqrt(sigma * sigma + how.transform_sigma_m * how.transform_sigma_m + lever * lever);
+}
+
+}  // namespace
+
+Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, const Adoption& how) {
+  const Impl& s = *impl_;
+  // 1. Validate everything before anything changes.
+  if (auto ok = check_adoption(how, s.robot_id); !ok) return ok.error();
+  if (foreign.size() > how.max_beliefs)
+    return invalid(fmt::format("adopt from '{}': {} beliefs, more than max_beliefs ({})", how.source_robot, foreign.size(), how.max_beliefs));
+  std::set<BeliefId> ids;
+  for (std::size_t i = 0; i < foreign.size(); ++i) {
+    const Belief& b = foreign[i];
+    if (auto ok = check_foreign(b); !ok) {
+      Error e = ok.error();
+      e.message = fmt::format("adopt from '{}': set[{}]: {}", how.source_robot, i, e.message);
+      return e;
+    }
+    if (!ids.insert(b.id).second)
+      return invalid(fmt::format("adopt from '{}': set[{}]: belief {}: the id appears twice in the set", how.source_robot, i, b.id));
+  }
+  if (!s.state.world_frame_known)
+    return invalid(fmt::format("adopt from '{}': this store has no world frame yet (§3.2.3): the peer's world-frame beliefs have nowhere to go",
+                               how.source_robot));
+
+  // 2. Revise into a copy; it replaces the store only when all is done
+  // (all or nothing, whatever happens below).
+  Impl work = s;
+  work.changes.clear();
+  AdoptReport report;
+  report.source_robot = how.source_robot;
+  report.received = foreign.size();
+  const Eigen::Isometry3d& T = how.own_world_T_source_world;
+  const std::vector<double> transform = pose_value(T);
+  const std::uint64_t seq = work.state.last_seq;  // adoption is no frame: it is dated by the last one
+  std::set<BeliefId> changed_planes;
+  auto skip = [&](const Belief& b, std::string why) { report.skipped.push_back({b.id, std::move(why)}); };
+  auto ledger = [&](const Belief& b, BeliefId into) {
+    AdoptedRecord r{how.source_robot, b.id, b.revision, into};
+    work.adopted[{how.source_robot, b.id}] = r;
+    report.adopted.push_back(std::move(r));
+  };
+
+  for (const Belief& b : foreign) {
+    const auto known = work.adopted.find({how.source_robot, b.id});
+    const bool seen = known != work.adopted.end() && known->second.source_revision >= b.revision;
+    if (b.id == kWorldFrameImageId && b.type == BeliefType::Image2 && how.take_world_frame_image) {
+      // §5.5.1: B acquires the world frame image of A.
+      const Belief* own = work.named("world_frame_image", kWorldFrameImageId);
+      if (seen) skip(b, fmt::format("already adopted at revision {} (into belief {})", known->second.source_revision, known->second.into));
+      else if (b.image.empty()) skip(b, "the peer has no world frame image yet");
+      else if (!own || own->type != BeliefType::Image2) skip(b, "this store has no IMAGE2 belief 11 (world_frame_image) to take it");
+      else {
+        Belief& m = work.modify_begin(own->id);
+        m.value = b.value;
+        m.image = b.image;
+        m.provenance = Provenance{b.id, b.revision, {}, 0.0, 0.0};
+        work.modify_end(m.id, Change::Kind::Updated);
+        ++report.updated;
+        ledger(b, m.id);
+      }
+      continue;
+    }
+    if (b.id <= kInnateCount || innate_kind(b.type)) {
+      skip(b, fmt::format("innate {} of the peer: this robot keeps its own (§3.6.5)", type_name(b.type)));
+      continue;
+    }
+    if (combined_kind(b.type)) {
+      skip(b, fmt::format("{} is a combined WP: re-derived here from the adopted planes (§3.2.5)", type_name(b.type)));
+      continue;
+    }
+    if (b.type == BeliefType::WorldFrame) {
+      skip(b, "the peer's world frame: the transform between the two world frames stands for it (§5.5)");
+      continue;
+    }
+    if (b.frame != Frame::World) {
+      skip(b, "robot-frame belief: only world-frame beliefs can be carried into another robot's world (§3.2.3)");
+      continue;
+    }
+    if (seen) {
+      skip(b, fmt::format("already adopted at revision {} (into belief {})", known->second.source_revision, known->second.into));
+      continue;
+    }
+
+    const BeliefId next_before = work.state.next_id;
+    const double min_m = work.config.min_sigma_m, min_rad = work.config.min_sigma_rad;
+    auto sigma0 = [&](double floor) { return std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], floor); };
+    BeliefId into = 0;
+    switch (b.type) {
+      case BeliefType::Plane: {
+        // n' = R n, c' = T c, and n'·x = d' with d' = d + n'·t.
+        const Eigen::Vector3d n_src = vec3(b, 0), c_src = vec3(b, 4);
+        perception::Plane p;
+        p.normal = (T.linear() * n_src).normalized();
+        p.centroid = T * c_src;
+        p.offset_m = b.value[3] + p.normal.dot(T.translation());
+        p.area_m2 = b.value[7];
+        const double sigma_d = carried_sigma(sigma0(min_m), c_src, how);
+        const double sigma_n0 = std::max(b.uncertainty.size() > 1 ? b.uncertainty[1] : 0.0, min_rad);
+        const double sigma_n = std::sqrt(sigma_n0 * sigma_n0 + how.transform_sigma_rad * how.transform_sigma_rad);
+        into = work.revise_plane(p, sigma_d, sigma_n, Frame::World, seq, how.source_robot);
+        changed_planes.insert(into);
+        break;
+      }
+      case BeliefType::Line: {
+        const Eigen::Vector3d p_src = vec3(b, 0);
+        into = work.revise_line(T * p_src, (T.linear() * vec3(b, 3)).normalized(), carried_sigma(sigma0(min_m), p_src, how), Frame::World, seq,
+                                how.source_robot);
+        break;
+      }
+      case BeliefType::Point: {
+        const Eigen::Vector3d p_src = vec3(b, 0);
+        into = work.revise_point(T * p_src, carried_sigma(sigma0(min_m), p_src, how), static_cast<CornerKind>(static_cast<int>(b.value[3])),
+                                 Frame::World, seq, how.source_robot);
+        break;
+      }
+      default:
+        skip(b, fmt::format("a {} is not carried over", type_name(b.type)));
+        continue;
+    }
+    Belief& m = work.beliefs.at(into);  // provenance and counts are not indexed
+    if (into >= next_before) {
+      m.provenance = Provenance{b.id, b.revision, transform, how.transform_sigma_m, how.transform_sigma_rad};
+      m.observations = std::max<std::uint32_t>(1, b.observations);
+      ++report.added;
+    } else {
+      m.observations += std::max<std::uint32_t>(1, b.observations) - 1;  // the revision counted one
+      ++report.merged;
+    }
+    ledger(b, into);
+  }
+
+  work.combine(changed_planes, seq);
+  report.changes = work.finish(seq, foreign.size());
+  *impl_ = std::move(work);
+  return report;
+}
+
+}  // namespace wpca::beliefs
