@@ -1,6 +1,7 @@
 #include "brain.hpp"
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
@@ -61,6 +62,9 @@ struct Options {
   bool json = false;
   std::size_t max_results = 0;
   double timeout_s = 10.0;
+  // beliefs: only those adopted from this peer (fleet sharing, §5.5); read a belief store file instead of asking over DDS.
+  std::string source_peer;
+  std::string db_file;
 };
 
 Options g_options;
@@ -402,12 +406,61 @@ int print_reply(const nodes::QueryReply& reply, const std::string& asked) {
   return reply.error == 0 ? 0 : 1;
 }
 
+// A transform's translation and yaw (the fleet's world frames differ by a planar motion, §5.5.2).
+std::string transform_text(const std::vector<double>& t) {
+  if (t.size() != 16) return "-";
+  const double yaw_deg = std::atan2(t[4], t[0]) * 180.0 / M_PI;
+  return fmt::format("t=({:.3f}, {:.3f}, {:.3f}) yaw={:.1f}deg", t[3], t[7], t[11], yaw_deg);
+}
+
+// `wpca beliefs --source PEER`: the beliefs adopted from PEER, with their provenance.
+int print_adopted(const std::string& robot, const std::vector<beliefs::Belief>& all, const std::string& peer) {
+  std::vector<const beliefs::Belief*> from;
+  for (const auto& b : all)
+    if (b.source_robot == peer && b.provenance.adopted()) from.push_back(&b);
+  if (g_options.json) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto* b : from) list.push_back(beliefs::to_json(*b));
+    std::cout << nlohmann::json{{"robot", robot}, {"source", peer}, {"beliefs", std::move(list)}}.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << fmt::format("beliefs of robot '{}' adopted from '{}': {}\n", robot, peer, from.size());
+  if (!from.empty())
+    std::cout << fmt::format("{:>5}  {:<11}  {:>9}  {:>7}  {:<16}  {:<40}  {:<16}  {}\n", "id", "type", "source_id", "src_rev", "uncertainty",
+                             "transform (own_world_T_source_world)", "transform sigma", "wp");
+  for (const auto* b : from) {
+    const auto& p = b->provenance;
+    std::cout << fmt::format("{:>5}  {:<11}  {:>9}  {:>7}  {:<16}  {:<40}  {:<16}  {}\n", b->id, beliefs::type_name(b->type), p.source_id,
+                             p.source_revision, uncertainty_text(*b), transform_text(p.transform),
+                             fmt::format("{:.3g} m, {:.3g} rad", p.transform_sigma_m, p.transform_sigma_rad), b->wp);
+  }
+  return 0;
+}
+
+// `wpca beliefs --db FILE`: the store on disk, no DDS (the file's own robot unless --robot-id).
+int run_db_beliefs() {
+  auto db = g_options.robot_id.empty() ? beliefs::BeliefDb::open_existing(g_options.db_file)
+                                       : beliefs::BeliefDb::open(g_options.db_file, g_options.robot_id);
+  if (!db) return std::cerr << "wpca beliefs: " << db.error().message << "\n", 2;
+  auto loaded = db->load();
+  if (!loaded) return std::cerr << "wpca beliefs: " << loaded.error().message << "\n", 2;
+  if (!g_options.source_peer.empty()) return print_adopted(loaded->robot, loaded->beliefs, g_options.source_peer);
+  nodes::QueryReply reply;
+  reply.robot = loaded->robot;
+  reply.error_name = "QUERY_OK";
+  reply.total_matches = loaded->beliefs.size();
+  reply.matches = std::move(loaded->beliefs);
+  if (g_options.max_results > 0 && reply.matches.size() > g_options.max_results) reply.matches.resize(g_options.max_results);
+  return print_reply(reply, "*");
+}
+
 int run_client(const std::string& text) {
   auto client = nodes::QueryClient::create(g_options.domain);
   if (!client) return std::cerr << "wpca: " << client.error().message << "\n", 2;
   auto reply = (*client)->query(text, g_options.robot_id, std::chrono::milliseconds(static_cast<long>(g_options.timeout_s * 1000)),
                                 static_cast<std::uint32_t>(g_options.max_results));
   if (!reply) return std::cerr << "wpca: " << reply.error().message << "\n", 2;
+  if (!g_options.source_peer.empty() && reply->error == 0) return print_adopted(reply->robot, reply->matches, g_options.source_peer);
   return print_reply(*reply, text);
 }
 
@@ -453,7 +506,11 @@ CLI::App* add_brain_commands(CLI::App& app) {
   g_beliefs = app.add_subcommand("beliefs", "print the beliefs of a running store (another process, over DDS)");
   add_client(g_beliefs);
   add_domain(g_beliefs);
-  g_beliefs->add_option("--robot-id", g_options.robot_id, "whose store (default: the first to answer)");
+  g_beliefs->add_option("--robot-id", g_options.robot_id, "whose store (default: the first to answer; with --db: the file's robot)");
+  g_beliefs->add_option("--source", g_options.source_peer,
+                        "only the beliefs adopted from this peer robot (fleet sharing), with their provenance: source id, revision, transform");
+  g_beliefs->add_option("--db", g_options.db_file, "read this belief store file (SQLite) instead of asking a running store over DDS")
+      ->check(CLI::ExistingFile);
 
   g_query = app.add_subcommand("query", "ask a running store a shape query: a WP pattern, a pattern with `where`, or a named query");
   g_query->add_option("query", g_options.query, "e.g. 'e wr [R x R] wr Z3' (corners), 'e wr R2 where normal perp gravity' (walls), walls")->required();
@@ -470,7 +527,7 @@ int run_brain() {
   if (g_service_sensor->parsed()) return run_service_sensor();
   if (g_service_perception->parsed()) return run_service_perception();
   if (g_service_beliefs->parsed()) return run_service_beliefs();
-  if (g_beliefs->parsed()) return run_client("*");
+  if (g_beliefs->parsed()) return g_options.db_file.empty() ? run_client("*") : run_db_beliefs();
   if (g_query->parsed()) return run_client(g_options.query);
   return -1;
 }

@@ -1,0 +1,19 @@
+find_package(GTest REQUIRED)
+find_package(SQLite3 REQUIRED)
+include(GoogleTest)
+
+# Belief-set exchange (sharing/transfer.hpp) and adoption into a store and a
+# BeliefDb (BeliefStore::adopt, BeliefDb::commit_adoption).
+add_executable(sharing_transfer_tests transfer_tests.cpp)
+target_link_libraries(sharing_transfer_tests PRIVATE wpca::sharing wpca::beliefs wpca::belief_db wpca::wplang SQLite::SQLite3
+  GTest::gtest_main wpca::warnings)
+target_compile_definitions(sharing_transfer_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(sharing_transfer_tests TEST_PREFIX "sharing." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# `wpca beliefs --db FILE --source PEER` against a store written by the adoption code.
+add_executable(sharing_make_adopted_db make_adopted_db.cpp)
+target_link_libraries(sharing_make_adopted_db PRIVATE wpca::beliefs wpca::belief_db wpca::wplang wpca::warnings)
+target_compile_definitions(sharing_make_adopted_db PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME sharing/beliefs_source_cli
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/beliefs_source_test.sh $<TARGET_FILE:wpca> $<TARGET_FILE:sharing_make_adopted_db>)
+set_tests_properties(sharing/beliefs_source_cli PROPERTIES LABELS integration TIMEOUT 60)
