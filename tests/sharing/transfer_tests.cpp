@@ -615,6 +615,44 @@ TEST(Adopt, TheWorldFrameImageIsTakenOnlyWhenAsked) {
   EXPECT_TRUE(again->changes.changes.empty());
 }
 
+TEST(Adopt, LinesAndPointsMergeRobotFrameBeliefsAreSkippedAndTheSetIsBounded) {
+  BeliefStore alice = localized_store("alice");
+  const Eigen::Isometry3d T = planar(1.0, 2.0, 90.0);
+  auto first = alice.adopt({foreign_line(21, {0, 3, 0}, {0, 0, 1}), foreign_point(22, {3, 0, 2})}, from_bob(T));
+  ASSERT_TRUE(first) << first.error().message;
+  ASSERT_EQ(first->added, 2u);
+  const auto size = alice.size();
+  // Another peer saw the same line and point (2 cm off): Ψ_R and Ψ_E match, Γ merges.
+  Adoption from_carol = from_bob(T);
+  from_carol.source_robot = "carol";
+  Belief line = foreign_line(5021, {0.02, 3, 0}, {0, 0, 1});
+  Belief point = foreign_point(5022, {3, 0.02, 2});
+  Belief robot_frame = foreign_point(5023, {9, 9, 9});
+  robot_frame.frame = beliefs::Frame::Robot;
+  for (Belief* b : {&line, &point, &robot_frame}) b->source_robot = "carol";
+  auto second = alice.adopt({line, point, robot_frame}, from_carol);
+  ASSERT_TRUE(second) << second.error().message;
+  EXPECT_EQ(second->merged, 2u);
+  EXPECT_EQ(second->added, 0u);
+  ASSERT_EQ(second->skipped.size(), 1u);
+  EXPECT_EQ(second->skipped[0].source_id, 5023u);
+  EXPECT_TRUE(contains(second->skipped[0].reason, "robot-frame belief")) << second->skipped[0].reason;
+  EXPECT_EQ(alice.size(), size);
+  const Belief& merged_line = *alice.find(first->changes.changes[0].id);
+  EXPECT_EQ(merged_line.source_robot, "bob");                // the first adopter's provenance stays
+  EXPECT_EQ(merged_line.provenance.source_id, 21u);
+  EXPECT_EQ(merged_line.observations, 2u);
+  EXPECT_EQ(alice.adopted().size(), 4u);                    // bob's two and carol's two
+
+  Adoption small = from_bob(T);
+  small.max_beliefs = 2;
+  const Snapshot before(alice);
+  auto too_many = alice.adopt(numbered(3, 100), small);
+  ASSERT_FALSE(too_many);
+  EXPECT_TRUE(contains(too_many.error().message, "3 beliefs, more than max_beliefs (2)")) << too_many.error().message;
+  EXPECT_TRUE(Snapshot(alice) == before);
+}
+
 // ---- adoption into a BeliefDb --------------------------------------------------------------------------
 
 class AdoptDb : public ::testing::Test {
