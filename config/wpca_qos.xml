@@ -161,13 +161,14 @@
     <!-- Belief-set transfers (issue 10): every chunk arrives, in order
          (reliable, keep-all). The sender keeps at most the request's window
          of chunks unacknowledged (BeliefSetAck), so the history stays small;
-         64 bounds it should a sender misbehave (the writer then blocks). -->
+         64 per requester (16 at once) bound it should a sender misbehave
+         (the writer then blocks). -->
     <data_writer profile_name="wpca.transfer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>64</max_samples>
-          <max_instances>0</max_instances>
+          <max_samples>1024</max_samples>
+          <max_instances>16</max_instances>
           <max_samples_per_instance>64</max_samples_per_instance>
           <allocated_samples>4</allocated_samples>
         </resourceLimitsQos>

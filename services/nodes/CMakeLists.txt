@@ -14,4 +14,4 @@ target_include_directories(wpca_nodes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_S
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(wpca_nodes
   PUBLIC wpca::core wpca::perception wpca::beliefs wpca::sensor wpca::executor wpca::motion wpca::robot_sim
-  PRIVATE wpca::dds wpca::belief_db spdlog::spdlog fmt::fmt Threads::Threads $<BUILD_INTERFACE:wpca::warnings>)
+  PRIVATE wpca::dds wpca::belief_db wpca::sharing spdlog::spdlog fmt::fmt Threads::Threads $<BUILD_INTERFACE:wpca::warnings>)

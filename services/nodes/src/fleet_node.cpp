@@ -370,7 +370,7 @@ struct FleetNode::Impl {
         requests_out->write(&r);
         resent = Clock::now();
       }
-      fdds::Duration_t wait(0, 50'000'000);
+      eprosima::fastrtps::Duration_t wait(0, 50'000'000);
       if (!chunks_in->wait_for_unread_message(wait)) continue;
       std::optional<Error> bad;
       take_with_info<msg::BeliefSetChunk>(chunks_in, [&](const msg::BeliefSetChunk& c, const fdds::SampleInfo& info) {
