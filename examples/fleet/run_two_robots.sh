@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Scenario 1 of fleet sharing (thesis §5.5.1; issue 10 §3): two simulated
 # Symmbots, separate `wpca run` processes on one DDS domain.
-#   1. Robot alpha runs Find World Frame in the room and stays in the fleet,
+#   1. Robot alpha runs Find World Frame, maps the room from its corner
+#      (examples/fleet/plans/find_and_map.wp) and stays in the fleet,
 #      serving its beliefs.
 #   2. Robot bravo starts elsewhere with `--join alpha`: it takes alpha's
 #      world-frame image (belief 11), scores every corner it finds against it
@@ -15,8 +16,8 @@ cd "$(dirname "$0")/../.."
 out=${1:-build/demo/fleet}
 domain=${WPCA_DOMAIN:-0}
 wpca=${WPCA_BIN:-build/bin/wpca}
-world=examples/fleet/worlds/fleet_room.wp
-plan=examples/plans/find_world_frame.wp
+world=examples/fleet/worlds/fleet_room.wp  # its first world, fleet_room: four corners that look different
+plan=examples/fleet/plans/find_and_map.wp
 alpha_start=${ALPHA_START:-1.5,1.5,225}
 bravo_start=${BRAVO_START:-4.0,3.0,80}
 mkdir -p "$out"

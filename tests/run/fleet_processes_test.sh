@@ -36,7 +36,7 @@ a_corner=$(grep -o "the true room corner ([0-9.-]*, [0-9.-]*)" "$tmp/fleet/alpha
 b_corner=$(grep -o "the true room corner ([0-9.-]*, [0-9.-]*)" "$tmp/fleet/bravo.log" | head -1)
 [ -n "$a_corner" ] && [ "$a_corner" = "$b_corner" ] && ok "both robots' world frames are at $a_corner" \
   || fail "alpha: '$a_corner', bravo: '$b_corner'"
-n_from_alpha=$(grep -c "from alpha" "$tmp/example.log")
+n_from_alpha=$(grep -o "adopted from 'alpha': [0-9]*" "$tmp/example.log" | grep -o "[0-9]*$" || echo 0)
 [ "$n_from_alpha" -ge 3 ] && ok "wpca beliefs --source alpha lists $n_from_alpha beliefs" || fail "wpca beliefs --source alpha lists $n_from_alpha beliefs"
 grep -q '"robot": "alpha"' "$tmp/fleet/fleet.json" && ok "wpca fleet --json listed alpha" || fail "wpca fleet --json did not list alpha"
 

@@ -232,8 +232,8 @@ Expected<World> World::from_program(const lang::Program& program, const std::str
   const lang::Decl* chosen = nullptr;
   for (const auto& d : program.decls)
     if (std::holds_alternative<lang::WorldDecl>(d.body) && (name.empty() || d.name == name)) {
-      chosen = &d;
-      if (!name.empty()) break;
+      chosen = &d;  // the named one, or the first (as `--world-name` says)
+      break;
     }
   if (!chosen) return Error{ErrorCode::NotFound, name.empty() ? std::string("the file declares no world") : fmt::format("no world named '{}'", name)};
   World world;

@@ -55,7 +55,10 @@ Status check_foreign(const Belief& b) {
   if (static_cast<int>(b.frame) > 1) return bad(id, fmt::format("frame {} is neither robot (0) nor world (1)", static_cast<int>(b.frame)));
 
   const std::size_t want = value_size(b.type);
-  if (b.value.size() != want) return bad(id, fmt::format("value has {} numbers; a {} has {}", b.value.size(), tn, want));
+  // Belief 11 keeps the camera that took it: [w, h, fx, fy, cx, cy, camera_T_world (16)] (sharing/matching.hpp).
+  const bool image_with_camera = b.type == BeliefType::Image2 && b.value.size() == 22;
+  if (b.value.size() != want && !image_with_camera)
+    return bad(id, fmt::format("value has {} numbers; a {} has {}{}", b.value.size(), tn, want, b.type == BeliefType::Image2 ? " (or 22 with its camera)" : ""));
   for (std::size_t i = 0; i < b.value.size(); ++i)
     if (!std::isfinite(b.value[i])) return bad(id, fmt::format("value[{}] is not finite ({})", i, b.value[i]));
 

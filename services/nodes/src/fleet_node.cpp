@@ -352,9 +352,11 @@ struct FleetNode::Impl {
     std::map<std::uint32_t, std::vector<std::uint8_t>> images;
     auto progress = Clock::now();
     auto resent = Clock::now();
+    bool taken = false;
     auto fail = [&](Error e) -> Expected<ReceivedSet> {
       ack(peer, id, assembler.next_expected(), true);
-      spdlog::warn("fleet: {}", assembler.abort(e.message));
+      if (taken) spdlog::warn("fleet: transfer from '{}' rejected: {}; nothing adopted", peer, e.message);
+      else spdlog::warn("fleet: {}", assembler.abort(e.message));
       return e;
     };
     while (!stop) {
@@ -412,6 +414,7 @@ struct FleetNode::Impl {
     }
     if (stop) return fail(Error{ErrorCode::Io, "the fleet node is stopping"});
     auto set = assembler.take();
+    taken = true;
     if (!set) return fail(set.error());
     for (auto& b : *set)
       if (auto it = images.find(b.id); it != images.end()) b.image = std::move(it->second);

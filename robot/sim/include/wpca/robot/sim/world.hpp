@@ -56,7 +56,7 @@ struct Hit {
 
 class World {
  public:
-  // Builds the world named `name` (or the only one) from a checked program.
+  // Builds the world named `name` (or the first) from a checked program.
   static Expected<World> from_program(const lang::Program& program, const std::string& name = "");
   // Reads, compiles and builds a .wp file.
   static Expected<World> load(const std::string& path, const std::string& name = "");
