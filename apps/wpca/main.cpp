@@ -119,6 +119,13 @@ int run_perceive(const std::string& folder, const std::string& segmenter, const 
 int run(int argc, char** argv) {
   CLI::App app{"wpca: the simulated Symmbot, its perception and its beliefs over DDS"};
   app.require_subcommand(1);
+  // Every DDS command: a Discovery Server instead of multicast (issue 10).
+  // Before the subcommands: they inherit fallthrough, so `wpca run ... --discovery-server X` reaches this option.
+  std::string discovery_server;
+  app.add_option("--discovery-server", discovery_server,
+                 "HOST[:PORT] of a Fast DDS Discovery Server (`wpca fleet serve`) for networks without multicast; every DDS command takes it")
+      ->envname("WPCA_DISCOVERY_SERVER");
+  app.fallthrough();
 
   auto* sim = app.add_subcommand("sim", "render simulated Kinect v2 frames of a world into a recording folder");
   std::string world_path, world_name, robot_path, out = "recording";
@@ -153,12 +160,6 @@ int run(int argc, char** argv) {
   CLI::App* service = app::add_brain_commands(app);
   app::add_run_commands(app, *service);
   app::add_fleet_commands(app);
-  // Every DDS command: a Discovery Server instead of multicast (issue 10).
-  std::string discovery_server;
-  app.add_option("--discovery-server", discovery_server,
-                 "HOST[:PORT] of a Fast DDS Discovery Server (`wpca fleet serve`) for networks without multicast; every DDS command takes it")
-      ->envname("WPCA_DISCOVERY_SERVER");
-  app.fallthrough();
 
   try {
     app.parse(argc, argv);

@@ -227,14 +227,14 @@ TEST(Fleet, ABeliefSetArrivesWholeInBoundedChunksUnderFlowControl) {
 
 TEST(Fleet, APeerThatStopsMidTransferFailsItAndNothingPartialIsReturned) {
   constexpr int kDomain = 166;
-  const auto set = planes(3000, "alpha");
+  const auto set = planes(20000, "alpha");
   auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> {
     return set;
   });
   auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
   ASSERT_TRUE(alpha && bravo);
   wpca::nodes::FetchOptions f;
-  f.beliefs_per_chunk = 10;  // 300 chunks, one in flight at a time: slow enough to interrupt
+  f.beliefs_per_chunk = 10;  // 2000 chunks, one in flight at a time: slow enough to interrupt
   f.window = 1;
   std::thread killer([&] {
     eventually([&] { return false; }, 300ms);
