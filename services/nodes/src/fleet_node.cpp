@@ -202,7 +202,13 @@ struct FleetNode::Impl {
   void serve(const msg::BeliefSetRequest& r) {
     const std::string requester = r.requester().to_string();
     const auto key = std::make_pair(requester, r.request_id());
-    if (outgoing.count(key)) return;  // a repeated request: already being served
+    if (auto it = outgoing.find(key); it != outgoing.end()) {
+      // Repeated: the requester heard nothing (its chunk reader had not
+      // matched our writer yet when the first chunks went out): send again.
+      it->second.window.rewind();
+      it->second.progress = Clock::now();
+      return;
+    }
     const std::size_t per_chunk = std::clamp<std::size_t>(r.beliefs_per_chunk() ? r.beliefs_per_chunk() : options.beliefs_per_chunk, 1, kChunkBeliefBound);
     const std::size_t window = std::max<std::size_t>(1, r.window() ? r.window() : options.window);
     Outgoing out{requester, r.request_id(), {}, sharing::SendWindow(0, window), Clock::now()};
@@ -367,8 +373,8 @@ struct FleetNode::Impl {
         return fail(Error{ErrorCode::Io, fmt::format("'{}' stopped sending: nothing for {:.1f} s after {} chunk(s) of {} (is it gone?)", peer,
                                                           seconds(options.transfer_timeout), assembler.received(),
                                                           assembler.count() ? std::to_string(assembler.count()) : std::string("?"))});
-      // The request may have been lost to a peer that was still discovering us: repeat it until the first chunk.
-      if (assembler.received() == 0 && Clock::now() - resent > std::chrono::seconds(1)) {
+      // The request, or the first chunks, may have been lost to a peer still discovering us: repeat it until the first chunk.
+      if (assembler.received() == 0 && Clock::now() - resent > std::chrono::milliseconds(250)) {
         requests_out->write(&r);
         resent = Clock::now();
       }
