@@ -2,13 +2,17 @@
 // partitions find each other, see each other go and come back, drop samples
 // that claim another robot, and trade belief sets in chunks; a peer that
 // stops mid-transfer fails the transfer and nothing partial is returned.
-// Each test has its own DDS domain id (rule 6): 161..169.
+// Each test has its own DDS domain id (rule 6): 160..169.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <mutex>
 #include <csignal>
 #include <thread>
 
@@ -244,6 +248,103 @@ TEST(Fleet, APeerThatStopsMidTransferFailsItAndNothingPartialIsReturned) {
   killer.join();
   ASSERT_FALSE(got) << "a transfer interrupted after 300 ms completed: " << got->beliefs.size() << " beliefs";
   EXPECT_NE(got.error().message.find("stopped sending"), std::string::npos) << got.error().message;
+}
+
+TEST(Fleet, AHostilePeersBadBeliefSetsAreRejectedWithTheReason) {
+  constexpr int kDomain = 160;
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(bravo);
+  // Mallory answers every request herself, with whatever `forge` makes.
+  auto mallory = wpca::dds::Participant::create(kDomain, "mallory", {"mallory"});
+  ASSERT_TRUE(mallory);
+  auto requests = (*mallory)->fleet_reader<wpca::msg::BeliefSetRequestPubSubType>(wpca::dds::kBeliefSetRequests);
+  auto chunks = (*mallory)->writer<wpca::msg::BeliefSetChunkPubSubType>(wpca::dds::kBeliefSetChunks);
+  ASSERT_TRUE(requests && chunks);
+  std::mutex mutex;
+  std::function<void(wpca::msg::BeliefSetChunk&)> forge;
+  std::atomic<bool> stop{false};
+  std::thread answering([&] {
+    while (!stop) {
+      if (!(*requests)->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50'000'000))) continue;
+      wpca::msg::BeliefSetRequest r;
+      eprosima::fastdds::dds::SampleInfo info;
+      while ((*requests)->take_next_sample(&r, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        wpca::msg::BeliefSetChunk c;
+        c.robot("mallory");
+        c.requester(r.requester());
+        c.request_id(r.request_id());
+        c.count(1);
+        c.total_beliefs(1);
+        wpca::msg::Belief b;
+        b.robot("mallory");
+        b.id(13);
+        b.type(wpca::msg::BELIEF_PLANE);
+        b.name("wall");
+        b.value({1, 0, 0, 2, 2, 0, 1, 1});
+        b.uncertainty({0.01, 0.01});
+        b.wp("e wr R2");
+        b.source_robot("mallory");
+        b.frame(wpca::msg::FRAME_WORLD);
+        c.beliefs().push_back(b);
+        {
+          std::scoped_lock lock(mutex);
+          forge(c);
+        }
+        (*chunks)->write(&c);
+      }
+    }
+  });
+  struct Case {
+    const char* what;
+    std::function<void(wpca::msg::BeliefSetChunk&)> forge;
+    const char* expected;  // in the error message
+  };
+  const std::vector<Case> cases{
+      {"a NaN", [](auto& c) { c.beliefs()[0].value()[3] = std::nan(""); }, "NaN"},
+      {"an infinite uncertainty", [](auto& c) { c.beliefs()[0].uncertainty()[0] = std::numeric_limits<double>::infinity(); }, "uncertainty"},
+      {"an unknown type", [](auto& c) { c.beliefs()[0].type(static_cast<wpca::msg::BeliefType>(40)); }, "type"},
+      {"an unparsable WP", [](auto& c) { c.beliefs()[0].wp("e wr R2 wr ((("); }, "belief 13"},
+      {"an oversized value", [](auto& c) { c.beliefs()[0].value(std::vector<double>(40, 1.0)); }, "value"},
+      {"another robot's belief", [](auto& c) { c.beliefs()[0].robot("alpha"); }, "robot 'alpha'"},
+      {"a source robot that is not the partition's", [](auto& c) { c.beliefs()[0].source_robot("alpha"); }, "alpha"},
+      {"a chunk index out of range", [](auto& c) { c.index(5); }, "index"},
+  };
+  wpca::nodes::FetchOptions f;
+  f.timeout = 5s;
+  for (const auto& k : cases) {
+    {
+      std::scoped_lock lock(mutex);
+      forge = k.forge;
+    }
+    auto got = (*bravo)->fetch("mallory", f);
+    EXPECT_FALSE(got) << k.what << " was accepted";
+    if (!got) EXPECT_NE(got.error().message.find(k.expected), std::string::npos) << k.what << ": " << got.error().message;
+  }
+  // A chunk that claims to come from alpha but is written in mallory's partition is dropped, not taken.
+  {
+    std::scoped_lock lock(mutex);
+    forge = [](auto& c) {
+      c.robot("alpha");
+      c.beliefs()[0].robot("alpha");
+      c.beliefs()[0].source_robot("alpha");
+    };
+  }
+  f.timeout = 3s;
+  auto forged = (*bravo)->fetch("alpha", f);
+  EXPECT_FALSE(forged) << "a chunk from the wrong partition was taken";
+  EXPECT_GE((*bravo)->ownership_drops(), 1u);
+  // And an honest answer afterwards is taken: nothing stuck.
+  {
+    std::scoped_lock lock(mutex);
+    forge = [](auto&) {};
+  }
+  f.timeout = 10s;
+  auto honest = (*bravo)->fetch("mallory", f);
+  EXPECT_TRUE(honest) << honest.error().message;
+  if (honest) EXPECT_EQ(honest->beliefs.size(), 1u);
+  stop = true;
+  answering.join();
 }
 
 TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
