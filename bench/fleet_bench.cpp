@@ -177,8 +177,8 @@ double raw_transfer(wpca::dds::Participant& p, eprosima::fastdds::dds::DataWrite
   return got >= n ? since(start) : -1;
 }
 
-int bench_transfer(int domain, bool quick) {
-  std::vector<std::size_t> sizes = quick ? std::vector<std::size_t>{1000} : std::vector<std::size_t>{1000, 10000, 100000};
+int bench_transfer(int domain, bool quick, std::vector<std::size_t> sizes) {
+  if (sizes.empty()) sizes = quick ? std::vector<std::size_t>{1000} : std::vector<std::size_t>{1000, 10000, 100000};
   const int rounds = quick ? 1 : 3;
   std::vector<TransferRow> rows;
   for (const std::size_t n : sizes) {
@@ -271,17 +271,22 @@ int main(int argc, char** argv) {
     if (args.size() >= 6 && !wpca::nodes::use_discovery_server(args[5])) return 1;
     return child_robot(std::stoi(args[2]), std::stoi(args[3]), std::stoi(args[4]));
   }
-  bool quick = false;
+  bool quick = false, transfer_only = false;
   int domain = 70;
+  std::vector<std::size_t> sizes;
   for (std::size_t i = 1; i < args.size(); ++i) {
     if (args[i] == "--quick") quick = true;
     else if (args[i] == "--domain" && i + 1 < args.size()) domain = std::stoi(args[++i]);
+    else if (args[i] == "--beliefs" && i + 1 < args.size()) {
+      sizes.push_back(std::stoul(args[++i]));
+      transfer_only = true;
+    }
     else {
-      std::cerr << "usage: fleet_bench [--quick] [--domain D]   (uses domains D..D+3)\n";
+      std::cerr << "usage: fleet_bench [--quick] [--domain D] [--beliefs N ...]   (uses domains D..D+3; --beliefs: that transfer only)\n";
       return 2;
     }
   }
   std::cout << fmt::format("fleet_bench{}: two processes on this machine, DDS domains {}..{}\n", quick ? " --quick" : "", domain, domain + 3);
-  if (int rc = bench_transfer(domain, quick); rc) return rc;
-  return bench_discovery(domain, quick);
+  if (int rc = bench_transfer(domain, quick, sizes); rc) return rc;
+  return transfer_only ? 0 : bench_discovery(domain, quick);
 }

@@ -48,13 +48,19 @@ std::string host_name() {
   return buf;
 }
 
-// Takes every valid sample with its SampleInfo (the writer's identity).
+// Takes every valid sample with its SampleInfo (the writer's identity) into
+// `sample` (reused: a chunk's thousand bounded Beliefs are 1.5 MB, and fresh
+// memory for each costs more than the transfer).
 template <class Msg, class Handle>
-void take_with_info(fdds::DataReader* reader, Handle&& handle) {
-  Msg sample;
+void take_with_info(fdds::DataReader* reader, Msg& sample, Handle&& handle) {
   fdds::SampleInfo info;
   while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK)
     if (info.valid_data) handle(sample, info);
+}
+template <class Msg, class Handle>
+void take_with_info(fdds::DataReader* reader, Handle&& handle) {
+  Msg sample;
+  take_with_info(reader, sample, std::forward<Handle>(handle));
 }
 
 std::size_t wire_bytes(const msg::BeliefSetChunk& chunk) {
@@ -93,13 +99,21 @@ struct FleetNode::Impl {
   std::uint64_t heartbeat = 0;
 
   // Transfers served: (requester, request id) -> what is left to send.
+  // The chunks stay library beliefs until they are sent: each goes out
+  // through one reused message (a wire Belief is ~1.5 kB of bounded strings:
+  // building every chunk up front cost more than sending them).
   struct Outgoing {
     std::string requester;
     std::uint64_t request_id = 0;
-    std::vector<msg::BeliefSetChunk> chunks;
+    std::vector<sharing::Chunk> pieces;
+    std::optional<Error> error;  // the query failed: one chunk that says why
+    bool world_frame_known = false;
     sharing::SendWindow window;
     Clock::time_point progress;
+    [[nodiscard]] std::size_t count() const { return error ? 1 : pieces.size(); }
   };
+  msg::BeliefSetChunk scratch;   // the chunk being sent
+  msg::BeliefSetChunk incoming;  // the chunk being received (fetch)
   std::map<std::pair<std::string, std::uint64_t>, Outgoing> outgoing;
 
   // One fetch at a time.
@@ -190,15 +204,6 @@ struct FleetNode::Impl {
 
   // --- serving --------------------------------------------------------------
 
-  msg::BeliefSetChunk chunk_header(const std::string& requester, std::uint64_t id) {
-    msg::BeliefSetChunk c;
-    c.robot(robot);
-    c.requester(requester);
-    c.request_id(id);
-    c.error(msg::QUERY_OK);
-    return c;
-  }
-
   void serve(const msg::BeliefSetRequest& r) {
     const std::string requester = r.requester().to_string();
     const auto key = std::make_pair(requester, r.request_id());
@@ -211,43 +216,18 @@ struct FleetNode::Impl {
     }
     const std::size_t per_chunk = std::clamp<std::size_t>(r.beliefs_per_chunk() ? r.beliefs_per_chunk() : options.beliefs_per_chunk, 1, kChunkBeliefBound);
     const std::size_t window = std::max<std::size_t>(1, r.window() ? r.window() : options.window);
-    Outgoing out{requester, r.request_id(), {}, sharing::SendWindow(0, window), Clock::now()};
+    Outgoing out{requester, r.request_id(), {}, std::nullopt, world_frame_known(), sharing::SendWindow(0, window), Clock::now()};
     Expected<std::vector<beliefs::Belief>> set = provider ? provider(r.query().to_string())
                                                          : Expected<std::vector<beliefs::Belief>>(Error{ErrorCode::Unsupported, "this robot serves no beliefs"});
     if (!set) {
-      msg::BeliefSetChunk c = chunk_header(requester, r.request_id());
-      c.error(set.error().code == ErrorCode::Parse ? msg::QUERY_SYNTAX : set.error().code == ErrorCode::NotFound ? msg::QUERY_UNKNOWN_NAME : msg::QUERY_UNSUPPORTED);
-      c.error_message(set.error().message.substr(0, 1024));
-      out.chunks.push_back(std::move(c));
+      out.error = set.error();
     } else {
       if (!r.with_images())
         for (auto& b : *set) b.image.clear();
-      const auto pieces = sharing::split(*set, per_chunk, options.max_chunk_bytes);
-      for (const auto& piece : pieces) {
-        msg::BeliefSetChunk c = chunk_header(requester, r.request_id());
-        c.index(static_cast<std::uint32_t>(piece.index));
-        c.count(static_cast<std::uint32_t>(piece.count));
-        c.total_beliefs(static_cast<std::uint32_t>(piece.total_beliefs));
-        c.world_frame_known(world_frame_known());
-        for (const auto& b : piece.beliefs) {
-          c.beliefs().push_back(to_wire(b, robot));
-          if (!b.image.empty() && c.images().size() < kChunkImageBound) {
-            msg::BeliefImage image;
-            image.id(b.id);
-            image.rgb(b.image);
-            c.images().push_back(std::move(image));
-          }
-        }
-        out.chunks.push_back(std::move(c));
-      }
-      if (out.chunks.empty()) {  // an empty set is one empty chunk
-        msg::BeliefSetChunk c = chunk_header(requester, r.request_id());
-        c.count(1);
-        out.chunks.push_back(std::move(c));
-      }
+      out.pieces = sharing::split(*set, per_chunk, options.max_chunk_bytes);  // an empty set is one empty chunk
     }
-    out.window = sharing::SendWindow(out.chunks.size(), window);
-    spdlog::info("fleet: serving {} belief(s) in {} chunk(s) to {} (request {}, query '{}')", set ? set->size() : 0, out.chunks.size(), requester,
+    out.window = sharing::SendWindow(out.count(), window);
+    spdlog::info("fleet: serving {} belief(s) in {} chunk(s) to {} (request {}, query '{}')", set ? set->size() : 0, out.count(), requester,
                  r.request_id(), r.query().to_string());
     outgoing.emplace(key, std::move(out));
   }
@@ -257,13 +237,49 @@ struct FleetNode::Impl {
     return state.world_frame_known;
   }
 
+  void send(const Outgoing& o, std::size_t i) {
+    msg::BeliefSetChunk& c = scratch;
+    c.robot(robot);
+    c.requester(o.requester);
+    c.request_id(o.request_id);
+    c.beliefs().clear();  // keeps the capacity
+    c.images().clear();
+    if (o.error) {
+      c.error(o.error->code == ErrorCode::Parse      ? msg::QUERY_SYNTAX
+              : o.error->code == ErrorCode::NotFound ? msg::QUERY_UNKNOWN_NAME
+                                                     : msg::QUERY_UNSUPPORTED);
+      c.error_message(o.error->message.substr(0, 1024));
+      c.index(0);
+      c.count(0);
+      c.total_beliefs(0);
+    } else {
+      const sharing::Chunk& piece = o.pieces[i];
+      c.error(msg::QUERY_OK);
+      c.error_message("");
+      c.index(static_cast<std::uint32_t>(piece.index));
+      c.count(static_cast<std::uint32_t>(piece.count));
+      c.total_beliefs(static_cast<std::uint32_t>(piece.total_beliefs));
+      c.world_frame_known(o.world_frame_known);
+      for (const auto& b : piece.beliefs) {
+        c.beliefs().push_back(to_wire(b, robot));
+        if (!b.image.empty() && c.images().size() < kChunkImageBound) {
+          msg::BeliefImage image;
+          image.id(b.id);
+          image.rgb(b.image);
+          c.images().push_back(std::move(image));
+        }
+      }
+    }
+    chunks_out->write(&c);
+  }
+
   void send_ready() {
     for (auto it = outgoing.begin(); it != outgoing.end();) {
       Outgoing& o = it->second;
-      for (const std::size_t i : o.window.ready()) chunks_out->write(&o.chunks[i]);
+      for (const std::size_t i : o.window.ready()) send(o, i);
       if (o.window.done()) {
         ++served;
-        spdlog::info("fleet: request {} of {} served ({} chunk(s))", o.request_id, o.requester, o.chunks.size());
+        spdlog::info("fleet: request {} of {} served ({} chunk(s))", o.request_id, o.requester, o.count());
         it = outgoing.erase(it);
       } else if (Clock::now() - o.progress > options.transfer_timeout) {
         spdlog::warn("fleet: request {} of {} given up: no acknowledgement for {:.1f} s", o.request_id, o.requester, seconds(options.transfer_timeout));
@@ -381,7 +397,7 @@ struct FleetNode::Impl {
       eprosima::fastrtps::Duration_t wait(0, 50'000'000);
       if (!chunks_in->wait_for_unread_message(wait)) continue;
       std::optional<Error> bad;
-      take_with_info<msg::BeliefSetChunk>(chunks_in, [&](const msg::BeliefSetChunk& c, const fdds::SampleInfo& info) {
+      take_with_info(chunks_in, incoming, [&](const msg::BeliefSetChunk& c, const fdds::SampleInfo& info) {
         if (bad || c.requester().to_string() != robot || c.request_id() != id) return;
         if (c.robot().to_string() != peer) return;  // another peer's answer to someone
         if (!owned(c.robot().to_string(), info, dds::kBeliefSetChunks.name)) return;

@@ -54,7 +54,7 @@ inline constexpr std::size_t kBeliefOverheadBytes = 96;
 
 struct AssemblerLimits {
   std::size_t max_chunks = 65536;
-  std::size_t max_beliefs = 65536;  // BeliefStore::adopt's default bound
+  std::size_t max_beliefs = 1u << 20;  // BeliefStore::adopt's default bound (a store holds 100k+ beliefs)
   std::chrono::steady_clock::duration timeout = std::chrono::seconds(10);  // silence before expired()
 };
 
@@ -139,6 +139,6 @@ class SendWindow {
 [[nodiscard]] Status validate_foreign(const Belief& belief, std::string_view partition_robot);
 
 // Every belief, unique ids, at most max_beliefs.
-[[nodiscard]] Status validate_set(const std::vector<Belief>& set, std::string_view partition_robot, std::size_t max_beliefs = 65536);
+[[nodiscard]] Status validate_set(const std::vector<Belief>& set, std::string_view partition_robot, std::size_t max_beliefs = 1u << 20);
 
 }  // namespace wpca::sharing

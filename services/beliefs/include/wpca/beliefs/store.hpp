@@ -172,7 +172,7 @@ struct Adoption {
   // The innate kinds are the robot's own (§3.6.5) and never taken, except
   // belief 11, the world frame image, when this is set (§5.5.1: B acquires A's image).
   bool take_world_frame_image = false;
-  std::size_t max_beliefs = 65536;  // a larger set is refused
+  std::size_t max_beliefs = 1u << 20;  // a larger set is refused (1M; a store holds 100k+)
 };
 
 struct SkippedBelief {
