@@ -53,7 +53,8 @@ set_tests_properties(bench/brain_smoke PROPERTIES LABELS bench TIMEOUT 120)
 # Fleet sharing (issue 10): belief-set transfers between two processes beside
 # raw Fast DDS, and discovery of 2-8 robots with multicast and the Discovery Server.
 add_executable(fleet_bench fleet_bench.cpp)
-target_link_libraries(fleet_bench PRIVATE wpca::nodes wpca::dds fmt::fmt wpca::warnings)
+find_package(spdlog REQUIRED)
+target_link_libraries(fleet_bench PRIVATE wpca::nodes wpca::dds fmt::fmt spdlog::spdlog wpca::warnings)
 set_target_properties(fleet_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME bench/fleet_smoke COMMAND fleet_bench --quick --domain 75)
 set_tests_properties(bench/fleet_smoke PROPERTIES LABELS bench TIMEOUT 180)

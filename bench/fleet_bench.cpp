@@ -23,6 +23,7 @@
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "wpca/dds/participant.hpp"
 #include "wpca/msg/wpcaPubSubTypes.h"
@@ -264,6 +265,7 @@ int bench_discovery(int domain, bool quick) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  spdlog::set_level(spdlog::level::warn);  // the nodes log every transfer and every peer at info
   const std::vector<std::string> args(argv, argv + argc);
   if (args.size() >= 4 && args[1] == "child-serve") return child_serve(std::stoi(args[2]), std::stoul(args[3]));
   if (args.size() >= 4 && args[1] == "child-raw") return child_raw(std::stoi(args[2]), std::stoul(args[3]));

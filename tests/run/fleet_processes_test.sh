@@ -6,7 +6,9 @@
 #   2. Without multicast: `wpca fleet serve` and a robot that joins it with
 #      --discovery-server are seen by an observer that uses the same server,
 #      and not by one that uses multicast discovery.
-# Usage: fleet_processes_test.sh path/to/wpca SOURCE_DIR DOMAIN_BASE   (domains base, base+1)
+#   1b. in a room with two corners that look alike, bravo reports the match
+#      as ambiguous (exit 3) and adopts nothing.
+# Usage: fleet_processes_test.sh path/to/wpca SOURCE_DIR DOMAIN_BASE   (domains base-2, base, base+1)
 set -uo pipefail
 wpca=$1
 src=$2
@@ -39,6 +41,20 @@ b_corner=$(grep -o "the true room corner ([0-9.-]*, [0-9.-]*)" "$tmp/fleet/bravo
 n_from_alpha=$(grep -o "adopted from 'alpha': [0-9]*" "$tmp/example.log" | grep -o "[0-9]*$" || echo 0)
 [ "$n_from_alpha" -ge 3 ] && ok "wpca beliefs --source alpha lists $n_from_alpha beliefs" || fail "wpca beliefs --source alpha lists $n_from_alpha beliefs"
 grep -q '"robot": "alpha"' "$tmp/fleet/fleet.json" && ok "wpca fleet --json listed alpha" || fail "wpca fleet --json did not list alpha"
+
+# --- 1b. look-alike corners: ambiguous, never guessed -------------------------------
+twins=(--world "$src/examples/fleet/worlds/fleet_room.wp" --world-name fleet_twins)
+"$wpca" run "$src/examples/fleet/plans/find_and_map.wp" "${twins[@]}" --robot-id alpha --start 1.5,1.5,135 --seed 11 \
+  --out "$tmp/twins_alpha" --domain $((domain - 2)) --serve-for 120 >"$tmp/twins_alpha.log" 2>&1 &
+pids+=($!)
+for _ in $(seq 600); do grep -q "serving the beliefs" "$tmp/twins_alpha.log" && break; sleep 0.1; done
+"$wpca" run "$src/examples/fleet/plans/join_world_frame.wp" "${twins[@]}" --robot-id bravo --start 3,2.5,0 --seed 12 \
+  --out "$tmp/twins_bravo" --domain $((domain - 2)) --join alpha >"$tmp/twins_bravo.log" 2>&1
+rc=$?
+[ $rc -eq 3 ] && ok "look-alike corners: exit 3" || { fail "look-alike corners: exit $rc"; tail -20 "$tmp/twins_bravo.log"; }
+grep -q "world-frame match against 'alpha': ambiguous" "$tmp/twins_bravo.log" && ok "$(grep -o 'ambiguous: corners.*' "$tmp/twins_bravo.log" | tail -1)" \
+  || fail "no ambiguity reported"
+grep -q "adopted the belief set" "$tmp/twins_bravo.log" && fail "bravo adopted a belief set at a guessed corner" || ok "nothing adopted at a guessed corner"
 
 # --- 2. the Discovery Server ------------------------------------------------------------
 ds=127.0.0.1:11968
