@@ -1,6 +1,7 @@
 // Fleet sharing benchmarks (issue 10 §5), side by side in one run:
 //   transfer   belief sets of 1k, 10k, 100k beliefs between two processes
-//              through FleetNode::fetch (request, chunks, credit, validation)
+//              through FleetNode::fetch (request, chunks, credit, validation),
+//              then the time to adopt the set (BeliefStore::adopt, Algorithm 4),
 //              beside a raw Fast DDS transfer of the same chunks (a plain
 //              reliable keep-all writer and reader, no window, no checks);
 //              prints beliefs/s, time to adopt and the ratio.
@@ -27,7 +28,9 @@
 
 #include "wpca/dds/participant.hpp"
 #include "wpca/msg/wpcaPubSubTypes.h"
+#include "wpca/beliefs/store.hpp"
 #include "wpca/nodes/fleet.hpp"
+#include "wpca/wplang/compiler.hpp"
 
 extern char** environ;
 
@@ -50,10 +53,12 @@ std::vector<wpca::beliefs::Belief> planes(std::size_t n) {
     b.id = static_cast<wpca::beliefs::BeliefId>(13 + i);
     b.type = wpca::beliefs::BeliefType::Plane;
     b.name = fmt::format("plane_{}", b.id);
-    const double d = 0.5 + 1e-4 * static_cast<double>(i);
-    b.value = {0, 0, 1, d, 1.0, 2.0, d, 0.5};
+    // Parallel walls 0.2 m apart: none matches another (Ψ: 0.1 m), so an adoption adds them all.
+    const double d = 0.5 + 0.2 * static_cast<double>(i);
+    b.value = {1, 0, 0, d, d, 0, 1, 2.0};
     b.uncertainty = {0.01, 0.01};
-    b.wp = "e wr R2";
+    b.wp = fmt::format("e{{at:({:.4f}, 0, 1) m}} wr R2{{u:(0, 1, 0), v:(0, 0, 1)}}", d);
+    b.frame = wpca::beliefs::Frame::World;
     b.source_robot = "server";
     b.revision = 1;
     b.observations = 1;
@@ -156,8 +161,22 @@ int child_robot(int domain, int index, int n) {
 
 struct TransferRow {
   std::size_t beliefs;
-  double fleet_s, raw_s;
+  double fleet_s, raw_s, adopt_s = 0;
+  std::size_t added = 0;
 };
+
+// A Symmbot store (examples/robots/symmbot.wp) that knows its world frame:
+// what a robot that joined the peer's world frame adopts into.
+wpca::Expected<wpca::beliefs::BeliefStore> localized_store() {
+  auto program = wpca::lang::load_program(std::string(WPCA_SOURCE_DIR) + "/examples/robots/symmbot.wp");
+  if (!program) return program.error();
+  auto store = wpca::beliefs::BeliefStore::from_program("client", *program);
+  if (!store) return store.error();
+  auto state = store->state();
+  state.world_frame_known = true;
+  if (auto ok = store->restore(store->snapshot(), state); !ok) return ok.error();
+  return store;
+}
 
 double raw_transfer(wpca::dds::Participant& p, eprosima::fastdds::dds::DataWriter* ask, eprosima::fastdds::dds::DataReader* chunks, std::size_t n,
                     std::uint64_t round) {
@@ -201,6 +220,23 @@ int bench_transfer(int domain, bool quick, std::vector<std::size_t> sizes) {
           return 1;
         }
         if (r > 0 || rounds == 1) row.fleet_s = std::min(row.fleet_s, s);  // the first round includes discovery when there are several
+        if (r == rounds - 1) {  // time to adopt: Algorithm 4 into a localized store
+          auto store = localized_store();
+          if (!store) {
+            std::cerr << "fleet_bench: " << store.error().message << "\n";
+            return 1;
+          }
+          wpca::beliefs::Adoption how;
+          how.source_robot = "server";
+          const auto t0 = Clock::now();
+          auto report = store->adopt(got->beliefs, how);
+          row.adopt_s = since(t0);
+          if (!report) {
+            std::cerr << "fleet_bench: adopt: " << report.error().message << "\n";
+            return 1;
+          }
+          row.added = report->added;
+        }
       }
       kill(server, SIGKILL);
       wait_child(server);
@@ -225,9 +261,10 @@ int bench_transfer(int domain, bool quick, std::vector<std::size_t> sizes) {
       wait_child(writer);
     }
     rows.push_back(row);
-    std::cout << fmt::format("transfer {:>7} beliefs: fleet {:8.3f} s ({:>9.0f} beliefs/s)   raw Fast DDS {:8.3f} s ({:>9.0f} beliefs/s)   ratio {:.2f}\n",
+    std::cout << fmt::format("transfer {:>7} beliefs: fleet {:7.3f} s ({:>8.0f} beliefs/s)   raw Fast DDS {:7.3f} s ({:>8.0f} beliefs/s)   ratio {:5.2f}"
+                             "   adopt {:7.3f} s ({} added)\n",
                              n, row.fleet_s, static_cast<double>(n) / row.fleet_s, row.raw_s, static_cast<double>(n) / row.raw_s,
-                             row.fleet_s / row.raw_s)
+                             row.fleet_s / row.raw_s, row.adopt_s, row.added)
               << std::flush;
   }
   return 0;
