@@ -42,6 +42,7 @@ using namespace std::chrono_literals;
 constexpr wpca::dds::TopicSpec kRawChunks{"bench/raw_chunks", "wpca::msg::BeliefSetChunk", "wpca.transfer"};
 constexpr wpca::dds::TopicSpec kRawAck{"bench/raw_done", "wpca::msg::BeliefSetAck", "wpca.requests"};
 constexpr std::size_t kPerChunk = 1000;
+constexpr std::size_t kMaxAdopt = 30000;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -220,7 +221,9 @@ int bench_transfer(int domain, bool quick, std::vector<std::size_t> sizes) {
           return 1;
         }
         if (r > 0 || rounds == 1) row.fleet_s = std::min(row.fleet_s, s);  // the first round includes discovery when there are several
-        if (r == rounds - 1) {  // time to adopt: Algorithm 4 into a localized store
+        // Time to adopt: Algorithm 4 into a localized store. Not above 30k:
+        // the store's neighbour search grows faster than linearly (bench/README.md).
+        if (r == rounds - 1 && n <= kMaxAdopt) {
           auto store = localized_store();
           if (!store) {
             std::cerr << "fleet_bench: " << store.error().message << "\n";
@@ -262,9 +265,10 @@ int bench_transfer(int domain, bool quick, std::vector<std::size_t> sizes) {
     }
     rows.push_back(row);
     std::cout << fmt::format("transfer {:>7} beliefs: fleet {:7.3f} s ({:>8.0f} beliefs/s)   raw Fast DDS {:7.3f} s ({:>8.0f} beliefs/s)   ratio {:5.2f}"
-                             "   adopt {:7.3f} s ({} added)\n",
+                             "   {}\n",
                              n, row.fleet_s, static_cast<double>(n) / row.fleet_s, row.raw_s, static_cast<double>(n) / row.raw_s,
-                             row.fleet_s / row.raw_s, row.adopt_s, row.added)
+                             row.fleet_s / row.raw_s,
+                             n <= kMaxAdopt ? fmt::format("adopt {:7.3f} s ({} added)", row.adopt_s, row.added) : std::string("adopt not timed"))
               << std::flush;
   }
   return 0;
