@@ -132,6 +132,7 @@ void add_fleet_commands(CLI::App& app) {
   g_fleet_cmd->add_option("--wait", g_fleet.wait_s, "seconds of discovery before --json prints")->check(CLI::PositiveNumber)->capture_default_str();
   g_fleet_cmd->add_option("--gone-after", g_fleet.gone_after_s, "seconds of silence after which a robot is gone")->check(CLI::PositiveNumber)->capture_default_str();
   g_fleet_cmd->add_option("--duration", g_fleet.duration_s, "stop after this many seconds (default: at Ctrl-C)")->check(CLI::NonNegativeNumber);
+  g_fleet_cmd->footer("Without multicast: `wpca fleet serve` here, and `--discovery-server HOST:PORT` on this and every other wpca command.");
   g_serve_cmd = g_fleet_cmd->add_subcommand("serve", "run a Fast DDS Discovery Server (for networks without multicast)");
   g_serve_cmd->add_option("--listen", g_fleet.listen, "HOST:PORT to listen on (UDP)")->capture_default_str();
   g_serve_cmd->add_option("--duration", g_fleet.duration_s, "stop after this many seconds (default: at Ctrl-C)")->check(CLI::NonNegativeNumber);
