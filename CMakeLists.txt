@@ -36,6 +36,7 @@ if(WPCA_FUZZ)
   add_subdirectory(robot)
   add_subdirectory(idl)
   add_subdirectory(services)
+  add_subdirectory(sharing)  # the executor and the nodes link it
   add_subdirectory(tests/fuzz)
   return()
 endif()
