@@ -13,21 +13,7 @@ set -uo pipefail
 wpca=$1
 src=$2
 domain=$3  # this test uses domain, domain+1 and domain+2 (rule 6)
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
-  sleep 0.5
-  for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-  # A process killed with -9 leaves its shared-memory segments in /dev/shm;
-  # this removes those of dead processes only.
-  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-ok() { echo "ok: $*"; }
+source "$src/tests/support/processes.sh"  # tmp, pids, cleanup on exit, ok/fail
 
 world=(--world "$src/examples/worlds/lab.wp" --seed 3
        --pose 1,1,-45 --pose 1,1,-20 --pose 1,1,-70 --pose 1.2,1,-100 --pose 4,1,45 --pose 4,3,135 --pose 1,3,-135 --pose 2.5,2,0)

@@ -12,19 +12,7 @@ set -uo pipefail
 wpca=$1
 src=$2
 domain=$3  # this test uses domain .. domain+3 (rule 6)
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
-  sleep 0.5
-  for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1
-  [ "${KEEP_TMP:-}" ] && echo "kept $tmp" || rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-ok() { echo "ok: $*"; }
+source "$src/tests/support/processes.sh"  # tmp, pids, cleanup on exit, ok/fail
 
 program="$src/examples/plans/find_world_frame.wp"
 sim=(--world "$src/examples/worlds/lab.wp" --start 1.59,2.62,-6 --seed 100)

@@ -13,18 +13,7 @@ set -uo pipefail
 wpca=$1
 src=$2
 domain=$3
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
-  sleep 0.5
-  for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-  [ "${KEEP_TMP:-}" ] && echo "kept $tmp" || rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-ok() { echo "ok: $*"; }
+source "$src/tests/support/processes.sh"  # tmp, pids, cleanup on exit, ok/fail
 
 # --- 1. scenario 1, the example -------------------------------------------------
 WPCA_DOMAIN=$domain WPCA_BIN=$wpca bash "$src/examples/fleet/run_two_robots.sh" "$tmp/fleet" >"$tmp/example.log" 2>&1

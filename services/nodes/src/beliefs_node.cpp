@@ -20,14 +20,6 @@ namespace {
 constexpr std::size_t kReplyBound = 4096;      // ShapeQueryReply.matches
 constexpr std::size_t kUpdateChangeBound = 8192;  // BeliefUpdate.changes
 
-msg::QueryError query_error(ErrorCode code) {
-  switch (code) {
-    case ErrorCode::Parse: return msg::QUERY_SYNTAX;
-    case ErrorCode::NotFound: return msg::QUERY_UNKNOWN_NAME;
-    default: return msg::QUERY_UNSUPPORTED;
-  }
-}
-
 msg::ChangeKind change_kind(beliefs::Change::Kind k) {
   switch (k) {
     case beliefs::Change::Kind::Added: return msg::CHANGE_ADDED;

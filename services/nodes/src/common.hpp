@@ -64,6 +64,21 @@ class ServiceWatch {
   std::map<std::string, Entry> services_;
 };
 
+// Takes every valid sample with its SampleInfo (the writer's identity) into
+// `sample` (reused: a chunk's thousand bounded Beliefs are 1.5 MB, and fresh
+// memory for each costs more than the transfer).
+template <class Msg, class Handle>
+void take_with_info(eprosima::fastdds::dds::DataReader* reader, Msg& sample, Handle&& handle) {
+  eprosima::fastdds::dds::SampleInfo info;
+  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK)
+    if (info.valid_data) handle(sample, info);
+}
+template <class Msg, class Handle>
+void take_with_info(eprosima::fastdds::dds::DataReader* reader, Handle&& handle) {
+  Msg sample;
+  take_with_info(reader, sample, std::forward<Handle>(handle));
+}
+
 // Takes every valid sample of `reader`, calling `handle` for each; waits up
 // to `wait` for the first. Returns false when nothing arrived.
 template <class Msg, class Handle>
@@ -71,14 +86,11 @@ bool take_all(eprosima::fastdds::dds::DataReader* reader, Handle&& handle, std::
   const auto ms = wait.count();
   if (!reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1'000'000))))
     return false;
-  Msg sample;
-  eprosima::fastdds::dds::SampleInfo info;
   bool any = false;
-  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;  // disposals and unregistrations
+  take_with_info<Msg>(reader, [&](const Msg& sample, const eprosima::fastdds::dds::SampleInfo&) {
     any = true;
     handle(sample);
-  }
+  });  // valid samples only: disposals and unregistrations carry no data
   return any;
 }
 

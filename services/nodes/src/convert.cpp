@@ -252,6 +252,14 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
   return set;
 }
 
+msg::QueryError query_error(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::Parse: return msg::QUERY_SYNTAX;
+    case ErrorCode::NotFound: return msg::QUERY_UNKNOWN_NAME;
+    default: return msg::QUERY_UNSUPPORTED;
+  }
+}
+
 msg::Belief to_wire(const beliefs::Belief& b, const std::string& robot) {
   msg::Belief out;
   out.robot(robot);

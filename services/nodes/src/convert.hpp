@@ -31,6 +31,8 @@ namespace wpca::nodes {
 [[nodiscard]] Expected<perception::WpSet> from_wire(const msg::WpSet& set);
 
 [[nodiscard]] msg::Belief to_wire(const beliefs::Belief& belief, const std::string& robot);
+// Why a store could not answer a query (a shape query, a belief-set request).
+[[nodiscard]] msg::QueryError query_error(ErrorCode code);
 [[nodiscard]] Expected<beliefs::Belief> from_wire(const msg::Belief& belief);
 
 }  // namespace wpca::nodes

@@ -48,27 +48,6 @@ std::string host_name() {
   return buf;
 }
 
-// Takes every valid sample with its SampleInfo (the writer's identity) into
-// `sample` (reused: a chunk's thousand bounded Beliefs are 1.5 MB, and fresh
-// memory for each costs more than the transfer).
-template <class Msg, class Handle>
-void take_with_info(fdds::DataReader* reader, Msg& sample, Handle&& handle) {
-  fdds::SampleInfo info;
-  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK)
-    if (info.valid_data) handle(sample, info);
-}
-template <class Msg, class Handle>
-void take_with_info(fdds::DataReader* reader, Handle&& handle) {
-  Msg sample;
-  take_with_info(reader, sample, std::forward<Handle>(handle));
-}
-
-std::size_t wire_bytes(const msg::BeliefSetChunk& chunk) {
-  std::size_t n = 0;
-  for (const auto& b : chunk.beliefs()) n += 200 + b.wp().size() + 8 * (b.value().size() + b.uncertainty().size());
-  for (const auto& i : chunk.images()) n += i.rgb().size();
-  return n;
-}
 }  // namespace
 
 struct FleetNode::Impl {
@@ -245,9 +224,7 @@ struct FleetNode::Impl {
     c.beliefs().clear();  // keeps the capacity
     c.images().clear();
     if (o.error) {
-      c.error(o.error->code == ErrorCode::Parse      ? msg::QUERY_SYNTAX
-              : o.error->code == ErrorCode::NotFound ? msg::QUERY_UNKNOWN_NAME
-                                                     : msg::QUERY_UNSUPPORTED);
+      c.error(query_error(o.error->code));
       c.error_message(o.error->message.substr(0, 1024));
       c.index(0);
       c.count(0);
@@ -409,7 +386,10 @@ struct FleetNode::Impl {
         chunk.index = c.index();
         chunk.count = c.count();
         chunk.total_beliefs = c.total_beliefs();
-        for (const auto& image : c.images()) images[image.id()] = image.rgb();
+        for (const auto& image : c.images()) {
+          out.bytes += image.rgb().size();
+          images[image.id()] = image.rgb();
+        }
         for (const auto& wb : c.beliefs()) {
           if (wb.robot().to_string() != peer) {
             bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}' holds belief {} of robot '{}'", c.index(), peer, wb.id(), wb.robot().to_string())};
@@ -420,13 +400,13 @@ struct FleetNode::Impl {
             bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}': {}", c.index(), peer, b.error().message)};
             return;
           }
+          out.bytes += sharing::encoded_size(*b);
           chunk.beliefs.push_back(std::move(*b));
         }
         if (auto added = assembler.add(chunk); !added) {
           bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}': {}", c.index(), peer, added.error().message)};
           return;
         }
-        out.bytes += wire_bytes(c);
         out.world_frame_known = c.world_frame_known();
         progress = Clock::now();
       });

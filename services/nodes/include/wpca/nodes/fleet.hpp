@@ -72,7 +72,7 @@ struct ReceivedSet {
   std::vector<beliefs::Belief> beliefs;
   bool world_frame_known = false;  // the peer's world frame: its beliefs are in it
   std::size_t chunks = 0;
-  std::size_t bytes = 0;           // serialized payload of the chunks
+  std::size_t bytes = 0;           // the set's size as sharing::encoded_size counts it, images included
   double seconds = 0.0;            // request to last chunk
 };
 
