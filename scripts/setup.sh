@@ -17,6 +17,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libfmt-dev libspdlog-dev
   libsqlite3-dev sqlite3
   python3
+  libssl-dev openssl tcpdump iproute2
 )
 
 missing=()

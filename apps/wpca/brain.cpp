@@ -14,6 +14,7 @@
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
 #include "wpca/core/paths.hpp"
+#include "wpca/nodes/fleet.hpp"
 #include "wpca/nodes/nodes.hpp"
 #include "wpca/robot/pose_value.hpp"
 #include "wpca/sensor/source.hpp"
@@ -50,6 +51,9 @@ struct Options {
   std::string start;
   // service beliefs --executor: a plan adopts the world frame (state 14), not the first frame that shows one.
   bool executor_store = false;
+  // service beliefs --share: serve the store to the fleet and keep it in step with every peer (issue 11 §3).
+  bool share = false;
+  double sync_period_s = 10.0;
   // Beliefs (replay, service beliefs)
   std::string robot_file = find_beside_binaries("share/wpca/examples/robots/symmbot.wp");
   std::string store = kDefaultStore;
@@ -358,7 +362,49 @@ int run_service_beliefs() {
   if (!beliefs_node) return std::cerr << "wpca service beliefs: " << beliefs_node.error().message << "\n", 1;
   std::cerr << fmt::format("wpca service beliefs: store of '{}' ({}) at frame {}\n", node.robot_id, g_options.store, (*beliefs_node)->last_seq());
   std::cerr << fmt::format("wpca service beliefs: revising WP sets and answering shape queries on DDS domain {}; Ctrl-C to stop\n", node.domain_id);
-  while (!g_stop && (*beliefs_node)->failure().empty()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // --share: the fleet (its heartbeat says what the store knows) and the synchronisation with each peer.
+  std::unique_ptr<nodes::FleetNode> fleet;
+  std::unique_ptr<nodes::FleetSync> sync;
+  if (g_options.share) {
+    auto* store = beliefs_node->get();
+    auto f = nodes::FleetNode::start(
+        node, {}, [store](const std::string& query) { return store->belief_set(query); },
+        [](const nodes::FleetEvent& e) {
+          std::cout << fmt::format("fleet: {} {}{}\n", e.robot, nodes::fleet_event_name(e.kind), e.detail.empty() ? "" : " (" + e.detail + ")")
+                    << std::flush;
+        });
+    if (!f) return std::cerr << "wpca service beliefs: --share: " << f.error().message << "\n", 1;
+    fleet = std::move(*f);
+    nodes::SyncOptions so;
+    so.period = std::chrono::milliseconds(static_cast<long long>(g_options.sync_period_s * 1000));
+    auto s = nodes::FleetSync::start(*fleet, *store, so, [](const nodes::SyncEvent& e) {
+      std::string line = fmt::format("sync: {} {}", e.peer, nodes::sync_event_name(e.kind));
+      if (e.kind == nodes::SyncEvent::Kind::Synced)
+        line += fmt::format(": {} received, {} added, {} merged, {} skipped ({})", e.received, e.added, e.merged, e.skipped, e.detail);
+      else if (!e.detail.empty())
+        line += ": " + e.detail;
+      std::cout << line << "\n" << std::flush;
+    });
+    if (!s) return std::cerr << "wpca service beliefs: --share: " << s.error().message << "\n", 1;
+    sync = std::move(*s);
+    std::cerr << fmt::format("wpca service beliefs: sharing with the fleet as '{}' (resynchronising every {:.0f} s)\n", node.robot_id,
+                             g_options.sync_period_s);
+  }
+  auto last_status = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  while (!g_stop && (*beliefs_node)->failure().empty()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (fleet && std::chrono::steady_clock::now() - last_status >= std::chrono::seconds(1)) {
+      last_status = std::chrono::steady_clock::now();
+      nodes::RobotState state;
+      state.program = ("wpca service beliefs " + g_options.store).substr(0, 250);
+      state.belief_count = (*beliefs_node)->snapshot().size();
+      state.world_frame_known = (*beliefs_node)->state().world_frame_known;
+      state.message = "serving its belief store";
+      fleet->update(state);
+    }
+  }
+  sync.reset();  // before the nodes it uses
+  fleet.reset();
   int status = 0;
   if (const std::string failure = (*beliefs_node)->failure(); !failure.empty()) {
     std::cerr << "wpca service beliefs: " << failure << "\n";
@@ -500,6 +546,11 @@ CLI::App* add_brain_commands(CLI::App& app) {
   g_service_beliefs->add_flag("--executor", g_options.executor_store,
                               "a plan executor drives this store: its plan adopts the world frame (Find World Frame state 14) instead of the "
                               "first frame that shows one");
+  g_service_beliefs->add_flag("--share", g_options.share,
+                              "join the fleet: serve this store to peers and keep it in step with every peer that knows its world frame "
+                              "(one world frame for the fleet); outages and restarts are resynchronised");
+  g_service_beliefs->add_option("--sync-period", g_options.sync_period_s, "with --share: seconds between resynchronisations with each peer")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   add_domain(g_service_beliefs);
   add_robot_id(g_service_beliefs);
 

@@ -2,12 +2,17 @@
 //   wpca fleet                 a table refreshed every second (Ctrl-C to stop)
 //   wpca fleet --json          wait for discovery, print the fleet once as JSON
 //   wpca fleet serve           a Fast DDS Discovery Server for networks without multicast
+//   wpca fleet init DIR        a fleet for DDS Security: CA, governance, the `operator` client (issue 11)
+//   wpca fleet add DIR NAME    a robot's (or --client's) certificate, key and permissions
+//   wpca fleet revoke DIR NAME take a member out (the CRL)
+//   wpca fleet list DIR        members, kinds, expiry, revoked
 #include "fleet.hpp"
 
 #include <atomic>
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
+#include <map>
 #include <thread>
 
 #include <unistd.h>
@@ -15,7 +20,9 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "wpca/dds/participant.hpp"
 #include "wpca/nodes/fleet.hpp"
+#include "wpca/security/fleet_pki.hpp"
 
 namespace wpca::app {
 
@@ -34,10 +41,115 @@ struct FleetCommand {
   double gone_after_s = 3.0;
   double duration_s = 0.0;  // 0: until Ctrl-C
   std::string listen = "127.0.0.1:11811";
+  // init / add / revoke / list
+  std::string dir, name, fleet_name = "wpca";
+  int days = 365, ca_days = 3650;
+  bool client = false;
+  std::string security_dir;  // --security: expiry in the table
 };
 
 FleetCommand g_fleet;
 CLI::App *g_fleet_cmd = nullptr, *g_serve_cmd = nullptr;
+CLI::App *g_init_cmd = nullptr, *g_add_cmd = nullptr, *g_revoke_cmd = nullptr, *g_list_cmd = nullptr;
+
+// Days until `t`, negative when past.
+double days_left(std::chrono::system_clock::time_point t) {
+  return std::chrono::duration<double>(t - std::chrono::system_clock::now()).count() / 86400.0;
+}
+
+// The certificate expiry of each member of the --security fleet (empty without it).
+std::map<std::string, security::MemberInfo> fleet_members() {
+  std::map<std::string, security::MemberInfo> out;
+  if (g_fleet.security_dir.empty()) return out;
+  if (auto members = security::list_members(g_fleet.security_dir))
+    for (auto& m : *members) out.emplace(m.name, m);
+  return out;
+}
+
+nlohmann::json member_json(const security::MemberInfo& m) {
+  return {{"name", m.name},
+          {"kind", security::member_kind_name(m.kind)},
+          {"serial", m.serial},
+          {"subject", m.subject_rfc2253},
+          {"not_before", security::iso8601(m.not_before)},
+          {"not_after", security::iso8601(m.not_after)},
+          {"days_left", days_left(m.not_after)},
+          {"revoked", m.revoked}};
+}
+
+std::string member_line(const security::MemberInfo& m) {
+  const double left = days_left(m.not_after);
+  const std::string state = m.revoked ? "revoked" : left < 0 ? "expired" : "valid";
+  return fmt::format("{:<20} {:<7} {:<8} {:<21} {:>9.1f} {}\n", m.name, security::member_kind_name(m.kind), state, security::iso8601(m.not_after),
+                     left, m.subject_rfc2253);
+}
+
+int run_init() {
+  auto fleet = security::init_fleet(g_fleet.dir, {g_fleet.fleet_name, g_fleet.ca_days});
+  if (!fleet) {
+    std::cerr << "wpca fleet init: " << fleet.error().message << "\n";
+    return 1;
+  }
+  security::IssueOptions tools;
+  tools.kind = security::MemberKind::Client;
+  tools.days = g_fleet.days;
+  auto op = security::add_member(g_fleet.dir, dds::kClientMember, tools);
+  if (!op) {
+    std::cerr << "wpca fleet init: " << op.error().message << "\n";
+    return 1;
+  }
+  std::cout << fmt::format(
+      "fleet '{}' in {}: CA (ca.pem, ca.key.pem: keep it secret), signed governance (governance.p7s), empty revocation list (crl.pem);\n"
+      "member '{}' (client: reads the fleet and asks queries) for the tools, valid until {}\n"
+      "next: wpca fleet add {} ROBOT   then   wpca --security {} run PROGRAM --robot-id ROBOT\n",
+      fleet->fleet_name, fleet->dir.string(), op->name, security::iso8601(op->not_after), g_fleet.dir, g_fleet.dir);
+  return 0;
+}
+
+int run_add() {
+  security::IssueOptions options;
+  options.kind = g_fleet.client ? security::MemberKind::Client : security::MemberKind::Robot;
+  options.days = g_fleet.days;
+  auto m = security::add_member(g_fleet.dir, g_fleet.name, options);
+  if (!m) {
+    std::cerr << "wpca fleet add: " << m.error().message << "\n";
+    return 1;
+  }
+  std::cout << fmt::format("member '{}' ({}) of {}: members/{}/ holds cert.pem, key.pem, permissions.p7s; valid until {}; {}\n", m->name,
+                           security::member_kind_name(m->kind), g_fleet.dir, m->name, security::iso8601(m->not_after),
+                           m->kind == security::MemberKind::Robot ? fmt::format("writes only in partition wpca/{}", m->name)
+                                                                  : "reads the fleet and asks queries, writes nothing else");
+  return 0;
+}
+
+int run_revoke() {
+  auto m = security::revoke_member(g_fleet.dir, g_fleet.name);
+  if (!m) {
+    std::cerr << "wpca fleet revoke: " << m.error().message << "\n";
+    return 1;
+  }
+  std::cout << fmt::format("member '{}' revoked (serial {} in crl.pem); members that start from now on refuse it: restart running members, "
+                           "and copy crl.pem to every machine of the fleet\n",
+                           m->name, m->serial);
+  return 0;
+}
+
+int run_members() {
+  auto members = security::list_members(g_fleet.dir);
+  if (!members) {
+    std::cerr << "wpca fleet list: " << members.error().message << "\n";
+    return 1;
+  }
+  if (g_fleet.json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& m : *members) out.push_back(member_json(m));
+    std::cout << nlohmann::json{{"fleet", g_fleet.dir}, {"members", out}}.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << fmt::format("{:<20} {:<7} {:<8} {:<21} {:>9} {}\n", "MEMBER", "KIND", "STATE", "EXPIRES (UTC)", "DAYS LEFT", "SUBJECT");
+  for (const auto& m : *members) std::cout << member_line(m);
+  return 0;
+}
 
 nlohmann::json peer_json(const nodes::PeerInfo& p) {
   return {{"robot", p.robot},
@@ -58,15 +170,28 @@ nlohmann::json peer_json(const nodes::PeerInfo& p) {
           {"message", p.state.message}};
 }
 
+nlohmann::json peer_json_with_certificate(const nodes::PeerInfo& p, const std::map<std::string, security::MemberInfo>& members) {
+  nlohmann::json j = peer_json(p);
+  if (const auto m = members.find(p.robot); m != members.end()) j["certificate"] = member_json(m->second);
+  return j;
+}
+
 std::string table(const std::vector<nodes::PeerInfo>& peers) {
-  std::string out = fmt::format("{:<16} {:<6} {:>8} {:<22} {:<24} {:>7} {:>8} {:<6}\n", "ROBOT", "STATE", "SILENT", "PROGRAM", "PLAN / STATE", "CYCLE",
-                                "BELIEFS", "FRAME");
+  const auto members = fleet_members();
+  std::string out = fmt::format("{:<16} {:<6} {:>8} {:<22} {:<24} {:>7} {:>8} {:<6}{}\n", "ROBOT", "STATE", "SILENT", "PROGRAM", "PLAN / STATE", "CYCLE",
+                                "BELIEFS", "FRAME", members.empty() ? "" : " CERT EXPIRES (UTC)");
   for (const auto& p : peers) {
     std::string program = p.state.program;
     if (const auto slash = program.rfind('/'); slash != std::string::npos) program = program.substr(slash + 1);
     out += fmt::format("{:<16} {:<6} {:>7.1f}s {:<22} {:<24} {:>7} {:>8} {:<6}\n", p.robot, p.alive ? "alive" : "gone", p.silent_s, program.substr(0, 22),
                        (p.state.plan + " / " + p.state.state).substr(0, 24), p.state.last_cycle, p.state.belief_count,
                        p.state.world_frame_known ? "world" : "-");
+    if (!members.empty()) {
+      out.pop_back();
+      const auto m = members.find(p.robot);
+      out += m == members.end() ? " ?\n"
+                                : fmt::format(" {}{}\n", security::iso8601(m->second.not_after), m->second.revoked ? " (revoked)" : "");
+    }
   }
   if (peers.empty()) out += "(no robot heard yet)\n";
   return out;
@@ -87,7 +212,8 @@ int run_list() {
   if (g_fleet.json) {
     while (!g_fleet_stop && elapsed() < g_fleet.wait_s) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     nlohmann::json robots = nlohmann::json::array();
-    for (const auto& p : (*observer)->peers()) robots.push_back(peer_json(p));
+    const auto members = fleet_members();
+    for (const auto& p : (*observer)->peers()) robots.push_back(peer_json_with_certificate(p, members));
     std::cout << nlohmann::json{{"domain", g_fleet.domain}, {"robots", robots}}.dump(2) << "\n";
     return 0;
   }
@@ -136,13 +262,41 @@ void add_fleet_commands(CLI::App& app) {
   g_serve_cmd = g_fleet_cmd->add_subcommand("serve", "run a Fast DDS Discovery Server (for networks without multicast)");
   g_serve_cmd->add_option("--listen", g_fleet.listen, "HOST:PORT to listen on (UDP)")->capture_default_str();
   g_serve_cmd->add_option("--duration", g_fleet.duration_s, "stop after this many seconds (default: at Ctrl-C)")->check(CLI::NonNegativeNumber);
+
+  // DDS Security: the fleet's PKI, a folder (no DDS).
+  g_init_cmd = g_fleet_cmd->add_subcommand("init", "create a fleet for DDS Security in DIR: a CA, signed governance, a revocation list, the `operator` client");
+  g_init_cmd->add_option("dir", g_fleet.dir, "the fleet folder to create (must not hold a fleet)")->required();
+  g_init_cmd->add_option("--name", g_fleet.fleet_name, "the fleet's name (in every certificate)")->capture_default_str();
+  g_init_cmd->add_option("--ca-days", g_fleet.ca_days, "days the CA is valid")->check(CLI::Range(1, 36500))->capture_default_str();
+  g_init_cmd->add_option("--days", g_fleet.days, "days the operator's certificate is valid")->check(CLI::Range(1, 36500))->capture_default_str();
+  g_add_cmd = g_fleet_cmd->add_subcommand("add", "issue a member's certificate, key and permissions (a robot writes only in wpca/NAME)");
+  g_add_cmd->add_option("dir", g_fleet.dir, "the fleet folder")->required()->check(CLI::ExistingDirectory);
+  g_add_cmd->add_option("name", g_fleet.name, "the member: a robot id, or a client's name with --client")->required();
+  g_add_cmd->add_flag("--client", g_fleet.client, "a query client: reads the fleet and asks queries, writes nothing else");
+  g_add_cmd->add_option("--days", g_fleet.days, "days the certificate is valid")->check(CLI::Range(1, 36500))->capture_default_str();
+  g_revoke_cmd = g_fleet_cmd->add_subcommand("revoke", "take a member out: its serial goes into the fleet's revocation list (crl.pem)");
+  g_revoke_cmd->add_option("dir", g_fleet.dir, "the fleet folder")->required()->check(CLI::ExistingDirectory);
+  g_revoke_cmd->add_option("name", g_fleet.name, "the member")->required();
+  g_list_cmd = g_fleet_cmd->add_subcommand("list", "the members of a fleet folder: kind, certificate expiry, revoked");
+  g_list_cmd->add_option("dir", g_fleet.dir, "the fleet folder")->required()->check(CLI::ExistingDirectory);
+  g_list_cmd->add_flag("--json", g_fleet.json, "as JSON");
 }
+
+bool fleet_admin_parsed() {
+  return g_init_cmd && (g_init_cmd->parsed() || g_add_cmd->parsed() || g_revoke_cmd->parsed() || g_list_cmd->parsed());
+}
+
+void set_fleet_folder(const std::string& dir) { g_fleet.security_dir = dir; }
 
 int run_fleet() {
   if (!g_fleet_cmd || !g_fleet_cmd->parsed()) return -1;
   std::signal(SIGINT, on_fleet_signal);
   std::signal(SIGTERM, on_fleet_signal);
   if (g_serve_cmd->parsed()) return run_serve();
+  if (g_init_cmd->parsed()) return run_init();
+  if (g_add_cmd->parsed()) return run_add();
+  if (g_revoke_cmd->parsed()) return run_revoke();
+  if (g_list_cmd->parsed()) return run_members();
   return run_list();
 }
 

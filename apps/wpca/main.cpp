@@ -125,6 +125,16 @@ int run(int argc, char** argv) {
   app.add_option("--discovery-server", discovery_server,
                  "HOST[:PORT] of a Fast DDS Discovery Server (`wpca fleet serve`) for networks without multicast; every DDS command takes it")
       ->envname("WPCA_DISCOVERY_SERVER");
+  // DDS Security (issue 11), opt-in: a fleet folder of `wpca fleet init`.
+  std::string security_dir, security_member;
+  bool udp_only = false;
+  app.add_option("--security", security_dir,
+                 "DDS Security with this fleet folder (`wpca fleet init`): authenticated, access-controlled, encrypted; every DDS command takes it")
+      ->envname("WPCA_SECURITY");
+  app.add_option("--member", security_member,
+                 "with --security: the fleet member to be (default: the robot's id; tools without a robot: operator)")
+      ->envname("WPCA_MEMBER");
+  app.add_flag("--udp-only", udp_only, "DDS over UDP only, no shared memory (network namespaces, packet captures)")->envname("WPCA_UDP_ONLY");
   app.fallthrough();
 
   auto* sim = app.add_subcommand("sim", "render simulated Kinect v2 frames of a world into a recording folder");
@@ -176,6 +186,19 @@ int run(int argc, char** argv) {
       return 2;
     }
     std::cerr << "wpca: discovery through the Discovery Server at " << *server << "\n";
+  }
+  if (udp_only) nodes::use_udp_only();
+  if (!security_dir.empty() && !app::fleet_admin_parsed()) {
+    auto security = nodes::use_security(security_dir, security_member);
+    if (!security) {
+      std::cerr << "wpca: --security: " << security.error().message << "\n";
+      return 2;
+    }
+    app::set_fleet_folder(security_dir);
+    std::cerr << "wpca: " << *security << "\n";
+  } else if (!security_member.empty() && security_dir.empty()) {
+    std::cerr << "wpca: --member needs --security DIR\n";
+    return 2;
   }
   if (const int status = app::run_fleet(); status >= 0) return status;
   if (const int status = app::run_run(); status >= 0) return status;

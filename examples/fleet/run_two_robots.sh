@@ -10,9 +10,15 @@
 #      the corner that matches, and adopts alpha's belief set instead of
 #      building one.
 #   3. The script prints what bravo adopted from alpha.
-# Usage: examples/fleet/run_two_robots.sh [OUT_DIR]   ($WPCA_DOMAIN picks the DDS domain)
+# With --secure (issue 11): the fleet is set up first (`wpca fleet init`,
+# `wpca fleet add alpha`, `wpca fleet add bravo`, in OUT_DIR/pki) and every
+# DDS command runs with `--security OUT_DIR/pki`: authenticated, access
+# controlled (each robot writes only in its partition) and encrypted.
+# Usage: examples/fleet/run_two_robots.sh [--secure] [OUT_DIR]   ($WPCA_DOMAIN picks the DDS domain)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+secure=
+if [[ ${1:-} == --secure ]]; then secure=1; shift; fi
 out=${1:-build/demo/fleet}
 domain=${WPCA_DOMAIN:-0}
 wpca=${WPCA_BIN:-build/bin/wpca}
@@ -22,9 +28,19 @@ alpha_start=${ALPHA_START:-1.5,1.5,225}
 bravo_start=${BRAVO_START:-4.0,3.0,80}
 mkdir -p "$out"
 rm -rf "$out/alpha" "$out/bravo"
+security=()
+if [[ $secure ]]; then
+  echo "== the fleet's PKI in $out/pki: a CA, alpha, bravo (and the operator, for wpca fleet)"
+  rm -rf "$out/pki"
+  "$wpca" fleet init "$out/pki" --name demo
+  "$wpca" fleet add "$out/pki" alpha
+  "$wpca" fleet add "$out/pki" bravo
+  "$wpca" fleet list "$out/pki"
+  security=(--security "$out/pki")
+fi
 
 echo "== alpha: Find World Frame from ($alpha_start), then serving its beliefs to the fleet"
-"$wpca" run "$plan" --world "$world" --robot-id alpha --start "$alpha_start" --seed 11 --out "$out/alpha" \
+"$wpca" "${security[@]}" run "$plan" --world "$world" --robot-id alpha --start "$alpha_start" --seed 11 --out "$out/alpha" \
   --domain "$domain" --serve-for 600 >"$out/alpha.log" 2>&1 &
 alpha=$!
 trap 'kill "$alpha" 2>/dev/null || true' EXIT
@@ -35,13 +51,13 @@ for _ in $(seq 1200); do
   sleep 0.1
 done
 grep -E "world frame|after [0-9]+ cycles" "$out/alpha.log" || true
-"$wpca" fleet --json --wait 2 --domain "$domain" >"$out/fleet.json"
+"$wpca" "${security[@]}" fleet --json --wait 2 --domain "$domain" >"$out/fleet.json"
 echo "the fleet: $(grep -c '"robot"' "$out/fleet.json") robot(s) live (see $out/fleet.json)"
 
 echo
 echo "== bravo: joins alpha's world frame from ($bravo_start)"
 status=0
-"$wpca" run examples/fleet/plans/join_world_frame.wp --world "$world" --robot-id bravo --start "$bravo_start" --seed 12 --out "$out/bravo" \
+"$wpca" "${security[@]}" run examples/fleet/plans/join_world_frame.wp --world "$world" --robot-id bravo --start "$bravo_start" --seed 12 --out "$out/bravo" \
   --domain "$domain" --join alpha 2>&1 | tee "$out/bravo.log" || status=1
 
 echo

@@ -9,7 +9,9 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/attributes/PropertyPolicy.h>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
 #include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
@@ -35,8 +37,64 @@ std::string qos_file() {
 }  // namespace
 
 namespace {
-std::mutex g_discovery_mutex;
+std::mutex g_discovery_mutex;  // guards the process-wide settings below
 Discovery g_discovery;
+bool g_shared_memory = true;
+std::optional<Security> g_security;
+}  // namespace
+
+void set_shared_memory(bool enabled) {
+  std::scoped_lock lock(g_discovery_mutex);
+  g_shared_memory = enabled;
+}
+
+bool shared_memory() {
+  std::scoped_lock lock(g_discovery_mutex);
+  return g_shared_memory;
+}
+
+void set_security(std::optional<Security> security) {
+  std::scoped_lock lock(g_discovery_mutex);
+  g_security = std::move(security);
+}
+
+bool security_enabled() {
+  std::scoped_lock lock(g_discovery_mutex);
+  return g_security.has_value();
+}
+
+std::string security_member(std::string_view robot) {
+  std::scoped_lock lock(g_discovery_mutex);
+  if (g_security && !g_security->member.empty()) return g_security->member;
+  return robot.empty() ? std::string(kClientMember) : std::string(robot);
+}
+
+namespace {
+std::optional<Security> current_security() {
+  std::scoped_lock lock(g_discovery_mutex);
+  return g_security;
+}
+
+// The DDS Security properties of Fast DDS 2.9 (its "Security" chapter) for one member's files.
+Expected<eprosima::fastrtps::rtps::PropertyPolicy> security_properties(const Security& security, const std::string& member) {
+  if (!security.files) return Error{ErrorCode::Internal, "DDS Security is on but nothing resolves a member's files"};
+  auto files = security.files(member);
+  if (!files) return files.error();
+  eprosima::fastrtps::rtps::PropertyPolicy policy;
+  auto add = [&](const char* name, const std::string& value) { policy.properties().emplace_back(name, value); };
+  auto uri = [](const std::string& path) { return "file://" + path; };
+  add("dds.sec.auth.plugin", "builtin.PKI-DH");
+  add("dds.sec.auth.builtin.PKI-DH.identity_ca", uri(files->identity_ca));
+  add("dds.sec.auth.builtin.PKI-DH.identity_certificate", uri(files->certificate));
+  add("dds.sec.auth.builtin.PKI-DH.private_key", uri(files->private_key));
+  add("dds.sec.auth.builtin.PKI-DH.identity_crl", uri(files->crl));
+  add("dds.sec.access.plugin", "builtin.Access-Permissions");
+  add("dds.sec.access.builtin.Access-Permissions.permissions_ca", uri(files->permissions_ca));
+  add("dds.sec.access.builtin.Access-Permissions.governance", uri(files->governance));
+  add("dds.sec.access.builtin.Access-Permissions.permissions", uri(files->permissions));
+  add("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  return policy;
+}
 }  // namespace
 
 Expected<Discovery> parse_discovery_server(std::string_view address, Discovery::Kind kind) {
@@ -176,6 +234,19 @@ Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const 
   if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) != ReturnCode_t::RETCODE_OK)
     return Error{ErrorCode::Invalid, fmt::format("QoS profile '{}' is missing from {}", kParticipantProfile, qos_file())};
   qos.name(name);
+  if (!shared_memory()) {
+    // UDPv4 only: no shared-memory segment, so local traffic is on the wire too.
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+  }
+  const std::optional<Security> security = current_security();
+  std::string member;
+  if (security) {
+    member = security_member(options.robot);
+    auto properties = security_properties(*security, member);
+    if (!properties) return properties.error();
+    for (const auto& property : properties->properties()) qos.properties().properties().push_back(property);
+  }
   const Discovery disc = discovery();
   if (disc.kind != Discovery::Kind::Multicast) {
     namespace rtps = eprosima::fastrtps::rtps;
@@ -203,16 +274,23 @@ Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const 
   p->writers_ = std::make_unique<WriterPartitions>();
   // Discovery callbacks only: no data status reaches this listener.
   p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id), qos, p->writers_.get(), fdds::StatusMask::none());
-  if (!p->participant_)
+  if (!p->participant_) {
+    if (security)
+      return Error{ErrorCode::Invalid,
+                   fmt::format("DDS Security refused member '{}' of fleet '{}' (a certificate expired, revoked or not signed by the fleet's CA, "
+                               "or permissions that do not name it: see `wpca fleet list {}`)",
+                               member, security->fleet_dir, security->fleet_dir)};
     return Error{ErrorCode::Io, disc.kind == Discovery::Kind::Server
                                     ? fmt::format("cannot start a discovery server on {}:{} (is the port in use?)", disc.host, disc.port)
                                     : fmt::format("cannot create a DDS participant on domain {}", domain_id)};
+  }
   fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
   fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
   if (!options.robot.empty()) {
     pub_qos.partition().push_back(partition_of(options.robot).c_str());
     sub_qos.partition().push_back(partition_of(options.robot).c_str());
   }
+  p->member_ = member;
   p->publisher_ = p->participant_->create_publisher(pub_qos);
   p->subscriber_ = p->participant_->create_subscriber(sub_qos);
   if (!p->publisher_ || !p->subscriber_) return Error{ErrorCode::Io, "cannot create a DDS publisher or subscriber"};
@@ -246,6 +324,9 @@ Expected<fdds::DataWriter*> Participant::make_writer(const TopicSpec& spec, fdds
   }
   if (!publisher) return Error{ErrorCode::Io, "cannot create a DDS publisher"};
   fdds::DataWriter* w = publisher->create_datawriter_with_profile(*t, spec.profile, listener);
+  if (!w && !member_.empty())
+    return Error{ErrorCode::Invalid, fmt::format("access control refused member '{}' writing {} in partition '{}' (its permissions allow only its own)",
+                                                 member_, spec.name, publisher == publisher_ && !robot_.empty() ? partition_of(robot_) : "")};
   if (!w) return Error{ErrorCode::Io, fmt::format("cannot create a writer of {} with QoS profile '{}'", spec.name, spec.profile)};
   return w;
 }
@@ -268,6 +349,8 @@ Expected<fdds::DataReader*> Participant::make_reader(const TopicSpec& spec, fdds
   }
   if (!subscriber) return Error{ErrorCode::Io, "cannot create a DDS subscriber"};
   fdds::DataReader* r = subscriber->create_datareader_with_profile(*t, spec.profile, listener);
+  if (!r && !member_.empty())
+    return Error{ErrorCode::Invalid, fmt::format("access control refused member '{}' reading {}", member_, spec.name)};
   if (!r) return Error{ErrorCode::Io, fmt::format("cannot create a reader of {} with QoS profile '{}'", spec.name, spec.profile)};
   return r;
 }

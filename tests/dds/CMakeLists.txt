@@ -3,3 +3,8 @@ include(GoogleTest)
 add_executable(dds_tests participant_test.cpp)
 target_link_libraries(dds_tests PRIVATE wpca::dds GTest::gtest_main wpca::warnings)
 gtest_discover_tests(dds_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)
+
+# DDS Security (issue 11): a fleet made by wpca::security, members in, outsiders out.
+add_executable(dds_security_tests security_test.cpp)
+target_link_libraries(dds_security_tests PRIVATE wpca::dds wpca::security GTest::gtest_main wpca::warnings)
+gtest_discover_tests(dds_security_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)

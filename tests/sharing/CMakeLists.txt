@@ -30,3 +30,8 @@ target_compile_definitions(sharing_make_adopted_db PRIVATE WPCA_SOURCE_DIR="${PR
 add_test(NAME sharing/beliefs_source_cli
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/beliefs_source_test.sh $<TARGET_FILE:wpca> $<TARGET_FILE:sharing_make_adopted_db>)
 set_tests_properties(sharing/beliefs_source_cli PROPERTIES LABELS integration TIMEOUT 60)
+
+# One robot's belief store of a fleet sharing one world frame, for the partition and restart test (tests/run/fleet_partition_test.sh).
+add_executable(sharing_make_fleet_db make_fleet_db.cpp)
+target_link_libraries(sharing_make_fleet_db PRIVATE wpca::beliefs wpca::belief_db wpca::wplang wpca::warnings)
+target_compile_definitions(sharing_make_fleet_db PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -66,6 +66,8 @@ struct Options {
   int domain = 0;
   std::string robot;  // "" = any store
   double timeout_s = 10.0;
+  std::string fleet_dir;           // --security: a fleet folder (absolute)
+  std::string member = "operator";  // --member
   std::vector<std::string> queries;
 };
 
@@ -88,12 +90,31 @@ T* ensure(T* entity, const char* what) {
 
 class QueryClient {
  public:
-  QueryClient(int domain, const std::string& qos_file) : id_("fastdds-client-" + std::to_string(::getpid())) {
+  QueryClient(int domain, const std::string& qos_file, const std::string& fleet_dir, const std::string& member)
+      : id_("fastdds-client-" + std::to_string(::getpid())) {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     factory->load_profiles();  // before anything reads a default QoS, or the XML is ignored
     if (factory->load_XML_profiles_file(qos_file) != ReturnCode_t::RETCODE_OK)
       throw std::runtime_error("cannot load the QoS profiles " + qos_file + " (set WPCA_QOS)");
-    participant_.reset(ensure(factory->create_participant(domain, fdds::PARTICIPANT_QOS_DEFAULT), "participant"));
+    fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+    if (!fleet_dir.empty()) {
+      // DDS Security with a member of a fleet made by `wpca fleet init` / `wpca fleet add DIR NAME --client`:
+      // the files of the member, as Fast DDS's builtin plugins read them (idl/README.md, "Security").
+      const std::string dir = "file://" + fleet_dir + "/", mine = dir + "members/" + member + "/";
+      auto& p = qos.properties().properties();
+      p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+      p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", dir + "ca.pem");
+      p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", mine + "cert.pem");
+      p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", mine + "key.pem");
+      p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_crl", dir + "crl.pem");
+      p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+      p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", dir + "ca.pem");
+      p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", dir + "governance.p7s");
+      p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", mine + "permissions.p7s");
+      p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    }
+    participant_.reset(ensure(factory->create_participant(domain, qos),
+                              fleet_dir.empty() ? "participant" : "secure participant (is the member in the fleet folder, valid, not revoked?)"));
 
     fdds::TypeSupport request_type(new wpca::msg::ShapeQueryRequestPubSubType());
     fdds::TypeSupport reply_type(new wpca::msg::ShapeQueryReplyPubSubType());
@@ -215,7 +236,8 @@ void print_reply(const ShapeQueryReply& reply) {
 int usage(const char* message) {
   if (message != nullptr) std::fprintf(stderr, "wpca_query_fastdds: %s\n", message);
   std::fprintf(stderr,
-               "usage: wpca_query_fastdds [--domain N] [--robot R] [--timeout S] [QUERY ...]\n"
+               "usage: wpca_query_fastdds [--domain N] [--robot R] [--timeout S] [--security DIR [--member NAME]] [QUERY ...]\n"
+               "  --security DIR: DDS Security as member NAME (default operator) of the fleet folder DIR (wpca fleet init)\n"
                "  QUERY: a WP pattern (\"e wr [R x R] wr Z3\"), a pattern with constraints\n"
                "         (\"e wr R2 where normal perp gravity\"), a named query (\"walls\") or \"*\";\n"
                "         default: the corners and the walls\n");
@@ -232,6 +254,14 @@ std::optional<Options> parse(int argc, char** argv) {
       const long domain = std::strtol(argv[++i], &end, 10);
       if (*end != '\0' || domain < 0 || domain > 232) return std::nullopt;  // the RTPS port mapping's limit
       options.domain = static_cast<int>(domain);
+    } else if (arg == "--security" && has_value) {
+      options.fleet_dir = argv[++i];
+      if (options.fleet_dir.empty() || options.fleet_dir[0] != '/') {  // file:// URIs need an absolute path
+        char cwd[4096];
+        if (::getcwd(cwd, sizeof cwd) != nullptr) options.fleet_dir = std::string(cwd) + "/" + options.fleet_dir;
+      }
+    } else if (arg == "--member" && has_value) {
+      options.member = argv[++i];
     } else if (arg == "--robot" && has_value) {
       options.robot = argv[++i];
     } else if (arg == "--timeout" && has_value) {
@@ -258,7 +288,7 @@ int main(int argc, char** argv) {
   const char* qos_env = std::getenv(wpca::dds::kQosFileEnv);
   const std::string qos_file = qos_env != nullptr ? qos_env : WPCA_QOS_FILE;
   try {
-    QueryClient client(options->domain, qos_file);
+    QueryClient client(options->domain, qos_file, options->fleet_dir, options->member);
     const auto no_store = [&] {
       std::fprintf(stderr, "wpca_query_fastdds: no belief store answered on domain %d within %g s\n",
                    options->domain, options->timeout_s);

@@ -227,6 +227,11 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
       skip(b, "robot-frame belief: only world-frame beliefs can be carried into another robot's world (§3.2.3)");
       continue;
     }
+    if (b.source_robot == s.robot_id) {
+      // The peer adopted it from this robot: taking it back would count one surface twice (issue 11 §3).
+      skip(b, "this robot's own belief, relayed back by the peer");
+      continue;
+    }
     if (seen) {
       skip(b, fmt::format("already adopted at revision {} (into belief {})", known->second.source_revision, known->second.into));
       continue;

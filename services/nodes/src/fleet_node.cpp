@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -20,6 +21,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
+#include "wpca/security/fleet_pki.hpp"
 #include "wpca/sharing/transfer.hpp"
 
 namespace wpca::nodes {
@@ -501,6 +503,40 @@ Expected<std::string> use_discovery_server(const std::string& address) {
   dds::set_discovery(*d);
   return fmt::format("{}:{}", d->host, d->port);
 }
+
+Expected<std::string> use_security(const std::string& fleet_dir, const std::string& member) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = fs::absolute(fleet_dir, ec);
+  auto members = security::list_members(dir);
+  if (!members) return members.error();
+  if (!member.empty()) {
+    if (auto checked = dds::check_robot_id(member); !checked) return checked.error();
+    if (auto files = security::member_files(dir, member); !files) return files.error();
+  }
+  const auto now = std::chrono::system_clock::now();
+  for (const auto& m : *members) {
+    if (!member.empty() && m.name != member) continue;
+    if (m.revoked) spdlog::warn("fleet {}: member '{}' is revoked: the fleet will not let it in", dir.string(), m.name);
+    else if (m.not_after < now) spdlog::warn("fleet {}: the certificate of '{}' expired at {}", dir.string(), m.name, security::iso8601(m.not_after));
+    else if (m.not_after < now + std::chrono::hours(24 * 7))
+      spdlog::warn("fleet {}: the certificate of '{}' expires at {} (renew: wpca fleet add)", dir.string(), m.name, security::iso8601(m.not_after));
+  }
+  dds::Security s;
+  s.fleet_dir = dir.string();
+  s.member = member;
+  s.files = [dir](const std::string& name) -> Expected<dds::SecurityFiles> {
+    auto f = security::member_files(dir, name);
+    if (!f) return Error{f.error().code, f.error().message + fmt::format(" (add it: wpca fleet add {} {})", dir.string(), name)};
+    return dds::SecurityFiles{f->identity_ca.string(), f->certificate.string(), f->private_key.string(), f->crl.string(),
+                              f->permissions_ca.string(), f->governance.string(), f->permissions.string()};
+  };
+  dds::set_security(std::move(s));
+  return fmt::format("DDS Security on: fleet {} ({} members), as {}", dir.string(), members->size(),
+                     member.empty() ? "each robot's own member (tools: operator)" : "'" + member + "'");
+}
+
+void use_udp_only() { dds::set_shared_memory(false); }
 
 struct DiscoveryServer::Impl {
   std::unique_ptr<dds::Participant> participant;

@@ -4,6 +4,7 @@
 // only the thin DDS adapters (services/nodes, examples, benches) include it.
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -43,6 +44,31 @@ struct Discovery {
 // Every participant created afterwards uses it.
 void set_discovery(const Discovery& discovery);
 [[nodiscard]] Discovery discovery();
+
+// Shared memory carries local traffic by default; off, every sample goes over
+// UDP (network namespaces, packet captures: issue 11). For the whole process.
+void set_shared_memory(bool enabled);
+[[nodiscard]] bool shared_memory();
+
+// DDS Security (issue 11), opt-in, for the whole process: authentication
+// builtin.PKI-DH, access control builtin.Access-Permissions, cryptography
+// builtin.AES-GCM-GMAC. The files of one fleet member (security/fleet_pki.hpp
+// makes them); `files` resolves a member's, so this library needs no OpenSSL.
+struct SecurityFiles {
+  std::string identity_ca, certificate, private_key, crl, permissions_ca, governance, permissions;  // absolute paths
+};
+struct Security {
+  std::string fleet_dir;  // for messages
+  // The identity of every participant: empty means the participant's robot,
+  // or kClientMember for participants that belong to no robot.
+  std::string member;
+  std::function<Expected<SecurityFiles>(const std::string& member)> files;
+};
+inline constexpr const char* kClientMember = "operator";  // `wpca fleet init` adds it: the tools' identity
+void set_security(std::optional<Security> security);
+[[nodiscard]] bool security_enabled();
+// The member a participant of `robot` ("" for none) is authenticated as.
+[[nodiscard]] std::string security_member(std::string_view robot);
 
 // A robot id is the name of its partition: letters, digits, '_', '-' and '.', 1..63.
 [[nodiscard]] Expected<std::string> check_robot_id(std::string_view robot);
@@ -99,6 +125,8 @@ class Participant {
 
   [[nodiscard]] int domain_id() const { return domain_id_; }
   [[nodiscard]] const std::string& robot() const { return robot_; }
+  // The fleet member it is authenticated as; empty without DDS Security.
+  [[nodiscard]] const std::string& member() const { return member_; }
   [[nodiscard]] eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
 
  private:
@@ -113,6 +141,7 @@ class Participant {
 
   int domain_id_ = 0;
   std::string robot_;
+  std::string member_;
   std::unique_ptr<WriterPartitions> writers_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;          // the robot's partition (or the default one)

@@ -119,10 +119,65 @@ class FleetNode {
   std::unique_ptr<Impl> impl_;
 };
 
+// A robot's store kept in step with the fleet (issue 11 §3): every peer that
+// knows its world frame is fetched when it joins, when it comes back after an
+// outage, when its belief count changes and every `period`, and its set is
+// adopted (BeliefsNode::adopt). One world frame for the fleet (as after
+// `wpca run --join`): the identity transform with `sigma_m` / `sigma_rad`.
+// A failed fetch is retried after `retry`; the adoption ledger makes a set
+// adopted twice a no-op, so an outage loses and duplicates nothing.
+struct SyncOptions {
+  std::chrono::milliseconds period{10000};
+  std::chrono::milliseconds retry{2000};
+  double sigma_m = 0.02, sigma_rad = 0.035;  // 2 cm, 2°
+  FetchOptions fetch{"*", false};
+};
+
+struct SyncEvent {
+  enum class Kind { Fetching, Synced, Failed, Outage, Recovered };
+  Kind kind = Kind::Synced;
+  std::string peer;
+  std::string detail;
+  std::size_t received = 0, added = 0, merged = 0, skipped = 0;  // Synced
+};
+[[nodiscard]] const char* sync_event_name(SyncEvent::Kind kind);
+
+struct PeerSyncStatus {
+  std::string peer;
+  std::size_t syncs = 0, failures = 0, outages = 0;
+  std::size_t added = 0, merged = 0;  // over every sync
+  bool in_sync = false;               // the last fetch was adopted and the peer has not changed since
+};
+
+class FleetSync {
+ public:
+  [[nodiscard]] static Expected<std::unique_ptr<FleetSync>> start(FleetNode& fleet, BeliefsNode& beliefs, const SyncOptions& options = {},
+                                                                  std::function<void(const SyncEvent&)> on_event = {});
+  ~FleetSync();  // stops the worker; the nodes must outlive it
+  FleetSync(const FleetSync&) = delete;
+  FleetSync& operator=(const FleetSync&) = delete;
+  [[nodiscard]] std::vector<PeerSyncStatus> status() const;
+  struct Impl;
+
+ private:
+  explicit FleetSync(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
 // Networks without multicast (issue 10 §1): every DDS participant this
 // process creates afterwards registers with Fast DDS's Discovery Server at
 // "HOST[:PORT]" (port 11811 by default) instead of multicast discovery.
 [[nodiscard]] Expected<std::string> use_discovery_server(const std::string& address);
+
+// DDS Security (issue 11) for every participant this process creates
+// afterwards: authenticated as `member` of the fleet in `fleet_dir` (made by
+// `wpca fleet init`), or, when `member` is empty, as the participant's robot
+// (the tools: `operator`). Returns a line saying so; the error names what is
+// wrong with the folder. Warns on stderr when the member's certificate
+// expires within 7 days or is revoked.
+[[nodiscard]] Expected<std::string> use_security(const std::string& fleet_dir, const std::string& member = {});
+// Every sample over UDP, none through shared memory (network namespaces, captures).
+void use_udp_only();
 
 // A Discovery Server (`wpca fleet serve`): runs until `stop` turns true.
 class DiscoveryServer {

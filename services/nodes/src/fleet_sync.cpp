@@ -1,0 +1,162 @@
+// FleetSync (fleet.hpp): a robot's store kept in step with its peers across
+// outages (issue 11 §3). No DDS here: FleetNode fetches, BeliefsNode adopts.
+#include <atomic>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "wpca/nodes/fleet.hpp"
+
+namespace wpca::nodes {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+}  // namespace
+
+const char* sync_event_name(SyncEvent::Kind kind) {
+  switch (kind) {
+    case SyncEvent::Kind::Fetching: return "fetching";
+    case SyncEvent::Kind::Synced: return "synchronised";
+    case SyncEvent::Kind::Failed: return "sync failed";
+    case SyncEvent::Kind::Outage: return "outage";
+    case SyncEvent::Kind::Recovered: return "recovered";
+  }
+  return "?";
+}
+
+struct FleetSync::Impl {
+  FleetNode& fleet;
+  BeliefsNode& beliefs;
+  SyncOptions options;
+  std::function<void(const SyncEvent&)> on_event;
+
+  struct Peer {
+    PeerSyncStatus status;
+    bool alive = false;
+    Clock::time_point gone_at{};
+    bool due = true;                       // fetch at the next chance
+    std::size_t synced_count = 0;          // the peer's belief count when last synced
+    int synced_comebacks = 0;
+    Clock::time_point last_try{};
+  };
+  mutable std::mutex mutex;
+  std::map<std::string, Peer> peers;
+  std::atomic<bool> stop{false};
+  std::condition_variable_any wake;
+  std::thread worker;
+
+  Impl(FleetNode& f, BeliefsNode& b, SyncOptions o, std::function<void(const SyncEvent&)> e)
+      : fleet(f), beliefs(b), options(std::move(o)), on_event(std::move(e)) {}
+
+  void emit(SyncEvent e) {
+    if (on_event) on_event(e);
+  }
+
+  // One peer: fetch its set and adopt it in one transaction (all or nothing).
+  void sync(const std::string& name) {
+    emit({SyncEvent::Kind::Fetching, name, "", 0, 0, 0, 0});
+    auto set = fleet.fetch(name, options.fetch);
+    std::scoped_lock lock(mutex);
+    Peer& p = peers[name];
+    p.last_try = Clock::now();
+    if (!set) {
+      ++p.status.failures;
+      p.status.in_sync = false;
+      p.due = true;  // retried after options.retry
+      emit({SyncEvent::Kind::Failed, name, set.error().message + fmt::format(" (retrying in {:.0f} s)", options.retry.count() / 1000.0), 0, 0, 0, 0});
+      return;
+    }
+    beliefs::Adoption how;
+    how.source_robot = name;
+    how.transform_sigma_m = options.sigma_m;
+    how.transform_sigma_rad = options.sigma_rad;
+    auto report = beliefs.adopt(set->beliefs, how);
+    if (!report) {
+      ++p.status.failures;
+      p.status.in_sync = false;
+      p.due = true;
+      emit({SyncEvent::Kind::Failed, name, "adoption: " + report.error().message, 0, 0, 0, 0});
+      return;
+    }
+    ++p.status.syncs;
+    p.status.added += report->added;
+    p.status.merged += report->merged;
+    p.status.in_sync = true;
+    p.due = false;
+    emit({SyncEvent::Kind::Synced, name,
+          fmt::format("{} belief(s) in {} chunk(s), {:.2f} s", set->beliefs.size(), set->chunks, set->seconds), report->received,
+          report->added, report->merged, report->skipped.size()});
+  }
+
+  void run() {
+    auto last_periodic = Clock::now();
+    while (!stop) {
+      std::vector<std::string> todo;
+      const bool periodic = Clock::now() - last_periodic >= options.period;
+      if (periodic) last_periodic = Clock::now();
+      {
+        std::scoped_lock lock(mutex);
+        for (const PeerInfo& info : fleet.peers()) {
+          Peer& p = peers[info.robot];
+          p.status.peer = info.robot;
+          if (p.alive && !info.alive) {
+            p.alive = false;
+            p.gone_at = Clock::now();
+            ++p.status.outages;
+            p.status.in_sync = false;
+            emit({SyncEvent::Kind::Outage, info.robot, fmt::format("silent for {:.1f} s", info.silent_s), 0, 0, 0, 0});
+          } else if (!p.alive && info.alive) {
+            if (p.status.outages > 0)
+              emit({SyncEvent::Kind::Recovered, info.robot, fmt::format("back after {:.1f} s; resynchronising", seconds_since(p.gone_at)), 0, 0, 0, 0});
+            p.alive = true;
+            p.due = true;
+          }
+          if (!p.alive || !info.state.world_frame_known) continue;
+          // A comeback (a restart) or a change in what it knows: fetch again.
+          if (info.comebacks != p.synced_comebacks || info.state.belief_count != p.synced_count || periodic) p.due = true;
+          if (p.due && (p.status.failures == 0 || Clock::now() - p.last_try >= options.retry)) {
+            p.synced_comebacks = info.comebacks;
+            p.synced_count = info.state.belief_count;
+            todo.push_back(info.robot);
+          }
+        }
+      }
+      for (const auto& name : todo) {
+        if (stop) break;
+        sync(name);
+      }
+      std::mutex m;
+      std::unique_lock lock(m);
+      wake.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop.load(); });
+    }
+  }
+};
+
+Expected<std::unique_ptr<FleetSync>> FleetSync::start(FleetNode& fleet, BeliefsNode& beliefs, const SyncOptions& options,
+                                                      std::function<void(const SyncEvent&)> on_event) {
+  auto impl = std::make_unique<Impl>(fleet, beliefs, options, std::move(on_event));
+  Impl* raw = impl.get();
+  raw->worker = std::thread([raw] { raw->run(); });
+  return std::unique_ptr<FleetSync>(new FleetSync(std::move(impl)));  // private constructor
+}
+
+FleetSync::FleetSync(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+FleetSync::~FleetSync() {
+  impl_->stop = true;
+  impl_->wake.notify_all();
+  if (impl_->worker.joinable()) impl_->worker.join();
+}
+
+std::vector<PeerSyncStatus> FleetSync::status() const {
+  std::scoped_lock lock(impl_->mutex);
+  std::vector<PeerSyncStatus> out;
+  for (const auto& [name, p] : impl_->peers) out.push_back(p.status);
+  return out;
+}
+
+}  // namespace wpca::nodes
