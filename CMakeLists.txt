@@ -47,6 +47,7 @@ add_subdirectory(idl)
 add_subdirectory(services)
 add_subdirectory(robot)
 add_subdirectory(sharing)
+add_subdirectory(security)
 add_subdirectory(apps)
 
 if(WPCA_DEVELOPER_MODE AND NOT WPCA_FUZZ)
