@@ -37,6 +37,7 @@ if(WPCA_FUZZ)
   add_subdirectory(idl)
   add_subdirectory(services)
   add_subdirectory(sharing)  # the executor and the nodes link it
+  add_subdirectory(security)  # the nodes link it (--security)
   add_subdirectory(tests/fuzz)
   return()
 endif()

@@ -62,7 +62,7 @@ set_tests_properties(bench/fleet_smoke PROPERTIES LABELS bench TIMEOUT 180)
 
 # DDS Security overhead (issue 11 §4): belief-set transfer and query round trip, without and with Security.
 add_executable(security_bench security_bench.cpp)
-target_link_libraries(security_bench PRIVATE wpca::nodes wpca::dds wpca::security wpca::beliefs wpca::wplang fmt::fmt spdlog::spdlog wpca::warnings)
+target_link_libraries(security_bench PRIVATE wpca::nodes wpca::dds wpca::security wpca::beliefs wpca::belief_db wpca::wplang fmt::fmt spdlog::spdlog wpca::warnings)
 target_compile_definitions(security_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(security_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME bench/security_smoke COMMAND security_bench --quick --domain 186)

@@ -23,6 +23,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
 #include "wpca/dds/participant.hpp"
 #include "wpca/nodes/fleet.hpp"
@@ -168,7 +169,9 @@ int main(int argc, char** argv) {
   if (auto f = wpca::security::init_fleet(dir, {"bench"}); !f) return std::cerr << f.error().message << "\n", 1;
   for (const char* m : {"server", "client"})
     if (auto a = wpca::security::add_member(dir, m, {}); !a) return std::cerr << a.error().message << "\n", 1;
-  if (auto a = wpca::security::add_member(dir, wpca::dds::kClientMember, {wpca::security::MemberKind::Client}); !a)
+  wpca::security::IssueOptions client;
+  client.kind = wpca::security::MemberKind::Client;
+  if (auto a = wpca::security::add_member(dir, wpca::dds::kClientMember, client); !a)
     return std::cerr << a.error().message << "\n", 1;
   const std::vector<std::size_t> sizes = quick ? std::vector<std::size_t>{1000} : std::vector<std::size_t>{1000, 10000, 50000};
   const int rounds = quick ? 1 : 3, queries = quick ? 10 : 200;

@@ -169,10 +169,24 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
     if (info.status == Status::DISCOVERED_PARTICIPANT) participants_.insert(handle);
     else if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) participants_.erase(handle);
   }
+#if HAVE_SECURITY
+  // With DDS Security a participant is announced (SPDP) before its handshake:
+  // it counts once authorised.
+  void onParticipantAuthentication(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
+    std::scoped_lock lock(mutex_);
+    const fdds::InstanceHandle_t handle(info.guid);
+    if (info.status == Status::AUTHORIZED_PARTICIPANT) authorized_.insert(handle);
+  }
+#endif
   std::size_t participants() const {
     std::scoped_lock lock(mutex_);
-    return participants_.size();
+    if (!secure) return participants_.size();
+    std::size_t n = 0;
+    for (const auto& p : participants_) n += authorized_.count(p);
+    return n;
   }
+  bool secure = false;  // set before the participant exists
   std::optional<std::string> robot_of(const fdds::InstanceHandle_t& writer) const {
     std::scoped_lock lock(mutex_);
     auto it = robots_.find(writer);
@@ -183,7 +197,7 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
  private:
   mutable std::mutex mutex_;
   std::map<fdds::InstanceHandle_t, std::string> robots_;
-  std::set<fdds::InstanceHandle_t> participants_;
+  std::set<fdds::InstanceHandle_t> participants_, authorized_;
 };
 
 std::size_t Participant::discovered_participants() const { return writers_->participants(); }
@@ -272,6 +286,7 @@ Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const 
   p->domain_id_ = domain_id;
   p->robot_ = options.robot;
   p->writers_ = std::make_unique<WriterPartitions>();
+  p->writers_->secure = security.has_value();
   // Discovery callbacks only: no data status reaches this listener.
   p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id), qos, p->writers_.get(), fdds::StatusMask::none());
   if (!p->participant_) {

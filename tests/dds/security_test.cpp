@@ -83,7 +83,8 @@ class DdsSecurity : public ::testing::Test {
     return received;
   }
 
-  // alpha writes its status; `outsider` reads the fleet for 4 s and must get nothing, and alpha must not discover it.
+  // alpha writes its status; `outsider` reads the fleet for 4 s and must get nothing, and alpha must not
+  // discover it (a participant counts once its handshake succeeded).
   void expect_shut_out(int domain, std::unique_ptr<Participant> outsider) {
     ASSERT_TRUE(outsider);
     auto alpha = make(domain, "alpha", fleet_security(dir_));
@@ -142,7 +143,7 @@ TEST_F(DdsSecurity, ExpiredCertificateIsRefused) {
 
 TEST_F(DdsSecurity, RevokedMemberWithAnOldRevocationListGetsNothing) {
   // bravo keeps a copy of the fleet's files from before its revocation (a stolen robot).
-  const fs::path stolen = dir_ / "stolen";
+  const fs::path stolen = dir_.string() + "_stolen";
   fs::copy(dir_, stolen, fs::copy_options::recursive);
   ASSERT_TRUE(wpca::security::revoke_member(dir_, "bravo"));
   // With the fleet's new list it is refused at once...
@@ -152,6 +153,7 @@ TEST_F(DdsSecurity, RevokedMemberWithAnOldRevocationListGetsNothing) {
   EXPECT_FALSE(refused) << "a revoked member was created with the fleet's revocation list";
   // ...and with its old one the members, who hold the new list, do not let it in.
   expect_shut_out(175, make(175, "bravo", fleet_security(stolen)));
+  fs::remove_all(stolen);
 }
 
 TEST_F(DdsSecurity, MemberWritingInAnotherRobotsPartitionIsRefused) {

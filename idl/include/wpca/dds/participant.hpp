@@ -121,6 +121,7 @@ class Participant {
   [[nodiscard]] std::string sample_robot(const eprosima::fastdds::dds::SampleInfo& info) const;
 
   // Remote participants discovered and not gone (for a Discovery Server: its clients).
+  // With DDS Security: only those whose handshake succeeded.
   [[nodiscard]] std::size_t discovered_participants() const;
 
   [[nodiscard]] int domain_id() const { return domain_id_; }
