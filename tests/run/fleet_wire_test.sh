@@ -53,8 +53,8 @@ exchange() {
   [[ $size -gt 20000 ]] && ok "$mode: captured $size bytes on loopback" || fail "$mode: the capture holds only $size bytes: $(cat "$tmp/$mode.tcpdump")"
 }
 
-# Plaintext that must not be seen: WP strings of the beliefs, their names, topic and partition names.
-secrets=('e{at:(' 'world_frame_image' 'wpca/belief_set_chunks' 'wpca/alpha' 'wpca/bravo' 'camera_pose')
+# Plaintext that must not be seen: WP strings of the beliefs, their names, topic names.
+secrets=('e{at:(' 'world_frame_image' 'camera_pose' 'wpca/belief_set_chunks' 'wpca/beliefs' 'wpca/fleet')
 count_secrets() {  # count_secrets FILE: how many of the strings occur
   local n=0
   for s in "${secrets[@]}"; do grep -a -F -q -- "$s" "$1" && n=$((n + 1)); done
@@ -72,5 +72,13 @@ for s in "${secrets[@]}"; do
 done
 secure=$(count_secrets "$tmp/secure.pcap")
 [[ $secure -eq 0 ]] && ok "with security, none of the ${#secrets[@]} strings is on the wire"
+# The partition names travel only inside the signed permissions documents of the
+# authentication handshake (DDS Security sends them in plaintext by design), never with data.
+for r in alpha bravo; do
+  all=$(grep -a -o -F "wpca/$r" "$tmp/secure.pcap" | wc -l)
+  granted=$(grep -a -o -F "<partition>wpca/$r</partition>" "$tmp/secure.pcap" | wc -l)
+  [[ $all -eq $granted ]] && ok "with security, 'wpca/$r' appears only in permissions documents ($granted times)" ||
+    fail "with security, 'wpca/$r' appears $all times, $granted of them in permissions documents"
+done
 
 exit $((failures > 0))
