@@ -2,7 +2,7 @@
 # Fleets that survive partitions (issue 11 §3). Two robots' belief services
 # (`wpca service beliefs --share`), each in its own network namespace joined
 # by a veth pair, UDP only (shared memory would cross the namespaces). Each
-# store knows 3 planes both see and 400 points only it knows. The link is
+# store knows 3 planes both see and 1000 points only it knows. The link is
 # slowed (tbf) so that a set takes seconds to cross, cut in the middle of an
 # exchange, and restored: both report the outage and the recovery and
 # resynchronise; nothing is lost (every peer point is adopted) and nothing is
@@ -16,7 +16,7 @@ wpca=$1
 make_db=$2
 source "$(dirname "$0")/../support/processes.sh"
 domain=157
-points=400
+points=1000
 
 if [[ $(id -u) -ne 0 ]] || ! command -v ip >/dev/null || ! command -v tc >/dev/null; then
   echo "FAIL: needs root, ip (iproute2) and tc: scripts/setup.sh installs iproute2; CI runs as root"
@@ -49,10 +49,10 @@ ip -n "$ns_b" addr add 10.213.0.2/24 dev "$veth_b"
 ip -n "$ns_a" link set lo up
 ip -n "$ns_b" link set lo up
 link_up
-# About 600 kbit/s each way: a set of 400 points takes a few seconds, so the cut lands mid-exchange.
+# About 1 Mbit/s each way: a set of 400 points takes a few seconds, so the cut lands mid-exchange.
 for side in "$ns_a $veth_a" "$ns_b $veth_b"; do
   set -- $side
-  tc -n "$1" qdisc add dev "$2" root tbf rate 600kbit burst 16kb latency 2s || { echo "FAIL: tc tbf on $2"; exit 1; }
+  tc -n "$1" qdisc add dev "$2" root tbf rate 1mbit burst 16kb latency 2s || { echo "FAIL: tc tbf on $2"; exit 1; }
 done
 
 "$make_db" alpha "$tmp/alpha.db" $points 0.3 >"$tmp/alpha.count" || { echo "FAIL: sharing_make_fleet_db alpha"; exit 1; }
@@ -86,9 +86,9 @@ if wait_for "$tmp/alpha.log" "sync: bravo fetching" 60; then
 else
   fail "alpha never started fetching from bravo: $(tail -5 "$tmp/alpha.log")"
 fi
-sleep 1
+sleep 0.5
 if grep -q "sync: bravo synchronised" "$tmp/alpha.log"; then
-  fail "the exchange finished within 1 s: the link is not slow enough for a cut in the middle"
+  fail "the exchange finished within 0.5 s: the link is not slow enough for a cut in the middle"
 fi
 mark_a=$(lines "$tmp/alpha.log")
 mark_b=$(lines "$tmp/bravo.log")
@@ -126,7 +126,7 @@ stop_all() {
   for p in "$pid_alpha" "$pid_bravo"; do wait "$p" 2>/dev/null; done
 }
 total() {  # total ROBOT: beliefs in its db
-  "$wpca" beliefs --db "$tmp/$1.db" --json 2>/dev/null | python3 -c 'import json,sys; print(len(json.load(sys.stdin)["beliefs"]))'
+  "$wpca" beliefs --db "$tmp/$1.db" --json 2>/dev/null | python3 -c 'import json,sys; print(json.load(sys.stdin)["total_matches"])'
 }
 
 # 2. A restart with beliefs.db: alpha killed with -9, then started again.

@@ -130,7 +130,8 @@ struct SyncOptions {
   std::chrono::milliseconds period{10000};
   std::chrono::milliseconds retry{2000};
   double sigma_m = 0.02, sigma_rad = 0.035;  // 2 cm, 2°
-  FetchOptions fetch{"*", false};
+  // Small chunks, few in flight: a slow or lossy link keeps carrying heartbeats between them.
+  FetchOptions fetch{"*", false, 50, 2};
 };
 
 struct SyncEvent {
