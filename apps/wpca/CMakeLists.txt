@@ -1,6 +1,7 @@
 find_package(CLI11 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
@@ -15,7 +16,7 @@ target_link_libraries(wpca_report
 
 add_executable(wpca main.cpp draw.cpp brain.cpp run.cpp fleet.cpp)
 target_link_libraries(wpca PRIVATE wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes wpca::executor wpca::motion
-  wpca::wplang wpca::security wpca::dds CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
+  wpca::wplang wpca::security wpca::dds CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d wpca::warnings)
 set_target_properties(wpca PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

@@ -19,6 +19,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include "wpca/dds/participant.hpp"
 #include "wpca/nodes/fleet.hpp"
@@ -198,6 +199,8 @@ std::string table(const std::vector<nodes::PeerInfo>& peers) {
 }
 
 int run_list() {
+  // The nodes log to stdout at info: --json keeps stdout for the JSON.
+  if (g_fleet.json) spdlog::set_level(spdlog::level::warn);
   nodes::FleetOptions options;
   options.gone_after = std::chrono::milliseconds(static_cast<long>(g_fleet.gone_after_s * 1000));
   auto observer = nodes::FleetNode::start({g_fleet.domain, ""}, options, {}, [](const nodes::FleetEvent& e) {
