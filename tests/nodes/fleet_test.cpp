@@ -354,7 +354,7 @@ TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    const auto set = planes(20000, "alpha");
+    const auto set = planes(100000, "alpha");  // 10000 chunks of 10, one in flight: seconds, even over shared memory
     auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> {
       return set;
     });
