@@ -9,8 +9,6 @@
 //              with multicast discovery and with the Discovery Server.
 // The processes are this binary started again in a child role.
 //   fleet_bench [--quick] [--domain D]
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -32,9 +30,13 @@
 #include "wpca/nodes/fleet.hpp"
 #include "wpca/wplang/compiler.hpp"
 
-extern char** environ;
+#include "bench_support.hpp"
 
 namespace {
+
+using wpca::bench::planes;
+using wpca::bench::spawn_self;
+using wpca::bench::wait_child;
 
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
@@ -46,45 +48,8 @@ constexpr std::size_t kMaxAdopt = 30000;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-std::vector<wpca::beliefs::Belief> planes(std::size_t n) {
-  std::vector<wpca::beliefs::Belief> out;
-  out.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    wpca::beliefs::Belief b;
-    b.id = static_cast<wpca::beliefs::BeliefId>(13 + i);
-    b.type = wpca::beliefs::BeliefType::Plane;
-    b.name = fmt::format("plane_{}", b.id);
-    // Parallel walls 0.2 m apart: none matches another (Ψ: 0.1 m), so an adoption adds them all.
-    const double d = 0.5 + 0.2 * static_cast<double>(i);
-    b.value = {1, 0, 0, d, d, 0, 1, 2.0};
-    b.uncertainty = {0.01, 0.01};
-    b.wp = fmt::format("e{{at:({:.4f}, 0, 1) m}} wr R2{{u:(0, 1, 0), v:(0, 0, 1)}}", d);
-    b.frame = wpca::beliefs::Frame::World;
-    b.source_robot = "server";
-    b.revision = 1;
-    b.observations = 1;
-    out.push_back(std::move(b));
-  }
-  return out;
-}
 
-pid_t spawn(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), environ) != 0) {
-    std::perror("posix_spawn");
-    std::exit(1);
-  }
-  return pid;
-}
 
-int wait_child(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
-}
 
 // --- child roles -------------------------------------------------------------------
 
@@ -205,7 +170,7 @@ int bench_transfer(int domain, bool quick, std::vector<std::size_t> sizes) {
   for (const std::size_t n : sizes) {
     TransferRow row{n, 1e9, 1e9};
     {  // ours
-      const pid_t server = spawn({"fleet_bench", "child-serve", std::to_string(domain), std::to_string(n)});
+      const pid_t server = spawn_self({"fleet_bench", "child-serve", std::to_string(domain), std::to_string(n)});
       auto client = wpca::nodes::FleetNode::start({domain, "client"});
       if (!client) return 1;
       for (int r = 0; r < rounds; ++r) {
@@ -245,7 +210,7 @@ int bench_transfer(int domain, bool quick, std::vector<std::size_t> sizes) {
       wait_child(server);
     }
     {  // raw Fast DDS
-      const pid_t writer = spawn({"fleet_bench", "child-raw", std::to_string(domain + 1), std::to_string(n)});
+      const pid_t writer = spawn_self({"fleet_bench", "child-raw", std::to_string(domain + 1), std::to_string(n)});
       auto p = wpca::dds::Participant::create(domain + 1, "raw-reader", {"client"});
       if (!p) return 1;
       auto ask = (*p)->writer<wpca::msg::BeliefSetAckPubSubType>(kRawAck);
@@ -289,7 +254,7 @@ int bench_discovery(int domain, bool quick) {
       for (int i = 0; i < n; ++i) {
         std::vector<std::string> args{"fleet_bench", "child-robot", std::to_string(domain + 2 + mode), std::to_string(i), std::to_string(n)};
         if (mode == 1) args.push_back("127.0.0.1:11877");
-        children.push_back(spawn(args));
+        children.push_back(spawn_self(args));
       }
       int failures = 0;
       for (const pid_t c : children) failures += wait_child(c) != 0;

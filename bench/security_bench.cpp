@@ -7,8 +7,6 @@
 // Prints each figure for both, and the ratio secure / plain.
 // The server is this binary started again in a child role.
 //   security_bench [--quick] [--domain D]   (domains D, D+1)
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -31,9 +29,13 @@
 #include "wpca/security/fleet_pki.hpp"
 #include "wpca/wplang/compiler.hpp"
 
-extern char** environ;
+#include "bench_support.hpp"
 
 namespace {
+
+using wpca::bench::planes;
+using wpca::bench::spawn_self;
+using wpca::bench::wait_child;
 
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
@@ -41,26 +43,6 @@ namespace fs = std::filesystem;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-std::vector<wpca::beliefs::Belief> planes(std::size_t n) {
-  std::vector<wpca::beliefs::Belief> out;
-  out.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    wpca::beliefs::Belief b;
-    b.id = static_cast<wpca::beliefs::BeliefId>(13 + i);
-    b.type = wpca::beliefs::BeliefType::Plane;
-    b.name = fmt::format("plane_{}", b.id);
-    const double d = 0.5 + 0.2 * static_cast<double>(i);
-    b.value = {1, 0, 0, d, d, 0, 1, 2.0};
-    b.uncertainty = {0.01, 0.01};
-    b.wp = fmt::format("e{{at:({:.4f}, 0, 1) m}} wr R2{{u:(0, 1, 0), v:(0, 0, 1)}}", d);
-    b.frame = wpca::beliefs::Frame::World;
-    b.source_robot = "server";
-    b.revision = 1;
-    b.observations = 1;
-    out.push_back(std::move(b));
-  }
-  return out;
-}
 
 wpca::Expected<std::unique_ptr<wpca::beliefs::BeliefStore>> symmbot_store(const std::string& robot) {
   auto program = wpca::lang::load_program(std::string(WPCA_SOURCE_DIR) + "/examples/robots/symmbot.wp");
@@ -70,17 +52,6 @@ wpca::Expected<std::unique_ptr<wpca::beliefs::BeliefStore>> symmbot_store(const 
   return std::make_unique<wpca::beliefs::BeliefStore>(std::move(*store));
 }
 
-pid_t spawn(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), environ) != 0) {
-    std::perror("posix_spawn");
-    std::exit(1);
-  }
-  return pid;
-}
 
 bool secure_from(const std::string& fleet_dir) {
   if (fleet_dir == "-") return true;
@@ -109,11 +80,11 @@ struct Figures {
 wpca::Expected<Figures> measure(int domain, std::size_t n, const std::string& fleet_dir, int rounds, int queries) {
   wpca::dds::set_security(std::nullopt);
   if (fleet_dir != "-" && !secure_from(fleet_dir)) return wpca::Error{wpca::ErrorCode::Invalid, "the fleet folder"};
-  const pid_t server = spawn({"security_bench", "child-serve", std::to_string(domain), std::to_string(n), fleet_dir});
+  const pid_t server = spawn_self({"security_bench", "child-serve", std::to_string(domain), std::to_string(n), fleet_dir});
   Figures f;
   auto done = [&](wpca::Expected<Figures> r) {
     kill(server, SIGKILL);
-    waitpid(server, nullptr, 0);
+    wait_child(server);
     wpca::dds::set_security(std::nullopt);
     return r;
   };

@@ -58,11 +58,6 @@ void set_security(std::optional<Security> security) {
   g_security = std::move(security);
 }
 
-bool security_enabled() {
-  std::scoped_lock lock(g_discovery_mutex);
-  return g_security.has_value();
-}
-
 std::string security_member(std::string_view robot) {
   std::scoped_lock lock(g_discovery_mutex);
   if (g_security && !g_security->member.empty()) return g_security->member;

@@ -759,6 +759,43 @@ Expected<fs::path> make_folder(const fs::path& dir, Rollback& rollback) {
   return root;
 }
 
+// A folder for a new fleet: created if missing, locked for the caller, holding no fleet yet.
+struct NewFolder {
+  fs::path root;
+  Fd lock;
+};
+Expected<NewFolder> new_fleet_folder(const fs::path& dir, Rollback& rollback) {
+  auto root = make_folder(dir, rollback);
+  if (!root) return root.error();
+  auto lock = lock_folder(*root, true);
+  if (!lock) return lock.error();
+  if (auto ok = check_no_fleet(*root); !ok) return ok.error();
+  return NewFolder{std::move(*root), std::move(*lock)};
+}
+
+// A self-signed CA certificate (serial 1) and its key: a fleet's CA, or an outsider's own.
+struct SelfSigned {
+  PkeyPtr key;
+  X509Ptr cert;
+};
+Expected<SelfSigned> make_self_signed(const std::string& common_name, const std::string& organization, Clock::time_point not_before,
+                                      Clock::time_point not_after) {
+  auto key = make_key();
+  if (!key) return key.error();
+  auto subject = make_name(common_name, organization);
+  if (!subject) return subject.error();
+  CertificateSpec spec;
+  spec.subject = subject->get();
+  spec.subject_key = key->get();
+  spec.serial = 1;
+  spec.not_before = not_before;
+  spec.not_after = not_after;
+  spec.ca = true;
+  auto cert = make_certificate(spec);
+  if (!cert) return cert.error();
+  return SelfSigned{std::move(*key), std::move(*cert)};
+}
+
 // A member's certificate, key and signed permissions.
 struct MemberDocuments {
   MemberInfo info;
@@ -891,32 +928,18 @@ Expected<FleetInfo> init_fleet(const std::filesystem::path& dir, const InitOptio
                        fmt::format("the CA validity must be 1..{} days, not {}", kMaxCaDays, options.ca_days));
   }
   Rollback rollback;
-  auto root = make_folder(dir, rollback);
-  if (!root) return root.error();
-  auto lock = lock_folder(*root, true);
-  if (!lock) return lock.error();
-  if (auto ok = check_no_fleet(*root); !ok) return ok.error();
-
+  auto folder = new_fleet_folder(dir, rollback);
+  if (!folder) return folder.error();
+  const fs::path& root = folder->root;
   const auto now = whole_seconds(Clock::now());
   const auto not_after = now + std::chrono::hours(24) * options.ca_days;
-  auto key = make_key();
-  if (!key) return key.error();
-  auto subject = make_name(options.fleet_name + " CA", organization_of(options.fleet_name));
-  if (!subject) return subject.error();
-  CertificateSpec spec;
-  spec.subject = subject->get();
-  spec.subject_key = key->get();
-  spec.serial = 1;
-  spec.not_before = now;
-  spec.not_after = not_after;
-  spec.ca = true;
-  auto ca = make_certificate(spec);
+  auto ca = make_self_signed(options.fleet_name + " CA", organization_of(options.fleet_name), now, not_after);
   if (!ca) return ca.error();
 
-  if (auto ok = write_fleet_files(*root, ca->get(), key->get(), now, not_after, rollback); !ok) return ok.error();
-  if (auto ok = save_registry(*root, new_registry(options.fleet_name, now, not_after, 2)); !ok) return ok.error();
+  if (auto ok = write_fleet_files(root, ca->cert.get(), ca->key.get(), now, not_after, rollback); !ok) return ok.error();
+  if (auto ok = save_registry(root, new_registry(options.fleet_name, now, not_after, 2)); !ok) return ok.error();
   rollback.commit();
-  return FleetInfo{options.fleet_name, *root, not_after};
+  return FleetInfo{options.fleet_name, root, not_after};
 }
 
 Expected<MemberInfo> add_member(const std::filesystem::path& dir, std::string_view name, const IssueOptions& options) {
@@ -1078,39 +1101,26 @@ Expected<FleetInfo> make_outsider(const std::filesystem::path& out_dir, std::str
   if (auto ok = check_name(claimed_fleet, "fleet name"); !ok)
     return fleet_error(ok.error().code, out_dir, ok.error().message);
   Rollback rollback;
-  auto root = make_folder(out_dir, rollback);
-  if (!root) return root.error();
-  auto lock = lock_folder(*root, true);
-  if (!lock) return lock.error();
-  if (auto ok = check_no_fleet(*root); !ok) return ok.error();
-
+  auto folder = new_fleet_folder(out_dir, rollback);
+  if (!folder) return folder.error();
+  const fs::path& root = folder->root;
   const auto now = whole_seconds(Clock::now());
   const auto not_after = now + std::chrono::hours(24) * kOutsiderDays;
-  auto key = make_key();
-  if (!key) return key.error();
-  auto subject = make_name(std::string(name), organization_of(claimed_fleet));
-  if (!subject) return subject.error();
-  CertificateSpec spec;
-  spec.subject = subject->get();
-  spec.subject_key = key->get();
-  spec.serial = 1;
-  spec.not_before = now;
-  spec.not_after = not_after;
-  spec.ca = true;  // its own CA: signs its CRL, governance and permissions
-  auto cert = make_certificate(spec);
-  if (!cert) return cert.error();
-  auto docs = member_documents(name, MemberKind::Robot, cert->get(), key->get(), cert->get(), key->get());
+  // Its own CA: it signs its CRL, governance and permissions.
+  auto self = make_self_signed(std::string(name), organization_of(claimed_fleet), now, not_after);
+  if (!self) return self.error();
+  auto docs = member_documents(name, MemberKind::Robot, self->cert.get(), self->key.get(), self->cert.get(), self->key.get());
   if (!docs) return docs.error();
 
-  if (auto ok = write_fleet_files(*root, cert->get(), key->get(), now, not_after, rollback); !ok) return ok.error();
-  if (auto ok = write_member_folder(*root, *docs); !ok) return ok.error();
-  rollback.add(*root / "members" / std::string(name));
+  if (auto ok = write_fleet_files(root, self->cert.get(), self->key.get(), now, not_after, rollback); !ok) return ok.error();
+  if (auto ok = write_member_folder(root, *docs); !ok) return ok.error();
+  rollback.add(root / "members" / std::string(name));
   Json doc = new_registry(claimed_fleet, now, not_after, 2);
   doc["outsider"] = true;
   doc["members"].push_back(member_json(docs->info));
-  if (auto ok = save_registry(*root, doc); !ok) return ok.error();
+  if (auto ok = save_registry(root, doc); !ok) return ok.error();
   rollback.commit();
-  return FleetInfo{std::string(claimed_fleet), *root, not_after};
+  return FleetInfo{std::string(claimed_fleet), root, not_after};
 }
 
 }  // namespace wpca::security

@@ -185,6 +185,41 @@ TEST_F(DdsSecurity, ClientMayAskAndReadButNotWrite) {
   EXPECT_TRUE(viewer->reader<wpca::msg::ShapeQueryReplyPubSubType>(wpca::dds::kQueryReplies)) << "a client may read replies";
 }
 
+TEST_F(DdsSecurity, DepthFramesOfEverySizeArriveWholeEncrypted) {
+  // A frame is fragmented; encryption adds bytes to every fragment, so a
+  // fragment near the 64 kB datagram limit must still fit (Fast DDS 2.9
+  // otherwise fails to cipher it and the sample never arrives).
+  constexpr int kDomain = 179;
+  auto alpha = make(kDomain, "alpha", fleet_security(dir_));
+  auto bravo = make(kDomain, "alpha", fleet_security(dir_, "alpha"));  // two services of one robot
+  ASSERT_TRUE(alpha && bravo);
+  auto w = alpha->writer<wpca::msg::DepthFramePubSubType>(wpca::dds::kDepthFrames);
+  auto r = bravo->reader<wpca::msg::DepthFramePubSubType>(wpca::dds::kDepthFrames);
+  ASSERT_TRUE(w && r);
+  ASSERT_TRUE(wpca::dds::wait_matched(*w, 1, 10s));
+  // Sizes that put the last fragment anywhere in a 64 kB window.
+  for (std::uint32_t k = 0; k < 12; ++k) {
+    wpca::msg::DepthFrame f;
+    f.robot("alpha");
+    f.seq(k);
+    f.camera().width(512);
+    f.camera().height(424);
+    f.depth_m(std::vector<float>(512 * 424 - k * 1391, 1.5f));
+    f.rgb(std::vector<uint8_t>(512 * 424 * 3 - k * 5557, 9));
+    ASSERT_TRUE((*w)->write(&f));
+    wpca::msg::DepthFrame got;
+    fdds::SampleInfo info;
+    bool arrived = false;
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (!arrived && std::chrono::steady_clock::now() < deadline) {
+      if (!(*r)->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100'000'000))) continue;
+      while ((*r)->take_next_sample(&got, &info) == ReturnCode_t::RETCODE_OK)
+        if (info.valid_data && got.seq() == k) arrived = got.depth_m().size() == f.depth_m().size() && got.rgb().size() == f.rgb().size();
+    }
+    EXPECT_TRUE(arrived) << "frame " << k << " (" << f.depth_m().size() * 4 + f.rgb().size() << " bytes) did not arrive whole";
+  }
+}
+
 TEST_F(DdsSecurity, UnknownMemberIsAnErrorNamingIt) {
   wpca::dds::set_security(fleet_security(dir_));
   auto p = Participant::create(178, "test-nobody", {"nobody"});

@@ -66,7 +66,6 @@ struct Security {
 };
 inline constexpr const char* kClientMember = "operator";  // `wpca fleet init` adds it: the tools' identity
 void set_security(std::optional<Security> security);
-[[nodiscard]] bool security_enabled();
 // The member a participant of `robot` ("" for none) is authenticated as.
 [[nodiscard]] std::string security_member(std::string_view robot);
 
