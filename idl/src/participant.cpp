@@ -195,7 +195,30 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
   std::set<fdds::InstanceHandle_t> participants_, authorized_;
 };
 
-std::size_t Participant::discovered_participants() const { return writers_->participants(); }
+// One DomainParticipant per robot, identity, transport and discovery in a
+// process, shared by every Participant made for them (a `wpca run`'s seven
+// services): with DDS Security each participant authenticates each other
+// one, and with one per service the handshakes between two robots' services
+// were lost now and then (issue 11). The last Participant deletes it.
+struct Participant::Core {
+  fdds::DomainParticipant* participant = nullptr;
+  std::unique_ptr<WriterPartitions> writers;
+  std::mutex mutex;  // topics
+  std::map<std::string, fdds::Topic*, std::less<>> topics;
+  ~Core() {
+    if (!participant) return;
+    participant->delete_contained_entities();
+    participant->set_listener(nullptr);
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+};
+
+namespace {
+std::mutex g_cores_mutex;
+std::map<std::string, std::weak_ptr<Participant::Core>> g_cores;
+}  // namespace
+
+std::size_t Participant::discovered_participants() const { return core_->writers->participants(); }
 
 std::string Participant::sample_robot(const fdds::SampleInfo& info) const {
   // A writer of this participant (the robot's own): its partition is ours.
@@ -203,7 +226,7 @@ std::string Participant::sample_robot(const fdds::SampleInfo& info) const {
   if (guid.guidPrefix == participant_->guid().guidPrefix) return robot_;
   // Discovery of a writer precedes its samples; allow the discovery thread a moment.
   for (int attempt = 0; attempt < 50; ++attempt) {
-    if (auto robot = writers_->robot_of(info.publication_handle)) return *robot;
+    if (auto robot = core_->writers->robot_of(info.publication_handle)) return *robot;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   return {};
@@ -280,20 +303,34 @@ Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const 
   std::unique_ptr<Participant> p(new Participant());  // private constructor
   p->domain_id_ = domain_id;
   p->robot_ = options.robot;
-  p->writers_ = std::make_unique<WriterPartitions>();
-  p->writers_->secure = security.has_value();
-  // Discovery callbacks only: no data status reaches this listener.
-  p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id), qos, p->writers_.get(), fdds::StatusMask::none());
-  if (!p->participant_) {
-    if (security)
-      return Error{ErrorCode::Invalid,
-                   fmt::format("DDS Security refused member '{}' of fleet '{}' (a certificate expired, revoked or not signed by the fleet's CA, "
-                               "or permissions that do not name it: see `wpca fleet list {}`)",
-                               member, security->fleet_dir, security->fleet_dir)};
-    return Error{ErrorCode::Io, disc.kind == Discovery::Kind::Server
-                                    ? fmt::format("cannot start a discovery server on {}:{} (is the port in use?)", disc.host, disc.port)
-                                    : fmt::format("cannot create a DDS participant on domain {}", domain_id)};
+  {
+    // A Discovery Server is a participant of its own; every other one is shared.
+    const std::string key = fmt::format("{}|{}|{}|{}|{}|{}:{}|{}", domain_id, options.robot, member, shared_memory(), static_cast<int>(disc.kind),
+                                        disc.host, disc.port, security ? security->fleet_dir : "");
+    std::scoped_lock lock(g_cores_mutex);
+    if (disc.kind != Discovery::Kind::Server)
+      if (auto it = g_cores.find(key); it != g_cores.end()) p->core_ = it->second.lock();
+    if (!p->core_) {
+      auto core = std::make_shared<Core>();
+      core->writers = std::make_unique<WriterPartitions>();
+      core->writers->secure = security.has_value();
+      // Discovery callbacks only: no data status reaches this listener.
+      core->participant = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id), qos, core->writers.get(), fdds::StatusMask::none());
+      if (!core->participant) {
+        if (security)
+          return Error{ErrorCode::Invalid,
+                       fmt::format("DDS Security refused member '{}' of fleet '{}' (a certificate expired, revoked or not signed by the fleet's "
+                                   "CA, or permissions that do not name it: see `wpca fleet list {}`)",
+                                   member, security->fleet_dir, security->fleet_dir)};
+        return Error{ErrorCode::Io, disc.kind == Discovery::Kind::Server
+                                        ? fmt::format("cannot start a discovery server on {}:{} (is the port in use?)", disc.host, disc.port)
+                                        : fmt::format("cannot create a DDS participant on domain {}", domain_id)};
+      }
+      if (disc.kind != Discovery::Kind::Server) g_cores[key] = core;
+      p->core_ = std::move(core);
+    }
   }
+  p->participant_ = p->core_->participant;
   fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
   fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
   if (!options.robot.empty()) {
@@ -308,19 +345,29 @@ Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const 
 }
 
 Participant::~Participant() {
-  if (!participant_) return;
-  participant_->delete_contained_entities();
-  participant_->set_listener(nullptr);
-  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  if (!core_) return;
+  // This Participant's writers and readers go now; the shared DomainParticipant with its topics when the last one goes.
+  for (fdds::Publisher* pub : {publisher_, public_publisher_})
+    if (pub) {
+      pub->delete_contained_entities();
+      participant_->delete_publisher(pub);
+    }
+  for (fdds::Subscriber* sub : {subscriber_, public_subscriber_, fleet_subscriber_})
+    if (sub) {
+      sub->delete_contained_entities();
+      participant_->delete_subscriber(sub);
+    }
 }
 
 Expected<fdds::Topic*> Participant::topic(const TopicSpec& spec, fdds::TypeSupport type) {
-  if (auto it = topics_.find(spec.name); it != topics_.end()) return it->second;
+  std::scoped_lock lock(core_->mutex);
+  auto& topics = core_->topics;
+  if (auto it = topics.find(spec.name); it != topics.end()) return it->second;
   if (type.register_type(participant_, spec.type) != ReturnCode_t::RETCODE_OK)
     return Error{ErrorCode::Internal, fmt::format("cannot register DDS type {}", spec.type)};
   fdds::Topic* t = participant_->create_topic(spec.name, spec.type, fdds::TOPIC_QOS_DEFAULT);
   if (!t) return Error{ErrorCode::Io, fmt::format("cannot create DDS topic {}", spec.name)};
-  topics_.emplace(spec.name, t);
+  topics.emplace(spec.name, t);
   return t;
 }
 

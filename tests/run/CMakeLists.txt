@@ -20,6 +20,7 @@ add_test(NAME run/fleet_wire
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_wire_test.sh $<TARGET_FILE:wpca> $<TARGET_FILE:sharing_make_fleet_db>)
 set_tests_properties(run/fleet_wire PROPERTIES LABELS "dds;integration" TIMEOUT 300 RUN_SERIAL TRUE)
 
-# The two-robot example with DDS Security on (issue 11; domain 185) is not in ctest: with one secure
-# participant per service, some handshakes between the two robots' processes are lost now and then and
-# it completes in about half of the runs. Run it by hand: bash tests/run/fleet_secure_example_test.sh build/bin/wpca . 185
+# The two-robot example with DDS Security on (issue 11; domain 185).
+add_test(NAME run/fleet_secure_example
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_secure_example_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR} 185)
+set_tests_properties(run/fleet_secure_example PROPERTIES LABELS "dds;integration;e2e" TIMEOUT 400)

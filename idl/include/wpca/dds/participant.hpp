@@ -87,10 +87,12 @@ struct ParticipantOptions {
 
 class Participant {
  public:
-  // `name` shows in discovery tools (e.g. "wpca-beliefs").
+  // `name` shows in discovery tools (e.g. "wpca-beliefs"; a shared one keeps its first name).
   [[nodiscard]] static Expected<std::unique_ptr<Participant>> create(int domain_id, const std::string& name,
                                                                     const ParticipantOptions& options = {});
-  ~Participant();  // deletes every entity, then the participant (a live one at exit crashes)
+  // Participants of one robot (or none) and one identity share a DomainParticipant
+  // in a process (one DDS participant per robot, not per service).
+  ~Participant();  // deletes its writers and readers; the last one the DomainParticipant (a live one at exit crashes)
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
@@ -139,17 +141,20 @@ class Participant {
 
   class WriterPartitions;  // DomainParticipantListener: remote writer GUID -> its robot partition
 
+ public:
+  struct Core;  // the DomainParticipant, shared by the Participants of one robot and identity in a process
+
+ private:
   int domain_id_ = 0;
   std::string robot_;
   std::string member_;
-  std::unique_ptr<WriterPartitions> writers_;
-  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  std::shared_ptr<Core> core_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;  // core_'s
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;          // the robot's partition (or the default one)
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::Publisher* public_publisher_ = nullptr;   // the default partition: Public topics
   eprosima::fastdds::dds::Subscriber* public_subscriber_ = nullptr;
   eprosima::fastdds::dds::Subscriber* fleet_subscriber_ = nullptr;  // wpca/*
-  std::map<std::string, eprosima::fastdds::dds::Topic*, std::less<>> topics_;
 };
 
 // Wait until at least `count` remote endpoints match, or the timeout passes.
