@@ -8,3 +8,8 @@ add_test(NAME clients/query_fastdds_and_cyclone
     $<TARGET_FILE:wpca_query_fastdds> $<TARGET_FILE:wpca_query_cyclone>)
 set_tests_properties(clients/query_fastdds_and_cyclone PROPERTIES LABELS "integration;dds" TIMEOUT 180
   ENVIRONMENT "WPCA_TEST_DOMAIN=91;STORE_READY=frames replayed;STORE_CMD=$<TARGET_FILE:wpca> replay --world ${PROJECT_SOURCE_DIR}/examples/worlds/lab.wp --seed 3 ${lab_poses_text} --store :memory: --domain {domain}")
+
+# The Fast DDS client in a secure fleet (issue 11): answered with --security, not without (domain 187).
+add_test(NAME clients/query_fastdds_secure
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/secure_client_test.sh $<TARGET_FILE:wpca> $<TARGET_FILE:wpca_query_fastdds> ${PROJECT_SOURCE_DIR} 187)
+set_tests_properties(clients/query_fastdds_secure PROPERTIES LABELS "integration;dds" TIMEOUT 180)
