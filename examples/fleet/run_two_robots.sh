@@ -51,7 +51,7 @@ for _ in $(seq 1200); do
   sleep 0.1
 done
 grep -E "world frame|after [0-9]+ cycles" "$out/alpha.log" || true
-"$wpca" "${security[@]}" fleet --json --wait 2 --domain "$domain" >"$out/fleet.json"
+"$wpca" "${security[@]}" fleet --json --wait 5 --domain "$domain" >"$out/fleet.json"
 echo "the fleet: $(grep -c '"robot"' "$out/fleet.json") robot(s) live (see $out/fleet.json)"
 
 echo
