@@ -1,6 +1,6 @@
 #pragma once
 // The WP primitives perception finds (thesis §3.6.3): planes [R×R] = e ≀ R²,
-// lines R = e ≀ R (plane pairs), points e (plane triples), and the world
+// lines R = e ≀ R (plane pairs), points e (plane triples), cylinders O ≀ R, and the world
 // frame e ≀ [R×R] ≀ Z3 (Algorithms 5-7). All in the robot frame.
 
 #include <array>
@@ -35,6 +35,21 @@ struct Plane : geom::Plane {
   std::vector<int> pixels;     // inlier pixel indices (row-major)
 };
 
+// A cylinder O ≀ R (a circle's rotation group wreathed with translation along
+// the axis): pillars, a tunnel's curved wall. Found by the organized
+// segmenter from regions that are smooth but not flat (CAPE, Proença & Gao 2018).
+struct Cylinder {
+  Eigen::Vector3d axis_point = Eigen::Vector3d::Zero();  // on the axis, at the middle of the inliers' extent along it
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();       // unit
+  double radius_m = 0.0;
+  double length_m = 0.0;       // the inliers' extent along the axis
+  double rms_m = 0.0;          // RMS radial residual
+  std::size_t support = 0;
+  double area_m2 = 0.0;        // the seen part of the surface
+  bool convex = true;          // seen from outside (a pillar) or inside (a tunnel)
+  std::vector<int> pixels;
+};
+
 struct Line : geom::Line {  // point + t·direction, direction unit
   int plane_a = -1, plane_b = -1;
   double uncertainty = 0.0;          // from the two planes' RMS errors
@@ -62,6 +77,7 @@ struct WpSet {
   Status status = Status::Ok;
   std::string message;
   std::vector<Plane> planes;
+  std::vector<Cylinder> cylinders;
   std::vector<Line> lines;
   std::vector<Point> points;
   int floor = -1;  // index into planes
