@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,13 @@ struct DepthFrame {
   Eigen::Isometry3d robot_T_camera = Eigen::Isometry3d::Identity();
   bool has_true_pose = false;
   Eigen::Isometry3d world_T_robot = Eigen::Isometry3d::Identity();  // ground truth (simulator, mocap)
+  // The camera's own accelerometer (TUM's accelerometer.txt), as a specific
+  // force in the camera frame in m/s²: it points up when the camera is still.
+  std::optional<Eigen::Vector3d> accelerometer_camera_mps2;
+  // Sources that give points, not depth (an organized PCD): one camera-frame
+  // point per pixel, NaN where unknown; back-projection then uses these, and
+  // depth_m holds their z.
+  std::vector<Eigen::Vector3f> points_camera;
 
   [[nodiscard]] std::size_t pixels() const { return static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height); }
   [[nodiscard]] float depth(int u, int v) const { return depth_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(camera.width) + static_cast<std::size_t>(u)]; }
