@@ -67,3 +67,19 @@ target_compile_definitions(security_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOU
 set_target_properties(security_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME bench/security_smoke COMMAND security_bench --quick --domain 186)
 set_tests_properties(bench/security_smoke PROPERTIES LABELS bench TIMEOUT 180)
+
+# Segmentation on real VGA frames (../shared/data) and the 100 simulated
+# frames: organized vs PCL RANSAC (1/9, 1/3) vs PCL's
+# OrganizedMultiPlaneSegmentation, one core (issue 9). A smoke run: one frame
+# of each real set, 4 simulated, one iteration.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io features segmentation)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+add_executable(segment_bench segment_bench.cpp)
+target_link_libraries(segment_bench PRIVATE wpca::perception wpca::robot_sim benchmark::benchmark fmt::fmt opencv_core opencv_imgcodecs
+  ${PCL_LIBRARIES} wpca::warnings)
+target_include_directories(segment_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(segment_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(segment_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" WPCA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+set_target_properties(segment_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_test(NAME bench/segment_smoke COMMAND segment_bench --quick)
+set_tests_properties(bench/segment_smoke PROPERTIES LABELS bench TIMEOUT 300)

@@ -15,7 +15,13 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
     set.status = Status::EmptyFrame;
     return set;
   }
-  set.planes = config.segmenter == Segmenter::Ransac ? ransac_planes(cloud, config.ransac) : organized_planes(cloud, config.organized);
+  if (config.segmenter == Segmenter::Ransac) {
+    set.planes = ransac_planes(cloud, config.ransac);
+  } else {
+    auto found = organized_segment(cloud, config.organized);
+    set.planes = std::move(found.planes);
+    set.cylinders = std::move(found.cylinders);
+  }
   std::erase_if(set.planes, [&](const Plane& p) { return p.area_m2 < config.min_area_m2; });
   if (set.planes.empty()) {
     set.status = Status::NoPlanes;

@@ -38,17 +38,49 @@ struct RansacConfig {
 // model); each plane refit by SVD of its inliers. Deterministic.
 [[nodiscard]] std::vector<Plane> ransac_planes(const Cloud& cloud, const RansacConfig& config = {});
 
+// The organized segmenter (CAPE-like: Proença & Gao, IROS 2018). Depth noise
+// grows with the square of the range: sigma(z) = noise_sigma0_m +
+// b * z², z the range in metres (Kinect v1: Khoshelham & Elberink 2012,
+// b ~ 1.4e-3 /m; Kinect v2: Fankhauser et al. 2015, the simulator's model,
+// b ~ 0.3e-3 /m). b is measured in every frame (the median over the image
+// cells of their RMS beyond sigma0, over z²: most cells are flat) and kept
+// within [noise_quadratic_min, noise_quadratic_max]; every tolerance below is
+// in these sigmas.
 struct OrganizedConfig {
-  int cell_px = 8;                  // cells of cell x cell pixels
-  double max_cell_rms_m = 0.012;    // a cell is planar if its fit is this good (plus depth-dependent slack)
-  double merge_angle_deg = 8.0;     // region growing between neighbouring cells
-  double merge_distance_m = 0.03;
-  std::size_t min_support = 800;
-  int min_cell_points = 20;
+  int cell_px = 10;                   // cells of cell x cell pixels
+  double noise_sigma0_m = 0.001;
+  double noise_quadratic_min = 0.0002, noise_quadratic_max = 0.002;  // b, per metre
+  double min_cell_valid = 0.6;        // share of a cell's pixels with depth for it to be fitted
+  double cell_sigmas = 3.0;           // a cell is planar if its RMS is within this many sigmas
+  double smooth_angle_deg = 15.0;     // neighbouring cells of one smooth surface differ by less
+  double region_sigmas = 3.0;         // a region (or two merged) is one plane if its RMS is within this many sigmas ...
+  double region_rms_floor_m = 0.006;  // ... or within this (real depth is biased: a desk bends a few mm)
+  double merge_angle_deg = 12.0;      // planes closer than this in normal are tested for a merge
+  double pixel_sigmas = 3.0;          // a pixel is on a primitive within this many sigmas ...
+  double pixel_tolerance_floor_m = 0.01;  // ... or this distance
+  std::size_t min_support = 800;      // smallest primitive kept (pixels)
+  // Cylinders (O ≀ R): a smooth region that is not a plane, whose cell
+  // normals are all perpendicular to one axis and whose points lie on a circle
+  // about it within the noise.
+  double min_radius_m = 0.05, max_radius_m = 10.0;
+  double max_axis_spread = 0.05;      // smallest/total eigenvalue of the normals' scatter
+  bool cylinders = true;
 };
 
-// The fast path: NaN-aware plane fits on the image grid, region growing over
-// cells, refit, then pixel-level inlier assignment.
+struct OrganizedResult {
+  std::vector<Plane> planes;         // largest first
+  std::vector<Cylinder> cylinders;   // largest first; their pixels are in no plane
+  double noise_quadratic_per_m = 0;  // b of this frame's noise model
+  double noise_sigma0_m = 0;
+  [[nodiscard]] double sigma_m(double range_m) const { return noise_sigma0_m + noise_quadratic_per_m * range_m * range_m; }
+};
+
+// The fast path: plane fits on image cells (NaN pixels skipped), smooth
+// regions grown over neighbouring cells, each region tested as one plane on
+// its merged moments (no refits over pixels), a cylinder, or split into
+// planes; planes merged by a moment test; then every pixel near a primitive
+// assigned to the nearest one within the depth-dependent tolerance.
+[[nodiscard]] OrganizedResult organized_segment(const Cloud& cloud, const OrganizedConfig& config = {});
 [[nodiscard]] std::vector<Plane> organized_planes(const Cloud& cloud, const OrganizedConfig& config = {});
 
 // The thesis's choice (§3.7.1): every 3rd point in row-major order.
