@@ -14,7 +14,7 @@ target_link_libraries(wpca_report
   PUBLIC wpca::core wpca::beliefs wpca::robot_sim Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
 
-add_executable(wpca main.cpp draw.cpp brain.cpp run.cpp fleet.cpp)
+add_executable(wpca main.cpp perceive.cpp draw.cpp brain.cpp run.cpp fleet.cpp)
 target_link_libraries(wpca PRIVATE wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes wpca::executor wpca::motion
   wpca::wplang wpca::security wpca::dds CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d wpca::warnings)

@@ -1,8 +1,8 @@
 // wpca — the robot side of WPCA.
 //   wpca sim WORLD.wp --out DIR [--pose x,y,yaw_deg]... [--random N] [--seed S]
 //       render simulated Kinect v2 frames into a recording folder
-//   wpca perceive DIR [--segmenter organized|ransac] [--subsample grid|thesis|full] [--png DIR]
-//       print the WPs found in each recorded frame; draw them as PNG
+//   wpca perceive PATH [--camera FILE | --intrinsics fx,fy,cx,cy ...] [--first N --count N --stride N] [--png DIR]
+//       print the WPs found in each frame of a recording or depth file; draw them as PNG (perceive.hpp)
 //   wpca replay | service | beliefs | query   (brain.hpp: beliefs over DDS)
 // Exit status: 0 ok, 1 bad input (one line naming the file and field), 2 usage.
 #include <cmath>
@@ -17,7 +17,7 @@
 #include "run.hpp"
 #include "fleet.hpp"
 #include "wpca/nodes/fleet.hpp"
-#include "draw.hpp"
+#include "perceive.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/pose_value.hpp"
 #include "wpca/robot/recording.hpp"
@@ -84,38 +84,6 @@ int run_sim(const std::string& world_path, const std::string& world_name, const 
   return 0;
 }
 
-int run_perceive(const std::string& folder, const std::string& segmenter, const std::string& subsample, const std::string& png_dir) {
-  auto frames = robot::read_recording(folder);
-  if (!frames) {
-    std::cerr << "wpca perceive: " << frames.error().message << "\n";
-    return 1;
-  }
-  perception::PerceptionConfig config;
-  config.segmenter = segmenter == "ransac" ? perception::Segmenter::Ransac : perception::Segmenter::Organized;
-  if (subsample == "thesis") config.ransac = perception::thesis_ransac();  // §3.7.1: every 3rd point, 1/3
-  if (subsample == "full") config.ransac.subsample = 1;
-  if (!png_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(png_dir, ec);
-    if (ec) {
-      std::cerr << fmt::format("wpca perceive: --png {}: cannot create the folder: {}\n", png_dir, ec.message());
-      return 1;
-    }
-  }
-  for (std::size_t i = 0; i < frames->size(); ++i) {
-    const auto& f = (*frames)[i];
-    const auto set = perception::perceive(f, config);
-    std::cout << fmt::format("frame {} (t = {:.3f} s, {} valid pixels): {} planes, {} lines, {} points{}\n", i, f.timestamp_s, f.valid_pixels(),
-                             set.planes.size(), set.lines.size(), set.points.size(), set.world_frame ? ", world frame found" : "");
-    std::cout << perception::describe(set);
-    if (!png_dir.empty()) {
-      const std::string path = fmt::format("{}/frame_{:06d}.png", png_dir, i);
-      if (!app::draw_wp_set(f, set, path)) std::cerr << "wpca perceive: cannot write " << path << "\n";
-    }
-  }
-  return 0;
-}
-
 int run(int argc, char** argv) {
   CLI::App app{"wpca: the simulated Symmbot, its perception and its beliefs over DDS"};
   app.require_subcommand(1);
@@ -154,18 +122,8 @@ int run(int argc, char** argv) {
   sim->add_option("--seed", seed, "seed of the noise and the random poses")->capture_default_str();
   sim->add_flag("--no-noise", no_noise, "ideal depth: no noise, dropout or grazing loss");
 
-  auto* perceive = app.add_subcommand("perceive", "print the WPs found in each frame of a recording (WPCA or TUM RGB-D folder)");
-  std::string folder, segmenter = "organized", png_dir;
-  perceive->add_option("folder", folder, "recording folder")->required()->check(CLI::ExistingDirectory);
-  perceive->add_option("--segmenter", segmenter, "organized (fast, default) or ransac (PCL)")
-      ->check(CLI::IsMember({"organized", "ransac"}))
-      ->capture_default_str();
-  std::string subsample = "grid";
-  perceive->add_option("--subsample", subsample,
-                       "points RANSAC sees: grid (every 3rd pixel in u and v, 1/9), thesis (every 3rd point, 1/3, as §3.7.1), full")
-      ->check(CLI::IsMember({"grid", "thesis", "full"}))
-      ->capture_default_str();
-  perceive->add_option("--png", png_dir, "write one PNG per frame here: planes coloured, lines red, world frame axes");
+  app::PerceiveOptions perceive_options;
+  app::add_perceive_command(app, perceive_options);
 
   CLI::App* service = app::add_brain_commands(app);
   app::add_run_commands(app, *service);
@@ -204,7 +162,7 @@ int run(int argc, char** argv) {
   if (const int status = app::run_run(); status >= 0) return status;
   if (const int status = app::run_brain(); status >= 0) return status;
   if (sim->parsed()) return run_sim(world_path, world_name, robot_path, out, poses, random_count, seed, !no_noise);
-  return run_perceive(folder, segmenter, subsample, png_dir);
+  return app::run_perceive(perceive_options);
 }
 
 }  // namespace

@@ -148,7 +148,7 @@ TEST_F(RecordingReader, DocumentShapeIsChecked) {
 
 TEST_F(RecordingReader, CameraFieldsAreChecked) {
   EXPECT_EQ(error_after([](json& d) { d["frames"][0].erase("camera"); }),
-            file() + ": frames[0].camera is missing (it must be an object with width, height, fx, fy, cx, cy, distortion)");
+            file() + ": frames[0].camera is missing (it must be an object with width, height, fx, fy, cx, cy (and optionally distortion, min_range_m, max_range_m))");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"]["width"] = "8"; }),
             file() + ": frames[0].camera.width must be an integer in [1, 8192], got \"8\"");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"]["height"] = 0; }),
@@ -157,18 +157,31 @@ TEST_F(RecordingReader, CameraFieldsAreChecked) {
             file() + ": frames[0].camera.width must be an integer in [1, 8192], got 7.5");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"]["width"] = 100000; }),
             file() + ": frames[0].camera.width must be an integer in [1, 8192], got 100000");
-  EXPECT_EQ(error_after([](json& d) { d["frames"][1]["camera"]["fy"] = -3; }),
-            file() + ": frames[1].camera.fy must be a positive number, got -3");
+  EXPECT_EQ(error_after([](json& d) { d["frames"][1]["camera"]["fy"] = 0; }),
+            file() + ": frames[1].camera.fy must be a nonzero number (negative is allowed), got 0");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"].erase("cx"); }),
             file() + ": frames[0].camera.cx is missing (it must be a number)");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"]["cy"] = nullptr; }),
             file() + ": frames[0].camera.cy must be a number, got null");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"]["distortion"] = {0, 0, 0, 0}; }),
-            file() + ": frames[0].camera.distortion must be an array of 5 numbers (k1, k2, p1, p2, k3), got an array of 4");
+            file() + ": frames[0].camera.distortion must be an array of 5 numbers (k1, k2, p1, p2, k3) or null, got an array of 4");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"]["distortion"][2] = "a"; }),
             file() + ": frames[0].camera.distortion[2] must be a number, got \"a\"");
   EXPECT_EQ(error_after([](json& d) { d["frames"][0]["camera"]["min_range_m"] = 5.0; }),
             file() + ": frames[0].camera.min_range_m and max_range_m must satisfy 0 <= min < max, got 5 and 4.5");
+}
+
+TEST_F(RecordingReader, NegativeFocalLengthAndNoDistortionAreAccepted) {
+  // ICL-NUIM's camera has fy < 0 (y up); distortion is optional (default none).
+  auto r = read_edited([](json& d) {
+    d["frames"][0]["camera"]["fy"] = -10.0;
+    d["frames"][0]["camera"].erase("distortion");
+    d["frames"][1]["camera"]["distortion"] = nullptr;
+  });
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_DOUBLE_EQ((*r)[0].camera.fy, -10.0);
+  EXPECT_FALSE((*r)[0].camera.distorted());
+  EXPECT_FALSE((*r)[1].camera.distorted());
 }
 
 TEST_F(RecordingReader, ImagePathsAreChecked) {

@@ -11,9 +11,13 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "image_bytes.hpp"
+#include "wpca/robot/reader.hpp"
+
 namespace wpca::robot {
 
 namespace fs = std::filesystem;
+using detail::png_header;
 
 namespace {
 
@@ -128,8 +132,8 @@ struct JsonReader {
   [[nodiscard]] Expected<CameraIntrinsics> camera(const json& object, const std::string& where) const {
     const std::string field = where + ".camera";
     const json* j = find(object, "camera");
-    if (!j) return missing(field, "an object with width, height, fx, fy, cx, cy, distortion");
-    if (!j->is_object()) return bad(field, "an object with width, height, fx, fy, cx, cy, distortion", *j);
+    if (!j) return missing(field, "an object with width, height, fx, fy, cx, cy (and optionally distortion, min_range_m, max_range_m)");
+    if (!j->is_object()) return bad(field, "an object with width, height, fx, fy, cx, cy (and optionally distortion, min_range_m, max_range_m)", *j);
     CameraIntrinsics c;
     // At most 8192 pixels a side: a frame then fits in memory several times over.
     auto width = integer(*j, "width", field, 1, 8192);
@@ -142,14 +146,15 @@ struct JsonReader {
       if (!x) return x.error();
       *out = *x;
     }
-    if (!(c.fx > 0)) return bad(field + ".fx", "a positive number", j->at("fx"));
-    if (!(c.fy > 0)) return bad(field + ".fy", "a positive number", j->at("fy"));
+    // Negative focal lengths are cameras with flipped axes (ICL-NUIM's fy < 0); zero is no camera.
+    if (c.fx == 0) return bad(field + ".fx", "a nonzero number (negative is allowed)", j->at("fx"));
+    if (c.fy == 0) return bad(field + ".fy", "a nonzero number (negative is allowed)", j->at("fy"));
     const json* d = find(*j, "distortion");
-    const char* must = "an array of 5 numbers (k1, k2, p1, p2, k3)";
-    if (!d) return missing(field + ".distortion", must);
-    if (!d->is_array() || d->size() != 5) return bad(field + ".distortion", must, *d);
+    const char* must = "an array of 5 numbers (k1, k2, p1, p2, k3) or null";
+    c.k1 = c.k2 = c.p1 = c.p2 = c.k3 = 0.0;  // absent or null: no distortion
+    if (d && !d->is_null() && (!d->is_array() || d->size() != 5)) return bad(field + ".distortion", must, *d);
     double* coefficients[] = {&c.k1, &c.k2, &c.p1, &c.p2, &c.k3};
-    for (std::size_t i = 0; i < 5; ++i) {
+    for (std::size_t i = 0; d && d->is_array() && i < 5; ++i) {
       auto x = number((*d)[i], fmt::format("{}.distortion[{}]", field, i));
       if (!x) return x.error();
       *coefficients[i] = *x;
@@ -164,120 +169,6 @@ struct JsonReader {
     return c;
   }
 };
-
-// The size and pixel format from a PNG's IHDR chunk, read before decoding so
-// that a bad header cannot make the decoder allocate an arbitrary image.
-struct PngHeader {
-  std::uint32_t width = 0, height = 0;
-  int bit_depth = 0, colour_type = 0;
-};
-Expected<PngHeader> png_header(std::string_view bytes, const std::string& file) {
-  static constexpr unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  if (bytes.size() < 33 || std::memcmp(bytes.data(), signature, 8) != 0 || bytes.substr(12, 4) != "IHDR")
-    return Error{ErrorCode::Parse, fmt::format("{}: not a PNG file (no PNG signature and IHDR header)", file)};
-  auto be32 = [&](std::size_t at) {
-    std::uint32_t v = 0;
-    for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
-    return v;
-  };
-  return PngHeader{be32(16), be32(20), static_cast<unsigned char>(bytes[24]), static_cast<unsigned char>(bytes[25])};
-}
-
-cv::Mat decode_png(std::string_view bytes, int flags) {
-  try {
-    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
-    return cv::imdecode(buffer, flags);
-  } catch (const cv::Exception&) {
-    return {};
-  }
-}
-
-Expected<std::string> read_bytes(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return Error{ErrorCode::Io, fmt::format("{}: no such file", path.string())};
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream bytes;
-  bytes << in.rdbuf();
-  if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot read the file", path.string())};
-  return bytes.str();
-}
-
-// "timestamp path" lines of a TUM list file (depth.txt), comments skipped.
-Expected<std::vector<std::pair<double, std::string>>> read_tum_list(const fs::path& path) {
-  std::vector<std::pair<double, std::string>> out;
-  std::ifstream in(path);
-  if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot read the file", path.string())};
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    std::istringstream fields(line);
-    double t = 0;
-    std::string rest;
-    if (!(fields >> t >> rest) || !std::isfinite(t))
-      return Error{ErrorCode::Parse, fmt::format("{}:{}: expected \"timestamp path\" (a finite number of seconds, then a PNG path), got \"{}\"", path.string(), number,
-                               line.substr(0, 60))};
-    out.emplace_back(t, rest);
-  }
-  return out;
-}
-
-// "t tx ty tz qx qy qz qw" lines of a TUM trajectory; a missing file is no ground truth.
-Expected<std::vector<std::pair<double, Eigen::Isometry3d>>> read_tum_trajectory(const fs::path& path) {
-  std::vector<std::pair<double, Eigen::Isometry3d>> truth;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return truth;
-  std::ifstream in(path);
-  if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot read the file", path.string())};
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    std::istringstream f(line);
-    double v[8];
-    bool ok = true;
-    for (double& x : v) ok = ok && (f >> x) && std::isfinite(x);
-    if (!ok) return Error{ErrorCode::Parse, fmt::format("{}:{}: expected 8 finite numbers \"t tx ty tz qx qy qz qw\", got \"{}\"", path.string(), number, line.substr(0, 60))};
-    const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
-    if (!(q.norm() > 1e-6)) return Error{ErrorCode::Invalid, fmt::format("{}:{}: the quaternion (qx qy qz qw) must not be zero", path.string(), number)};
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    pose.linear() = q.normalized().toRotationMatrix();
-    pose.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
-    truth.emplace_back(v[0], pose);
-  }
-  return truth;
-}
-
-Expected<std::vector<DepthFrame>> read_tum(const fs::path& folder) {
-  const CameraIntrinsics camera = tum_intrinsics();
-  auto truth = read_tum_trajectory(folder / "groundtruth.txt");
-  if (!truth) return truth.error();
-  auto list = read_tum_list(folder / "depth.txt");
-  if (!list) return list.error();
-  std::vector<DepthFrame> frames;
-  for (const auto& [t, name] : *list) {
-    auto bytes = read_bytes(folder / name);
-    if (!bytes) return Error{bytes.error().code, fmt::format("{}: {}", (folder / "depth.txt").string(), bytes.error().message)};
-    auto depth = decode_depth_png(*bytes, camera, 1.0 / 5000.0, (folder / name).string());  // TUM: metres = value / 5000
-    if (!depth) return depth.error();
-    DepthFrame frame;
-    frame.camera = camera;
-    frame.depth_m = std::move(*depth);
-    frame.timestamp_s = t;
-    // Ground truth is the camera's pose: the "robot" here is the camera itself.
-    frame.robot_T_camera = Eigen::Isometry3d::Identity();
-    double best = 0.02;  // TUM's association rule: nearest pose within 20 ms
-    for (const auto& [tp, pose] : *truth)
-      if (std::abs(tp - t) <= best) {
-        best = std::abs(tp - t);
-        frame.world_T_robot = pose;
-        frame.has_true_pose = true;
-      }
-    frames.push_back(std::move(frame));
-  }
-  if (frames.empty()) return Error{ErrorCode::Invalid, fmt::format("{}: depth.txt lists no frames", folder.string())};
-  return frames;
-}
 
 }  // namespace
 
@@ -397,7 +288,7 @@ Expected<std::vector<float>> decode_depth_png(std::string_view bytes, const Came
                              header->colour_type)};
   if (header->width != static_cast<std::uint32_t>(camera.width) || header->height != static_cast<std::uint32_t>(camera.height))
     return Error{ErrorCode::Invalid, fmt::format("{}: depth is {}x{}, the camera is {}x{}", file, header->width, header->height, camera.width, camera.height)};
-  const cv::Mat image = decode_png(bytes, cv::IMREAD_ANYDEPTH);
+  const cv::Mat image = detail::decode_image(bytes, cv::IMREAD_ANYDEPTH);
   if (image.empty()) return Error{ErrorCode::Parse, fmt::format("{}: cannot decode the depth PNG (corrupt or truncated)", file)};
   if (image.type() != CV_16UC1 || image.cols != camera.width || image.rows != camera.height)
     return Error{ErrorCode::Invalid, fmt::format("{}: depth must be a 16-bit single-channel PNG of {}x{}", file, camera.width, camera.height)};
@@ -416,7 +307,7 @@ Expected<std::vector<std::uint8_t>> decode_rgb_png(std::string_view bytes, int w
   if (!header) return header.error();
   if (header->width != static_cast<std::uint32_t>(width) || header->height != static_cast<std::uint32_t>(height))
     return Error{ErrorCode::Invalid, fmt::format("{}: colour image is {}x{}, the camera is {}x{}", file, header->width, header->height, width, height)};
-  const cv::Mat bgr = decode_png(bytes, cv::IMREAD_COLOR);
+  const cv::Mat bgr = detail::decode_image(bytes, cv::IMREAD_COLOR);
   if (bgr.empty() || bgr.cols != width || bgr.rows != height || bgr.type() != CV_8UC3)
     return Error{ErrorCode::Parse, fmt::format("{}: cannot decode the colour PNG (corrupt or truncated)", file)};
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3);
@@ -430,41 +321,18 @@ Expected<std::vector<std::uint8_t>> decode_rgb_png(std::string_view bytes, int w
 }
 
 Expected<std::vector<DepthFrame>> read_recording(const std::string& folder_name) {
-  const fs::path folder(folder_name);
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) return Error{ErrorCode::Io, fmt::format("{}: not a folder", folder_name)};
-  const fs::path index = folder / "frames.json";
-  if (!fs::exists(index, ec) && fs::exists(folder / "depth.txt", ec)) return read_tum(folder);
-  if (!fs::exists(index, ec)) return Error{ErrorCode::Io, fmt::format("{}: no frames.json (a WPCA recording) or depth.txt (a TUM RGB-D folder)", folder_name)};
-  auto text = read_bytes(index);
-  if (!text) return text.error();
-  const std::string file = index.string();
-  auto entries = parse_frames_json(*text, file);
-  if (!entries) return entries.error();
+  if (!fs::is_directory(folder_name, ec)) return Error{ErrorCode::Io, fmt::format("{}: not a folder", folder_name)};
+  auto reader = RecordingReader::open(folder_name);
+  if (!reader) return reader.error();
   std::vector<DepthFrame> frames;
-  for (std::size_t i = 0; i < entries->size(); ++i) {
-    const RecordingEntry& e = (*entries)[i];
-    DepthFrame f;
-    f.camera = e.camera;
-    auto bytes = read_bytes(folder / e.depth_path);
-    if (!bytes) return Error{bytes.error().code, fmt::format("{}: frames[{}].depth: {}", file, i, bytes.error().message)};
-    auto depth = decode_depth_png(*bytes, f.camera, 0.001, (folder / e.depth_path).string());
-    if (!depth) return depth.error();
-    f.depth_m = std::move(*depth);
-    if (!e.rgb_path.empty()) {
-      auto rgb_bytes = read_bytes(folder / e.rgb_path);
-      if (!rgb_bytes) return Error{rgb_bytes.error().code, fmt::format("{}: frames[{}].rgb: {}", file, i, rgb_bytes.error().message)};
-      auto rgb = decode_rgb_png(*rgb_bytes, f.camera.width, f.camera.height, (folder / e.rgb_path).string());
-      if (!rgb) return rgb.error();
-      f.rgb = std::move(*rgb);
-    }
-    f.timestamp_s = e.timestamp_s;
-    f.robot_T_camera = e.robot_T_camera;
-    f.world_T_robot = e.world_T_robot;
-    f.has_true_pose = e.has_true_pose;
-    frames.push_back(std::move(f));
+  frames.reserve(reader->size());
+  while (true) {
+    auto frame = reader->next();
+    if (!frame) return frame.error();
+    if (!*frame) return frames;
+    frames.push_back(std::move(**frame));
   }
-  return frames;
 }
 
 }  // namespace wpca::robot

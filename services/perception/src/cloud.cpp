@@ -35,6 +35,18 @@ Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame) {
   cloud.height = frame.camera.height;
   const std::size_t n = frame.pixels();
   cloud.points.assign(n, Eigen::Vector3f::Constant(NAN));
+  const Eigen::Matrix3f r = frame.robot_T_camera.linear().cast<float>();
+  const Eigen::Vector3f t = frame.robot_T_camera.translation().cast<float>();
+  cloud.viewpoint = to_robot_frame ? t : Eigen::Vector3f::Zero();
+  if (frame.points_camera.size() == n) {
+    // Sources that give points (an organized PCD): used as given, whatever the intrinsics say.
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3f& p = frame.points_camera[i];
+      if (!p.allFinite() || p.z() <= 0.0f) continue;
+      cloud.points[i] = to_robot_frame ? Eigen::Vector3f(r * p + t) : p;
+    }
+    return cloud;
+  }
   if (frame.depth_m.size() != n) return cloud;
   // Eq. 3.1 on undistorted normalised coordinates: x = xn z, y = yn z.
   static thread_local robot::CameraIntrinsics cached_camera{};
@@ -42,19 +54,16 @@ Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame) {
   const auto& c = frame.camera;
   const auto& k = cached_camera;
   if (rays.size() != n || k.fx != c.fx || k.fy != c.fy || k.cx != c.cx || k.cy != c.cy || k.k1 != c.k1 || k.k2 != c.k2 ||
-      k.p1 != c.p1 || k.p2 != c.p2 || k.k3 != c.k3 || k.width != c.width) {
+      k.p1 != c.p1 || k.p2 != c.p2 || k.k3 != c.k3 || k.width != c.width || k.height != c.height) {
     rays = c.pixel_rays();
     cached_camera = c;
   }
-  const Eigen::Matrix3f r = frame.robot_T_camera.linear().cast<float>();
-  const Eigen::Vector3f t = frame.robot_T_camera.translation().cast<float>();
   for (std::size_t i = 0; i < n; ++i) {
     const float z = frame.depth_m[i];
     if (!std::isfinite(z) || z <= 0.0f) continue;  // NaN cleaning: no depth, no point
     const Eigen::Vector3f p(rays[i].x() * z, rays[i].y() * z, z);
     cloud.points[i] = to_robot_frame ? Eigen::Vector3f(r * p + t) : p;
   }
-  cloud.viewpoint = to_robot_frame ? t : Eigen::Vector3f::Zero();
   return cloud;
 }
 

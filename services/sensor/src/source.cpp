@@ -16,93 +16,17 @@ namespace fs = std::filesystem;
 
 FrameSource::~FrameSource() = default;
 
-namespace {
-
-Expected<std::string> read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot open the file", path.string())};
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Error{ErrorCode::Io, fmt::format("{}: read error", path.string())};
-  return text.str();
-}
-
-std::vector<std::size_t> select(std::size_t total, const FrameRange& range) {
-  std::vector<std::size_t> out;
-  for (std::size_t i = range.first; i < total && out.size() < range.count; i += range.stride) out.push_back(i);
-  return out;
-}
-
-}  // namespace
-
 // ---- RecordingSource ----
 
 Expected<std::unique_ptr<RecordingSource>> RecordingSource::open(const RecordingSpec& spec) {
-  if (spec.range.stride == 0) return Error{ErrorCode::Invalid, fmt::format("{}: the frame stride must be at least 1", spec.folder)};
-  std::unique_ptr<RecordingSource> source(new RecordingSource());
-  source->folder_ = spec.folder;
-  std::error_code ec;
-  const fs::path folder(spec.folder);
-  if (!fs::is_directory(folder, ec)) return Error{ErrorCode::Io, fmt::format("{}: not a folder", spec.folder)};
-  const fs::path index = folder / "frames.json";
-  if (fs::exists(index, ec)) {
-    auto text = read_file(index);
-    if (!text) return text.error();
-    auto entries = robot::parse_frames_json(*text, index.string());
-    if (!entries) return entries.error();
-    source->entries_ = std::move(*entries);
-    source->total_ = source->entries_.size();
-  } else {
-    // TUM RGB-D (or a folder read_recording rejects, with its message).
-    auto frames = robot::read_recording(spec.folder);
-    if (!frames) return frames.error();
-    source->total_ = frames->size();
-    source->indices_ = select(source->total_, spec.range);
-    for (std::size_t i : source->indices_) source->frames_.push_back(std::move((*frames)[i]));
-    return source;
-  }
-  source->indices_ = select(source->total_, spec.range);
-  return source;
+  robot::ReadOptions options = spec.options;
+  options.range = spec.range;
+  auto reader = robot::RecordingReader::open(spec.folder, options);
+  if (!reader) return reader.error();
+  return std::unique_ptr<RecordingSource>(new RecordingSource(std::move(*reader)));
 }
 
-Expected<std::optional<robot::DepthFrame>> RecordingSource::next() {
-  if (position_ >= indices_.size()) return std::optional<robot::DepthFrame>{};
-  if (!frames_.empty()) return std::optional<robot::DepthFrame>(std::move(frames_[position_++]));
-  const std::size_t i = indices_[position_];
-  const robot::RecordingEntry& e = entries_[i];
-  const fs::path folder(folder_);
-  const std::string index = (folder / "frames.json").string();
-  robot::DepthFrame f;
-  f.camera = e.camera;
-  auto bytes = read_file(folder / e.depth_path);
-  if (!bytes) return Error{bytes.error().code, fmt::format("{}: frames[{}].depth: {}", index, i, bytes.error().message)};
-  auto depth = robot::decode_depth_png(*bytes, f.camera, 0.001, (folder / e.depth_path).string());
-  if (!depth) return depth.error();
-  f.depth_m = std::move(*depth);
-  if (!e.rgb_path.empty()) {
-    auto rgb_bytes = read_file(folder / e.rgb_path);
-    if (!rgb_bytes) return Error{rgb_bytes.error().code, fmt::format("{}: frames[{}].rgb: {}", index, i, rgb_bytes.error().message)};
-    auto rgb = robot::decode_rgb_png(*rgb_bytes, f.camera.width, f.camera.height, (folder / e.rgb_path).string());
-    if (!rgb) return rgb.error();
-    f.rgb = std::move(*rgb);
-  }
-  f.timestamp_s = e.timestamp_s;
-  f.robot_T_camera = e.robot_T_camera;
-  f.has_true_pose = e.has_true_pose;
-  f.world_T_robot = e.world_T_robot;
-  ++position_;
-  return std::optional<robot::DepthFrame>(std::move(f));
-}
-
-std::string RecordingSource::describe() const {
-  std::string which;
-  if (indices_.size() == total_) which = "all frames";
-  else if (indices_.empty()) which = "no frames";
-  else if (indices_.size() == 1) which = fmt::format("frame {}", indices_.front());
-  else which = fmt::format("frames {}..{} step {}", indices_.front(), indices_.back(), indices_[1] - indices_[0]);
-  return fmt::format("recording {} ({}): {}, {} of {}", folder_, entries_.empty() && total_ > 0 ? "TUM RGB-D" : "WPCA", which,
-                     indices_.size(), total_);
-}
+Expected<std::optional<robot::DepthFrame>> RecordingSource::next() { return reader_.next(); }
 
 // ---- SimSource ----
 

@@ -24,6 +24,7 @@
 
 #include "wpca/core/expected.hpp"
 #include "wpca/robot/frame.hpp"
+#include "wpca/robot/reader.hpp"
 #include "wpca/robot/recording.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
@@ -45,15 +46,12 @@ class FrameSource {
 };
 
 // Which frames of a recording: first, first + stride, ... (at most count).
-struct FrameRange {
-  std::size_t first = 0;
-  std::size_t count = std::numeric_limits<std::size_t>::max();  // all
-  std::size_t stride = 1;                                        // 0 is an error
-};
+using FrameRange = robot::FrameRange;
 
 struct RecordingSpec {
-  std::string folder;
+  std::string folder;        // or one file (robot::RecordingReader reads both)
   FrameRange range;
+  robot::ReadOptions options;  // camera, depth scale, mount ...; its `range` is replaced by `range` above
 };
 
 struct SimSpec {
@@ -71,23 +69,19 @@ using SourceSpec = std::variant<RecordingSpec, SimSpec>;
 
 class RecordingSource final : public FrameSource {
  public:
-  // Reads the folder's index (frames.json: frames are decoded one at a time in
-  // next(); a TUM folder is read whole) and checks the range.
+  // Opens the recording (robot::RecordingReader: frames are decoded one at a
+  // time in next()) and checks the range.
   [[nodiscard]] static Expected<std::unique_ptr<RecordingSource>> open(const RecordingSpec& spec);
 
   [[nodiscard]] Expected<std::optional<robot::DepthFrame>> next() override;
-  [[nodiscard]] std::size_t size() const override { return indices_.size(); }
-  [[nodiscard]] std::size_t position() const override { return position_; }
-  [[nodiscard]] std::string describe() const override;
+  [[nodiscard]] std::size_t size() const override { return reader_.size(); }
+  [[nodiscard]] std::size_t position() const override { return reader_.position(); }
+  [[nodiscard]] std::string describe() const override { return reader_.describe(); }
+  [[nodiscard]] const robot::RecordingReader& reader() const { return reader_; }
 
  private:
-  RecordingSource() = default;
-  std::string folder_;
-  std::size_t total_ = 0;                        // frames in the recording
-  std::vector<std::size_t> indices_;             // the selected frames
-  std::size_t position_ = 0;
-  std::vector<robot::RecordingEntry> entries_;   // WPCA: decoded lazily
-  std::vector<robot::DepthFrame> frames_;        // TUM: read at open
+  explicit RecordingSource(robot::RecordingReader reader) : reader_(std::move(reader)) {}
+  robot::RecordingReader reader_;
 };
 
 class SimSource final : public FrameSource {

@@ -1,0 +1,154 @@
+#include "perceive.hpp"
+
+#include <filesystem>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "draw.hpp"
+#include "wpca/perception/perception.hpp"
+#include "wpca/robot/camera_file.hpp"
+#include "wpca/robot/reader.hpp"
+
+namespace wpca::app {
+
+namespace {
+
+// A bad value: one line naming the flag or file and the field; exit 1.
+int fail(const std::string& message) {
+  std::cerr << "wpca perceive: " << message << "\n";
+  return 1;
+}
+
+// ReadOptions from the flags; an Error is the one line to print.
+Expected<robot::ReadOptions> read_options(const PerceiveOptions& o) {
+  robot::ReadOptions options;
+  options.range = {o.first, o.count, o.stride};
+  options.register_to_rgb = !o.no_register;
+  options.depth_scale_m_per_unit = o.depth_scale_m_per_unit;
+  auto encoding = robot::parse_depth_encoding(o.depth_format);
+  if (!encoding) return Error{ErrorCode::Invalid, fmt::format("--depth-format must be auto, png, sun or nyu, got \"{}\"", o.depth_format)};
+  options.encoding = *encoding;
+  std::optional<robot::CameraSetup> setup;
+  if (!o.camera_file.empty()) {
+    auto s = robot::load_camera_file(o.camera_file);
+    if (!s) return s.error();
+    setup = std::move(*s);
+  }
+  if (!o.robot_file.empty()) {
+    auto s = robot::load_camera_file(o.robot_file);
+    if (!s) return s.error();
+    if (!setup) setup = *s;  // --camera, when given, is the camera; the robot gives the mount
+    if (s->robot_T_camera) options.mount = s->robot_T_camera;
+  }
+  if (!o.intrinsics.empty()) {
+    auto c = robot::parse_intrinsics(o.intrinsics);
+    if (!c) return Error{c.error().code, "--intrinsics: " + c.error().message};
+    if (!setup) {
+      setup.emplace();
+      setup->depth = *c;
+      setup->source = "--intrinsics";
+    } else {
+      setup->depth.fx = c->fx, setup->depth.fy = c->fy, setup->depth.cx = c->cx, setup->depth.cy = c->cy;
+      setup->source += " with --intrinsics";
+    }
+  }
+  if ((!o.size.empty() || !o.distortion.empty()) && !setup)
+    return Error{ErrorCode::Invalid, "--size and --distortion change a camera: give --intrinsics or --camera too"};
+  if (!o.size.empty()) {
+    auto s = robot::parse_size(o.size);
+    if (!s) return Error{s.error().code, "--size: " + s.error().message};
+    setup->depth.width = s->first, setup->depth.height = s->second;
+  }
+  if (!o.distortion.empty()) {
+    auto d = robot::parse_distortion(o.distortion);
+    if (!d) return Error{d.error().code, "--distortion: " + d.error().message};
+    setup->depth.k1 = (*d)[0], setup->depth.k2 = (*d)[1], setup->depth.p1 = (*d)[2], setup->depth.p2 = (*d)[3], setup->depth.k3 = (*d)[4];
+  }
+  if (!o.range.empty()) {
+    auto r = robot::parse_range(o.range);
+    if (!r) return Error{r.error().code, "--range: " + r.error().message};
+    options.range_m = *r;
+  }
+  if (!o.mount.empty()) {
+    auto m = robot::parse_mount(o.mount);
+    if (!m) return Error{m.error().code, "--mount: " + m.error().message};
+    options.mount = *m;
+  }
+  options.camera = std::move(setup);
+  return options;
+}
+
+}  // namespace
+
+CLI::App* add_perceive_command(CLI::App& app, PerceiveOptions& o) {
+  auto* perceive = app.add_subcommand("perceive",
+                                      "print the WPs found in each frame of a recording or depth file (WPCA, TUM RGB-D, a depth folder, PCD, NYU, SUN)");
+  perceive->add_option("path", o.path, "recording folder (frames.json, TUM depth.txt, or depth images + pose.txt) or one file (.pcd, .pgm, .png, .tiff)")
+      ->required()
+      ->check(CLI::ExistingPath);
+  perceive->add_option("--segmenter", o.segmenter, "organized (fast, default) or ransac (PCL)")
+      ->check(CLI::IsMember({"organized", "ransac"}))
+      ->capture_default_str();
+  perceive->add_option("--subsample", o.subsample,
+                       "points RANSAC sees: grid (every 3rd pixel in u and v, 1/9), thesis (every 3rd point, 1/3, as §3.7.1), full")
+      ->check(CLI::IsMember({"grid", "thesis", "full"}))
+      ->capture_default_str();
+  perceive->add_option("--png", o.png_dir, "write one PNG per frame here: planes coloured, lines red, world frame axes");
+  perceive->add_option("--camera", o.camera_file, "camera file: .yaml/.yml (ROS camera_info), .xml (OpenCV FileStorage, e.g. CAPE), .wp (a robot's depth sensor)");
+  perceive->add_option("--robot", o.robot_file, "robot file (.wp): its depth sensor's camera and mount");
+  perceive->add_option("--intrinsics", o.intrinsics, "fx,fy,cx,cy in pixels (negative fx or fy: a flipped axis, as ICL-NUIM's fy)");
+  perceive->add_option("--size", o.size, "WIDTHxHEIGHT of the depth images (default: from the images)");
+  perceive->add_option("--distortion", o.distortion, "k1,k2,p1,p2,k3 (OpenCV's model; default none)");
+  perceive->add_option("--depth-scale", o.depth_scale_m_per_unit, "metres per depth unit: 0.001 for mm, 0.0002 for value/5000 (TUM, ICL-NUIM)");
+  perceive->add_option("--range", o.range, "MIN,MAX metres the camera is rated for (default: the camera's, else 0.4,8)");
+  perceive->add_option("--mount", o.mount, "camera->robot pose as robot files write it, e.g. \"rot_x(-117.864 deg) then translate(0, 0.2032 m, 0.82 m)\"");
+  perceive->add_option("--depth-format", o.depth_format, "auto, png (16-bit units x --depth-scale), sun (SUN RGB-D bit rotation, mm), nyu (NYU raw disparity PGM)")
+      ->check(CLI::IsMember({"auto", "png", "sun", "nyu"}))
+      ->capture_default_str();
+  perceive->add_flag("--no-register", o.no_register, "keep a raw IR depth frame in the IR camera (do not register it into the RGB camera)");
+  perceive->add_option("--first", o.first, "first frame (0-based)")->capture_default_str();
+  perceive->add_option("--count", o.count, "at most this many frames (default: all)");
+  perceive->add_option("--stride", o.stride, "every Nth frame")->check(CLI::PositiveNumber)->capture_default_str();
+  return perceive;
+}
+
+int run_perceive(const PerceiveOptions& o) {
+  auto options = read_options(o);
+  if (!options) return fail(options.error().message);
+  auto reader = robot::RecordingReader::open(o.path, *options);
+  if (!reader) return fail(reader.error().message);
+  // Every default assumed, once, before the frames.
+  for (const auto& note : reader->notes()) std::cerr << "wpca perceive: " << note << "\n";
+  std::cerr << "wpca perceive: " << reader->describe() << "\n";
+
+  perception::PerceptionConfig config;
+  config.segmenter = o.segmenter == "ransac" ? perception::Segmenter::Ransac : perception::Segmenter::Organized;
+  if (o.subsample == "thesis") config.ransac = perception::thesis_ransac();  // §3.7.1: every 3rd point, 1/3
+  if (o.subsample == "full") config.ransac.subsample = 1;
+  if (!o.png_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.png_dir, ec);
+    if (ec) return fail(fmt::format("--png {}: cannot create the folder: {}", o.png_dir, ec.message()));
+  }
+  while (true) {
+    const std::size_t i = reader->next_index();
+    auto frame = reader->next();
+    if (!frame) return fail(frame.error().message);
+    if (!*frame) break;
+    const robot::DepthFrame& f = **frame;
+    const auto set = perception::perceive(f, config);
+    std::cout << fmt::format("frame {} (t = {:.3f} s, {} valid pixels): {} planes, {} lines, {} points{}\n", i, f.timestamp_s, f.valid_pixels(),
+                             set.planes.size(), set.lines.size(), set.points.size(), set.world_frame ? ", world frame found" : "");
+    std::cout << perception::describe(set);
+    // JSON OUTPUT GOES HERE (--json, apps/wpca/percept_json.{hpp,cpp}: percept_json(...)): one
+    // object per frame from `i`, `f` and `set`, written instead of the two text lines above.
+    if (!o.png_dir.empty()) {
+      const std::string path = fmt::format("{}/frame_{:06d}.png", o.png_dir, i);
+      if (!draw_wp_set(f, set, path)) std::cerr << "wpca perceive: cannot write " << path << "\n";
+    }
+  }
+  return 0;
+}
+
+}  // namespace wpca::app
