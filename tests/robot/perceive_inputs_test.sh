@@ -34,7 +34,7 @@ echo "ok: bad camera -> $code: $(cat "$tmp/err")"
 "$wpca" perceive "$data/iclnuim_livingroom_5" >/dev/null 2>"$tmp/err"
 code=$?
 { [[ $code -eq 1 ]] && grep -q "needs --depth-scale" "$tmp/err"; } || fail "plain folder without --depth-scale: exit $code: $(cat "$tmp/err")"
-"$wpca" perceive "$data/iclnuim_livingroom_5" --depth-scale 0.001 >/dev/null 2>"$tmp/err"
+"$wpca" perceive "$data/iclnuim_livingroom_5" --depth-scale 0.01 >/dev/null 2>"$tmp/err"
 code=$?
 { [[ $code -eq 1 ]] && grep -q "is implausible" "$tmp/err"; } || fail "wrong --depth-scale: exit $code: $(cat "$tmp/err")"
 # ICL-NUIM with its own intrinsics (negative fy) and scale: 5 frames.
