@@ -18,10 +18,10 @@ FrameSource::~FrameSource() = default;
 
 // ---- RecordingSource ----
 
-Expected<std::unique_ptr<RecordingSource>> RecordingSource::open(const RecordingSpec& spec) {
-  robot::ReadOptions options = spec.options;
-  options.range = spec.range;
-  auto reader = robot::RecordingReader::open(spec.folder, options);
+Expected<std::unique_ptr<RecordingSource>> RecordingSource::open(const RecordingSpec& spec, const robot::ReadOptions& options) {
+  robot::ReadOptions with_range = options;
+  with_range.range = spec.range;
+  auto reader = robot::RecordingReader::open(spec.folder, with_range);
   if (!reader) return reader.error();
   return std::unique_ptr<RecordingSource>(new RecordingSource(std::move(*reader)));
 }

@@ -51,7 +51,6 @@ using FrameRange = robot::FrameRange;
 struct RecordingSpec {
   std::string folder;        // or one file (robot::RecordingReader reads both)
   FrameRange range;
-  robot::ReadOptions options;  // camera, depth scale, mount ...; its `range` is replaced by `range` above
 };
 
 struct SimSpec {
@@ -71,7 +70,8 @@ class RecordingSource final : public FrameSource {
  public:
   // Opens the recording (robot::RecordingReader: frames are decoded one at a
   // time in next()) and checks the range.
-  [[nodiscard]] static Expected<std::unique_ptr<RecordingSource>> open(const RecordingSpec& spec);
+  // `options` (camera, depth scale, mount ...): its frame range is replaced by spec.range.
+  [[nodiscard]] static Expected<std::unique_ptr<RecordingSource>> open(const RecordingSpec& spec, const robot::ReadOptions& options = {});
 
   [[nodiscard]] Expected<std::optional<robot::DepthFrame>> next() override;
   [[nodiscard]] std::size_t size() const override { return reader_.size(); }
