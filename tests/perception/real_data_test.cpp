@@ -10,6 +10,7 @@
 #include <pcl/point_types.h>
 
 #include "wpca/perception/perception.hpp"
+#include "wpca/robot/reader.hpp"
 #include "wpca/robot/recording.hpp"
 
 namespace wpca::perception {
@@ -88,6 +89,35 @@ TEST(RealData, BackProjectionMatchesTheCloudPclExpects) {
     ASSERT_NEAR(a.z(), b.z(), 1e-5) << i;
   }
   EXPECT_EQ(valid, 271575u);  // the README's count of valid pixels
+}
+
+// A PCD read as a frame (points_camera): back-projection gives PCL's own points,
+// moved by the mount, whatever the (default) intrinsics say.
+TEST(RealData, BackProjectionUsesThePointsOfAPcdFrame) {
+  const std::string path = data("pcl_test_clouds/office1.pcd");
+  robot::ReadOptions options;
+  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
+  mount.translation() = Eigen::Vector3d(0.1, 0.2, 0.3);
+  options.mount = mount;
+  auto reader = robot::RecordingReader::open(path, options);
+  ASSERT_TRUE(reader) << reader.error().message;
+  auto frame = reader->next();
+  ASSERT_TRUE(frame && *frame);
+  const Cloud camera = back_project(**frame, false);
+  const Cloud robot = back_project(**frame, true);
+  const Cloud pcl_cloud = load_pcd<pcl::PointXYZ>(path);
+  ASSERT_EQ(camera.points.size(), pcl_cloud.points.size());
+  EXPECT_EQ(camera.width, 640);
+  EXPECT_EQ(camera.valid_count(), 254456u);  // README: 254456 valid points
+  for (std::size_t i = 0; i < pcl_cloud.points.size(); i += 37) {
+    const Eigen::Vector3f& p = pcl_cloud.points[i];
+    if (!p.allFinite()) {
+      EXPECT_FALSE(camera.points[i].allFinite()) << i;
+      continue;
+    }
+    EXPECT_EQ(camera.points[i], p) << i;
+    EXPECT_TRUE(robot.points[i].isApprox(p + Eigen::Vector3f(0.1f, 0.2f, 0.3f), 1e-6f)) << i;
+  }
 }
 
 TEST(RealData, TumDeskPlaneCoincidesAcrossFramesInTheWorld) {

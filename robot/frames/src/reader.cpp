@@ -381,7 +381,6 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
   if (r.registering_) r.notes_.push_back(fmt::format("depth: registered into the RGB camera of {}", r.camera_.source));
 
   r.selected_ = select(r.items_.size(), options.range);
-  r.output_camera_ = r.camera_;
   if (!r.selected_.empty()) {
     // The first frame: its size completes a camera of unknown size, and its depth is checked against the scale.
     if (r.camera_.depth.width == 0 && r.format_ != Format::Wpca) {
@@ -412,8 +411,6 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
       r.camera_.rgb->width = r.camera_.depth.width, r.camera_.rgb->height = r.camera_.depth.height;
       r.notes_.push_back(fmt::format("camera: the RGB camera is taken to be {}x{} like the depth images", r.camera_.rgb->width, r.camera_.rgb->height));
     }
-    r.output_camera_ = r.camera_;
-    if (r.registering_) r.output_camera_.depth = *r.camera_.rgb;
     auto first = r.decode(r.selected_.front());
     if (!first) return first.error();
     if (needs_scale && r.encoding_ != DepthEncoding::Nyu && r.encoding_ != DepthEncoding::Sun) {

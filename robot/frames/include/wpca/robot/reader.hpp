@@ -73,8 +73,11 @@ class RecordingReader {
   [[nodiscard]] std::size_t next_index() const { return position_ < selected_.size() ? selected_[position_] : total(); }
   // One line: "recording rec (WPCA): frames 1..5 step 2, 3 of 8".
   [[nodiscard]] std::string describe() const;
-  // The camera frames come in (after registration: the RGB camera), and where it came from.
+  // The camera setup in use: the depth camera (size resolved from the first
+  // frame), a separate RGB camera and its extrinsics, the source. When depth is
+  // registered, frames carry camera().rgb (frame_camera() says which).
   [[nodiscard]] const CameraSetup& camera() const { return camera_; }
+  [[nodiscard]] const CameraIntrinsics& frame_camera() const { return output_camera_.depth; }
   // Every default assumed ("camera: TUM default 525/525/319.5/239.5 (pass --camera or --intrinsics to change)").
   [[nodiscard]] std::vector<std::string> notes() const { return notes_; }
 
@@ -101,7 +104,7 @@ class RecordingReader {
   Format format_ = Format::Folder;
   ReadOptions options_;
   CameraSetup camera_;        // as configured: depth camera (+ rgb, extrinsics)
-  CameraSetup output_camera_; // what frames carry
+  CameraSetup output_camera_; // what frames carry (depth: the frames' camera)
   bool registering_ = false;
   double scale_m_per_unit_ = 0.001;
   DepthEncoding encoding_ = DepthEncoding::Png;

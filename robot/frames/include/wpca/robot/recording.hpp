@@ -1,5 +1,5 @@
 #pragma once
-// Recordings: a folder of 16-bit depth PNGs in millimetres, RGB PNGs and a
+// Recordings (schema: docs/frames-json.md): a folder of 16-bit depth PNGs in millimetres, RGB PNGs and a
 // frames.json with intrinsics, mount, timestamps and true poses. TUM RGB-D
 // folders (depth.txt, depth/*.png in value/5000 m, groundtruth.txt) are read
 // through the same call, so perception runs the same on public data sets.
@@ -25,7 +25,8 @@ inline constexpr const char* kRecordingFormat = "wpca-recording-1";
 // whole millimetres, as the Kinect v2 reports it.
 [[nodiscard]] Expected<std::size_t> write_recording(const std::string& folder, const std::vector<DepthFrame>& frames);
 
-// Reads a WPCA recording or a TUM RGB-D folder.
+// Reads a whole WPCA recording, TUM RGB-D folder or plain depth folder with the
+// default options (RecordingReader in reader.hpp streams, with options).
 [[nodiscard]] Expected<std::vector<DepthFrame>> read_recording(const std::string& folder);
 
 // The pieces read_recording is made of, in memory (tests and fuzz targets).
