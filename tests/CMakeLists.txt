@@ -1,3 +1,10 @@
+# Real data made by others (../shared/data beside the repository; from a git
+# worktree at ../wt/NAME, ../../shared/data). Tests also honour $WPCA_SHARED_DATA.
+if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/data" OR NOT EXISTS "${PROJECT_SOURCE_DIR}/../../shared/data")
+  set(WPCA_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "real test data (../shared/data)")
+else()
+  set(WPCA_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../../shared/data" CACHE PATH "real test data (../shared/data)")
+endif()
 add_subdirectory(core)
 add_subdirectory(wplang)
 add_subdirectory(robot)

@@ -7,5 +7,5 @@ target_link_libraries(perception_tests PRIVATE wpca::perception wpca::robot_sim 
   opencv_core opencv_imgcodecs GTest::gtest_main wpca::warnings)
 target_include_directories(perception_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(perception_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  WPCA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+  WPCA_SHARED_DATA="${WPCA_SHARED_DATA_DIR}")
 gtest_discover_tests(perception_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 120)

@@ -16,17 +16,12 @@ set_tests_properties(wpca_cli/bad_input PROPERTIES LABELS integration TIMEOUT 12
 
 # Cameras and recordings a user already has (issue 9 §1), on ../shared/data.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/data")
-  set(wpca_shared_data "${PROJECT_SOURCE_DIR}/../shared/data")
-else()  # a git worktree beside the main checkout (/work/wt/NAME next to /work/shared)
-  set(wpca_shared_data "${PROJECT_SOURCE_DIR}/../../shared/data")
-endif()
 add_executable(robot_inputs_tests inputs_test.cpp)
 target_link_libraries(robot_inputs_tests PRIVATE wpca::robot_frames GTest::gtest_main opencv_core opencv_imgcodecs fmt::fmt Eigen3::Eigen wpca::warnings)
-target_compile_definitions(robot_inputs_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" WPCA_SHARED_DATA="${wpca_shared_data}")
+target_compile_definitions(robot_inputs_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" WPCA_SHARED_DATA="${WPCA_SHARED_DATA_DIR}")
 gtest_discover_tests(robot_inputs_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # `wpca perceive` on data a user already has: frame selection, bad camera files.
 add_test(NAME wpca_cli/perceive_inputs
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/perceive_inputs_test.sh $<TARGET_FILE:wpca> ${wpca_shared_data})
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/perceive_inputs_test.sh $<TARGET_FILE:wpca> ${WPCA_SHARED_DATA_DIR})
 set_tests_properties(wpca_cli/perceive_inputs PROPERTIES LABELS integration TIMEOUT 300)

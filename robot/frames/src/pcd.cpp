@@ -26,7 +26,14 @@ Expected<pcl::PointCloud<PointT>> load(const std::string& path) {
 Expected<PointCloudImage> read_pcd(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return Error{ErrorCode::Io, fmt::format("{}: no such file", path)};
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);  // errors come back as values, not PCL's prints
+  // Errors come back as values, not as PCL's prints; the caller's verbosity is restored after.
+  struct Quiet {
+    pcl::console::VERBOSITY_LEVEL before = pcl::console::getVerbosityLevel();
+    Quiet() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
+    ~Quiet() { pcl::console::setVerbosityLevel(before); }
+    Quiet(const Quiet&) = delete;
+    Quiet& operator=(const Quiet&) = delete;
+  } quiet;
   pcl::PCLPointCloud2 header;
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
