@@ -36,10 +36,11 @@ Expected<robot::ReadOptions> read_options(const PerceiveOptions& o) {
     setup = std::move(*s);
   }
   if (!o.robot_file.empty()) {
+    // The mount only (the camera is --camera's, which may be the same .wp file).
     auto s = robot::load_camera_file(o.robot_file);
     if (!s) return s.error();
-    if (!setup) setup = *s;  // --camera, when given, is the camera; the robot gives the mount
-    if (s->robot_T_camera) options.mount = s->robot_T_camera;
+    if (!s->robot_T_camera) return Error{ErrorCode::Invalid, fmt::format("{}: the depth sensor has no mount (it must be a pose, e.g. mount: rot_x(-117.864 deg) then translate(0, 0.2032 m, 0.82 m);)", o.robot_file)};
+    options.mount = s->robot_T_camera;
   }
   if (!o.intrinsics.empty()) {
     auto c = robot::parse_intrinsics(o.intrinsics);
@@ -70,6 +71,7 @@ Expected<robot::ReadOptions> read_options(const PerceiveOptions& o) {
     if (!r) return Error{r.error().code, "--range: " + r.error().message};
     options.range_m = *r;
   }
+  if (!o.mount.empty() && !o.robot_file.empty()) return Error{ErrorCode::Invalid, "--mount and --robot both give the mount: pass one"};
   if (!o.mount.empty()) {
     auto m = robot::parse_mount(o.mount);
     if (!m) return Error{m.error().code, "--mount: " + m.error().message};
@@ -96,7 +98,7 @@ CLI::App* add_perceive_command(CLI::App& app, PerceiveOptions& o) {
       ->capture_default_str();
   perceive->add_option("--png", o.png_dir, "write one PNG per frame here: planes coloured, lines red, world frame axes");
   perceive->add_option("--camera", o.camera_file, "camera file: .yaml/.yml (ROS camera_info), .xml (OpenCV FileStorage, e.g. CAPE), .wp (a robot's depth sensor)");
-  perceive->add_option("--robot", o.robot_file, "robot file (.wp): its depth sensor's camera and mount");
+  perceive->add_option("--robot", o.robot_file, "robot file (.wp): its depth sensor's mount (camera -> robot); --camera FILE.wp takes its camera too");
   perceive->add_option("--intrinsics", o.intrinsics, "fx,fy,cx,cy in pixels (negative fx or fy: a flipped axis, as ICL-NUIM's fy)");
   perceive->add_option("--size", o.size, "WIDTHxHEIGHT of the depth images (default: from the images)");
   perceive->add_option("--distortion", o.distortion, "k1,k2,p1,p2,k3 (OpenCV's model; default none)");

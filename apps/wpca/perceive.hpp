@@ -23,7 +23,7 @@ struct PerceiveOptions {
   std::string subsample = "grid";       // grid | thesis | full
   std::string png_dir;                // empty: no pictures
   std::string camera_file;            // --camera .yaml/.yml/.xml/.wp
-  std::string robot_file;             // --robot .wp: camera and mount
+  std::string robot_file;             // --robot .wp: the depth sensor's mount
   std::string intrinsics;             // --intrinsics fx,fy,cx,cy
   std::string size;                   // --size WxH
   std::string distortion;             // --distortion k1,k2,p1,p2,k3

@@ -116,14 +116,19 @@ Expected<std::vector<std::pair<double, Eigen::Isometry3d>>> read_tum_trajectory(
   return truth;
 }
 
-// The entry nearest to t within TUM's 20 ms, in a list sorted or not.
+// The entry nearest to t within TUM's 20 ms; `list` is sorted by time (sort_by_time).
 template <typename T>
 const T* nearest(const std::vector<std::pair<double, T>>& list, double t) {
+  auto after = std::lower_bound(list.begin(), list.end(), t, [](const std::pair<double, T>& e, double x) { return e.first < x; });
   const T* best = nullptr;
   double best_dt = kTumAssociation_s;
-  for (const auto& [ts, value] : list)
-    if (std::abs(ts - t) <= best_dt) best_dt = std::abs(ts - t), best = &value;
+  for (auto it : {after, after == list.begin() ? list.end() : std::prev(after)})
+    if (it != list.end() && std::abs(it->first - t) <= best_dt) best_dt = std::abs(it->first - t), best = &it->second;
   return best;
+}
+template <typename T>
+void sort_by_time(std::vector<std::pair<double, T>>& list) {
+  std::stable_sort(list.begin(), list.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
 }
 
 std::vector<std::size_t> select(std::size_t total, const FrameRange& range) {
@@ -241,6 +246,7 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
       if (!lines) return lines.error();
       for (const auto& v : *lines) accel.emplace_back(v[0], tum_accelerometer_to_camera(Eigen::Vector3d(v[1], v[2], v[3])));
     }
+    sort_by_time(*truth), sort_by_time(colour), sort_by_time(accel);
     std::size_t colour_missing = 0, colour_unmatched = 0;
     for (const auto& [t, name] : *list) {
       Item item;
