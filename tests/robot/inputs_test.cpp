@@ -602,5 +602,28 @@ TEST(Reader, MountAndWrongCameraSize) {
   EXPECT_EQ(p.error().message, (dir.path() / "pose.txt").string() + ": 2 poses for 1 depth images (one camera-to-world pose per frame, in name order)");
 }
 
+TEST(Reader, NumericNamesSortAsNumbersWithMatchingColour) {
+  TempDir dir("numeric");
+  fs::create_directories(dir.path() / "depth");
+  fs::create_directories(dir.path() / "color");
+  for (int name : {10, 2, 1}) {
+    cv::imwrite((dir.path() / "depth" / (std::to_string(name) + ".png")).string(), cv::Mat(6, 8, CV_16UC1, cv::Scalar(1000 + name)));
+    cv::imwrite((dir.path() / "color" / (std::to_string(name) + ".png")).string(), cv::Mat(6, 8, CV_8UC3, cv::Scalar(name, 0, 0)));  // BGR: blue = name
+  }
+  ReadOptions options;
+  options.depth_scale_m_per_unit = 0.001;
+  auto r = RecordingReader::open(dir.path().string(), options);
+  ASSERT_TRUE(r) << r.error().message;
+  auto frames = drain(*r);
+  ASSERT_EQ(frames.size(), 3u);
+  const int expected[] = {1, 2, 10};  // not "1, 10, 2"
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(frames[k].depth_m[0], (1000 + expected[k]) * 0.001, 1e-6) << k;
+    ASSERT_EQ(frames[k].rgb.size(), 8u * 6u * 3u);
+    EXPECT_EQ(frames[k].rgb[2], expected[k]) << k;  // RGB order: blue is the third byte
+    EXPECT_FALSE(frames[k].has_true_pose);
+  }
+}
+
 }  // namespace
 }  // namespace wpca::robot

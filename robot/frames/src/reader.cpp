@@ -408,7 +408,9 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
       }
       const bool default_camera = !options.camera;
       r.camera_.depth.width = w, r.camera_.depth.height = h;
-      if (default_camera && (w != 640 || h != 480)) {
+      if (extension(item.depth_path) == ".pcd" && h == 1) {
+        r.notes_.push_back(fmt::format("points: the PCD is unorganized ({} points in one row): pixel-based segmentation sees no neighbours", w));
+      } else if (default_camera && (w != 640 || h != 480)) {
         r.camera_.depth.cx = (w - 1) / 2.0, r.camera_.depth.cy = (h - 1) / 2.0;
         r.notes_.push_back(fmt::format("camera: the images are {}x{}: principal point ({}, {}) assumed at the centre", w, h, r.camera_.depth.cx, r.camera_.depth.cy));
       }

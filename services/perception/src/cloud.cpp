@@ -42,7 +42,7 @@ Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame) {
     // Sources that give points (an organized PCD): used as given, whatever the intrinsics say.
     for (std::size_t i = 0; i < n; ++i) {
       const Eigen::Vector3f& p = frame.points_camera[i];
-      if (!p.allFinite() || p.z() <= 0.0f) continue;
+      if (!p.allFinite()) continue;  // any finite point: an unorganized PCD need not lie in front of a camera
       cloud.points[i] = to_robot_frame ? Eigen::Vector3f(r * p + t) : p;
     }
     return cloud;
