@@ -108,7 +108,9 @@ Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels, const Eigen:
     std::nth_element(x.begin(), x.begin() + static_cast<long>(hi), x.end());
     return (x[hi] - a) / 0.9;
   };
-  plane.area_m2 = span(us) * span(vs);
+  plane.extent_m = Eigen::Vector2d(span(us), span(vs));
+  plane.extent_axis = u;
+  plane.area_m2 = plane.extent_m.x() * plane.extent_m.y();
   return plane;
 }
 

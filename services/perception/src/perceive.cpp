@@ -1,9 +1,15 @@
 #include <algorithm>
+#include "wpca/perception/gravity.hpp"
 #include "wpca/perception/perception.hpp"
 
 namespace wpca::perception {
 
-WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
+namespace {
+
+// The frame's planes, then (after `before_floor` may change the config, as
+// LargestPlane gravity does) the floor, lines, points, world frame and path.
+template <class BeforeFloor>
+WpSet perceive_with(const robot::DepthFrame& frame, PerceptionConfig config, BeforeFloor&& before_floor) {
   WpSet set;
   if (frame.depth_m.size() != frame.pixels()) {
     set.status = Status::EmptyFrame;
@@ -21,7 +27,8 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
     set.status = Status::NoPlanes;
     return set;
   }
-  set.floor = find_floor(set.planes, config);
+  before_floor(set, config);
+  set.floor = find_floor(set.planes, config, cloud.viewpoint.cast<double>());
   if (set.floor >= 0) {
     // §5.3.2.1: points on the floor that another (infinite) plane claimed go back to the floor.
     Plane& floor = set.planes[static_cast<std::size_t>(set.floor)];
@@ -58,29 +65,31 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
   return set;
 }
 
-void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
-  // Height over the floor: the floor plane when found, else the robot's z = 0.
-  const Plane* floor = set.floor >= 0 ? &set.planes[static_cast<std::size_t>(set.floor)] : nullptr;
-  std::vector<double> floor_y;
-  double clear = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
-    if (!cloud.valid(i)) continue;
-    const Eigen::Vector3d p = cloud.points[i].cast<double>();
-    if (p.y() <= 0 || std::abs(p.x()) > config.path_half_width_m) continue;
-    const double height = floor ? floor->distance(p) : p.z();
-    if (std::abs(height) < config.floor_clean_m)
-      floor_y.push_back(p.y());
-    else if (height >= config.obstacle_min_height_m && height <= config.obstacle_max_height_m)
-      clear = std::min(clear, p.y());
-  }
-  set.clear_ahead_m = clear;
-  std::sort(floor_y.begin(), floor_y.end());
-  double reach = floor_y.empty() ? 0.0 : floor_y.front();
-  for (double y : floor_y) {
-    if (y - reach > config.floor_gap_m) break;
-    reach = std::max(reach, y);
-  }
-  set.floor_ahead_m = reach;
+}  // namespace
+
+WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
+  return perceive_with(frame, config, [](const WpSet&, PerceptionConfig&) {});
 }
 
-}  // namespace wpca::perception
+std::optional<Eigen::Vector3d> largest_plane_down(const WpSet& set) {
+  const Plane* largest = nullptr;
+  for (const auto& p : set.planes)
+    if (!largest || p.support > largest->support) largest = &p;
+  if (!largest) return std::nullopt;
+  return Eigen::Vector3d(-largest->normal);
+}
+
+WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config, Gravity& gravity) {
+  PerceptionConfig c = config;
+  c.gravity = gravity.down_robot;
+  c.floor_height_known = gravity.floor_height_known;
+  return perceive_with(frame, c, [&](const WpSet& set, PerceptionConfig& cfg) {
+    if (gravity.source != GravitySource::LargestPlane) return;
+    if (const auto down = largest_plane_down(set)) {
+      gravity.down_robot = *down;
+      cfg.gravity = *down;
+    }
+  });
+}
+
+

@@ -29,15 +29,24 @@ std::vector<Plane> merge_duplicates(const Cloud& cloud, std::vector<Plane> plane
   return planes;
 }
 
-int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config) {
+int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config, const Eigen::Vector3d& viewpoint_robot) {
   const Eigen::Vector3d up = -config.gravity.normalized();
   const double cos_limit = std::cos(config.floor_angle_deg * M_PI / 180.0);
   int best = -1;
+  double best_drop = -INFINITY;
   for (std::size_t i = 0; i < planes.size(); ++i) {
     const Plane& p = planes[i];
     if (p.normal.dot(up) < cos_limit) continue;  // normal against gravity (belief 9)
-    if (std::abs(p.offset_m) > config.floor_height_tolerance_m) continue;  // the robot stands on it: z = 0
-    if (best < 0 || p.support > planes[static_cast<std::size_t>(best)].support) best = static_cast<int>(i);
+    if (config.floor_height_known) {
+      if (std::abs(p.offset_m) > config.floor_height_tolerance_m) continue;  // the robot stands on it: z = 0
+      if (best < 0 || p.support > planes[static_cast<std::size_t>(best)].support) best = static_cast<int>(i);
+    } else {
+      // No mount, no floor height: the floor is below everything else that
+      // faces up (a desk top is larger in a TUM frame, but higher).
+      const double drop = p.distance(viewpoint_robot);  // the camera's height over the plane (normals face it)
+      if (p.area_m2 < config.min_floor_area_m2 || drop < config.min_floor_drop_m) continue;
+      if (drop > best_drop) best_drop = drop, best = static_cast<int>(i);
+    }
   }
   return best;
 }

@@ -65,9 +65,17 @@ struct PerceptionConfig {
   Segmenter segmenter = Segmenter::Organized;
   RansacConfig ransac;
   OrganizedConfig organized;
-  Eigen::Vector3d gravity{0, 0, -1};  // belief 2
+  Eigen::Vector3d gravity{0, 0, -1};  // belief 2; resolve_gravity (gravity.hpp) chooses it per frame
   double floor_angle_deg = 10.0;
+  // A mounted camera's robot frame has its origin on the floor: the floor is
+  // the plane near z = 0 (within floor_height_tolerance_m). Without a mount
+  // (a hand-held TUM camera: robot = camera) the floor is the lowest plane
+  // facing up with at least min_floor_area_m2, at least min_floor_drop_m
+  // below the camera.
+  bool floor_height_known = true;
   double floor_height_tolerance_m = 0.1;  // §5.3 floor margin
+  double min_floor_area_m2 = 0.5;
+  double min_floor_drop_m = 0.3;
   double parallel_dot = 0.95;             // Algorithm 5: |n_i·n_j| ≈ 1
   double corner_radius_m = 0.3;           // Algorithm 6 sphere radius R
   double corner_min_score = 0.3;          // τ of Algorithm 5
@@ -120,8 +128,13 @@ struct EdgeEvidence {
                                                const Eigen::Vector3d& corner, double radius_m, const PerceptionConfig& config = {});
 // WpSet::clear_ahead_m and floor_ahead_m from the robot-frame cloud.
 void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
-// The floor: normal against gravity and near the robot's z = 0 (belief 9).
-[[nodiscard]] int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config);
+// The floor: normal against gravity (within floor_angle_deg) and near the
+// robot's z = 0 (belief 9), the one with most support; or, when
+// !config.floor_height_known, the lowest such plane (the camera highest above
+// it) that is large enough and far enough below `viewpoint_robot` (the camera
+// centre). -1 when there is none.
+[[nodiscard]] int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config,
+                             const Eigen::Vector3d& viewpoint_robot = Eigen::Vector3d::Zero());
 // Whether a plane is a room's wall rather than a furniture face (see
 // PerceptionConfig::min_wall_height_m).
 [[nodiscard]] bool is_room_wall(const Cloud& cloud, const Plane& plane, const Plane& floor, const PerceptionConfig& config);

@@ -31,7 +31,12 @@ struct Plane : geom::Plane {
   double rms_m = 0.0;          // RMS point-to-plane distance (its uncertainty, §3.6.7 state 14)
   std::size_t support = 0;     // inlier count
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  double area_m2 = 0.0;        // from the inliers' extent in the plane
+  double area_m2 = 0.0;        // from the inliers' extent in the plane: extent_m.x() * extent_m.y()
+  // The inliers' in-plane extent (5th-95th percentile, scaled to the full
+  // width) along extent_axis (the direction of most spread) and along
+  // normal × extent_axis.
+  Eigen::Vector2d extent_m = Eigen::Vector2d::Zero();
+  Eigen::Vector3d extent_axis = Eigen::Vector3d::UnitX();
   std::vector<int> pixels;     // inlier pixel indices (row-major)
 };
 
@@ -53,6 +58,14 @@ struct Cylinder {
 struct Line : geom::Line {  // point + t·direction, direction unit
   int plane_a = -1, plane_b = -1;
   double uncertainty = 0.0;          // from the two planes' RMS errors
+  // The segment both planes' inliers support: point + t·direction for t in
+  // [t_min, t_max] (2nd-98th percentile of t over the inliers within 3 cm of
+  // the line). bounded = false (and t_min = t_max = 0) when fewer than 20
+  // inliers lie that close: the line is then only the planes' intersection.
+  double t_min = 0.0, t_max = 0.0;
+  bool bounded = false;
+  [[nodiscard]] Eigen::Vector3d start() const { return point + t_min * direction; }
+  [[nodiscard]] Eigen::Vector3d end() const { return point + t_max * direction; }
 };
 
 struct Point {
