@@ -14,8 +14,18 @@ target_link_libraries(wpca_report
   PUBLIC wpca::core wpca::beliefs wpca::robot_sim Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
 
-add_executable(wpca main.cpp draw.cpp brain.cpp run.cpp fleet.cpp)
-target_link_libraries(wpca PRIVATE wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes wpca::executor wpca::motion
+# What `wpca perceive` writes besides text: PNGs (draw.hpp) and JSON Lines
+# (percept_json.hpp); a library so that tests/app_output can test them.
+add_library(wpca_app_output STATIC draw.cpp percept_json.cpp)
+add_library(wpca::app_output ALIAS wpca_app_output)
+target_compile_features(wpca_app_output PUBLIC cxx_std_20)
+target_include_directories(wpca_app_output PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+target_link_libraries(wpca_app_output
+  PUBLIC wpca::perception wpca::robot_frames nlohmann_json::nlohmann_json Eigen3::Eigen
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d $<BUILD_INTERFACE:wpca::warnings>)
+
+add_executable(wpca main.cpp brain.cpp run.cpp fleet.cpp)
+target_link_libraries(wpca PRIVATE wpca::app_output wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes wpca::executor wpca::motion
   wpca::wplang wpca::security wpca::dds CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d wpca::warnings)
 set_target_properties(wpca PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

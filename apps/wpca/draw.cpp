@@ -44,18 +44,40 @@ bool draw_wp_set(const robot::DepthFrame& f, const perception::WpSet& set, const
   for (std::size_t p = 0; p < set.planes.size(); ++p) {
     const cv::Vec3b colour = kPalette[p % 10];
     for (int i : set.planes[p].pixels) {
+      if (i < 0 || static_cast<std::size_t>(i) >= f.pixels()) continue;
       cv::Vec3b& px = image.at<cv::Vec3b>(i / w, i % w);
       for (int c = 0; c < 3; ++c) px[c] = static_cast<std::uint8_t>((px[c] + 2 * colour[c]) / 3);
     }
   }
+  // Cylinders: a colour no plane uses, hatched (every other diagonal darker) to tell them from planes.
+  const cv::Vec3b kCylinderColour{0, 215, 255};  // BGR: amber
+  for (const auto& cyl : set.cylinders)
+    for (int i : cyl.pixels) {
+      if (i < 0 || static_cast<std::size_t>(i) >= f.pixels()) continue;
+      const int u = i % w, v = i / w;
+      const bool stripe = ((u + v) / 4) % 2 == 0;
+      cv::Vec3b& px = image.at<cv::Vec3b>(v, u);
+      for (int c = 0; c < 3; ++c) px[c] = static_cast<std::uint8_t>((px[c] + (stripe ? 3 : 1) * kCylinderColour[c]) / 4);
+    }
   const Eigen::Isometry3d camera_T_robot = f.robot_T_camera.inverse();
-  auto in_front = [&](const Eigen::Vector3d& p) { return (camera_T_robot * p).z() > 0.2; };
+  constexpr double kNear_m = 0.2;  // lines and axes are drawn only this far in front of the camera
+  auto in_front = [&](const Eigen::Vector3d& p) { return (camera_T_robot * p).z() > kNear_m; };
+  // Bounded lines as their segment, clipped to z > kNear_m in the camera; an
+  // unbounded line (no inliers near it) is not drawn: across the image it
+  // would only mislead.
   for (const auto& line : set.lines) {
+    if (!line.bounded) continue;
+    Eigen::Vector3d a = line.start(), b = line.end();
+    const double za = (camera_T_robot * a).z(), zb = (camera_T_robot * b).z();
+    if (za <= kNear_m && zb <= kNear_m) continue;
+    if (za <= kNear_m) a = a + (b - a) * ((kNear_m + 1e-6 - za) / (zb - za));
+    else if (zb <= kNear_m) b = b + (a - b) * ((kNear_m + 1e-6 - zb) / (za - zb));
+    // Sampled, so that the camera's distortion bends the segment as it bends the image.
     std::vector<Eigen::Vector3d> samples;
-    for (double t = -3.0; t <= 3.0; t += 0.05)
-      if (in_front(line.point + t * line.direction)) samples.push_back(line.point + t * line.direction);
+    const int n = std::max(2, static_cast<int>((b - a).norm() / 0.05) + 1);
+    for (int k = 0; k <= n; ++k) samples.push_back(a + (b - a) * (static_cast<double>(k) / n));
     const auto px = project(f, samples);
-    for (std::size_t i = 1; i < px.size(); ++i) cv::line(image, px[i - 1], px[i], cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+    for (std::size_t i = 1; i < px.size(); ++i) cv::line(image, px[i - 1], px[i], cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
   }
   if (set.world_frame) {
     const auto& t = set.world_frame->robot_T_world;

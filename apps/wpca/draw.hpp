@@ -1,6 +1,8 @@
 #pragma once
-// A picture of what perception found: planes coloured over the frame, lines
-// and the world frame's axes projected into the image.
+// A picture of what perception found: every plane pixel coloured over the
+// frame (one palette colour per plane), cylinders amber and hatched, bounded
+// lines red as their segments (unbounded ones are not drawn), and the world
+// frame's axes projected into the image.
 #include <string>
 
 #include "wpca/perception/types.hpp"

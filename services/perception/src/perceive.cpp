@@ -93,3 +93,29 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config, G
 }
 
 
+void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
+  // Height over the floor: the floor plane when found, else the robot's z = 0.
+  const Plane* floor = set.floor >= 0 ? &set.planes[static_cast<std::size_t>(set.floor)] : nullptr;
+  std::vector<double> floor_y;
+  double clear = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+    if (!cloud.valid(i)) continue;
+    const Eigen::Vector3d p = cloud.points[i].cast<double>();
+    if (p.y() <= 0 || std::abs(p.x()) > config.path_half_width_m) continue;
+    const double height = floor ? floor->distance(p) : p.z();
+    if (std::abs(height) < config.floor_clean_m)
+      floor_y.push_back(p.y());
+    else if (height >= config.obstacle_min_height_m && height <= config.obstacle_max_height_m)
+      clear = std::min(clear, p.y());
+  }
+  set.clear_ahead_m = clear;
+  std::sort(floor_y.begin(), floor_y.end());
+  double reach = floor_y.empty() ? 0.0 : floor_y.front();
+  for (double y : floor_y) {
+    if (y - reach > config.floor_gap_m) break;
+    reach = std::max(reach, y);
+  }
+  set.floor_ahead_m = reach;
+}
+
+}  // namespace wpca::perception

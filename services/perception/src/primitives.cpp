@@ -169,6 +169,35 @@ geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& p
   return corner_kind(cloud, planes, tiles, a, b, c, corner, radius_m, config);
 }
 
+namespace {
+// Line::t_min/t_max: the stretch of the line where both planes' inliers are.
+constexpr double kLineNear_m = 0.03;
+constexpr std::size_t kLineMinPoints = 20;
+
+void bound_line(Line& line, const Cloud& cloud, const Plane& a, const Plane& b) {
+  std::vector<double> ts;
+  for (const Plane* p : {&a, &b})
+    for (int px : p->pixels) {
+      const Eigen::Vector3d x = cloud.points[static_cast<std::size_t>(px)].cast<double>();
+      const Eigen::Vector3d d = x - line.point;
+      const double t = d.dot(line.direction);
+      if ((d - t * line.direction).squaredNorm() < kLineNear_m * kLineNear_m) ts.push_back(t);
+    }
+  if (ts.size() < kLineMinPoints) {
+    line.t_min = line.t_max = 0.0;
+    line.bounded = false;
+    return;
+  }
+  // 2nd-98th percentile: a few stray points near the line do not stretch it.
+  const auto lo = static_cast<long>(ts.size() / 50), hi = static_cast<long>(ts.size() - 1 - ts.size() / 50);
+  std::nth_element(ts.begin(), ts.begin() + lo, ts.end());
+  line.t_min = ts[static_cast<std::size_t>(lo)];
+  std::nth_element(ts.begin(), ts.begin() + hi, ts.end());
+  line.t_max = ts[static_cast<std::size_t>(hi)];
+  line.bounded = true;
+}
+}  // namespace
+
 void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
   const auto& planes = set.planes;
   const std::vector<TiledPixels> tiles = tile_planes(cloud, planes);
@@ -182,8 +211,14 @@ void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig
       Eigen::Matrix3d m;
       m << a.transpose(), b.transpose(), dir.transpose();
       const Eigen::Vector3d rhs(planes[i].offset_m, planes[j].offset_m, dir.dot((planes[i].centroid + planes[j].centroid) / 2));
-      set.lines.push_back({{m.colPivHouseholderQr().solve(rhs), dir}, static_cast<int>(i), static_cast<int>(j),
-                           std::hypot(planes[i].rms_m, planes[j].rms_m)});
+      Line line;
+      line.point = m.colPivHouseholderQr().solve(rhs);
+      line.direction = dir;
+      line.plane_a = static_cast<int>(i);
+      line.plane_b = static_cast<int>(j);
+      line.uncertainty = std::hypot(planes[i].rms_m, planes[j].rms_m);
+      bound_line(line, cloud, planes[i], planes[j]);
+      set.lines.push_back(line);
       for (std::size_t k = j + 1; k < planes.size(); ++k) {
         const Eigen::Vector3d& c = planes[k].normal;
         if (std::abs(a.dot(c)) > config.parallel_dot || std::abs(b.dot(c)) > config.parallel_dot) continue;
@@ -311,8 +346,9 @@ std::string describe(const WpSet& set) {
                        static_cast<int>(i) == set.floor ? "  (floor)" : "");
   }
   for (const auto& l : set.lines)
-    out += fmt::format("line  {:2}x{:<2} {}  point {}  dir {}  ±{:.4f} m\n", l.plane_a, l.plane_b,
-                       wp_string({GroupKind::Identity, GroupKind::Translation}), vec(l.point), vec(l.direction), l.uncertainty);
+    out += fmt::format("line  {:2}x{:<2} {}  point {}  dir {}  ±{:.4f} m{}\n", l.plane_a, l.plane_b,
+                       wp_string({GroupKind::Identity, GroupKind::Translation}), vec(l.point), vec(l.direction), l.uncertainty,
+                       l.bounded ? fmt::format("  from {} to {} ({:.2f} m)", vec(l.start()), vec(l.end()), l.t_max - l.t_min) : "  unbounded");
   for (const auto& p : set.points)
     out += fmt::format("point {}x{}x{}  {}  at {}  ±{:.4f} m  {}\n", p.plane_a, p.plane_b, p.plane_c, wp_string({GroupKind::Identity}),
                        vec(p.position), p.uncertainty, corner_kind_name(p.corner));

@@ -9,6 +9,70 @@ namespace wpca::perception {
 
 std::vector<Plane> merge_duplicates(const Cloud& cloud, std::vector<Plane> planes, double angle_deg, double offset_m);
 
+namespace {
+
+// RANSAC saw one pixel in `step` (or step²): give each plane every valid
+// pixel of the full cloud that is within the threshold (the nearest plane
+// when several are) and near its sampled inliers in the image, within
+// kReachSteps subsample steps, so that a coplanar table top across the room
+// is not added to the floor. Each plane is then refit from all its pixels.
+constexpr int kReachSteps = 2;
+
+std::vector<Plane> assign_all_pixels(const Cloud& cloud, std::vector<Plane> planes, int step, double threshold_m) {
+  if (planes.empty() || cloud.width <= 0 || cloud.height <= 0) return planes;
+  // Coarse masks: one cell per step x step pixels, set where a sampled inlier is, dilated by kReachSteps cells.
+  const int cw = (cloud.width + step - 1) / step, ch = (cloud.height + step - 1) / step;
+  const auto cells = static_cast<std::size_t>(cw) * static_cast<std::size_t>(ch);
+  std::vector<std::vector<char>> masks(planes.size());
+  for (std::size_t k = 0; k < planes.size(); ++k) {
+    std::vector<char> seen(cells, 0), rows(cells, 0);
+    for (int px : planes[k].pixels) seen[static_cast<std::size_t>((px / cloud.width / step) * cw + (px % cloud.width) / step)] = 1;
+    // Separable box dilation: along u, then along v.
+    for (int cy = 0; cy < ch; ++cy)
+      for (int cx = 0; cx < cw; ++cx)
+        if (seen[static_cast<std::size_t>(cy * cw + cx)])
+          for (int x = std::max(0, cx - kReachSteps); x <= std::min(cw - 1, cx + kReachSteps); ++x) rows[static_cast<std::size_t>(cy * cw + x)] = 1;
+    auto& mask = masks[k];
+    mask.assign(cells, 0);
+    for (int cy = 0; cy < ch; ++cy)
+      for (int cx = 0; cx < cw; ++cx)
+        if (rows[static_cast<std::size_t>(cy * cw + cx)])
+          for (int y = std::max(0, cy - kReachSteps); y <= std::min(ch - 1, cy + kReachSteps); ++y) mask[static_cast<std::size_t>(y * cw + cx)] = 1;
+  }
+  std::vector<std::vector<int>> pixels(planes.size());
+  for (int v = 0; v < cloud.height; ++v)
+    for (int u = 0; u < cloud.width; ++u) {
+      const int px = v * cloud.width + u;
+      if (!cloud.valid(static_cast<std::size_t>(px))) continue;
+      const auto cell = static_cast<std::size_t>((v / step) * cw + u / step);
+      const Eigen::Vector3d x = cloud.points[static_cast<std::size_t>(px)].cast<double>();
+      int best = -1;
+      double best_d = threshold_m;
+      for (std::size_t k = 0; k < planes.size(); ++k) {
+        if (!masks[k][cell]) continue;
+        const double d = std::abs(planes[k].distance(x));
+        if (d < best_d) best_d = d, best = static_cast<int>(k);
+      }
+      if (best >= 0) pixels[static_cast<std::size_t>(best)].push_back(px);
+    }
+  std::vector<Plane> out;
+  for (std::size_t k = 0; k < planes.size(); ++k) {
+    if (pixels[k].size() < 3) continue;
+    Plane refit = fit_plane(cloud, pixels[k]);
+    // The refit moves the plane a little: pixels it leaves beyond the threshold go.
+    std::vector<int> kept;
+    kept.reserve(pixels[k].size());
+    for (int px : pixels[k])
+      if (std::abs(refit.distance(cloud.points[static_cast<std::size_t>(px)].cast<double>())) < threshold_m) kept.push_back(px);
+    if (kept.size() < 3) continue;
+    out.push_back(kept.size() == pixels[k].size() ? std::move(refit) : fit_plane(cloud, kept));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Plane& a, const Plane& b) { return a.support > b.support; });
+  return out;
+}
+
+}  // namespace
+
 std::vector<Plane> ransac_planes(const Cloud& cloud, const RansacConfig& config) {
   // Subsample (Subsample::Grid: every n-th pixel in u and v, 1/n²; Subsample::Raster: every
   // n-th pixel in row-major order, 1/n, as the thesis did, §3.7.1) and keep the map back to pixels.
@@ -63,7 +127,8 @@ std::vector<Plane> ransac_planes(const Cloud& cloud, const RansacConfig& config)
       if (!used[static_cast<std::size_t>(i)]) rest.push_back(i);
     remaining->indices = std::move(rest);
   }
-  return merge_duplicates(cloud, std::move(planes), config.merge_angle_deg, config.merge_offset_m);
+  planes = merge_duplicates(cloud, std::move(planes), config.merge_angle_deg, config.merge_offset_m);
+  return assign_all_pixels(cloud, std::move(planes), step, config.distance_threshold_m);
 }
 
 }  // namespace wpca::perception
