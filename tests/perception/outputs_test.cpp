@@ -207,8 +207,9 @@ TEST(FindFloor, TumLikeSimulatedFrameFindsTheFloorNotTheTable) {
     old.gravity = g.down_robot;
     // (a table top 7 cm below the camera passes it: the reason for the new rule).
     const WpSet by_old_rule = perceive(f, old);
-    if (by_old_rule.floor >= 0)
+    if (by_old_rule.floor >= 0) {
       EXPECT_GT(std::abs(by_old_rule.planes[static_cast<std::size_t>(by_old_rule.floor)].transformed(f.world_T_robot).offset_m), 0.3);
+    }
   }
 }
 
