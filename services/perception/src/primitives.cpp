@@ -172,28 +172,37 @@ geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& p
 namespace {
 // Line::t_min/t_max: the stretch of the line where both planes' inliers are.
 constexpr double kLineNear_m = 0.03;
-constexpr std::size_t kLineMinPoints = 20;
+constexpr std::size_t kLineMinPoints = 20;     // both planes together
+constexpr std::size_t kLineMinPerPlane = 5;
 
-void bound_line(Line& line, const Cloud& cloud, const Plane& a, const Plane& b) {
-  std::vector<double> ts;
-  for (const Plane* p : {&a, &b})
-    for (int px : p->pixels) {
-      const Eigen::Vector3d x = cloud.points[static_cast<std::size_t>(px)].cast<double>();
-      const Eigen::Vector3d d = x - line.point;
-      const double t = d.dot(line.direction);
-      if ((d - t * line.direction).squaredNorm() < kLineNear_m * kLineNear_m) ts.push_back(t);
-    }
-  if (ts.size() < kLineMinPoints) {
-    line.t_min = line.t_max = 0.0;
-    line.bounded = false;
-    return;
-  }
-  // 2nd-98th percentile: a few stray points near the line do not stretch it.
+// 2nd-98th percentile of t: a few stray points near the line do not stretch it.
+std::pair<double, double> t_range(std::vector<double>& ts) {
   const auto lo = static_cast<long>(ts.size() / 50), hi = static_cast<long>(ts.size() - 1 - ts.size() / 50);
   std::nth_element(ts.begin(), ts.begin() + lo, ts.end());
-  line.t_min = ts[static_cast<std::size_t>(lo)];
+  const double t_lo = ts[static_cast<std::size_t>(lo)];
   std::nth_element(ts.begin(), ts.begin() + hi, ts.end());
-  line.t_max = ts[static_cast<std::size_t>(hi)];
+  return {t_lo, ts[static_cast<std::size_t>(hi)]};
+}
+
+void bound_line(Line& line, const Cloud& cloud, const Plane& a, const Plane& b) {
+  line.t_min = line.t_max = 0.0;
+  line.bounded = false;
+  std::vector<double> ts[2];
+  for (int k = 0; k < 2; ++k)
+    for (int px : (k == 0 ? a : b).pixels) {
+      const Eigen::Vector3d d = cloud.points[static_cast<std::size_t>(px)].cast<double>() - line.point;
+      const double t = d.dot(line.direction);
+      if ((d - t * line.direction).squaredNorm() < kLineNear_m * kLineNear_m) ts[k].push_back(t);
+    }
+  if (ts[0].size() + ts[1].size() < kLineMinPoints || ts[0].size() < kLineMinPerPlane || ts[1].size() < kLineMinPerPlane) return;
+  // Where both planes reach the line: a monitor standing on a desk meets it
+  // along the monitor's width, not the desk's.
+  const auto [a_lo, a_hi] = t_range(ts[0]);
+  const auto [b_lo, b_hi] = t_range(ts[1]);
+  const double lo = std::max(a_lo, b_lo), hi = std::min(a_hi, b_hi);
+  if (hi <= lo) return;  // they approach the line at different places: no common edge
+  line.t_min = lo;
+  line.t_max = hi;
   line.bounded = true;
 }
 }  // namespace

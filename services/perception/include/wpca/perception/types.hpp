@@ -59,9 +59,11 @@ struct Line : geom::Line {  // point + t·direction, direction unit
   int plane_a = -1, plane_b = -1;
   double uncertainty = 0.0;          // from the two planes' RMS errors
   // The segment both planes' inliers support: point + t·direction for t in
-  // [t_min, t_max] (2nd-98th percentile of t over the inliers within 3 cm of
-  // the line). bounded = false (and t_min = t_max = 0) when fewer than 20
-  // inliers lie that close: the line is then only the planes' intersection.
+  // [t_min, t_max], where the two planes' ranges of t (2nd-98th percentile
+  // over each plane's inliers within 3 cm of the line) overlap. bounded =
+  // false (and t_min = t_max = 0) when fewer than 20 inliers lie that close
+  // (or fewer than 5 of one plane), or the ranges do not overlap: the line is
+  // then only the planes' intersection.
   double t_min = 0.0, t_max = 0.0;
   bool bounded = false;
   [[nodiscard]] Eigen::Vector3d start() const { return point + t_min * direction; }
