@@ -31,6 +31,12 @@ using namespace wpca;
 
 bool quick = false;
 
+// ../shared/data beside the source tree, or $WPCA_SHARED_DATA (scripts/test.sh sets it for clones).
+std::string data_root() {
+  const char* env = std::getenv("WPCA_SHARED_DATA");
+  return env && *env ? env : WPCA_SHARED_DATA;
+}
+
 struct Set {
   std::string name;
   std::vector<perception::Cloud> clouds;
@@ -47,7 +53,7 @@ std::vector<Set> load_sets() {
     }
     it->clouds.push_back(std::move(cloud));
   };
-  for (auto& f : real::all_real_frames(WPCA_SHARED_DATA, quick ? 37 : 4)) add(f.set, std::move(f.cloud));
+  for (auto& f : real::all_real_frames(data_root(), quick ? 37 : 4)) add(f.set, std::move(f.cloud));
   const int sim_frames = quick ? 4 : 100;
   for (const char* name : {"lab", "atrium"}) {
     auto world = robot::sim::World::load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/" + name + ".wp");
@@ -179,7 +185,7 @@ int main(int argc, char** argv) {
   CPU_ZERO(&one);
   CPU_SET(0, &one);
   if (sched_setaffinity(0, sizeof one, &one) != 0) fmt::print("note: could not pin to CPU 0\n");
-  fmt::print("loading the real frames ({}) and rendering the simulated ones; full-resolution RANSAC references...\n", WPCA_SHARED_DATA);
+  fmt::print("loading the real frames ({}) and rendering the simulated ones; full-resolution RANSAC references...\n", data_root());
   for (const auto& s : sets()) fmt::print("  {}: {} frames\n", s.name, s.clouds.size());
   for (const auto& s : sets())
     for (const auto& [name, method] : methods())

@@ -1,9 +1,15 @@
 #include <algorithm>
+#include "wpca/perception/gravity.hpp"
 #include "wpca/perception/perception.hpp"
 
 namespace wpca::perception {
 
-WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
+namespace {
+
+// The frame's planes, then (after `before_floor` may change the config, as
+// LargestPlane gravity does) the floor, lines, points, world frame and path.
+template <class BeforeFloor>
+WpSet perceive_with(const robot::DepthFrame& frame, PerceptionConfig config, BeforeFloor&& before_floor) {
   WpSet set;
   if (frame.depth_m.size() != frame.pixels()) {
     set.status = Status::EmptyFrame;
@@ -27,7 +33,8 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
     set.status = Status::NoPlanes;
     return set;
   }
-  set.floor = find_floor(set.planes, config);
+  before_floor(set, config);
+  set.floor = find_floor(set.planes, config, cloud.viewpoint.cast<double>());
   if (set.floor >= 0) {
     // §5.3.2.1: points on the floor that another (infinite) plane claimed go back to the floor.
     Plane& floor = set.planes[static_cast<std::size_t>(set.floor)];
@@ -63,6 +70,34 @@ WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
   measure_path_ahead(set, cloud, config);
   return set;
 }
+
+}  // namespace
+
+WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config) {
+  return perceive_with(frame, config, [](const WpSet&, PerceptionConfig&) {});
+}
+
+std::optional<Eigen::Vector3d> largest_plane_down(const WpSet& set) {
+  const Plane* largest = nullptr;
+  for (const auto& p : set.planes)
+    if (!largest || p.support > largest->support) largest = &p;
+  if (!largest) return std::nullopt;
+  return Eigen::Vector3d(-largest->normal);
+}
+
+WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config, Gravity& gravity) {
+  PerceptionConfig c = config;
+  c.gravity = gravity.down_robot;
+  c.floor_height_known = gravity.floor_height_known;
+  return perceive_with(frame, c, [&](const WpSet& set, PerceptionConfig& cfg) {
+    if (gravity.source != GravitySource::LargestPlane) return;
+    if (const auto down = largest_plane_down(set)) {
+      gravity.down_robot = *down;
+      cfg.gravity = *down;
+    }
+  });
+}
+
 
 void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
   // Height over the floor: the floor plane when found, else the robot's z = 0.

@@ -29,15 +29,24 @@ std::vector<Plane> merge_duplicates(const Cloud& cloud, std::vector<Plane> plane
   return planes;
 }
 
-int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config) {
+int find_floor(const std::vector<Plane>& planes, const PerceptionConfig& config, const Eigen::Vector3d& viewpoint_robot) {
   const Eigen::Vector3d up = -config.gravity.normalized();
   const double cos_limit = std::cos(config.floor_angle_deg * M_PI / 180.0);
   int best = -1;
+  double best_drop = -INFINITY;
   for (std::size_t i = 0; i < planes.size(); ++i) {
     const Plane& p = planes[i];
     if (p.normal.dot(up) < cos_limit) continue;  // normal against gravity (belief 9)
-    if (std::abs(p.offset_m) > config.floor_height_tolerance_m) continue;  // the robot stands on it: z = 0
-    if (best < 0 || p.support > planes[static_cast<std::size_t>(best)].support) best = static_cast<int>(i);
+    if (config.floor_height_known) {
+      if (std::abs(p.offset_m) > config.floor_height_tolerance_m) continue;  // the robot stands on it: z = 0
+      if (best < 0 || p.support > planes[static_cast<std::size_t>(best)].support) best = static_cast<int>(i);
+    } else {
+      // No mount, no floor height: the floor is below everything else that
+      // faces up (a desk top is larger in a TUM frame, but higher).
+      const double drop = p.distance(viewpoint_robot);  // the camera's height over the plane (normals face it)
+      if (p.area_m2 < config.min_floor_area_m2 || drop < config.min_floor_drop_m) continue;
+      if (drop > best_drop) best_drop = drop, best = static_cast<int>(i);
+    }
   }
   return best;
 }
@@ -160,6 +169,44 @@ geom::CornerKind classify_corner(const Cloud& cloud, const std::vector<Plane>& p
   return corner_kind(cloud, planes, tiles, a, b, c, corner, radius_m, config);
 }
 
+namespace {
+// Line::t_min/t_max: the stretch of the line where both planes' inliers are.
+constexpr double kLineNear_m = 0.03;
+constexpr std::size_t kLineMinPoints = 20;     // both planes together
+constexpr std::size_t kLineMinPerPlane = 5;
+
+// 2nd-98th percentile of t: a few stray points near the line do not stretch it.
+std::pair<double, double> t_range(std::vector<double>& ts) {
+  const auto lo = static_cast<long>(ts.size() / 50), hi = static_cast<long>(ts.size() - 1 - ts.size() / 50);
+  std::nth_element(ts.begin(), ts.begin() + lo, ts.end());
+  const double t_lo = ts[static_cast<std::size_t>(lo)];
+  std::nth_element(ts.begin(), ts.begin() + hi, ts.end());
+  return {t_lo, ts[static_cast<std::size_t>(hi)]};
+}
+
+void bound_line(Line& line, const Cloud& cloud, const Plane& a, const Plane& b) {
+  line.t_min = line.t_max = 0.0;
+  line.bounded = false;
+  std::vector<double> ts[2];
+  for (int k = 0; k < 2; ++k)
+    for (int px : (k == 0 ? a : b).pixels) {
+      const Eigen::Vector3d d = cloud.points[static_cast<std::size_t>(px)].cast<double>() - line.point;
+      const double t = d.dot(line.direction);
+      if ((d - t * line.direction).squaredNorm() < kLineNear_m * kLineNear_m) ts[k].push_back(t);
+    }
+  if (ts[0].size() + ts[1].size() < kLineMinPoints || ts[0].size() < kLineMinPerPlane || ts[1].size() < kLineMinPerPlane) return;
+  // Where both planes reach the line: a monitor standing on a desk meets it
+  // along the monitor's width, not the desk's.
+  const auto [a_lo, a_hi] = t_range(ts[0]);
+  const auto [b_lo, b_hi] = t_range(ts[1]);
+  const double lo = std::max(a_lo, b_lo), hi = std::min(a_hi, b_hi);
+  if (hi <= lo) return;  // they approach the line at different places: no common edge
+  line.t_min = lo;
+  line.t_max = hi;
+  line.bounded = true;
+}
+}  // namespace
+
 void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
   const auto& planes = set.planes;
   const std::vector<TiledPixels> tiles = tile_planes(cloud, planes);
@@ -173,8 +220,14 @@ void add_lines_and_points(WpSet& set, const Cloud& cloud, const PerceptionConfig
       Eigen::Matrix3d m;
       m << a.transpose(), b.transpose(), dir.transpose();
       const Eigen::Vector3d rhs(planes[i].offset_m, planes[j].offset_m, dir.dot((planes[i].centroid + planes[j].centroid) / 2));
-      set.lines.push_back({{m.colPivHouseholderQr().solve(rhs), dir}, static_cast<int>(i), static_cast<int>(j),
-                           std::hypot(planes[i].rms_m, planes[j].rms_m)});
+      Line line;
+      line.point = m.colPivHouseholderQr().solve(rhs);
+      line.direction = dir;
+      line.plane_a = static_cast<int>(i);
+      line.plane_b = static_cast<int>(j);
+      line.uncertainty = std::hypot(planes[i].rms_m, planes[j].rms_m);
+      bound_line(line, cloud, planes[i], planes[j]);
+      set.lines.push_back(line);
       for (std::size_t k = j + 1; k < planes.size(); ++k) {
         const Eigen::Vector3d& c = planes[k].normal;
         if (std::abs(a.dot(c)) > config.parallel_dot || std::abs(b.dot(c)) > config.parallel_dot) continue;
@@ -302,8 +355,9 @@ std::string describe(const WpSet& set) {
                        static_cast<int>(i) == set.floor ? "  (floor)" : "");
   }
   for (const auto& l : set.lines)
-    out += fmt::format("line  {:2}x{:<2} {}  point {}  dir {}  ±{:.4f} m\n", l.plane_a, l.plane_b,
-                       wp_string({GroupKind::Identity, GroupKind::Translation}), vec(l.point), vec(l.direction), l.uncertainty);
+    out += fmt::format("line  {:2}x{:<2} {}  point {}  dir {}  ±{:.4f} m{}\n", l.plane_a, l.plane_b,
+                       wp_string({GroupKind::Identity, GroupKind::Translation}), vec(l.point), vec(l.direction), l.uncertainty,
+                       l.bounded ? fmt::format("  from {} to {} ({:.2f} m)", vec(l.start()), vec(l.end()), l.t_max - l.t_min) : "  unbounded");
   for (const auto& p : set.points)
     out += fmt::format("point {}x{}x{}  {}  at {}  ±{:.4f} m  {}\n", p.plane_a, p.plane_b, p.plane_c, wp_string({GroupKind::Identity}),
                        vec(p.position), p.uncertainty, corner_kind_name(p.corner));
