@@ -10,8 +10,9 @@ add_executable(belief_db_tests persistence_test.cpp)
 target_link_libraries(belief_db_tests PRIVATE wpca::belief_db SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main wpca::warnings)
 gtest_discover_tests(belief_db_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 # ---- end belief_db_tests ------------------------------------------------------
-add_executable(beliefs_tests store_test.cpp query_test.cpp pipeline_test.cpp)
-target_link_libraries(beliefs_tests PRIVATE wpca::beliefs wpca::wplang wpca::perception wpca::robot_sim wpca::robot_frames
+add_executable(beliefs_tests store_test.cpp query_test.cpp pipeline_test.cpp cylinder_test.cpp)
+# belief_db: cylinder_test.cpp closes and reopens a store file.
+target_link_libraries(beliefs_tests PRIVATE wpca::beliefs wpca::belief_db wpca::wplang wpca::perception wpca::robot_sim wpca::robot_frames
   GTest::gtest_main wpca::warnings)
 target_compile_definitions(beliefs_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(beliefs_tests TEST_PREFIX "beliefs." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 120)

@@ -497,7 +497,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
   EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);
-  EXPECT_EQ(BeliefDb::kSchemaVersion, 2);
+  EXPECT_EQ(BeliefDb::kSchemaVersion, 3);
   sqlite3_finalize(s);
   sqlite3_close(raw);
   BeliefDb again = open_ok(file());
@@ -506,6 +506,139 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   ASSERT_EQ(loaded->beliefs.size(), 2u);
   EXPECT_EQ(loaded->beliefs[1].provenance.source_id, 5u);
   EXPECT_EQ(loaded->adopted, (std::vector<AdoptedRecord>{{"bob", 5, 1, 14}}));
+}
+
+Belief cylinder(BeliefId id, std::uint64_t seq) {
+  Belief b;
+  b.id = id;
+  b.type = BeliefType::Cylinder;
+  b.value = {3.0, 2.5, 1.0, 0.0, 0.0, 1.0, 0.3, 2.0, 4000};  // axis_point, axis, radius_m, length_m, support
+  b.uncertainty = {0.004, 0.002};
+  b.wp = "e{at:(3, 2.5, 1) m} wr O{radius:0.3 m, axis:(0, 0, 1)} wr R{dir:(0, 0, 1), range:[-1, 1 m]}";
+  b.source_robot = "r1";
+  b.revision = 2;
+  b.observations = 2;
+  b.first_seq = 1;
+  b.last_seq = seq;
+  return b;
+}
+
+TEST_F(BeliefDbTest, ACylinderBeliefSurvivesClosingAndReopening) {
+  const Belief pillar = cylinder(13, 4);
+  {
+    BeliefDb db = open_ok(file());
+    ASSERT_TRUE(db.commit({pillar, plane(14, 4)}, {}, state_at(4, 15), frame_of(4)));
+  }
+  BeliefDb db = open_ok(file());
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_EQ(loaded->beliefs.size(), 2u);
+  EXPECT_EQ(loaded->beliefs[0], pillar);
+  EXPECT_EQ(loaded->beliefs[0].type, BeliefType::Cylinder);
+  std::ostringstream json;
+  ASSERT_TRUE(BeliefDb::export_json(*loaded, json));
+  EXPECT_NE(json.str().find("\"CYLINDER\""), std::string::npos) << json.str();
+}
+
+// A file written by schema 2 (before CYLINDER: its type CHECK stops at 11),
+// as that version created it: opened, migrated to 3 (the beliefs table
+// rebuilt, every row and the ledger kept), and then it takes a cylinder.
+TEST_F(BeliefDbTest, MigratesASchemaVersion2StoreSoThatItTakesCylinders) {
+  raw_sql(file(), R"sql(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE state(
+  one INTEGER PRIMARY KEY CHECK(one = 1),
+  next_id INTEGER NOT NULL CHECK(next_id BETWEEN 0 AND 4294967295),
+  has_last_seq INTEGER NOT NULL CHECK(has_last_seq IN (0, 1)),
+  last_seq INTEGER NOT NULL,
+  world_frame_known INTEGER NOT NULL CHECK(world_frame_known IN (0, 1)),
+  world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128));
+CREATE TABLE beliefs(
+  id INTEGER PRIMARY KEY CHECK(id BETWEEN 1 AND 4294967295),
+  robot TEXT NOT NULL,
+  type INTEGER NOT NULL CHECK(type BETWEEN 0 AND 11),
+  name TEXT NOT NULL,
+  value BLOB NOT NULL CHECK(length(value) % 8 = 0),
+  uncertainty BLOB NOT NULL CHECK(length(uncertainty) % 8 = 0),
+  parent INTEGER NOT NULL CHECK(parent BETWEEN 0 AND 4294967295),
+  children BLOB NOT NULL CHECK(length(children) % 4 = 0),
+  wp TEXT NOT NULL,
+  source_robot TEXT NOT NULL,
+  revision INTEGER NOT NULL CHECK(revision BETWEEN 0 AND 4294967295),
+  observations INTEGER NOT NULL CHECK(observations BETWEEN 0 AND 4294967295),
+  frame INTEGER NOT NULL CHECK(frame IN (0, 1)),
+  first_seq INTEGER NOT NULL,
+  last_seq INTEGER NOT NULL,
+  image BLOB NOT NULL,
+  source_id INTEGER NOT NULL DEFAULT 0 CHECK(source_id BETWEEN 0 AND 4294967295),
+  source_revision INTEGER NOT NULL DEFAULT 0 CHECK(source_revision BETWEEN 0 AND 4294967295),
+  source_transform BLOB NOT NULL DEFAULT x'' CHECK(length(source_transform) IN (0, 128)),
+  transform_sigma_m REAL NOT NULL DEFAULT 0,
+  transform_sigma_rad REAL NOT NULL DEFAULT 0);
+CREATE TABLE adopted(
+  source_robot TEXT NOT NULL,
+  source_id INTEGER NOT NULL CHECK(source_id BETWEEN 1 AND 4294967295),
+  source_revision INTEGER NOT NULL CHECK(source_revision BETWEEN 0 AND 4294967295),
+  into_id INTEGER NOT NULL CHECK(into_id BETWEEN 0 AND 4294967295),
+  PRIMARY KEY(source_robot, source_id)) WITHOUT ROWID;
+CREATE TABLE frames(
+  n INTEGER PRIMARY KEY,
+  seq INTEGER NOT NULL,
+  wps_in INTEGER NOT NULL,
+  added INTEGER NOT NULL,
+  merged INTEGER NOT NULL,
+  removed INTEGER NOT NULL,
+  belief_count INTEGER NOT NULL,
+  committed_at INTEGER NOT NULL);
+CREATE INDEX frames_seq ON frames(seq);
+PRAGMA application_id = 1464877890;
+PRAGMA user_version = 2;
+INSERT INTO meta(key, value) VALUES('format', 'wpca-beliefs'), ('robot', 'r1'), ('created_by', 'wpca belief_db schema 2');
+INSERT INTO state VALUES(1, 15, 1, 7, 1, zeroblob(128));
+INSERT INTO beliefs VALUES(13, 'r1', 5, 'wall', zeroblob(64), zeroblob(16), 0, x'', 'e wr R2', 'r1', 3, 2, 1, 5, 7, x'', 0, 0, x'', 0, 0);
+INSERT INTO beliefs VALUES(14, 'r1', 6, '', zeroblob(48), zeroblob(8), 0, x'', 'e wr R', 'bob', 1, 1, 1, 6, 6, x'', 9, 4, zeroblob(128), 0.05, 0.01);
+INSERT INTO adopted VALUES('bob', 9, 4, 14);
+INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_at) VALUES(7, 4, 1, 0, 0, 2, 1700000000000);
+)sql");
+  {
+    BeliefDb db = open_ok(file());
+    auto loaded = db.load();
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    ASSERT_EQ(loaded->beliefs.size(), 2u);
+    EXPECT_EQ(loaded->beliefs[0].name, "wall");
+    EXPECT_EQ(loaded->beliefs[0].type, BeliefType::Plane);
+    EXPECT_EQ(loaded->beliefs[0].value, std::vector<double>(8, 0.0));
+    EXPECT_EQ(loaded->beliefs[1].type, BeliefType::Line);
+    EXPECT_EQ(loaded->beliefs[1].provenance.source_id, 9u);
+    EXPECT_EQ(loaded->beliefs[1].provenance.transform, std::vector<double>(16, 0.0));
+    EXPECT_EQ(loaded->beliefs[1].provenance.transform_sigma_m, 0.05);
+    EXPECT_EQ(loaded->adopted, (std::vector<AdoptedRecord>{{"bob", 9, 4, 14}}));
+    EXPECT_EQ(loaded->state.next_id, 15u);
+    ASSERT_TRUE(loaded->last_frame);
+    EXPECT_EQ(loaded->last_frame->seq, 7u);
+    EXPECT_EQ(*db.integrity_check(), "ok");
+    ASSERT_TRUE(db.commit({cylinder(15, 8)}, {}, state_at(8, 16), frame_of(8)));
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(file().c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(s, 0), 3);
+  sqlite3_finalize(s);
+  // The old table is gone; the type CHECK still refuses what is not a belief type.
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT count(*) FROM sqlite_schema WHERE name LIKE 'beliefs%'", -1, &s, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(s, 0), 1);
+  sqlite3_finalize(s);
+  EXPECT_NE(sqlite3_exec(raw, "UPDATE beliefs SET type = 13 WHERE id = 15", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(raw);
+  BeliefDb again = open_ok(file());
+  auto loaded = again.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_EQ(loaded->beliefs.size(), 3u);
+  EXPECT_EQ(loaded->beliefs[2], cylinder(15, 8));
+  EXPECT_EQ(loaded->adopted.size(), 1u);
 }
 
 TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
@@ -521,11 +654,11 @@ TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
 
 TEST_F(BeliefDbTest, RefusesANewerSchemaVersion) {
   { BeliefDb db = open_ok(file()); }
-  raw_sql(file(), "PRAGMA user_version = 3;");
+  raw_sql(file(), "PRAGMA user_version = 4;");
   auto newer = BeliefDb::open(file(), "r1");
   ASSERT_FALSE(newer);
   EXPECT_EQ(newer.error().code, ErrorCode::Unsupported);
-  EXPECT_NE(newer.error().message.find("schema version 3, newer than this build's 2"), std::string::npos) << newer.error().message;
+  EXPECT_NE(newer.error().message.find("schema version 4, newer than this build's 3"), std::string::npos) << newer.error().message;
 }
 
 TEST_F(BeliefDbTest, RefusesAnotherSqliteDatabase) {

@@ -102,6 +102,73 @@ TEST(Convert, ProvenanceOfABeliefRoundTripsThroughTheWire) {
   EXPECT_NE(r.error().message.find("belief 20: source_transform has a NaN or infinite entry"), std::string::npos) << r.error().message;
 }
 
+// Cylinders O ≀ R (the atrium's pillars) in a WP set: to_wire, CDR, from_wire.
+TEST(Convert, CylindersOfAWpSetRoundTripThroughTheWire) {
+  wpca::perception::WpSet set;
+  wpca::perception::Plane floor;
+  floor.normal = {0, 0, 1};
+  floor.offset_m = 0;
+  floor.support = 5000;
+  set.planes.push_back(floor);
+  set.floor = 0;
+  wpca::perception::Cylinder pillar;
+  pillar.axis_point = {3.0, 1.5, 1.2};
+  pillar.axis = {0, 0, 1};
+  pillar.radius_m = 0.3;
+  pillar.length_m = 2.4;
+  pillar.rms_m = 0.004;
+  pillar.support = 1234;
+  pillar.area_m2 = 2.1;
+  pillar.convex = true;
+  pillar.pixels = {1, 2, 3};  // pixels stay in perception
+  wpca::perception::Cylinder tunnel = pillar;
+  tunnel.axis_point = {0, 8, 2};
+  tunnel.axis = {0, 1, 0};
+  tunnel.radius_m = 2.5;
+  tunnel.convex = false;
+  set.cylinders = {pillar, tunnel};
+
+  const wpca::msg::WpSet wire = wpca::nodes::to_wire(set, "symmbot", 7, 1.5, false, Eigen::Isometry3d::Identity());
+  ASSERT_EQ(wire.cylinders().size(), 2u);
+  wpca::msg::WpSetPubSubType type;
+  wpca::msg::WpSet copy = wire;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+  ASSERT_TRUE(type.serialize(&copy, &payload));
+  wpca::msg::WpSet decoded;
+  ASSERT_TRUE(type.deserialize(&payload, &decoded));
+  auto back = wpca::nodes::from_wire(decoded);
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_EQ(back->cylinders.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& want = set.cylinders[i];
+    const auto& got = back->cylinders[i];
+    EXPECT_EQ(got.axis_point, want.axis_point) << i;
+    EXPECT_EQ(got.axis, want.axis) << i;
+    EXPECT_EQ(got.radius_m, want.radius_m) << i;
+    EXPECT_EQ(got.length_m, want.length_m) << i;
+    EXPECT_EQ(got.rms_m, want.rms_m) << i;
+    EXPECT_EQ(got.support, want.support) << i;
+    EXPECT_EQ(got.area_m2, want.area_m2) << i;
+    EXPECT_EQ(got.convex, want.convex) << i;
+    EXPECT_TRUE(got.pixels.empty()) << i;
+  }
+  ASSERT_EQ(back->planes.size(), 1u);  // the fields before the cylinders are where they were
+  EXPECT_EQ(back->floor, 0);
+
+  // A NaN or infinite parameter is rejected, naming the cylinder.
+  for (int field = 0; field < 4; ++field) {
+    wpca::msg::WpSet bad = wire;
+    auto& c = bad.cylinders()[1];
+    if (field == 0) c.axis_point()[2] = std::nan("");
+    if (field == 1) c.axis()[0] = std::nan("");
+    if (field == 2) c.radius_m(std::numeric_limits<double>::infinity());
+    if (field == 3) c.length_m(std::nan(""));
+    auto r = wpca::nodes::from_wire(bad);
+    ASSERT_FALSE(r) << field;
+    EXPECT_NE(r.error().message.find("cylinders[1] has a NaN or infinite parameter"), std::string::npos) << r.error().message;
+  }
+}
+
 // Collects what the node reports, thread-safely.
 struct Reports {
   std::mutex mutex;
@@ -302,6 +369,60 @@ TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsRejectedAndTheNodeGoesOn) {
     std::this_thread::sleep_for(20ms);
   }
   EXPECT_TRUE(accepted);
+}
+
+// End to end over DDS: a pillar in a WpSet becomes a CYLINDER belief, a
+// second view merges into it, and a shape query `O ≀ R` returns it; a bad
+// cylinder is rejected, naming the field, and changes nothing.
+TEST(BeliefsNode, APillarInAWpSetIsACylinderBeliefThatAShapeQueryReturns) {
+  constexpr int kDomain = 137;
+  Reports reports;
+  auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), nullptr, reports.callback());
+  ASSERT_TRUE(node) << node.error().message;
+  auto side = wpca::dds::Participant::create(kDomain, "frames", {"symmbot"});
+  ASSERT_TRUE(side);
+  auto writer = (*side)->writer<wpca::msg::WpSetPubSubType>(wpca::dds::kWpSets);
+  ASSERT_TRUE(writer);
+  ASSERT_TRUE(wpca::dds::wait_matched(*writer, 1, 5s));
+  auto with_pillar = [](std::uint64_t seq, double radius_m, double x) {
+    auto s = floor_and_wall(seq);
+    wpca::msg::CylinderWp c;
+    c.axis_point({x, 2.0, 1.0});
+    c.axis({0, 0, 1});
+    c.radius_m(radius_m);
+    c.length_m(2.0);
+    c.rms_m(0.004);
+    c.support(3000);
+    c.area_m2(1.5);
+    c.convex(true);
+    s.cylinders({c});
+    return s;
+  };
+  auto bad = with_pillar(1, -0.3, 1.0);
+  ASSERT_TRUE((*writer)->write(&bad));
+  ASSERT_TRUE(reports.wait_for(1));
+  EXPECT_NE(reports.copy()[0].rejected.find("cylinders[0].radius_m = -0.3 is not a cylinder radius"), std::string::npos)
+      << reports.copy()[0].rejected;
+  for (std::uint64_t seq = 2; seq <= 3; ++seq) {
+    auto good = with_pillar(seq, seq == 2 ? 0.30 : 0.32, 1.0 + 0.01 * static_cast<double>(seq));
+    ASSERT_TRUE((*writer)->write(&good));
+    ASSERT_TRUE(reports.wait_for(seq)) << "no report for frame " << seq;
+    EXPECT_TRUE(reports.copy().back().rejected.empty()) << reports.copy().back().rejected;
+  }
+  auto client = wpca::nodes::QueryClient::create(kDomain);
+  ASSERT_TRUE(client);
+  for (const char* query : {"O ≀ R", "e wr O wr R where radius > 0.2 m"}) {
+    auto reply = (*client)->query(query, "symmbot", 10s);
+    ASSERT_TRUE(reply) << reply.error().message;
+    EXPECT_EQ(reply->error_name, "QUERY_OK") << reply->error_message;
+    ASSERT_EQ(reply->total_matches, 1u) << query;
+    const auto& b = reply->matches.at(0);
+    EXPECT_EQ(b.type, wpca::beliefs::BeliefType::Cylinder);
+    EXPECT_EQ(b.observations, 2u);
+    ASSERT_EQ(b.value.size(), 9u);
+    EXPECT_NEAR(b.value[6], 0.31, 1e-9);  // equal supports: the mean radius
+    EXPECT_NE(b.wp.find("wr O{radius:0.31 m"), std::string::npos) << b.wp;
+  }
 }
 
 TEST(BeliefsNode, LateJoinerReceivesTheCurrentBeliefSet) {

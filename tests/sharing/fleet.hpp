@@ -112,4 +112,20 @@ inline Belief foreign_point(BeliefId id, const Eigen::Vector3d& p, double sigma 
   return b;
 }
 
+// A pillar of bob's world: a vertical axis through p (value: axis_point, axis, radius_m, length_m, support).
+inline Belief foreign_cylinder(BeliefId id, const Eigen::Vector3d& p, const Eigen::Vector3d& axis, double radius_m, double length_m,
+                               double support = 2000, double sigma_m = 0.01, double sigma_rad = 0.005) {
+  Belief b;
+  b.id = id;
+  b.type = BeliefType::Cylinder;
+  b.value = {p.x(), p.y(), p.z(), axis.x(), axis.y(), axis.z(), radius_m, length_m, support};
+  b.uncertainty = {sigma_m, sigma_rad};
+  b.wp = "e{at:(2, 1, 1) m} wr O{radius:0.3 m, axis:(1, 0, 0)} wr R{dir:(1, 0, 0), range:[-1, 1 m]}";
+  b.source_robot = "bob";
+  b.revision = 5;
+  b.observations = 3;
+  b.frame = beliefs::Frame::World;
+  return b;
+}
+
 }  // namespace wpca::sharing::test

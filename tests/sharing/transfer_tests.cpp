@@ -653,6 +653,76 @@ TEST(Adopt, LinesAndPointsMergeRobotFrameBeliefsAreSkippedAndTheSetIsBounded) {
   EXPECT_TRUE(Snapshot(alice) == before);
 }
 
+TEST(ValidateForeign, ACylindersAxisRadiusAndSizeAreChecked) {
+  const Belief good = foreign_cylinder(30, {2, 1, 1}, {1, 0, 0}, 0.3, 2.0);
+  ASSERT_TRUE(validate_foreign(good, "bob")) << validate_foreign(good, "bob").error().message;
+  const std::vector<Spoilt> cases{
+      {"value size", [](Belief& b) { b.value.pop_back(); }, "belief 30: value has 8 numbers; a CYLINDER has 9"},
+      {"NaN axis", [](Belief& b) { b.value[4] = kNaN; }, "belief 30: value[4] is not finite (nan)"},
+      {"zero axis", [](Belief& b) { b.value[3] = 0; }, "belief 30: value[3..5] (the cylinder's axis) is not unit length (|v| = 0)"},
+      {"negative radius", [](Belief& b) { b.value[6] = -0.3; }, "belief 30: value[6] (the cylinder's radius_m) = -0.3 is not a radius"},
+      {"huge radius", [](Belief& b) { b.value[6] = 80; }, "belief 30: value[6] (the cylinder's radius_m) = 80 is not a radius (0 < r < 50 m)"},
+      {"negative length", [](Belief& b) { b.value[7] = -1; }, "belief 30: value[7] (the cylinder's length_m) is negative"},
+      {"negative support", [](Belief& b) { b.value[8] = -5; }, "belief 30: value[8] (the cylinder's support) is negative"},
+      {"inf uncertainty", [](Belief& b) { b.uncertainty[1] = kInf; }, "belief 30: uncertainty[1] is not finite (inf)"},
+      {"wrong signature", [](Belief& b) { b.wp = "e{at:(2, 1, 1) m} wr R2"; }, "has the structure 'R2'; a CYLINDER is 'O wr R'"},
+  };
+  for (const auto& c : cases) {
+    Belief b = good;
+    c.spoil(b);
+    auto r = validate_foreign(b, "bob");
+    ASSERT_FALSE(r) << c.what << ": accepted";
+    EXPECT_TRUE(contains(r.error().message, c.message)) << c.what << ": " << r.error().message;
+  }
+}
+
+TEST(Adopt, APeersCylinderIsCarriedIntoThisWorldFrameAndAnotherPeersViewMergesIntoIt) {
+  BeliefStore alice = localized_store("alice");
+  const Eigen::Isometry3d T = planar(1.0, 2.0, 90.0);
+  // bob's pillar lies along x through (2, 1, 1) of his world (a fallen one: the transform turns its axis).
+  auto first = alice.adopt({foreign_cylinder(30, {2, 1, 1}, {1, 0, 0}, 0.3, 2.0)}, from_bob(T, 0.05, 0.01));
+  ASSERT_TRUE(first) << first.error().message;
+  ASSERT_EQ(first->added, 1u);
+  ASSERT_EQ(alice.ids_of(BeliefType::Cylinder).size(), 1u);
+  const BeliefId id = alice.ids_of(BeliefType::Cylinder).front();
+  {
+    const Belief& c = *alice.find(id);
+    EXPECT_EQ(c.frame, beliefs::Frame::World);
+    EXPECT_NEAR((beliefs::vec3(c, 0) - Eigen::Vector3d(0, 4, 1)).norm(), 0.0, 1e-12);  // T (2, 1, 1)
+    EXPECT_NEAR((beliefs::vec3(c, 3) - Eigen::Vector3d(0, 1, 0)).norm(), 0.0, 1e-12);  // R x
+    EXPECT_EQ(c.value[6], 0.3);
+    EXPECT_EQ(c.value[7], 2.0);
+    EXPECT_EQ(c.value[8], 2000.0);
+    // Variances add: 0.01² + 0.05² + (|p| 0.01)² with |p| = sqrt(6); the axis 0.005² + 0.01².
+    ASSERT_EQ(c.uncertainty.size(), 2u);
+    EXPECT_NEAR(c.uncertainty[0], std::sqrt(0.0001 + 0.0025 + 6 * 0.0001), 1e-12);
+    EXPECT_NEAR(c.uncertainty[1], std::sqrt(0.000025 + 0.0001), 1e-12);
+    EXPECT_EQ(c.source_robot, "bob");
+    EXPECT_EQ(c.provenance.source_id, 30u);
+    EXPECT_EQ(c.provenance.source_revision, 5u);
+    EXPECT_EQ(c.provenance.transform, beliefs::pose_value(T));
+    EXPECT_EQ(c.observations, 3u);
+    EXPECT_TRUE(contains(c.wp, "e{at:(0, 4, 1) m} wr O{radius:0.3 m, axis:(0, 1, 0)} wr R{dir:(0, 1, 0), range:[-1, 1 m]}")) << c.wp;
+  }
+  // carol saw the same pillar from its other end (3 cm off, radius 0.32, axis the other way, twice the inliers): merged.
+  Adoption from_carol = from_bob(T);
+  from_carol.source_robot = "carol";
+  Belief view = foreign_cylinder(77, {2.5, 1.03, 1}, {-1, 0, 0}, 0.32, 2.0, 4000);
+  view.source_robot = "carol";
+  auto second = alice.adopt({view}, from_carol);
+  ASSERT_TRUE(second) << second.error().message;
+  EXPECT_EQ(second->merged, 1u);
+  EXPECT_EQ(second->added, 0u);
+  ASSERT_EQ(alice.ids_of(BeliefType::Cylinder).size(), 1u);
+  const Belief& merged = *alice.find(id);
+  EXPECT_NEAR(merged.value[6], (2000 * 0.30 + 4000 * 0.32) / 6000.0, 1e-12);
+  EXPECT_EQ(merged.value[8], 6000.0);
+  EXPECT_NEAR(merged.value[7], 2.5, 1e-9);  // bob's 1 .. 3 and carol's 1.5 .. 3.5 along x of bob's world
+  EXPECT_EQ(merged.observations, 3u + 3u);
+  EXPECT_EQ(merged.provenance.source_id, 30u);  // the first adopter's provenance stays
+  EXPECT_EQ(alice.adopted().size(), 2u);
+}
+
 // ---- adoption into a BeliefDb --------------------------------------------------------------------------
 
 class AdoptDb : public ::testing::Test {

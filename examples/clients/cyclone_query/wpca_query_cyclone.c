@@ -142,8 +142,8 @@ static wpca_msg_ShapeQueryReply* client_ask(struct client* c, const char* robot,
 /* --- the output (wpca_query_fastdds prints the same) ---------------------- */
 
 static const char* type_name(wpca_msg_BeliefType type) {
-  static const char* const kNames[] = {"POSE", "VECTOR", "ACTION",     "FACT",   "IMAGE2", "PLANE",
-                                       "LINE", "POINT",  "PLANE_PAIR", "CORNER", "CUBE",   "WORLD_FRAME"};
+  static const char* const kNames[] = {"POSE",  "VECTOR",     "ACTION", "FACT", "IMAGE2",      "PLANE",   "LINE",
+                                       "POINT", "PLANE_PAIR", "CORNER", "CUBE", "WORLD_FRAME", "CYLINDER"};
   return (unsigned)type < sizeof kNames / sizeof kNames[0] ? kNames[type] : "?";
 }
 

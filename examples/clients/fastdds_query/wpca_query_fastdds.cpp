@@ -192,8 +192,8 @@ class QueryClient {
 // --- the output (wpca_query_cyclone prints the same) --------------------------
 
 const char* type_name(wpca::msg::BeliefType type) {
-  static const char* const kNames[] = {"POSE",  "VECTOR", "ACTION",     "FACT",   "IMAGE2", "PLANE",
-                                       "LINE",  "POINT",  "PLANE_PAIR", "CORNER", "CUBE",   "WORLD_FRAME"};
+  static const char* const kNames[] = {"POSE",  "VECTOR", "ACTION",     "FACT",   "IMAGE2", "PLANE",      "LINE",
+                                       "POINT", "PLANE_PAIR", "CORNER", "CUBE", "WORLD_FRAME", "CYLINDER"};
   const auto i = static_cast<unsigned>(type);
   return i < sizeof kNames / sizeof kNames[0] ? kNames[i] : "?";
 }

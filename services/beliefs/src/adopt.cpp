@@ -85,6 +85,14 @@ Status check_foreign(const Belief& b) {
     case BeliefType::Corner:
       if (auto e = corner_kind(id, b.value[3])) return *e;
       break;
+    case BeliefType::Cylinder: {
+      if (auto e = unit(id, b, 3, "the cylinder's axis")) return *e;
+      const double r = b.value[6], max_r = RevisionConfig{}.max_cylinder_radius_m;
+      if (!(r > 0 && r < max_r)) return bad(id, fmt::format("value[6] (the cylinder's radius_m) = {:g} is not a radius (0 < r < {:g} m)", r, max_r));
+      if (b.value[7] < 0) return bad(id, fmt::format("value[7] (the cylinder's length_m) is negative ({:g})", b.value[7]));
+      if (b.value[8] < 0) return bad(id, fmt::format("value[8] (the cylinder's support) is negative ({:g})", b.value[8]));
+      break;
+    }
     case BeliefType::Image2: {
       const double w = b.value[0], h = b.value[1];
       if (w < 0 || h < 0 || w != std::floor(w) || h != std::floor(h) || w > 65535 || h > 65535)
@@ -267,6 +275,18 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
         const Eigen::Vector3d p_src = vec3(b, 0);
         into = work.revise_point(T * p_src, carried_sigma(sigma0(min_m), p_src, how), static_cast<CornerKind>(static_cast<int>(b.value[3])),
                                  Frame::World, seq, how.source_robot);
+        break;
+      }
+      case BeliefType::Cylinder: {
+        // The axis point moves with T, the axis turns with R; radius and length are kept.
+        perception::Cylinder c = cylinder_of(b);
+        const Eigen::Vector3d p_src = c.axis_point;
+        c.axis_point = T * p_src;
+        c.axis = (T.linear() * c.axis).normalized();
+        const double sigma_rad0 = std::max(b.uncertainty.size() > 1 ? b.uncertainty[1] : 0.0, min_rad);
+        into = work.revise_cylinder(c, carried_sigma(sigma0(min_m), p_src, how),
+                                    std::sqrt(sigma_rad0 * sigma_rad0 + how.transform_sigma_rad * how.transform_sigma_rad), Frame::World, seq,
+                                    how.source_robot);
         break;
       }
       default:

@@ -8,7 +8,7 @@ namespace wpca::beliefs {
 namespace {
 // The order of BeliefType (and of wpca::msg::BeliefType in idl/wpca.idl).
 constexpr std::array<const char*, kBeliefTypeCount> kTypeNames{
-    "POSE", "VECTOR", "ACTION", "FACT", "IMAGE2", "PLANE", "LINE", "POINT", "PLANE_PAIR", "CORNER", "CUBE", "WORLD_FRAME"};
+    "POSE", "VECTOR", "ACTION", "FACT", "IMAGE2", "PLANE", "LINE", "POINT", "PLANE_PAIR", "CORNER", "CUBE", "WORLD_FRAME", "CYLINDER"};
 }  // namespace
 
 const char* type_name(BeliefType type) {

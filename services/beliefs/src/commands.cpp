@@ -9,7 +9,8 @@
 namespace wpca::beliefs {
 
 namespace {
-constexpr BeliefType kWpTypes[] = {BeliefType::Plane, BeliefType::Line, BeliefType::Point, BeliefType::PlanePair, BeliefType::Corner, BeliefType::Cube};
+constexpr BeliefType kWpTypes[] = {BeliefType::Plane,  BeliefType::Line, BeliefType::Point,   BeliefType::PlanePair,
+                                   BeliefType::Corner, BeliefType::Cube, BeliefType::Cylinder};
 
 FrameReport duplicate_report(const BeliefStore::Impl& s, std::uint64_t seq) {
   FrameReport r;

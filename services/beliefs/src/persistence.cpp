@@ -17,9 +17,11 @@
 // Schema versions: 1 the beliefs, state and replay log; 2 adds the
 // provenance of adopted beliefs (source_id, source_revision,
 // source_transform, transform_sigma_m/_rad: belief.hpp Provenance) and the
-// adoption ledger (table `adopted`). A version-1 file is migrated when it is
-// opened: ALTER TABLE ADD COLUMN with the defaults of a belief the robot
-// observed itself, in one transaction.
+// adoption ledger (table `adopted`); 3 widens the beliefs' type CHECK for
+// CYLINDER (the table rebuilt). An older file is migrated when it is opened,
+// one version a transaction: 1 -> 2 by ALTER TABLE ADD COLUMN with the
+// defaults of a belief the robot observed itself, 2 -> 3 by copying the
+// beliefs into the new table.
 #include "wpca/beliefs/persistence.hpp"
 
 #include "wpca/beliefs/store.hpp"
@@ -154,18 +156,12 @@ constexpr const char* kAdoptedTable = R"sql(CREATE TABLE adopted(
   PRIMARY KEY(source_robot, source_id)) WITHOUT ROWID;
 )sql";
 
-std::string schema_sql() {
-  constexpr const char* u32 = "BETWEEN 0 AND 4294967295";
-  return fmt::format(R"sql(
-CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE state(
-  one INTEGER PRIMARY KEY CHECK(one = 1),
-  next_id INTEGER NOT NULL CHECK(next_id {0}),
-  has_last_seq INTEGER NOT NULL CHECK(has_last_seq IN (0, 1)),
-  last_seq INTEGER NOT NULL,
-  world_frame_known INTEGER NOT NULL CHECK(world_frame_known IN (0, 1)),
-  world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128));
-CREATE TABLE beliefs(
+constexpr const char* kU32 = "BETWEEN 0 AND 4294967295";
+
+// The beliefs table of this version under `name`: its type CHECK follows
+// kBeliefTypeCount, so a new belief type is a new schema version.
+std::string beliefs_table_sql(const char* name) {
+  return fmt::format(R"sql(CREATE TABLE {2}(
   id INTEGER PRIMARY KEY CHECK(id BETWEEN 1 AND 4294967295),
   robot TEXT NOT NULL,
   type INTEGER NOT NULL CHECK(type BETWEEN 0 AND {1}),
@@ -182,8 +178,22 @@ CREATE TABLE beliefs(
   first_seq INTEGER NOT NULL,
   last_seq INTEGER NOT NULL,
   image BLOB NOT NULL,
-  {4});
-{5}
+  {3});
+)sql",
+                     kU32, kBeliefTypeCount - 1, name, fmt::join(provenance_columns(), ",\n  "));
+}
+
+std::string schema_sql() {
+  return fmt::format(R"sql(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE state(
+  one INTEGER PRIMARY KEY CHECK(one = 1),
+  next_id INTEGER NOT NULL CHECK(next_id {0}),
+  has_last_seq INTEGER NOT NULL CHECK(has_last_seq IN (0, 1)),
+  last_seq INTEGER NOT NULL,
+  world_frame_known INTEGER NOT NULL CHECK(world_frame_known IN (0, 1)),
+  world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128));
+{1}{4}
 CREATE TABLE frames(
   n INTEGER PRIMARY KEY,
   seq INTEGER NOT NULL,
@@ -197,8 +207,7 @@ CREATE INDEX frames_seq ON frames(seq);
 PRAGMA application_id = {2};
 PRAGMA user_version = {3};
 )sql",
-                     u32, kBeliefTypeCount - 1, kApplicationId, BeliefDb::kSchemaVersion, fmt::join(provenance_columns(), ",\n  "),
-                     kAdoptedTable);
+                     kU32, beliefs_table_sql("beliefs"), kApplicationId, BeliefDb::kSchemaVersion, kAdoptedTable);
 }
 
 // Version 1 -> 2 (run inside BEGIN IMMEDIATE).
@@ -207,6 +216,20 @@ std::string migrate_v1_sql() {
   for (const auto& column : provenance_columns()) sql += fmt::format("ALTER TABLE beliefs ADD COLUMN {};\n", column);
   sql += kAdoptedTable;
   sql += "PRAGMA user_version = 2;\n";
+  return sql;
+}
+
+// Version 2 -> 3 (run inside BEGIN IMMEDIATE): the CYLINDER type widens the
+// type CHECK, which SQLite cannot alter in place, so the beliefs table is
+// rebuilt (a new table, the rows copied column by column, the old one
+// dropped, the new one renamed; the table has no indexes or triggers).
+std::string migrate_v2_sql() {
+  constexpr const char* columns =
+      "id, robot, type, name, value, uncertainty, parent, children, wp, source_robot, revision, observations, frame, first_seq, last_seq, "
+      "image, source_id, source_revision, source_transform, transform_sigma_m, transform_sigma_rad";
+  std::string sql = beliefs_table_sql("beliefs_v3");
+  sql += fmt::format("INSERT INTO beliefs_v3({0}) SELECT {0} FROM beliefs;\n", columns);
+  sql += "DROP TABLE beliefs;\nALTER TABLE beliefs_v3 RENAME TO beliefs;\nPRAGMA user_version = 3;\n";
   return sql;
 }
 
@@ -404,9 +427,8 @@ struct BeliefDb::Impl {
       return store_error(ErrorCode::Unsupported, path,
                          fmt::format("has schema version {}, newer than this build's {}: open it with a newer wpca", v, kSchemaVersion));
     if (v < 1) return store_error(ErrorCode::Invalid, path, fmt::format("has an unknown schema version {}", v));
-    if (v == 1) {
-      if (auto migrated = migrate_from_v1(); !migrated) return migrated;
-    }
+    for (int from = v; from < kSchemaVersion; ++from)
+      if (auto migrated = migrate(from); !migrated) return migrated;
 
     auto format = scalar("SELECT value FROM meta WHERE key = 'format'");
     if (!format) return format.error();
@@ -425,24 +447,26 @@ struct BeliefDb::Impl {
     return std::monostate{};
   }
 
-  // Schema 1 -> 2 in one transaction (another process may be migrating the
-  // same file: the version is read again under the write lock).
-  Result migrate_from_v1() const {
-    if (const int rc = exec("BEGIN IMMEDIATE"); rc != SQLITE_OK) return error("cannot start migrating schema 1 to 2", rc);
+  // Schema `from` -> `from + 1` in one transaction (another process may be
+  // migrating the same file: the version is read again under the write lock).
+  Result migrate(int from) const {
+    const std::string step = fmt::format("schema {} to {}", from, from + 1);
+    if (const int rc = exec("BEGIN IMMEDIATE"); rc != SQLITE_OK) return error("cannot start migrating " + step, rc);
     auto again = scalar("PRAGMA user_version");
     if (!again) {
       rollback_if_open();
       return again.error();
     }
-    if (*again == "1") {
-      if (const int rc = exec(migrate_v1_sql()); rc != SQLITE_OK) {
-        const Error e = error("cannot migrate schema 1 to 2", rc);
+    if (*again == std::to_string(from)) {
+      const std::string sql = from == 1 ? migrate_v1_sql() : migrate_v2_sql();
+      if (const int rc = exec(sql); rc != SQLITE_OK) {
+        const Error e = error("cannot migrate " + step, rc);
         rollback_if_open();
         return e;
       }
     }
     if (const int rc = exec("COMMIT"); rc != SQLITE_OK) {
-      const Error e = error("cannot commit the migration of schema 1 to 2", rc);
+      const Error e = error("cannot commit the migration of " + step, rc);
       rollback_if_open();
       return e;
     }

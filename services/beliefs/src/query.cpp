@@ -21,13 +21,14 @@ namespace {
 const std::string kQueryFile = "<query>";
 
 // Property -> what it is; the known list is named in Unsupported errors.
-enum class Prop { Normal, Offset, Distance, Separation, Uncertainty, Area, Support, Kind, Position, Height };
+enum class Prop { Normal, Offset, Distance, Separation, Uncertainty, Area, Support, Kind, Position, Height, Radius, Length };
 const std::map<std::string, Prop>& properties() {
   static const std::map<std::string, Prop> p{
       {"normal", Prop::Normal},       {"dir", Prop::Normal},         {"axis", Prop::Normal},      {"offset", Prop::Offset},
       {"distance", Prop::Distance},   {"separation", Prop::Separation}, {"uncertainty", Prop::Uncertainty},
       {"area", Prop::Area},           {"support", Prop::Support},    {"observations", Prop::Support}, {"count", Prop::Support},
-      {"kind", Prop::Kind},           {"position", Prop::Position},  {"at", Prop::Position},      {"height", Prop::Height}};
+      {"kind", Prop::Kind},           {"position", Prop::Position},  {"at", Prop::Position},      {"height", Prop::Height},
+      {"radius", Prop::Radius},       {"length", Prop::Length}};
   return p;
 }
 std::string known_properties() {
@@ -40,7 +41,7 @@ std::optional<Eigen::Vector3d> vector_of(const Belief& b, Prop p) {
   using T = BeliefType;
   if (p == Prop::Normal) {
     if (b.type == T::Plane || b.type == T::PlanePair) return vec3(b, 0);
-    if (b.type == T::Line) return vec3(b, 3);
+    if (b.type == T::Line || b.type == T::Cylinder) return vec3(b, 3);  // a cylinder's axis
     if (b.type == T::Vector) return vec3(b, 0);
     return std::nullopt;
   }
@@ -49,7 +50,8 @@ std::optional<Eigen::Vector3d> vector_of(const Belief& b, Prop p) {
     case T::Line:
     case T::Point:
     case T::Corner:
-    case T::Cube: return vec3(b, 0);
+    case T::Cube:
+    case T::Cylinder: return vec3(b, 0);  // a cylinder's axis point
     case T::Pose:
     case T::WorldFrame: return pose(b).translation();
     default: return std::nullopt;
@@ -65,7 +67,7 @@ std::optional<double> scalar_of(const Belief& b, Prop p) {
     case Prop::Distance:
       if (b.type == T::Plane) return std::abs(b.value[3]);
       if (b.type == T::PlanePair) return b.value[3];
-      if (b.type == T::Line) return geom::Line{vec3(b, 0), vec3(b, 3)}.distance(Eigen::Vector3d::Zero());
+      if (b.type == T::Line || b.type == T::Cylinder) return geom::Line{vec3(b, 0), vec3(b, 3)}.distance(Eigen::Vector3d::Zero());
       if (auto v = vector_of(b, Prop::Position)) return v->norm();
       return std::nullopt;
     case Prop::Separation:
@@ -82,6 +84,12 @@ std::optional<double> scalar_of(const Belief& b, Prop p) {
     case Prop::Support: return static_cast<double>(b.observations);
     case Prop::Kind:
       if (b.type == T::Corner || b.type == T::Point) return b.value[3];
+      return std::nullopt;
+    case Prop::Radius:
+      if (b.type == T::Cylinder) return b.value[6];
+      return std::nullopt;
+    case Prop::Length:
+      if (b.type == T::Cylinder) return b.value[7];
       return std::nullopt;
     case Prop::Height:
       if (auto v = vector_of(b, Prop::Position)) return v->z();

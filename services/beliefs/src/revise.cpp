@@ -207,6 +207,84 @@ BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double
   return best;
 }
 
+BeliefId BeliefStore::Impl::match_cylinder(const perception::Cylinder& c, Frame frame) const {
+  const RevisionConfig& k = config;
+  const double cos_max = std::cos(deg(k.cylinder_angle_deg));
+  // Two axes within the angle and distance have feet (the points nearest
+  // the origin) within a cell of each other unless they are far along the
+  // axis from the origin (> ~10 m for 5°): the ±1 cells, as for lines.
+  const Eigen::Vector3d f = axis_foot(c.axis_point, c.axis);
+  const long fx = cell(f.x(), kCylinderCell_m), fy = cell(f.y(), kCylinderCell_m), fz = cell(f.z(), kCylinderCell_m);
+  BeliefId best = 0;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (long a = fx - 1; a <= fx + 1; ++a)
+    for (long b = fy - 1; b <= fy + 1; ++b)
+      for (long z = fz - 1; z <= fz + 1; ++z) {
+        const auto* ids = cylinder_foot.at(pack(a, b, z));
+        if (!ids) continue;
+        for (BeliefId id : *ids) {
+          const Belief& q = beliefs.at(id);
+          if (q.frame != frame) continue;
+          const double cosine = std::abs(c.axis.dot(cylinder_axis(q)));  // an axis has no sign
+          // The distance between the two axis lines, measured at the new axis point.
+          const double dist = geom::Line{cylinder_point(q), cylinder_axis(q)}.distance(c.axis_point);
+          const double dr = std::abs(c.radius_m - cylinder_radius(q));
+          if (cosine <= cos_max || dist >= k.cylinder_distance_m || dr >= k.cylinder_radius_m) continue;
+          const double score = (1.0 - cosine) / (1.0 - cos_max) + dist / k.cylinder_distance_m + dr / k.cylinder_radius_m;
+          if (score < best_score || (score == best_score && id < best)) best_score = score, best = id;
+        }
+      }
+  return best;
+}
+
+BeliefId BeliefStore::Impl::revise_cylinder(const perception::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
+                                            const std::string& source) {
+  const BeliefId best = match_cylinder(c, frame);
+  const double s2 = static_cast<double>(std::max<std::size_t>(c.support, 1));
+  if (best == 0) {
+    Belief b;
+    b.type = BeliefType::Cylinder;
+    b.value = {c.axis_point.x(), c.axis_point.y(), c.axis_point.z(), c.axis.x(), c.axis.y(), c.axis.z(), c.radius_m, c.length_m, s2};
+    b.uncertainty = {sigma_m, sigma_rad};
+    b.wp = cylinder_wp(c.axis_point, c.axis, c.radius_m, c.length_m, frame);
+    b.source_robot = source;
+    b.observations = 1;
+    b.frame = frame;
+    b.first_seq = b.last_seq = seq;
+    return add(std::move(b));
+  }
+  // Γ_O≀R: support-weighted means of the axis and the radius (each view's
+  // inliers are its evidence); the merged extent along the axis covers both
+  // views' (a pillar seen low, then high, grows).
+  Belief& b = modify_begin(best);
+  const double s1 = std::max(cylinder_support(b), 1.0);
+  const double w1 = s1 / (s1 + s2), w2 = s2 / (s1 + s2);
+  const Eigen::Vector3d p1 = cylinder_point(b), d1 = cylinder_axis(b);
+  const Eigen::Vector3d d2 = d1.dot(c.axis) < 0 ? Eigen::Vector3d(-c.axis) : c.axis;
+  const Eigen::Vector3d d = (w1 * d1 + w2 * d2).normalized();
+  const Eigen::Vector3d centre = w1 * p1 + w2 * c.axis_point;
+  const double h1 = 0.5 * cylinder_length(b), h2 = 0.5 * c.length_m;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Eigen::Vector3d& end : {Eigen::Vector3d(p1 - h1 * d1), Eigen::Vector3d(p1 + h1 * d1), Eigen::Vector3d(c.axis_point - h2 * d2),
+                                     Eigen::Vector3d(c.axis_point + h2 * d2)}) {
+    const double t = (end - centre).dot(d);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  const Eigen::Vector3d p = centre + 0.5 * (lo + hi) * d;
+  const double radius = w1 * cylinder_radius(b) + w2 * c.radius_m;
+  const double length = hi - lo;
+  b.value = {p.x(), p.y(), p.z(), d.x(), d.y(), d.z(), radius, length, s1 + s2};
+  // Pooled (support-weighted RMS) sigmas: the residual of the surface.
+  auto pooled = [&](double a, double x) { return std::sqrt(w1 * a * a + w2 * x * x); };
+  b.uncertainty = {pooled(b.uncertainty.at(0), sigma_m), pooled(b.uncertainty.at(1), sigma_rad)};
+  b.wp = cylinder_wp(p, d, radius, length, frame);
+  ++b.observations;
+  b.last_seq = std::max(b.last_seq, seq);
+  modify_end(best, Change::Kind::Merged);
+  return best;
+}
+
 // --- validation -----------------------------------------------------------------
 
 namespace {
@@ -225,6 +303,11 @@ std::optional<Error> check_unit(const Eigen::Vector3d& v, const std::string& wha
 std::optional<Error> check_scalar(double x, const std::string& what, bool non_negative = false) {
   if (!std::isfinite(x)) return invalid(fmt::format("{} is not finite ({})", what, x));
   if (non_negative && x < 0) return invalid(fmt::format("{} is negative ({:g})", what, x));
+  return std::nullopt;
+}
+std::optional<Error> check_radius(double r, double max_m, const std::string& what) {
+  if (auto e = check_scalar(r, what)) return e;
+  if (!(r > 0 && r < max_m)) return invalid(fmt::format("{} = {:g} is not a cylinder radius (0 < r < {:g} m)", what, r, max_m));
   return std::nullopt;
 }
 std::optional<Error> check_index(int i, std::size_t n, const std::string& what, bool optional) {
@@ -253,6 +336,8 @@ Status BeliefStore::validate(const Observation& o) const {
   if (w.lines.size() > c.max_lines) return invalid(fmt::format("lines: {} lines, more than max_lines ({})", w.lines.size(), c.max_lines));
   if (w.points.size() > c.max_points)
     return invalid(fmt::format("points: {} points, more than max_points ({})", w.points.size(), c.max_points));
+  if (w.cylinders.size() > c.max_cylinders)
+    return invalid(fmt::format("cylinders: {} cylinders, more than max_cylinders ({})", w.cylinders.size(), c.max_cylinders));
   if (!o.rgb.empty()) {
     // The world frame image: a Kinect-sized RGB frame or smaller (2 Mpx, the DepthFrame bound).
     if (o.rgb_width <= 0 || o.rgb_height <= 0 || static_cast<long>(o.rgb_width) * o.rgb_height > 2097152 ||
@@ -292,6 +377,16 @@ Status BeliefStore::validate(const Observation& o) const {
     if (auto e = check_index(p.plane_b, n, at + ".plane_b", true)) return *e;
     if (auto e = check_index(p.plane_c, n, at + ".plane_c", true)) return *e;
   }
+  for (std::size_t i = 0; i < w.cylinders.size(); ++i) {
+    const auto& cy = w.cylinders[i];
+    const std::string at = fmt::format("cylinders[{}]", i);
+    if (auto e = check_vector(cy.axis_point, at + ".axis_point")) return *e;
+    if (auto e = check_unit(cy.axis, at + ".axis")) return *e;
+    if (auto e = check_radius(cy.radius_m, c.max_cylinder_radius_m, at + ".radius_m")) return *e;
+    if (auto e = check_scalar(cy.length_m, at + ".length_m", true)) return *e;
+    if (auto e = check_scalar(cy.rms_m, at + ".rms_m", true)) return *e;
+    if (auto e = check_scalar(cy.area_m2, at + ".area_m2", true)) return *e;
+  }
   if (auto e = check_index(w.floor, n, "floor", true)) return *e;
   if (w.world_frame) {
     const auto& f = *w.world_frame;
@@ -317,7 +412,7 @@ Expected<FrameReport> BeliefStore::revise(const Observation& o) {
 
 Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt_pending) {
   Impl& s = *this;
-  const std::size_t wps_in = o.wps.planes.size() + o.wps.lines.size() + o.wps.points.size();
+  const std::size_t wps_in = o.wps.planes.size() + o.wps.lines.size() + o.wps.points.size() + o.wps.cylinders.size();
   if (s.state.has_last_seq && o.seq <= s.state.last_seq) {
     // A replay after a crash, or a late duplicate: already revised.
     FrameReport r;
@@ -353,7 +448,8 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     // frame is found are deleted, and data found in the current time step are
     // represented in this world frame."
     std::vector<BeliefId> stale;
-    for (BeliefType t : {BeliefType::Plane, BeliefType::Line, BeliefType::Point, BeliefType::PlanePair, BeliefType::Corner, BeliefType::Cube})
+    for (BeliefType t : {BeliefType::Plane, BeliefType::Line, BeliefType::Point, BeliefType::PlanePair, BeliefType::Corner, BeliefType::Cube,
+                         BeliefType::Cylinder})
       for (BeliefId id : s.by_type[static_cast<std::size_t>(t)])
         if (s.beliefs.at(id).frame == Frame::Robot) stale.push_back(id);
     for (BeliefId id : stale) s.remove(id);
@@ -382,6 +478,15 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
       kind = classify({&w.planes[static_cast<std::size_t>(p.plane_a)], &w.planes[static_cast<std::size_t>(p.plane_b)],
                        &w.planes[static_cast<std::size_t>(p.plane_c)]});
     s.revise_point(T * p.position, std::max(p.uncertainty, s.config.min_sigma_m), kind, frame, o.seq, s.robot_id);
+  }
+  for (const auto& cy : w.cylinders) {
+    perception::Cylinder c = cy;
+    c.axis_point = T * cy.axis_point;
+    c.axis = (T.linear() * cy.axis).normalized();
+    const double sigma_m = std::max(c.rms_m, s.config.min_sigma_m);
+    // An axis fit's direction error is about its radial RMS over its length.
+    const double sigma_rad = std::max(sigma_m / std::max(c.length_m, 0.1), s.config.min_sigma_rad);
+    s.revise_cylinder(c, sigma_m, sigma_rad, frame, o.seq, s.robot_id);
   }
 
   // Belief 9 holds the id of the floor plane (§3.6.5).
@@ -446,6 +551,12 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
     if (auto e = check_unit(vec3(b, 0), "value[0..2] (the plane's normal)")) return *e;
   if (b.type == BeliefType::Line)
     if (auto e = check_unit(vec3(b, 3), "value[3..5] (the line's direction)")) return *e;
+  if (b.type == BeliefType::Cylinder) {
+    if (auto e = check_unit(vec3(b, 3), "value[3..5] (the cylinder's axis)")) return *e;
+    if (auto e = check_radius(b.value[6], s.config.max_cylinder_radius_m, "value[6] (the cylinder's radius_m)")) return *e;
+    if (b.value[7] < 0) return invalid(fmt::format("value[7] (the cylinder's length_m) is negative ({:g})", b.value[7]));
+    if (b.value[8] < 0) return invalid(fmt::format("value[8] (the cylinder's support) is negative ({:g})", b.value[8]));
+  }
   if (b.type == BeliefType::Image2 && b.image.size() != static_cast<std::size_t>(b.value[0] * b.value[1] * 3))
     return invalid(fmt::format("image has {} bytes; {} x {} RGB needs {}", b.image.size(), b.value[0], b.value[1], b.value[0] * b.value[1] * 3));
   const std::string want_sig = type_signature(b.type);
@@ -487,6 +598,13 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
       if (k < 0 || k > 2) return invalid(fmt::format("value[3] = {} is not a corner kind (0 unknown, 1 concave, 2 convex)", b.value[3]));
       s.revise_point(vec3(b, 0), std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], s.config.min_sigma_m), static_cast<CornerKind>(k),
                      mode, seq, source);
+      break;
+    }
+    case BeliefType::Cylinder: {
+      if (auto r = frame_ok(); !r) return r.error();
+      const double sigma_m = std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], s.config.min_sigma_m);
+      const double sigma_rad = std::max(b.uncertainty.size() > 1 ? b.uncertainty[1] : 0.0, s.config.min_sigma_rad);
+      s.revise_cylinder(cylinder_of(b), sigma_m, sigma_rad, mode, seq, source);
       break;
     }
     case BeliefType::PlanePair:

@@ -49,6 +49,9 @@ void BeliefStore::Impl::index(const Belief& b) {
       break;
     case BeliefType::Line: line_foot.insert(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
     case BeliefType::Point: point_position.insert(position_key(vec3(b, 0), kPointCell_m), b.id); break;
+    case BeliefType::Cylinder:
+      cylinder_foot.insert(position_key(axis_foot(cylinder_point(b), cylinder_axis(b)), kCylinderCell_m), b.id);
+      break;
     case BeliefType::PlanePair:
       for (BeliefId c : b.children) {
         auto& v = pairs_of[c];
@@ -83,6 +86,9 @@ void BeliefStore::Impl::unindex(const Belief& b) {
       break;
     case BeliefType::Line: line_foot.erase(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
     case BeliefType::Point: point_position.erase(position_key(vec3(b, 0), kPointCell_m), b.id); break;
+    case BeliefType::Cylinder:
+      cylinder_foot.erase(position_key(axis_foot(cylinder_point(b), cylinder_axis(b)), kCylinderCell_m), b.id);
+      break;
     case BeliefType::PlanePair:
       for (BeliefId c : b.children) {
         auto it = pairs_of.find(c);
@@ -112,6 +118,7 @@ void BeliefStore::Impl::rebuild_indexes() {
   plane_by_normal.clear();
   line_foot.clear();
   point_position.clear();
+  cylinder_foot.clear();
   pairs_of.clear();
   combo_by_children.clear();
   combos_of.clear();

@@ -65,6 +65,7 @@ inline constexpr double kNormalCell = 0.25;
 inline constexpr double kOffsetCell_m = 0.25;  // plane offsets (Ψ lookups)
 inline constexpr double kLineCell_m = 1.0;     // a line's foot point (closest to the origin)
 inline constexpr double kPointCell_m = 0.5;    // point and corner positions
+inline constexpr double kCylinderCell_m = 1.0; // a cylinder axis's foot point (closest to the origin)
 // Combination partners are looked up among planes whose centroids lie in the
 // 3x3x3 spatial cells of this size around the changed plane's: a corner's
 // planes are within 2 x kMaxReach_m of each other, a pair's within one cell.
@@ -96,6 +97,7 @@ struct BeliefStore::Impl {
   CellIndex plane_by_normal;         // (normal cell, spatial cell of the centroid): pair and corner partners
   CellIndex line_foot;            // Ψ_R
   CellIndex point_position;       // Ψ_E (points)
+  CellIndex cylinder_foot;        // Ψ_O≀R: the axis's foot point
   std::unordered_map<BeliefId, std::vector<BeliefId>> pairs_of;  // plane -> its plane pairs (sorted): cube partners
   // Combined beliefs: (type, sorted children) -> id, and child -> combined ids.
   std::map<std::pair<BeliefType, std::vector<BeliefId>>, BeliefId> combo_by_children;
@@ -135,6 +137,12 @@ struct BeliefStore::Impl {
                        std::uint64_t seq, const std::string& source);
   BeliefId revise_point(const Eigen::Vector3d& position, double sigma_m, CornerKind kind, Frame frame, std::uint64_t seq,
                         const std::string& source);
+  // A cylinder O ≀ R in `frame` (already transformed into it), with its
+  // sigmas (radial_m, axis_rad): merged into the matching belief or added.
+  BeliefId revise_cylinder(const perception::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
+                           const std::string& source);
+  // Ψ_O≀R: the best matching cylinder belief in `frame` (0: none).
+  BeliefId match_cylinder(const perception::Cylinder& c, Frame frame) const;
 
   // Ψ_[R×R]: the best matching plane belief in `frame` (0: none), `exclude` skipped.
   BeliefId match_plane(const Eigen::Vector3d& normal, double offset_m, Frame frame, BeliefId exclude = 0) const;
@@ -153,6 +161,8 @@ struct BeliefStore::Impl {
 [[nodiscard]] std::string pair_wp(const Eigen::Vector3d& normal);
 [[nodiscard]] std::string corner_wp(const Eigen::Vector3d& position, Frame frame);
 [[nodiscard]] std::string cube_wp(const Eigen::Vector3d& centre, Frame frame);
+[[nodiscard]] std::string cylinder_wp(const Eigen::Vector3d& axis_point, const Eigen::Vector3d& axis, double radius_m, double length_m,
+                                      Frame frame);
 [[nodiscard]] std::string world_frame_wp();
 [[nodiscard]] std::string signature_of(const lang::WpExpr& wp);
 [[nodiscard]] std::size_t value_size(BeliefType type);  // 0: any (innate kinds checked elsewhere)
@@ -163,6 +173,24 @@ struct BeliefStore::Impl {
 [[nodiscard]] inline Eigen::Vector3d plane_centroid(const Belief& b) { return vec3(b, 4); }
 [[nodiscard]] inline double plane_area(const Belief& b) { return b.value.at(7); }
 [[nodiscard]] inline double plane_extent(const Belief& b) { return std::sqrt(std::max(0.0, plane_area(b))); }
+// Cylinder belief views (value: axis_point(3), axis(3), radius_m, length_m, support).
+[[nodiscard]] inline Eigen::Vector3d cylinder_point(const Belief& b) { return vec3(b, 0); }
+[[nodiscard]] inline Eigen::Vector3d cylinder_axis(const Belief& b) { return vec3(b, 3); }
+[[nodiscard]] inline double cylinder_radius(const Belief& b) { return b.value.at(6); }
+[[nodiscard]] inline double cylinder_length(const Belief& b) { return b.value.at(7); }
+[[nodiscard]] inline double cylinder_support(const Belief& b) { return b.value.at(8); }
+// A cylinder belief as a percept (for revision: asserted, adopted); rms_m from the radial sigma.
+[[nodiscard]] inline perception::Cylinder cylinder_of(const Belief& b) {
+  perception::Cylinder c;
+  c.axis_point = cylinder_point(b);
+  c.axis = cylinder_axis(b);
+  c.radius_m = cylinder_radius(b);
+  c.length_m = cylinder_length(b);
+  c.support = static_cast<std::size_t>(std::clamp(cylinder_support(b), 1.0, 1e15));
+  c.rms_m = b.uncertainty.empty() ? 0.0 : b.uncertainty[0];
+  return c;
+}
+[[nodiscard]] inline Eigen::Vector3d axis_foot(const Eigen::Vector3d& p, const Eigen::Vector3d& d) { return p - p.dot(d) * d; }
 [[nodiscard]] inline double deg(double d) { return d * M_PI / 180.0; }
 
 }  // namespace wpca::beliefs

@@ -51,6 +51,14 @@ std::string corner_wp(const Eigen::Vector3d& position, Frame frame) { return at(
 
 std::string cube_wp(const Eigen::Vector3d& centre, Frame frame) { return at(centre, frame) + " wr Z2 wr R2 wr Z2 wr Z3"; }
 
+std::string cylinder_wp(const Eigen::Vector3d& axis_point, const Eigen::Vector3d& axis, double radius_m, double length_m, Frame frame) {
+  // O{radius, axis}: the circle swept about the axis; R{dir, range}: along
+  // it, over the seen extent (centred on the axis point).
+  const double h = 0.5 * length_m;
+  return fmt::format("{} wr O{{radius:{} m, axis:{}}} wr R{{dir:{}, range:[{}, {} m]}}", at(axis_point, frame), num(radius_m), tuple(axis),
+                     tuple(axis), num(-h), num(h));
+}
+
 std::string world_frame_wp() { return "e{at:(0, 0, 0) m, frame:world} wr [R x R] wr Z3"; }
 
 namespace {
@@ -109,6 +117,7 @@ const char* type_signature(BeliefType type) {
     case BeliefType::Corner:
     case BeliefType::WorldFrame: return "R2 wr Z3";  // the world frame is a corner (§3.2.3)
     case BeliefType::Cube: return "Z2 wr R2 wr Z2 wr Z3";
+    case BeliefType::Cylinder: return "O wr R";
     default: return "";
   }
 }
@@ -127,6 +136,7 @@ std::size_t value_size(BeliefType type) {
     case BeliefType::PlanePair:
     case BeliefType::Corner: return 4;
     case BeliefType::Cube: return 6;
+    case BeliefType::Cylinder: return 9;
   }
   return 0;
 }

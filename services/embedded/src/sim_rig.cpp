@@ -106,6 +106,7 @@ Expected<executor::CycleResult> SimRig::run(std::uint64_t seq, const executor::C
       ++times_.frames;
       last_frame_truth_ = truth;
       for (auto& p : wps.planes) p.pixels.clear();  // the executor needs the geometry, not the pixels
+      for (auto& c : wps.cylinders) c.pixels.clear();
       result.percept = std::move(wps);
       break;
     }

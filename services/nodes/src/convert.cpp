@@ -160,6 +160,18 @@ msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::
     w.corner(static_cast<msg::CornerKind>(p.corner));
     out.points().push_back(w);
   }
+  for (const auto& c : set.cylinders) {
+    msg::CylinderWp w;
+    w.axis_point(arr3(c.axis_point));
+    w.axis(arr3(c.axis));
+    w.radius_m(c.radius_m);
+    w.length_m(c.length_m);
+    w.rms_m(c.rms_m);
+    w.support(static_cast<std::uint32_t>(c.support));
+    w.area_m2(c.area_m2);
+    w.convex(c.convex);
+    out.cylinders().push_back(w);
+  }
   out.floor(set.floor);
   out.clear_ahead_m(set.clear_ahead_m);
   out.floor_ahead_m(set.floor_ahead_m);
@@ -227,6 +239,22 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
     p.uncertainty = w.uncertainty();
     p.corner = static_cast<geom::CornerKind>(kind);
     set.points.push_back(p);
+  }
+  for (std::size_t i = 0; i < in.cylinders().size(); ++i) {
+    const auto& w = in.cylinders()[i];
+    const std::array<double, 10> v{w.axis_point()[0], w.axis_point()[1], w.axis_point()[2], w.axis()[0], w.axis()[1], w.axis()[2],
+                                   w.radius_m(),      w.length_m(),      w.rms_m(),         w.area_m2()};
+    if (!all_finite(v)) return bad(fmt::format("cylinders[{}] has a NaN or infinite parameter", i));
+    perception::Cylinder c;
+    c.axis_point = vec3(w.axis_point());
+    c.axis = vec3(w.axis());
+    c.radius_m = w.radius_m();
+    c.length_m = w.length_m();
+    c.rms_m = w.rms_m();
+    c.support = w.support();
+    c.area_m2 = w.area_m2();
+    c.convex = w.convex();
+    set.cylinders.push_back(c);
   }
   if (in.floor() != -1 && !index_ok(in.floor())) return bad(fmt::format("floor {} is not a plane of the set", in.floor()));
   set.floor = in.floor();

@@ -27,7 +27,7 @@ namespace wpca::nodes {
 [[nodiscard]] msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s,
                                  bool has_odometry, const Eigen::Isometry3d& odom_T_robot);
 // Structural checks only (sizes, finite numbers, indexes); the belief store
-// validates the geometry (unit normals) itself.
+// validates the geometry (unit normals and axes, radii) itself.
 [[nodiscard]] Expected<perception::WpSet> from_wire(const msg::WpSet& set);
 
 [[nodiscard]] msg::Belief to_wire(const beliefs::Belief& belief, const std::string& robot);

@@ -307,6 +307,12 @@ std::string describe(const WpSet& set) {
   for (const auto& p : set.points)
     out += fmt::format("point {}x{}x{}  {}  at {}  ±{:.4f} m  {}\n", p.plane_a, p.plane_b, p.plane_c, wp_string({GroupKind::Identity}),
                        vec(p.position), p.uncertainty, corner_kind_name(p.corner));
+  for (std::size_t i = 0; i < set.cylinders.size(); ++i) {
+    const Cylinder& c = set.cylinders[i];
+    out += fmt::format("cylinder {:2}  {}  radius {:.3f} m  axis {}  through {}  length {:.2f} m  rms {:.4f} m  support {}  area {:.2f} m²  {}\n", i,
+                       wp_string({GroupKind::Rotation, GroupKind::Translation}), c.radius_m, vec(c.axis), vec(c.axis_point), c.length_m,
+                       c.rms_m, c.support, c.area_m2, c.convex ? "convex" : "concave");
+  }
   if (set.world_frame) {
     const auto& w = *set.world_frame;
     out += fmt::format("world frame  {}  origin {}  x {}  y {}  z {}  score {:.2f}  planes {},{},{}  uncertainty ({:.4f}, {:.4f}, {:.4f}) m\n",

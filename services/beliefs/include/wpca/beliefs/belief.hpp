@@ -31,10 +31,11 @@ enum class BeliefType : std::uint8_t {
   Corner,      // e wr [R x R] wr Z3: position(3), corner kind
   Cube,        // e wr Z2 wr R2 wr Z2 wr Z3: centre(3), size(3)
   WorldFrame,  // the adopted world frame: 16 (world_T_corner = identity, kept as robot_T_world at adoption)
+  Cylinder,    // O wr R: axis_point(3), axis(3) (unit), radius_m, length_m, support (inliers merged: the merge weight)
 };
-inline constexpr int kBeliefTypeCount = 12;
+inline constexpr int kBeliefTypeCount = 13;
 
-// "POSE", "VECTOR", ... "WORLD_FRAME" (Appendix A spelling for the innate kinds).
+// "POSE", "VECTOR", ... "WORLD_FRAME", "CYLINDER" (Appendix A spelling for the innate kinds).
 [[nodiscard]] const char* type_name(BeliefType type);
 [[nodiscard]] std::optional<BeliefType> parse_type(std::string_view name);
 
@@ -65,7 +66,7 @@ struct Belief {
   BeliefType type = BeliefType::Fact;
   std::string name;
   std::vector<double> value;        // layout by type (above)
-  std::vector<double> uncertainty;  // Plane: (offset_m, normal_rad); Line/Point/Corner: (position_m); innate: as declared
+  std::vector<double> uncertainty;  // Plane: (offset_m, normal_rad); Line/Point/Corner: (position_m); Cylinder: (radial_m, axis_rad); innate: as declared
   BeliefId parent = 0;
   std::vector<BeliefId> children;   // combined WPs name the beliefs they are made of
   std::string wp;                   // annotated WP string (wplang's ASCII printer)

@@ -86,9 +86,10 @@ class BeliefDb {
   using Result = Expected<std::monostate>;
 
   // Bumped when the tables change; a file with a newer version is refused.
-  // 2: provenance of adopted beliefs and the adoption ledger; a version-1
-  // file is migrated on open (ALTER TABLE ADD COLUMN with defaults).
-  static constexpr int kSchemaVersion = 2;
+  // 2: provenance of adopted beliefs and the adoption ledger; 3: the CYLINDER
+  // belief type (the beliefs' type CHECK). An older file is migrated on open
+  // (1 -> 2: ALTER TABLE ADD COLUMN with defaults; 2 -> 3: the beliefs table rebuilt).
+  static constexpr int kSchemaVersion = 3;
 
   // Creates the file (and its tables) or opens an existing belief store of
   // `robot_id`. ":memory:" gives a private in-memory store. Refuses a file

@@ -44,6 +44,13 @@ struct RevisionConfig {
   double line_angle_deg = 10.0;    // Ψ_R: angle between directions (either sign)
   double line_distance_m = 0.10;   // Ψ_R: distance of the new line's point from the old line
   double point_distance_m = 0.15;  // Ψ_E: a corner seen from two sides moves by a few cm; boxes' corners are >= 0.3 m apart
+  // Ψ_O≀R (cylinders: pillars are landmarks): axes parallel (either sign),
+  // the new axis point within this distance of the old axis line, radii
+  // within this difference. A pillar fit from one side has its radius right
+  // to a few cm; the atrium's pillars are metres apart.
+  double cylinder_angle_deg = 5.0;
+  double cylinder_distance_m = 0.10;
+  double cylinder_radius_m = 0.05;
   // Combination (§3.2.5): "parallel" / "perpendicular" within this angle.
   double combine_angle_deg = 10.0;
   double min_pair_separation_m = 0.3;  // thinner than this is one slab (a table top's two sides), not a Z2 pair
@@ -72,6 +79,8 @@ struct RevisionConfig {
   std::size_t max_planes = 256;
   std::size_t max_lines = 1024;
   std::size_t max_points = 1024;
+  std::size_t max_cylinders = 64;         // the WpSet's bound (idl/wpca.idl)
+  double max_cylinder_radius_m = 50.0;    // a larger "cylinder" is a curved wall fit gone wrong
   // At most this many index candidates (the nearest) are examined per lookup (pair, corner,
   // cube partners of one changed belief): revise() stays flat in store size
   // even where the store is dense.
@@ -118,7 +127,7 @@ struct Change {
 struct FrameReport {
   std::uint64_t seq = 0;
   bool duplicate = false;  // seq <= the last revised seq: ignored, store untouched
-  std::size_t wps_in = 0;  // planes + lines + points in
+  std::size_t wps_in = 0;  // planes + lines + points + cylinders in
   std::size_t added = 0, merged = 0, removed = 0, updated = 0;
   std::vector<Change> changes;  // one per belief id, by id
   bool world_frame_known = false;
