@@ -10,6 +10,9 @@
 #include "scenes.hpp"
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/perception/perception.hpp"
+#include "wpca/wplang/frontend.hpp"
+#include "wpca/wplang/printer.hpp"
+#include "wpca/wplang/sema.hpp"
 
 namespace wpca::beliefs {
 namespace {
@@ -307,6 +310,23 @@ TEST_F(CylinderDb, APillarSurvivesClosingAndReopeningTheSqliteStore) {
   EXPECT_EQ(*a, *b);
   EXPECT_EQ(a->merged, 2u);  // the floor and the pillar
   EXPECT_EQ(resumed.all(), s.all());
+}
+
+// The belief's WP string is a valid WP of the language (its annotations
+// checked by wplang's semantic pass), and wplang's printer spells it O ≀ ℜ.
+TEST(Cylinders, TheWpStringIsAValidWpThatThePrinterRendersAsOWreathR) {
+  BeliefStore s("r1");
+  ASSERT_TRUE(s.revise(cylinders_only(1, {pillar(5.0, 2.0, 0.30)})));
+  const std::string wp = only_cylinder(s).wp;
+  lang::SourceFile file{"<wp>", wp};
+  lang::DiagnosticSink sink;
+  auto unit = lang::parse_expression(file, sink);
+  ASSERT_TRUE(unit && unit->wp && !sink.has_errors()) << sink.render(file.text);
+  lang::check_wp(*unit->wp, sink);
+  EXPECT_FALSE(sink.has_errors()) << sink.render(file.text);
+  EXPECT_EQ(lang::print(*unit->wp, lang::Spelling::Unicode),
+            "e{at: (5, 2, 1) m, frame: robot} ≀ O{radius: 0.3 m, axis: (0, 0, 1)} ≀ ℜ{dir: (0, 0, 1), range: [-1, 1 m]}");
+  EXPECT_EQ(*wp_signature(wp), "O wr R");
 }
 
 TEST(Cylinders, DescribeListsThemWithTheirWpString) {
