@@ -241,8 +241,8 @@ class BeliefStore {
 
   // Adopts a peer's belief set (thesis §5.5; issue 10 §2). The whole set is
   // validated first (check_foreign, unique ids, the Adoption itself); on any
-  // error nothing changes. Then each world-frame PLANE, LINE and POINT of
-  // the peer is carried into this world frame by own_world_T_source_world,
+  // error nothing changes. Then each world-frame PLANE, LINE, POINT and CYLINDER
+  // of the peer is carried into this world frame by own_world_T_source_world,
   // its uncertainty grown by the transform's (variances add; the rotation
   // sigma times the distance from the peer's origin for positions), and
   // revised in like an observation (Algorithm 4, §3.6.4: Ψ match, Γ merge):
