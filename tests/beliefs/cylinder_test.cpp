@@ -117,6 +117,27 @@ TEST(Cylinders, PsiNeedsParallelAxesCloseAxisLinesAndEqualRadii) {
   EXPECT_EQ(count(s, BeliefType::Cylinder), 1u);
 }
 
+// ExtendWps (belief 4): two cylinder beliefs that did not match when they
+// were made (radii 6 cm apart) match once a third view has moved one.
+TEST(Cylinders, ExtendWpsMergesCylinderBeliefsThatMatchNow) {
+  BeliefStore s = symmbot_store();
+  ASSERT_TRUE(s.revise(cylinders_only(1, {pillar(2.0, 2.0, 0.30, 0.0, 2.0, 1000)})));
+  ASSERT_TRUE(s.revise(cylinders_only(2, {pillar(2.0, 2.0, 0.36, 0.0, 2.0, 1000)})));
+  ASSERT_EQ(count(s, BeliefType::Cylinder), 2u);
+  auto r = s.revise(cylinders_only(3, {pillar(2.0, 2.0, 0.325, 0.0, 2.0, 3000)}));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->merged, 1u);
+  const BeliefId first = s.ids_of(BeliefType::Cylinder).front();
+  EXPECT_NEAR(s.find(first)->value[6], (1000 * 0.30 + 3000 * 0.325) / 4000.0, 1e-12);
+  auto e = s.apply(StoreCommand::ExtendWps, 4);
+  ASSERT_TRUE(e) << e.error().message;
+  ASSERT_EQ(count(s, BeliefType::Cylinder), 1u);
+  const Belief& merged = only_cylinder(s);
+  EXPECT_EQ(merged.id, first);  // the later belief goes into the earlier one
+  EXPECT_EQ(merged.value[8], 5000.0);
+  EXPECT_NEAR(merged.value[6], (4000 * 0.31875 + 1000 * 0.36) / 5000.0, 1e-12);
+}
+
 TEST(Cylinders, RobotFrameCylindersGoToTheWorldFrameOnceItIsKnown) {
   BeliefStore s = symmbot_store();
   // Before the world frame: a robot-frame belief, dropped when the world frame is adopted (§3.2.3).

@@ -128,6 +128,19 @@ Expected<FrameReport> BeliefStore::apply(StoreCommand command, std::uint64_t seq
         if (const Belief* floor = s.named("floor", 9); floor && !floor->value.empty() && floor->value[0] == later.id)
           s.set_innate("floor", 9, {static_cast<double>(merged)});
       }
+      // The same for cylinders: a pillar seen in two halves that first fit apart.
+      const std::vector<BeliefId> cylinders(s.by_type[static_cast<std::size_t>(BeliefType::Cylinder)].begin(),
+                                            s.by_type[static_cast<std::size_t>(BeliefType::Cylinder)].end());
+      for (BeliefId id : cylinders) {
+        auto it = s.beliefs.find(id);
+        if (it == s.beliefs.end()) continue;
+        const Belief later = it->second;
+        const perception::Cylinder c = cylinder_of(later);
+        const BeliefId into = s.match_cylinder(c, later.frame, later.id);
+        if (into == 0 || into > later.id) continue;
+        s.remove(later.id);
+        s.revise_cylinder(c, later.uncertainty.at(0), later.uncertainty.at(1), later.frame, later.last_seq, later.source_robot);
+      }
       s.set_innate("extend_wp", 4, {1.0});
       s.combine(changed, seq);
       break;

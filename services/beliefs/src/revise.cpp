@@ -207,7 +207,7 @@ BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double
   return best;
 }
 
-BeliefId BeliefStore::Impl::match_cylinder(const perception::Cylinder& c, Frame frame) const {
+BeliefId BeliefStore::Impl::match_cylinder(const perception::Cylinder& c, Frame frame, BeliefId exclude) const {
   const RevisionConfig& k = config;
   const double cos_max = std::cos(deg(k.cylinder_angle_deg));
   // Two axes within the angle and distance have feet (the points nearest
@@ -223,6 +223,7 @@ BeliefId BeliefStore::Impl::match_cylinder(const perception::Cylinder& c, Frame 
         const auto* ids = cylinder_foot.at(pack(a, b, z));
         if (!ids) continue;
         for (BeliefId id : *ids) {
+          if (id == exclude) continue;
           const Belief& q = beliefs.at(id);
           if (q.frame != frame) continue;
           const double cosine = std::abs(c.axis.dot(cylinder_axis(q)));  // an axis has no sign

@@ -141,8 +141,8 @@ struct BeliefStore::Impl {
   // sigmas (radial_m, axis_rad): merged into the matching belief or added.
   BeliefId revise_cylinder(const perception::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
                            const std::string& source);
-  // Ψ_O≀R: the best matching cylinder belief in `frame` (0: none).
-  BeliefId match_cylinder(const perception::Cylinder& c, Frame frame) const;
+  // Ψ_O≀R: the best matching cylinder belief in `frame` (0: none), `exclude` skipped.
+  BeliefId match_cylinder(const perception::Cylinder& c, Frame frame, BeliefId exclude = 0) const;
 
   // Ψ_[R×R]: the best matching plane belief in `frame` (0: none), `exclude` skipped.
   BeliefId match_plane(const Eigen::Vector3d& normal, double offset_m, Frame frame, BeliefId exclude = 0) const;
