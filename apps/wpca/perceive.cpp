@@ -6,6 +6,9 @@
 #include <fmt/format.h>
 
 #include "draw.hpp"
+#include "percept_json.hpp"
+#include "wpca/perception/gravity.hpp"
+#include "wpca/perception/labels.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/camera_file.hpp"
 #include "wpca/robot/reader.hpp"
@@ -112,6 +115,14 @@ CLI::App* add_perceive_command(CLI::App& app, PerceiveOptions& o) {
   perceive->add_option("--first", o.first, "first frame (0-based)")->capture_default_str();
   perceive->add_option("--count", o.count, "at most this many frames (default: all)");
   perceive->add_option("--stride", o.stride, "every Nth frame")->check(CLI::PositiveNumber)->capture_default_str();
+  perceive->add_flag("--json", o.json,
+                     "one JSON object per frame on stdout (JSON Lines): every primitive in the camera, robot and (with poses) world frame, "
+                     "with labels (docs/perception-output.md)");
+  perceive->add_option("--gravity", o.gravity,
+                       "where down comes from: auto (ground-truth poses, else the accelerometer, else the mount), poses, accelerometer, mount, "
+                       "or largest-plane (the largest plane is the floor)")
+      ->check(CLI::IsMember({"auto", "poses", "accelerometer", "mount", "largest-plane"}))
+      ->capture_default_str();
   return perceive;
 }
 
@@ -133,18 +144,37 @@ int run_perceive(const PerceiveOptions& o) {
     std::filesystem::create_directories(o.png_dir, ec);
     if (ec) return fail(fmt::format("--png {}: cannot create the folder: {}", o.png_dir, ec.message()));
   }
+  // Which source gives down (docs/perception-output.md): --gravity picks one; auto takes the best there is.
+  perception::GravityChoice choice;
+  choice.use_poses = o.gravity == "auto" || o.gravity == "poses";
+  choice.use_accelerometer = o.gravity == "auto" || o.gravity == "accelerometer";
+  choice.largest_plane_is_floor = o.gravity == "largest-plane";
+  std::string last_gravity;
   while (true) {
     const std::size_t i = reader->next_index();
     auto frame = reader->next();
     if (!frame) return fail(frame.error().message);
     if (!*frame) break;
     const robot::DepthFrame& f = **frame;
-    const auto set = perception::perceive(f, config);
-    std::cout << fmt::format("frame {} (t = {:.3f} s, {} valid pixels): {} planes, {} lines, {} points{}\n", i, f.timestamp_s, f.valid_pixels(),
-                             set.planes.size(), set.lines.size(), set.points.size(), set.world_frame ? ", world frame found" : "");
-    std::cout << perception::describe(set);
-    // JSON OUTPUT GOES HERE (--json, apps/wpca/percept_json.{hpp,cpp}: percept_json(...)): one
-    // object per frame from `i`, `f` and `set`, written instead of the two text lines above.
+    perception::Gravity gravity = perception::resolve_gravity(f, choice);
+    if (o.gravity == "poses" && gravity.source != perception::GravitySource::Poses)
+      return fail(fmt::format("--gravity poses: frame {} has no ground-truth pose", i));
+    if (o.gravity == "accelerometer" && gravity.source != perception::GravitySource::Accelerometer)
+      return fail(fmt::format("--gravity accelerometer: frame {} has no accelerometer reading", i));
+    const auto set = perception::perceive(f, config, gravity);
+    // Say where down came from whenever that changes (once for most recordings).
+    if (gravity.describe() != last_gravity) std::cerr << "wpca perceive: frame " << i << ": " << (last_gravity = gravity.describe()) << "\n";
+    const auto labels = perception::label_planes(set, gravity.down_robot, f.robot_T_camera.translation());
+    if (o.json) {
+      std::cout << percept_json(i, f, set, labels, gravity).dump() << "\n";
+    } else {
+      std::cout << fmt::format("frame {} (t = {:.3f} s, {} valid pixels): {} planes, {} cylinders, {} lines, {} points{}\n", i, f.timestamp_s,
+                               f.valid_pixels(), set.planes.size(), set.cylinders.size(), set.lines.size(), set.points.size(),
+                               set.world_frame ? ", world frame found" : "");
+      std::cout << perception::describe(set);
+      for (std::size_t p = 0; p < labels.size(); ++p)
+        std::cout << fmt::format("  plane {}: {}, {}\n", p, perception::surface_label_name(labels[p].label), perception::orientation_name(labels[p].orientation));
+    }
     if (!o.png_dir.empty()) {
       const std::string path = fmt::format("{}/frame_{:06d}.png", o.png_dir, i);
       if (!draw_wp_set(f, set, path)) std::cerr << "wpca perceive: cannot write " << path << "\n";

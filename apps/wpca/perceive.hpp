@@ -35,6 +35,8 @@ struct PerceiveOptions {
   std::size_t first = 0;
   std::size_t count = std::numeric_limits<std::size_t>::max();
   std::size_t stride = 1;
+  bool json = false;                  // --json: one JSON object per frame (JSON Lines) instead of text
+  std::string gravity = "auto";       // auto | poses | accelerometer | mount | largest-plane
 };
 
 // Adds the `perceive` subcommand, filling `options` when parsed.
