@@ -227,7 +227,10 @@ TEST(Corners, WorldFrameIsNeverAConvexCorner) {
       ++found;
       const Eigen::Vector3d origin = pose.isometry() * set.world_frame->robot_T_world.translation();
       for (const auto& c : convex) EXPECT_GT((origin - c).norm(), 0.1) << name << " world frame at convex corner (" << c.transpose() << ")\n" << describe(set);
-      for (const auto& c : inside) at_room_corner += (origin - Eigen::Vector3d(c.x(), c.y(), 0)).norm() < 0.1;
+      double nearest = INFINITY;
+      for (const auto& c : inside) nearest = std::min(nearest, (origin - Eigen::Vector3d(c.x(), c.y(), 0)).norm());
+      at_room_corner += nearest < 0.1;
+      if (nearest >= 0.1) std::cout << name << ": a world frame at (" << origin.transpose() << "), " << nearest << " m from the nearest room corner\n" << describe(set);
     }
     std::cout << name << ": " << frames << " frames, " << found << " world frames (" << at_room_corner << " at room corners), " << convex_seen
               << " points at convex corners (" << convex_points << " called convex, none concave)\n";

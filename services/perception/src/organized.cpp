@@ -21,8 +21,6 @@
 #include <array>
 #include <deque>
 #include <optional>
-#include <cstdio>
-#include <cstdlib>
 
 #include "wpca/perception/perception.hpp"
 
@@ -84,7 +82,7 @@ struct Cell {
   double range = 0;     // of the centroid from the viewpoint
   double sigma = 0;     // depth noise there
   bool fitted = false, planar = false;
-  int smooth = -1;      // smooth region
+  int smooth = 0;       // growth stamp (grow_smooth)
   int owner = -1;       // final primitive (planes first, then cylinders)
 };
 
@@ -111,10 +109,12 @@ class OrganizedSegmenter {
     if (cw_ <= 0 || ch_ <= 0 || cloud_.points.size() != static_cast<std::size_t>(cloud_.width) * static_cast<std::size_t>(cloud_.height))
       return {};
     fit_cells();
-    grow_smooth_regions();
+    std::vector<int> all(static_cast<std::size_t>(cw_ * ch_));
+    for (int c = 0; c < cw_ * ch_; ++c) all[static_cast<std::size_t>(c)] = c;
     std::vector<Region> planes;
-    for (Region& region : smooth_) classify(region, planes);
+    for (Region& region : grow_smooth(all)) classify(region, planes, 0);
     merge_planes(planes);
+    absorb_facets(planes);
     return assign_pixels(planes);
   }
 
@@ -166,23 +166,25 @@ class OrganizedSegmenter {
 
   // Cells of one smooth surface: seeds flattest first (relative to their
   // noise), grown over 4-neighbours whose normals differ by less than the
-  // smooth angle and whose centroids meet without a step along the mean normal.
-  void grow_smooth_regions() {
+  // smooth angle and whose centroids meet without a step along the mean
+  // normal. Only `cells` take part (each planar cell once).
+  std::vector<Region> grow_smooth(const std::vector<int>& cells) {
+    const int open = ++stamp_;  // cells of this growth not yet in a region
     std::vector<int> order;
-    for (int c = 0; c < cw_ * ch_; ++c)
-      if (cells_[static_cast<std::size_t>(c)].planar) order.push_back(c);
-    auto flatness = [&](int c) {
-      const Cell& k = cells_[static_cast<std::size_t>(c)];
-      return k.plane.rms / k.sigma;
-    };
+    for (int c : cells)
+      if (cells_[static_cast<std::size_t>(c)].planar) {
+        cells_[static_cast<std::size_t>(c)].smooth = open;
+        order.push_back(c);
+      }
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return flatness(a) < flatness(b); });
+    const int taken = ++stamp_;
     const double cos_smooth = std::cos(config_.smooth_angle_deg * M_PI / 180.0);
+    std::vector<Region> regions;
     for (int seed : order) {
-      if (cells_[static_cast<std::size_t>(seed)].smooth >= 0) continue;
-      const int id = static_cast<int>(smooth_.size());
+      if (cells_[static_cast<std::size_t>(seed)].smooth != open) continue;
       Region region;
       std::deque<int> queue{seed};
-      cells_[static_cast<std::size_t>(seed)].smooth = id;
+      cells_[static_cast<std::size_t>(seed)].smooth = taken;
       while (!queue.empty()) {
         const int a = queue.front();
         queue.pop_front();
@@ -195,53 +197,69 @@ class OrganizedSegmenter {
           if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
           const int b = ny * cw_ + nx;
           Cell& cb = cells_[static_cast<std::size_t>(b)];
-          if (!cb.planar || cb.smooth >= 0) continue;
+          if (cb.smooth != open) continue;
           const double cos_ab = ca.plane.normal.dot(cb.plane.normal);
           if (cos_ab < cos_smooth) continue;
           // A chord of a smooth surface is perpendicular to the mean normal of its ends; a step is not.
           const Eigen::Vector3d mean_normal = (ca.plane.normal + cb.plane.normal).normalized();
           const double step = std::abs(mean_normal.dot(cb.plane.mean - ca.plane.mean));
           if (step > 4.0 * std::max(ca.sigma, cb.sigma)) continue;
-          cb.smooth = id;
+          cb.smooth = taken;
           queue.push_back(b);
         }
       }
-      smooth_.push_back(std::move(region));
+      regions.push_back(std::move(region));
     }
+    return regions;
+  }
+
+  [[nodiscard]] double flatness(int c) const {
+    const Cell& k = cells_[static_cast<std::size_t>(c)];
+    return k.plane.rms / k.sigma;
   }
 
   [[nodiscard]] bool is_one_plane(const Moments& m, const Fit& f) const {
     return f.rms <= std::max(config_.region_sigmas * m.expected_sigma(), config_.region_rms_floor_m);
   }
 
-  void classify(Region& region, std::vector<Region>& planes) {
+  // A smooth region is one plane, or one cylinder; else its largest planar
+  // part (a tunnel's floor, one of two walls meeting at an obtuse angle) is
+  // a plane and the rest is regrown and classified again; a region without
+  // a dominant part is split into its planar parts.
+  void classify(Region& region, std::vector<Region>& planes, int depth) {
     if (region.moments.count < static_cast<double>(config_.min_support) / 4) return;  // too small to be anything
     region.plane = fit(region.moments);
     if (is_one_plane(region.moments, region.plane)) {
       planes.push_back(std::move(region));
       return;
     }
-    if (std::getenv("WPCA_SEG_DEBUG") && smooth_.front().cells.data() == region.cells.data()) fprintf(stderr, "noise b %.5f\n", noise_b_);
-    if (std::getenv("WPCA_SEG_DEBUG"))
-      fprintf(stderr, "region %zu cells %.0f pts rms %.4f expected %.4f\n", region.cells.size(), region.moments.count, region.plane.rms, region.moments.expected_sigma());
     if (config_.cylinders && region.cells.size() >= 6) {
       if (auto model = fit_cylinder(region)) {
         cylinders_.push_back({std::move(region), *model});
         return;
       }
     }
-    split_into_planes(region, planes);
+    std::vector<Region> parts = planar_parts(region);
+    std::stable_sort(parts.begin(), parts.end(), [](const Region& a, const Region& b) { return a.moments.count > b.moments.count; });
+    if (depth < 3 && !parts.empty() && parts.front().moments.count >= 0.25 * region.moments.count) {
+      std::vector<char> in_part(cells_.size(), 0);
+      for (int c : parts.front().cells) in_part[static_cast<std::size_t>(c)] = 1;
+      std::vector<int> rest;
+      for (int c : region.cells)
+        if (!in_part[static_cast<std::size_t>(c)]) rest.push_back(c);
+      planes.push_back(std::move(parts.front()));
+      for (Region& sub : grow_smooth(rest)) classify(sub, planes, depth + 1);
+      return;
+    }
+    for (Region& part : parts) planes.push_back(std::move(part));
   }
 
   // Plane growing inside a smooth region that is neither a plane nor a
   // cylinder (two walls meeting at an obtuse angle, a bent surface): each
   // part keeps cells within the noise of its plane.
-  void split_into_planes(const Region& region, std::vector<Region>& planes) {
+  std::vector<Region> planar_parts(const Region& region) {
+    std::vector<Region> planes;
     std::vector<int> order = region.cells;
-    auto flatness = [&](int c) {
-      const Cell& k = cells_[static_cast<std::size_t>(c)];
-      return k.plane.rms / k.sigma;
-    };
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return flatness(a) < flatness(b); });
     const int mark = region_mark_++;
     for (int c : region.cells) cells_[static_cast<std::size_t>(c)].owner = -2 - mark;  // member of this region, free
@@ -285,6 +303,7 @@ class OrganizedSegmenter {
     }
     for (int c : region.cells)
       if (cells_[static_cast<std::size_t>(c)].owner == -2 - mark) cells_[static_cast<std::size_t>(c)].owner = -1;
+    return planes;
   }
 
   // The axis is the direction every cell normal is perpendicular to (the
@@ -300,7 +319,6 @@ class OrganizedSegmenter {
     eig.computeDirect(scatter);
     const Eigen::Vector3d lambda = eig.eigenvalues();
     const double total = lambda.sum();
-    if (std::getenv("WPCA_SEG_DEBUG")) fprintf(stderr, "  normals %.4f %.4f %.4f\n", lambda(0) / total, lambda(1) / total, lambda(2) / total);
     if (!(total > 0) || lambda(0) / total > config_.max_axis_spread || lambda(1) / total < 0.005) return std::nullopt;
     CylinderModel model;
     model.axis = eig.eigenvectors().col(0).normalized();
@@ -331,7 +349,6 @@ class OrganizedSegmenter {
     if (!(r2 > 0) || !def.allFinite()) return std::nullopt;
     model.radius = std::sqrt(r2);
     model.centre = centre + origin;
-    if (std::getenv("WPCA_SEG_DEBUG")) fprintf(stderr, "  radius %.4f\n", model.radius);
     if (model.radius < config_.min_radius_m || model.radius > config_.max_radius_m) return std::nullopt;
     // Every cell on the circle within its noise.
     double residual_sq = 0;
@@ -341,9 +358,11 @@ class OrganizedSegmenter {
       const double residual = (q - model.centre).norm() - model.radius;
       residual_sq += k.moments.count * residual * residual;
     }
+    // Real curved walls are not perfect cylinders (a tunnel's tiles, a slight
+    // cone): they may stray by a share of the radius, never more than 2 cm.
     const double rms = std::sqrt(residual_sq / region.moments.count);
-    if (std::getenv("WPCA_SEG_DEBUG")) fprintf(stderr, "  cyl rms %.4f\n", rms);
-    if (rms > std::max(config_.region_sigmas * region.moments.expected_sigma(), config_.region_rms_floor_m)) return std::nullopt;
+    const double shape_slack = std::min(config_.cylinder_radius_share * model.radius, config_.cylinder_rms_max_m);
+    if (rms > std::max(config_.region_sigmas * region.moments.expected_sigma(), shape_slack)) return std::nullopt;
     return model;
   }
 
@@ -355,30 +374,59 @@ class OrganizedSegmenter {
     auto union_score = [&](const Region& a, const Region& b) -> double {
       if (std::abs(a.plane.normal.dot(b.plane.normal)) < cos_merge) return INFINITY;
       // Cheap prefilter: each centroid near the other's plane.
-      const double ta = std::max(config_.region_sigmas * a.moments.expected_sigma(), config_.region_rms_floor_m);
-      const double tb = std::max(config_.region_sigmas * b.moments.expected_sigma(), config_.region_rms_floor_m);
+      // Real depth bends surfaces by about a percent of the range towards the
+      // image's edges (uncalibrated Kinect v1): parts of one floor disagree so.
+      const double ta = std::max({config_.region_sigmas * a.moments.expected_sigma(), config_.region_rms_floor_m, config_.merge_range_share * a.plane.mean.norm()});
+      const double tb = std::max({config_.region_sigmas * b.moments.expected_sigma(), config_.region_rms_floor_m, config_.merge_range_share * b.plane.mean.norm()});
       if (std::abs(a.plane.normal.dot(b.plane.mean) - a.plane.offset) > 3 * tb + ta) return INFINITY;
       if (std::abs(b.plane.normal.dot(a.plane.mean) - b.plane.offset) > 3 * ta + tb) return INFINITY;
       Moments u = a.moments;
       u.add(b.moments);
       const Fit f = fit(u);
-      const double limit = std::max(config_.region_sigmas * u.expected_sigma(), config_.region_rms_floor_m);
+      const double limit = std::max({config_.region_sigmas * u.expected_sigma(), config_.region_rms_floor_m,
+                                     0.5 * config_.merge_range_share * f.mean.norm()});
       if (f.rms > limit) return INFINITY;
       if (std::abs(f.normal.dot(a.plane.mean) - f.offset) > ta || std::abs(f.normal.dot(b.plane.mean) - f.offset) > tb) return INFINITY;
       return f.rms / limit;
     };
+    // Region adjacency: cells of the two within kReach cells of each other
+    // (edges leave a seam of non-planar cells between the parts of a surface).
+    // Neighbours merge first; then parts apart (a floor seen on both sides of
+    // a desk is one infinite plane [R×R], as one WP plane).
+    constexpr int kReach = 2;
+    const std::size_t n = planes.size();
+    std::vector<int> label(cells_.size(), -1);
+    for (std::size_t r = 0; r < n; ++r)
+      for (int c : planes[r].cells) label[static_cast<std::size_t>(c)] = static_cast<int>(r);
+    std::vector<char> adjacent(n * n, 0);
+    for (int c = 0; c < cw_ * ch_; ++c) {
+      const int a = label[static_cast<std::size_t>(c)];
+      if (a < 0) continue;
+      const int x = c % cw_, y = c / cw_;
+      for (int dy = -kReach; dy <= kReach; ++dy)
+        for (int dx = -kReach; dx <= kReach; ++dx) {
+          if (x + dx < 0 || y + dy < 0 || x + dx >= cw_ || y + dy >= ch_) continue;
+          const int b = label[static_cast<std::size_t>((y + dy) * cw_ + x + dx)];
+          if (b >= 0 && b != a) adjacent[static_cast<std::size_t>(a) * n + static_cast<std::size_t>(b)] = 1;
+        }
+    }
+    bool neighbours_only = true;
     while (true) {
       double best = INFINITY;
       std::size_t bi = 0, bj = 0;
       for (std::size_t i = 0; i < planes.size(); ++i) {
         if (!planes[i].alive) continue;
         for (std::size_t j = i + 1; j < planes.size(); ++j) {
-          if (!planes[j].alive) continue;
+          if (!planes[j].alive || (neighbours_only && !adjacent[i * n + j])) continue;
           const double s = union_score(planes[i], planes[j]);
           if (s < best) best = s, bi = i, bj = j;
         }
       }
-      if (!std::isfinite(best)) break;
+      if (!std::isfinite(best)) {
+        if (!neighbours_only) break;
+        neighbours_only = false;
+        continue;
+      }
       Region& a = planes[bi];
       Region& b = planes[bj];
       const Eigen::Vector3d keep = a.plane.normal;
@@ -387,8 +435,30 @@ class OrganizedSegmenter {
       a.plane = fit(a.moments);
       if (a.plane.normal.dot(keep) < 0) a.plane.normal = -a.plane.normal, a.plane.offset = -a.plane.offset;
       b.alive = false;
+      for (std::size_t k = 0; k < n; ++k)  // the union touches what either touched
+        if (adjacent[bj * n + k] || adjacent[k * n + bj]) adjacent[bi * n + k] = adjacent[k * n + bi] = 1;
     }
     std::erase_if(planes, [](const Region& r) { return !r.alive; });
+  }
+
+  // A plane whose cells all lie on a cylinder (within its fit's slack) with
+  // normals across its axis is a facet of it: a curved wall is one cylinder.
+  void absorb_facets(std::vector<Region>& planes) {
+    for (auto& [cylinder, model] : cylinders_) {
+      const double slack = std::max(std::min(config_.cylinder_radius_share * model.radius, config_.cylinder_rms_max_m),
+                                    config_.region_sigmas * cylinder.moments.expected_sigma());
+      std::erase_if(planes, [&](const Region& plane) {
+        if (std::abs(plane.plane.normal.dot(model.axis)) > std::sin(2 * config_.smooth_angle_deg * M_PI / 180.0)) return false;
+        for (int c : plane.cells) {
+          const Cell& k = cells_[static_cast<std::size_t>(c)];
+          const Eigen::Vector2d q(k.plane.mean.dot(model.e1), k.plane.mean.dot(model.e2));
+          if (std::abs((q - model.centre).norm() - model.radius) > 3 * slack) return false;
+        }
+        cylinder.cells.insert(cylinder.cells.end(), plane.cells.begin(), plane.cells.end());
+        cylinder.moments.add(plane.moments);
+        return true;
+      });
+    }
   }
 
   // Pixels to primitives, and the final fits from what was assigned.
@@ -529,9 +599,9 @@ class OrganizedSegmenter {
   const OrganizedConfig& config_;
   const int cs_, cw_, ch_;
   std::vector<Cell> cells_;
-  std::vector<Region> smooth_;
   std::vector<std::pair<Region, CylinderModel>> cylinders_;
   int region_mark_ = 0;
+  int stamp_ = 0;
   double noise_b_ = 0;
 };
 

@@ -249,13 +249,21 @@ bool is_room_wall(const Cloud& cloud, const Plane& plane, const Plane& floor, co
   // desk (0.75 m) ends below both, with the wall behind it seen above. Without
   // this, the nook between a table's end and the wall is a concave corner too.
   if (plane.pixels.empty() || cloud.width <= 0) return false;
+  // Robust to the few pixels where another surface crosses the plane (a wall
+  // behind a table's end meets its plane along a vertical line): a wall has
+  // many pixels in the top rows, or a 98th-percentile height above the limit.
   const int top_rows = std::max(1, static_cast<int>(config.wall_top_rows * cloud.height));
-  double top_m = -INFINITY;
+  std::size_t in_top_rows = 0;
+  std::vector<double> heights;
+  heights.reserve(plane.pixels.size());
   for (const int px : plane.pixels) {
-    if (px / cloud.width < top_rows) return true;
-    top_m = std::max(top_m, floor.distance(cloud.points[static_cast<std::size_t>(px)].cast<double>()));
+    in_top_rows += px / cloud.width < top_rows ? 1 : 0;
+    heights.push_back(floor.distance(cloud.points[static_cast<std::size_t>(px)].cast<double>()));
   }
-  return top_m >= config.min_wall_height_m;
+  if (in_top_rows >= std::max<std::size_t>(20, plane.pixels.size() / 200)) return true;
+  const auto high = heights.begin() + static_cast<long>(heights.size() * 98 / 100);
+  std::nth_element(heights.begin(), high, heights.end());
+  return *high >= config.min_wall_height_m;
 }
 
 std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {

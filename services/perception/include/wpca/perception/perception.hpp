@@ -55,7 +55,8 @@ struct OrganizedConfig {
   double smooth_angle_deg = 15.0;     // neighbouring cells of one smooth surface differ by less
   double region_sigmas = 3.0;         // a region (or two merged) is one plane if its RMS is within this many sigmas ...
   double region_rms_floor_m = 0.006;  // ... or within this (real depth is biased: a desk bends a few mm)
-  double merge_angle_deg = 12.0;      // planes closer than this in normal are tested for a merge
+  double merge_angle_deg = 6.0;       // planes closer than this in normal are tested for a merge
+  double merge_range_share = 0.02;    // a part may lie off the merged plane by this share of its range (depth bias)
   double pixel_sigmas = 3.0;          // a pixel is on a primitive within this many sigmas ...
   double pixel_tolerance_floor_m = 0.01;  // ... or this distance
   std::size_t min_support = 800;      // smallest primitive kept (pixels)
@@ -64,6 +65,7 @@ struct OrganizedConfig {
   // about it within the noise.
   double min_radius_m = 0.05, max_radius_m = 10.0;
   double max_axis_spread = 0.05;      // smallest/total eigenvalue of the normals' scatter
+  double cylinder_radius_share = 0.02, cylinder_rms_max_m = 0.02;  // shape slack: this share of the radius, at most this
   bool cylinders = true;
 };
 
