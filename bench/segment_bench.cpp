@@ -1,8 +1,8 @@
 // Plane (and cylinder) segmentation on real 640x480 frames and on the 100
 // seeded simulated frames, side by side on one core (issue 9, §4):
 //   organized     this project's organized segmenter (organized_segment)
-//   ransac_1/9    PCL RANSAC on every 3rd pixel in u and v (the default)
-//   ransac_1/3    PCL RANSAC on every 3rd point in row-major order (§3.7.1)
+//   ransac-1in9   PCL RANSAC on every 3rd pixel in u and v (the default)
+//   ransac-1in3   PCL RANSAC on every 3rd point in row-major order (§3.7.1)
 //   pcl_omps      PCL's OrganizedMultiPlaneSegmentation after
 //                 IntegralImageNormalEstimation (what a PCL user would pick)
 // Per data set and method: ms per frame, planes per frame (all, and those of
@@ -115,8 +115,8 @@ using Method = std::function<std::vector<perception::Plane>(const perception::Cl
 const std::vector<std::pair<std::string, Method>>& methods() {
   static const std::vector<std::pair<std::string, Method>> m{
       {"organized", [](const perception::Cloud& c) { return perception::organized_planes(c); }},
-      {"ransac_1/9", [](const perception::Cloud& c) { return perception::ransac_planes(c); }},
-      {"ransac_1/3", [](const perception::Cloud& c) { return perception::ransac_planes(c, perception::thesis_ransac()); }},
+      {"ransac-1in9", [](const perception::Cloud& c) { return perception::ransac_planes(c); }},
+      {"ransac-1in3", [](const perception::Cloud& c) { return perception::ransac_planes(c, perception::thesis_ransac()); }},
       {"pcl_omps", omps},
   };
   return m;
@@ -203,8 +203,8 @@ int main(int argc, char** argv) {
   fmt::print("\nspeed-ups of organized (goals: <= 5 ms per real VGA frame, <= 3 ms per simulated frame, >= 5x subsampled RANSAC on real frames)\n");
   for (const auto& s : sets()) {
     const double ours = rows[{s.name, "organized"}].ms;
-    fmt::print("{:<12} organized {:.2f} ms: ransac_1/9 / organized {:.1f}x, ransac_1/3 / organized {:.1f}x, pcl_omps / organized {:.1f}x\n", s.name, ours,
-               rows[{s.name, "ransac_1/9"}].ms / ours, rows[{s.name, "ransac_1/3"}].ms / ours, rows[{s.name, "pcl_omps"}].ms / ours);
+    fmt::print("{:<12} organized {:.2f} ms: ransac-1in9 / organized {:.1f}x, ransac-1in3 / organized {:.1f}x, pcl_omps / organized {:.1f}x\n", s.name, ours,
+               rows[{s.name, "ransac-1in9"}].ms / ours, rows[{s.name, "ransac-1in3"}].ms / ours, rows[{s.name, "pcl_omps"}].ms / ours);
   }
   benchmark::Shutdown();
   return 0;

@@ -80,12 +80,12 @@ Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels) {
   return fit_plane(cloud, pixels, mean, cov);
 }
 
-Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels, const Eigen::Vector3d& mean, const Eigen::Matrix3d& cov) {
+Plane fit_plane(const Cloud& cloud, std::vector<int> pixels, const Eigen::Vector3d& mean, const Eigen::Matrix3d& cov) {
   Plane plane;
-  plane.pixels = pixels;
   plane.support = pixels.size();
   if (pixels.size() < 3) {
     plane.normal = Eigen::Vector3d::UnitZ();
+    plane.pixels = std::move(pixels);
     return plane;
   }
   // Algorithm 3: the normal is the direction of least variance (SVD of the centred points).
@@ -120,6 +120,7 @@ Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels, const Eigen:
   plane.extent_m = Eigen::Vector2d(span(us), span(vs));
   plane.extent_axis = u;
   plane.area_m2 = plane.extent_m.x() * plane.extent_m.y();
+  plane.pixels = std::move(pixels);
   return plane;
 }
 

@@ -410,16 +410,25 @@ class OrganizedSegmenter {
           if (b >= 0 && b != a) adjacent[static_cast<std::size_t>(a) * n + static_cast<std::size_t>(b)] = 1;
         }
     }
+    // Pair scores, computed when first needed (neighbours first: most pairs
+    // are never looked at) and again only for a merged pair's survivor.
+    std::vector<double> score(n * n, NAN);
+    auto pair_score = [&](std::size_t i, std::size_t j) {
+      double& s = score[i * n + j];
+      if (std::isnan(s)) s = union_score(planes[i], planes[j]);
+      return s;
+    };
     bool neighbours_only = true;
     while (true) {
       double best = INFINITY;
       std::size_t bi = 0, bj = 0;
-      for (std::size_t i = 0; i < planes.size(); ++i) {
+      for (std::size_t i = 0; i < n; ++i) {
         if (!planes[i].alive) continue;
-        for (std::size_t j = i + 1; j < planes.size(); ++j) {
-          if (!planes[j].alive || (neighbours_only && !adjacent[i * n + j])) continue;
-          const double s = union_score(planes[i], planes[j]);
-          if (s < best) best = s, bi = i, bj = j;
+        for (std::size_t j = i + 1; j < n; ++j) {
+          if (!planes[j].alive) continue;
+          if (neighbours_only && !adjacent[i * n + j]) continue;
+          const double sc = pair_score(i, j);
+          if (sc < best) best = sc, bi = i, bj = j;
         }
       }
       if (!std::isfinite(best)) {
@@ -435,8 +444,10 @@ class OrganizedSegmenter {
       a.plane = fit(a.moments);
       if (a.plane.normal.dot(keep) < 0) a.plane.normal = -a.plane.normal, a.plane.offset = -a.plane.offset;
       b.alive = false;
-      for (std::size_t k = 0; k < n; ++k)  // the union touches what either touched
+      for (std::size_t k = 0; k < n; ++k) {  // the union touches what either touched
         if (adjacent[bj * n + k] || adjacent[k * n + bj]) adjacent[bi * n + k] = adjacent[k * n + bi] = 1;
+        if (k != bi) score[std::min(bi, k) * n + std::max(bi, k)] = NAN;
+      }
     }
     std::erase_if(planes, [](const Region& r) { return !r.alive; });
   }
@@ -546,7 +557,7 @@ class OrganizedSegmenter {
       Eigen::Matrix3d outer;
       outer << a.xx, a.xy, a.xz, a.xy, a.yy, a.yz, a.xz, a.yz, a.zz;
       const Eigen::Matrix3d scatter = outer - a.n * mean_local * mean_local.transpose();
-      result.planes.push_back(fit_plane(cloud_, pixels[r], view_d + mean_local, scatter));
+      result.planes.push_back(fit_plane(cloud_, std::move(pixels[r]), view_d + mean_local, scatter));
     }
     for (std::size_t k = 0; k < cylinders_.size(); ++k) {
       const std::size_t o = n_planes + k;

@@ -182,6 +182,6 @@ void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& 
 // Plane fit by SVD (Algorithm 3: normal, distance to origin, RMS error).
 [[nodiscard]] Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels);
 // The same from the inliers' mean and scatter matrix (sum of (x - mean)(x - mean)ᵀ), when already accumulated.
-[[nodiscard]] Plane fit_plane(const Cloud& cloud, const std::vector<int>& pixels, const Eigen::Vector3d& mean, const Eigen::Matrix3d& scatter);
+[[nodiscard]] Plane fit_plane(const Cloud& cloud, std::vector<int> pixels, const Eigen::Vector3d& mean, const Eigen::Matrix3d& scatter);
 
 }  // namespace wpca::perception
