@@ -418,6 +418,7 @@ class OrganizedSegmenter {
       if (std::isnan(s)) s = union_score(planes[i], planes[j]);
       return s;
     };
+    const auto large = static_cast<double>(4 * config_.min_support);
     bool neighbours_only = true;
     while (true) {
       double best = INFINITY;
@@ -426,7 +427,8 @@ class OrganizedSegmenter {
         if (!planes[i].alive) continue;
         for (std::size_t j = i + 1; j < n; ++j) {
           if (!planes[j].alive) continue;
-          if (neighbours_only && !adjacent[i * n + j]) continue;
+          // Apart, one of the two must be a large part (small parts apart are clutter).
+          if (neighbours_only ? !adjacent[i * n + j] : std::max(planes[i].moments.count, planes[j].moments.count) < large) continue;
           const double sc = pair_score(i, j);
           if (sc < best) best = sc, bi = i, bj = j;
         }
@@ -516,6 +518,23 @@ class OrganizedSegmenter {
           }
         if (nc == 0) continue;
         const auto tol = static_cast<float>(std::max(config_.pixel_sigmas * cell.sigma, config_.pixel_tolerance_floor_m));
+        if (nc == 1 && static_cast<std::size_t>(candidates[0]) < n_planes) {  // inside one plane: the common case, kept tight
+          const auto o = static_cast<std::size_t>(candidates[0]);
+          const PlaneF& q = pf[o];
+          Accumulator a = acc[o];
+          std::vector<int>& out = pixels[o];
+          for (int v = cy * cs_; v < (cy + 1) * cs_; ++v) {
+            const auto row = static_cast<std::size_t>(v) * static_cast<std::size_t>(cloud_.width);
+            for (int u = cx * cs_; u < (cx + 1) * cs_; ++u) {
+              const Eigen::Vector3f p = cloud_.points[row + static_cast<std::size_t>(u)] - view;
+              if (!(std::abs(q.n.dot(p) - q.d) < tol)) continue;  // NaN fails too
+              out.push_back(static_cast<int>(row) + u);
+              a.add(p.x(), p.y(), p.z());
+            }
+          }
+          acc[o] = a;
+          continue;
+        }
         for (int v = cy * cs_; v < (cy + 1) * cs_; ++v)
           for (int u = cx * cs_; u < (cx + 1) * cs_; ++u) {
             const auto i = static_cast<std::size_t>(v * cloud_.width + u);
