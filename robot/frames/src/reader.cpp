@@ -254,7 +254,17 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
       item.timestamp_s = t;
       item.where = (path / "depth.txt").string();
       if (const auto* pose = nearest(*truth, t)) item.world_T_robot = *pose;  // the camera is the robot
-      if (const auto* a = nearest(accel, t)) item.accelerometer_camera_mps2 = *a;
+      // The accelerometer feels gravity plus the hand's acceleration: the mean
+      // over 0.2 s about the frame keeps gravity (a shaking hand averages out).
+      {
+        constexpr double kHalfWindow_s = 0.1;
+        auto from = std::lower_bound(accel.begin(), accel.end(), t - kHalfWindow_s, [](const auto& s, double x) { return s.first < x; });
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        int count = 0;
+        for (auto it = from; it != accel.end() && it->first <= t + kHalfWindow_s; ++it) sum += it->second, ++count;
+        if (count > 0) item.accelerometer_camera_mps2 = sum / count;
+        else if (const auto* a = nearest(accel, t)) item.accelerometer_camera_mps2 = *a;
+      }
       if (!colour.empty()) {
         if (const auto* c = nearest(colour, t)) {
           if (is_file(path / *c)) item.rgb_path = (path / *c).string();
