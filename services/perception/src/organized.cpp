@@ -457,7 +457,9 @@ class OrganizedSegmenter {
   // A plane whose cells all lie on a cylinder (within its fit's slack) with
   // normals across its axis is a facet of it: a curved wall is one cylinder.
   void absorb_facets(std::vector<Region>& planes) {
-    for (auto& [cylinder, model] : cylinders_) {
+    for (auto& entry : cylinders_) {
+      Region& cylinder = entry.first;  // named, not a structured binding: the lambda below captures them
+      const CylinderModel& model = entry.second;
       const double slack = std::max(std::min(config_.cylinder_radius_share * model.radius, config_.cylinder_rms_max_m),
                                     config_.region_sigmas * cylinder.moments.expected_sigma());
       std::erase_if(planes, [&](const Region& plane) {
