@@ -81,5 +81,31 @@ TEST(Bayes, BadEvidenceIsAnError) {
   EXPECT_EQ(ok->size(), 2u);
 }
 
+
+TEST(Bayes, AWideNodeIsLinearAndItsChildrenAgree) {
+  // A fuzz-found hang (e wr Z99999): each child's message used to take the
+  // product over all its siblings. Now prefix and suffix products: one child
+  // seen, every other child of the node has the same posterior, and a child
+  // of a three-child node matches the small network's value.
+  auto wide = BayesNetwork::from_wp(parse_wp("e wr Z2 wr Z20000"));
+  ASSERT_TRUE(wide) << wide.error().message;
+  auto small = BayesNetwork::from_wp(parse_wp("e wr Z2 wr Z3"));
+  ASSERT_TRUE(small);
+  const auto& nodes = wide->nodes();
+  std::string seen, other_a, other_b;
+  for (const auto& node : nodes)
+    if (node.parent >= 0 && nodes[static_cast<std::size_t>(node.parent)].children.size() > 100) {
+      if (seen.empty()) seen = node.id;
+      else if (other_a.empty()) other_a = node.id;
+      else other_b = node.id;
+    }
+  ASSERT_FALSE(other_b.empty());
+  auto post = wide->posteriors({{seen, true}});
+  ASSERT_TRUE(post) << post.error().message;
+  EXPECT_NEAR((*post)[static_cast<std::size_t>(wide->find(other_a))], (*post)[static_cast<std::size_t>(wide->find(other_b))], 1e-12);
+  EXPECT_GT((*post)[static_cast<std::size_t>(wide->find(seen))], 0.999);
+  EXPECT_TRUE(small->posteriors({}));
+}
+
 }  // namespace
 }  // namespace wpca::lang

@@ -100,6 +100,23 @@ Expected<std::vector<double>> BayesNetwork::posteriors(const std::map<std::strin
       for (int x = 0; x < 2; ++x)
         to_parent[k][static_cast<std::size_t>(x)] = cpt(k, x, 0) * lambda[k][0] + cpt(k, x, 1) * lambda[k][1];
   }
+  // The product of a parent's other children's messages, from prefix and
+  // suffix products over its children: linear in the children (a Z99999
+  // node has 99,999 of them; the product over siblings per child was quadratic).
+  std::vector<std::array<double, 2>> others(n, {1.0, 1.0});
+  for (std::size_t p = 0; p < n; ++p) {
+    const auto& children = nodes_[p].children;
+    std::array<double, 2> prefix{1.0, 1.0};
+    for (int c : children) {
+      others[static_cast<std::size_t>(c)] = prefix;
+      for (std::size_t x = 0; x < 2; ++x) prefix[x] *= to_parent[static_cast<std::size_t>(c)][x];
+    }
+    std::array<double, 2> suffix{1.0, 1.0};
+    for (auto it = children.rbegin(); it != children.rend(); ++it) {
+      for (std::size_t x = 0; x < 2; ++x) others[static_cast<std::size_t>(*it)][x] *= suffix[x];
+      for (std::size_t x = 0; x < 2; ++x) suffix[x] *= to_parent[static_cast<std::size_t>(*it)][x];
+    }
+  }
   std::vector<double> result(n);
   for (std::size_t k = 0; k < n; ++k) {
     const int parent = nodes_[k].parent;
@@ -109,12 +126,7 @@ Expected<std::vector<double>> BayesNetwork::posteriors(const std::map<std::strin
       const auto p = static_cast<std::size_t>(parent);
       // The parent's belief without this child's own message.
       std::array<double, 2> rest{};
-      for (int x = 0; x < 2; ++x) {
-        const auto xs = static_cast<std::size_t>(x);
-        rest[xs] = pi[p][xs] * observed[p][xs];
-        for (int c : nodes_[p].children)
-          if (static_cast<std::size_t>(c) != k) rest[xs] *= to_parent[static_cast<std::size_t>(c)][xs];
-      }
+      for (std::size_t xs = 0; xs < 2; ++xs) rest[xs] = pi[p][xs] * observed[p][xs] * others[k][xs];
       for (int y = 0; y < 2; ++y) pi[k][static_cast<std::size_t>(y)] = cpt(k, 0, y) * rest[0] + cpt(k, 1, y) * rest[1];
     }
     const double f = pi[k][0] * lambda[k][0], t = pi[k][1] * lambda[k][1];
