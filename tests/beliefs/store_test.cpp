@@ -100,9 +100,11 @@ TEST(Revision, UncertaintyShrinksWithEveryObservation) {
   EXPECT_NEAR(last_offset, 0.01 / std::sqrt(6.0), 1e-9);
 }
 
-TEST(WorldFrame, AdoptionRemovesEarlierRobotFrameDataAndLocalizes) {
+// Thesis §3.2.3 when frames carry no odometry: earlier robot-frame data
+// (each frame in that moment's robot frame) is deleted at adoption.
+TEST(WorldFrame, AdoptionWithoutOdometryRemovesEarlierRobotFrameDataAndLocalizes) {
   BeliefStore s = symmbot_store();
-  auto r1 = s.revise(frame(1, {floor_plane(), east_wall()}, robot_at(2, 2, 1.0)));
+  auto r1 = s.revise(frame(1, {floor_plane(), east_wall()}, robot_at(2, 2, 1.0), false, false));
   ASSERT_TRUE(r1);
   std::vector<BeliefId> robot_frame_ids = s.ids_of(BeliefType::Plane);
   ASSERT_EQ(robot_frame_ids.size(), 2u);
@@ -111,7 +113,7 @@ TEST(WorldFrame, AdoptionRemovesEarlierRobotFrameDataAndLocalizes) {
   EXPECT_FALSE(r1->world_frame_known);
 
   const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
-  auto r2 = s.revise(frame(2, {floor_plane(), west_wall(), south_wall()}, T, true));
+  auto r2 = s.revise(frame(2, {floor_plane(), west_wall(), south_wall()}, T, true, false));
   ASSERT_TRUE(r2) << r2.error().message;
   EXPECT_TRUE(r2->world_frame_known);
   EXPECT_TRUE(s.world_frame_known());
@@ -134,14 +136,104 @@ TEST(WorldFrame, AdoptionRemovesEarlierRobotFrameDataAndLocalizes) {
   EXPECT_NEAR(floor.value[3], 0.0, 1e-9);
   EXPECT_EQ(s.find("ever_localized")->value, std::vector<double>{1});
   EXPECT_TRUE(pose(*s.find("robot_pose")).isApprox(T, 1e-9));
+}
+
+// The odometry frame (DESIGN.md §3, "Frames"; issue 19): frames with
+// odometry are placed by it before the world frame, so a wall seen from two
+// poses is one belief; adoption re-expresses every odometry-frame belief
+// with the corner's transform (ids kept, nothing removed).
+TEST(WorldFrame, AdoptionWithOdometryReExpressesEarlierBeliefsInTheWorldFrame) {
+  BeliefStore s = symmbot_store();
+  // The odometry frame's origin is the start pose (1, 0.5, 20°) in the room.
+  const Eigen::Isometry3d world_T_odom = robot_at(1.0, 0.5, 20.0 * M_PI / 180);
+  auto at = [&](std::uint64_t seq, const std::vector<WorldPlane>& planes, const Eigen::Isometry3d& world_T_robot, bool corner) {
+    Observation o = frame(seq, planes, world_T_robot, corner);
+    o.odom_T_robot = world_T_odom.inverse() * world_T_robot;
+    return o;
+  };
+  // The east wall from two poses 1.5 m and 70° apart: one belief, in the odometry frame.
+  ASSERT_TRUE(s.revise(at(1, {floor_plane(), east_wall()}, robot_at(2, 2, 1.0), false)));
+  ASSERT_TRUE(s.revise(at(2, {floor_plane(), east_wall(), north_wall()}, robot_at(3, 1.2, -0.2), false)));
+  ASSERT_EQ(count(s, BeliefType::Plane), 3u);
+  BeliefId east = 0, north = 0;
+  for (BeliefId id : s.ids_of(BeliefType::Plane)) {
+    const Belief& b = *s.find(id);
+    EXPECT_EQ(b.frame, Frame::Robot);
+    const Eigen::Vector3d n_world = world_T_odom.linear() * vec3(b, 0);
+    if (n_world.x() < -0.99) east = id;
+    if (n_world.y() < -0.99) north = id;
+  }
+  ASSERT_NE(east, 0u);
+  ASSERT_NE(north, 0u);
+  EXPECT_EQ(s.find(east)->observations, 2u);
+  EXPECT_EQ(s.find(north)->observations, 1u);
+
+  const std::vector<BeliefId> observed = s.ids_of(BeliefType::Plane);
+  const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
+  auto r = s.revise(at(3, {floor_plane(), west_wall(), south_wall()}, T, true));
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_TRUE(s.world_frame_known());
+  // Nothing observed is lost: only combined WPs are removed (and re-derived in the world frame).
+  for (BeliefId id : observed) EXPECT_NE(s.find(id), nullptr) << "plane belief " << id;
+  for (const Change& c : r->changes) {
+    if (c.kind != Change::Kind::Removed) continue;
+    EXPECT_EQ(std::count(observed.begin(), observed.end(), c.id), 0) << c.id;
+  }
+  EXPECT_TRUE(s.state().world_T_odom.isApprox(world_T_odom, 1e-9));
+  // Floor (merged), east, north (carried), west and south (new): five walls and floor beliefs, all in the world frame.
+  EXPECT_EQ(count(s, BeliefType::Plane), 5u);
+  for (BeliefId id : s.ids_of(BeliefType::Plane)) EXPECT_EQ(s.find(id)->frame, Frame::World);
+  const Belief& e = *s.find(east);
+  EXPECT_TRUE(vec3(e, 0).isApprox(Eigen::Vector3d(-1, 0, 0), 1e-9)) << vec3(e, 0).transpose();
+  EXPECT_NEAR(e.value[3], -5.0, 1e-9);
+  EXPECT_NEAR(vec3(e, 4).x(), 5.0, 1e-9);  // its centroid is on the east wall
+  const Belief& n = *s.find(north);
+  EXPECT_TRUE(vec3(n, 0).isApprox(Eigen::Vector3d(0, -1, 0), 1e-9));
+  EXPECT_NEAR(n.value[3], -4.0, 1e-9);
+  EXPECT_EQ(n.wp.find("frame:robot"), std::string::npos) << n.wp;
+  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->value[0]);
+  EXPECT_EQ(s.find(floor_id)->observations, 3u);
+  // The opposite walls are a pair now (combination in the world frame, §3.2.5).
+  EXPECT_GE(count(s, BeliefType::PlanePair), 1u);
 
   // The next frame is placed by odometry.
-  const auto T3 = robot_at(1.2, 1.2, 90.0 * M_PI / 180);
-  auto r3 = s.revise(frame(3, {floor_plane(), west_wall()}, T3));
-  ASSERT_TRUE(r3);
-  EXPECT_EQ(r3->merged, 2u);
-  EXPECT_EQ(r3->added, 0u);
-  EXPECT_TRUE(pose(*s.find("robot_pose")).isApprox(T3, 1e-9));
+  const auto T4 = robot_at(1.2, 1.2, 90.0 * M_PI / 180);
+  auto r4 = s.revise(at(4, {floor_plane(), west_wall()}, T4, false));
+  ASSERT_TRUE(r4);
+  EXPECT_EQ(r4->merged, 2u);
+  EXPECT_EQ(r4->added, 0u);
+  EXPECT_TRUE(pose(*s.find("robot_pose")).isApprox(T4, 1e-9));
+}
+
+// State 14 (§3.6.7) adopts the frame revised a cycle before: with odometry
+// its planes are carried over, not revised a second time.
+TEST(WorldFrame, AdoptingThePendingFrameCountsItsPlanesOnce) {
+  RevisionConfig config;
+  config.adopt_world_frame_on_sight = false;
+  auto made = BeliefStore::from_program("r1", symmbot(), config);
+  ASSERT_TRUE(made);
+  BeliefStore s = std::move(*made);
+  const Eigen::Isometry3d world_T_odom = robot_at(2.0, 1.0, -0.4);
+  const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
+  Observation o = frame(1, {floor_plane(), west_wall(), south_wall()}, T, true);
+  o.odom_T_robot = world_T_odom.inverse() * T;
+  ASSERT_TRUE(s.revise(o));
+  ASSERT_TRUE(s.world_frame_pending());
+  ASSERT_FALSE(s.world_frame_known());
+  auto r = s.apply(StoreCommand::AdoptWorldFrame, 2);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_TRUE(s.world_frame_known());
+  EXPECT_EQ(count(s, BeliefType::Plane), 3u);
+  for (BeliefId id : s.ids_of(BeliefType::Plane)) {
+    EXPECT_EQ(s.find(id)->frame, Frame::World);
+    EXPECT_EQ(s.find(id)->observations, 1u);
+  }
+  const Belief& wf = *s.find(s.ids_of(BeliefType::WorldFrame).front());
+  EXPECT_EQ(wf.children, s.ids_of(BeliefType::Plane));
+  EXPECT_TRUE(s.state().world_T_odom.isApprox(world_T_odom, 1e-9));
+  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->value[0]);
+  EXPECT_NEAR(s.find(floor_id)->value[2], 1.0, 1e-9);
+  EXPECT_NEAR(s.find(floor_id)->value[3], 0.0, 1e-9);
 }
 
 TEST(WorldFrame, TheFrameThatFixesItGivesTheWorldFrameImage) {
@@ -235,9 +327,9 @@ TEST(Combination, RoomCornerIsConcaveAndOppositeWallsArePairs) {
     EXPECT_TRUE(std::is_sorted(c.children.begin(), c.children.end()));
     EXPECT_TRUE(wp_signature(c.wp)) << c.wp;
   }
-  const Eigen::Isometry3d robot_T_world = robot_at(2, 2, 0).inverse();
+  // Placed in the odometry frame (the scenes' odometry is the room's frame).
   std::vector<Eigen::Vector3d> at;
-  for (BeliefId id : s.ids_of(BeliefType::Corner)) at.push_back(robot_T_world.inverse() * vec3(*s.find(id), 0));
+  for (BeliefId id : s.ids_of(BeliefType::Corner)) at.push_back(vec3(*s.find(id), 0));
   EXPECT_LT(at[0].norm(), 1e-9);
   EXPECT_LT((at[1] - Eigen::Vector3d(5, 0, 0)).norm(), 1e-9);
   // West and east walls face each other 5 m apart; the floor pairs with nothing.

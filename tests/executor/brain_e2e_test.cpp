@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
+#include <set>
 
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
@@ -17,91 +19,164 @@ namespace {
 using namespace wpca;
 
 const std::string kSource = WPCA_SOURCE_DIR;
-constexpr std::uint64_t kMaxCycles = 200;
-
-struct Case {
-  std::string world;
-  std::size_t index;  // which of the seeded start poses
-};
-
-std::string name_of(const testing::TestParamInfo<Case>& info) { return fmt::format("{}_{}", info.param.world, info.param.index); }
+constexpr std::uint64_t kMaxCycles = 400;  // wpca run's default
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
 }
 
-class FindWorldFrame : public testing::TestWithParam<Case> {};
+// One run of Find Floor then Find World Frame, as `wpca run
+// examples/plans/find_world_frame.wp --world W --seed S [--start P]` makes it.
+struct Outcome {
+  executor::Finish finish = executor::Finish::Running;
+  bool adopted = false;   // the store knows a world frame
+  bool true_corner = false;  // ... within 5 cm / 2° of a concave room corner
+  double offset_m = 0, angle_deg = 0;
+  std::string summary, log;
+};
 
-TEST_P(FindWorldFrame, AdoptsAConcaveRoomCornerWithin5cmAnd2Degrees) {
-  const Case c = GetParam();
+Outcome find_world_frame(const std::string& world_name, std::uint64_t seed, std::optional<robot::sim::Pose2> start = std::nullopt) {
+  Outcome out;
   auto program = executor::load_program(kSource + "/examples/plans/find_world_frame.wp");
-  ASSERT_TRUE(program) << program.error().message;
-  const std::string world_path = kSource + "/examples/worlds/" + c.world + ".wp";
+  if (!program) return out.summary = program.error().message, out;
+  const std::string world_path = kSource + "/examples/worlds/" + world_name + ".wp";
   auto world = robot::sim::World::load(world_path);
-  ASSERT_TRUE(world) << world.error().message;
-  const auto starts = sensor::random_poses(*world, 10, 2026);
-  ASSERT_GT(starts.size(), c.index);
-
+  if (!world) return out.summary = world.error().message, out;
   embedded::RigOptions options;
   options.world_path = world_path;
-  options.start = starts[c.index];
-  options.seed = 100 + c.index;
+  options.start = start ? *start : sensor::random_poses(*world, 1, seed).front();  // wpca run's start for --seed
+  options.seed = seed;
   auto rig = embedded::SimRig::create(program->program, options);
-  ASSERT_TRUE(rig) << rig.error().message;
+  if (!rig) return out.summary = rig.error().message, out;
   executor::ExecutorOptions eo;
   eo.max_cycles = kMaxCycles;
   auto brain = executor::Executor::create(program->plans, **rig, eo);
-  ASSERT_TRUE(brain) << brain.error().message;
-  std::string log;
-  const auto finish = (*brain)->run([&](const executor::CycleReport& r) {
-    log += fmt::format("{} {}/{}/{} {}{}\n", r.seq, r.goal, r.plan, r.state, r.action, r.result.bumped ? " BUMP" : "");
+  if (!brain) return out.summary = brain.error().message, out;
+  out.finish = (*brain)->run([&](const executor::CycleReport& r) {
+    out.log += fmt::format("{} {}/{}/{} {}{}\n", r.seq, r.goal, r.plan, r.state, r.action, r.result.bumped ? " BUMP" : "");
   });
-  SCOPED_TRACE(log);
-  ASSERT_EQ(finish, executor::Finish::Terminated) << (*brain)->why();
-  const auto& done = (*brain)->plans_done();
-  ASSERT_GE(done.size(), 2u);
-  EXPECT_EQ(done[0], "find_floor_plane");
-  EXPECT_EQ(done[done.size() - 2], "find_world_frame");
-
+  const std::string from = fmt::format("{} seed {:2} from ({:.2f}, {:.2f}, {:.0f} deg)", world_name, seed, options.start.x_m, options.start.y_m,
+                                       options.start.yaw_rad * 180 / M_PI);
   Eigen::Isometry3d sim_T_world;
-  ASSERT_TRUE((*rig)->world_frame_in_sim(sim_T_world));
+  out.adopted = (*rig)->store().world_frame_known();
+  if (!out.adopted || !(*rig)->world_frame_in_sim(sim_T_world)) {
+    out.summary = fmt::format("{}: no world frame after {} cycles ({})", from, (*brain)->cycles(), executor::finish_name(out.finish));
+    return out;
+  }
   const auto corners = world->room_corners();
-  ASSERT_FALSE(corners.empty());
   const Eigen::Vector3d origin = sim_T_world.translation();
   const auto* nearest = &corners.front();
   for (const auto& k : corners)
     if ((k.position - origin).norm() < (nearest->position - origin).norm()) nearest = &k;
-  const double offset_m = (nearest->position - origin).norm();
-  EXPECT_LT(offset_m, 0.05) << fmt::format("origin ({:.3f}, {:.3f}, {:.3f}) is {:.3f} m from the corner ({:.2f}, {:.2f})", origin.x(), origin.y(),
-                                           origin.z(), offset_m, nearest->position.x(), nearest->position.y());
-  EXPECT_LT(angle_deg(sim_T_world.linear().col(0), nearest->x_axis), 2.0);
-  EXPECT_LT(angle_deg(sim_T_world.linear().col(1), nearest->y_axis), 2.0);
-  EXPECT_LT(angle_deg(sim_T_world.linear().col(2), Eigen::Vector3d::UnitZ()), 2.0);
-  // The store agrees: the world frame is known, the floor and gravity are known.
-  EXPECT_TRUE((*rig)->store().world_frame_known());
-  EXPECT_LE(beliefs::BeliefStore::uncertainty_level(*(*rig)->store().find("floor")), 0.1);
-  // State 14 also kept the registered RGB of the corner's frame: belief 11 (IMAGE2).
-  const auto* image = (*rig)->store().find("world_frame_image");
-  ASSERT_NE(image, nullptr);
-  // [w, h, fx, fy, cx, cy, camera_T_world (16)]: the camera that took it, for matching (§5.5.1).
-  ASSERT_EQ(image->value.size(), 22u);
-  EXPECT_EQ(image->value[0], 512);
-  EXPECT_EQ(image->value[1], 424);
-  EXPECT_EQ(image->value[2], robot::CameraIntrinsics::kinect_v2().fx);
-  EXPECT_EQ(image->image.size(), 512u * 424u * 3u);
-  RecordProperty("cycles", static_cast<int>((*brain)->cycles()));
-  std::printf("%s start (%.2f, %.2f, %.0f deg): %llu cycles, corner (%.2f, %.2f) off by %.3f m\n", name_of({c, 0}).c_str(), options.start.x_m,
-              options.start.y_m, options.start.yaw_rad * 180 / M_PI, static_cast<unsigned long long>((*brain)->cycles()), nearest->position.x(),
-              nearest->position.y(), offset_m);
-}
-
-std::vector<Case> cases() {
-  std::vector<Case> out;
-  for (std::size_t i = 0; i < 10; ++i) out.push_back({"lab", i});
-  for (std::size_t i = 0; i < 5; ++i) out.push_back({"atrium", i});
+  out.offset_m = (nearest->position - origin).norm();
+  out.angle_deg = std::max({angle_deg(sim_T_world.linear().col(0), nearest->x_axis), angle_deg(sim_T_world.linear().col(1), nearest->y_axis),
+                            angle_deg(sim_T_world.linear().col(2), Eigen::Vector3d::UnitZ())});
+  out.true_corner = out.offset_m < 0.05 && out.angle_deg < 2.0;
+  out.summary = fmt::format("{}: {} after {} cycles, corner ({:.2f}, {:.2f}) {:.3f} m / {:.2f} deg away", from, out.true_corner ? "adopted" : "WRONG CORNER",
+                            (*brain)->cycles(), nearest->position.x(), nearest->position.y(), out.offset_m, out.angle_deg);
+  if (out.true_corner) {
+    // A success is a whole one: the plans in order, floor known, belief 11
+    // the registered RGB of the corner's frame with its camera (§5.5.1).
+    const auto& done = (*brain)->plans_done();
+    const auto* image = (*rig)->store().find("world_frame_image");
+    const bool whole = out.finish == executor::Finish::Terminated && done.size() >= 2 && done[0] == "find_floor_plane" &&
+                       done[done.size() - 2] == "find_world_frame" &&
+                       beliefs::BeliefStore::uncertainty_level(*(*rig)->store().find("floor")) <= 0.1 && image && image->value.size() == 22 &&
+                       image->value[0] == 512 && image->value[1] == 424 && image->value[2] == robot::CameraIntrinsics::kinect_v2().fx &&
+                       image->image.size() == 512u * 424u * 3u;
+    if (!whole) out.true_corner = false, out.summary += " but the run is incomplete (plans, floor or belief 11)";
+  }
   return out;
 }
-INSTANTIATE_TEST_SUITE_P(Sim, FindWorldFrame, testing::ValuesIn(cases()), name_of);
+
+// Issue 19 point 1: from 20 seeded starts (seeds 1-20, the start `wpca run
+// --seed` picks) at least 18 adopt a true concave room corner within 5 cm /
+// 2°, and none adopts a wrong one: finding none is an honest failure, a
+// wrong corner is a defect.
+void expect_seeds(const std::string& world_name, int first, int last, std::optional<robot::sim::Pose2> start, int min_found) {
+  int found = 0;
+  for (int seed = first; seed <= last; ++seed) {
+    const Outcome o = find_world_frame(world_name, static_cast<std::uint64_t>(seed), start);
+    std::printf("%s\n", o.summary.c_str());
+    if (o.adopted && !o.true_corner) ADD_FAILURE() << o.summary << "\n" << o.log;
+    if (!o.adopted && o.finish == executor::Finish::Terminated) ADD_FAILURE() << o.summary << ": terminated without a world frame\n" << o.log;
+    found += o.true_corner ? 1 : 0;
+  }
+  EXPECT_GE(found, min_found) << fmt::format("{} of seeds {}-{} found a true corner", found, first, last);
+}
+
+TEST(FindWorldFrame, LabSeeds1To20AdoptATrueCornerAtLeast18TimesAndNeverAWrongOne) { expect_seeds("lab", 1, 20, std::nullopt, 18); }
+TEST(FindWorldFrame, AtriumSeeds1To20AdoptATrueCornerAtLeast18TimesAndNeverAWrongOne) { expect_seeds("atrium", 1, 20, std::nullopt, 18); }
+// Issue 19 point 2: eight frames turning in place in 45° steps before any
+// world frame. Each frame is placed in the odometry frame (the start pose is
+// its origin), so every plane belief lies on a true surface of the lab (a
+// wall or a furniture face) within 5 cm / 2°, on that surface's extent, and
+// the north and south walls stay two beliefs.
+class OdometryFrame : public testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(OdometryFrame, EightFramesTurningInPlaceLeaveEveryPlaneOnATrueSurface) {
+  auto program = executor::load_program(kSource + "/examples/plans/look_around.wp");
+  ASSERT_TRUE(program) << program.error().message;
+  const std::string world_path = kSource + "/examples/worlds/lab.wp";
+  auto world = robot::sim::World::load(world_path);
+  ASSERT_TRUE(world) << world.error().message;
+  embedded::RigOptions options;
+  options.world_path = world_path;
+  options.start = {1.8, 2.0, 0.0};
+  options.seed = GetParam();
+  auto rig = embedded::SimRig::create(program->program, options);
+  ASSERT_TRUE(rig) << rig.error().message;
+  executor::ExecutorOptions eo;
+  eo.plan = "look_around";
+  auto brain = executor::Executor::create(program->plans, **rig, eo);
+  ASSERT_TRUE(brain) << brain.error().message;
+  int frames = 0;
+  const auto finish = (*brain)->run([&](const executor::CycleReport& r) { frames += r.command.kind == executor::Command::Kind::TakeData ? 1 : 0; });
+  ASSERT_EQ(finish, executor::Finish::PlanDone) << (*brain)->why();
+  ASSERT_EQ(frames, 8);
+  ASSERT_FALSE((*rig)->store().world_frame_known());
+
+  // The odometry frame is the start pose's robot frame.
+  const Eigen::Isometry3d sim_T_odom = options.start.isometry();
+  std::set<std::string> walls_seen;
+  int vertical = 0;
+  for (const auto& b : (*rig)->store().all()) {
+    if (b.type != beliefs::BeliefType::Plane) continue;
+    const Eigen::Vector3d n = sim_T_odom.linear() * beliefs::vec3(b, 0), c = sim_T_odom * beliefs::vec3(b, 4);
+    const std::string what = fmt::format("plane belief {} (normal ({:.3f}, {:.3f}, {:.3f}), centroid ({:.2f}, {:.2f}, {:.2f}), {} views)", b.id, n.x(),
+                                         n.y(), n.z(), c.x(), c.y(), c.z(), b.observations);
+    const robot::sim::Polygon* on = nullptr;
+    for (const auto& poly : world->polygons()) {
+      // Either side of the surface (a belief's normal faces the sensor).
+      // Within 2° of the surface, its centroid within 5 cm of it.
+      const bool parallel = angle_deg(n, poly.normal) <= 2.0 || angle_deg(n, -poly.normal) <= 2.0;
+      if (!parallel || std::abs(poly.distance(c)) > 0.05) continue;
+      // On the polygon's extent (its vertices' box, 0.3 m around): a belief
+      // spanning two walls, or merged across the room, is not.
+      Eigen::AlignedBox3d box;
+      for (const auto& v : poly.vertices) box.extend(v);
+      if (box.exteriorDistance(c) > 0.3) continue;
+      on = &poly;
+      break;
+    }
+    EXPECT_NE(on, nullptr) << what << " lies on no true surface of the lab";
+    if (on && std::abs(n.z()) < 0.1) {
+      ++vertical;
+      if (on->name.find("wall") != std::string::npos) walls_seen.insert(on->name);
+    }
+    std::printf("%s on %s\n", what.c_str(), on ? on->name.c_str() : "NOTHING");
+  }
+  // Turning through 315° from the middle of the lab sees all four walls.
+  EXPECT_EQ(walls_seen.size(), 4u);
+  EXPECT_GE(vertical, 4);
+}
+// The drive's rotation noise differs by seed (Table 3.1: ~1.1° per 45° step).
+INSTANTIATE_TEST_SUITE_P(Seeds, OdometryFrame, testing::Values(1, 2, 3, 4, 5, 6));
+
+// The start where pillar facets made a "corner" 2.07 m / 10.1° from any room corner (issue 19).
+TEST(FindWorldFrame, AtriumBesideThePillarsNeverAdoptsAWrongCorner) {
+  expect_seeds("atrium", 1, 12, robot::sim::Pose2{5.49, 2.54, 60.0 * M_PI / 180.0}, 0);
+}
 
 }  // namespace
 

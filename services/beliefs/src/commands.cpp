@@ -70,6 +70,7 @@ Expected<FrameReport> BeliefStore::apply(StoreCommand command, std::uint64_t seq
           if (id != floor_id && s.beliefs.at(id).frame == Frame::Robot) stale.push_back(id);
       for (BeliefId id : stale) s.remove(id);
       s.pending_world_frame.reset();  // its planes are gone
+      s.pending_placement.reset();
       break;
     }
     case StoreCommand::FindFloor: {

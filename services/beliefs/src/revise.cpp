@@ -4,6 +4,8 @@
 
 #include <limits>
 
+#include <Eigen/Eigenvalues>
+
 #include "store_impl.hpp"
 #include "wpca/wplang/frontend.hpp"
 
@@ -426,13 +428,28 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   }
 
   // Where is the robot? Decided before anything changes, so a frame that
-  // cannot be placed leaves the store untouched.
+  // cannot be placed leaves the store untouched. Before the world frame a
+  // frame with odometry is placed in the odometry frame (Algorithm 9's pose,
+  // the start pose its origin: DESIGN.md §3, "Frames"), so that views from
+  // different poses merge only where they are the same surface; without
+  // odometry it stays in that moment's robot frame (thesis §3.2.3).
   std::optional<Eigen::Isometry3d> world_T_robot;
   const bool adopt = !s.state.world_frame_known && o.wps.world_frame.has_value() && (adopt_pending || s.config.adopt_world_frame_on_sight);
+  // Where the frame's WPs go (and went) in the odometry frame: odometry
+  // corrected by the walls seen again; the pending frame keeps the placement it had.
+  // Before the world frame, state.world_T_odom holds the correction so far
+  // (the beliefs' frame from odometry's), so a frame without walls to match
+  // keeps the last frame's correction rather than odometry's whole drift.
+  Eigen::Isometry3d odom_T_placed = o.odom_T_robot;
+  if (!s.state.world_frame_known && o.has_odometry)
+    odom_T_placed = adopt_pending && s.pending_placement ? *s.pending_placement
+                                                         : s.register_in_odometry_frame(o.wps, s.state.world_T_odom * o.odom_T_robot);
   // The brain adopts in state 14 (§3.6.7): until then the candidate waits.
-  if (!adopt_pending && !s.config.adopt_world_frame_on_sight)
+  if (!adopt_pending && !s.config.adopt_world_frame_on_sight) {
     s.pending_world_frame = !s.state.world_frame_known && o.wps.world_frame ? std::optional<Observation>(o) : std::nullopt;
-  if (adopt) s.pending_world_frame.reset();
+    s.pending_placement = s.pending_world_frame ? std::optional<Eigen::Isometry3d>(odom_T_placed) : std::nullopt;
+  }
+  if (adopt) s.pending_world_frame.reset(), s.pending_placement.reset();
   if (adopt) {
     world_T_robot = o.wps.world_frame->robot_T_world.inverse();
   } else if (s.state.world_frame_known) {
@@ -444,23 +461,36 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
       return invalid(fmt::format("frame {} has no odometry and no world frame of its own: it cannot be placed in the world frame", o.seq));
   }
 
+  // The pending frame (state 14) was revised into the odometry frame when
+  // it was taken: carried into the world below, it is not revised twice.
+  const bool already_revised = adopt && adopt_pending && o.has_odometry;
   if (adopt) {
-    // §3.2.3: "All data acquired in the previous time steps before the world
-    // frame is found are deleted, and data found in the current time step are
-    // represented in this world frame."
-    std::vector<BeliefId> stale;
-    for (BeliefType t : {BeliefType::Plane, BeliefType::Line, BeliefType::Point, BeliefType::PlanePair, BeliefType::Corner, BeliefType::Cube,
-                         BeliefType::Cylinder})
-      for (BeliefId id : s.by_type[static_cast<std::size_t>(t)])
-        if (s.beliefs.at(id).frame == Frame::Robot) stale.push_back(id);
-    for (BeliefId id : stale) s.remove(id);
-    s.state.world_frame_known = true;
     // Without odometry the odometry frame is this first frame's robot frame.
     s.state.world_T_odom = *world_T_robot * (o.has_odometry ? o.odom_T_robot.inverse() : Eigen::Isometry3d::Identity());
+    if (o.has_odometry) {
+      // Beyond the thesis (DESIGN.md §3, "Frames"): what was seen before is
+      // in the odometry frame, so it is re-expressed with the corner's
+      // transform rather than lost. Plans that forget as they move (Find
+      // World Frame's even states) have little left to carry.
+      // The beliefs were placed with the corrected pose: its inverse takes them to the corner.
+      s.reexpress_in_world(*world_T_robot * odom_T_placed.inverse(), o.seq);
+    } else {
+      // §3.2.3: "All data acquired in the previous time steps before the world
+      // frame is found are deleted, and data found in the current time step are
+      // represented in this world frame."
+      std::vector<BeliefId> stale;
+      for (BeliefType t : {BeliefType::Plane, BeliefType::Line, BeliefType::Point, BeliefType::PlanePair, BeliefType::Corner, BeliefType::Cube,
+                           BeliefType::Cylinder})
+        for (BeliefId id : s.by_type[static_cast<std::size_t>(t)])
+          if (s.beliefs.at(id).frame == Frame::Robot) stale.push_back(id);
+      for (BeliefId id : stale) s.remove(id);
+    }
+    s.state.world_frame_known = true;
   }
 
+  if (!s.state.world_frame_known && o.has_odometry) s.state.world_T_odom = odom_T_placed * o.odom_T_robot.inverse();
   const Frame frame = world_T_robot ? Frame::World : Frame::Robot;
-  const Eigen::Isometry3d T = world_T_robot.value_or(Eigen::Isometry3d::Identity());
+  const Eigen::Isometry3d T = world_T_robot.value_or(o.has_odometry ? odom_T_placed : Eigen::Isometry3d::Identity());
   const auto& w = o.wps;
   std::vector<BeliefId> plane_ids(w.planes.size());
   std::set<BeliefId> changed;
@@ -468,30 +498,34 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     perception::Plane p = w.planes[i];
     static_cast<geom::Plane&>(p) = p.transformed(T);
     p.centroid = T * p.centroid;
-    plane_ids[i] = s.revise_plane(p, frame, o.seq, s.robot_id);
-    changed.insert(plane_ids[i]);
+    // Re-expressed already: the belief each plane went into, found again.
+    plane_ids[i] = already_revised ? s.match_plane(p.normal, p.offset_m, frame) : s.revise_plane(p, frame, o.seq, s.robot_id);
+    if (plane_ids[i] != 0) changed.insert(plane_ids[i]);
   }
-  for (const auto& l : w.lines)
-    s.revise_line(T * l.point, T.linear() * l.direction, std::max(l.uncertainty, s.config.min_sigma_m), frame, o.seq, s.robot_id);
-  for (const auto& p : w.points) {
-    CornerKind kind = CornerKind::Unknown;
-    if (p.plane_a >= 0 && p.plane_b >= 0 && p.plane_c >= 0)
-      kind = classify({&w.planes[static_cast<std::size_t>(p.plane_a)], &w.planes[static_cast<std::size_t>(p.plane_b)],
-                       &w.planes[static_cast<std::size_t>(p.plane_c)]});
-    s.revise_point(T * p.position, std::max(p.uncertainty, s.config.min_sigma_m), kind, frame, o.seq, s.robot_id);
-  }
-  for (const auto& cy : w.cylinders) {
-    perception::Cylinder c = cy;
-    c.axis_point = T * cy.axis_point;
-    c.axis = (T.linear() * cy.axis).normalized();
-    const double sigma_m = std::max(c.rms_m, s.config.min_sigma_m);
-    // An axis fit's direction error is about its radial RMS over its length.
-    const double sigma_rad = std::max(sigma_m / std::max(c.length_m, 0.1), s.config.min_sigma_rad);
-    s.revise_cylinder(c, sigma_m, sigma_rad, frame, o.seq, s.robot_id);
+  if (!already_revised) {
+    for (const auto& l : w.lines)
+      s.revise_line(T * l.point, T.linear() * l.direction, std::max(l.uncertainty, s.config.min_sigma_m), frame, o.seq, s.robot_id);
+    for (const auto& p : w.points) {
+      CornerKind kind = CornerKind::Unknown;
+      if (p.plane_a >= 0 && p.plane_b >= 0 && p.plane_c >= 0)
+        kind = classify({&w.planes[static_cast<std::size_t>(p.plane_a)], &w.planes[static_cast<std::size_t>(p.plane_b)],
+                         &w.planes[static_cast<std::size_t>(p.plane_c)]});
+      s.revise_point(T * p.position, std::max(p.uncertainty, s.config.min_sigma_m), kind, frame, o.seq, s.robot_id);
+    }
+    for (const auto& cy : w.cylinders) {
+      perception::Cylinder c = cy;
+      c.axis_point = T * cy.axis_point;
+      c.axis = (T.linear() * cy.axis).normalized();
+      const double sigma_m = std::max(c.rms_m, s.config.min_sigma_m);
+      // An axis fit's direction error is about its radial RMS over its length.
+      const double sigma_rad = std::max(sigma_m / std::max(c.length_m, 0.1), s.config.min_sigma_rad);
+      s.revise_cylinder(c, sigma_m, sigma_rad, frame, o.seq, s.robot_id);
+    }
   }
 
   // Belief 9 holds the id of the floor plane (§3.6.5).
-  if (w.floor >= 0) s.set_innate("floor", 9, {static_cast<double>(plane_ids[static_cast<std::size_t>(w.floor)])});
+  if (w.floor >= 0 && plane_ids[static_cast<std::size_t>(w.floor)] != 0)
+    s.set_innate("floor", 9, {static_cast<double>(plane_ids[static_cast<std::size_t>(w.floor)])});
 
   if (adopt) {
     const auto& f = *w.world_frame;
@@ -501,7 +535,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     b.value = pose_value(f.robot_T_world);
     b.uncertainty = {f.uncertainty[0], f.uncertainty[1], f.uncertainty[2]};
     for (int i : f.planes)
-      if (i >= 0) b.children.push_back(plane_ids[static_cast<std::size_t>(i)]);
+      if (i >= 0 && plane_ids[static_cast<std::size_t>(i)] != 0) b.children.push_back(plane_ids[static_cast<std::size_t>(i)]);
     std::sort(b.children.begin(), b.children.end());
     b.children.erase(std::unique(b.children.begin(), b.children.end()), b.children.end());
     b.wp = world_frame_wp();
@@ -528,6 +562,135 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   s.state.has_last_seq = true;
   s.state.last_seq = o.seq;
   return s.finish(o.seq, wps_in);
+}
+
+Eigen::Isometry3d BeliefStore::Impl::register_in_odometry_frame(const perception::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const {
+  const RevisionConfig& c = config;
+  if (c.register_max_yaw_deg <= 0) return odom_T_robot;
+  const double max_yaw = deg(c.register_max_yaw_deg);
+  const Eigen::Vector3d at = odom_T_robot.translation();
+  struct Pair {
+    double yaw, weight;
+    Eigen::Vector3d normal;  // the belief's
+    double shift;            // the belief's distance from the robot minus the observation's
+  };
+  std::vector<Pair> pairs;
+  auto horizontal = [](const Eigen::Vector3d& n) { return Eigen::Vector2d(n.x(), n.y()); };
+  for (const auto& seen : wps.planes) {
+    if (std::abs(seen.normal.z()) > 0.1 || seen.area_m2 < c.register_min_area_m2) continue;
+    const Eigen::Vector3d n = odom_T_robot.linear() * seen.normal;
+    const double d = seen.offset_m + n.dot(odom_T_robot.translation());
+    const Pair* best = nullptr;
+    Pair candidate{};
+    for (BeliefId id : by_type[static_cast<std::size_t>(BeliefType::Plane)]) {
+      const Belief& b = beliefs.at(id);
+      const Eigen::Vector3d nb = plane_normal(b);
+      if (b.frame != Frame::Robot || std::abs(nb.z()) > 0.1 || plane_area(b) < c.register_min_area_m2) continue;
+      const Eigen::Vector2d h1 = horizontal(n).normalized(), h2 = horizontal(nb).normalized();
+      const double yaw = std::atan2(h1.x() * h2.y() - h1.y() * h2.x(), h1.dot(h2));
+      // A turn about the robot keeps a wall's distance from it.
+      const double shift = (plane_offset(b) - nb.dot(at)) - (d - n.dot(at));
+      if (std::abs(yaw) >= max_yaw || std::abs(shift) >= c.register_max_shift_m) continue;
+      const Pair p{yaw, std::min(seen.area_m2, plane_area(b)), nb, shift};
+      if (!best || std::abs(p.yaw) / max_yaw + std::abs(p.shift) / c.register_max_shift_m <
+                       std::abs(best->yaw) / max_yaw + std::abs(best->shift) / c.register_max_shift_m)
+        candidate = p, best = &candidate;
+    }
+    if (best) pairs.push_back(*best);
+  }
+  if (pairs.empty()) return odom_T_robot;
+  // The weighted median yaw; pairs more than 2° from it are not the same surface.
+  std::vector<Pair> by_yaw = pairs;
+  std::sort(by_yaw.begin(), by_yaw.end(), [](const Pair& a, const Pair& b) { return a.yaw < b.yaw; });
+  double total = 0, run = 0, median = 0;
+  for (const auto& p : by_yaw) total += p.weight;
+  for (const auto& p : by_yaw)
+    if ((run += p.weight) >= total / 2) {
+      median = p.yaw;
+      break;
+    }
+  double sum_w = 0, sum_yaw = 0;
+  Eigen::Matrix2d normal_eq = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+  for (const auto& p : pairs) {
+    if (std::abs(p.yaw - median) > deg(2.0)) continue;
+    sum_w += p.weight;
+    sum_yaw += p.weight * p.yaw;
+    // n·t = shift for the translation t that moves the seen plane onto the belief.
+    const Eigen::Vector2d h = horizontal(p.normal).normalized();
+    normal_eq += p.weight * h * h.transpose();
+    rhs += p.weight * p.shift * h;
+  }
+  const double yaw = sum_yaw / sum_w;
+  // Only the directions the matched walls constrain (one wall: along its normal).
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(normal_eq);
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+  for (int k = 0; k < 2; ++k)
+    if (eig.eigenvalues()(k) > 1e-3 * eig.eigenvalues().maxCoeff())
+      t += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).dot(rhs) / eig.eigenvalues()(k);
+  if (t.norm() > c.register_max_shift_m) t *= c.register_max_shift_m / t.norm();
+  // Turn about the robot, then shift: odom_T_robot' = (t) · Rz(yaw) about `at` · odom_T_robot.
+  Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();
+  correction.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  correction.translation() = at - correction.linear() * at + Eigen::Vector3d(t.x(), t.y(), 0);
+  return correction * odom_T_robot;
+}
+
+void BeliefStore::Impl::reexpress_in_world(const Eigen::Isometry3d& T, std::uint64_t seq) {
+  // Combined WPs go first (their children are about to move); they are
+  // re-derived from the carried planes below (§3.2.5).
+  std::vector<BeliefId> combos;
+  for (BeliefType t : {BeliefType::PlanePair, BeliefType::Corner, BeliefType::Cube})
+    for (BeliefId id : by_type[static_cast<std::size_t>(t)])
+      if (beliefs.at(id).frame == Frame::Robot) combos.push_back(id);
+  for (BeliefId id : combos) remove(id);
+  std::set<BeliefId> planes;
+  for (BeliefType t : {BeliefType::Plane, BeliefType::Line, BeliefType::Point, BeliefType::Cylinder}) {
+    const std::vector<BeliefId> ids(by_type[static_cast<std::size_t>(t)].begin(), by_type[static_cast<std::size_t>(t)].end());
+    for (BeliefId id : ids) {
+      if (beliefs.at(id).frame != Frame::Robot) continue;
+      Belief& b = modify_begin(id);
+      auto put = [&b](std::size_t at, const Eigen::Vector3d& v) {
+        for (int k = 0; k < 3; ++k) b.value.at(at + static_cast<std::size_t>(k)) = v[k];
+      };
+      b.frame = Frame::World;
+      switch (t) {
+        case BeliefType::Plane: {
+          // n' = R n, c' = T c, d' = d + n'·t (as adopt() carries a peer's planes).
+          const Eigen::Vector3d n = (T.linear() * plane_normal(b)).normalized(), c = T * plane_centroid(b);
+          const double d = plane_offset(b) + n.dot(T.translation());
+          put(0, n);
+          b.value.at(3) = d;
+          put(4, c);
+          b.wp = plane_wp(n, c, b.frame);
+          planes.insert(id);
+          break;
+        }
+        case BeliefType::Line: {
+          const Eigen::Vector3d p = T * vec3(b, 0), d = (T.linear() * vec3(b, 3)).normalized();
+          put(0, p);
+          put(3, d);
+          b.wp = line_wp(p, d, b.frame);
+          break;
+        }
+        case BeliefType::Point: {
+          const Eigen::Vector3d p = T * vec3(b, 0);
+          put(0, p);
+          b.wp = point_wp(p, b.frame);
+          break;
+        }
+        default: {  // Cylinder
+          const Eigen::Vector3d p = T * cylinder_point(b), a = (T.linear() * cylinder_axis(b)).normalized();
+          put(0, p);
+          put(3, a);
+          b.wp = cylinder_wp(p, a, cylinder_radius(b), cylinder_length(b), b.frame);
+          break;
+        }
+      }
+      modify_end(id, Change::Kind::Updated);
+    }
+  }
+  combine(planes, seq);
 }
 
 // --- beliefs proposed by other participants ---------------------------------------

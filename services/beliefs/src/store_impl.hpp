@@ -106,6 +106,7 @@ struct BeliefStore::Impl {
   std::map<std::string, NamedQuery> queries;
   // The last frame's world frame when adopt_world_frame_on_sight is off.
   std::optional<Observation> pending_world_frame;
+  std::optional<Eigen::Isometry3d> pending_placement;  // where its WPs were placed in the odometry frame
 
   // The adoption ledger (fleet sharing): (source robot, source id) -> record.
   std::map<std::pair<std::string, BeliefId>, AdoptedRecord> adopted;
@@ -147,6 +148,13 @@ struct BeliefStore::Impl {
   // Ψ_[R×R]: the best matching plane belief in `frame` (0: none), `exclude` skipped.
   BeliefId match_plane(const Eigen::Vector3d& normal, double offset_m, Frame frame, BeliefId exclude = 0) const;
   Expected<FrameReport> revise(const Observation& o, bool adopt_pending);
+  // At adoption (DESIGN.md §3, "Frames"): every odometry-frame WP belief
+  // carried into the world frame by world_T_odom (ids kept); the combined
+  // ones re-derived from the carried planes.
+  void reexpress_in_world(const Eigen::Isometry3d& world_T_odom, std::uint64_t seq);
+  // Before the world frame: odometry's placement of a frame corrected by the
+  // large vertical planes it sees again (DESIGN.md §3, "Frames").
+  Eigen::Isometry3d register_in_odometry_frame(const perception::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const;
 
   // --- combination (combine.cpp): over the planes changed by this operation.
   void combine(const std::set<BeliefId>& changed_planes, std::uint64_t seq);

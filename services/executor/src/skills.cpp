@@ -105,15 +105,19 @@ WPCA_SKILL("rotate_to") {
   }
 };
 WPCA_SKILL("translate_to") {
-  // Up to the stand-off distance (§5.3: 1.5 m) along +Y; nothing in view: no move.
+  // Up to the stand-off distance (§5.3: 1.5 m) along +Y; nothing in view: no move;
+  // beyond the sensor's range: one wall step.
   static auto make(SkillContext& c) {
     return [&c](const PlaneRef& target) -> Expected<Action> {
       auto p = resolve_plane(c, target, "translate_to");
       if (!p) return p.error();
       double d = 0.0;
       if (*p) {
+        // The same range cap as distance_to_wall(): a plane running almost
+        // parallel to the heading meets +Y far beyond what the Kinect can
+        // vouch for (§3.4: 4.5 m); then one wall_step_m and look again.
         const double t = ahead_distance(**p);
-        d = std::isfinite(t) ? std::max(0.0, t - c.config.standoff_m) : 0.0;
+        if (std::isfinite(t)) d = t > c.config.max_range_m ? c.config.wall_step_m : std::max(0.0, t - c.config.standoff_m);
       }
       c.out.push_back(translate(d));
       return Action{};

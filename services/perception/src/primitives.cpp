@@ -266,7 +266,75 @@ bool is_room_wall(const Cloud& cloud, const Plane& plane, const Plane& floor, co
   return *high >= config.min_wall_height_m;
 }
 
-std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config) {
+namespace {
+
+// What a wall candidate is, measured once per plane: is_room_wall, and its
+// width along the floor and how much it bows across that width.
+struct WallShape {
+  bool room_wall = false;
+  double width_m = 0.0;
+  double sagitta_m = 0.0;
+};
+
+WallShape wall_shape(const Cloud& cloud, const Plane& plane, const Plane& floor, const PerceptionConfig& config) {
+  WallShape w;
+  w.room_wall = is_room_wall(cloud, plane, floor, config);
+  if (plane.pixels.size() < 10) return w;
+  // u: along the wall and the floor; residuals r(u) = a u² + b u + c. A flat
+  // wall has a ≈ 0; a facet of a cylinder of radius R has a ≈ ±1/(2R).
+  const Eigen::Vector3d u = plane.normal.cross(floor.normal).normalized();
+  const std::size_t step = std::max<std::size_t>(1, plane.pixels.size() / 4000);  // a few thousand pixels decide it
+  std::vector<double> us;
+  std::vector<double> rs;
+  for (std::size_t k = 0; k < plane.pixels.size(); k += step) {
+    const Eigen::Vector3d x = cloud.points[static_cast<std::size_t>(plane.pixels[k])].cast<double>();
+    us.push_back(u.dot(x - plane.centroid));
+    rs.push_back(plane.distance(x));
+  }
+  std::vector<double> sorted = us;
+  const auto lo = static_cast<long>(sorted.size() / 50), hi = static_cast<long>(sorted.size() - 1 - sorted.size() / 50);
+  std::nth_element(sorted.begin(), sorted.begin() + lo, sorted.end());
+  const double u_lo = sorted[static_cast<std::size_t>(lo)];
+  std::nth_element(sorted.begin(), sorted.begin() + hi, sorted.end());
+  const double u_hi = sorted[static_cast<std::size_t>(hi)];
+  w.width_m = u_hi - u_lo;
+  Eigen::MatrixXd m(static_cast<long>(us.size()), 3);
+  Eigen::VectorXd r(static_cast<long>(us.size()));
+  for (std::size_t k = 0; k < us.size(); ++k) {
+    m.row(static_cast<long>(k)) << us[k] * us[k], us[k], 1.0;
+    r(static_cast<long>(k)) = rs[k];
+  }
+  const Eigen::Vector3d q = m.colPivHouseholderQr().solve(r);
+  w.sagitta_m = std::abs(q(0)) * (w.width_m / 2) * (w.width_m / 2);
+  return w;
+}
+
+// How far and how much of `wall` lies behind `other` (beyond `tolerance`):
+// at a room's corner each wall ends at the other; past it, `other` crosses
+// `wall` (a pillar's facet in front of a wall, a wall seen through an opening).
+struct Overshoot {
+  double share = 0.0;
+  double depth_m = 0.0;  // the 98th percentile of how far behind
+};
+Overshoot overshoot(const Cloud& cloud, const Plane& wall, const Plane& other, double tolerance) {
+  Overshoot o;
+  std::vector<double> behind;
+  for (int px : wall.pixels) {
+    const double d = other.distance(cloud.points[static_cast<std::size_t>(px)].cast<double>());
+    if (d < -tolerance) behind.push_back(-d);
+  }
+  if (wall.pixels.empty() || behind.empty()) return o;
+  o.share = static_cast<double>(behind.size()) / static_cast<double>(wall.pixels.size());
+  const auto at = behind.begin() + static_cast<long>(behind.size() * 98 / 100);
+  std::nth_element(behind.begin(), at, behind.end());
+  o.depth_m = *at;
+  return o;
+}
+
+}  // namespace
+
+std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config,
+                                           std::vector<RejectedCorner>* rejected) {
   if (set.floor < 0) return std::nullopt;
   const auto& planes = set.planes;
   const Plane& floor = planes[static_cast<std::size_t>(set.floor)];
@@ -276,6 +344,11 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
   const std::vector<TiledPixels> tiles = tile_planes(cloud, planes);
   TiledPixels every_pixel;  // the whole cloud, tiled once, for the corner locale (Algorithm 6)
   bool every_pixel_tiled = false;
+  std::vector<std::optional<WallShape>> shapes(planes.size());
+  auto shape = [&](std::size_t i) -> const WallShape& {
+    if (!shapes[i]) shapes[i] = wall_shape(cloud, planes[i], floor, config);
+    return *shapes[i];
+  };
   for (std::size_t a = 0; a < planes.size(); ++a)
     for (std::size_t b = a + 1; b < planes.size(); ++b) {
       if (static_cast<int>(a) == set.floor || static_cast<int>(b) == set.floor) continue;
@@ -284,10 +357,69 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       // Algorithm 5 lines 2-3, tightened to a corner: walls upright and orthogonal.
       if (std::abs(na.dot(floor.normal)) > sin_tolerance || std::abs(nb.dot(floor.normal)) > sin_tolerance) continue;
       if (std::abs(na.dot(nb)) > sin_tolerance) continue;
-      if (!is_room_wall(cloud, planes[a], floor, config) || !is_room_wall(cloud, planes[b], floor, config)) continue;
       Eigen::Matrix3d abc;
       abc << na.transpose(), nb.transpose(), floor.normal.transpose();
       const Eigen::Vector3d corner = abc.colPivHouseholderQr().solve(Eigen::Vector3d(planes[a].offset_m, planes[b].offset_m, floor.offset_m));
+      auto reject = [&](std::string reason) {
+        if (rejected) rejected->push_back({static_cast<int>(a), static_cast<int>(b), corner, std::move(reason)});
+      };
+      // Two bounded room walls (issue 19): not furniture, not a facet of a
+      // pillar or the side of a shelf.
+      bool walls = true;
+      for (std::size_t i : {a, b}) {
+        const WallShape& w = shape(i);
+        if (!w.room_wall) {
+          reject(fmt::format("plane {} is not a room wall (it ends below {:.1f} m and below the top of the view)", i, config.min_wall_height_m));
+        } else if (w.width_m < config.min_wall_width_m) {
+          reject(fmt::format("plane {} is {:.2f} m wide along the floor, narrower than a room wall ({:.2f} m): a facet or a box face", i, w.width_m,
+                             config.min_wall_width_m));
+        } else if (w.sagitta_m > config.max_wall_sagitta_m) {
+          reject(fmt::format("plane {} bows {:.3f} m across its {:.2f} m (more than {:.3f} m): a facet of a curved surface", i, w.sagitta_m, w.width_m,
+                             config.max_wall_sagitta_m));
+        } else {
+          continue;
+        }
+        walls = false;
+        break;
+      }
+      if (!walls) continue;
+      // The planes meet within their extents: neither wall runs on past the
+      // other (a T-junction), and each plane's own inliers reach the corner.
+      bool meet = true;
+      for (auto [i, j] : {std::pair{a, b}, std::pair{b, a}}) {
+        const Overshoot o = overshoot(cloud, planes[i], planes[j], std::max(config.corner_overshoot_m, 3.0 * planes[j].rms_m));
+        if (o.share > config.corner_overshoot_share) {
+          reject(fmt::format("plane {} continues {:.2f} m past plane {} ({:.0f}% of its inliers): a T-junction, not a corner", i, o.depth_m, j,
+                             100.0 * o.share));
+          meet = false;
+          break;
+        }
+      }
+      if (!meet) continue;
+      const std::size_t three_ids[3] = {a, b, static_cast<std::size_t>(set.floor)};
+      for (int e = 0; e < 3 && meet; ++e) {
+        const std::size_t k = three_ids[e];
+        const Plane& q1 = planes[three_ids[(e + 1) % 3]];
+        const Plane& q2 = planes[three_ids[(e + 2) % 3]];
+        std::size_t own = 0;
+        double gap1 = INFINITY, gap2 = INFINITY;  // how near the plane's own inliers come to the other two planes
+        for_points_near(cloud, tiles[k], corner, r2, [&](const Eigen::Vector3d& x) {
+          ++own;
+          gap1 = std::min(gap1, std::abs(q1.distance(x)));
+          gap2 = std::min(gap2, std::abs(q2.distance(x)));
+        });
+        const char* name = e == 2 ? "floor" : "wall";
+        if (own < config.corner_min_inliers) {
+          reject(fmt::format("the {} (plane {}) has {} inliers within {:.2f} m of the corner (fewer than {}): the planes do not meet there", name, k,
+                             own, config.corner_radius_m, config.corner_min_inliers));
+          meet = false;
+        } else if (const double gap = std::max(gap1, gap2); gap > config.corner_reach_m) {
+          reject(fmt::format("the {} (plane {}) stops {:.2f} m short of plane {} near the corner (more than {:.2f} m): the planes do not meet there",
+                             name, k, gap, gap1 > gap2 ? three_ids[(e + 1) % 3] : three_ids[(e + 2) % 3], config.corner_reach_m));
+          meet = false;
+        }
+      }
+      if (!meet) continue;
       // Algorithm 6: the corner locale. Score = the share of the points inside
       // the sphere that lie on one of the three planes (by the plane equations,
       // so a subsampled segmentation scores the same), each plane present.
@@ -310,14 +442,26 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       });
       if (inside == 0) continue;
       const std::size_t least = std::min({counts[0], counts[1], counts[2]});
-      if (least * 20 < inside) continue;  // each plane must reach the corner
+      if (least * 20 < inside) {  // each plane must reach the corner
+        reject(fmt::format("one of the three planes holds {} of the {} points around the corner (fewer than 5%)", least, inside));
+        continue;
+      }
       const double score = static_cast<double>(on_planes) / static_cast<double>(inside);
-      if (score < config.corner_min_score || (best && score <= best->score)) continue;
+      if (score < config.corner_min_score) {
+        reject(fmt::format("corner locale score {:.2f} below {:.2f} (Algorithm 6)", score, config.corner_min_score));
+        continue;
+      }
+      if (best && score <= best->score) {
+        reject(fmt::format("a corner with a higher score ({:.2f} > {:.2f}) is in view", best->score, score));
+        continue;
+      }
       // A world frame is the inside of a room's corner: a box's or a pillar's
       // outer corner (convex) or one without evidence is not one.
-      if (corner_kind(cloud, planes, tiles, static_cast<int>(a), static_cast<int>(b), set.floor, corner, config.corner_radius_m, config) !=
-          geom::CornerKind::Concave)
+      if (const auto kind = corner_kind(cloud, planes, tiles, static_cast<int>(a), static_cast<int>(b), set.floor, corner, config.corner_radius_m, config);
+          kind != geom::CornerKind::Concave) {
+        reject(fmt::format("the corner is {}, not concave (the inside of a room's corner)", corner_kind_name(kind)));
         continue;
+      }
       // Algorithm 7: z along the floor normal; x, y from the walls so that
       // x × y = z (right-handed); then R_ortho = R (RᵀR)^-1/2 (Eq. 3.2).
       Eigen::Vector3d x = na, y = nb;
@@ -333,6 +477,9 @@ std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud,
       frame.planes = {static_cast<int>(a), static_cast<int>(b), set.floor};
       frame.score = score;
       frame.uncertainty = {planes[a].rms_m, planes[b].rms_m, floor.rms_m};
+      if (best && rejected)
+        rejected->push_back({best->planes[0], best->planes[1], best->robot_T_world.translation(),
+                             fmt::format("a corner with a higher score ({:.2f} > {:.2f}) is in view", score, best->score)});
       best = frame;
     }
   return best;
@@ -375,6 +522,8 @@ std::string describe(const WpSet& set) {
                        wp_string({GroupKind::Rotation, GroupKind::Translation}), c.radius_m, vec(c.axis), vec(c.axis_point), c.length_m,
                        c.rms_m, c.support, c.area_m2, c.convex ? "convex" : "concave");
   }
+  for (const auto& r : set.rejected_corners)
+    out += fmt::format("corner candidate {}x{}x{} at {}: rejected: {}\n", r.plane_a, r.plane_b, set.floor, vec(r.position), r.reason);
   if (set.world_frame) {
     const auto& w = *set.world_frame;
     out += fmt::format("world frame  {}  origin {}  x {}  y {}  z {}  score {:.2f}  planes {},{},{}  uncertainty ({:.4f}, {:.4f}, {:.4f}) m\n",

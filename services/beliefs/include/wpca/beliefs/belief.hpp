@@ -42,7 +42,10 @@ inline constexpr int kBeliefTypeCount = 13;
 using geom::CornerKind;  // Unknown, Concave, Convex (core/geometry.hpp)
 [[nodiscard]] const char* corner_kind_name(CornerKind kind);
 
-// The same order as wpca::msg::BeliefFrame.
+// The same order as wpca::msg::BeliefFrame. Robot: before the world frame,
+// the odometry frame (the start pose's robot frame, each observation placed
+// by Algorithm 9's pose) when frames carry odometry, else that moment's robot
+// frame (thesis §3.2.3); World: the adopted world frame.
 enum class Frame : std::uint8_t { Robot, World };
 
 // Where an adopted belief came from (fleet sharing, thesis §5.5; issue 10
@@ -101,6 +104,9 @@ struct StoreState {
   bool has_last_seq = false;   // whether a frame was revised yet (seq 0 is a valid first frame)
   std::uint64_t last_seq = 0;  // the last frame revised into the store
   bool world_frame_known = false;
+  // Once the world frame is known: the world frame from odometry's. Before:
+  // the correction that walls seen again made to odometry (the beliefs'
+  // frame from odometry's; BeliefStore::revise, RevisionConfig::register_*).
   Eigen::Isometry3d world_T_odom = Eigen::Isometry3d::Identity();
   bool operator==(const StoreState& o) const {
     return next_id == o.next_id && has_last_seq == o.has_last_seq && last_seq == o.last_seq && world_frame_known == o.world_frame_known &&

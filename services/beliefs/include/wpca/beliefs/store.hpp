@@ -90,6 +90,18 @@ struct RevisionConfig {
   // kept pending and adopted by the AdoptWorldFrame command of state 14
   // (§3.6.7), or dropped by the next frame without one.
   bool adopt_world_frame_on_sight = true;
+  // Before the world frame, each frame is placed in the odometry frame by
+  // its odometry pose, corrected by the walls it sees again: turning in
+  // place in 45° steps, the Create's rotation error (Table 3.1: ~1.1° per
+  // step, 1 sigma) adds up to several degrees over a turn, enough to put
+  // one wall in two places. Large (>= register_min_area_m2) vertical planes
+  // are matched to odometry-frame beliefs within register_max_yaw_deg and
+  // register_max_shift_m (their distances from the robot compared); the
+  // yaw is their weighted median difference, the shift the least-squares
+  // fit of their offsets. 0 degrees: odometry as it is.
+  double register_max_yaw_deg = 8.0;
+  double register_max_shift_m = 0.15;
+  double register_min_area_m2 = 0.5;
 };
 
 // One frame for revision: the WP set perception found (robot frame) and the

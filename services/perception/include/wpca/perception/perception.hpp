@@ -123,6 +123,24 @@ struct PerceptionConfig {
   std::size_t corner_min_evidence = 20;   // ... an edge needs this many such points ...
   double corner_majority = 0.75;          // ... and this share of them on one side
   double orthogonal_tolerance_deg = 15.0;
+  // A world-frame corner is two bounded room walls and the floor that meet
+  // within their inlier extents (issue 19), not unbounded planes that happen
+  // to intersect: each wall at least min_wall_width_m wide along the floor
+  // (a pillar's facets are at most its diameter, 0.6 m in the atrium; a
+  // shelf's side 0.35 m), flat across that width (the sagitta of a quadratic
+  // fit of its residuals below max_wall_sagitta_m: a facet of a 0.3 m pillar
+  // 0.3 m wide bows 4 cm), neither wall continuing past the other by more
+  // than corner_overshoot_m (at most corner_overshoot_share of its inliers),
+  // and each of the three planes with corner_min_inliers of its own inliers
+  // within corner_radius_m of the corner, the nearest of them within
+  // corner_reach_m of each of the other two planes (a segmentation stops a
+  // few cells short of an edge; a partition 15 cm from a wall does not meet it).
+  double min_wall_width_m = 0.7;
+  double max_wall_sagitta_m = 0.02;
+  double corner_overshoot_m = 0.05;
+  double corner_overshoot_share = 0.03;
+  std::size_t corner_min_inliers = 20;
+  double corner_reach_m = 0.10;
   double min_area_m2 = 0.05;    // smaller 'planes' are facets of curved surfaces (pillars)
   double floor_clean_m = 0.03;  // §5.3.2.1: points this close to the floor are floor points
   // The path ahead (WpSet::clear_ahead_m, floor_ahead_m): a corridor of the
@@ -174,7 +192,9 @@ void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& 
 [[nodiscard]] bool is_room_wall(const Cloud& cloud, const Plane& plane, const Plane& floor, const PerceptionConfig& config);
 // Algorithms 5-7 with the floor as one of the three planes; only concave
 // corners (classify_corner) between two room walls (is_room_wall) are candidates.
-[[nodiscard]] std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
+// Every candidate turned down is appended to `rejected` (when given) with the reason.
+[[nodiscard]] std::optional<WorldFrame> find_world_frame(const WpSet& set, const Cloud& cloud, const PerceptionConfig& config,
+                                                         std::vector<RejectedCorner>* rejected = nullptr);
 
 // One line per element: its WP string (wplang's printer) and parameters.
 [[nodiscard]] std::string describe(const WpSet& set);

@@ -86,6 +86,15 @@ struct WorldFrame {
   std::array<double, 3> uncertainty{};  // the three planes' RMS errors (Algorithm 7 line 16)
 };
 
+// A world-frame candidate (two upright, orthogonal walls and the floor)
+// that find_world_frame turned down, and why: "plane 3 continues 0.80 m
+// past plane 5 (a T-junction, not a corner)".
+struct RejectedCorner {
+  int plane_a = -1, plane_b = -1;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // where the three planes' equations meet
+  std::string reason;
+};
+
 enum class Status { Ok, EmptyFrame, NoPlanes, NoFloor };
 
 struct WpSet {
@@ -97,6 +106,7 @@ struct WpSet {
   std::vector<Point> points;
   int floor = -1;  // index into planes
   std::optional<WorldFrame> world_frame;
+  std::vector<RejectedCorner> rejected_corners;  // this process only: not on the wire
   // The robot's path straight ahead (+Y, a corridor as wide as the robot):
   // where the first obstacle is, and how far the floor is seen without a gap
   // (a jump edge, §5.3: stairs, a drop). Infinite / 0 when nothing is seen.
