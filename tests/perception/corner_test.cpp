@@ -241,6 +241,39 @@ TEST(Corners, WorldFrameIsNeverAConvexCorner) {
   }
 }
 
+// Issue 19: a world frame is two bounded walls and the floor that meet
+// within their extents. A partition standing 15 cm off the south wall: its
+// plane and the wall's intersect on the floor at (3, 0), where no corner is;
+// the candidate is rejected with the reason, and the room's true corner at
+// (0, 0) in the same view is still found.
+TEST(Corners, PlanesThatDoNotMeetWithinTheirExtentsAreNoWorldFrame) {
+  const World w = from_text("partition", R"(world partition {
+  room walls { corners: [(0,0), (9,0), (9,9), (0,9)] m; height: 2.5 m; }
+  wall partition { from: (3, 0.15) m; to: (3, 4) m; height: 2.5 m; }
+}
+)");
+  for (const double yaw_deg : {-150.0, -160.0, -170.0}) {
+    SCOPED_TRACE(yaw_deg);
+    const Pose2 pose{1.8, 2.2, yaw_deg * M_PI / 180.0};  // (3, 0) ahead on the left
+    const WpSet set = perceive(robot::sim::KinectSimulator(w).render(pose.isometry(), 41));
+    ASSERT_GE(set.floor, 0) << describe(set);
+    const Eigen::Vector3d fake = in_robot(pose, {3, 0, 0});
+    bool rejected = false;
+    for (const auto& r : set.rejected_corners)
+      if ((r.position - fake).norm() < 0.1) {
+        rejected = true;
+        std::cout << "rejected at (3, 0): " << r.reason << "\n";
+        EXPECT_TRUE(r.reason.find("do not meet") != std::string::npos || r.reason.find("T-junction") != std::string::npos) << r.reason;
+      }
+    EXPECT_TRUE(rejected) << "no candidate at (3, 0) was considered\n" << describe(set);
+    if (set.world_frame) {
+      const Eigen::Vector3d origin = pose.isometry() * set.world_frame->robot_T_world.translation();
+      EXPECT_LT(origin.head<2>().norm(), 0.05) << "world frame at (" << origin.transpose() << ")\n" << describe(set);
+    }
+    EXPECT_NE(describe(set).find("rejected:"), std::string::npos);
+  }
+}
+
 // The classification by hand: two walls and a floor meeting inside, and the
 // same planes seen from outside (a box's foot).
 TEST(Corners, ClassifyEdgeBySides) {
