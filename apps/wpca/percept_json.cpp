@@ -124,6 +124,13 @@ json percept_json(std::size_t index, const robot::DepthFrame& frame, const perce
   } else {
     out["world_frame"] = nullptr;
   }
+  // Candidates (two upright orthogonal walls and the floor) turned down, and why.
+  json rejected = json::array();
+  for (const auto& r : set.rejected_corners)
+    rejected.push_back({{"planes", json::array({r.plane_a, r.plane_b, set.floor})},
+                        {"robot_position_m", json::array({num(r.position.x()), num(r.position.y()), num(r.position.z())})},
+                        {"reason", r.reason}});
+  out["rejected_corners"] = std::move(rejected);
   out["clear_ahead_m"] = num(set.clear_ahead_m);  // infinite (nothing ahead) -> null
   out["floor_ahead_m"] = num(set.floor_ahead_m);
   return out;

@@ -59,7 +59,7 @@ TEST(PerceptJson, KeysAndFrames) {
   ASSERT_FALSE(p.set.lines.empty());
   const json j = percept_json(7, p.frame, p.set, p.labels, p.gravity);
   for (const char* key : {"frame", "timestamp_s", "status", "message", "valid_pixels", "gravity", "floor", "planes", "cylinders", "lines",
-                          "points", "world_frame", "clear_ahead_m", "floor_ahead_m"})
+                          "points", "world_frame", "rejected_corners", "clear_ahead_m", "floor_ahead_m"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["frame"], 7);
   EXPECT_EQ(j["status"], "ok");
@@ -113,6 +113,13 @@ TEST(PerceptJson, KeysAndFrames) {
     ASSERT_EQ(j["world_frame"]["robot_T_world"].size(), 16u);
     // Row-major: element (0, 3) is the x of the corner.
     EXPECT_DOUBLE_EQ(j["world_frame"]["robot_T_world"][3].get<double>(), p.set.world_frame->robot_T_world.translation().x());
+  }
+  // Every corner candidate turned down, with its reason (issue 19).
+  ASSERT_EQ(j["rejected_corners"].size(), p.set.rejected_corners.size());
+  for (std::size_t i = 0; i < p.set.rejected_corners.size(); ++i) {
+    EXPECT_EQ(j["rejected_corners"][i]["reason"], p.set.rejected_corners[i].reason);
+    EXPECT_EQ(j["rejected_corners"][i]["planes"][0], p.set.rejected_corners[i].plane_a);
+    EXPECT_DOUBLE_EQ(j["rejected_corners"][i]["robot_position_m"][0].get<double>(), p.set.rejected_corners[i].position.x());
   }
   // The whole object survives a text round trip.
   EXPECT_EQ(json::parse(j.dump()), j);
