@@ -12,7 +12,7 @@ status=0
 domain=${WPCA_DOMAIN:-0}
 mkdir -p build/demo
 build/bin/wpca run examples/plans/find_world_frame.wp --world examples/worlds/lab.wp --start 1.6,2.6,-6 --seed 100 \
-  --out build/demo/run --domain "$domain" || status=1
+  --out build/demo/run --overwrite --domain "$domain" || status=1
 echo "bird's-eye view: build/demo/run/birdseye.png"
 echo
 for file in $(find examples -name '*.wp' | sort); do

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "options.hpp"
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
 #include "wpca/core/paths.hpp"
@@ -87,7 +88,7 @@ void add_source(CLI::App* cmd) {
   cmd->add_option("--world-name", g_options.world_name, "which world of the file (default: the first)");
   cmd->add_option("--pose", g_options.poses, "with --world: robot pose x,y,yaw_deg (repeatable)");
   cmd->add_option("--random", g_options.random_count, "with --world: add N seeded random poses inside the room")->check(CLI::Range(0, 1000));
-  cmd->add_option("--seed", g_options.seed, "with --world: seed of the noise and the random poses")->capture_default_str();
+  cmd->add_option("--seed", g_options.seed, "with --world: seed of the noise and the random poses (0..2^64-1)")->check(seed_validator())->capture_default_str();
   cmd->add_flag("--no-noise", g_options.no_noise, "with --world: ideal depth");
   cmd->add_option("--first", g_options.first, "recording: first frame (0-based)")->capture_default_str();
   cmd->add_option("--count", g_options.count, "recording: at most this many frames (0: all)")->capture_default_str();

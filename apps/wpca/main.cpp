@@ -17,6 +17,7 @@
 #include "run.hpp"
 #include "fleet.hpp"
 #include "wpca/nodes/fleet.hpp"
+#include "options.hpp"
 #include "perceive.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/pose_value.hpp"
@@ -119,7 +120,7 @@ int run(int argc, char** argv) {
   sim->add_option("--pose", poses, "robot pose x,y,yaw_deg (repeatable); default 1,1,-45");
   sim->add_option("--random", random_count, fmt::format("add N seeded random poses inside the room (at most {})", kMaxFrames))
       ->check(CLI::Range(std::size_t{0}, kMaxFrames));
-  sim->add_option("--seed", seed, "seed of the noise and the random poses")->capture_default_str();
+  sim->add_option("--seed", seed, "seed of the noise and the random poses (0..2^64-1)")->check(app::seed_validator())->capture_default_str();
   sim->add_flag("--no-noise", no_noise, "ideal depth: no noise, dropout or grazing loss");
 
   app::PerceiveOptions perceive_options;

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "draw.hpp"
+#include "options.hpp"
 #include "percept_json.hpp"
 #include "wpca/perception/gravity.hpp"
 #include "wpca/perception/labels.hpp"
@@ -48,6 +49,8 @@ Expected<robot::ReadOptions> read_options(const PerceiveOptions& o) {
   if (!o.intrinsics.empty()) {
     auto c = robot::parse_intrinsics(o.intrinsics);
     if (!c) return Error{c.error().code, "--intrinsics: " + c.error().message};
+    // Plausible before any image is read (|fx| at most 100 x the largest image side); again with the images' size.
+    if (auto k = robot::check_intrinsics(*c, "--intrinsics", "", true); !k) return k.error();
     if (!setup) {
       setup.emplace();
       setup->depth = *c;
@@ -105,16 +108,17 @@ CLI::App* add_perceive_command(CLI::App& app, PerceiveOptions& o) {
   perceive->add_option("--intrinsics", o.intrinsics, "fx,fy,cx,cy in pixels (negative fx or fy: a flipped axis, as ICL-NUIM's fy)");
   perceive->add_option("--size", o.size, "WIDTHxHEIGHT of the depth images (default: from the images)");
   perceive->add_option("--distortion", o.distortion, "k1,k2,p1,p2,k3 (OpenCV's model; default none)");
-  perceive->add_option("--depth-scale", o.depth_scale_m_per_unit, "metres per depth unit: 0.001 for mm, 0.0002 for value/5000 (TUM, ICL-NUIM)");
+  perceive->add_option("--depth-scale", o.depth_scale_m_per_unit, "metres per depth unit: 0.001 for mm, 0.0002 for value/5000 (TUM, ICL-NUIM)")
+      ->check(finite_range(0, 1000, true));
   perceive->add_option("--range", o.range, "MIN,MAX metres the camera is rated for (default: the camera's, else 0.4,8)");
   perceive->add_option("--mount", o.mount, "camera->robot pose as robot files write it, e.g. \"rot_x(-117.864 deg) then translate(0, 0.2032 m, 0.82 m)\"");
   perceive->add_option("--depth-format", o.depth_format, "auto, png (16-bit units x --depth-scale), sun (SUN RGB-D bit rotation, mm), nyu (NYU raw disparity PGM)")
       ->check(CLI::IsMember({"auto", "png", "sun", "nyu"}))
       ->capture_default_str();
   perceive->add_flag("--no-register", o.no_register, "keep a raw IR depth frame in the IR camera (do not register it into the RGB camera)");
-  perceive->add_option("--first", o.first, "first frame (0-based)")->capture_default_str();
-  perceive->add_option("--count", o.count, "at most this many frames (default: all)");
-  perceive->add_option("--stride", o.stride, "every Nth frame")->check(CLI::PositiveNumber)->capture_default_str();
+  perceive->add_option("--first", o.first, "first frame (0-based)")->check(count_range(0, 100000000))->capture_default_str();
+  perceive->add_option("--count", o.count, "at most this many frames (default: all)")->check(count_range(1, 100000000));
+  perceive->add_option("--stride", o.stride, "every Nth frame")->check(count_range(1, 100000000))->capture_default_str();
   perceive->add_flag("--json", o.json,
                      "one JSON object per frame on stdout (JSON Lines): every primitive in the camera, robot and (with poses) world frame, "
                      "with labels (docs/perception-output.md)");

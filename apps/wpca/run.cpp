@@ -1,16 +1,20 @@
 #include "run.hpp"
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 #include <thread>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "options.hpp"
 #include "report.hpp"
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
@@ -31,7 +35,7 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_run_signal(int) { g_stop = true; }
 
 constexpr const char* kRunFormat = "wpca-run";
-constexpr int kRunVersion = 1;
+constexpr int kRunVersion = 2;  // 2: the intention, the trajectories and the world frame in the simulator (issue 19)
 
 struct RunOptions {
   std::string program;
@@ -42,6 +46,7 @@ struct RunOptions {
   std::uint64_t seed = 1;
   std::string out = "wpca-run";
   std::string resume;
+  bool overwrite = false;
   std::uint64_t max_cycles = 400;
   int domain = [] {
     const char* env = std::getenv("WPCA_DOMAIN");
@@ -68,8 +73,10 @@ void add_domain(CLI::App* cmd) {
 void add_sim(CLI::App* cmd) {
   cmd->add_option("--world", g_run.world, "the simulated world (.wp)")->check(CLI::ExistingFile)->capture_default_str();
   cmd->add_option("--world-name", g_run.world_name, "which world of the file (default: the first)");
-  cmd->add_option("--start", g_run.start, "start pose x,y,yaw_deg in the world (default: a random pose chosen by --seed)");
-  cmd->add_option("--seed", g_run.seed, "seed of the simulator (start pose, motion and depth noise)")->capture_default_str();
+  cmd->add_option("--start", g_run.start,
+                  "start pose x,y,yaw_deg in the world: finite, inside the room and free of walls and obstacles, yaw -360..360 (default: a random "
+                  "pose chosen by --seed)");
+  cmd->add_option("--seed", g_run.seed, "seed of the simulator (start pose, motion and depth noise): 0..2^64-1")->check(seed_validator())->capture_default_str();
   cmd->add_flag("--no-noise", g_run.no_noise, "ideal depth frames");
 }
 
@@ -79,11 +86,89 @@ std::string robot_name(const lang::Program& program) {
   return {};
 }
 
+// --- exit status (README, `wpca run --help`) -------------------------------------
+
+// 0 only when the program finished; each other way a run ends has its code.
+constexpr int kExitFinished = 0;      // terminated (belief 7) or, with --plan, the plan done
+constexpr int kExitError = 1;         // the program failed, no goal applies, a run refused at start, output not written
+constexpr int kExitAmbiguous = 3;     // --join: two corners look alike (exit 2 is CLI11's, command-line usage)
+constexpr int kExitCycleLimit = 4;    // --max-cycles reached
+constexpr int kExitServiceGone = 5;   // a service the cycle needs is gone (or never answered)
+constexpr int kExitInterrupted = 130; // SIGINT / SIGTERM (128 + SIGINT, as shells report Ctrl-C)
+
+constexpr const char* kExitHelp =
+    "Exit status: 0 the program finished (terminated, or the --plan done); 1 the program failed (a plan's skills, no goal applies) "
+    "or the run was refused at start (does not compile, no such --plan, an --out that holds a run, a start pose that is not free, "
+    "a DDS or security refusal: nothing is created or changed); 2 command-line usage (an option out of range); 3 ambiguous "
+    "world-frame match (--join); 4 --max-cycles reached; 5 a service is gone; 130 interrupted (Ctrl-C or SIGTERM: the beliefs and "
+    "run.json are saved, continue with --resume).";
+
+constexpr const char* kExecutorExitHelp =
+    "Exit status: 0 the program finished (terminated, or the --plan done); 1 the program failed or was refused at start; 2 command-line "
+    "usage; 3 ambiguous world-frame match; 4 --max-cycles reached; 5 a service is gone (or the belief store never answered); 130 interrupted.";
+
+int exit_status(executor::Finish finish, bool service_gone) {
+  switch (finish) {
+    case executor::Finish::Terminated:
+    case executor::Finish::PlanDone: return kExitFinished;
+    case executor::Finish::Stopped: return kExitInterrupted;
+    case executor::Finish::MaxCycles: return kExitCycleLimit;
+    case executor::Finish::Ambiguous: return kExitAmbiguous;
+    case executor::Finish::Failed: return service_gone ? kExitServiceGone : kExitError;
+    case executor::Finish::NoGoal:
+    case executor::Finish::Running: return kExitError;
+  }
+  return kExitError;
+}
+
+bool finished(const std::string& finish) { return finish == executor::finish_name(executor::Finish::Terminated) || finish == executor::finish_name(executor::Finish::PlanDone); }
+
 // --- the saved run (resume) ------------------------------------------------------
 
 nlohmann::json pose_json(const robot::sim::Pose2& p) { return {{"x_m", p.x_m}, {"y_m", p.y_m}, {"yaw_deg", p.yaw_rad * 180.0 / M_PI}}; }
 robot::sim::Pose2 pose_of(const nlohmann::json& j) {
   return {j.at("x_m").get<double>(), j.at("y_m").get<double>(), j.at("yaw_deg").get<double>() * M_PI / 180.0};
+}
+
+// A trajectory row: the cycle and the pose after it (TUM order: t x y z qx qy qz qw, t the cycle).
+struct Row {
+  std::uint64_t seq = 0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+};
+nlohmann::json rows_json(const std::vector<Row>& rows) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : rows) {
+    const Eigen::Quaterniond q(r.pose.linear());
+    const Eigen::Vector3d t = r.pose.translation();
+    a.push_back({r.seq, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()});
+  }
+  return a;
+}
+std::vector<Row> rows_of(const nlohmann::json& a) {
+  std::vector<Row> rows;
+  for (const auto& r : a) {
+    if (!r.is_array() || r.size() != 8) throw std::invalid_argument("a trajectory row must be [cycle, x, y, z, qx, qy, qz, qw]");
+    Row row;
+    row.seq = r[0].get<std::uint64_t>();
+    row.pose = Eigen::Isometry3d::Identity();
+    row.pose.linear() = Eigen::Quaterniond(r[7].get<double>(), r[4].get<double>(), r[5].get<double>(), r[6].get<double>()).normalized().toRotationMatrix();
+    row.pose.translation() = Eigen::Vector3d(r[1].get<double>(), r[2].get<double>(), r[3].get<double>());
+    rows.push_back(row);
+  }
+  return rows;
+}
+nlohmann::json transform_json(const Eigen::Isometry3d& t) {
+  nlohmann::json a = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(t.matrix()(r, c));
+  return a;
+}
+Eigen::Isometry3d transform_of(const nlohmann::json& a) {
+  if (!a.is_array() || a.size() != 16) throw std::invalid_argument("a transform must be 16 numbers (row-major 4x4)");
+  Eigen::Isometry3d t;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) t.matrix()(r, c) = a[static_cast<std::size_t>(4 * r + c)].get<double>();
+  return t;
 }
 
 struct SavedRun {
@@ -93,26 +178,45 @@ struct SavedRun {
   robot::sim::Pose2 start;
   robot::sim::DriveState drive;
   motion::PoseEstimate odometry;
-  std::uint64_t cycles = 0;
+  std::uint64_t cycles = 0;    // every cycle of the run, over all its sessions
+  std::uint64_t last_seq = 0;  // the last cycle run.json includes (0: none yet)
   std::string finish;
+  std::string why;
+  // Version 2 (issue 19): where the intention was, the trajectories so far
+  // (odometry as odom_T_robot), the world frame in the simulator once adopted.
+  std::optional<executor::IntentionState> intention;
+  std::vector<Row> truth, estimated;
+  std::optional<Eigen::Isometry3d> sim_T_world;
+  std::vector<std::string> plans_done;
+  std::string robot_id, join;  // --robot-id (the program's robot when not given) and --join
 };
 
 nlohmann::json to_json(const SavedRun& r) {
   nlohmann::json cov = nlohmann::json::array();
   for (int i = 0; i < 9; ++i) cov.push_back(r.odometry.covariance(i / 3, i % 3));
-  return {{"format", kRunFormat},
-          {"version", kRunVersion},
-          {"program", r.program},
-          {"plan", r.plan},
-          {"world", r.world},
-          {"world_name", r.world_name},
-          {"seed", r.seed},
-          {"noise", r.noise},
-          {"start", pose_json(r.start)},
-          {"drive", {{"pose", pose_json(r.drive.pose)}, {"time_s", r.drive.time_s}, {"draws", r.drive.draws}}},
-          {"odometry", {{"pose", pose_json({r.odometry.x_m, r.odometry.y_m, r.odometry.yaw_rad})}, {"covariance", cov}}},
-          {"cycles", r.cycles},
-          {"finish", r.finish}};
+  nlohmann::json j{{"format", kRunFormat},
+                   {"version", kRunVersion},
+                   {"program", r.program},
+                   {"plan", r.plan},
+                   {"world", r.world},
+                   {"world_name", r.world_name},
+                   {"seed", r.seed},
+                   {"noise", r.noise},
+                   {"start", pose_json(r.start)},
+                   {"drive", {{"pose", pose_json(r.drive.pose)}, {"time_s", r.drive.time_s}, {"draws", r.drive.draws}}},
+                   {"odometry", {{"pose", pose_json({r.odometry.x_m, r.odometry.y_m, r.odometry.yaw_rad})}, {"covariance", cov}}},
+                   {"cycles", r.cycles},
+                   {"last_seq", r.last_seq},
+                   {"finish", r.finish},
+                   {"why", r.why},
+                   {"plans_done", r.plans_done},
+                   {"robot_id", r.robot_id},
+                   {"join", r.join}};
+  j["intention"] = r.intention ? executor::to_json(*r.intention) : nlohmann::json();
+  j["trajectory_true"] = rows_json(r.truth);
+  j["trajectory_odometry"] = rows_json(r.estimated);
+  j["sim_T_world"] = r.sim_T_world ? transform_json(*r.sim_T_world) : nlohmann::json();
+  return j;
 }
 
 Expected<SavedRun> load_saved_run(const std::string& path) {
@@ -120,8 +224,9 @@ Expected<SavedRun> load_saved_run(const std::string& path) {
   if (!in) return Error{ErrorCode::Io, fmt::format("{}: cannot read (is this a `wpca run --out` folder?)", path)};
   try {
     const auto j = nlohmann::json::parse(in);
-    if (j.value("format", "") != kRunFormat || j.value("version", 0) != kRunVersion)
-      return Error{ErrorCode::Parse, fmt::format("{}: not a {} version {} file", path, kRunFormat, kRunVersion)};
+    const int version = j.value("version", 0);
+    if (j.value("format", "") != kRunFormat || version < 1 || version > kRunVersion)
+      return Error{ErrorCode::Parse, fmt::format("{}: not a {} file of version 1..{}", path, kRunFormat, kRunVersion)};
     SavedRun r;
     r.program = j.at("program").get<std::string>();
     r.plan = j.at("plan").get<std::string>();
@@ -142,8 +247,23 @@ Expected<SavedRun> load_saved_run(const std::string& path) {
     for (int i = 0; i < 9; ++i) r.odometry.covariance(i / 3, i % 3) = cov.at(static_cast<std::size_t>(i)).get<double>();
     r.cycles = j.at("cycles").get<std::uint64_t>();
     r.finish = j.value("finish", "");
+    if (version >= 2) {
+      r.last_seq = j.at("last_seq").get<std::uint64_t>();
+      r.why = j.value("why", "");
+      r.plans_done = j.value("plans_done", std::vector<std::string>{});
+      r.robot_id = j.value("robot_id", "");
+      r.join = j.value("join", "");
+      if (const auto& i = j.at("intention"); !i.is_null()) {
+        auto s = executor::intention_from_json(i);
+        if (!s) return Error{s.error().code, fmt::format("{}: {}", path, s.error().message)};
+        r.intention = std::move(*s);
+      }
+      r.truth = rows_of(j.at("trajectory_true"));
+      r.estimated = rows_of(j.at("trajectory_odometry"));
+      if (const auto& t = j.at("sim_T_world"); !t.is_null()) r.sim_T_world = transform_of(t);
+    }
     return r;
-  } catch (const nlohmann::json::exception& e) {
+  } catch (const std::exception& e) {
     return Error{ErrorCode::Parse, fmt::format("{}: {}", path, e.what())};
   }
 }
@@ -152,6 +272,111 @@ bool write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
   return static_cast<bool>(out);
+}
+
+// Written whole or not at all (a run killed mid-write keeps the last run.json).
+bool write_atomically(const fs::path& path, const std::string& text) {
+  const fs::path partial = path.string() + ".partial";
+  if (!write_text(partial, text)) return false;
+  std::error_code ec;
+  fs::rename(partial, path, ec);
+  return !ec;
+}
+
+// --- the output folder: never destroyed (issue 19 §3) ----------------------------------
+
+// Every file a run writes into --out (beliefs.db with SQLite's companions).
+const std::vector<std::string>& run_files() {
+  static const std::vector<std::string> files{"run.json",    "run.json.partial",    "beliefs.db",          "beliefs.db-wal",           "beliefs.db-shm",
+                                              "beliefs.db-journal", "beliefs.json", "trajectory_true.tum", "trajectory_estimated.tum", "birdseye.png"};
+  return files;
+}
+bool holds_run(const fs::path& dir) {
+  std::error_code ec;
+  return fs::exists(dir / "run.json", ec) || fs::exists(dir / "beliefs.db", ec);
+}
+
+// A new run's --out until its first cycle: should the run not start (a
+// service, DDS Security or the store refuses, Ctrl-C first), the folder is
+// left as it was: what the run created is removed, a folder it created too,
+// and with --overwrite the old run's files (moved aside to
+// .wpca-overwritten/) come back. commit() once the run starts: then the old
+// run's files are gone for good.
+class OutputFolder {
+ public:
+  OutputFolder() = default;
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  ~OutputFolder() {
+    if (!committed_) roll_back();
+  }
+
+  Expected<std::monostate> open(const fs::path& dir, bool overwrite) {
+    dir_ = dir;
+    std::error_code ec;
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) return Error{ErrorCode::Invalid, fmt::format("--out {} is a file, not a folder", dir.string())};
+    if (!fs::exists(dir, ec)) {
+      fs::create_directories(dir, ec);
+      if (ec) return Error{ErrorCode::Io, fmt::format("cannot create the output folder {}: {}", dir.string(), ec.message())};
+      created_dir_ = true;
+    }
+    for (const auto& f : run_files())
+      if (fs::exists(dir / f, ec)) existed_.push_back(f);
+    if (overwrite && !existed_.empty()) {
+      backup_ = dir / ".wpca-overwritten";
+      if (fs::exists(backup_, ec))
+        return Error{ErrorCode::Invalid, fmt::format("{} is there from an --overwrite that did not finish: look into it, then remove it", backup_.string())};
+      fs::create_directory(backup_, ec);
+      if (ec) return Error{ErrorCode::Io, fmt::format("cannot create {}: {}", backup_.string(), ec.message())};
+      for (const auto& f : existed_) {
+        fs::rename(dir / f, backup_ / f, ec);
+        if (ec) return Error{ErrorCode::Io, fmt::format("--overwrite: cannot move {} aside: {}", (dir / f).string(), ec.message())};
+        moved_.push_back(f);
+      }
+      existed_.clear();
+    }
+    return std::monostate{};
+  }
+
+  void commit() {
+    committed_ = true;
+    std::error_code ec;
+    if (!backup_.empty()) fs::remove_all(backup_, ec);
+  }
+
+ private:
+  void roll_back() {
+    if (dir_.empty()) return;
+    std::error_code ec;
+    for (const auto& f : run_files())
+      if (std::find(existed_.begin(), existed_.end(), f) == existed_.end()) fs::remove(dir_ / f, ec);
+    for (const auto& f : moved_) fs::rename(backup_ / f, dir_ / f, ec);
+    if (!backup_.empty()) fs::remove(backup_, ec);  // only if empty
+    if (created_dir_) fs::remove(dir_, ec);         // only if empty
+  }
+
+  fs::path dir_, backup_;
+  bool created_dir_ = false, committed_ = false;
+  std::vector<std::string> existed_, moved_;
+};
+
+// --- numbers on the command line ------------------------------------------------------
+
+// --start x,y,yaw_deg: finite, the yaw within one turn either way (the world check comes with the world).
+Expected<robot::sim::Pose2> parse_start(const std::string& text) {
+  auto p = sensor::parse_pose(text);
+  if (!p) return Error{ErrorCode::Invalid, fmt::format("--start '{}' must be x,y,yaw_deg: three finite numbers (metres, metres, degrees)", text)};
+  if (!(std::abs(p->yaw_rad) <= 2 * M_PI + 1e-12))
+    return Error{ErrorCode::Invalid, fmt::format("--start '{}': the yaw (the third number) is out of range: give -360..360 degrees", text)};
+  return *p;
+}
+
+double robot_radius_m() { return motion::MotionConfig{}.model.robot_radius_m; }
+
+Expected<std::monostate> check_domain(int domain) {
+  if (domain < 0 || domain > 232)
+    return Error{ErrorCode::Invalid, fmt::format("the DDS domain must be 0..232, got {} (from --domain or $WPCA_DOMAIN)", domain)};
+  return std::monostate{};
 }
 
 // --- progress ------------------------------------------------------------------
@@ -182,32 +407,92 @@ constexpr double kJoinSigmaRad = 2.0 * M_PI / 180.0;
 
 // --- wpca run --------------------------------------------------------------------
 
-int fail(const std::string& what) {
+int fail(const std::string& what, int status = kExitError) {
   std::cerr << "wpca run: " << what << "\n";
-  return 1;
+  return status;
+}
+
+// "world frame found: origin at ... in the simulator; the true room corner ... is ... away".
+std::string world_frame_line(const robot::sim::World& world, const Eigen::Isometry3d& sim_T_world) {
+  const Eigen::Vector3d o3 = sim_T_world.translation();
+  const auto corners = world.room_corners();
+  std::string truth_note;
+  if (!corners.empty()) {
+    const auto* nearest = &corners.front();
+    for (const auto& k : corners)
+      if ((k.position - o3).norm() < (nearest->position - o3).norm()) nearest = &k;
+    const double angle = std::acos(std::clamp(sim_T_world.linear().col(0).dot(nearest->x_axis), -1.0, 1.0)) * 180 / M_PI;
+    truth_note = fmt::format("; the true room corner ({:.2f}, {:.2f}) is {:.1f} mm and {:.2f} deg away", nearest->position.x(), nearest->position.y(),
+                             (nearest->position - o3).norm() * 1000, angle);
+  }
+  return fmt::format("world frame found: origin at ({:.3f}, {:.3f}, {:.3f}) m in the simulator{}", o3.x(), o3.y(), o3.z(), truth_note);
+}
+
+// `--resume DIR` of a run that finished: say so, report it, run nothing.
+int report_finished(const fs::path& dir, const SavedRun& s) {
+  std::cout << fmt::format("wpca run: {} holds a finished run ({} after {} cycles{}): nothing to resume; start a new run with another --out or "
+                           "--overwrite\n",
+                           dir.string(), s.finish, s.cycles, s.why.empty() ? "" : ": " + s.why);
+  if (!s.plans_done.empty()) {
+    std::string plans;
+    for (const auto& p : s.plans_done) plans += (plans.empty() ? "" : ", ") + p;
+    std::cout << fmt::format("plans done: {}\n", plans);
+  }
+  // The world frame: where the run placed it in the simulator, else what beliefs.db says.
+  std::optional<beliefs::BeliefId> in_db;
+  if (auto db = beliefs::BeliefDb::open_existing((dir / "beliefs.db").string()))
+    if (auto l = db->load())
+      for (const auto& b : l->beliefs)
+        if (b.type == beliefs::BeliefType::WorldFrame) in_db = b.id;
+  auto world = robot::sim::World::load(s.world, s.world_name);
+  if (s.sim_T_world && world) std::cout << world_frame_line(*world, *s.sim_T_world) << "\n";
+  else if (in_db) std::cout << fmt::format("world frame found: belief {} in {} (its place in the simulator was not saved)\n", *in_db, (dir / "beliefs.db").string());
+  else std::cout << "world frame: not found\n";
+  return kExitFinished;
 }
 
 int run_embedded() {
   RunOptions o = g_run;
   std::optional<SavedRun> saved;
   if (!o.resume.empty()) {
+    // The saved run's world, start, seed and folder are the run's: another one would not be a resumption.
+    for (const char* option : {"--start", "--seed", "--world", "--world-name", "--no-noise"})
+      if (g_run_cmd->count(option) > 0) return fail(fmt::format("{} with --resume: a resumed run keeps the saved run's (drop {})", option, option));
     auto s = load_saved_run((fs::path(o.resume) / "run.json").string());
     if (!s) return fail(s.error().message);
+    if (finished(s->finish)) return report_finished(o.resume, *s);
     if (!fs::exists(fs::path(o.resume) / "beliefs.db")) return fail(fmt::format("{}: no beliefs.db to resume from", o.resume));
-    if (s->finish != "stopped" && s->finish != "cycle limit reached" && !s->finish.empty())
+    if (!o.plan.empty() && o.plan != s->plan)
+      return fail(fmt::format("--plan {} with --resume: the saved run {}; drop --plan", o.plan, s->plan.empty() ? "let the goals choose" : "ran --plan " + s->plan));
+    if (!s->intention) std::cerr << "wpca run: run.json of an older wpca (no intention saved): the plan restarts at its start state\n";
+    if (s->finish != "stopped" && s->finish != "cycle limit reached" && s->finish != "running")
       std::cerr << fmt::format("wpca run: the saved run ended with '{}'; resuming anyway\n", s->finish);
     saved = *s;
+    if (!o.robot_id.empty() && !s->robot_id.empty() && o.robot_id != s->robot_id)
+      return fail(fmt::format("--robot-id {} with --resume: the saved run is robot '{}'; drop --robot-id", o.robot_id, s->robot_id));
+    if (!s->robot_id.empty()) o.robot_id = s->robot_id;
+    if (o.join.empty()) o.join = s->join;
+    if (!o.join.empty())
+      std::cerr << fmt::format("wpca run: resuming a --join {} run: the world-frame matcher starts afresh (the scores of corners seen before are not saved)\n",
+                               o.join);
     if (o.program.empty()) o.program = s->program;
     o.world = s->world;
     o.world_name = s->world_name;
     o.seed = s->seed;
     o.no_noise = !s->noise;
-    if (o.plan.empty()) o.plan = s->plan;
+    o.plan = s->plan;
     o.out = o.resume;
+  } else if (holds_run(o.out) && !o.overwrite) {
+    return fail(fmt::format("--out {} holds a run already (run.json or beliefs.db): continue it with --resume {}, replace it with --overwrite, or give "
+                            "another --out; nothing was changed",
+                            o.out, o.out));
   }
   if (o.program.empty()) return fail("give the program to run (FILE.wp), or --resume DIR");
+  if (auto d = check_domain(o.domain); !d) return fail(d.error().message);
 
-  // Nothing runs before the whole program compiles.
+  // Every check before anything is created or changed: the program compiles,
+  // the executor takes it (--plan exists, the skills bind, a saved intention
+  // fits), the world loads, the start pose is free.
   auto loaded = executor::load_program(o.program);
   if (!loaded) {
     std::cerr << loaded.error().message << (loaded.error().message.ends_with("\n") ? "" : "\n");
@@ -215,6 +500,11 @@ int run_embedded() {
   }
   const std::string robot_id = o.robot_id.empty() ? robot_name(loaded->program) : o.robot_id;
   if (robot_id.empty()) return fail(fmt::format("{} declares no robot (import one, e.g. robots/symmbot.wp)", o.program));
+  executor::ExecutorOptions xo;
+  xo.plan = o.plan;
+  xo.max_cycles = o.max_cycles;
+  const executor::IntentionState* intention = saved && saved->intention ? &*saved->intention : nullptr;
+  if (auto checked = executor::Executor::check(loaded->plans, xo, intention); !checked) return fail(checked.error().message + "; nothing was run");
 
   auto world = robot::sim::World::load(o.world, o.world_name);
   if (!world) return fail(world.error().message);
@@ -222,19 +512,16 @@ int run_embedded() {
   if (saved) {
     start = saved->start;
   } else if (!o.start.empty()) {
-    auto p = sensor::parse_pose(o.start);
-    if (!p) return fail(fmt::format("--start '{}' must be x,y,yaw_deg (finite metres, degrees)", o.start));
+    auto p = parse_start(o.start);
+    if (!p) return fail(p.error().message);
     start = *p;
   } else {
     const auto poses = sensor::random_poses(*world, 1, o.seed);
     if (poses.empty()) return fail(fmt::format("world '{}' has no free pose to start from", world->name()));
     start = poses.front();
   }
-
-  std::error_code ec;
-  fs::create_directories(o.out, ec);
-  if (ec) return fail(fmt::format("cannot create the output folder {}: {}", o.out, ec.message()));
-  const fs::path out(o.out);
+  if (auto free = robot::sim::check_start(*world, saved ? saved->drive.pose : start, robot_radius_m()); !free)
+    return fail((o.start.empty() || saved ? "" : "--start: ") + free.error().message);
 
   auto store = beliefs::BeliefStore::from_program(robot_id, loaded->program, [] {
     beliefs::RevisionConfig c;
@@ -243,13 +530,10 @@ int run_embedded() {
   }());
   if (!store) return fail(store.error().message);
   const Eigen::Isometry3d mount = store->find("camera_pose") ? beliefs::pose(*store->find("camera_pose")) : robot::kinect_mount();
-  if (!saved && fs::exists(out / "beliefs.db")) fs::remove(out / "beliefs.db");  // a new run starts from the innate beliefs
-  auto db = beliefs::BeliefDb::open((out / "beliefs.db").string(), robot_id);
-  if (!db) return fail(db.error().message);
 
   std::cerr << fmt::format("wpca run: {} on the simulated {} in world '{}' from ({:.2f}, {:.2f}, {:.0f} deg), seed {}, DDS domain {}{}\n", o.program,
                            robot_id, world->name(), start.x_m, start.y_m, start.yaw_rad * 180 / M_PI, o.seed, o.domain,
-                           saved ? fmt::format(", resuming {}", o.resume) : "");
+                           saved ? fmt::format(", resuming {} after cycle {}", o.resume, saved->last_seq) : "");
   const nodes::NodeOptions node{o.domain, robot_id};
   nodes::SimRobotSpec spec;
   spec.world_path = o.world;
@@ -262,38 +546,48 @@ int run_embedded() {
     spec.drive = saved->drive;
     spec.odometry = saved->odometry;
   }
+  // The services that need no folder first: a DDS or DDS Security refusal
+  // (this robot's partition not permitted, say) stops the run here.
+  auto perception_node = nodes::PerceptionNode::start(node);
+  if (!perception_node) return fail(perception_node.error().message + "; nothing was run");
+  auto sensor_node = nodes::SimSensorNode::start(node, spec);
+  if (!sensor_node) return fail(sensor_node.error().message + "; nothing was run");
+  auto motion_node = nodes::MotionNode::start(node, spec);
+  if (!motion_node) return fail(motion_node.error().message + "; nothing was run");
+  nodes::ExecutorNodeOptions eo;
+  eo.ack_timeout = std::chrono::milliseconds(static_cast<long>(o.ack_timeout_s * 1000));
+  eo.liveness_timeout = std::chrono::milliseconds(static_cast<long>(o.liveness_s * 1000));
+  eo.start_truth = (saved ? saved->drive.pose : start).isometry();
+  auto executor_node = nodes::ExecutorNode::start(node, eo);
+  if (!executor_node) return fail(executor_node.error().message + "; nothing was run");
+
+  // Now the folder (a new run's is rolled back until the first cycle) and the store.
+  OutputFolder folder;
+  if (!saved)
+    if (auto opened = folder.open(o.out, o.overwrite); !opened) return fail(opened.error().message);
+  const fs::path out(o.out);
+  auto db = beliefs::BeliefDb::open((out / "beliefs.db").string(), robot_id);
+  if (!db) return fail(db.error().message);
   auto beliefs_node = nodes::BeliefsNode::start(node, std::make_unique<beliefs::BeliefStore>(std::move(*store)),
                                                 std::make_unique<beliefs::BeliefDb>(std::move(*db)));
-  if (!beliefs_node) return fail(beliefs_node.error().message);
+  if (!beliefs_node) return fail(beliefs_node.error().message + "; nothing was run");
   // The fleet (issue 10): this robot's heartbeat, its peers, its belief set served to them.
   auto fleet = nodes::FleetNode::start(
       node, {}, [&beliefs_node](const std::string& query) { return (*beliefs_node)->belief_set(query); },
       [](const nodes::FleetEvent& e) {
         std::cerr << fmt::format("wpca run: fleet: {} {}{}\n", e.robot, nodes::fleet_event_name(e.kind), e.detail.empty() ? "" : " (" + e.detail + ")");
       });
-  if (!fleet) return fail(fleet.error().message);
+  if (!fleet) return fail(fleet.error().message + "; nothing was run");
   nodes::RobotState fleet_state;
   fleet_state.program = o.program;
   (*fleet)->update(fleet_state);
-  auto perception_node = nodes::PerceptionNode::start(node);
-  if (!perception_node) return fail(perception_node.error().message);
-  auto sensor_node = nodes::SimSensorNode::start(node, spec);
-  if (!sensor_node) return fail(sensor_node.error().message);
-  auto motion_node = nodes::MotionNode::start(node, spec);
-  if (!motion_node) return fail(motion_node.error().message);
-  nodes::ExecutorNodeOptions eo;
-  eo.ack_timeout = std::chrono::milliseconds(static_cast<long>(o.ack_timeout_s * 1000));
-  eo.liveness_timeout = std::chrono::milliseconds(static_cast<long>(o.liveness_s * 1000));
-  eo.start_truth = (saved ? saved->drive.pose : start).isometry();
-  auto executor_node = nodes::ExecutorNode::start(node, eo);
-  if (!executor_node) return fail(executor_node.error().message);
   auto last = (*executor_node)->wait_for_store();
-  if (!last) return fail(last.error().message);
-
-  executor::ExecutorOptions xo;
-  xo.plan = o.plan;
-  xo.max_cycles = o.max_cycles;
+  if (!last) return fail(last.error().message, kExitServiceGone);
   xo.first_seq = *last + 1;
+  if (saved && saved->intention && *last != saved->last_seq)
+    std::cerr << fmt::format("wpca run: beliefs.db holds cycle {} but run.json was saved after cycle {} (the run was killed mid-cycle): the beliefs may "
+                             "be a cycle ahead of the plan\n",
+                             *last, saved->last_seq);
 
   // Scenario 1 (thesis §5.5.1): the peer's belief set with its world-frame
   // image (belief 11); the corners this robot finds are scored against it.
@@ -306,10 +600,11 @@ int run_embedded() {
       for (const auto& p : (*fleet)->peers()) ready = ready || (p.robot == o.join && p.alive && p.state.world_frame_known);
       if (!ready) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
+    if (g_stop) return fail(fmt::format("--join {}: interrupted while waiting; nothing was run", o.join), kExitInterrupted);
     if (!ready) return fail(fmt::format("--join {}: no live robot '{}' that knows its world frame on DDS domain {} within 120 s (wpca fleet lists the robots)",
-                                        o.join, o.join, o.domain));
+                                        o.join, o.join, o.domain), kExitServiceGone);
     auto got = (*fleet)->fetch(o.join);
-    if (!got) return fail(fmt::format("--join {}: {}", o.join, got.error().message));
+    if (!got) return fail(fmt::format("--join {}: {}", o.join, got.error().message), kExitServiceGone);
     const beliefs::Belief* image = nullptr;
     for (const auto& b : got->beliefs)
       if (b.id == beliefs::kWorldFrameImageId && b.type == beliefs::BeliefType::Image2 && !b.image.empty()) image = &b;
@@ -322,22 +617,70 @@ int run_embedded() {
                              got->beliefs.size(), o.join, got->chunks, got->seconds, corner->width, corner->height);
     joined = std::move(*got);
   }
+  // Ctrl-C and --max-cycles pause only where run.json and beliefs.db hold
+  // everything: not while the store keeps a world-frame candidate in memory
+  // (a resumed run would find no candidate to adopt); the run goes on to the
+  // cycle that adopts or drops it.
+  bool deferral_noted = false;
+  xo.may_pause = [&beliefs_node, &deferral_noted] {
+    const bool may = !(*beliefs_node)->world_frame_pending();
+    if (!may && !deferral_noted) {
+      std::cerr << "wpca run: pausing after the cycle that adopts or drops the world-frame candidate (the store keeps it in memory only)\n";
+      deferral_noted = true;
+    }
+    return may;
+  };
   auto brain = executor::Executor::create(loaded->plans, (*executor_node)->ports(), xo);
   if (!brain) return fail(brain.error().message);
+  if (intention)
+    if (auto resumed = (*brain)->resume(*intention); !resumed) return fail(resumed.error().message);
+  if (g_stop && !saved) return fail("interrupted before the first cycle; nothing was run", kExitInterrupted);
+  folder.commit();  // the run starts: from here its folder is the new run's
 
-  SavedRun run{o.program, o.world, o.world_name, o.plan, o.seed, !o.no_noise, start, {}, {}, saved ? saved->cycles : 0, ""};
+  // What run.json keeps: the saved run's rows, then this session's (the
+  // resumed start pose is the saved run's last row, not a cycle 0).
+  SavedRun run;
+  run.program = o.program;
+  run.world = o.world;
+  run.world_name = o.world_name;
+  run.plan = o.plan;
+  run.seed = o.seed;
+  run.noise = !o.no_noise;
+  run.start = start;
+  run.robot_id = robot_id;
+  run.join = o.join;
+  run.cycles = saved ? saved->cycles : 0;
+  run.last_seq = *last;
+  if (saved) {
+    run.truth = saved->truth;
+    run.estimated = saved->estimated;
+    run.sim_T_world = saved->sim_T_world;
+  }
+  const std::size_t earlier_truth = run.truth.size(), earlier_estimated = run.estimated.size();
+  const std::uint64_t first_seq = xo.first_seq;
+  auto session_rows = [&] {
+    run.truth.resize(earlier_truth);
+    run.estimated.resize(earlier_estimated);
+    for (const auto& t : (*executor_node)->truth())
+      if (!saved || t.seq >= first_seq) run.truth.push_back({t.seq, t.pose});
+    for (const auto& t : (*executor_node)->odometry())
+      if (!saved || t.seq >= first_seq) run.estimated.push_back({t.seq, t.pose});
+  };
   auto save = [&](const std::string& finish) {
     run.drive = (*motion_node)->drive_state();
     run.odometry = (*motion_node)->odometry();
     run.finish = finish;
-    write_text(out / "run.json", to_json(run).dump(2) + "\n");
+    run.why = (*brain)->why();
+    run.intention = (*brain)->intention();
+    run.plans_done = (*brain)->plans_done();
+    session_rows();
+    if (!write_atomically(out / "run.json", to_json(run).dump(1) + "\n")) std::cerr << fmt::format("wpca run: cannot write {}\n", (out / "run.json").string());
   };
   save("running");
 
-  bool adopted = false;
+  bool adopted = run.sim_T_world.has_value();
   std::optional<beliefs::AdoptReport> adoption;
   std::string adoption_error;
-  Eigen::Isometry3d sim_T_world = Eigen::Isometry3d::Identity();
   const auto& view = (*executor_node)->ports().beliefs();
   const auto finish = (*brain)->run(
       [&](const executor::CycleReport& r) {
@@ -352,12 +695,13 @@ int run_embedded() {
         fleet_state.message = r.action;
         (*fleet)->update(fleet_state);
         ++run.cycles;
+        run.last_seq = r.seq;
         if (!adopted && r.command.kind == executor::Command::Kind::Store && r.command.store == beliefs::StoreCommand::AdoptWorldFrame &&
             r.result.world_frame_known) {
           Eigen::Isometry3d truth;
           for (const auto& [id, b] : view.all())
             if (b.type == beliefs::BeliefType::WorldFrame && (*executor_node)->truth_at_last_frame(truth)) {
-              sim_T_world = truth * beliefs::pose(b);
+              run.sim_T_world = truth * beliefs::pose(b);
               adopted = true;
             }
           // Localized at the peer's corner: its world frame is ours; take its beliefs (§5.5.1).
@@ -397,18 +741,21 @@ int run_embedded() {
   // What the run leaves behind.
   const auto state = (*beliefs_node)->state();
   const auto snapshot = (*beliefs_node)->snapshot();
-  std::vector<report::Stamped> truth, estimated;
-  for (const auto& t : (*executor_node)->truth()) truth.push_back({static_cast<double>(t.seq), t.pose});
-  for (const auto& t : (*executor_node)->odometry())
-    estimated.push_back({static_cast<double>(t.seq), state.world_frame_known ? Eigen::Isometry3d(state.world_T_odom * t.pose) : t.pose});
   fleet->reset();
   executor_node->reset();
   motion_node->reset();
   sensor_node->reset();
   perception_node->reset();
   beliefs_node->reset();
+  std::vector<report::Stamped> truth, estimated;
+  for (const auto& t : run.truth) truth.push_back({static_cast<double>(t.seq), t.pose});
+  for (const auto& t : run.estimated)
+    // In the beliefs' frame: the world frame, or before it the odometry frame
+    // as the walls seen again corrected it (BeliefStore: StoreState::world_T_odom).
+    estimated.push_back({static_cast<double>(t.seq), Eigen::Isometry3d(state.world_T_odom * t.pose)});
 
-  int status = finish == executor::Finish::Terminated || finish == executor::Finish::PlanDone || finish == executor::Finish::Stopped ? 0 : 1;
+  // 0 only when the program finished (interrupted: 130, cycle limit: 4, a service gone: 5, ...).
+  int status = exit_status(finish, (*brain)->failed_in_ports());
   if (joined) {
     const auto* matcher = (*brain)->matcher();
     std::cout << fmt::format("\nworld-frame match against '{}': {}\n", o.join, (*brain)->match_decision().describe());
@@ -420,31 +767,23 @@ int run_embedded() {
       }
     if (!adoption) {
       std::cout << fmt::format("nothing adopted from '{}'{}\n", o.join, adoption_error.empty() ? "" : ": " + adoption_error);
-      status = finish == executor::Finish::Ambiguous ? 3 : 1;
+      if (status == kExitFinished) status = kExitError;
     }
   }
-  std::cout << fmt::format("\nwpca run: {} after {} cycles: {}\n", finish_text, (*brain)->cycles(), (*brain)->why());
+  const std::uint64_t session_cycles = (*brain)->cycles();
+  std::cout << fmt::format("\nwpca run: {} after {} cycles{}: {}\n", finish_text, session_cycles,
+                           saved ? fmt::format(" (resumed after cycle {}; {} in all)", saved->last_seq, run.cycles) : "", (*brain)->why());
   if (!(*brain)->plans_done().empty()) {
     std::string plans;
     for (const auto& p : (*brain)->plans_done()) plans += (plans.empty() ? "" : ", ") + p;
     std::cout << fmt::format("plans done: {}\n", plans);
   }
-  if (state.world_frame_known && adopted) {
-    const Eigen::Vector3d o3 = sim_T_world.translation();
-    const auto corners = world->room_corners();
-    std::string truth_note;
-    if (!corners.empty()) {
-      const auto* nearest = &corners.front();
-      for (const auto& k : corners)
-        if ((k.position - o3).norm() < (nearest->position - o3).norm()) nearest = &k;
-      const double angle = std::acos(std::clamp(sim_T_world.linear().col(0).dot(nearest->x_axis), -1.0, 1.0)) * 180 / M_PI;
-      truth_note = fmt::format("; the true room corner ({:.2f}, {:.2f}) is {:.1f} mm and {:.2f} deg away", nearest->position.x(), nearest->position.y(),
-                               (nearest->position - o3).norm() * 1000, angle);
-    }
-    std::cout << fmt::format("world frame found: origin at ({:.3f}, {:.3f}, {:.3f}) m in the simulator{}\n", o3.x(), o3.y(), o3.z(), truth_note);
-  } else {
-    std::cout << "world frame: not found\n";
-  }
+  if (state.world_frame_known && adopted && run.sim_T_world) std::cout << world_frame_line(*world, *run.sim_T_world) << "\n";
+  else if (state.world_frame_known) std::cout << "world frame found (its place in the simulator is unknown: no frame's truth was recorded)\n";
+  else std::cout << "world frame: not found\n";
+  const auto output_failed = [&status] {
+    if (status == kExitFinished) status = kExitError;
+  };
   // beliefs.json from the database: what is on disk.
   {
     auto db2 = beliefs::BeliefDb::open((out / "beliefs.db").string(), robot_id);
@@ -452,27 +791,32 @@ int run_embedded() {
     std::ofstream json(out / "beliefs.json");
     if (!l || !json || !beliefs::BeliefDb::export_json(*l, json, {2})) {
       std::cerr << fmt::format("wpca run: cannot write {}\n", (out / "beliefs.json").string());
-      status = 1;
+      output_failed();
     }
   }
-  write_text(out / "trajectory_true.tum", report::tum_trajectory(truth, "true world_T_robot in the simulator's frame, by cycle (the time column is the cycle)"));
-  write_text(out / "trajectory_estimated.tum",
-             report::tum_trajectory(estimated, state.world_frame_known ? "estimated world_T_robot (odometry placed in the adopted world frame), by cycle"
-                                                                       : "odometry (odom_T_robot; no world frame found), by cycle"));
+  if (!write_text(out / "trajectory_true.tum",
+                  report::tum_trajectory(truth, "true world_T_robot in the simulator's frame, by cycle (the time column is the cycle)")) ||
+      !write_text(out / "trajectory_estimated.tum",
+                  report::tum_trajectory(estimated, state.world_frame_known ? "estimated world_T_robot (odometry placed in the adopted world frame), by cycle"
+                                                                            : "odometry in the odometry frame, corrected by the walls seen again (no world frame found), by cycle"))) {
+    std::cerr << fmt::format("wpca run: cannot write the trajectories to {}\n", out.string());
+    output_failed();
+  }
   report::BirdsEye picture;
   picture.world = &*world;
-  picture.world_frame_known = state.world_frame_known && adopted;
-  picture.sim_T_world = picture.world_frame_known ? sim_T_world : start.isometry();
+  picture.world_frame_known = state.world_frame_known && adopted && run.sim_T_world;
+  picture.sim_T_world = picture.world_frame_known ? *run.sim_T_world : start.isometry();
   picture.beliefs = snapshot;
   picture.estimated = estimated;
   picture.truth = truth;
-  picture.title = fmt::format("wpca run {} - {} cycles, {}", fs::path(o.program).filename().string(), (*brain)->cycles(), finish_text);
+  picture.title = fmt::format("wpca run {} - {} cycles, {}", fs::path(o.program).filename().string(), run.cycles, finish_text);
   if (auto png = report::draw_birds_eye(picture, (out / "birdseye.png").string()); !png) {
     std::cerr << "wpca run: " << png.error().message << "\n";
-    status = 1;
+    output_failed();
   }
   std::cout << fmt::format("wrote {}: beliefs.db, beliefs.json, trajectory_true.tum, trajectory_estimated.tum, birdseye.png, run.json\n", out.string());
   if (finish == executor::Finish::Stopped) std::cout << fmt::format("stopped; continue with: wpca run --resume {}\n", out.string());
+  if (finish == executor::Finish::MaxCycles) std::cout << fmt::format("the cycle limit is reached; continue with: wpca run --resume {} [--max-cycles N]\n", out.string());
   return status;
 }
 
@@ -480,28 +824,31 @@ int run_embedded() {
 
 int run_service_executor() {
   const RunOptions& o = g_run;
+  if (auto d = check_domain(o.domain); !d) return std::cerr << "wpca service executor: " << d.error().message << "\n", kExitError;
   auto loaded = executor::load_program(o.program);
   if (!loaded) {
     std::cerr << loaded.error().message << "\n";
-    return std::cerr << fmt::format("wpca service executor: {} does not compile; nothing was run\n", o.program), 1;
+    return std::cerr << fmt::format("wpca service executor: {} does not compile; nothing was run\n", o.program), kExitError;
   }
   const std::string robot_id = o.robot_id.empty() ? robot_name(loaded->program) : o.robot_id;
-  if (robot_id.empty()) return std::cerr << "wpca service executor: the program declares no robot; give --robot-id\n", 1;
+  if (robot_id.empty()) return std::cerr << "wpca service executor: the program declares no robot; give --robot-id\n", kExitError;
+  executor::ExecutorOptions xo;
+  xo.plan = o.plan;
+  xo.max_cycles = o.max_cycles;
+  if (auto checked = executor::Executor::check(loaded->plans, xo); !checked)
+    return std::cerr << "wpca service executor: " << checked.error().message << "; nothing was run\n", kExitError;
   nodes::ExecutorNodeOptions eo;
   eo.ack_timeout = std::chrono::milliseconds(static_cast<long>(o.ack_timeout_s * 1000));
   eo.liveness_timeout = std::chrono::milliseconds(static_cast<long>(o.liveness_s * 1000));
   eo.wait_for_lost_services = o.wait_for_services;
   auto node = nodes::ExecutorNode::start({o.domain, robot_id}, eo);
-  if (!node) return std::cerr << "wpca service executor: " << node.error().message << "\n", 1;
+  if (!node) return std::cerr << "wpca service executor: " << node.error().message << "\n", kExitError;
   std::cerr << fmt::format("wpca service executor: {} for robot '{}' on DDS domain {}; waiting for its belief store\n", o.program, robot_id, o.domain);
   auto last = (*node)->wait_for_store();
-  if (!last) return std::cerr << "wpca service executor: " << last.error().message << "\n", 1;
-  executor::ExecutorOptions xo;
-  xo.plan = o.plan;
-  xo.max_cycles = o.max_cycles;
+  if (!last) return std::cerr << "wpca service executor: " << last.error().message << "\n", g_stop ? kExitInterrupted : kExitServiceGone;
   xo.first_seq = *last + 1;
   auto brain = executor::Executor::create(loaded->plans, (*node)->ports(), xo);
-  if (!brain) return std::cerr << "wpca service executor: " << brain.error().message << "\n", 1;
+  if (!brain) return std::cerr << "wpca service executor: " << brain.error().message << "\n", kExitError;
   const auto& view = (*node)->ports().beliefs();
   const auto finish = (*brain)->run(
       [&](const executor::CycleReport& r) {
@@ -522,33 +869,36 @@ int run_service_executor() {
     write_text(fs::path(o.out) / "trajectory_true.tum", report::tum_trajectory(truth, "true world_T_robot in the simulator's frame, by cycle"));
     write_text(fs::path(o.out) / "trajectory_odometry.tum", report::tum_trajectory(odometry, "odometry odom_T_robot, by cycle"));
   }
-  return finish == executor::Finish::Terminated || finish == executor::Finish::PlanDone || finish == executor::Finish::Stopped ? 0 : 1;
+  return exit_status(finish, (*brain)->failed_in_ports());
 }
 
 int run_service_motion() {
   const RunOptions& o = g_run;
+  if (auto d = check_domain(o.domain); !d) return std::cerr << "wpca service motion: " << d.error().message << "\n", kExitError;
   auto world = robot::sim::World::load(o.world, o.world_name);
-  if (!world) return std::cerr << "wpca service motion: " << world.error().message << "\n", 1;
+  if (!world) return std::cerr << "wpca service motion: " << world.error().message << "\n", kExitError;
   nodes::SimRobotSpec spec;
   spec.world_path = o.world;
   spec.world_name = o.world_name;
   spec.seed = o.seed;
   if (!o.start.empty()) {
-    auto p = sensor::parse_pose(o.start);
-    if (!p) return std::cerr << fmt::format("wpca service motion: --start '{}' must be x,y,yaw_deg\n", o.start), 1;
+    auto p = parse_start(o.start);
+    if (!p) return std::cerr << "wpca service motion: " << p.error().message << "\n", kExitError;
+    if (auto free = robot::sim::check_start(*world, *p, robot_radius_m()); !free)
+      return std::cerr << "wpca service motion: --start: " << free.error().message << "\n", kExitError;
     spec.start = *p;
   } else {
     const auto poses = sensor::random_poses(*world, 1, o.seed);
-    if (poses.empty()) return std::cerr << "wpca service motion: no free start pose\n", 1;
+    if (poses.empty()) return std::cerr << "wpca service motion: no free start pose\n", kExitError;
     spec.start = poses.front();
   }
   const std::string robot_id = o.robot_id.empty() ? "symmbot" : o.robot_id;
   auto node = nodes::MotionNode::start({o.domain, robot_id}, spec);
-  if (!node) return std::cerr << "wpca service motion: " << node.error().message << "\n", 1;
+  if (!node) return std::cerr << "wpca service motion: " << node.error().message << "\n", kExitError;
   std::cerr << fmt::format("wpca service motion: simulated Create of '{}' in world '{}' from ({:.2f}, {:.2f}, {:.0f} deg), seed {}, DDS domain {}; Ctrl-C to stop\n",
                            robot_id, world->name(), spec.start.x_m, spec.start.y_m, spec.start.yaw_rad * 180 / M_PI, o.seed, o.domain);
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  return 0;
+  return 0;  // a service's end is Ctrl-C
 }
 
 }  // namespace
@@ -561,28 +911,46 @@ void add_run_commands(CLI::App& app, CLI::App& service) {
       ->check(CLI::ExistingFile);
   g_run_cmd->add_option("--plan", g_run.plan, "run this plan once instead of letting the goals choose");
   add_sim(g_run_cmd);
-  g_run_cmd->add_option("--out", g_run.out, "folder for beliefs.db, beliefs.json, trajectories, birdseye.png, run.json")->capture_default_str();
-  g_run_cmd->add_option("--resume", g_run.resume, "continue a stopped run from its --out folder (its beliefs.db and run.json)")->check(CLI::ExistingDirectory);
-  g_run_cmd->add_option("--max-cycles", g_run.max_cycles, "stop after this many cycles")->check(CLI::PositiveNumber)->capture_default_str();
+  auto* out = g_run_cmd->add_option("--out", g_run.out,
+                                    "folder for beliefs.db, beliefs.json, trajectories, birdseye.png, run.json; one that holds a run already "
+                                    "(run.json or beliefs.db) is refused unless --resume or --overwrite")
+                  ->capture_default_str();
+  auto* resume = g_run_cmd->add_option("--resume", g_run.resume,
+                                       "continue a stopped run from its --out folder (its beliefs.db and run.json) exactly where it stopped: the "
+                                       "same plan, state and pending actions; a finished run is reported, not run again")
+                     ->check(CLI::ExistingDirectory)
+                     ->excludes(out);
+  g_run_cmd->add_flag("--overwrite", g_run.overwrite, "replace the run in --out (its files are removed once the new run has started)")->excludes(resume);
+  g_run_cmd->add_option("--max-cycles", g_run.max_cycles, "stop after this many cycles (exit 4; --resume continues)")
+      ->check(count_range(1, 1000000000))
+      ->capture_default_str();
   g_run_cmd->add_option("--robot-id", g_run.robot_id, "the robot's id on DDS (default: the robot the program declares)");
   g_run_cmd->add_option("--serve-for", g_run.serve_for_s,
                         "after the run, stay in the fleet and serve the beliefs to peers this many seconds (Ctrl-C ends it)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(finite_range(0, 1e7));
   g_run_cmd->add_option("--join", g_run.join,
                         "scenario 1 (thesis §5.5.1): take PEER's world-frame image, find that corner by image correlation (Eq. 5.6), "
                         "localize in PEER's world frame and adopt PEER's belief set instead of building one");
   add_domain(g_run_cmd);
+  g_run_cmd->footer(kExitHelp);
 
   g_executor_cmd = service.add_subcommand("executor", "the plan executor alone: the BDI cycle over DDS (sensor, perception, beliefs, motion run elsewhere)");
   g_executor_cmd->add_option("program", g_run.program, "the program (.wp)")->required()->check(CLI::ExistingFile);
   g_executor_cmd->add_option("--plan", g_run.plan, "run this plan once instead of letting the goals choose");
-  g_executor_cmd->add_option("--max-cycles", g_run.max_cycles, "stop after this many cycles")->check(CLI::PositiveNumber)->capture_default_str();
+  g_executor_cmd->add_option("--max-cycles", g_run.max_cycles, "stop after this many cycles (exit 4)")
+      ->check(count_range(1, 1000000000))
+      ->capture_default_str();
   g_executor_cmd->add_option("--robot-id", g_run.robot_id, "the robot's id on DDS (default: the robot the program declares)");
   g_executor_cmd->add_option("--out", g_run.out, "write the true and odometry trajectories (TUM) to this folder");
   g_executor_cmd->add_flag("--wait-for-services", g_run.wait_for_services, "when a service the cycle needs is gone, wait for it (default: stop and name it)");
-  g_executor_cmd->add_option("--ack-timeout", g_run.ack_timeout_s, "seconds before an unanswered action is sent again")->check(CLI::PositiveNumber)->capture_default_str();
-  g_executor_cmd->add_option("--liveness", g_run.liveness_s, "seconds of silence after which a service counts as gone")->check(CLI::PositiveNumber)->capture_default_str();
+  g_executor_cmd->add_option("--ack-timeout", g_run.ack_timeout_s, "seconds before an unanswered action is sent again")
+      ->check(finite_range(0, 3600, true))
+      ->capture_default_str();
+  g_executor_cmd->add_option("--liveness", g_run.liveness_s, "seconds of silence after which a service counts as gone")
+      ->check(finite_range(0, 3600, true))
+      ->capture_default_str();
   add_domain(g_executor_cmd);
+  g_executor_cmd->footer(kExecutorExitHelp);
 
   g_motion_cmd = service.add_subcommand("motion", "the simulated iRobot Create: rotate and translate with Table 3.1 / Eq. 3.3 compensation, odometry by Algorithm 9");
   add_sim(g_motion_cmd);

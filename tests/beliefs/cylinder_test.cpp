@@ -82,7 +82,12 @@ TEST(Cylinders, TwoViewsOfOnePillarMergeAndAPillarThreeMetresAwayIsAnother) {
   EXPECT_NEAR((vec3(a, 3) - want_axis).norm(), 0.0, 1e-12);
   // The extent covers both halves: about 0 .. 2 m (the merged axis is 1.5° off vertical).
   EXPECT_NEAR(a.value[7], 2.0, 0.02);
-  EXPECT_NEAR(a.value[0], 2.0 + 0.75 * 0.005, 0.03);
+  // The axis point: support-weighted, 2.00375 m across (the merged axis lies
+  // in the y-z plane, so sliding the point along it to the extent's middle
+  // leaves x alone); an unweighted mean would put it at 2.0025 m, 1.25 mm off.
+  const double weighted_x = (1000 * 2.0 + 3000 * 2.005) / 4000.0, unweighted_x = (2.0 + 2.005) / 2;
+  EXPECT_NEAR(a.value[0], weighted_x, 1e-9);
+  EXPECT_GT(std::abs(a.value[0] - unweighted_x), 1e-3) << "the axis point is the unweighted mean of the views";
   EXPECT_NEAR(a.value[2], 1.0, 0.02);
   EXPECT_NE(a.wp.find("wr O{radius:0.315 m, axis:("), std::string::npos) << a.wp;
   EXPECT_NE(a.wp.find("frame:robot"), std::string::npos) << a.wp;
@@ -138,32 +143,36 @@ TEST(Cylinders, ExtendWpsMergesCylinderBeliefsThatMatchNow) {
   EXPECT_NEAR(merged.value[6], (4000 * 0.31875 + 1000 * 0.36) / 5000.0, 1e-12);
 }
 
-TEST(Cylinders, RobotFrameCylindersGoToTheWorldFrameOnceItIsKnown) {
+TEST(Cylinders, OdometryFrameCylindersGoToTheWorldFrameOnceItIsKnown) {
   BeliefStore s = symmbot_store();
-  // Before the world frame: a robot-frame belief, dropped when the world frame is adopted (§3.2.3).
-  ASSERT_TRUE(s.revise(with_cylinders(frame(1, {floor_plane()}, robot_at(2, 2, 1.0)), {pillar(0.5, 0.5, 0.3)})));
-  const BeliefId robot_frame_id = only_cylinder(s).id;
+  // Before the world frame: the pillar at (3, 2.5) seen from T1, placed in
+  // the odometry frame (here the room's: the scenes' odometry is exact).
+  const auto T1 = robot_at(2, 2, 1.0);
+  ASSERT_TRUE(s.revise(with_cylinders(frame(1, {floor_plane()}, T1), {pillar(3.0, 2.5, 0.25, 0.0, 2.0, 1000, T1)})));
+  const BeliefId odometry_frame_id = only_cylinder(s).id;
   EXPECT_EQ(only_cylinder(s).frame, Frame::Robot);
 
-  // The corner found: the pillar at (3, 2.5) of the room, seen from T, lands there.
+  // The corner found: the belief is re-expressed in the world frame (its id
+  // kept, nothing removed) and the pillar seen from T merges into it.
   const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
   auto r2 = s.revise(with_cylinders(frame(2, {floor_plane(), west_wall(), south_wall()}, T, true), {pillar(3.0, 2.5, 0.25, 0.0, 2.0, 1000, T)}));
   ASSERT_TRUE(r2) << r2.error().message;
-  EXPECT_EQ(s.find(robot_frame_id), nullptr);
-  EXPECT_NE(std::find(r2->changes.begin(), r2->changes.end(), Change{robot_frame_id, Change::Kind::Removed}), r2->changes.end());
+  EXPECT_EQ(r2->removed, 0u);
   const Belief& c = only_cylinder(s);
+  EXPECT_EQ(c.id, odometry_frame_id);
+  EXPECT_EQ(c.observations, 2u);
   EXPECT_EQ(c.frame, Frame::World);
   EXPECT_NEAR((vec3(c, 0) - Eigen::Vector3d(3.0, 2.5, 1.0)).norm(), 0.0, 1e-9);
   EXPECT_NEAR(std::abs(vec3(c, 3).z()), 1.0, 1e-9);
   EXPECT_EQ(c.wp.find("frame:robot"), std::string::npos) << c.wp;
 
-  // From elsewhere, placed by odometry: the same pillar, merged.
+  // From elsewhere, placed by odometry: the same pillar, merged (support-weighted radius).
   const auto T3 = robot_at(4.0, 1.0, 100.0 * M_PI / 180);
   auto r3 = s.revise(with_cylinders(frame(3, {floor_plane()}, T3), {pillar(3.0, 2.5, 0.27, 0.5, 2.5, 1000, T3)}));
   ASSERT_TRUE(r3) << r3.error().message;
   const Belief& merged = only_cylinder(s);
-  EXPECT_EQ(merged.observations, 2u);
-  EXPECT_NEAR(merged.value[6], 0.26, 1e-12);
+  EXPECT_EQ(merged.observations, 3u);
+  EXPECT_NEAR(merged.value[6], (2000 * 0.25 + 1000 * 0.27) / 3000.0, 1e-12);
   EXPECT_NEAR(merged.value[7], 2.5, 1e-9);  // 0 .. 2.5 m
   EXPECT_NEAR((vec3(merged, 0) - Eigen::Vector3d(3.0, 2.5, 1.25)).norm(), 0.0, 1e-9);
 

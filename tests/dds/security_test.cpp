@@ -2,13 +2,34 @@
 // security/fleet_pki.hpp; two members talk, and an outsider — no certificate,
 // a self-signed one, an expired one, a revoked one — discovers no member and
 // reads nothing; a member writing in another robot's partition is refused by
-// access control. Each test has its own domain id (rule 6), 170..179.
+// access control. What members exchange is encrypted on the wire: a capture
+// of loopback (an AF_PACKET socket, so root, as run/fleet_wire) holds only
+// protected submessages and none of the plaintext, which it does find
+// without security. Each test has its own domain id (rule 6), 170..179.
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <linux/if_ether.h>
+#include <linux/if_packet.h>
+#include <net/if.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <random>
+#include <sstream>
 #include <thread>
 
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include "wpca/dds/participant.hpp"
 #include "wpca/msg/wpcaPubSubTypes.h"
@@ -20,6 +41,124 @@ using namespace std::chrono_literals;
 namespace fdds = eprosima::fastdds::dds;
 namespace fs = std::filesystem;
 using wpca::dds::Participant;
+
+// Every UDP datagram to the ports of one DDS domain that crosses the loopback
+// interface while it runs (an AF_PACKET socket: root, as tests/run/fleet_wire.sh
+// needs for tcpdump). Participants of one host reach each other over loopback
+// once shared memory and intraprocess delivery are off.
+class LoopbackCapture {
+ public:
+  struct Datagram {
+    std::uint16_t port = 0;  // the destination port
+    std::string payload;     // the UDP payload: an RTPS message
+  };
+
+  explicit LoopbackCapture(int domain) : first_port_(7400 + 250 * domain) {  // Fast DDS's default port mapping: PB 7400, DG 250
+    fd_ = ::socket(AF_PACKET, SOCK_DGRAM, htons(ETH_P_IP));
+    if (fd_ < 0) {
+      error_ = std::string("socket(AF_PACKET): ") + std::strerror(errno) + " (the capture needs root / CAP_NET_RAW)";
+      return;
+    }
+    sockaddr_ll at{};
+    at.sll_family = AF_PACKET;
+    at.sll_protocol = htons(ETH_P_IP);
+    at.sll_ifindex = static_cast<int>(::if_nametoindex("lo"));
+    const int buffer = 64 << 20;
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &buffer, sizeof buffer);
+    const timeval tick{0, 50'000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tick, sizeof tick);
+    if (at.sll_ifindex == 0 || ::bind(fd_, reinterpret_cast<const sockaddr*>(&at), sizeof at) != 0) {
+      error_ = std::string("bind to lo: ") + std::strerror(errno);
+      return;
+    }
+    thread_ = std::thread([this] { run(); });
+  }
+  ~LoopbackCapture() {
+    stop();
+    if (fd_ >= 0) ::close(fd_);
+  }
+  LoopbackCapture(const LoopbackCapture&) = delete;
+  LoopbackCapture& operator=(const LoopbackCapture&) = delete;
+
+  [[nodiscard]] const std::string& error() const { return error_; }
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  [[nodiscard]] std::vector<Datagram> datagrams() const {
+    std::scoped_lock lock(mutex_);
+    return datagrams_;
+  }
+  // Fast DDS's user-data ports of the domain: its multicast port (d2 = 1) and
+  // the participants' unicast ones (d3 = 11, 2 apart); the rest is metatraffic
+  // (discovery, the authentication handshake).
+  [[nodiscard]] bool user_port(std::uint16_t port) const {
+    const int offset = port - first_port_;
+    return offset == 1 || (offset >= 11 && offset % 2 == 1);
+  }
+
+ private:
+  void run() {
+    std::vector<unsigned char> packet(1 << 17);
+    while (!stop_) {
+      sockaddr_ll from{};
+      socklen_t from_size = sizeof from;
+      const ssize_t n = ::recvfrom(fd_, packet.data(), packet.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_size);
+      if (n <= 0) continue;
+      if (from.sll_pkttype == PACKET_OUTGOING) continue;  // loopback shows each packet leaving and arriving: keep one
+      // IPv4, unfragmented, UDP.
+      const auto size = static_cast<std::size_t>(n);
+      if (size < 20 || (packet[0] >> 4) != 4 || packet[9] != 17) continue;
+      const std::size_t ip_header = (packet[0] & 0x0fu) * 4u;
+      if (size < ip_header + 8) continue;
+      const std::uint16_t port = static_cast<std::uint16_t>(packet[ip_header + 2] << 8 | packet[ip_header + 3]);
+      if (port < first_port_ || port >= first_port_ + 250) continue;
+      Datagram d;
+      d.port = port;
+      d.payload.assign(reinterpret_cast<const char*>(packet.data() + ip_header + 8), size - ip_header - 8);
+      std::scoped_lock lock(mutex_);
+      datagrams_.push_back(std::move(d));
+    }
+  }
+
+  int first_port_;
+  int fd_ = -1;
+  std::string error_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  mutable std::mutex mutex_;
+  std::vector<Datagram> datagrams_;
+};
+
+// The RTPS submessages of one message by kind (DDS-RTPS 2.3 §9.4.5.1: DATA
+// 0x15, DATA_FRAG 0x16; DDS Security 1.1 §7.3.7: SEC_BODY 0x30, SEC_PREFIX
+// 0x31, SEC_POSTFIX 0x32, SRTPS_PREFIX 0x33, SRTPS_POSTFIX 0x34).
+constexpr unsigned kData = 0x15, kDataFrag = 0x16, kSecBody = 0x30, kSecPrefix = 0x31, kSecPostfix = 0x32;
+void count_submessages(const std::string& message, std::map<unsigned, int>& counts) {
+  if (message.size() < 20 || message.compare(0, 4, "RTPS") != 0) return;
+  std::size_t at = 20;  // "RTPS", version, vendor, GUID prefix
+  while (at + 4 <= message.size()) {
+    const auto id = static_cast<unsigned char>(message[at]);
+    const bool little = static_cast<unsigned char>(message[at + 1]) & 1u;
+    const auto lo = static_cast<unsigned char>(message[at + 2]), hi = static_cast<unsigned char>(message[at + 3]);
+    const std::size_t length = little ? (lo | hi << 8) : (lo << 8 | hi);
+    ++counts[id];
+    if (length == 0) break;  // the last submessage runs to the end
+    at += 4 + length;
+  }
+}
+
+// The text between <tag> and </tag> of every occurrence in an XML document.
+std::vector<std::string> xml_values(const std::string& xml, const std::string& tag) {
+  std::vector<std::string> out;
+  const std::string open = "<" + tag + ">", close = "</" + tag + ">";
+  for (std::size_t at = xml.find(open); at != std::string::npos; at = xml.find(open, at + 1)) {
+    const std::size_t begin = at + open.size(), end = xml.find(close, begin);
+    if (end == std::string::npos) break;
+    out.push_back(xml.substr(begin, end - begin));
+  }
+  return out;
+}
 
 // The files of `member` in `dir`, as `wpca --security DIR` resolves them.
 wpca::dds::Security fleet_security(const fs::path& dir, std::string member = {}) {
@@ -58,21 +197,23 @@ class DdsSecurity : public ::testing::Test {
     return p ? std::move(*p) : nullptr;
   }
 
-  static wpca::msg::RobotStatus status(const std::string& robot, std::uint64_t heartbeat) {
+  static wpca::msg::RobotStatus status(const std::string& robot, std::uint64_t heartbeat,
+                                       const std::string& program = "examples/fleet/plans/find_and_map.wp") {
     wpca::msg::RobotStatus s;
     s.robot(robot);
     s.heartbeat(heartbeat);
-    s.program("examples/fleet/plans/find_and_map.wp");
+    s.program(program);
     return s;
   }
 
   // Samples `reader` takes in `duration` while `writer` publishes once every 100 ms.
-  static int exchange(fdds::DataWriter* writer, const std::string& robot, fdds::DataReader* reader, std::chrono::milliseconds duration) {
+  static int exchange(fdds::DataWriter* writer, const std::string& robot, fdds::DataReader* reader, std::chrono::milliseconds duration,
+                      const std::string& program = "examples/fleet/plans/find_and_map.wp") {
     int received = 0;
     const auto end = std::chrono::steady_clock::now() + duration;
     std::uint64_t beat = 0;
     while (std::chrono::steady_clock::now() < end) {
-      auto s = status(robot, ++beat);
+      auto s = status(robot, ++beat, program);
       EXPECT_TRUE(writer->write(&s));
       std::this_thread::sleep_for(100ms);
       wpca::msg::RobotStatus in;
@@ -103,19 +244,135 @@ class DdsSecurity : public ::testing::Test {
   fs::path dir_;
 };
 
+// The protection a participant's DDS Security plugins were created with: the
+// builtin plugins, and the governance document its access control loaded
+// (from the participant's own QoS) encrypting discovery, liveliness, every
+// topic's submessages (metadata) and payloads (data) in `domain`, and
+// admitting no unauthenticated participant.
+void expect_encrypting(const fdds::DomainParticipantQos& qos, int domain, const std::string& who) {
+  std::map<std::string, std::string> properties;
+  for (const auto& p : qos.properties().properties()) properties[p.name()] = p.value();
+  EXPECT_EQ(properties["dds.sec.auth.plugin"], "builtin.PKI-DH") << who;
+  EXPECT_EQ(properties["dds.sec.access.plugin"], "builtin.Access-Permissions") << who;
+  EXPECT_EQ(properties["dds.sec.crypto.plugin"], "builtin.AES-GCM-GMAC") << who;
+  const std::string uri = properties["dds.sec.access.builtin.Access-Permissions.governance"];
+  ASSERT_EQ(uri.rfind("file:", 0), 0u) << who << ": governance '" << uri << "'";
+  std::string path = uri.substr(5);
+  while (path.rfind("//", 0) == 0) path.erase(0, 1);
+  std::ifstream in(path, std::ios::binary);
+  ASSERT_TRUE(in) << who << ": cannot read the governance " << path;
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string xml = text.str();
+  using V = std::vector<std::string>;
+  // One domain rule, for a range holding `domain`, with one topic rule for every topic.
+  ASSERT_EQ(xml_values(xml, "domain_rule").size(), 1u) << who << ": " << xml;
+  const V min = xml_values(xml, "min"), max = xml_values(xml, "max");
+  ASSERT_EQ(min.size(), 1u);
+  ASSERT_EQ(max.size(), 1u);
+  EXPECT_LE(std::stoi(min[0]), domain);
+  EXPECT_GE(std::stoi(max[0]), domain);
+  EXPECT_EQ(xml_values(xml, "allow_unauthenticated_participants"), V{"false"}) << who;
+  EXPECT_EQ(xml_values(xml, "enable_join_access_control"), V{"true"}) << who;
+  EXPECT_EQ(xml_values(xml, "discovery_protection_kind"), V{"ENCRYPT"}) << who;
+  EXPECT_EQ(xml_values(xml, "liveliness_protection_kind"), V{"ENCRYPT"}) << who;
+  EXPECT_EQ(xml_values(xml, "topic_expression"), V{"*"}) << who;
+  EXPECT_EQ(xml_values(xml, "metadata_protection_kind"), V{"ENCRYPT"}) << who;
+  EXPECT_EQ(xml_values(xml, "data_protection_kind"), V{"ENCRYPT"}) << who;
+}
+
+// What a capture saw of one exchange: the submessages sent to user-data
+// ports by kind, and whether any datagram of the domain held `plaintext`.
+struct Wire {
+  std::map<unsigned, int> user_submessages;
+  std::size_t datagrams = 0;
+  bool plaintext_seen = false;
+};
+Wire wire_of(const LoopbackCapture& capture, const std::string& plaintext, const std::string& what) {
+  Wire w;
+  for (const auto& d : capture.datagrams()) {
+    ++w.datagrams;
+    if (d.payload.find(plaintext) != std::string::npos) w.plaintext_seen = true;
+    if (capture.user_port(d.port)) count_submessages(d.payload, w.user_submessages);
+  }
+  std::cout << what << ": " << w.datagrams << " datagrams; to user-data ports DATA " << w.user_submessages[kData] << ", DATA_FRAG "
+            << w.user_submessages[kDataFrag] << ", SEC_PREFIX " << w.user_submessages[kSecPrefix] << ", SEC_BODY " << w.user_submessages[kSecBody]
+            << ", SEC_POSTFIX " << w.user_submessages[kSecPostfix] << "; the program in plaintext: " << (w.plaintext_seen ? "yes" : "no") << "\n";
+  return w;
+}
+
 TEST_F(DdsSecurity, MembersDiscoverEachOtherAndExchangeEncrypted) {
   constexpr int kDomain = 170;
-  auto alpha = make(kDomain, "alpha", fleet_security(dir_));
-  auto bravo = make(kDomain, "bravo", fleet_security(dir_));
-  ASSERT_TRUE(alpha && bravo);
-  EXPECT_EQ(alpha->member(), "alpha");
-  EXPECT_EQ(bravo->member(), "bravo");
-  auto w = alpha->writer<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet);
-  auto r = bravo->fleet_reader<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet);
-  ASSERT_TRUE(w && r);
-  ASSERT_TRUE(wpca::dds::wait_matched(*r, 1, 10s)) << "members did not match within 10 s";
-  EXPECT_GT(exchange(*w, "alpha", *r, 1500ms), 5);
-  EXPECT_EQ(bravo->discovered_participants(), 1u);
+  // Every sample over UDP (no shared memory, no intraprocess shortcut), so
+  // that it crosses the loopback interface the capture listens on.
+  namespace xml = eprosima::fastrtps::xmlparser;
+  const bool shared_memory = wpca::dds::shared_memory();
+  const auto library = xml::XMLProfileManager::library_settings();
+  struct Restore {
+    bool shared_memory;
+    eprosima::fastrtps::LibrarySettingsAttributes library;
+    ~Restore() {
+      wpca::dds::set_shared_memory(shared_memory);
+      xml::XMLProfileManager::library_settings(library);
+    }
+  } restore{shared_memory, library};
+  wpca::dds::set_shared_memory(false);
+  auto no_intraprocess = library;
+  no_intraprocess.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  xml::XMLProfileManager::library_settings(no_intraprocess);
+  // Written in each status (its program), by nobody else on this host.
+  const std::string plaintext = "plaintext-" + std::to_string(::getpid()) + "-" + std::to_string(std::random_device{}());
+
+  Wire secure;
+  {
+    LoopbackCapture capture(kDomain);
+    ASSERT_TRUE(capture.error().empty()) << capture.error();
+    auto alpha = make(kDomain, "alpha", fleet_security(dir_));
+    auto bravo = make(kDomain, "bravo", fleet_security(dir_));
+    ASSERT_TRUE(alpha && bravo);
+    EXPECT_EQ(alpha->member(), "alpha");
+    EXPECT_EQ(bravo->member(), "bravo");
+    expect_encrypting(alpha->get()->get_qos(), kDomain, "alpha");
+    expect_encrypting(bravo->get()->get_qos(), kDomain, "bravo");
+    auto w = alpha->writer<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet);
+    auto r = bravo->fleet_reader<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet);
+    ASSERT_TRUE(w && r);
+    ASSERT_TRUE(wpca::dds::wait_matched(*r, 1, 10s)) << "members did not match within 10 s";
+    EXPECT_GT(exchange(*w, "alpha", *r, 1500ms, plaintext), 5);
+    EXPECT_EQ(bravo->discovered_participants(), 1u);
+    capture.stop();
+    secure = wire_of(capture, plaintext, "with DDS Security");
+  }
+  // On the wire the samples are encrypted submessages (SEC_PREFIX, SEC_BODY,
+  // SEC_POSTFIX), never a DATA whose payload could be read, and the program
+  // written in every status is nowhere in the capture.
+  EXPECT_FALSE(secure.plaintext_seen) << "the status's program is readable on the wire";
+  EXPECT_GT(secure.user_submessages[kSecBody], 5) << secure.datagrams << " datagrams captured";
+  EXPECT_EQ(secure.user_submessages[kSecPrefix], secure.user_submessages[kSecBody]);
+  EXPECT_EQ(secure.user_submessages[kSecPostfix], secure.user_submessages[kSecBody]);
+  EXPECT_EQ(secure.user_submessages[kData], 0) << "plain DATA submessages on the user-data ports";
+  EXPECT_EQ(secure.user_submessages[kDataFrag], 0) << "plain DATA_FRAG submessages on the user-data ports";
+
+  // The control: the same exchange without DDS Security is plain DATA that
+  // holds the program, so the capture and the search find what is there.
+  Wire plain;
+  {
+    LoopbackCapture capture(kDomain);
+    ASSERT_TRUE(capture.error().empty()) << capture.error();
+    auto alpha = make(kDomain, "alpha", std::nullopt);
+    auto bravo = make(kDomain, "bravo", std::nullopt);
+    ASSERT_TRUE(alpha && bravo);
+    auto w = alpha->writer<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet);
+    auto r = bravo->fleet_reader<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet);
+    ASSERT_TRUE(w && r);
+    ASSERT_TRUE(wpca::dds::wait_matched(*r, 1, 10s));
+    EXPECT_GT(exchange(*w, "alpha", *r, 1500ms, plaintext), 5);
+    capture.stop();
+    plain = wire_of(capture, plaintext, "without");
+  }
+  EXPECT_TRUE(plain.plaintext_seen) << "without security the capture did not find the program: it missed the exchange";
+  EXPECT_GT(plain.user_submessages[kData], 5);
+  EXPECT_EQ(plain.user_submessages[kSecBody], 0);
 }
 
 TEST_F(DdsSecurity, ParticipantWithoutSecurityGetsNothing) {
@@ -204,8 +461,14 @@ TEST_F(DdsSecurity, DepthFramesOfEverySizeArriveWholeEncrypted) {
     f.seq(k);
     f.camera().width(512);
     f.camera().height(424);
-    f.depth_m(std::vector<float>(512 * 424 - k * 1391, 1.5f));
-    f.rgb(std::vector<uint8_t>(512 * 424 * 3 - k * 5557, 9));
+    // Contents that differ from pixel to pixel and from frame to frame: a
+    // fragment lost, repeated, reordered or cut shows as a wrong value.
+    std::vector<float> depth(512 * 424 - k * 1391);
+    for (std::size_t i = 0; i < depth.size(); ++i) depth[i] = 0.5f + static_cast<float>((i * 7919 + k * 104729) % 65521) * 1e-4f;
+    std::vector<uint8_t> rgb(512 * 424 * 3 - k * 5557);
+    for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<uint8_t>((i * 131 + i / 251 + k * 17) & 0xff);
+    f.depth_m(depth);
+    f.rgb(rgb);
     ASSERT_TRUE((*w)->write(&f));
     wpca::msg::DepthFrame got;
     fdds::SampleInfo info;
@@ -213,10 +476,22 @@ TEST_F(DdsSecurity, DepthFramesOfEverySizeArriveWholeEncrypted) {
     const auto deadline = std::chrono::steady_clock::now() + 5s;
     while (!arrived && std::chrono::steady_clock::now() < deadline) {
       if (!(*r)->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100'000'000))) continue;
-      while ((*r)->take_next_sample(&got, &info) == ReturnCode_t::RETCODE_OK)
-        if (info.valid_data && got.seq() == k) arrived = got.depth_m().size() == f.depth_m().size() && got.rgb().size() == f.rgb().size();
+      wpca::msg::DepthFrame in;
+      while ((*r)->take_next_sample(&in, &info) == ReturnCode_t::RETCODE_OK)
+        if (info.valid_data && in.seq() == k) {
+          got = std::move(in);
+          arrived = true;
+        }
     }
-    EXPECT_TRUE(arrived) << "frame " << k << " (" << f.depth_m().size() * 4 + f.rgb().size() << " bytes) did not arrive whole";
+    ASSERT_TRUE(arrived) << "frame " << k << " (" << f.depth_m().size() * 4 + f.rgb().size() << " bytes) did not arrive";
+    // Whole: every depth value and every colour byte as written.
+    EXPECT_EQ(got.robot(), "alpha");
+    EXPECT_EQ(got.camera().width(), std::uint16_t{512});
+    EXPECT_EQ(got.camera().height(), std::uint16_t{424});
+    ASSERT_EQ(got.depth_m().size(), depth.size()) << "frame " << k;
+    ASSERT_EQ(got.rgb().size(), rgb.size()) << "frame " << k;
+    EXPECT_TRUE(got.depth_m() == depth) << "frame " << k << ": the depth values differ from those sent";
+    EXPECT_TRUE(got.rgb() == rgb) << "frame " << k << ": the colour bytes differ from those sent";
   }
 }
 

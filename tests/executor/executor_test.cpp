@@ -18,6 +18,7 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
 
 #include "wpca/beliefs/store.hpp"
 #include "wpca/executor/executor.hpp"
@@ -732,6 +733,31 @@ plan approach_wall { start: take_data -> s1; s1: translate(distance_to_wall()) -
   }
 }
 
+// Issue 19: a plane almost parallel to the heading meets +Y 38 m ahead;
+// translate_to asked motion for all of it. It has distance_to_wall's range
+// cap: beyond the Kinect's 4.5 m, one 1 m step.
+TEST(Skills, TranslateToAPlaneBeyondTheSensorRangeTakesOneWallStep) {
+  LOAD(p, load_text("translate_to", import_symmbot() + R"(
+plan approach { start: take_data -> s1; s1: translate_to(largest_plane()) -> done; }
+plan approach_wall { start: take_data -> s1; s1: translate(distance_to_wall()) -> done; }
+)"));
+  // A wall 2 m to the left, turned 3° towards the heading: n·(0, t, 0) = d meets +Y at t = 2 / sin 3° = 38.2 m.
+  const double tilt = 3.0 * M_PI / 180.0;
+  const Eigen::Vector3d n(std::cos(tilt), -std::sin(tilt), 0.0);
+  for (const std::string name : {"approach", "approach_wall"}) {
+    SCOPED_TRACE(name);
+    FakePorts ports(p.program);
+    ports.percepts.push_back(percept({plane(n, -2.0, 8.0)}));
+    executor::ExecutorOptions o;
+    o.plan = name;
+    const RunLog r = run_all(p.plans, ports, o);
+    SCOPED_TRACE(trace_of(r));
+    ASSERT_EQ(ports.received.size(), 2u);
+    EXPECT_EQ(ports.received[1].second.kind, Kind::Translate);
+    EXPECT_NEAR(ports.received[1].second.value, executor::SkillConfig{}.wall_step_m, 1e-9);
+  }
+}
+
 // --- 6. the reactive check ---------------------------------------------------
 
 TEST(Reactive, ABumpIsFollowedByABackOffAndThePlanContinues) {
@@ -978,6 +1004,306 @@ plan probe { start: if known(half) rotate(1 deg) -> done else rotate(2 deg) -> d
     const RunLog r = run_all(p.plans, ports, o);
     ASSERT_EQ(r.reports.size(), 1u) << trace_of(r);
     EXPECT_NEAR(r.reports[0].command.value, threshold > 0.05 ? deg(1) : deg(2), 1e-12) << threshold;
+  }
+}
+
+
+// --- 11. resuming exactly (issue 19 §4) -------------------------------------------
+
+// What a cycle was, for comparing runs.
+std::vector<std::string> cycles_text(const std::vector<CycleReport>& reports) {
+  std::vector<std::string> out;
+  for (const auto& c : reports)
+    out.push_back(fmt::format("{} {}/{}/{} {}{}{}", c.seq, c.goal, c.plan, c.state, c.action, c.reactive ? " REACTIVE" : "", c.result.bumped ? " bumped" : ""));
+  return out;
+}
+
+// A run cut after `cut` cycles (--max-cycles), its intention saved as JSON
+// text (as run.json keeps it), and a fresh executor on the same services
+// (the ports: the store and the robot go on) resumed from it to the end.
+struct CutRun {
+  Finish first = Finish::Running, finish = Finish::Running;
+  std::string why, saved;
+  executor::IntentionState intention;
+  std::vector<CycleReport> reports;  // both sessions
+  std::vector<std::string> done;
+};
+CutRun run_cut(const lang::PlanProgram& plans, FakePorts& ports, executor::ExecutorOptions options, std::uint64_t cut) {
+  CutRun r;
+  std::uint64_t next = 0;
+  {
+    executor::ExecutorOptions first = options;
+    first.max_cycles = cut;
+    auto brain = executor::Executor::create(plans, ports, first);
+    if (!brain) return r.why = "create: " + brain.error().message, r;
+    r.first = (*brain)->run([&](const CycleReport& c) { r.reports.push_back(c); });
+    r.saved = executor::to_json((*brain)->intention()).dump();
+    next = (*brain)->next_seq();
+  }
+  auto parsed = executor::intention_from_json(nlohmann::json::parse(r.saved));
+  if (!parsed) return r.why = "intention_from_json: " + parsed.error().message, r;
+  r.intention = *parsed;
+  options.first_seq = next;
+  auto brain = executor::Executor::create(plans, ports, options);
+  if (!brain) return r.why = "create: " + brain.error().message, r;
+  if (auto resumed = (*brain)->resume(*parsed); !resumed) return r.why = "resume: " + resumed.error().message, r;
+  r.finish = (*brain)->run([&](const CycleReport& c) { r.reports.push_back(c); });
+  r.why = (*brain)->why();
+  r.done = (*brain)->plans_done();
+  return r;
+}
+
+TEST(Resume, AHalfDoneTraceRunsOnlyItsPendingCommands) {
+  // drive_square is one transition: a trace of 7 commands (4 sides, 3 turns between them).
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  executor::ExecutorOptions o;
+  o.plan = "drive_square";
+  FakePorts whole_ports(p.program);
+  const RunLog whole = run_all(p.plans, whole_ports, o);
+  ASSERT_EQ(whole.finish, Finish::PlanDone) << trace_of(whole);
+  ASSERT_EQ(whole.reports.size(), 7u);
+
+  FakePorts ports(p.program);
+  const CutRun r = run_cut(p.plans, ports, o, 3);
+  EXPECT_EQ(r.first, Finish::MaxCycles);
+  EXPECT_EQ(r.intention.plan, "drive_square");
+  EXPECT_EQ(r.intention.state, "start");
+  EXPECT_EQ(r.intention.target, "done");
+  EXPECT_EQ(r.intention.pending.size(), 4u) << r.saved;
+  EXPECT_TRUE(r.intention.plan_started);
+  EXPECT_EQ(r.finish, Finish::PlanDone) << r.why;
+  // Seven cycles in all, numbered 1..7, the same commands as the run without a cut.
+  EXPECT_EQ(cycles_text(r.reports), cycles_text(whole.reports));
+  EXPECT_EQ(ports.commands(), whole_ports.commands());
+  EXPECT_EQ(r.done, std::vector<std::string>{"drive_square"});
+}
+
+TEST(Resume, EveryCutOfFindWorldFrameByGoalsResumesToTheSameRun) {
+  // Goals choose (find the floor, the world frame, shutdown) over a real
+  // store; a cut after any cycle, resumed, gives the same cycles: the goal,
+  // the plan, the FSM state, the queued actions and the last percept (which
+  // the next state's guards read) all come back.
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  const auto script = [] {
+    std::deque<perception::WpSet> s;
+    for (int i = 0; i < 8; ++i) s.push_back(percept({plane({0, -1, 0}, -3.0, 6.0)}));
+    perception::WpSet corner = percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true);
+    corner.world_frame->robot_T_world.translation() = Eigen::Vector3d(-1, -1, 0);
+    s.push_back(corner);
+    return s;
+  };
+  FakePorts whole_ports(p.program, /*real_store=*/true);
+  ASSERT_EQ(whole_ports.setup_error, "");
+  whole_ports.percepts = script();
+  const RunLog whole = run_all(p.plans, whole_ports);
+  ASSERT_EQ(whole.finish, Finish::Terminated) << trace_of(whole);
+  ASSERT_GT(whole.reports.size(), 20u) << trace_of(whole);
+  const auto want = cycles_text(whole.reports);
+  for (std::uint64_t cut = 1; cut < whole.reports.size(); ++cut) {
+    SCOPED_TRACE(fmt::format("cut after cycle {}", cut));
+    FakePorts ports(p.program, /*real_store=*/true);
+    ports.percepts = script();
+    const CutRun r = run_cut(p.plans, ports, {}, cut);
+    EXPECT_EQ(r.first, Finish::MaxCycles);
+    EXPECT_EQ(r.finish, Finish::Terminated) << r.why << "\n" << r.saved;
+    EXPECT_EQ(cycles_text(r.reports), want) << r.saved;
+    EXPECT_EQ(r.done, whole.done);
+    EXPECT_EQ(ports.store->world_frame_known(), whole_ports.store->world_frame_known());
+  }
+}
+
+TEST(Resume, ACutBetweenABumpAndItsBackOffBacksOffFirst) {
+  LOAD(p, load_text("reactive", import_symmbot() + R"(
+plan drive {
+  start: translate(1 m) -> s1;
+  s1:    rotate(90 deg) -> s2;
+  s2:    translate(2 m), translate(3 m) -> s3;
+  s3:    rotate(-90 deg) -> done;
+}
+)"));
+  executor::ExecutorOptions o;
+  o.plan = "drive";
+  FakePorts whole_ports(p.program);
+  whole_ports.bumps = {true, false, true, false};
+  const RunLog whole = run_all(p.plans, whole_ports, o);
+  ASSERT_EQ(whole.finish, Finish::PlanDone) << trace_of(whole);
+  ASSERT_EQ(whole.reports.size(), 7u);
+  for (std::uint64_t cut = 1; cut < whole.reports.size(); ++cut) {
+    SCOPED_TRACE(fmt::format("cut after cycle {}", cut));
+    FakePorts ports(p.program);
+    ports.bumps = {true, false, true, false};
+    const CutRun r = run_cut(p.plans, ports, o, cut);
+    // Cycles 1 and 4 bump: cut right after one, the resumed run backs off first.
+    EXPECT_EQ(r.intention.bumped, cut == 1 || cut == 4) << r.saved;
+    EXPECT_EQ(r.finish, Finish::PlanDone) << r.why;
+    EXPECT_EQ(cycles_text(r.reports), cycles_text(whole.reports));
+  }
+}
+
+TEST(Resume, AFinishedForcedPlanStaysFinished) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  executor::ExecutorOptions o;
+  o.plan = "drive_square_by_hand";
+  FakePorts ports(p.program);
+  auto first = executor::Executor::create(p.plans, ports, o);
+  ASSERT_TRUE(first) << first.error().message;
+  ASSERT_EQ((*first)->run(), Finish::PlanDone);
+  const auto saved = (*first)->intention();
+  EXPECT_TRUE(saved.plan.empty());
+  EXPECT_TRUE(saved.plan_started);
+  auto again = executor::Executor::create(p.plans, ports, o);
+  ASSERT_TRUE(again) << again.error().message;
+  ASSERT_TRUE((*again)->resume(saved));
+  EXPECT_EQ((*again)->run(), Finish::PlanDone);
+  EXPECT_EQ(ports.received.size(), 8u);  // not one cycle more
+}
+
+TEST(Resume, AnIntentionTheProgramLacksIsRefusedAndChangesNothing) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  executor::ExecutorOptions o;
+  o.plan = "drive_square_by_hand";
+  FakePorts ports(p.program);
+  auto brain = executor::Executor::create(p.plans, ports, o);
+  ASSERT_TRUE(brain) << brain.error().message;
+  executor::IntentionState bad;
+  bad.plan = "drive_square_by_hand";
+  bad.state = "s99";
+  bad.target = "done";
+  auto r = (*brain)->resume(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("s99"), std::string::npos) << r.error().message;
+  bad.plan = "no_such_plan";
+  r = (*brain)->resume(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("no_such_plan"), std::string::npos) << r.error().message;
+  bad.plan = "drive_square";  // not the --plan this executor runs
+  bad.state = "start";
+  r = (*brain)->resume(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("--plan drive_square_by_hand"), std::string::npos) << r.error().message;
+  // check() asks the same without ports.
+  EXPECT_FALSE(executor::Executor::check(p.plans, o, &bad));
+  // Unchanged: it runs the plan from its start.
+  EXPECT_EQ((*brain)->run(), Finish::PlanDone);
+  EXPECT_EQ(ports.received.size(), 8u);
+}
+
+TEST(Resume, TheIntentionRoundTripsThroughJsonExactly) {
+  executor::IntentionState s;
+  s.goal = "world_frame";
+  s.plan = "find_world_frame";
+  s.state = "s3";
+  s.target = "s4";
+  s.pending = {executor::rotate(0.1 + 0.2), executor::translate(-1.0 / 3.0), executor::take_data(),
+               executor::store_command(beliefs::StoreCommand::ForgetNonFloor)};
+  s.plan_started = false;
+  s.bumped = true;
+  s.failures = 2;
+  s.plans_done = {"find_floor_plane"};
+  perception::WpSet w = percept({plane({1, 0.3, 0}, -1.0 / 7.0, 4.25, 0.0123456789)}, true);
+  w.world_frame->robot_T_world.translation() = Eigen::Vector3d(-1.0 / 3.0, 2.0 / 3.0, 1e-17);
+  w.world_frame->score = 0.7;
+  w.planes[1].extent_m = {2.5, 1.0 / 9.0};
+  w.lines.push_back({});
+  w.lines.back().point = Eigen::Vector3d(0.1, 0.2, 0.3);
+  w.lines.back().bounded = true;
+  w.points.push_back({Eigen::Vector3d(1, 2, 3), 0, 1, 2, 0.01, geom::CornerKind::Concave});
+  w.clear_ahead_m = std::numeric_limits<double>::infinity();
+  w.floor_ahead_m = 2.0 / 3.0;
+  s.percept = w;
+  const std::string text = executor::to_json(s).dump();
+  auto back = executor::intention_from_json(nlohmann::json::parse(text));
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(executor::to_json(*back).dump(), text);
+  EXPECT_EQ(back->pending, s.pending);
+  ASSERT_TRUE(back->percept);
+  EXPECT_EQ(back->percept->clear_ahead_m, std::numeric_limits<double>::infinity());
+  EXPECT_EQ(back->percept->planes[1].offset_m, -1.0 / 7.0);  // bit for bit
+  EXPECT_EQ(back->percept->planes[1].normal, w.planes[1].normal);
+  EXPECT_EQ(back->percept->world_frame->robot_T_world.matrix(), w.world_frame->robot_T_world.matrix());
+  EXPECT_EQ(back->percept->points.at(0).corner, geom::CornerKind::Concave);
+  EXPECT_TRUE(back->bumped);
+  EXPECT_EQ(back->failures, 2);
+  // A malformed one is an Error naming the problem, not an exception.
+  auto broken = executor::intention_from_json(nlohmann::json::parse(R"({"goal": "", "plan": "p"})"));
+  EXPECT_FALSE(broken);
+  auto wrong = nlohmann::json::parse(text);
+  wrong["pending"][0]["kind"] = "jump";
+  broken = executor::intention_from_json(wrong);
+  ASSERT_FALSE(broken);
+  EXPECT_NE(broken.error().message.find("jump"), std::string::npos) << broken.error().message;
+}
+
+TEST(Resume, ARunPausesOnlyWhereMayPauseSaysSoAndAtMostSoManyCyclesLater) {
+  // may_pause: false while the services hold what a saved run would lose (wpca
+  // run: the store's world-frame candidate in memory). Ctrl-C and
+  // --max-cycles wait for it, up to max_deferred_cycles.
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  executor::ExecutorOptions o;
+  o.plan = "drive_square_by_hand";  // 8 cycles
+  {
+    FakePorts ports(p.program);
+    o.max_cycles = 3;
+    o.may_pause = [&ports] { return ports.received.size() >= 5; };
+    const RunLog r = run_all(p.plans, ports, o);
+    EXPECT_EQ(r.finish, Finish::MaxCycles) << trace_of(r);
+    EXPECT_EQ(ports.received.size(), 5u);
+  }
+  {
+    FakePorts ports(p.program);
+    o.max_cycles = 400;
+    o.may_pause = [&ports] { return ports.received.size() >= 4; };
+    auto brain = executor::Executor::create(p.plans, ports, o);
+    ASSERT_TRUE(brain) << brain.error().message;
+    EXPECT_EQ((*brain)->run({}, [&ports] { return ports.received.size() >= 2; }), Finish::Stopped);
+    EXPECT_EQ(ports.received.size(), 4u);
+  }
+  {
+    FakePorts ports(p.program);
+    o.max_cycles = 3;
+    o.max_deferred_cycles = 2;
+    o.may_pause = [] { return false; };
+    const RunLog r = run_all(p.plans, ports, o);
+    EXPECT_EQ(r.finish, Finish::MaxCycles) << trace_of(r);
+    EXPECT_EQ(ports.received.size(), 5u);
+  }
+}
+
+// --- 12. checks before anything runs, and why a run failed --------------------------
+
+TEST(Check, RefusesAMissingPlanWithoutPorts) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
+  executor::ExecutorOptions o;
+  o.plan = "nosuchplan";
+  auto r = executor::Executor::check(p.plans, o);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("--plan nosuchplan"), std::string::npos) << r.error().message;
+  o.plan = "find_world_frame";
+  EXPECT_TRUE(executor::Executor::check(p.plans, o));
+  EXPECT_TRUE(executor::Executor::check(p.plans, {}));
+}
+
+TEST(RunEnd, APortsErrorIsTheServicesAPlanErrorIsTheProgram) {
+  LOAD(p, executor::load_program(kSource + "/examples/plans/drive_square.wp"));
+  {
+    FakePorts ports(p.program);
+    ports.fail_at[2] = "service 'motion' of robot 'fake' is gone";
+    executor::ExecutorOptions o;
+    o.plan = "drive_square_by_hand";
+    auto brain = executor::Executor::create(p.plans, ports, o);
+    ASSERT_TRUE(brain) << brain.error().message;
+    EXPECT_EQ((*brain)->run(), Finish::Failed);
+    EXPECT_TRUE((*brain)->failed_in_ports());
+  }
+  {
+    LOAD(q, executor::load_program(kSource + "/examples/plans/straight_line.wp"));
+    FakePorts ports(q.program);
+    executor::ExecutorOptions o;
+    o.plan = "scan_path";  // a camera trace on a robot without a camera: the program's fault
+    auto brain = executor::Executor::create(q.plans, ports, o);
+    ASSERT_TRUE(brain) << brain.error().message;
+    EXPECT_EQ((*brain)->run(), Finish::Failed);
+    EXPECT_FALSE((*brain)->failed_in_ports());
   }
 }
 

@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -219,6 +221,16 @@ TEST(Algorithm9, IsometryIsTheEstimate) {
 
 // ---- MotionService on the simulated Create ----
 
+// The 0.1% and 99.9% quantiles of chi-square(k) / k, by the Wilson-Hilferty
+// approximation (chi-square(k) / k is about (1 - 2/(9k) + z sqrt(2/(9k)))^3
+// for the standard normal's quantile z, +-3.0902 here; within 0.1% of the
+// tables for k near 100).
+std::pair<double, double> chi_square_over_k_bounds(int k) {
+  constexpr double z = 3.090232306167813;  // the normal's 99.9% point
+  const double a = 2.0 / (9.0 * k);
+  return {std::pow(1 - a - z * std::sqrt(a), 3), std::pow(1 - a + z * std::sqrt(a), 3)};
+}
+
 // Four sides of a 1 m square, turning left: odometry closes the loop (its
 // mean), the truth ends near the start, and the covariance predicts the spread.
 TEST(MotionService, SquareClosesAndCovariancePredictsSpread) {
@@ -243,12 +255,37 @@ TEST(MotionService, SquareClosesAndCovariancePredictsSpread) {
   for (const auto& e : ends) mean += e;
   mean /= kRuns;
   EXPECT_LT(mean.norm(), 0.03);  // compensation removes the bias; the mean drift cancels around the square
-  double spread = 0.0;            // trace of the sample covariance of the end positions
-  for (const auto& e : ends) spread += (e - mean).squaredNorm();
-  spread /= kRuns - 1;
-  const double predicted = odometry.covariance.topLeftCorner<2, 2>().trace();
-  EXPECT_GT(spread, predicted / 3.0) << "predicted " << predicted;
-  EXPECT_LT(spread, predicted * 3.0) << "predicted " << predicted;
+
+  // The covariance predicts the spread when, along each principal axis v of
+  // the predicted position covariance P (variance v'Pv), the sample variance
+  // of the 100 true end positions over the predicted variance lies where
+  // chi-square(99) / 99 does 99.8% of the time; so does the sample
+  // covariance's trace over P's (its spread is at most chi-square(99) / 99's).
+  const Eigen::Matrix2d predicted = odometry.covariance.topLeftCorner<2, 2>();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> axes(predicted);
+  ASSERT_GT(axes.eigenvalues().minCoeff(), 0.0) << predicted;
+  Eigen::Matrix2d sample = Eigen::Matrix2d::Zero();
+  for (const auto& e : ends) sample += (e - mean) * (e - mean).transpose();
+  sample /= kRuns - 1;
+  const auto [lo, hi] = chi_square_over_k_bounds(kRuns - 1);
+  EXPECT_NEAR(lo, 61.1 / 99, 0.002);   // the tabulated 0.1% point of chi-square(99), 61.1
+  EXPECT_NEAR(hi, 148.2 / 99, 0.002);  // and its 99.9% point, 148.2
+  std::vector<double> ratios;
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector2d v = axes.eigenvectors().col(i);
+    ratios.push_back(v.dot(sample * v) / axes.eigenvalues()(i));
+  }
+  ratios.push_back(sample.trace() / predicted.trace());
+  const char* what[] = {"minor axis", "major axis", "trace"};
+  std::cout << "sample / predicted variance: minor axis " << ratios[0] << ", major axis " << ratios[1] << ", trace " << ratios[2] << " (bounds "
+            << lo << " .. " << hi << ")\n";
+  for (std::size_t i = 0; i < ratios.size(); ++i) {
+    EXPECT_GT(ratios[i], lo) << what[i] << ": sample / predicted variance; predicted\n" << predicted << "\nsample\n" << sample;
+    EXPECT_LT(ratios[i], hi) << what[i] << ": sample / predicted variance; predicted\n" << predicted << "\nsample\n" << sample;
+    // The bounds are tight enough: a covariance 2.5 times too large, or too small, fails them.
+    EXPECT_LT(ratios[i] / 2.5, lo) << what[i];
+    EXPECT_GT(ratios[i] * 2.5, hi) << what[i];
+  }
 }
 
 TEST(MotionService, RejectsBadControlsNamingTheValue) {

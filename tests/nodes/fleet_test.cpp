@@ -5,10 +5,13 @@
 // Each test has its own DDS domain id (rule 6): 160..169.
 #include <gtest/gtest.h>
 
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -18,9 +21,12 @@
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include "wpca/beliefs/persistence.hpp"
+#include "wpca/beliefs/store.hpp"
 #include "wpca/dds/participant.hpp"
 #include "wpca/msg/wpcaPubSubTypes.h"
 #include "wpca/nodes/fleet.hpp"
+#include "wpca/nodes/nodes.hpp"
 
 namespace {
 
@@ -113,21 +119,37 @@ TEST(Fleet, RobotsDiscoverEachOtherAndSeeWhatTheOthersRunAndKnow) {
 TEST(Fleet, ARobotThatDisappearsIsGoneWithinSecondsAndSeenAgainWhenItComesBack) {
   constexpr int kDomain = 162;
   std::mutex mutex;
-  std::vector<std::string> events;
+  std::vector<std::string> events, details;
   auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), {}, [&](const wpca::nodes::FleetEvent& e) {
     std::scoped_lock lock(mutex);
     events.push_back(std::string(wpca::nodes::fleet_event_name(e.kind)) + " " + e.robot);
+    details.push_back(e.detail);
   });
   ASSERT_TRUE(alpha);
   auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
   ASSERT_TRUE(bravo);
   ASSERT_TRUE(eventually([&] { return peer(**alpha, "bravo") && peer(**alpha, "bravo")->alive; }));
+  // While bravo's heartbeats come it is never reported gone...
+  std::this_thread::sleep_for(3 * fast_options().gone_after);
+  {
+    std::scoped_lock lock(mutex);
+    ASSERT_EQ(events, (std::vector<std::string>{"joined bravo"})) << "reported gone while its heartbeats came";
+  }
+  EXPECT_TRUE(peer(**alpha, "bravo")->alive);
   bravo->reset();  // gone: no goodbye
-  const auto gone_at = std::chrono::steady_clock::now();
+  // ...once they stop it is, within the deadline (seconds), and only after a
+  // silence of gone_after (1 s) by alpha's own account (the event's detail
+  // and the peer table), not by this test's clock.
   ASSERT_TRUE(eventually([&] { return !peer(**alpha, "bravo")->alive; }, 5s));
-  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - gone_at).count();
-  EXPECT_LT(took_s, 3.0) << "gone_after is 1 s";
-  EXPECT_GE(took_s, 0.5) << "not gone before its heartbeats stopped for a while";
+  {
+    std::scoped_lock lock(mutex);
+    ASSERT_EQ(events, (std::vector<std::string>{"joined bravo", "gone bravo"}));
+    ASSERT_EQ(details.size(), 2u);
+    double silent_s = 0;
+    ASSERT_EQ(std::sscanf(details[1].c_str(), "silent for %lf s", &silent_s), 1) << details[1];
+    EXPECT_GE(silent_s, 1.0) << "gone before its heartbeats stopped for gone_after: " << details[1];
+  }
+  EXPECT_GE(peer(**alpha, "bravo")->silent_s, 1.0);
 
   wpca::nodes::RobotState s;
   s.last_cycle = 99;
@@ -347,41 +369,136 @@ TEST(Fleet, AHostilePeersBadBeliefSetsAreRejectedWithTheReason) {
   answering.join();
 }
 
+// bravo's store for the SIGKILL test: it knows its world frame (so alpha's
+// world-frame planes have somewhere to go) and holds three planes of its own,
+// alpha's first three lie on them.
+std::unique_ptr<wpca::beliefs::BeliefStore> bravo_store() {
+  auto store = std::make_unique<wpca::beliefs::BeliefStore>("bravo");
+  wpca::beliefs::StoreState state = store->state();
+  state.world_frame_known = true;
+  state.next_id = 16;
+  if (auto ok = store->restore(planes(3, "bravo"), state); !ok) throw std::runtime_error(ok.error().message);
+  return store;
+}
+
 TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
   constexpr int kDomain = 169;
   // The peer is another process (forked before this one touches DDS: each
-  // test runs in its own process), killed with -9 while it sends.
+  // test runs in its own process), killed with -9 while it sends. It says
+  // on a pipe when it has the request.
+  int asked[2];
+  ASSERT_EQ(pipe(asked), 0);
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
+    close(asked[0]);
     const auto set = planes(100000, "alpha");  // 10000 chunks of 10, one in flight: seconds, even over shared memory
     auto alpha = FleetNode::start({kDomain, "alpha"}, fast_options(), [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> {
+      const char byte = 'r';
+      if (write(asked[1], &byte, 1) != 1) _exit(2);
       return set;
     });
     if (!alpha) _exit(1);
+    wpca::nodes::RobotState s;
+    s.world_frame_known = true;  // a peer FleetSync fetches
+    s.belief_count = set.size();
+    (*alpha)->update(s);
     for (;;) std::this_thread::sleep_for(1s);
   }
+  close(asked[1]);
+  struct Reap {  // whatever fails below, the child does not outlive the test
+    pid_t pid;
+    bool reaped = false;
+    ~Reap() {
+      if (!reaped) {
+        kill(pid, SIGKILL);
+        waitpid(pid, nullptr, 0);
+      }
+    }
+  } reap{child};
+
+  // bravo keeps its store in step with the fleet: FleetSync fetches alpha
+  // when it joins and adopts its set through the BeliefsNode.
+  auto store = wpca::nodes::BeliefsNode::start({kDomain, "bravo"}, bravo_store(), nullptr);
+  ASSERT_TRUE(store) << store.error().message;
+  const auto before = (*store)->snapshot();
+  const auto state_before = (*store)->state();
+  ASSERT_EQ(before.size(), 3u);
   auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
   ASSERT_TRUE(bravo);
-  ASSERT_TRUE(eventually([&] { return peer(**bravo, "alpha").has_value(); }, 20s));
-  wpca::nodes::FetchOptions f;
-  f.beliefs_per_chunk = 10;
-  f.window = 1;
-  std::thread killer([&] {
-    std::this_thread::sleep_for(700ms);
-    kill(child, SIGKILL);
+  std::mutex mutex;
+  std::vector<wpca::nodes::SyncEvent> events;
+  wpca::nodes::SyncOptions so;
+  so.fetch = {"*", false, 10, 1};  // 10000 chunks, one in flight
+  so.retry = std::chrono::hours(1);  // one attempt
+  auto sync = wpca::nodes::FleetSync::start(**bravo, **store, so, [&](const wpca::nodes::SyncEvent& e) {
+    std::scoped_lock lock(mutex);
+    events.push_back(e);
   });
-  const auto started = std::chrono::steady_clock::now();
-  auto got = (*bravo)->fetch("alpha", f);
-  killer.join();
+  ASSERT_TRUE(sync);
+  auto has = [&](wpca::nodes::SyncEvent::Kind kind) {
+    std::scoped_lock lock(mutex);
+    return std::any_of(events.begin(), events.end(), [&](const auto& e) { return e.kind == kind && e.peer == "alpha"; });
+  };
+
+  // alpha has the request; a moment of chunks, then -9.
+  pollfd wait_for{asked[0], POLLIN, 0};
+  ASSERT_EQ(poll(&wait_for, 1, 30000), 1) << "alpha was never asked for its set";
+  // ~1200 chunks a second here (350 in 300 ms): after 1 s some of the 10000
+  // have arrived even on a loaded machine, and most have not.
+  std::this_thread::sleep_for(1s);
+  kill(child, SIGKILL);
   int status = 0;
   waitpid(child, &status, 0);
-  EXPECT_TRUE(WIFSIGNALED(status)) << "the peer was not killed mid-transfer (it finished first?)";
-  ASSERT_FALSE(got) << "a transfer from a killed peer completed with " << got->beliefs.size() << " beliefs";
-  EXPECT_NE(got.error().message.find("stopped sending"), std::string::npos) << got.error().message;
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 10.0);
-  // And the fleet reports the peer gone.
-  EXPECT_TRUE(eventually([&] { return !peer(**bravo, "alpha")->alive; }, 5s));
+  reap.reaped = true;
+  close(asked[0]);
+  EXPECT_TRUE(WIFSIGNALED(status)) << "the peer was not killed (it exited " << status << ")";
+
+  // FleetSync's attempt ends (failed, or adopted something)...
+  ASSERT_TRUE(eventually([&] { return has(wpca::nodes::SyncEvent::Kind::Failed) || has(wpca::nodes::SyncEvent::Kind::Synced); }, 20s))
+      << "the sync of alpha never ended";
+  ASSERT_TRUE(eventually([&] { return !peer(**bravo, "alpha")->alive; }, 5s)) << "the fleet never reported alpha gone";
+  ASSERT_TRUE(eventually([&] { return has(wpca::nodes::SyncEvent::Kind::Outage); }, 5s)) << "FleetSync never saw alpha's outage";
+  const auto statuses = (*sync)->status();
+  sync->reset();
+  // ...and nothing is adopted: bravo's store is as it was, belief for
+  // belief, and FleetSync counts no sync, nothing added or merged.
+  EXPECT_TRUE((*store)->snapshot() == before) << "bravo's store changed: " << (*store)->snapshot().size() << " beliefs, " << before.size()
+                                                << " before";
+  EXPECT_TRUE((*store)->state() == state_before);
+  EXPECT_TRUE((*store)->failure().empty()) << (*store)->failure();
+  EXPECT_FALSE(has(wpca::nodes::SyncEvent::Kind::Synced)) << "a set from a killed peer was adopted";
+  ASSERT_EQ(statuses.size(), 1u);
+  EXPECT_EQ(statuses[0].peer, "alpha");
+  EXPECT_EQ(statuses[0].syncs, 0u);
+  EXPECT_EQ(statuses[0].failures, 1u);
+  EXPECT_EQ(statuses[0].added + statuses[0].merged, 0u);
+  // Reported: the sync failed because alpha stopped sending mid-transfer
+  // (some chunks of the set, not all).
+  std::string failed;
+  {
+    std::scoped_lock lock(mutex);
+    for (const auto& e : events)
+      if (e.kind == wpca::nodes::SyncEvent::Kind::Failed) failed = e.detail;
+  }
+  EXPECT_NE(failed.find("'alpha' stopped sending"), std::string::npos) << failed;
+  unsigned long got = 0, of = 0;
+  const auto after = failed.find(" after ");
+  ASSERT_NE(after, std::string::npos) << failed;
+  ASSERT_EQ(std::sscanf(failed.c_str() + after, " after %lu chunk(s) of %lu", &got, &of), 2) << failed;
+  EXPECT_GT(got, 0u) << "killed before it sent anything: " << failed;
+  EXPECT_LT(got, of) << "the transfer had completed: " << failed;
+
+  // The control: the chunks that did arrive, adopted, would have shown: the
+  // first ten of alpha's planes are each added or merged into bravo's, and
+  // the store differs (the store and the check see an adoption when there is one).
+  const auto alphas = planes(10, "alpha");
+  wpca::beliefs::Adoption how;
+  how.source_robot = "alpha";
+  auto partial = (*store)->adopt(alphas, how);
+  ASSERT_TRUE(partial) << partial.error().message;
+  EXPECT_EQ(partial->added + partial->merged, 10u);
+  EXPECT_FALSE((*store)->snapshot() == before);
 }
 
 TEST(Fleet, WithTheDiscoveryServerRobotsFindEachOtherOnlyThroughIt) {

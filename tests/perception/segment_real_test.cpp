@@ -51,16 +51,90 @@ void print(const std::string& what, const OrganizedResult& r) {
 }
 
 // ICL-NUIM living room, 5 rendered frames with camera-to-world poses; its
-// camera has a negative fy (y up).
+// camera has a negative fy (y up). Every large plane of every frame (10,000
+// pixels or more) is one of the room's named surfaces; each surface is one
+// plane in every frame that sees it (counted from the depth pixels on it,
+// not from the segmenter), and the planes of one surface agree across the
+// frames within 1° and 2 cm.
+//
+// Why 2 cm and not 1: the depth is noise-free (the walls fit with 0.3-0.5 mm
+// rms, and in each frame walls, floor and ceiling meet at 90° to within
+// 0.1°), but pose.txt is not exact: the left wall, four clean fits, lies at
+// x = -1.1025, -1.1245, -1.1183, -1.0963 m in frames 1, 2, 4, 5 (±1.4 cm
+// about its mean), each frame's whole room turned by up to 0.6° about y.
+// A plane off by 5 cm, or split, or missing in a frame that sees its surface
+// fails.
+namespace icl {
+
+// A named surface n·x = d of the room in the world of pose.txt (y up): the
+// nominal planes, to the centimetre (the room stands 1.4° about y from the
+// frame's axes). Planes are named within 10° / 15 cm of one.
+struct Surface {
+  const char* name;
+  Eigen::Vector3d normal;
+  double offset_m;
+};
+const std::vector<Surface>& surfaces() {
+  static const std::vector<Surface> all = [] {
+    std::vector<Surface> s{{"left wall", {1, 0, 0.024}, -1.11},      {"back wall (the painting's)", {0.024, 0, -1}, -1.12},
+                           {"right wall (the door's)", {-1, 0, -0.024}, -3.84}, {"ceiling", {0, -1, 0}, -1.12},
+                           {"floor", {0, 1, 0}, -1.38},                {"sofa seat", {0, 1, 0}, -0.86},
+                           {"sofa front", {0.024, 0, -1}, -0.06}};
+    for (auto& x : s) x.normal.normalize();
+    return s;
+  }();
+  return all;
+}
+constexpr double kNameAngleDeg = 10, kNameOffsetM = 0.15;
+constexpr double kAgreeAngleDeg = 1.0, kAgreeOffsetM = 0.02;
+constexpr std::size_t kLarge = 10000;  // pixels: the room's large surfaces
+
+int name_of(const Eigen::Vector3d& n, double d) {
+  int best = -1;
+  double best_score = 1e9;
+  for (std::size_t k = 0; k < surfaces().size(); ++k) {
+    const Surface& s = surfaces()[k];
+    const double angle = angle_deg(n, s.normal), off = std::abs(d - s.offset_m);
+    if (angle >= kNameAngleDeg || off >= kNameOffsetM) continue;
+    const double score = angle / kNameAngleDeg + off / kNameOffsetM;
+    if (score < best_score) best = static_cast<int>(k), best_score = score;
+  }
+  return best;
+}
+
+// The pixels of a frame on a surface: within 3 cm of its nominal plane (the
+// poses are good to 2 cm) where the depth's own normal (from the pixels 3
+// apart around it) is within 10° of the surface's.
+std::size_t pixels_on(const Cloud& cloud, const Eigen::Isometry3d& world_T_camera, const Surface& s) {
+  std::size_t n = 0;
+  const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height), k = 3;
+  const auto at = [&](int u, int v) { return world_T_camera * cloud.points[static_cast<std::size_t>(v * w + u)].cast<double>(); };
+  for (int v = k; v < h - k; ++v)
+    for (int u = k; u < w - k; ++u) {
+      const Eigen::Vector3f& p = cloud.points[static_cast<std::size_t>(v * w + u)];
+      if (!p.allFinite()) continue;
+      const Eigen::Vector3d x = world_T_camera * p.cast<double>();
+      if (std::abs(s.normal.dot(x) - s.offset_m) > 0.03) continue;
+      const Eigen::Vector3d du = at(u + k, v) - at(u - k, v), dv = at(u, v + k) - at(u, v - k);
+      if (!du.allFinite() || !dv.allFinite()) continue;
+      const Eigen::Vector3d normal = du.cross(dv).normalized();
+      if (std::abs(normal.dot(s.normal)) > std::cos(10 * M_PI / 180)) ++n;
+    }
+  return n;
+}
+
+}  // namespace icl
+
 TEST(SegmentReal, IclNuimRoomSurfacesAgreeAcrossFiveFramesOnePlaneEach) {
-    std::ifstream poses(data("iclnuim_livingroom_5/pose.txt"));
+  std::ifstream poses(data("iclnuim_livingroom_5/pose.txt"));
   struct Seen {
     Eigen::Vector3d normal;
     double offset;
     int frame;
     std::size_t support;
   };
-  std::vector<Seen> seen;
+  const auto& named = icl::surfaces();
+  std::vector<std::map<int, Seen>> by_surface(named.size());  // surface -> frame -> its plane there
   for (int i = 1; i <= 5; ++i) {
     double tx, ty, tz, qx, qy, qz, qw;
     ASSERT_TRUE(poses >> tx >> ty >> tz >> qx >> qy >> qz >> qw);
@@ -71,49 +145,49 @@ TEST(SegmentReal, IclNuimRoomSurfacesAgreeAcrossFiveFramesOnePlaneEach) {
     const auto result = organized_segment(cloud);
     print(fmt::format("ICL-NUIM frame {}", i), result);
     for (const auto& p : result.planes) {
-      if (p.support < 10000) continue;  // the room's large surfaces
+      if (p.support < icl::kLarge) continue;
       const Eigen::Vector3d n = world_T_camera.linear() * p.normal;
-      seen.push_back({n, p.offset_m + n.dot(world_T_camera.translation()), i, p.support});
-    }
-  }
-  // Group the large planes by surface in the world.
-  std::vector<std::vector<Seen>> surfaces;
-  for (const auto& s : seen) {
-    bool placed = false;
-    for (auto& group : surfaces)
-      if (angle_deg(group.front().normal, s.normal) < 5 && std::abs(group.front().offset - s.offset) < 0.05) {
-        group.push_back(s);
-        placed = true;
-        break;
+      const Seen s{n, p.offset_m + n.dot(world_T_camera.translation()), i, p.support};
+      const int k = icl::name_of(s.normal, s.offset);
+      const std::string where = fmt::format("frame {}: plane n ({:+.4f} {:+.4f} {:+.4f}) d {:+.4f} m in the world, {} px", i, n.x(), n.y(), n.z(),
+                                            s.offset, p.support);
+      if (k < 0) {
+        ADD_FAILURE() << where << " is none of the room's surfaces";
+        continue;
       }
-    if (!placed) surfaces.push_back({s});
-  }
-  int room_surfaces = 0;
-  for (const auto& group : surfaces) {
-    std::cout << fmt::format("surface n ({:+.3f} {:+.3f} {:+.3f}) d {:+.3f}: seen {} times\n", group.front().normal.x(), group.front().normal.y(),
-                             group.front().normal.z(), group.front().offset, group.size());
-    // One plane per surface per frame: two planes of one frame on it are a
-    // split surface unless they stand apart (the painting hangs 2.2 cm in
-    // front of its wall, a surface of its own).
-    for (std::size_t a = 0; a < group.size(); ++a)
-      for (std::size_t b = a + 1; b < group.size(); ++b)
-        if (group[a].frame == group[b].frame) {
-          EXPECT_FALSE(angle_deg(group[a].normal, group[b].normal) < 2 && std::abs(group[a].offset - group[b].offset) < 0.015)
-              << "a surface split in two in frame " << group[a].frame;
-        }
-    // The surface as each frame saw it: its largest plane there.
-    std::map<int, Seen> by_frame;
-    for (const auto& s : group)
-      if (!by_frame.count(s.frame) || by_frame.at(s.frame).support < s.support) by_frame[s.frame] = s;
-    if (by_frame.size() < 2) continue;
-    ++room_surfaces;
-    const Seen& first = by_frame.begin()->second;
-    for (const auto& [frame, s] : by_frame) {
-      EXPECT_LT(angle_deg(s.normal, first.normal), 2.0) << "frame " << frame;
-      EXPECT_LT(std::abs(s.offset - first.offset), 0.03) << "frame " << frame;
+      std::cout << "  " << where << ": " << named[static_cast<std::size_t>(k)].name << "\n";
+      auto& frames = by_surface[static_cast<std::size_t>(k)];
+      EXPECT_FALSE(frames.count(i)) << where << ": a second plane on the " << named[static_cast<std::size_t>(k)].name << " (a split surface)";
+      if (!frames.count(i) || frames.at(i).support < s.support) frames[i] = s;
+    }
+    // Every surface the frame sees (20,000 of its pixels on it) is a plane of it.
+    for (std::size_t k = 0; k < named.size(); ++k) {
+      const std::size_t on = icl::pixels_on(cloud, world_T_camera, named[k]);
+      std::cout << fmt::format("  frame {}: {} px on the {}{}\n", i, on, named[k].name, by_surface[k].count(i) ? "" : " (no large plane)");
+      if (on >= 2 * icl::kLarge) {
+        EXPECT_TRUE(by_surface[k].count(i)) << "frame " << i << " sees the " << named[k].name << " (" << on << " px) but has no plane of it";
+      }
     }
   }
-  EXPECT_GE(room_surfaces, 4);  // two walls, floor, ceiling, each seen in at least two frames
+  // The planes of one surface agree: within 1° and 2 cm of their mean.
+  int across_frames = 0;
+  for (std::size_t k = 0; k < named.size(); ++k) {
+    const auto& frames = by_surface[k];
+    if (frames.empty()) continue;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    double offset = 0;
+    for (const auto& [frame, s] : frames) normal += s.normal, offset += s.offset;
+    normal.normalize();
+    offset /= static_cast<double>(frames.size());
+    std::cout << fmt::format("{}: n ({:+.4f} {:+.4f} {:+.4f}) d {:+.4f} m, in {} frame(s)\n", named[k].name, normal.x(), normal.y(), normal.z(), offset,
+                             frames.size());
+    if (frames.size() >= 2) ++across_frames;
+    for (const auto& [frame, s] : frames) {
+      EXPECT_LT(angle_deg(s.normal, normal), icl::kAgreeAngleDeg) << named[k].name << " in frame " << frame;
+      EXPECT_LT(std::abs(s.offset - offset), icl::kAgreeOffsetM) << named[k].name << " in frame " << frame;
+    }
+  }
+  EXPECT_GE(across_frames, 6);  // both walls, floor, ceiling, the sofa's seat and front, each in two frames or more
 }
 
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
@@ -207,6 +208,37 @@ TEST(CameraFlags, ParseAndExplain) {
   EXPECT_TRUE(m->isApprox(kinect_mount(), 1e-9));
   EXPECT_FALSE(parse_mount("rot_q(3)"));
   EXPECT_FALSE(parse_mount("translate(1, 2"));
+}
+
+TEST(CameraFlags, ImplausibleIntrinsicsAreRefusedNamingTheField) {
+  // Issue 19: --intrinsics 1e308,1e308,1e308,1e308 was accepted.
+  auto huge = parse_intrinsics("1e308,1e308,1e308,1e308");
+  ASSERT_TRUE(huge);  // finite numbers: the plausibility is check_intrinsics'
+  auto r = check_intrinsics(*huge, "--intrinsics", "", true);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("--intrinsics fx 1e+308 is implausible"), std::string::npos) << r.error().message;
+  // With the size known: |fx| at most 100 x the width, |fy| 100 x the height.
+  CameraIntrinsics c = plain_camera(481.2, -480.0, 319.5, 239.5);
+  c.width = 640, c.height = 480;
+  EXPECT_TRUE(check_intrinsics(c, "cam", ""));
+  c.fx = 64001;
+  r = check_intrinsics(c, "cam", "");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("cam fx 64001 is implausible: |fx| must be at most 100 x the width (640 px)"), std::string::npos) << r.error().message;
+  c.fx = 64000;
+  EXPECT_TRUE(check_intrinsics(c, "cam", ""));
+  c.fy = -48001;
+  r = check_intrinsics(c, "cam", "");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("cam fy -48001 is implausible"), std::string::npos) << r.error().message;
+  c.fy = -480, c.cx = 1281;
+  r = check_intrinsics(c, "cam", "");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("cam cx 1281 is implausible"), std::string::npos) << r.error().message;
+  c.cx = 319.5, c.cy = std::numeric_limits<double>::infinity();
+  r = check_intrinsics(c, "cam", "");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("cy must be a finite number"), std::string::npos) << r.error().message;
 }
 
 TEST(CameraModel, NegativeFocalLengthsBackProjectWithTheirSign) {

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <numeric>
 
 #include "wpca/robot/pose_value.hpp"
@@ -38,6 +39,26 @@ TEST(World, LabHasFloorFourWallsAndFurniture) {
     const Eigen::Vector3d centre(2.5, 2.0, 1.0);
     EXPECT_GT(p->normal.dot(centre) - p->offset_m, 0.0) << p->name;
   }
+}
+
+TEST(World, AStartOutsideTheRoomIsOutsideTheWorldNotInAWall) {
+  // Issue 19: --start 100,100,0 was "inside a wall or an obstacle".
+  const World& w = lab();
+  EXPECT_TRUE(w.inside({2.5, 2.0}));
+  EXPECT_FALSE(w.inside({100, 100}));
+  EXPECT_FALSE(w.inside({std::nan(""), 1.0}));
+  const double r = 0.17;
+  EXPECT_TRUE(check_start(w, {1.6, 2.6, 0.1}, r));
+  auto outside = check_start(w, {100, 100, 0}, r);
+  ASSERT_FALSE(outside);
+  EXPECT_NE(outside.error().message.find("is outside the world 'lab'"), std::string::npos) << outside.error().message;
+  EXPECT_EQ(outside.error().message.find("inside a wall"), std::string::npos) << outside.error().message;
+  auto wall = check_start(w, {0.05, 2.0, 0}, r);  // in the room, touching the west wall
+  ASSERT_FALSE(wall);
+  EXPECT_NE(wall.error().message.find("is inside a wall or an obstacle of world 'lab'"), std::string::npos) << wall.error().message;
+  auto nan = check_start(w, {1.0, 1.0, std::numeric_limits<double>::infinity()}, r);
+  ASSERT_FALSE(nan);
+  EXPECT_NE(nan.error().message.find("must be finite"), std::string::npos) << nan.error().message;
 }
 
 TEST(World, AtriumHasPillarsAndCorridors) {

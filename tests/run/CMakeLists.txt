@@ -3,6 +3,11 @@ add_test(NAME run/brain_processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/brain_processes_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR} 151)
 set_tests_properties(run/brain_processes PROPERTIES LABELS "dds;integration;e2e" TIMEOUT 300)
 
+# `wpca run` never destroys output, resumes exactly, checks its numbers and exits by how it ended (issue 19; domains 201-203).
+add_test(NAME run/run_cli
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR} 201)
+set_tests_properties(run/run_cli PROPERTIES LABELS "dds;integration;e2e" TIMEOUT 400)
+
 # Fleet sharing across processes: the two-robot example, look-alike corners and the Discovery Server (domains 156, 158, 159).
 add_test(NAME run/fleet_processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_processes_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR} 158)

@@ -4,9 +4,9 @@
 #      five processes (`wpca service beliefs|perception|sensor|motion|executor`)
 #      give the same beliefs and the same true trajectory for the same seed;
 #   2. kill -9 of the perception process mid-run: the executor names it and
-#      stops within a few seconds;
-#   3. Ctrl-C mid-run, then `wpca run --resume DIR`: the run goes on from the
-#      saved beliefs and ends with the world frame found.
+#      stops within a few seconds (exit 5: a service gone);
+#   3. Ctrl-C mid-run (exit 130), then `wpca run --resume DIR`: the run goes
+#      on from the saved beliefs and ends with the world frame found.
 # Usage: brain_processes_test.sh path/to/wpca SOURCE_DIR DOMAIN_BASE
 set -uo pipefail
 wpca=$1
@@ -114,7 +114,7 @@ if wait_for_line "$tmp/dead-x.out" "cycle   6" 60; then
   else
     wait "$xpid"; status=$?
     took=$(python3 -c "import sys; print(f'{float(sys.argv[1]) - float(sys.argv[2]):.1f}')" "$(date +%s.%N)" "$killed")
-    if [ "$status" -ne 0 ] && grep -q "service 'perception' of robot 'symmbot' is gone" "$tmp/dead-x.out" "$tmp/dead-x.err"; then
+    if [ "$status" -eq 5 ] && grep -q "service 'perception' of robot 'symmbot' is gone" "$tmp/dead-x.out" "$tmp/dead-x.err"; then
       ok "the executor named the dead service and stopped (exit $status) ${took} s after kill -9: $(grep -ho "service 'perception'.*" "$tmp/dead-x.out" "$tmp/dead-x.err" | head -1)"
     else
       fail "exit $status; the executor did not name perception"; tail -5 "$tmp/dead-x.out" "$tmp/dead-x.err"
@@ -133,8 +133,9 @@ if wait_for_line "$tmp/stop.out" "cycle   5" 60; then
   kill -INT "$rpid"
   wait "$rpid"; status=$?
   last=$(grep '^cycle' "$tmp/stop.out" | tail -1 | awk '{print $2}')
-  if [ "$status" -eq 0 ] && grep -q '"finish": "stopped"' "$tmp/stopped/run.json" && grep -q "wpca run --resume" "$tmp/stop.out"; then
-    ok "Ctrl-C stopped the run cleanly after cycle $last (beliefs saved)"
+  # Exit 130: interrupted, not finished (0 is for a program that finished).
+  if [ "$status" -eq 130 ] && grep -q '"finish": "stopped"' "$tmp/stopped/run.json" && grep -q "wpca run --resume" "$tmp/stop.out"; then
+    ok "Ctrl-C stopped the run cleanly after cycle $last (beliefs saved, exit 130)"
   else
     fail "Ctrl-C: exit $status"; tail -5 "$tmp/stop.out" "$tmp/stop.err"; cat "$tmp/stopped/run.json"
   fi

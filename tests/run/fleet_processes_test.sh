@@ -27,8 +27,14 @@ a_corner=$(grep -o "the true room corner ([0-9.-]*, [0-9.-]*)" "$tmp/fleet/alpha
 b_corner=$(grep -o "the true room corner ([0-9.-]*, [0-9.-]*)" "$tmp/fleet/bravo.log" | head -1)
 [ -n "$a_corner" ] && [ "$a_corner" = "$b_corner" ] && ok "both robots' world frames are at $a_corner" \
   || fail "alpha: '$a_corner', bravo: '$b_corner'"
+# `wpca beliefs --source alpha` lists exactly the beliefs the adoption added (a
+# merged one keeps bravo's provenance): its count is the "N added" of the line
+# "adopted the belief set of 'alpha': R received, N added, M merged, S skipped".
 n_from_alpha=$(grep -o "adopted from 'alpha': [0-9]*" "$tmp/example.log" | grep -o "[0-9]*$" || echo 0)
-[ "$n_from_alpha" -ge 3 ] && ok "wpca beliefs --source alpha lists $n_from_alpha beliefs" || fail "wpca beliefs --source alpha lists $n_from_alpha beliefs"
+adoption=$(grep -o "adopted the belief set of 'alpha': [0-9]* received, [0-9]* added, [0-9]* merged, [0-9]* skipped" "$tmp/example.log" | tail -1)
+n_added=$(sed -E 's/.* ([0-9]+) added, .*/\1/' <<<"$adoption")
+[[ -n $adoption && $n_added -gt 0 && $n_from_alpha -eq $n_added ]] && ok "wpca beliefs --source alpha lists the $n_from_alpha beliefs the adoption added ($adoption)" \
+  || fail "wpca beliefs --source alpha lists $n_from_alpha beliefs; the adoption said: '${adoption:-nothing}'"
 grep -q '"robot": "alpha"' "$tmp/fleet/fleet.json" && ok "wpca fleet --json listed alpha" || fail "wpca fleet --json did not list alpha"
 
 # --- 1b. look-alike corners: ambiguous, never guessed -------------------------------

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -138,6 +139,7 @@ struct Scores {
   double true_score = NAN, best_wrong = NAN;
   sharing::CornerMatcher::Decision decision;
   int accepted_room_corner = -1;  // the room corner of the accepted matcher corner
+  int best_room_corner = -1, second_room_corner = -1;  // the room corners of the decision's best and second (-1: none)
   std::string line;
 };
 
@@ -166,6 +168,12 @@ Scores score_candidates(const sharing::CornerImage& reference, int true_corner, 
       s.best_wrong = scored.score;
   }
   s.decision = matcher->decision();
+  const auto room_corner = [&](int matcher_corner) {
+    return matcher_corner >= 0 && static_cast<std::size_t>(matcher_corner) < room_corner_of.size() ? room_corner_of[static_cast<std::size_t>(matcher_corner)]
+                                                                                                 : -1;
+  };
+  s.best_room_corner = room_corner(s.decision.best);
+  s.second_room_corner = room_corner(s.decision.second);
   if (s.decision.kind == sharing::CornerMatcher::Decision::Kind::Accepted) s.accepted_room_corner = room_corner_of.at(static_cast<std::size_t>(s.decision.best));
   return s;
 }
@@ -228,8 +236,12 @@ TEST(FleetMatching, CornersThatLookAlikeAreAmbiguousNeverAWrongCorner) {
     EXPECT_NE(s.decision.kind, sharing::CornerMatcher::Decision::Kind::Accepted) << line;
     if (s.decision.kind == sharing::CornerMatcher::Decision::Kind::Ambiguous) {
       ++ambiguous;
-      // The two alike are the two twins.
+      // The two alike are the two twins: the best and the second are the
+      // room corners at (0,0) and (6,5), in either order.
       EXPECT_NE(s.decision.describe().find("ambiguous"), std::string::npos);
+      const std::set<int> alike{s.best_room_corner, s.second_room_corner};
+      EXPECT_EQ(alike, (std::set<int>{twin, other_twin})) << "best is room corner " << s.best_room_corner << ", second " << s.second_room_corner
+                                                          << "; the twins are " << twin << " and " << other_twin << "; " << line;
     }
   }
   EXPECT_GE(ambiguous, 4);

@@ -84,27 +84,60 @@ TEST(Bayes, BadEvidenceIsAnError) {
 
 TEST(Bayes, AWideNodeIsLinearAndItsChildrenAgree) {
   // A fuzz-found hang (e wr Z99999): each child's message used to take the
-  // product over all its siblings. Now prefix and suffix products: one child
-  // seen, every other child of the node has the same posterior, and a child
-  // of a three-child node matches the small network's value.
+  // product over all its siblings. Now prefix and suffix products. With the
+  // first two children of the wide node seen present and its last child seen
+  // absent, the parent R and every other child C follow in closed form
+  // (unobserved siblings sum out): with prior pi and CPT a = P(C | R),
+  // b = P(C | not R),
+  //   P(R | e) = pi a^2 (1 - a) / (pi a^2 (1 - a) + (1 - pi) b^2 (1 - b)),
+  //   P(C | e) = P(R | e) a + (1 - P(R | e)) b,
+  // whatever the number of siblings: a child of a four-child node with the
+  // same evidence has the same posterior.
   auto wide = BayesNetwork::from_wp(parse_wp("e wr Z2 wr Z20000"));
   ASSERT_TRUE(wide) << wide.error().message;
-  auto small = BayesNetwork::from_wp(parse_wp("e wr Z2 wr Z3"));
-  ASSERT_TRUE(small);
+  auto small = BayesNetwork::from_wp(parse_wp("e wr Z2 wr Z4"));
+  ASSERT_TRUE(small) << small.error().message;
+
+  struct Want {
+    double parent, sibling;
+  };
+  auto closed_form = [](const BayesNode& parent, const BayesNode& child) {
+    const double pi = parent.prior, a = child.p_if_parent, b = child.p_if_not_parent;
+    const double r = pi * a * a * (1 - a) / (pi * a * a * (1 - a) + (1 - pi) * b * b * (1 - b));
+    return Want{r, r * a + (1 - r) * b};
+  };
+  // The wide node's children: the first two seen present, the last seen
+  // absent, and three unobserved ones (the third, the middle, the second to last).
   const auto& nodes = wide->nodes();
-  std::string seen, other_a, other_b;
-  for (const auto& node : nodes)
-    if (node.parent >= 0 && nodes[static_cast<std::size_t>(node.parent)].children.size() > 100) {
-      if (seen.empty()) seen = node.id;
-      else if (other_a.empty()) other_a = node.id;
-      else other_b = node.id;
-    }
-  ASSERT_FALSE(other_b.empty());
-  auto post = wide->posteriors({{seen, true}});
+  ASSERT_EQ(nodes[0].children.size(), 20000u);
+  const auto& children = nodes[0].children;
+  const auto child = [&](std::size_t k) -> const BayesNode& { return nodes[static_cast<std::size_t>(children[k])]; };
+  auto post = wide->posteriors({{child(0).id, true}, {child(1).id, true}, {child(19999).id, false}});
   ASSERT_TRUE(post) << post.error().message;
-  EXPECT_NEAR((*post)[static_cast<std::size_t>(wide->find(other_a))], (*post)[static_cast<std::size_t>(wide->find(other_b))], 1e-12);
-  EXPECT_GT((*post)[static_cast<std::size_t>(wide->find(seen))], 0.999);
-  EXPECT_TRUE(small->posteriors({}));
+  const Want want = closed_form(nodes[0], child(2));
+  EXPECT_NEAR((*post)[0], want.parent, 1e-12);
+  for (const std::size_t k : {std::size_t{2}, std::size_t{10000}, std::size_t{19998}}) {
+    EXPECT_EQ(child(k).p_if_parent, child(2).p_if_parent);
+    EXPECT_EQ(child(k).p_if_not_parent, child(2).p_if_not_parent);
+    EXPECT_NEAR((*post)[static_cast<std::size_t>(children[k])], want.sibling, 1e-12) << "child " << child(k).id;
+  }
+  EXPECT_EQ((*post)[static_cast<std::size_t>(children[0])], 1.0);
+  EXPECT_EQ((*post)[static_cast<std::size_t>(children[1])], 1.0);
+  EXPECT_EQ((*post)[static_cast<std::size_t>(children[19999])], 0.0);
+  // The evidence moved them: not the prior's values.
+  auto prior = wide->posteriors({});
+  ASSERT_TRUE(prior);
+  EXPECT_GT(std::abs((*prior)[static_cast<std::size_t>(children[10000])] - want.sibling), 0.01);
+
+  // The four-child node: 1.1 and 1.2 present, 1.4 absent; 1.3 as the wide node's middle child.
+  auto few = small->posteriors({{"1.1", true}, {"1.2", true}, {"1.4", false}});
+  ASSERT_TRUE(few) << few.error().message;
+  const auto& small_nodes = small->nodes();
+  const auto third = static_cast<std::size_t>(small->find("1.3"));
+  const Want small_want = closed_form(small_nodes[0], small_nodes[third]);
+  EXPECT_NEAR((*few)[0], small_want.parent, 1e-12);
+  EXPECT_NEAR((*few)[third], small_want.sibling, 1e-12);
+  EXPECT_NEAR((*few)[third], (*post)[static_cast<std::size_t>(children[10000])], 1e-12);
 }
 
 }  // namespace

@@ -354,6 +354,21 @@ Expected<CameraIntrinsics> check_intrinsics(const CameraIntrinsics& c, const std
     if (!std::isfinite(x)) return invalid(fmt::format("{} {} must be a finite number, got {}", at, name, x));
   if (c.fx == 0) return invalid(fmt::format("{} fx must be nonzero (negative is allowed), got 0", at));
   if (c.fy == 0) return invalid(fmt::format("{} fy must be nonzero (negative is allowed), got 0", at));
+  // Plausible for a pinhole camera: a focal length of at most 100 image
+  // sides (a field of view above ~0.6 deg) and the principal point within an
+  // image side of the image. The size unknown: the largest image (8192).
+  const double w = unknown ? 8192.0 : c.width, h = unknown ? 8192.0 : c.height;
+  const std::string of = unknown ? "the largest image side (8192 px; the size is not known yet)" : "";
+  if (std::abs(c.fx) > 100 * w)
+    return invalid(fmt::format("{} fx {:g} is implausible: |fx| must be at most 100 x {} ({:g} px)", at, c.fx,
+                               unknown ? of : fmt::format("the width ({} px)", c.width), 100 * w));
+  if (std::abs(c.fy) > 100 * h)
+    return invalid(fmt::format("{} fy {:g} is implausible: |fy| must be at most 100 x {} ({:g} px)", at, c.fy,
+                               unknown ? of : fmt::format("the height ({} px)", c.height), 100 * h));
+  if (c.cx < -w || c.cx > 2 * w)
+    return invalid(fmt::format("{} cx {:g} is implausible: the principal point must lie within {:g}..{:g} px{}", at, c.cx, -w, 2 * w, unknown ? " (the size is not known yet)" : ""));
+  if (c.cy < -h || c.cy > 2 * h)
+    return invalid(fmt::format("{} cy {:g} is implausible: the principal point must lie within {:g}..{:g} px{}", at, c.cy, -h, 2 * h, unknown ? " (the size is not known yet)" : ""));
   if (!std::isfinite(c.min_range_m) || !std::isfinite(c.max_range_m) || c.min_range_m < 0 || c.max_range_m <= c.min_range_m)
     return invalid(fmt::format("{} range must satisfy 0 <= min < max metres, got {} and {}", at, c.min_range_m, c.max_range_m));
   return c;

@@ -425,6 +425,9 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
         r.notes_.push_back(fmt::format("camera: the images are {}x{}: principal point ({}, {}) assumed at the centre", w, h, r.camera_.depth.cx, r.camera_.depth.cy));
       }
     }
+    // A camera of unknown size (--intrinsics) is checked again now that the size is known (|fx| <= 100 x width, ...).
+    if (options.camera && r.camera_.depth.width > 0)
+      if (auto checked = check_intrinsics(r.camera_.depth, r.camera_.source.empty() ? "the camera" : r.camera_.source, ""); !checked) return checked.error();
     if (r.camera_.rgb && r.camera_.rgb->width == 0) {
       r.camera_.rgb->width = r.camera_.depth.width, r.camera_.rgb->height = r.camera_.depth.height;
       r.notes_.push_back(fmt::format("camera: the RGB camera is taken to be {}x{} like the depth images", r.camera_.rgb->width, r.camera_.rgb->height));

@@ -3,9 +3,27 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "wpca/robot/recording.hpp"
 
 namespace wpca::robot::sim {
+
+Expected<std::monostate> check_start(const World& world, const Pose2& pose, double radius_m) {
+  if (!std::isfinite(pose.x_m) || !std::isfinite(pose.y_m) || !std::isfinite(pose.yaw_rad))
+    return Error{ErrorCode::Invalid, fmt::format("start pose ({}, {}, {} rad) must be finite numbers", pose.x_m, pose.y_m, pose.yaw_rad)};
+  const Eigen::Vector2d xy(pose.x_m, pose.y_m);
+  if (!world.inside(xy)) {
+    Eigen::AlignedBox2d box;
+    for (const auto& p : world.outline()) box.extend(p);
+    return Error{ErrorCode::Invalid, fmt::format("start pose ({:.2f}, {:.2f}) is outside the world '{}' (its room spans x {:.2f}..{:.2f}, y {:.2f}..{:.2f} m)",
+                                                 pose.x_m, pose.y_m, world.name(), box.min().x(), box.max().x(), box.min().y(), box.max().y())};
+  }
+  if (world.collides(xy, radius_m))
+    return Error{ErrorCode::Invalid, fmt::format("start pose ({:.2f}, {:.2f}) is inside a wall or an obstacle of world '{}' (the robot is {:.2f} m in radius)",
+                                                 pose.x_m, pose.y_m, world.name(), radius_m)};
+  return std::monostate{};
+}
 
 Eigen::Isometry3d Pose2::isometry() const {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();

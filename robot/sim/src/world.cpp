@@ -450,6 +450,8 @@ std::optional<Hit> World::intersect(const Vector3d& o, const Vector3d& d, double
   return best;
 }
 
+bool World::inside(const Vector2d& xy) const { return std::isfinite(xy.x()) && std::isfinite(xy.y()) && inside_2d(outline_, xy); }
+
 bool World::collides(const Vector2d& xy, double radius) const {
   if (!inside_2d(outline_, xy)) return true;
   for (std::size_t i = 0; i < outline_.size(); ++i)

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
 #include "wpca/wplang/ast.hpp"
 
@@ -19,9 +20,7 @@ Expected<std::unique_ptr<SimRig>> SimRig::create(const lang::Program& program, c
   auto world = robot::sim::World::load(options.world_path, options.world_name);
   if (!world) return world.error();
   rig->world_ = std::make_unique<robot::sim::World>(std::move(*world));
-  if (rig->world_->collides({options.start.x_m, options.start.y_m}, options.motion.model.robot_radius_m))
-    return Error{ErrorCode::Invalid, fmt::format("start pose ({:.2f}, {:.2f}) is inside a wall or an obstacle of world '{}'", options.start.x_m,
-                                                 options.start.y_m, rig->world_->name())};
+  if (auto ok = robot::sim::check_start(*rig->world_, options.start, options.motion.model.robot_radius_m); !ok) return ok.error();
   auto store = beliefs::BeliefStore::from_program(options.robot_id, program, [] {
     beliefs::RevisionConfig c;
     c.adopt_world_frame_on_sight = false;  // state 14 adopts it (§3.6.7)

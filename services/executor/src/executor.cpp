@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -120,6 +121,7 @@ struct Executor::Impl {
   std::vector<std::string> done;
   std::string no_goal = "", no_plan = "";
   std::optional<sharing::CornerMatcher> matcher;  // with options.fleet_reference
+  bool ports_failed = false;  // Finish::Failed came from Ports::run
 
   // Fleet sharing, scenario 1 (thesis §5.5.1): scores this TakeData's world
   // frame candidate against the reference (Eq. 5.6) and hides it from the
@@ -315,6 +317,10 @@ struct Executor::Impl {
     return Error{ErrorCode::Invalid, fmt::format("plan {}: 64 transitions without an action (a loop that never acts)", p.name)};
   }
 
+  // Whether the run may pause now, `deferred` cycles after it was asked to.
+  bool pausable(std::uint64_t deferred) const { return !options.may_pause || deferred >= options.max_deferred_cycles || options.may_pause(); }
+  std::optional<std::uint64_t> stop_asked_at;  // the cycle count when stop() first said so
+
   void fail_plan(const std::string& message) {
     ++failures;
     why = fmt::format("plan {} failed: {}", plan_name(), message);
@@ -326,7 +332,7 @@ struct Executor::Impl {
   Finish step(CycleReport& report) {
     report = {};
     if (finish != Finish::Running) return finish;
-    if (cycle_count >= options.max_cycles) {
+    if (cycle_count >= options.max_cycles && pausable(cycle_count - options.max_cycles)) {
       why = fmt::format("{} cycles without finishing (--max-cycles)", cycle_count);
       return finish = Finish::MaxCycles;
     }
@@ -398,6 +404,7 @@ struct Executor::Impl {
     ++cycle_count;
     if (!result) {
       why = fmt::format("cycle {} ({}): {}", report.seq, report.action, result.error().message);
+      ports_failed = true;
       return finish = Finish::Failed;
     }
     if (command.kind == Command::Kind::TakeData) report.match = match(*result);
@@ -458,20 +465,110 @@ Expected<std::unique_ptr<Executor>> Executor::create(lang::PlanProgram program, 
   return std::unique_ptr<Executor>(new Executor(std::move(impl)));
 }
 
+Expected<std::monostate> Executor::check(const lang::PlanProgram& program, const ExecutorOptions& options, const IntentionState* resume) {
+  // create() against ports that never run a cycle.
+  struct NoPorts final : Ports {
+    BeliefView view;
+    Expected<CycleResult> run(std::uint64_t, const Command&) override { return Error{ErrorCode::Internal, "Executor::check runs no cycle"}; }
+    const BeliefView& beliefs() const override { return view; }
+  } ports;
+  auto made = create(program, ports, options);
+  if (!made) return made.error();
+  if (resume) return (*made)->resume(*resume);
+  return std::monostate{};
+}
+
 Finish Executor::step(CycleReport& report) { return impl_->step(report); }
 
 Finish Executor::run(const std::function<void(const CycleReport&)>& on_cycle, const std::function<bool()>& stop) {
   CycleReport report;
   for (;;) {
-    if (stop && stop()) {
-      impl_->why = "stopped (interrupted)";
-      return impl_->finish = Finish::Stopped;
+    if (stop && (impl_->stop_asked_at || stop())) {
+      if (!impl_->stop_asked_at) impl_->stop_asked_at = impl_->cycle_count;
+      if (impl_->pausable(impl_->cycle_count - *impl_->stop_asked_at)) {
+        impl_->why = "stopped (interrupted)";
+        return impl_->finish = Finish::Stopped;
+      }
     }
     const Finish f = step(report);
     if (report.seq != 0 && on_cycle) on_cycle(report);
     if (f != Finish::Running) return f;
   }
 }
+
+IntentionState Executor::intention() const {
+  const Impl& m = *impl_;
+  IntentionState s;
+  s.goal = m.goal >= 0 ? m.program.goals[static_cast<std::size_t>(m.goal)].name : "";
+  if (m.plan >= 0) {
+    const auto& p = m.program.plans[static_cast<std::size_t>(m.plan)];
+    s.plan = p.name;
+    if (m.state >= 0 && static_cast<std::size_t>(m.state) < p.states.size()) s.state = p.states[static_cast<std::size_t>(m.state)].name;
+    else if (m.state == lang::kDone) s.state = "done";
+    s.target = m.target >= 0 && static_cast<std::size_t>(m.target) < p.states.size() ? p.states[static_cast<std::size_t>(m.target)].name : "done";
+    s.pending = m.queue;
+  }
+  s.plan_started = m.forced_plan_started;
+  s.bumped = m.context.last_bumped;
+  s.failures = m.failures;
+  s.plans_done = m.done;
+  s.percept = m.context.percept;
+  if (s.percept) {
+    for (auto& p : s.percept->planes) p.pixels.clear();
+    for (auto& c : s.percept->cylinders) c.pixels.clear();
+  }
+  return s;
+}
+
+Expected<std::monostate> Executor::resume(const IntentionState& s) {
+  Impl& m = *impl_;
+  if (m.cycle_count > 0 || m.finish != Finish::Running) return Error{ErrorCode::Invalid, "resume: the executor has run already"};
+  int plan = -1, goal = -1;
+  std::int32_t state = 0, target = lang::kDone;
+  if (!s.plan.empty()) {
+    const auto* p = m.program.find_plan(s.plan);
+    if (!p) return Error{ErrorCode::NotFound, fmt::format("resume: the program has no plan '{}' (the saved intention's)", s.plan)};
+    if (!m.options.plan.empty() && m.options.plan != s.plan)
+      return Error{ErrorCode::Invalid, fmt::format("resume: the saved intention is plan '{}', not --plan {}", s.plan, m.options.plan)};
+    plan = static_cast<int>(p - m.program.plans.data());
+    auto index = [&](const std::string& name, const char* what) -> Expected<std::int32_t> {
+      if (name == "done") return lang::kDone;
+      for (std::size_t i = 0; i < p->states.size(); ++i)
+        if (p->states[i].name == name) return static_cast<std::int32_t>(i);
+      return Error{ErrorCode::NotFound, fmt::format("resume: plan '{}' has no state '{}' (the saved intention's {})", s.plan, name, what)};
+    };
+    auto st = index(s.state, "state");
+    if (!st) return st.error();
+    auto tg = index(s.target.empty() ? "done" : s.target, "target");
+    if (!tg) return tg.error();
+    if (*st == lang::kDone && !s.pending.empty()) return Error{ErrorCode::Invalid, "resume: cycles pending in a plan that is done"};
+    state = *st;
+    target = *tg;
+    if (!s.goal.empty()) {
+      for (std::size_t g = 0; g < m.program.goals.size(); ++g)
+        if (m.program.goals[g].name == s.goal) goal = static_cast<int>(g);
+      if (goal < 0) return Error{ErrorCode::NotFound, fmt::format("resume: the program has no goal '{}' (the saved intention's)", s.goal)};
+      if (m.program.goals[static_cast<std::size_t>(goal)].plan_index != plan)
+        return Error{ErrorCode::Invalid, fmt::format("resume: goal '{}' does not achieve plan '{}'", s.goal, s.plan)};
+    }
+  } else if (!s.pending.empty() || !s.goal.empty()) {
+    return Error{ErrorCode::Invalid, "resume: a saved intention without a plan has a goal or pending cycles"};
+  }
+  if (s.failures < 0) return Error{ErrorCode::Invalid, fmt::format("resume: failures must be >= 0, got {}", s.failures)};
+  m.plan = plan;
+  m.goal = goal;
+  m.state = state;
+  m.target = target;
+  m.queue = s.pending;
+  m.forced_plan_started = s.plan_started || (!m.options.plan.empty() && plan >= 0);
+  m.context.last_bumped = s.bumped;
+  m.failures = s.failures;
+  m.done = s.plans_done;
+  m.context.percept = s.percept;
+  return std::monostate{};
+}
+
+bool Executor::failed_in_ports() const { return impl_->finish == Finish::Failed && impl_->ports_failed; }
 
 const std::string& Executor::why() const { return impl_->why; }
 std::uint64_t Executor::next_seq() const { return impl_->seq; }
@@ -502,6 +599,241 @@ Expected<LoadedProgram> load_program(const std::string& path) {
   loaded.plans = lang::lower_plans(loaded.program, *skills, {}, sink);
   if (sink.has_errors()) return Error{ErrorCode::Parse, fmt::format("{}: the plans do not lower to the IR", path)};
   return loaded;
+}
+
+}  // namespace wpca::executor
+
+// --- the intention as JSON (run.json) ---------------------------------------------
+
+namespace wpca::executor {
+
+namespace {
+using nlohmann::json;
+
+// Doubles round-trip through nlohmann's shortest exact form; the non-finite
+// ones (an open path ahead is +inf) as strings.
+json num(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  return x;
+}
+double num_of(const json& j) {
+  if (j.is_string()) {
+    const auto s = j.get<std::string>();
+    if (s == "inf") return std::numeric_limits<double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<double>::infinity();
+    if (s == "nan") return std::numeric_limits<double>::quiet_NaN();
+    throw std::invalid_argument(fmt::format("\"{}\" is not a number", s));
+  }
+  return j.get<double>();
+}
+json vec(const Eigen::Vector3d& v) { return json::array({num(v.x()), num(v.y()), num(v.z())}); }
+Eigen::Vector3d vec_of(const json& j) {
+  if (!j.is_array() || j.size() != 3) throw std::invalid_argument("a vector must have 3 numbers");
+  return {num_of(j[0]), num_of(j[1]), num_of(j[2])};
+}
+json mat(const Eigen::Isometry3d& t) {
+  json a = json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(num(t.matrix()(r, c)));
+  return a;
+}
+Eigen::Isometry3d mat_of(const json& j) {
+  if (!j.is_array() || j.size() != 16) throw std::invalid_argument("a transform must have 16 numbers (row-major 4x4)");
+  Eigen::Isometry3d t;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) t.matrix()(r, c) = num_of(j[static_cast<std::size_t>(4 * r + c)]);
+  return t;
+}
+
+const char* kind_name(Command::Kind k) {
+  switch (k) {
+    case Command::Kind::TakeData: return "take_data";
+    case Command::Kind::Rotate: return "rotate";
+    case Command::Kind::Translate: return "translate";
+    case Command::Kind::Store: return "store";
+  }
+  return "?";
+}
+
+json command_json(const Command& c) {
+  json j{{"kind", kind_name(c.kind)}};
+  if (c.kind == Command::Kind::Rotate) j["radians"] = num(c.value);
+  if (c.kind == Command::Kind::Translate) j["metres"] = num(c.value);
+  if (c.kind == Command::Kind::Store) j["store"] = beliefs::store_command_name(c.store);
+  return j;
+}
+
+Command command_of(const json& j) {
+  const auto kind = j.at("kind").get<std::string>();
+  if (kind == "take_data") return take_data();
+  if (kind == "rotate") return rotate(num_of(j.at("radians")));
+  if (kind == "translate") return translate(num_of(j.at("metres")));
+  if (kind == "store") {
+    const auto name = j.at("store").get<std::string>();
+    for (int i = 0; i < 256; ++i) {
+      const auto c = static_cast<beliefs::StoreCommand>(i);
+      if (name == beliefs::store_command_name(c)) return store_command(c);
+    }
+    throw std::invalid_argument(fmt::format("unknown store command \"{}\"", name));
+  }
+  throw std::invalid_argument(fmt::format("unknown command kind \"{}\" (take_data, rotate, translate, store)", kind));
+}
+
+const char* status_text(perception::Status s) {
+  switch (s) {
+    case perception::Status::Ok: return "ok";
+    case perception::Status::EmptyFrame: return "empty_frame";
+    case perception::Status::NoPlanes: return "no_planes";
+    case perception::Status::NoFloor: return "no_floor";
+  }
+  return "?";
+}
+perception::Status status_of(const std::string& s) {
+  for (auto v : {perception::Status::Ok, perception::Status::EmptyFrame, perception::Status::NoPlanes, perception::Status::NoFloor})
+    if (s == status_text(v)) return v;
+  throw std::invalid_argument(fmt::format("unknown percept status \"{}\"", s));
+}
+}  // namespace
+
+nlohmann::json to_json(const perception::WpSet& w) {
+  json planes = json::array(), cylinders = json::array(), lines = json::array(), points = json::array();
+  for (const auto& p : w.planes)
+    planes.push_back({{"normal", vec(p.normal)}, {"offset_m", num(p.offset_m)}, {"rms_m", num(p.rms_m)}, {"support", p.support},
+                      {"centroid", vec(p.centroid)}, {"area_m2", num(p.area_m2)},
+                      {"extent_m", json::array({num(p.extent_m.x()), num(p.extent_m.y())})}, {"extent_axis", vec(p.extent_axis)}});
+  for (const auto& c : w.cylinders)
+    cylinders.push_back({{"axis_point", vec(c.axis_point)}, {"axis", vec(c.axis)}, {"radius_m", num(c.radius_m)}, {"length_m", num(c.length_m)},
+                         {"rms_m", num(c.rms_m)}, {"support", c.support}, {"area_m2", num(c.area_m2)}, {"convex", c.convex}});
+  for (const auto& l : w.lines)
+    lines.push_back({{"point", vec(l.point)}, {"direction", vec(l.direction)}, {"plane_a", l.plane_a}, {"plane_b", l.plane_b},
+                     {"uncertainty", num(l.uncertainty)}, {"t_min", num(l.t_min)}, {"t_max", num(l.t_max)}, {"bounded", l.bounded}});
+  for (const auto& p : w.points)
+    points.push_back({{"position", vec(p.position)}, {"planes", json::array({p.plane_a, p.plane_b, p.plane_c})}, {"uncertainty", num(p.uncertainty)},
+                      {"corner", static_cast<int>(p.corner)}});
+  json j{{"status", status_text(w.status)}, {"message", w.message}, {"planes", planes}, {"cylinders", cylinders}, {"lines", lines},
+         {"points", points}, {"floor", w.floor}, {"clear_ahead_m", num(w.clear_ahead_m)}, {"floor_ahead_m", num(w.floor_ahead_m)}};
+  if (w.world_frame) {
+    const auto& f = *w.world_frame;
+    j["world_frame"] = {{"robot_T_world", mat(f.robot_T_world)},
+                        {"planes", json::array({f.planes[0], f.planes[1], f.planes[2]})},
+                        {"score", num(f.score)},
+                        {"uncertainty", json::array({num(f.uncertainty[0]), num(f.uncertainty[1]), num(f.uncertainty[2])})}};
+  }
+  return j;
+}
+
+Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j) {
+  try {
+    perception::WpSet w;
+    w.status = status_of(j.at("status").get<std::string>());
+    w.message = j.at("message").get<std::string>();
+    for (const auto& p : j.at("planes")) {
+      perception::Plane x;
+      x.normal = vec_of(p.at("normal"));
+      x.offset_m = num_of(p.at("offset_m"));
+      x.rms_m = num_of(p.at("rms_m"));
+      x.support = p.at("support").get<std::size_t>();
+      x.centroid = vec_of(p.at("centroid"));
+      x.area_m2 = num_of(p.at("area_m2"));
+      const auto& e = p.at("extent_m");
+      if (!e.is_array() || e.size() != 2) throw std::invalid_argument("extent_m must have 2 numbers");
+      x.extent_m = {num_of(e[0]), num_of(e[1])};
+      x.extent_axis = vec_of(p.at("extent_axis"));
+      w.planes.push_back(std::move(x));
+    }
+    for (const auto& c : j.at("cylinders")) {
+      perception::Cylinder x;
+      x.axis_point = vec_of(c.at("axis_point"));
+      x.axis = vec_of(c.at("axis"));
+      x.radius_m = num_of(c.at("radius_m"));
+      x.length_m = num_of(c.at("length_m"));
+      x.rms_m = num_of(c.at("rms_m"));
+      x.support = c.at("support").get<std::size_t>();
+      x.area_m2 = num_of(c.at("area_m2"));
+      x.convex = c.at("convex").get<bool>();
+      w.cylinders.push_back(std::move(x));
+    }
+    for (const auto& l : j.at("lines")) {
+      perception::Line x;
+      x.point = vec_of(l.at("point"));
+      x.direction = vec_of(l.at("direction"));
+      x.plane_a = l.at("plane_a").get<int>();
+      x.plane_b = l.at("plane_b").get<int>();
+      x.uncertainty = num_of(l.at("uncertainty"));
+      x.t_min = num_of(l.at("t_min"));
+      x.t_max = num_of(l.at("t_max"));
+      x.bounded = l.at("bounded").get<bool>();
+      w.lines.push_back(std::move(x));
+    }
+    for (const auto& p : j.at("points")) {
+      perception::Point x;
+      x.position = vec_of(p.at("position"));
+      const auto& planes = p.at("planes");
+      if (!planes.is_array() || planes.size() != 3) throw std::invalid_argument("a point's planes must be 3 indices");
+      x.plane_a = planes[0].get<int>(), x.plane_b = planes[1].get<int>(), x.plane_c = planes[2].get<int>();
+      x.uncertainty = num_of(p.at("uncertainty"));
+      const int corner = p.at("corner").get<int>();
+      if (corner < 0 || corner > 2) throw std::invalid_argument(fmt::format("corner kind {} (0 unknown, 1 concave, 2 convex)", corner));
+      x.corner = static_cast<geom::CornerKind>(corner);
+      w.points.push_back(std::move(x));
+    }
+    w.floor = j.at("floor").get<int>();
+    if (w.floor < -1 || w.floor >= static_cast<int>(w.planes.size())) throw std::invalid_argument(fmt::format("floor {} is not a plane's index", w.floor));
+    w.clear_ahead_m = num_of(j.at("clear_ahead_m"));
+    w.floor_ahead_m = num_of(j.at("floor_ahead_m"));
+    if (j.contains("world_frame")) {
+      const auto& f = j.at("world_frame");
+      perception::WorldFrame x;
+      x.robot_T_world = mat_of(f.at("robot_T_world"));
+      const auto& planes = f.at("planes");
+      const auto& u = f.at("uncertainty");
+      if (!planes.is_array() || planes.size() != 3 || !u.is_array() || u.size() != 3)
+        throw std::invalid_argument("the world frame's planes and uncertainty must have 3 entries");
+      for (std::size_t i = 0; i < 3; ++i) {
+        x.planes[i] = planes[i].get<int>();
+        x.uncertainty[i] = num_of(u[i]);
+      }
+      x.score = num_of(f.at("score"));
+      w.world_frame = x;
+    }
+    return w;
+  } catch (const std::exception& e) {
+    return Error{ErrorCode::Parse, fmt::format("percept: {}", e.what())};
+  }
+}
+
+nlohmann::json to_json(const IntentionState& s) {
+  json pending = json::array();
+  for (const auto& c : s.pending) pending.push_back(command_json(c));
+  json j{{"goal", s.goal},       {"plan", s.plan},         {"state", s.state},       {"target", s.target},
+         {"pending", pending},   {"plan_started", s.plan_started}, {"bumped", s.bumped}, {"failures", s.failures},
+         {"plans_done", s.plans_done}};
+  j["percept"] = s.percept ? to_json(*s.percept) : json();
+  return j;
+}
+
+Expected<IntentionState> intention_from_json(const nlohmann::json& j) {
+  try {
+    IntentionState s;
+    s.goal = j.at("goal").get<std::string>();
+    s.plan = j.at("plan").get<std::string>();
+    s.state = j.at("state").get<std::string>();
+    s.target = j.at("target").get<std::string>();
+    for (const auto& c : j.at("pending")) s.pending.push_back(command_of(c));
+    s.plan_started = j.at("plan_started").get<bool>();
+    s.bumped = j.at("bumped").get<bool>();
+    s.failures = j.at("failures").get<int>();
+    s.plans_done = j.at("plans_done").get<std::vector<std::string>>();
+    if (const auto& p = j.at("percept"); !p.is_null()) {
+      auto w = wp_set_from_json(p);
+      if (!w) return w.error();
+      s.percept = std::move(*w);
+    }
+    return s;
+  } catch (const std::exception& e) {
+    return Error{ErrorCode::Parse, fmt::format("intention: {}", e.what())};
+  }
 }
 
 }  // namespace wpca::executor

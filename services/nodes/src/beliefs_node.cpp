@@ -407,6 +407,11 @@ beliefs::StoreState BeliefsNode::state() const {
   return impl_->store->state();
 }
 
+bool BeliefsNode::world_frame_pending() const {
+  std::scoped_lock lock(impl_->mutex);
+  return impl_->store->world_frame_pending();
+}
+
 std::string BeliefsNode::failure() const {
   std::scoped_lock lock(impl_->failure_mutex);
   return impl_->failure;

@@ -10,6 +10,7 @@
 #include "common.hpp"
 #include "convert.hpp"
 #include "wpca/nodes/nodes.hpp"
+#include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
 #include "wpca/robot/sim/world.hpp"
 
@@ -213,9 +214,7 @@ Expected<std::unique_ptr<MotionNode>> MotionNode::start(const NodeOptions& optio
   if (!world) return world.error();
   impl->world = std::make_unique<robot::sim::World>(std::move(*world));
   const robot::sim::Pose2 start = spec.drive ? spec.drive->pose : spec.start;
-  if (impl->world->collides({start.x_m, start.y_m}, config.model.robot_radius_m))
-    return Error{ErrorCode::Invalid, fmt::format("start pose ({:.2f}, {:.2f}) is inside a wall or an obstacle of world '{}'", start.x_m, start.y_m,
-                                                 impl->world->name())};
+  if (auto ok = robot::sim::check_start(*impl->world, start, config.model.robot_radius_m); !ok) return ok.error();
   auto drive = std::make_unique<robot::sim::DifferentialDrive>(impl->world.get(), spec.start, spec.seed, config.model);
   if (spec.drive) drive->restore(*spec.drive);
   impl->drive = drive.get();

@@ -17,7 +17,10 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "wpca/beliefs/belief.hpp"
 #include "wpca/beliefs/store.hpp"
@@ -120,6 +123,13 @@ struct ExecutorOptions {
     sharing::MatchConfig match;
   };
   std::optional<FleetReference> fleet_reference;
+  // Whether the run may pause after this cycle (stop() or max_cycles): false
+  // while the services hold state a saved run would lose (the store's
+  // world-frame candidate, kept in memory until a cycle adopts or drops it).
+  // The run then goes on until it may pause, at most max_deferred_cycles
+  // more cycles. Empty: it may always pause.
+  std::function<bool()> may_pause;
+  std::uint64_t max_deferred_cycles = 10;
 };
 
 // One cycle as the progress line prints it.
@@ -138,12 +148,43 @@ struct CycleReport {
 enum class Finish { Running, Terminated, PlanDone, NoGoal, MaxCycles, Stopped, Failed, Ambiguous };
 [[nodiscard]] const char* finish_name(Finish finish);
 
+// The intention between two cycles: what a run saves to continue exactly
+// where it stopped (wpca run --resume, run.json). Executor::intention()
+// exports it, Executor::resume() imports it into a fresh executor of the
+// same program.
+struct IntentionState {
+  std::string goal;    // the goal the intention serves ("" with --plan, or no intention)
+  std::string plan;    // "" : no intention (the next cycle chooses one)
+  std::string state;   // the FSM state the robot is in (whose transition is under way when `pending` is not empty)
+  std::string target;  // the state that transition leads to ("done": the plan's end)
+  // The transition's cycles not yet run: the rest of a `trace` (its
+  // queued rotations and translations) or of a state's actions.
+  std::vector<Command> pending;
+  bool plan_started = false;  // --plan: the plan has started (it runs once)
+  bool bumped = false;        // the last translation bumped: the next cycle backs off first (§3.6.6)
+  int failures = 0;           // plan failures in a row
+  std::vector<std::string> plans_done;
+  // The last take_data's WP set (robot frame): the guards of the next state
+  // read it (corner_visible(), largest_plane(), ...). Inlier pixel lists are
+  // not kept (no skill reads them; the DDS executor drops them too).
+  std::optional<perception::WpSet> percept;
+};
+// JSON for run.json; every double round-trips exactly (non-finite ones as "inf", "-inf", "nan").
+[[nodiscard]] nlohmann::json to_json(const IntentionState& state);
+[[nodiscard]] Expected<IntentionState> intention_from_json(const nlohmann::json& j);
+[[nodiscard]] nlohmann::json to_json(const perception::WpSet& set);
+[[nodiscard]] Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j);
+
 class Executor {
  public:
   // Binds every standard skill (an unbound one does not compile, see
   // src/skills.cpp) and checks the program: an Error names a plan that
   // --plan asks for and the program lacks, or a skill the registry refuses.
   [[nodiscard]] static Expected<std::unique_ptr<Executor>> create(lang::PlanProgram program, Ports& ports, ExecutorOptions options = {});
+  // create()'s checks without ports (and, given a saved intention,
+  // resume()'s): what `wpca run` asks before it creates or changes anything on disk.
+  [[nodiscard]] static Expected<std::monostate> check(const lang::PlanProgram& program, const ExecutorOptions& options = {},
+                                                      const IntentionState* resume = nullptr);
   ~Executor();
   Executor(const Executor&) = delete;
   Executor& operator=(const Executor&) = delete;
@@ -153,6 +194,16 @@ class Executor {
   [[nodiscard]] Finish step(CycleReport& report);
   // step() until the run finishes or `stop` says so (Ctrl-C: Stopped).
   Finish run(const std::function<void(const CycleReport&)>& on_cycle = {}, const std::function<bool()>& stop = {});
+
+  // The intention now (call between step()s): saved with a run to resume it.
+  [[nodiscard]] IntentionState intention() const;
+  // Before the first step(): continue a saved intention. The names must be
+  // the program's (a plan, its states, a goal achieving that plan); an Error
+  // says which is not, and the executor is unchanged.
+  [[nodiscard]] Expected<std::monostate> resume(const IntentionState& state);
+  // Finish::Failed because a cycle could not reach the services (Ports::run
+  // returned an error: a service gone, an action refused), not because of the program.
+  [[nodiscard]] bool failed_in_ports() const;
 
   [[nodiscard]] const std::string& why() const;
   [[nodiscard]] std::uint64_t next_seq() const;

@@ -137,6 +137,10 @@ class BeliefsNode {
   [[nodiscard]] std::string failure() const;
   // The store's state (world_T_odom once the world frame is known).
   [[nodiscard]] beliefs::StoreState state() const;
+  // Whether the store holds the last frame's world-frame candidate, which
+  // lives in memory only (not in the database) until a cycle adopts or drops
+  // it: a run saved now and resumed would lose it (wpca run pauses after it).
+  [[nodiscard]] bool world_frame_pending() const;
 
   struct Impl;
 

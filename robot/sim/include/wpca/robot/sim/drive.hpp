@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -22,6 +23,12 @@ struct Pose2 {
   [[nodiscard]] Eigen::Vector2d forward() const { return {-std::sin(yaw_rad), std::cos(yaw_rad)}; }
   [[nodiscard]] Eigen::Vector2d right() const { return {std::cos(yaw_rad), std::sin(yaw_rad)}; }
 };
+
+// Whether a robot of `radius_m` can stand at `pose` in `world`; the Error
+// says why not, each reason in its own words: a number that is not finite,
+// a position "outside the world" (beyond its room outline, with the outline's
+// extent), or one "inside a wall or an obstacle".
+[[nodiscard]] Expected<std::monostate> check_start(const World& world, const Pose2& pose, double radius_m);
 
 struct RotationErrorRow {
   double command_deg, mean_deg, variance_deg2;

@@ -64,6 +64,8 @@ class World {
   [[nodiscard]] std::optional<Hit> intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_max) const;
   // Whether a disc of `radius` at `xy` overlaps a wall or an obstacle (bumps).
   [[nodiscard]] bool collides(const Eigen::Vector2d& xy, double radius) const;
+  // Whether `xy` lies inside the room outline (the world's floor), walls and obstacles aside.
+  [[nodiscard]] bool inside(const Eigen::Vector2d& xy) const;
 
   [[nodiscard]] const std::string& name() const { return name_; }
   [[nodiscard]] const std::vector<Polygon>& polygons() const { return polygons_; }
