@@ -576,12 +576,13 @@ Eigen::Isometry3d BeliefStore::Impl::register_in_odometry_frame(const perception
   };
   std::vector<Pair> pairs;
   auto horizontal = [](const Eigen::Vector3d& n) { return Eigen::Vector2d(n.x(), n.y()); };
+  auto score = [&](const Pair& q) { return std::abs(q.yaw) / max_yaw + std::abs(q.shift) / c.register_max_shift_m; };
   for (const auto& seen : wps.planes) {
     if (std::abs(seen.normal.z()) > 0.1 || seen.area_m2 < c.register_min_area_m2) continue;
-    const Eigen::Vector3d n = odom_T_robot.linear() * seen.normal;
-    const double d = seen.offset_m + n.dot(odom_T_robot.translation());
-    const Pair* best = nullptr;
-    Pair candidate{};
+    const geom::Plane in_odom = static_cast<const geom::Plane&>(seen).transformed(odom_T_robot);
+    const Eigen::Vector3d& n = in_odom.normal;
+    const double d = in_odom.offset_m;
+    std::optional<Pair> best;  // the nearest match: yaw and shift, each over its bound
     for (BeliefId id : by_type[static_cast<std::size_t>(BeliefType::Plane)]) {
       const Belief& b = beliefs.at(id);
       const Eigen::Vector3d nb = plane_normal(b);
@@ -592,9 +593,7 @@ Eigen::Isometry3d BeliefStore::Impl::register_in_odometry_frame(const perception
       const double shift = (plane_offset(b) - nb.dot(at)) - (d - n.dot(at));
       if (std::abs(yaw) >= max_yaw || std::abs(shift) >= c.register_max_shift_m) continue;
       const Pair p{yaw, std::min(seen.area_m2, plane_area(b)), nb, shift};
-      if (!best || std::abs(p.yaw) / max_yaw + std::abs(p.shift) / c.register_max_shift_m <
-                       std::abs(best->yaw) / max_yaw + std::abs(best->shift) / c.register_max_shift_m)
-        candidate = p, best = &candidate;
+      if (!best || score(p) < score(*best)) best = p;
     }
     if (best) pairs.push_back(*best);
   }
@@ -656,11 +655,11 @@ void BeliefStore::Impl::reexpress_in_world(const Eigen::Isometry3d& T, std::uint
       b.frame = Frame::World;
       switch (t) {
         case BeliefType::Plane: {
-          // n' = R n, c' = T c, d' = d + n'·t (as adopt() carries a peer's planes).
-          const Eigen::Vector3d n = (T.linear() * plane_normal(b)).normalized(), c = T * plane_centroid(b);
-          const double d = plane_offset(b) + n.dot(T.translation());
+          const geom::Plane moved = geom::Plane{plane_normal(b), plane_offset(b)}.transformed(T);
+          const Eigen::Vector3d& n = moved.normal;
+          const Eigen::Vector3d c = T * plane_centroid(b);
           put(0, n);
-          b.value.at(3) = d;
+          b.value.at(3) = moved.offset_m;
           put(4, c);
           b.wp = plane_wp(n, c, b.frame);
           planes.insert(id);
