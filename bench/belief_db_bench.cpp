@@ -47,10 +47,9 @@ const fs::path& folder() {
 Belief plane(BeliefId id, std::uint64_t seq) {
   Belief b;
   b.id = id;
-  b.type = BeliefType::Plane;
   b.name = fmt::format("plane_{}", id);
-  b.value = {0.0, 0.0, 1.0, 0.25, 1.0, 2.0, 0.0, 3.5};
-  b.uncertainty = {0.01, 0.002};
+  b.set(PlaneValue{{0.0, 0.0, 1.0}, 0.25, {1.0, 2.0, 0.0}, 3.5});
+  b.set_sigma(PlaneSigma{0.01, 0.002});
   b.wp = "e wr R2{normal:(0, 0, 1), offset:0.25 m}";
   b.source_robot = "bench";
   b.revision = 1;
@@ -81,8 +80,7 @@ Store& store(std::int64_t n, const std::string& tag) {
   std::vector<Belief> chunk;
   for (BeliefId id = 1; id < kFirst; ++id) {
     Belief b = plane(id, 0);
-    b.type = BeliefType::Pose;
-    b.value = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    b.set(PoseValue{Eigen::Isometry3d::Identity()});
     chunk.push_back(b);
   }
   const auto planes = static_cast<BeliefId>(n) - (kFirst - 1);

@@ -25,11 +25,10 @@ inline std::vector<beliefs::Belief> planes(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     beliefs::Belief b;
     b.id = static_cast<beliefs::BeliefId>(13 + i);
-    b.type = beliefs::BeliefType::Plane;
     b.name = fmt::format("plane_{}", b.id);
     const double d = 0.5 + 0.2 * static_cast<double>(i);
-    b.value = {1, 0, 0, d, d, 0, 1, 2.0};
-    b.uncertainty = {0.01, 0.01};
+    b.set(beliefs::PlaneValue{{1, 0, 0}, d, {d, 0, 1}, 2.0});
+    b.set_sigma(beliefs::PlaneSigma{0.01, 0.01});
     b.wp = fmt::format("e{{at:({:.4f}, 0, 1) m}} wr R2{{u:(0, 1, 0), v:(0, 0, 1)}}", d);
     b.frame = beliefs::Frame::World;
     b.source_robot = "server";

@@ -27,7 +27,7 @@
 #include "wpca/dds/participant.hpp"
 #include "wpca/msg/wpcaPubSubTypes.h"
 #include "wpca/beliefs/store.hpp"
-#include "wpca/nodes/fleet.hpp"
+#include "wpca/nodes/fleet_node.hpp"
 #include "wpca/wplang/compiler.hpp"
 
 #include "bench_support.hpp"

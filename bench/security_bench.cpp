@@ -24,7 +24,7 @@
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
 #include "wpca/dds/participant.hpp"
-#include "wpca/nodes/fleet.hpp"
+#include "wpca/nodes/fleet_node.hpp"
 #include "wpca/nodes/nodes.hpp"
 #include "wpca/security/fleet_pki.hpp"
 #include "wpca/wplang/compiler.hpp"

@@ -1,2 +1,3 @@
+add_subdirectory(pose)
 add_subdirectory(frames)
 add_subdirectory(sim)

@@ -2,6 +2,8 @@ add_subdirectory(perception)
 add_subdirectory(beliefs)
 add_subdirectory(sensor)
 add_subdirectory(motion)
+add_subdirectory(sharing)  # fleet sharing: the executor and the nodes link it
 add_subdirectory(executor)
 add_subdirectory(embedded)
 add_subdirectory(nodes)
+add_subdirectory(robot)  # make_robot: the composition root (wpca run, wpca service, tests, benches)

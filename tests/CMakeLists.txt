@@ -21,3 +21,4 @@ add_subdirectory(app_output)
 add_subdirectory(run)
 add_subdirectory(sharing)
 add_subdirectory(security)
+add_subdirectory(make_robot)  # services/robot

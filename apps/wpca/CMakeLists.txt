@@ -24,9 +24,17 @@ target_link_libraries(wpca_app_output
   PUBLIC wpca::perception wpca::robot_frames nlohmann_json::nlohmann_json Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d $<BUILD_INTERFACE:wpca::warnings>)
 
-add_executable(wpca main.cpp perceive.cpp brain.cpp run.cpp fleet.cpp)
-target_link_libraries(wpca PRIVATE wpca::app_output wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes wpca::executor wpca::motion
-  wpca::wplang wpca::security wpca::dds CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
+# The `wpca` command: one command object per subcommand in commands/, listed
+# in commands/registry.cpp; main.cpp parses and runs the one given.
+add_executable(wpca main.cpp signals.cpp
+  commands/registry.cpp commands/brain_common.cpp commands/run_common.cpp
+  commands/sim.cpp commands/perceive.cpp commands/replay.cpp commands/service.cpp
+  commands/service_sensor.cpp commands/service_perception.cpp commands/service_beliefs.cpp
+  commands/service_executor.cpp commands/service_motion.cpp
+  commands/beliefs.cpp commands/query.cpp commands/run.cpp commands/fleet.cpp)
+target_include_directories(wpca PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/commands)
+target_link_libraries(wpca PRIVATE wpca::app_output wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::robot_pose wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes wpca::executor wpca::motion
+  wpca::robot wpca::wplang wpca::security CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d wpca::warnings)
 set_target_properties(wpca PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

@@ -13,6 +13,8 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "wpca/perception/perception.hpp"
+
 namespace wpca::app {
 
 // A whole number lo..hi in decimal digits only: "-5" is refused (CLI11
@@ -49,6 +51,22 @@ inline CLI::Validator finite_range(double lo, double hi, bool lo_open = false) {
         return {};
       },
       fmt::format("{}{}..{}]", lo_open ? "(" : "[", lo, hi), "finite range");
+}
+
+// --segmenter: a name of perception's table of segmenters (segmenters.cpp).
+inline std::string segmenter_help() {
+  std::string help = "plane segmenter:";
+  for (const auto& s : perception::segmenters()) help += fmt::format(" {} ({});", s.name, s.summary);
+  help.back() = '.';
+  return help;
+}
+inline CLI::Validator segmenter_validator() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        if (perception::find_segmenter(text) != nullptr) return {};
+        return fmt::format("must be one of {}, got '{}'", perception::segmenter_names(), text);
+      },
+      "SEGMENTER", "segmenter");
 }
 
 }  // namespace wpca::app

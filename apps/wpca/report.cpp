@@ -98,16 +98,18 @@ void add_beliefs(const BirdsEye& in, Scene& s) {
   for (const auto& b : in.beliefs) {
     // Robot-frame beliefs move with the robot: meaningless on a fixed map once the world frame is known.
     if (in.world_frame_known && b.frame != beliefs::Frame::World) continue;
-    if (b.type == beliefs::BeliefType::Plane && b.value.size() >= 8) {
-      const Vector3d n = beliefs::vec3(b, 0);
+    if (b.type == beliefs::BeliefType::Plane) {
+      const beliefs::PlaneValue plane = b.as<beliefs::PlaneValue>();
+      const Vector3d n = plane.normal;
       if (!(std::abs(n.z()) < 0.3) || n.head<2>().norm() < 1e-6) continue;  // the floor, a table top, or NaN
       const Vector3d along = Vector3d(-n.y(), n.x(), 0.0).normalized();   // horizontal, in the plane
-      const Vector3d centroid = beliefs::vec3(b, 4);
-      const double half_m = std::sqrt(std::max(b.value[7], 0.0)) / 2;
+      const Vector3d centroid = plane.centroid;
+      const double half_m = std::sqrt(std::max(plane.area_m2, 0.0)) / 2;
       const Vector2d a = floor_of(sim_T_world * (centroid - half_m * along)), e = floor_of(sim_T_world * (centroid + half_m * along));
       if (finite(a) && finite(e)) s.walls.push_back({a, e});
-    } else if ((b.type == beliefs::BeliefType::Corner || b.type == beliefs::BeliefType::Point) && b.value.size() >= 3) {
-      const Vector2d p = floor_of(sim_T_world * beliefs::vec3(b, 0));
+    } else if (b.type == beliefs::BeliefType::Corner || b.type == beliefs::BeliefType::Point) {
+      const Vector3d at = b.type == beliefs::BeliefType::Corner ? b.as<beliefs::CornerValue>().position : b.as<beliefs::PointValue>().position;
+      const Vector2d p = floor_of(sim_T_world * at);
       if (finite(p)) (b.type == beliefs::BeliefType::Corner ? s.corner_beliefs : s.point_beliefs).push_back(p);
     }
   }

@@ -8,7 +8,7 @@ find_package(fmt REQUIRED)
 # SQLite and nlohmann-json stay PRIVATE: persistence.hpp includes neither.
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-add_library(wpca_belief_db src/persistence.cpp)
+add_library(wpca_belief_db src/persistence.cpp src/persistence_schema.cpp src/persistence_rows.cpp)
 add_library(wpca::belief_db ALIAS wpca_belief_db)
 target_compile_features(wpca_belief_db PUBLIC cxx_std_20)
 target_include_directories(wpca_belief_db PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -20,7 +20,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # The belief store (thesis §3.2, §3.6.4-§3.6.5): revision, world frame,
 # combination, queries. No DDS or SQLite: their adapters link this.
-add_library(wpca_beliefs src/belief.cpp src/store.cpp src/revise.cpp src/combine.cpp src/query.cpp src/wp.cpp src/commands.cpp src/adopt.cpp)
+add_library(wpca_beliefs src/belief.cpp src/belief_values.cpp src/store.cpp src/revise.cpp src/combine.cpp src/query.cpp src/wp.cpp src/commands.cpp src/adopt.cpp)
 add_library(wpca::beliefs ALIAS wpca_beliefs)
 target_compile_features(wpca_beliefs PUBLIC cxx_std_20)
 target_include_directories(wpca_beliefs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -28,4 +28,4 @@ target_include_directories(wpca_beliefs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
 # language (queries, innate beliefs, pose values) stays private.
 target_link_libraries(wpca_beliefs
   PUBLIC wpca::core wpca::perception Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE wpca::wplang wpca::robot_frames fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
+  PRIVATE wpca::wplang wpca::robot_pose fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)

@@ -2,16 +2,47 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 
-# The thin DDS adapters of the services (DESIGN.md §2): sensor, perception,
-# beliefs, and the query client. Fast DDS stays inside src/; the public
-# header (wpca/nodes/nodes.hpp) names only library types.
-add_library(wpca_nodes
-  src/common.cpp src/convert.cpp
-  src/sensor_node.cpp src/perception_node.cpp src/beliefs_node.cpp src/query_client.cpp
-  src/robot_nodes.cpp src/executor_node.cpp src/fleet_node.cpp src/fleet_sync.cpp)
+# The thin DDS adapters of the services (DESIGN.md §2), one target per
+# service: each reads its inputs off the wire, calls its service's stage
+# (the same one services/embedded calls in process) and writes the result.
+# Fast DDS stays inside src/; the public headers (wpca/nodes/nodes.hpp,
+# fleet_node.hpp) name only library types.
+
+# What every adapter's public header names (the services' value types).
+add_library(wpca_nodes_api INTERFACE)
+add_library(wpca::nodes_api ALIAS wpca_nodes_api)
+target_include_directories(wpca_nodes_api INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(wpca_nodes_api
+  INTERFACE wpca::core wpca::perception wpca::beliefs wpca::sensor wpca::executor wpca::motion wpca::robot_sim)
+
+# The adapters' common part (private to them): participants' helpers
+# (common.hpp) and the wire <-> value type conversions (convert.hpp).
+add_library(wpca_nodes_common STATIC src/common.cpp src/convert.cpp)
+target_include_directories(wpca_nodes_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>)
+target_link_libraries(wpca_nodes_common
+  PUBLIC wpca::nodes_api wpca::dds spdlog::spdlog fmt::fmt Threads::Threads
+  PRIVATE $<BUILD_INTERFACE:wpca::warnings>)
+
+# wpca_nodes_adapter(NAME SOURCES... [DEPENDS libs...]): one service's adapter.
+function(wpca_nodes_adapter name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS" ${ARGN})
+  add_library(wpca_${name} STATIC ${ARG_SOURCES})
+  add_library(wpca::${name} ALIAS wpca_${name})
+  target_link_libraries(wpca_${name}
+    PUBLIC wpca::nodes_api
+    PRIVATE wpca_nodes_common ${ARG_DEPENDS} $<BUILD_INTERFACE:wpca::warnings>)
+endfunction()
+
+wpca_nodes_adapter(sensor_node SOURCES src/sensor_node.cpp src/sim_sensor_node.cpp)  # recordings, and the simulated Kinect
+wpca_nodes_adapter(perception_node SOURCES src/perception_node.cpp)
+wpca_nodes_adapter(beliefs_node SOURCES src/beliefs_node.cpp DEPENDS wpca::belief_db)
+wpca_nodes_adapter(motion_node SOURCES src/motion_node.cpp)  # the simulated Create
+wpca_nodes_adapter(executor_node SOURCES src/executor_node.cpp DEPENDS wpca::sharing)
+wpca_nodes_adapter(fleet_node SOURCES src/fleet_node.cpp src/fleet_sync.cpp DEPENDS wpca::belief_db wpca::sharing wpca::security)
+wpca_nodes_adapter(query_client SOURCES src/query_client.cpp)
+
+# Every adapter: what the `wpca` command and the tests link.
+add_library(wpca_nodes INTERFACE)
 add_library(wpca::nodes ALIAS wpca_nodes)
-target_include_directories(wpca_nodes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(wpca_nodes
-  PUBLIC wpca::core wpca::perception wpca::beliefs wpca::sensor wpca::executor wpca::motion wpca::robot_sim
-  PRIVATE wpca::dds wpca::belief_db wpca::sharing wpca::security spdlog::spdlog fmt::fmt Threads::Threads $<BUILD_INTERFACE:wpca::warnings>)
+target_link_libraries(wpca_nodes INTERFACE
+  wpca::sensor_node wpca::perception_node wpca::beliefs_node wpca::motion_node wpca::executor_node wpca::fleet_node wpca::query_client)

@@ -8,4 +8,4 @@ target_compile_features(wpca_sensor PUBLIC cxx_std_20)
 target_include_directories(wpca_sensor PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_sensor
   PUBLIC wpca::core wpca::robot_frames wpca::robot_sim
-  PRIVATE fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)
+  PRIVATE wpca::robot_pose fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)

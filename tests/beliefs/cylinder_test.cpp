@@ -75,27 +75,27 @@ TEST(Cylinders, TwoViewsOfOnePillarMergeAndAPillarThreeMetresAwayIsAnother) {
   EXPECT_EQ(a.observations, 2u);
   EXPECT_EQ(a.frame, Frame::Robot);
   ASSERT_EQ(a.value.size(), 9u);
-  EXPECT_NEAR(a.value[6], (1000 * 0.30 + 3000 * 0.32) / 4000.0, 1e-12);  // support-weighted radius
-  EXPECT_EQ(a.value[8], 4000.0);                                         // the supports add up
+  EXPECT_NEAR(a.as<CylinderValue>().radius_m, (1000 * 0.30 + 3000 * 0.32) / 4000.0, 1e-12);  // support-weighted radius
+  EXPECT_EQ(a.as<CylinderValue>().support, 4000.0);                                         // the supports add up
   // The axis: the support-weighted mean of +z and the tilted view turned to agree with it.
   const Eigen::Vector3d want_axis = (0.25 * Eigen::Vector3d::UnitZ() + 0.75 * -tilted).normalized();
-  EXPECT_NEAR((vec3(a, 3) - want_axis).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((a.as<CylinderValue>().axis - want_axis).norm(), 0.0, 1e-12);
   // The extent covers both halves: about 0 .. 2 m (the merged axis is 1.5° off vertical).
-  EXPECT_NEAR(a.value[7], 2.0, 0.02);
+  EXPECT_NEAR(a.as<CylinderValue>().length_m, 2.0, 0.02);
   // The axis point: support-weighted, 2.00375 m across (the merged axis lies
   // in the y-z plane, so sliding the point along it to the extent's middle
   // leaves x alone); an unweighted mean would put it at 2.0025 m, 1.25 mm off.
   const double weighted_x = (1000 * 2.0 + 3000 * 2.005) / 4000.0, unweighted_x = (2.0 + 2.005) / 2;
-  EXPECT_NEAR(a.value[0], weighted_x, 1e-9);
-  EXPECT_GT(std::abs(a.value[0] - unweighted_x), 1e-3) << "the axis point is the unweighted mean of the views";
-  EXPECT_NEAR(a.value[2], 1.0, 0.02);
+  EXPECT_NEAR(a.as<CylinderValue>().axis_point.x(), weighted_x, 1e-9);
+  EXPECT_GT(std::abs(a.as<CylinderValue>().axis_point.x() - unweighted_x), 1e-3) << "the axis point is the unweighted mean of the views";
+  EXPECT_NEAR(a.as<CylinderValue>().axis_point.z(), 1.0, 0.02);
   EXPECT_NE(a.wp.find("wr O{radius:0.315 m, axis:("), std::string::npos) << a.wp;
   EXPECT_NE(a.wp.find("frame:robot"), std::string::npos) << a.wp;
 
   const Belief& b = *s.find(ids[1]);
   EXPECT_EQ(b.observations, 1u);
-  EXPECT_NEAR((vec3(b, 0) - Eigen::Vector3d(5.0, 2.0, 1.0)).norm(), 0.0, 1e-12);
-  EXPECT_EQ(b.value[6], 0.30);
+  EXPECT_NEAR((b.as<CylinderValue>().axis_point - Eigen::Vector3d(5.0, 2.0, 1.0)).norm(), 0.0, 1e-12);
+  EXPECT_EQ(b.as<CylinderValue>().radius_m, 0.30);
   EXPECT_EQ(b.wp, "e{at:(5, 2, 1) m, frame:robot} wr O{radius:0.3 m, axis:(0, 0, 1)} wr R{dir:(0, 0, 1), range:[-1, 1 m]}");
 }
 
@@ -133,14 +133,14 @@ TEST(Cylinders, ExtendWpsMergesCylinderBeliefsThatMatchNow) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->merged, 1u);
   const BeliefId first = s.ids_of(BeliefType::Cylinder).front();
-  EXPECT_NEAR(s.find(first)->value[6], (1000 * 0.30 + 3000 * 0.325) / 4000.0, 1e-12);
+  EXPECT_NEAR(s.find(first)->as<CylinderValue>().radius_m, (1000 * 0.30 + 3000 * 0.325) / 4000.0, 1e-12);
   auto e = s.apply(StoreCommand::ExtendWps, 4);
   ASSERT_TRUE(e) << e.error().message;
   ASSERT_EQ(count(s, BeliefType::Cylinder), 1u);
   const Belief& merged = only_cylinder(s);
   EXPECT_EQ(merged.id, first);  // the later belief goes into the earlier one
-  EXPECT_EQ(merged.value[8], 5000.0);
-  EXPECT_NEAR(merged.value[6], (4000 * 0.31875 + 1000 * 0.36) / 5000.0, 1e-12);
+  EXPECT_EQ(merged.as<CylinderValue>().support, 5000.0);
+  EXPECT_NEAR(merged.as<CylinderValue>().radius_m, (4000 * 0.31875 + 1000 * 0.36) / 5000.0, 1e-12);
 }
 
 TEST(Cylinders, OdometryFrameCylindersGoToTheWorldFrameOnceItIsKnown) {
@@ -162,8 +162,8 @@ TEST(Cylinders, OdometryFrameCylindersGoToTheWorldFrameOnceItIsKnown) {
   EXPECT_EQ(c.id, odometry_frame_id);
   EXPECT_EQ(c.observations, 2u);
   EXPECT_EQ(c.frame, Frame::World);
-  EXPECT_NEAR((vec3(c, 0) - Eigen::Vector3d(3.0, 2.5, 1.0)).norm(), 0.0, 1e-9);
-  EXPECT_NEAR(std::abs(vec3(c, 3).z()), 1.0, 1e-9);
+  EXPECT_NEAR((c.as<CylinderValue>().axis_point - Eigen::Vector3d(3.0, 2.5, 1.0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(std::abs(c.as<CylinderValue>().axis.z()), 1.0, 1e-9);
   EXPECT_EQ(c.wp.find("frame:robot"), std::string::npos) << c.wp;
 
   // From elsewhere, placed by odometry: the same pillar, merged (support-weighted radius).
@@ -172,9 +172,9 @@ TEST(Cylinders, OdometryFrameCylindersGoToTheWorldFrameOnceItIsKnown) {
   ASSERT_TRUE(r3) << r3.error().message;
   const Belief& merged = only_cylinder(s);
   EXPECT_EQ(merged.observations, 3u);
-  EXPECT_NEAR(merged.value[6], (2000 * 0.25 + 1000 * 0.27) / 3000.0, 1e-12);
-  EXPECT_NEAR(merged.value[7], 2.5, 1e-9);  // 0 .. 2.5 m
-  EXPECT_NEAR((vec3(merged, 0) - Eigen::Vector3d(3.0, 2.5, 1.25)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(merged.as<CylinderValue>().radius_m, (2000 * 0.25 + 1000 * 0.27) / 3000.0, 1e-12);
+  EXPECT_NEAR(merged.as<CylinderValue>().length_m, 2.5, 1e-9);  // 0 .. 2.5 m
+  EXPECT_NEAR((merged.as<CylinderValue>().axis_point - Eigen::Vector3d(3.0, 2.5, 1.25)).norm(), 0.0, 1e-9);
 
   // ForgetNonFloor drops robot-frame WPs only: the world-frame pillar stays.
   ASSERT_TRUE(s.apply(StoreCommand::ForgetNonFloor, 4));
@@ -246,14 +246,14 @@ TEST(Cylinders, ShapeQueriesReturnThem) {
   auto thick = s.query("O wr R where radius > 0.5 m");
   ASSERT_TRUE(thick) << thick.error().message;
   ASSERT_EQ(thick->total_matches, 1u);
-  EXPECT_NEAR(thick->matches[0].value[6], 0.60, 1e-12);
+  EXPECT_NEAR(thick->matches[0].as<CylinderValue>().radius_m, 0.60, 1e-12);
   auto vertical = s.query("O wr R where axis parallel gravity and length >= 2 m");
   ASSERT_TRUE(vertical) << vertical.error().message;
   EXPECT_EQ(vertical->total_matches, 2u);
   auto here = s.query("O wr R where position == (3, 2.5, 1) m");
   ASSERT_TRUE(here) << here.error().message;
   ASSERT_EQ(here->total_matches, 1u);
-  EXPECT_NEAR(here->matches[0].value[6], 0.25, 1e-12);
+  EXPECT_NEAR(here->matches[0].as<CylinderValue>().radius_m, 0.25, 1e-12);
   auto near = s.query("O wr R where distance < 4 m");  // the axis line's distance from the world origin
   ASSERT_TRUE(near);
   EXPECT_EQ(near->total_matches, 1u);  // (3, 2.5): 3.9 m; (4, 1): 4.1 m
@@ -265,15 +265,15 @@ TEST(Cylinders, AnAssertedCylinderMergesAndABadOneIsRejected) {
   ASSERT_TRUE(s.revise(with_cylinders(frame(1, {floor_plane(), west_wall(), south_wall()}, T, true), {pillar(3.0, 2.5, 0.25, 0.0, 2.0, 1000, T)})));
   Belief p;
   p.type = BeliefType::Cylinder;
-  p.value = {3.01, 2.5, 2.0, 0, 0, 1, 0.27, 1.0, 1000};
+  p.set(CylinderValue{{3.01, 2.5, 2.0}, {0, 0, 1}, 0.27, 1.0, 1000});
   p.uncertainty = {0.004, 0.004};
   p.wp = "e{at:(3.01, 2.5, 2) m} wr O{radius:0.27 m, axis:(0, 0, 1)} wr R{dir:(0, 0, 1), range:[-0.5, 0.5 m]}";
   p.frame = Frame::World;
   auto r = s.assert_belief(p, "r1");
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->merged, 1u);
-  EXPECT_NEAR(only_cylinder(s).value[6], 0.26, 1e-12);
-  EXPECT_NEAR(only_cylinder(s).value[7], 2.5, 1e-9);  // 0 .. 2 and 1.5 .. 2.5
+  EXPECT_NEAR(only_cylinder(s).as<CylinderValue>().radius_m, 0.26, 1e-12);
+  EXPECT_NEAR(only_cylinder(s).as<CylinderValue>().length_m, 2.5, 1e-9);  // 0 .. 2 and 1.5 .. 2.5
 
   auto rejected = [&](Belief b, const std::string& message) {
     const auto before = s.all();

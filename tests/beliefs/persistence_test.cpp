@@ -497,7 +497,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
   EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);
-  EXPECT_EQ(BeliefDb::kSchemaVersion, 3);
+  EXPECT_EQ(BeliefDb::kSchemaVersion, 4);
   sqlite3_finalize(s);
   sqlite3_close(raw);
   BeliefDb again = open_ok(file());
@@ -537,7 +537,7 @@ TEST_F(BeliefDbTest, ACylinderBeliefSurvivesClosingAndReopening) {
   EXPECT_EQ(loaded->beliefs[0].type, BeliefType::Cylinder);
   std::ostringstream json;
   ASSERT_TRUE(BeliefDb::export_json(*loaded, json));
-  EXPECT_NE(json.str().find("\"CYLINDER\""), std::string::npos) << json.str();
+  EXPECT_NE(json.str().find("\"BELIEF_CYLINDER\""), std::string::npos) << json.str();
 }
 
 // A file written by schema 2 (before CYLINDER: its type CHECK stops at 11),
@@ -624,7 +624,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   sqlite3_stmt* s = nullptr;
   ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int(s, 0), 3);
+  EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);  // 3, then on to the current version
   sqlite3_finalize(s);
   // The old table is gone; the type CHECK still refuses what is not a belief type.
   ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT count(*) FROM sqlite_schema WHERE name LIKE 'beliefs%'", -1, &s, nullptr), SQLITE_OK);
@@ -654,11 +654,11 @@ TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
 
 TEST_F(BeliefDbTest, RefusesANewerSchemaVersion) {
   { BeliefDb db = open_ok(file()); }
-  raw_sql(file(), "PRAGMA user_version = 4;");
+  raw_sql(file(), "PRAGMA user_version = 5;");
   auto newer = BeliefDb::open(file(), "r1");
   ASSERT_FALSE(newer);
   EXPECT_EQ(newer.error().code, ErrorCode::Unsupported);
-  EXPECT_NE(newer.error().message.find("schema version 4, newer than this build's 3"), std::string::npos) << newer.error().message;
+  EXPECT_NE(newer.error().message.find("schema version 5, newer than this build's 4"), std::string::npos) << newer.error().message;
 }
 
 TEST_F(BeliefDbTest, RefusesAnotherSqliteDatabase) {
@@ -903,16 +903,18 @@ TEST_F(BeliefDbTest, ExportsJson) {
   ASSERT_EQ(j["beliefs"].size(), 2u);
   const auto& p = j["beliefs"][0];
   EXPECT_EQ(p["id"], 1);
-  EXPECT_EQ(p["type"], "POSE");
+  EXPECT_EQ(p["type"], "BELIEF_POSE");
   EXPECT_EQ(p["uncertainty"], nlohmann::json::parse(R"(["inf", "-inf", "nan"])"));
   EXPECT_EQ(p["value"].size(), 16u);
-  EXPECT_EQ(p["frame"], "world");
+  EXPECT_EQ(p["frame"], "FRAME_WORLD");
+  EXPECT_EQ(p["fields"]["pose"].size(), 4u);  // the same 16 numbers, named: 4 rows
   const auto& im = j["beliefs"][1];
-  EXPECT_EQ(im["type"], "IMAGE2");
+  EXPECT_EQ(im["type"], "BELIEF_IMAGE2");
   EXPECT_EQ(im["image_bytes"], 12);
   EXPECT_EQ(im["value"], nlohmann::json::parse("[2.0, 2.0]"));
   EXPECT_EQ(im["children"], nlohmann::json::parse("[1]"));
-  EXPECT_EQ(im["frame"], "robot");
+  EXPECT_EQ(im["frame"], "FRAME_ROBOT");
+  EXPECT_EQ(im["fields"], nlohmann::json::parse(R"({"width": 2.0, "height": 2.0})"));
   EXPECT_FALSE(im.contains("image"));
   EXPECT_EQ(j["state"]["next_id"], 10);
   EXPECT_EQ(j["state"]["last_seq"], 3);
@@ -934,6 +936,117 @@ TEST_F(BeliefDbTest, ExportsJson) {
   const auto nj = nlohmann::json::parse(none.str());
   EXPECT_TRUE(nj["last_frame"].is_null());
   EXPECT_TRUE(nj["state"]["last_seq"].is_null());
+}
+
+}  // namespace
+
+namespace {
+
+// A store written by the release before typed belief values (schema 3): `wpca
+// run examples/plans/find_world_frame.wp` (lab world, seed 1), its world frame
+// image then cropped to 8 x 6 pixels to keep the file small (data/README.md).
+// Opened, migrated to 4 (belief_types; rows untouched), and every belief read
+// back bit for bit as Python's sqlite3 read the same file
+// (beliefs_v3.expected, written from the file, not by this code).
+TEST_F(BeliefDbTest, MigratesAStoreWrittenByTheCurrentRelease) {
+  fs::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file());
+  std::map<BeliefId, std::vector<std::string>> want;
+  {
+    std::ifstream in(WPCA_TEST_DATA_DIR "/beliefs_v3.expected");
+    ASSERT_TRUE(in);
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream words(line);
+      std::vector<std::string> w;
+      for (std::string x; words >> x;) w.push_back(x);
+      ASSERT_GE(w.size(), 13u) << line;
+      want[static_cast<BeliefId>(std::stoul(w[0]))] = w;
+    }
+  }
+  ASSERT_EQ(want.size(), 114u);
+  {
+    auto db = BeliefDb::open_existing(file());
+    ASSERT_TRUE(db) << db.error().message;
+    EXPECT_EQ(db->robot_id(), "symmbot");
+    auto loaded = db->load();
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    ASSERT_EQ(loaded->beliefs.size(), want.size());
+    auto numbers = [](const std::vector<std::string>& w, std::size_t& at) {  // up to the "u"
+      std::vector<double> out;
+      for (; at < w.size() && w[at] != "u"; ++at) out.push_back(std::strtod(w[at].c_str(), nullptr));
+      return out;
+    };
+    for (const Belief& b : loaded->beliefs) {
+      ASSERT_TRUE(want.count(b.id)) << b.id;
+      const auto& w = want[b.id];
+      EXPECT_EQ(static_cast<int>(b.type), std::stoi(w[1])) << b.id;
+      EXPECT_EQ(b.name, w[2] == "-" ? "" : w[2]) << b.id;
+      ASSERT_EQ(w[3], "v");
+      std::size_t at = 4;
+      const std::vector<double> value = numbers(w, at);
+      ASSERT_EQ(w[at], "u") << b.id;
+      ++at;
+      // The uncertainty runs up to the 8 integer columns at the end.
+      const std::size_t tail = w.size() - 8;
+      std::vector<double> uncertainty;
+      for (; at < tail; ++at) uncertainty.push_back(std::strtod(w[at].c_str(), nullptr));
+      EXPECT_TRUE(same_bits(b.value, value)) << "belief " << b.id;
+      EXPECT_TRUE(same_bits(b.uncertainty, uncertainty)) << "belief " << b.id;
+      // The typed value is the same numbers, named (belief_values.hpp).
+      EXPECT_TRUE(same_bits(encode(b.typed()), b.value)) << "belief " << b.id << " (" << type_name(b.type) << ")";
+      EXPECT_EQ(b.parent, std::stoul(w[tail]));
+      EXPECT_EQ(4 * b.children.size(), std::stoul(w[tail + 1]));  // the BLOB's bytes: uint32 ids
+      EXPECT_EQ(b.revision, std::stoul(w[tail + 2]));
+      EXPECT_EQ(b.observations, std::stoul(w[tail + 3]));
+      EXPECT_EQ(static_cast<int>(b.frame), std::stoi(w[tail + 4]));
+      EXPECT_EQ(b.first_seq, std::stoull(w[tail + 5]));
+      EXPECT_EQ(b.last_seq, std::stoull(w[tail + 6]));
+      EXPECT_EQ(b.image.size(), std::stoul(w[tail + 7]));
+    }
+    // The world frame and its image (belief 11, with its camera) read typed.
+    const auto image = std::find_if(loaded->beliefs.begin(), loaded->beliefs.end(), [](const Belief& b) { return b.id == 11; });
+    ASSERT_NE(image, loaded->beliefs.end());
+    const Image2Value im = image->as<Image2Value>();
+    EXPECT_EQ(im.width, 8.0);
+    EXPECT_EQ(im.height, 6.0);
+    ASSERT_TRUE(im.camera.has_value());
+    EXPECT_EQ(im.camera->fx, 362.3099);
+    EXPECT_EQ(image->image.size(), im.rgb_bytes());
+    const auto frame = std::find_if(loaded->beliefs.begin(), loaded->beliefs.end(), [](const Belief& b) { return b.type == BeliefType::WorldFrame; });
+    ASSERT_NE(frame, loaded->beliefs.end());
+    EXPECT_TRUE(frame->as<WorldFrameValue>().robot_T_world.linear().isUnitary(1e-9));
+    for (const Belief& b : loaded->beliefs)
+      if (b.type == BeliefType::Plane) {
+        EXPECT_NEAR(b.as<PlaneValue>().normal.norm(), 1.0, 1e-9) << b.id;
+      }
+
+    // Written again at schema 4, and read back the same.
+    ASSERT_TRUE(db->commit({loaded->beliefs.front()}, {}, loaded->state, frame_of(loaded->state.last_seq + 1)));
+    auto again = db->load();
+    ASSERT_TRUE(again) << again.error().message;
+    EXPECT_EQ(again->beliefs, loaded->beliefs);
+    EXPECT_EQ(again->state, loaded->state);
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(file().c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(s, 0), 4);
+  sqlite3_finalize(s);
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT t.idl_name, t.value_numbers, count(*) FROM beliefs b JOIN belief_types t USING(type) "
+                                    "WHERE b.type = 9 GROUP BY b.type", -1, &s, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)), "BELIEF_CORNER");
+  EXPECT_EQ(sqlite3_column_int(s, 1), 4);
+  EXPECT_EQ(sqlite3_column_int(s, 2), 7);  // the fixture's 7 corners
+  sqlite3_finalize(s);
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT count(*) FROM belief_types", -1, &s, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(s, 0), kBeliefTypeCount);
+  sqlite3_finalize(s);
+  sqlite3_close(raw);
 }
 
 }  // namespace

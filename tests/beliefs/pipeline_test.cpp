@@ -51,7 +51,7 @@ TEST(Pipeline, LabTourEndsWithOneBeliefPerWallAndFindsCornersAndPairs) {
     int matches = 0;
     for (BeliefId id : store.ids_of(BeliefType::Plane)) {
       const Belief& b = *store.find(id);
-      if (angle_deg(vec3(b, 0), truth->normal) < 5.0 && std::abs(b.value[3] - truth->offset_m) < 0.1) ++matches;
+      if (angle_deg(b.as<PlaneValue>().normal, truth->normal) < 5.0 && std::abs(b.as<PlaneValue>().offset_m - truth->offset_m) < 0.1) ++matches;
     }
     EXPECT_EQ(matches, 1) << truth->name;
   }
@@ -63,7 +63,7 @@ TEST(Pipeline, LabTourEndsWithOneBeliefPerWallAndFindsCornersAndPairs) {
   int room_corners = 0;
   for (const auto& v : lab->outline())
     for (const auto& c : corners->matches)
-      if (c.type == BeliefType::Corner && (vec3(c, 0) - Eigen::Vector3d(v.x(), v.y(), 0)).norm() < 0.1) {
+      if (c.type == BeliefType::Corner && (c.as<CornerValue>().position - Eigen::Vector3d(v.x(), v.y(), 0)).norm() < 0.1) {
         ++room_corners;
         break;
       }
@@ -73,8 +73,8 @@ TEST(Pipeline, LabTourEndsWithOneBeliefPerWallAndFindsCornersAndPairs) {
   ASSERT_TRUE(opposite);
   bool five = false, four = false;
   for (const auto& p : opposite->matches) {
-    five = five || std::abs(p.value[3] - 5.0) < 0.1;
-    four = four || std::abs(p.value[3] - 4.0) < 0.1;
+    five = five || std::abs(p.as<PlanePairValue>().separation_m - 5.0) < 0.1;
+    four = four || std::abs(p.as<PlanePairValue>().separation_m - 4.0) < 0.1;
   }
   EXPECT_TRUE(five);
   EXPECT_TRUE(four);

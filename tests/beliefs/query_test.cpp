@@ -55,7 +55,7 @@ TEST_F(Queries, PairPatternFindsOppositeWalls) {
   std::size_t walls = 0;
   for (const auto& b : r->matches) {
     EXPECT_EQ(b.type, BeliefType::PlanePair);
-    walls += std::abs(b.value[3] - 5.0) < 1e-6 || std::abs(b.value[3] - 4.0) < 1e-6;
+    walls += std::abs(b.as<PlanePairValue>().separation_m - 5.0) < 1e-6 || std::abs(b.as<PlanePairValue>().separation_m - 4.0) < 1e-6;
   }
   EXPECT_EQ(walls, 2u);  // west-east (5 m) and south-north (4 m)
   EXPECT_EQ(r->total_matches, 4u);  // and each wall with the box face opposite it

@@ -90,11 +90,11 @@ TEST(Revision, UncertaintyShrinksWithEveryObservation) {
     ASSERT_TRUE(s.revise(frame(seq, {west_wall()}, robot_at(1, 1, 0), false, false)));
     ASSERT_EQ(count(s, BeliefType::Plane), 1u);
     const Belief& b = *s.find(s.ids_of(BeliefType::Plane).front());
-    EXPECT_LT(b.uncertainty[0], last_offset);
-    EXPECT_LT(b.uncertainty[1], last_normal);
+    EXPECT_LT(b.sigma<PlaneSigma>().offset_m, last_offset);
+    EXPECT_LT(b.sigma<PlaneSigma>().normal_rad, last_normal);
     EXPECT_EQ(b.observations, seq);
-    last_offset = b.uncertainty[0];
-    last_normal = b.uncertainty[1];
+    last_offset = b.sigma<PlaneSigma>().offset_m;
+    last_normal = b.sigma<PlaneSigma>().normal_rad;
   }
   // Six equal observations: sigma / sqrt(6).
   EXPECT_NEAR(last_offset, 0.01 / std::sqrt(6.0), 1e-9);
@@ -109,7 +109,7 @@ TEST(WorldFrame, AdoptionWithoutOdometryRemovesEarlierRobotFrameDataAndLocalizes
   std::vector<BeliefId> robot_frame_ids = s.ids_of(BeliefType::Plane);
   ASSERT_EQ(robot_frame_ids.size(), 2u);
   for (BeliefId id : robot_frame_ids) EXPECT_EQ(s.find(id)->frame, Frame::Robot);
-  EXPECT_EQ(s.find("floor")->value[0], robot_frame_ids[0]);  // belief 9 points at the floor before the world frame too
+  EXPECT_EQ(s.find("floor")->as<FactValue>().value, robot_frame_ids[0]);  // belief 9 points at the floor before the world frame too
   EXPECT_FALSE(r1->world_frame_known);
 
   const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
@@ -129,11 +129,11 @@ TEST(WorldFrame, AdoptionWithoutOdometryRemovesEarlierRobotFrameDataAndLocalizes
   EXPECT_EQ(wf.children.size(), 3u);
   EXPECT_TRUE(pose(wf).isApprox(T.inverse(), 1e-9));
   // The world frame is the corner: planes come out in world coordinates.
-  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->value[0]);
+  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->as<FactValue>().value);
   const Belief& floor = *s.find(floor_id);
   EXPECT_EQ(floor.type, BeliefType::Plane);
-  EXPECT_NEAR(floor.value[2], 1.0, 1e-9);
-  EXPECT_NEAR(floor.value[3], 0.0, 1e-9);
+  EXPECT_NEAR(floor.as<PlaneValue>().normal.z(), 1.0, 1e-9);
+  EXPECT_NEAR(floor.as<PlaneValue>().offset_m, 0.0, 1e-9);
   EXPECT_EQ(s.find("ever_localized")->value, std::vector<double>{1});
   EXPECT_TRUE(pose(*s.find("robot_pose")).isApprox(T, 1e-9));
 }
@@ -159,7 +159,7 @@ TEST(WorldFrame, AdoptionWithOdometryReExpressesEarlierBeliefsInTheWorldFrame) {
   for (BeliefId id : s.ids_of(BeliefType::Plane)) {
     const Belief& b = *s.find(id);
     EXPECT_EQ(b.frame, Frame::Robot);
-    const Eigen::Vector3d n_world = world_T_odom.linear() * vec3(b, 0);
+    const Eigen::Vector3d n_world = world_T_odom.linear() * b.as<PlaneValue>().normal;
     if (n_world.x() < -0.99) east = id;
     if (n_world.y() < -0.99) north = id;
   }
@@ -184,14 +184,14 @@ TEST(WorldFrame, AdoptionWithOdometryReExpressesEarlierBeliefsInTheWorldFrame) {
   EXPECT_EQ(count(s, BeliefType::Plane), 5u);
   for (BeliefId id : s.ids_of(BeliefType::Plane)) EXPECT_EQ(s.find(id)->frame, Frame::World);
   const Belief& e = *s.find(east);
-  EXPECT_TRUE(vec3(e, 0).isApprox(Eigen::Vector3d(-1, 0, 0), 1e-9)) << vec3(e, 0).transpose();
-  EXPECT_NEAR(e.value[3], -5.0, 1e-9);
-  EXPECT_NEAR(vec3(e, 4).x(), 5.0, 1e-9);  // its centroid is on the east wall
+  EXPECT_TRUE(e.as<PlaneValue>().normal.isApprox(Eigen::Vector3d(-1, 0, 0), 1e-9)) << e.as<PlaneValue>().normal.transpose();
+  EXPECT_NEAR(e.as<PlaneValue>().offset_m, -5.0, 1e-9);
+  EXPECT_NEAR(e.as<PlaneValue>().centroid.x(), 5.0, 1e-9);  // its centroid is on the east wall
   const Belief& n = *s.find(north);
-  EXPECT_TRUE(vec3(n, 0).isApprox(Eigen::Vector3d(0, -1, 0), 1e-9));
-  EXPECT_NEAR(n.value[3], -4.0, 1e-9);
+  EXPECT_TRUE(n.as<PlaneValue>().normal.isApprox(Eigen::Vector3d(0, -1, 0), 1e-9));
+  EXPECT_NEAR(n.as<PlaneValue>().offset_m, -4.0, 1e-9);
   EXPECT_EQ(n.wp.find("frame:robot"), std::string::npos) << n.wp;
-  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->value[0]);
+  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->as<FactValue>().value);
   EXPECT_EQ(s.find(floor_id)->observations, 3u);
   // The opposite walls are a pair now (combination in the world frame, §3.2.5).
   EXPECT_GE(count(s, BeliefType::PlanePair), 1u);
@@ -231,9 +231,9 @@ TEST(WorldFrame, AdoptingThePendingFrameCountsItsPlanesOnce) {
   const Belief& wf = *s.find(s.ids_of(BeliefType::WorldFrame).front());
   EXPECT_EQ(wf.children, s.ids_of(BeliefType::Plane));
   EXPECT_TRUE(s.state().world_T_odom.isApprox(world_T_odom, 1e-9));
-  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->value[0]);
-  EXPECT_NEAR(s.find(floor_id)->value[2], 1.0, 1e-9);
-  EXPECT_NEAR(s.find(floor_id)->value[3], 0.0, 1e-9);
+  const BeliefId floor_id = static_cast<BeliefId>(s.find("floor")->as<FactValue>().value);
+  EXPECT_NEAR(s.find(floor_id)->as<PlaneValue>().normal.z(), 1.0, 1e-9);
+  EXPECT_NEAR(s.find(floor_id)->as<PlaneValue>().offset_m, 0.0, 1e-9);
 }
 
 TEST(WorldFrame, TheFrameThatFixesItGivesTheWorldFrameImage) {
@@ -322,20 +322,20 @@ TEST(Combination, RoomCornerIsConcaveAndOppositeWallsArePairs) {
   ASSERT_EQ(count(s, BeliefType::Corner), 2u);
   for (BeliefId id : s.ids_of(BeliefType::Corner)) {
     const Belief& c = *s.find(id);
-    EXPECT_EQ(static_cast<CornerKind>(c.value[3]), CornerKind::Concave);
+    EXPECT_EQ(c.as<CornerValue>().corner_kind(), CornerKind::Concave);
     EXPECT_EQ(c.children.size(), 3u);
     EXPECT_TRUE(std::is_sorted(c.children.begin(), c.children.end()));
     EXPECT_TRUE(wp_signature(c.wp)) << c.wp;
   }
   // Placed in the odometry frame (the scenes' odometry is the room's frame).
   std::vector<Eigen::Vector3d> at;
-  for (BeliefId id : s.ids_of(BeliefType::Corner)) at.push_back(vec3(*s.find(id), 0));
+  for (BeliefId id : s.ids_of(BeliefType::Corner)) at.push_back(s.find(id)->as<CornerValue>().position);
   EXPECT_LT(at[0].norm(), 1e-9);
   EXPECT_LT((at[1] - Eigen::Vector3d(5, 0, 0)).norm(), 1e-9);
   // West and east walls face each other 5 m apart; the floor pairs with nothing.
   ASSERT_EQ(count(s, BeliefType::PlanePair), 1u);
   const Belief& pair = *s.find(s.ids_of(BeliefType::PlanePair).front());
-  EXPECT_NEAR(pair.value[3], 5.0, 1e-9);
+  EXPECT_NEAR(pair.as<PlanePairValue>().separation_m, 5.0, 1e-9);
   EXPECT_EQ(pair.children.size(), 2u);
 }
 
@@ -355,7 +355,7 @@ TEST(Combination, BoxTopAndTwoSidesMakeAConvexCorner) {
   ASSERT_TRUE(s.revise(frame(1, {top, west, south}, robot_at(2, 0, -0.5))));
   ASSERT_EQ(count(s, BeliefType::Corner), 1u);
   const Belief& c = *s.find(s.ids_of(BeliefType::Corner).front());
-  EXPECT_EQ(static_cast<CornerKind>(c.value[3]), CornerKind::Convex);
+  EXPECT_EQ(c.as<CornerValue>().corner_kind(), CornerKind::Convex);
 }
 
 TEST(Combination, SixFacesOfABoxMakeACube) {
@@ -369,8 +369,8 @@ TEST(Combination, SixFacesOfABoxMakeACube) {
   ASSERT_EQ(count(s, BeliefType::Cube), 1u);
   const Belief& cube = *s.find(s.ids_of(BeliefType::Cube).front());
   EXPECT_EQ(cube.children.size(), 6u);
-  EXPECT_LT((vec3(cube, 0) - Eigen::Vector3d(0.5, 0, 0)).norm(), 1e-9);
-  EXPECT_NEAR(vec3(cube, 3).sum(), 4.0, 1e-9);
+  EXPECT_LT((cube.as<CubeValue>().centre - Eigen::Vector3d(0.5, 0, 0)).norm(), 1e-9);
+  EXPECT_NEAR(cube.as<CubeValue>().size.sum(), 4.0, 1e-9);
   EXPECT_EQ(count(s, BeliefType::Corner), 8u);  // and the box's eight convex corners
 }
 
@@ -490,7 +490,7 @@ TEST(Assert, AProposedPlaneMergesAndBadProposalsAreRejected) {
   ASSERT_TRUE(s.revise(frame(1, {floor_plane(), west_wall(), south_wall()}, robot_at(1.2, 1.2, 2.3), true)));
   Belief p;
   p.type = BeliefType::Plane;
-  p.value = {1, 0, 0, 0.02, 0, 1.5, 1.0, 4.0};
+  p.set(PlaneValue{{1, 0, 0}, 0.02, {0, 1.5, 1.0}, 4.0});
   p.uncertainty = {0.01, 0.01};
   p.wp = "e{at:(0, 1.5, 1) m} wr R2{u:(0, 1, 0), v:(0, 0, 1)}";
   p.frame = Frame::World;

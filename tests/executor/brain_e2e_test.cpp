@@ -82,7 +82,8 @@ Outcome find_world_frame(const std::string& world_name, std::uint64_t seed, std:
     const bool whole = out.finish == executor::Finish::Terminated && done.size() >= 2 && done[0] == "find_floor_plane" &&
                        done[done.size() - 2] == "find_world_frame" &&
                        beliefs::BeliefStore::uncertainty_level(*(*rig)->store().find("floor")) <= 0.1 && image && image->value.size() == 22 &&
-                       image->value[0] == 512 && image->value[1] == 424 && image->value[2] == robot::CameraIntrinsics::kinect_v2().fx &&
+                       image->as<beliefs::Image2Value>().width == 512 && image->as<beliefs::Image2Value>().height == 424 && image->as<beliefs::Image2Value>().camera &&
+                       image->as<beliefs::Image2Value>().camera->fx == robot::CameraIntrinsics::kinect_v2().fx &&
                        image->image.size() == 512u * 424u * 3u;
     if (!whole) out.true_corner = false, out.summary += " but the run is incomplete (plans, floor or belief 11)";
   }
@@ -142,7 +143,7 @@ TEST_P(OdometryFrame, EightFramesTurningInPlaceLeaveEveryPlaneOnATrueSurface) {
   int vertical = 0;
   for (const auto& b : (*rig)->store().all()) {
     if (b.type != beliefs::BeliefType::Plane) continue;
-    const Eigen::Vector3d n = sim_T_odom.linear() * beliefs::vec3(b, 0), c = sim_T_odom * beliefs::vec3(b, 4);
+    const Eigen::Vector3d n = sim_T_odom.linear() * b.as<beliefs::PlaneValue>().normal, c = sim_T_odom * b.as<beliefs::PlaneValue>().centroid;
     const std::string what = fmt::format("plane belief {} (normal ({:.3f}, {:.3f}, {:.3f}), centroid ({:.2f}, {:.2f}, {:.2f}), {} views)", b.id, n.x(),
                                          n.y(), n.z(), c.x(), c.y(), c.z(), b.observations);
     const robot::sim::Polygon* on = nullptr;

@@ -87,9 +87,9 @@ class FakePorts final : public executor::Ports {
           result.bumped = bumps.front();
           bumps.pop_front();
         }
-        result.executed = result.bumped ? command.value / 2 : command.value;
+        result.executed_m = result.bumped ? command.value / 2 : command.value;
         break;
-      case Kind::Rotate: result.executed = command.value; break;
+      case Kind::Rotate: result.executed_rad = command.value; break;
       case Kind::Store:
         if (store) {
           auto report = store->apply(command.store, seq);
@@ -135,7 +135,8 @@ class FakePorts final : public executor::Ports {
     const beliefs::Belief* b = view.find(id);
     beliefs::Belief copy = b ? *b : beliefs::Belief{};
     copy.id = id;
-    copy.value = {value};
+    if (copy.type == beliefs::BeliefType::Action) copy.set(beliefs::ActionValue{value});
+    else copy.set(beliefs::FactValue{value});
     ++copy.revision;
     view.upsert(std::move(copy));
   }
@@ -146,9 +147,8 @@ class FakePorts final : public executor::Ports {
       case beliefs::StoreCommand::AdoptWorldFrame: {
         beliefs::Belief w;
         w.id = 1000;
-        w.type = beliefs::BeliefType::WorldFrame;
+        w.set(beliefs::WorldFrameValue{Eigen::Isometry3d::Identity()});
         w.name = "world_frame";
-        w.value = beliefs::pose_value(Eigen::Isometry3d::Identity());
         w.first_seq = w.last_seq = seq;
         view.upsert(std::move(w));
         break;

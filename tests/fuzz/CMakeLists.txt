@@ -9,7 +9,7 @@ endfunction()
 wpca_fuzz_target(wplang_fuzz wpca::wplang)
 wpca_fuzz_target(recording_fuzz wpca::robot_frames)   # frames.json + PNG headers
 wpca_fuzz_target(world_fuzz wpca::robot_sim)          # world files through the simulator
-wpca_fuzz_target(robot_fuzz wpca::robot_frames)       # robot files through pose evaluation
+wpca_fuzz_target(robot_fuzz wpca::robot_frames wpca::robot_pose)  # robot files through pose evaluation
 # Samples from DDS peers: CDR bytes through the wire conversions into the store.
 wpca_fuzz_target(wire_fuzz wpca::nodes wpca::beliefs wpca::idl)
 target_include_directories(wire_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/services/nodes/src)

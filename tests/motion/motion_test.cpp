@@ -89,7 +89,7 @@ double mean_rotation_deg(bool compensate) {
   for (int i = 0; i < 200; ++i) {
     const auto out = service.execute({Control::Kind::Rotate, 90.0 * kDeg});
     EXPECT_TRUE(out.has_value());
-    sum += out->report.executed;
+    sum += out->report.executed_deg;
   }
   return sum / 200.0;
 }
@@ -124,9 +124,28 @@ TEST(SimBase, ReportsWhatTheDriveDid) {
   SimBase base(std::make_unique<DifferentialDrive>(nullptr, Pose2{}, 3));
   const BaseReport r = base.rotate_deg(45.0);
   EXPECT_FALSE(r.bumped);
-  EXPECT_NEAR(base.drive().pose().yaw_rad, r.executed * kDeg, 1e-12);
+  EXPECT_NEAR(base.drive().pose().yaw_rad, r.executed_deg * kDeg, 1e-12);
+  EXPECT_EQ(r.executed_m, 0.0);
   EXPECT_TRUE(base.has_truth());
   EXPECT_TRUE(base.truth().isApprox(base.drive().pose().isometry()));
+}
+
+// act(), the motion stage of a cycle: radians for rotations, metres for
+// translations, whatever units the base speaks.
+TEST(Act, ReportsRotationsInRadiansAndTranslationsInMetres) {
+  MotionService service = sim_service(7, true);
+  const auto turn = act(service, {Control::Kind::Rotate, 0.5});
+  ASSERT_TRUE(turn.has_value());
+  EXPECT_NEAR(turn->executed_rad, 0.5, 0.1);  // Table 3.1 noise is a few degrees at most
+  EXPECT_EQ(turn->executed_m, 0.0);
+  EXPECT_NEAR(Eigen::AngleAxisd(turn->truth_T_robot.linear()).angle(), std::abs(turn->executed_rad), 1e-9);
+  EXPECT_TRUE(turn->has_truth);
+  const auto drive = act(service, {Control::Kind::Translate, 0.4});
+  ASSERT_TRUE(drive.has_value());
+  EXPECT_NEAR(drive->executed_m, 0.4, 0.05);
+  EXPECT_EQ(drive->executed_rad, 0.0);
+  EXPECT_TRUE(drive->odometry.isometry().isApprox(service.odometry().isometry()));
+  EXPECT_FALSE(act(service, {Control::Kind::Rotate, 7.0}).has_value());  // beyond 2π
 }
 
 // ---- Algorithm 9 (§5.4.1) ----
@@ -318,10 +337,10 @@ TEST(MotionService, UncompensatedSendsTheRequest) {
   MotionService service = sim_service(2, false);
   const auto out = service.execute({Control::Kind::Rotate, 90 * kDeg});
   ASSERT_TRUE(out.has_value());
-  EXPECT_NEAR(out->sent, 90.0, 1e-12);
+  EXPECT_NEAR(out->sent_deg, 90.0, 1e-12);
   const auto compensated = sim_service(2).execute({Control::Kind::Rotate, 90 * kDeg});
   ASSERT_TRUE(compensated.has_value());
-  EXPECT_NEAR(compensated->sent, compensate_rotation_deg(90.0, MotionModel{}), 1e-12);
+  EXPECT_NEAR(compensated->sent_deg, compensate_rotation_deg(90.0, MotionModel{}), 1e-12);
   EXPECT_NEAR(compensated->odometry.yaw_rad, M_PI / 2, 1e-12);  // odometry integrates the request
 }
 
@@ -337,10 +356,10 @@ TEST(MotionService, BumpAdvancesOdometryByTheReportedDistance) {
   const auto out = service.execute({Control::Kind::Translate, 3.0});
   ASSERT_TRUE(out.has_value());
   EXPECT_TRUE(out->report.bumped);
-  EXPECT_GT(out->report.executed, 0.5);
-  EXPECT_LT(out->report.executed, 1.0);
+  EXPECT_GT(out->report.executed_m, 0.5);
+  EXPECT_LT(out->report.executed_m, 1.0);
   // West by the reported distance, not by 3 m (or the compensated 3.09 m).
-  EXPECT_NEAR(out->odometry.x_m, start.x_m - out->report.executed, 1e-12);
+  EXPECT_NEAR(out->odometry.x_m, start.x_m - out->report.executed_m, 1e-12);
   EXPECT_NEAR(out->odometry.y_m, start.y_m, 1e-12);
   const Pose2& truth = drive_of(service).pose();
   EXPECT_NEAR(out->odometry.x_m, truth.x_m, 0.01);

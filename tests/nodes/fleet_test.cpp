@@ -25,7 +25,7 @@
 #include "wpca/beliefs/store.hpp"
 #include "wpca/dds/participant.hpp"
 #include "wpca/msg/wpcaPubSubTypes.h"
-#include "wpca/nodes/fleet.hpp"
+#include "wpca/nodes/fleet_node.hpp"
 #include "wpca/nodes/nodes.hpp"
 
 namespace {

@@ -159,7 +159,7 @@ TEST(Convert, CylindersOfAWpSetRoundTripThroughTheWire) {
   for (int field = 0; field < 4; ++field) {
     wpca::msg::WpSet bad = wire;
     auto& c = bad.cylinders()[1];
-    if (field == 0) c.axis_point()[2] = std::nan("");
+    if (field == 0) c.axis_point_m()[2] = std::nan("");
     if (field == 1) c.axis()[0] = std::nan("");
     if (field == 2) c.radius_m(std::numeric_limits<double>::infinity());
     if (field == 3) c.length_m(std::nan(""));
@@ -211,14 +211,14 @@ wpca::msg::WpSet floor_and_wall(std::uint64_t seq, const std::string& robot = "s
   floor.offset_m(0);
   floor.rms_m(0.005);
   floor.support(20000);
-  floor.centroid({0, 2, 0});
+  floor.centroid_m({0, 2, 0});
   floor.area_m2(4);
   wpca::msg::PlaneWp wall;
   wall.normal({0, -1, 0});
   wall.offset_m(-3);
   wall.rms_m(0.006);
   wall.support(15000);
-  wall.centroid({0, 3, 1});
+  wall.centroid_m({0, 3, 1});
   wall.area_m2(5);
   s.planes({floor, wall});
   s.floor(0);
@@ -387,7 +387,7 @@ TEST(BeliefsNode, APillarInAWpSetIsACylinderBeliefThatAShapeQueryReturns) {
   auto with_pillar = [](std::uint64_t seq, double radius_m, double x) {
     auto s = floor_and_wall(seq);
     wpca::msg::CylinderWp c;
-    c.axis_point({x, 2.0, 1.0});
+    c.axis_point_m({x, 2.0, 1.0});
     c.axis({0, 0, 1});
     c.radius_m(radius_m);
     c.length_m(2.0);
@@ -420,7 +420,7 @@ TEST(BeliefsNode, APillarInAWpSetIsACylinderBeliefThatAShapeQueryReturns) {
     EXPECT_EQ(b.type, wpca::beliefs::BeliefType::Cylinder);
     EXPECT_EQ(b.observations, 2u);
     ASSERT_EQ(b.value.size(), 9u);
-    EXPECT_NEAR(b.value[6], 0.31, 1e-9);  // equal supports: the mean radius
+    EXPECT_NEAR(b.as<wpca::beliefs::CylinderValue>().radius_m, 0.31, 1e-9);  // equal supports: the mean radius
     EXPECT_NE(b.wp.find("wr O{radius:0.31 m"), std::string::npos) << b.wp;
   }
 }

@@ -109,7 +109,7 @@ std::vector<Eigen::Vector2d> outline_corners(const World& w, bool inside) {
   return out;
 }
 
-class Corners : public ::testing::TestWithParam<Segmenter> {
+class Corners : public ::testing::TestWithParam<std::string> {
  protected:
   PerceptionConfig config() const {
     PerceptionConfig c;
@@ -167,7 +167,7 @@ TEST_P(Corners, CorridorMouthIsConvex) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Segmenters, Corners, ::testing::Values(Segmenter::Organized, Segmenter::Ransac));
+INSTANTIATE_TEST_SUITE_P(Segmenters, Corners, ::testing::Values("organized", "ransac"));
 
 double distance_to_outline(const World& w, const Eigen::Vector2d& p) {
   double best = INFINITY;

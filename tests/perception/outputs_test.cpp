@@ -191,7 +191,7 @@ TEST(FindFloor, TumLikeSimulatedFrameFindsTheFloorNotTheTable) {
   // Towards the table and boxes, with the robot = the camera (0.82 m up).
   const Pose2 pose{3.8, 2.4, -135.0 * kDeg};
   const robot::DepthFrame f = camera_is_robot(robot::sim::KinectSimulator(lab()).render(pose.isometry(), 12));
-  for (Segmenter s : {Segmenter::Organized, Segmenter::Ransac}) {
+  for (const std::string s : {"organized", "ransac"}) {
     Gravity g = resolve_gravity(f);
     ASSERT_EQ(g.source, GravitySource::Poses);
     PerceptionConfig config;
@@ -323,7 +323,7 @@ TEST(Ransac, PlanesHoldEveryInlierPixel) {
 
 TEST(Lines, FloorWallLineIsASegmentInView) {
   const robot::DepthFrame f = corner_frame();
-  for (Segmenter s : {Segmenter::Organized, Segmenter::Ransac}) {
+  for (const std::string s : {"organized", "ransac"}) {
     PerceptionConfig config;
     config.segmenter = s;
     const WpSet set = perceive(f, config);

@@ -44,7 +44,30 @@ const Plane* matching(const WpSet& set, const Eigen::Vector3d& n, double d, doub
   return nullptr;
 }
 
-class CornerScene : public ::testing::TestWithParam<Segmenter> {};
+// The segmenters are a table (segmenters.cpp): both named choices are in it,
+// and a name that is not is reported by perceive, never replaced by another.
+TEST(Segmenters, TheTableHoldsEveryNamedSegmenter) {
+  EXPECT_EQ(segmenter_names(), "organized, ransac");
+  for (const auto& s : segmenters()) {
+    EXPECT_EQ(find_segmenter(s.name), &s);
+    EXPECT_FALSE(s.summary.empty()) << s.name;
+  }
+  EXPECT_EQ(find_segmenter("cape"), nullptr);
+  EXPECT_EQ(find_segmenter(""), nullptr);
+}
+
+TEST(Segmenters, AnUnknownNameIsAnErrorNotTheDefault) {
+  const robot::sim::KinectSimulator kinect(world("lab"));
+  const auto frame = kinect.render(Pose2{1.2, 1.2, 135.0 * M_PI / 180.0}.isometry(), 11);
+  PerceptionConfig config;
+  config.segmenter = "cape";
+  const WpSet set = perceive(frame, config);
+  EXPECT_EQ(set.status, Status::NoPlanes);
+  EXPECT_TRUE(set.planes.empty());
+  EXPECT_NE(set.message.find("no segmenter is called 'cape' (known: organized, ransac)"), std::string::npos) << set.message;
+}
+
+class CornerScene : public ::testing::TestWithParam<std::string> {};
 
 // The lab's (0,0) corner from (1.2, 1.2), facing it: floor and two walls
 // within 1° and 1 cm, the corner within 3 cm and its axes within 2°.
@@ -78,14 +101,14 @@ TEST_P(CornerScene, FloorWallsAndWorldFrameMatchTheTruth) {
   EXPECT_NEAR(set.world_frame->robot_T_world.linear().determinant(), 1.0, 1e-9);
 }
 
-INSTANTIATE_TEST_SUITE_P(Segmenters, CornerScene, ::testing::Values(Segmenter::Organized, Segmenter::Ransac));
+INSTANTIATE_TEST_SUITE_P(Segmenters, CornerScene, ::testing::Values("organized", "ransac"));
 
 TEST(Perception, ClutteredSceneStillFindsFloorAndWalls) {
   const World& lab = world("lab");
   const Pose2 pose{3.8, 2.4, -135.0 * M_PI / 180.0};  // towards the (5,0) corner: table, boxes
   ASSERT_FALSE(lab.collides({pose.x_m, pose.y_m}, 0.17));
   const auto frame = robot::sim::KinectSimulator(lab).render(pose.isometry(), 12);
-  for (Segmenter s : {Segmenter::Organized, Segmenter::Ransac}) {
+  for (const std::string s : {"organized", "ransac"}) {
     PerceptionConfig config;
     config.segmenter = s;
     const WpSet set = perceive(frame, config);

@@ -4,7 +4,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 include(GoogleTest)
 add_executable(robot_sim_tests sim_test.cpp readers_test.cpp schema_test.cpp)
-target_link_libraries(robot_sim_tests PRIVATE wpca::robot_sim wpca::robot_frames GTest::gtest_main
+target_link_libraries(robot_sim_tests PRIVATE wpca::robot_sim wpca::robot_frames wpca::robot_pose GTest::gtest_main
   opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json fmt::fmt wpca::warnings)
 target_compile_definitions(robot_sim_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(robot_sim_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

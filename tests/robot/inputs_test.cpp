@@ -440,6 +440,8 @@ TEST(Reader, IclPlainFolderWithPosesAndNegativeFy) {
   const std::string folder = data("iclnuim_livingroom_5");
   auto reader = RecordingReader::open(folder, options);
   ASSERT_TRUE(reader) << reader.error().message;
+  EXPECT_STREQ(reader->format().name, "folder");
+  EXPECT_FALSE(reader->format().poses_of_robot);  // pose.txt gives the camera's pose
   EXPECT_EQ(reader->size(), 5u);
   auto frames = drain(*reader);
   ASSERT_EQ(frames.size(), 5u);
@@ -492,6 +494,8 @@ TEST(Reader, StreamsTumFramesInOrderWithRangeAndStride) {
   EXPECT_EQ(reader->total(), 37u);
   EXPECT_EQ(reader->size(), 5u);
   EXPECT_NE(reader->describe().find("frames 3..19 step 4, 5 of 37"), std::string::npos) << reader->describe();
+  EXPECT_STREQ(reader->format().name, "tum");
+  EXPECT_NE(reader->describe().find("(TUM RGB-D)"), std::string::npos) << reader->describe();
   // depth.txt's timestamps, read here.
   std::vector<double> stamps;
   std::ifstream in(folder + "/depth.txt");
@@ -575,6 +579,17 @@ TEST(Reader, TumAccelerometerAxesAgreeWithGroundTruthUp) {
   EXPECT_GT(implemented, 0.0);
   EXPECT_DOUBLE_EQ(implemented, best);
   EXPECT_LT(implemented, 6.0);
+}
+
+// The formats are one table, tried in order: the self-describing ones first,
+// a plain folder before a single file.
+TEST(Reader, FormatTableInDetectionOrder) {
+  std::vector<std::string> names;
+  for (const auto& f : recording_formats()) names.push_back(f.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"wpca", "tum", "folder", "file"}));
+  auto file = RecordingReader::open(data("pcl_test_clouds/office1.pcd"));
+  ASSERT_TRUE(file) << file.error().message;
+  EXPECT_STREQ(file->format().name, "file");
 }
 
 TEST(Reader, SingleFilesOfEachEncoding) {

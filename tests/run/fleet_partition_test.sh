@@ -116,7 +116,7 @@ doc = json.load(open(sys.argv[1]))
 points = int(sys.argv[2])
 ids = [b["provenance"]["source_id"] for b in doc["beliefs"]]
 assert len(ids) == len(set(ids)), f"duplicated source ids: {len(ids)} beliefs, {len(set(ids))} distinct"
-adopted_points = [b for b in doc["beliefs"] if b["type"] == "POINT"]
+adopted_points = [b for b in doc["beliefs"] if b["type"] == "BELIEF_POINT"]
 assert len(adopted_points) == points, f"{len(adopted_points)} adopted points, expected {points}"
 PY
 }

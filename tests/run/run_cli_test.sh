@@ -9,7 +9,7 @@
 #      a security refusal, a program without goals) creates and changes
 #      nothing; --overwrite replaces a run;
 #   3. exit status: 0 finished, 1 program error, 2 usage, 4 cycle limit,
-#      5 service gone, 130 interrupted;
+#      5 service gone, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM);
 #   4. --resume continues exactly: a half-done trace runs only its pending
 #      commands, Find World Frame cut by --max-cycles or Ctrl-C ends with the
 #      same cycles, trajectories (with their cycle numbers) and beliefs as the
@@ -211,6 +211,19 @@ if wait_for_line "$tmp/int.out" "cycle   5" 60; then
   same_as_whole "$tmp/int" "$tmp/int.out" "$tmp/int.res"
 else
   fail "the run did not reach cycle 5"; tail "$tmp/int.out" "$tmp/int.err"
+fi
+# SIGTERM: the same clean stop (beliefs and run.json saved), exit 143 (128 + SIGTERM).
+"$wpca" run "$fwf" "${lab[@]}" --out "$tmp/term" --domain $d1 >"$tmp/term.out" 2>"$tmp/term.err" &
+rpid=$!
+pids+=("$rpid")
+if wait_for_line "$tmp/term.out" "cycle   3" 60; then
+  kill -TERM "$rpid"
+  wait "$rpid"
+  rc=$?
+  [[ $rc -eq 143 ]] && grep -q '"finish": "stopped"' "$tmp/term/run.json" && grep -q "wpca run --resume" "$tmp/term.out" \
+    && ok "SIGTERM: exit 143, stopped cleanly (run.json saved)" || { fail "SIGTERM: exit $rc"; tail -n 3 "$tmp/term.out"; }
+else
+  fail "the run did not reach cycle 3"; tail "$tmp/term.out" "$tmp/term.err"
 fi
 # A finished run: reported with its world frame, not run again, nothing changed.
 before=$(digest "$tmp/fwf")

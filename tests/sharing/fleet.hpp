@@ -72,9 +72,8 @@ inline Belief foreign_plane(BeliefId id, const Eigen::Vector3d& n, double d, con
                             double sigma_n = 0.005) {
   Belief b;
   b.id = id;
-  b.type = BeliefType::Plane;
-  b.value = {n.x(), n.y(), n.z(), d, c.x(), c.y(), c.z(), area};
-  b.uncertainty = {sigma_d, sigma_n};
+  b.set(beliefs::PlaneValue{n, d, c, area});
+  b.set_sigma(beliefs::PlaneSigma{sigma_d, sigma_n});
   // R2{u, v} with u x v = n (wp.cpp's plane_wp); for n = x: u = y, v = z.
   b.wp = "e{at:(2, 1, 1) m} wr R2{u:(0, 1, 0), v:(0, 0, 1)}";
   b.source_robot = "bob";
@@ -88,9 +87,8 @@ inline Belief foreign_plane(BeliefId id, const Eigen::Vector3d& n, double d, con
 inline Belief foreign_line(BeliefId id, const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double sigma = 0.02) {
   Belief b;
   b.id = id;
-  b.type = BeliefType::Line;
-  b.value = {p.x(), p.y(), p.z(), dir.x(), dir.y(), dir.z()};
-  b.uncertainty = {sigma};
+  b.set(beliefs::LineValue{p, dir});
+  b.set_sigma(beliefs::PositionSigma{sigma});
   b.wp = "e{at:(0, 3, 0) m} wr R{dir:(0, 0, 1)}";
   b.source_robot = "bob";
   b.revision = 1;
@@ -101,9 +99,8 @@ inline Belief foreign_line(BeliefId id, const Eigen::Vector3d& p, const Eigen::V
 inline Belief foreign_point(BeliefId id, const Eigen::Vector3d& p, double sigma = 0.03) {
   Belief b;
   b.id = id;
-  b.type = BeliefType::Point;
-  b.value = {p.x(), p.y(), p.z(), 1.0};
-  b.uncertainty = {sigma};
+  b.set(beliefs::PointValue{p, 1.0});  // concave
+  b.set_sigma(beliefs::PositionSigma{sigma});
   b.wp = "e{at:(3, 0, 2) m}";
   b.source_robot = "bob";
   b.revision = 2;
@@ -117,9 +114,8 @@ inline Belief foreign_cylinder(BeliefId id, const Eigen::Vector3d& p, const Eige
                                double support = 2000, double sigma_m = 0.01, double sigma_rad = 0.005) {
   Belief b;
   b.id = id;
-  b.type = BeliefType::Cylinder;
-  b.value = {p.x(), p.y(), p.z(), axis.x(), axis.y(), axis.z(), radius_m, length_m, support};
-  b.uncertainty = {sigma_m, sigma_rad};
+  b.set(beliefs::CylinderValue{p, axis, radius_m, length_m, support});
+  b.set_sigma(beliefs::CylinderSigma{sigma_m, sigma_rad});
   b.wp = "e{at:(2, 1, 1) m} wr O{radius:0.3 m, axis:(1, 0, 0)} wr R{dir:(1, 0, 0), range:[-1, 1 m]}";
   b.source_robot = "bob";
   b.revision = 5;

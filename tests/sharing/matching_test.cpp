@@ -299,9 +299,10 @@ TEST(CornerImageBelief, TheValueLayoutRoundTrips) {
   b.value = sharing::corner_image_value(im);
   b.image = im.rgb;
   ASSERT_EQ(b.value.size(), sharing::kCornerImageValues);
-  EXPECT_EQ(b.value[0], 320);
-  EXPECT_EQ(b.value[1], 240);
-  EXPECT_EQ(b.value[2], im.fx);
+  EXPECT_EQ(b.as<beliefs::Image2Value>().width, 320);
+  EXPECT_EQ(b.as<beliefs::Image2Value>().height, 240);
+  ASSERT_TRUE(b.as<beliefs::Image2Value>().camera);
+  EXPECT_EQ(b.as<beliefs::Image2Value>().camera->fx, im.fx);
   EXPECT_EQ(b.value[6 + 3], im.camera_T_world.matrix()(0, 3));  // row-major: row 0, column 3
   auto back = sharing::corner_image_from_belief(b);
   ASSERT_TRUE(back) << back.error().message;

@@ -401,18 +401,18 @@ TEST(Adopt, APlaneMovedByAKnownTransformLandsWhereExpectedWithTheTransformsUncer
   // The plane x = 2 of bob's world, turned 90° and moved by (1, 2): y = 4.
   const Belief& plane = *alice.find(report->changes.changes[0].id);
   ASSERT_EQ(plane.type, BeliefType::Plane);
-  EXPECT_NEAR(plane.value[0], 0.0, 1e-12);
-  EXPECT_NEAR(plane.value[1], 1.0, 1e-12);
-  EXPECT_NEAR(plane.value[3], 4.0, 1e-12);  // offset
-  EXPECT_NEAR(plane.value[4], 0.0, 1e-12);  // centroid (0, 4, 1)
-  EXPECT_NEAR(plane.value[5], 4.0, 1e-12);
-  EXPECT_NEAR(plane.value[6], 1.0, 1e-12);
-  EXPECT_NEAR(plane.value[7], 4.0, 1e-12);
+  EXPECT_NEAR(plane.as<beliefs::PlaneValue>().normal.x(), 0.0, 1e-12);
+  EXPECT_NEAR(plane.as<beliefs::PlaneValue>().normal.y(), 1.0, 1e-12);
+  EXPECT_NEAR(plane.as<beliefs::PlaneValue>().offset_m, 4.0, 1e-12);  // offset
+  EXPECT_NEAR(plane.as<beliefs::PlaneValue>().centroid.x(), 0.0, 1e-12);  // centroid (0, 4, 1)
+  EXPECT_NEAR(plane.as<beliefs::PlaneValue>().centroid.y(), 4.0, 1e-12);
+  EXPECT_NEAR(plane.as<beliefs::PlaneValue>().centroid.z(), 1.0, 1e-12);
+  EXPECT_NEAR(plane.as<beliefs::PlaneValue>().area_m2, 4.0, 1e-12);
   // Variances add: 0.01² + 0.05² + (|c| 0.01)² with |c| = sqrt(6); normal 0.005² + 0.01².
   ASSERT_EQ(plane.uncertainty.size(), 2u);
-  EXPECT_NEAR(plane.uncertainty[0], std::sqrt(0.0001 + 0.0025 + 6 * 0.0001), 1e-12);
-  EXPECT_NEAR(plane.uncertainty[1], std::sqrt(0.000025 + 0.0001), 1e-12);
-  EXPECT_GT(plane.uncertainty[0], 0.05);
+  EXPECT_NEAR(plane.sigma<beliefs::PlaneSigma>().offset_m, std::sqrt(0.0001 + 0.0025 + 6 * 0.0001), 1e-12);
+  EXPECT_NEAR(plane.sigma<beliefs::PlaneSigma>().normal_rad, std::sqrt(0.000025 + 0.0001), 1e-12);
+  EXPECT_GT(plane.sigma<beliefs::PlaneSigma>().offset_m, 0.05);
   // Full provenance.
   EXPECT_EQ(plane.source_robot, "bob");
   EXPECT_EQ(plane.provenance.source_id, 20u);
@@ -425,15 +425,15 @@ TEST(Adopt, APlaneMovedByAKnownTransformLandsWhereExpectedWithTheTransformsUncer
 
   const Belief& line = *alice.find(report->changes.changes[1].id);
   ASSERT_EQ(line.type, BeliefType::Line);
-  EXPECT_NEAR((beliefs::vec3(line, 0) - Eigen::Vector3d(-2, 2, 0)).norm(), 0.0, 1e-12);
-  EXPECT_NEAR((beliefs::vec3(line, 3) - Eigen::Vector3d(0, 0, 1)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((line.as<beliefs::LineValue>().point - Eigen::Vector3d(-2, 2, 0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((line.as<beliefs::LineValue>().direction - Eigen::Vector3d(0, 0, 1)).norm(), 0.0, 1e-12);
   EXPECT_NEAR(line.uncertainty.at(0), std::sqrt(0.0004 + 0.0025 + 9 * 0.0001), 1e-12);
   EXPECT_EQ(line.provenance.source_id, 21u);
 
   const Belief& point = *alice.find(report->changes.changes[2].id);
   ASSERT_EQ(point.type, BeliefType::Point);
-  EXPECT_NEAR((beliefs::vec3(point, 0) - Eigen::Vector3d(1, 5, 2)).norm(), 0.0, 1e-12);
-  EXPECT_EQ(point.value[3], 1.0);  // the corner kind stays
+  EXPECT_NEAR((point.as<beliefs::PointValue>().position - Eigen::Vector3d(1, 5, 2)).norm(), 0.0, 1e-12);
+  EXPECT_EQ(point.as<beliefs::PointValue>().kind, 1.0);  // the corner kind stays
   EXPECT_NEAR(point.uncertainty.at(0), std::sqrt(0.0009 + 0.0025 + 13 * 0.0001), 1e-12);
   EXPECT_EQ(point.provenance.source_id, 22u);
   EXPECT_EQ(point.provenance.source_revision, 2u);
@@ -475,8 +475,8 @@ TEST(Adopt, AMatchMergesIntoTheOwnBeliefAndTheRestIsAdded) {
     EXPECT_EQ(b.provenance, Provenance{});
     EXPECT_EQ(b.observations, own_before[id].observations + 1);
     EXPECT_GT(b.revision, own_before[id].revision);
-    EXPECT_LT(b.uncertainty[0], own_before[id].uncertainty[0]);  // Γ: two observations are surer than one
-    EXPECT_NEAR((beliefs::vec3(b, 0) - beliefs::vec3(own_before[id], 0)).norm(), 0.0, 1e-9);  // the same plane
+    EXPECT_LT(b.sigma<beliefs::PlaneSigma>().offset_m, own_before[id].sigma<beliefs::PlaneSigma>().offset_m);  // Γ: two observations are surer than one
+    EXPECT_NEAR((b.as<beliefs::PlaneValue>().normal - own_before[id].as<beliefs::PlaneValue>().normal).norm(), 0.0, 1e-9);  // the same plane
   }
   // Added: bob's east wall (x = 5, normal -x in bob's world) in alice's world: normal R(-1,0,0) = (0,-1,0).
   const auto planes = alice.ids_of(BeliefType::Plane);
@@ -489,9 +489,9 @@ TEST(Adopt, AMatchMergesIntoTheOwnBeliefAndTheRestIsAdded) {
     EXPECT_EQ(b.source_robot, "bob");
     EXPECT_NE(b.provenance.source_id, 0u);
     EXPECT_EQ(b.provenance.transform, beliefs::pose_value(alice_T_bob()));
-    if ((beliefs::vec3(b, 0) - east.normal).norm() < 1e-9) {
+    if ((b.as<beliefs::PlaneValue>().normal - east.normal).norm() < 1e-9) {
       found_east = true;
-      EXPECT_NEAR(b.value[3], east.offset_m, 1e-9);
+      EXPECT_NEAR(b.as<beliefs::PlaneValue>().offset_m, east.offset_m, 1e-9);
       EXPECT_EQ(b.provenance.source_id, bob.ids_of(BeliefType::Plane)[3]);  // bob's fourth plane is the east wall
     }
   }
@@ -688,15 +688,15 @@ TEST(Adopt, APeersCylinderIsCarriedIntoThisWorldFrameAndAnotherPeersViewMergesIn
   {
     const Belief& c = *alice.find(id);
     EXPECT_EQ(c.frame, beliefs::Frame::World);
-    EXPECT_NEAR((beliefs::vec3(c, 0) - Eigen::Vector3d(0, 4, 1)).norm(), 0.0, 1e-12);  // T (2, 1, 1)
-    EXPECT_NEAR((beliefs::vec3(c, 3) - Eigen::Vector3d(0, 1, 0)).norm(), 0.0, 1e-12);  // R x
-    EXPECT_EQ(c.value[6], 0.3);
-    EXPECT_EQ(c.value[7], 2.0);
-    EXPECT_EQ(c.value[8], 2000.0);
+    EXPECT_NEAR((c.as<beliefs::CylinderValue>().axis_point - Eigen::Vector3d(0, 4, 1)).norm(), 0.0, 1e-12);  // T (2, 1, 1)
+    EXPECT_NEAR((c.as<beliefs::CylinderValue>().axis - Eigen::Vector3d(0, 1, 0)).norm(), 0.0, 1e-12);  // R x
+    EXPECT_EQ(c.as<beliefs::CylinderValue>().radius_m, 0.3);
+    EXPECT_EQ(c.as<beliefs::CylinderValue>().length_m, 2.0);
+    EXPECT_EQ(c.as<beliefs::CylinderValue>().support, 2000.0);
     // Variances add: 0.01² + 0.05² + (|p| 0.01)² with |p| = sqrt(6); the axis 0.005² + 0.01².
     ASSERT_EQ(c.uncertainty.size(), 2u);
-    EXPECT_NEAR(c.uncertainty[0], std::sqrt(0.0001 + 0.0025 + 6 * 0.0001), 1e-12);
-    EXPECT_NEAR(c.uncertainty[1], std::sqrt(0.000025 + 0.0001), 1e-12);
+    EXPECT_NEAR(c.sigma<beliefs::CylinderSigma>().radial_m, std::sqrt(0.0001 + 0.0025 + 6 * 0.0001), 1e-12);
+    EXPECT_NEAR(c.sigma<beliefs::CylinderSigma>().axis_rad, std::sqrt(0.000025 + 0.0001), 1e-12);
     EXPECT_EQ(c.source_robot, "bob");
     EXPECT_EQ(c.provenance.source_id, 30u);
     EXPECT_EQ(c.provenance.source_revision, 5u);
@@ -715,9 +715,9 @@ TEST(Adopt, APeersCylinderIsCarriedIntoThisWorldFrameAndAnotherPeersViewMergesIn
   EXPECT_EQ(second->added, 0u);
   ASSERT_EQ(alice.ids_of(BeliefType::Cylinder).size(), 1u);
   const Belief& merged = *alice.find(id);
-  EXPECT_NEAR(merged.value[6], (2000 * 0.30 + 4000 * 0.32) / 6000.0, 1e-12);
-  EXPECT_EQ(merged.value[8], 6000.0);
-  EXPECT_NEAR(merged.value[7], 2.5, 1e-9);  // bob's 1 .. 3 and carol's 1.5 .. 3.5 along x of bob's world
+  EXPECT_NEAR(merged.as<beliefs::CylinderValue>().radius_m, (2000 * 0.30 + 4000 * 0.32) / 6000.0, 1e-12);
+  EXPECT_EQ(merged.as<beliefs::CylinderValue>().support, 6000.0);
+  EXPECT_NEAR(merged.as<beliefs::CylinderValue>().length_m, 2.5, 1e-9);  // bob's 1 .. 3 and carol's 1.5 .. 3.5 along x of bob's world
   EXPECT_EQ(merged.observations, 3u + 3u);
   EXPECT_EQ(merged.provenance.source_id, 30u);  // the first adopter's provenance stays
   EXPECT_EQ(alice.adopted().size(), 2u);

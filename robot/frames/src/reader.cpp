@@ -182,7 +182,216 @@ std::string camera_text(const CameraIntrinsics& c) {
   return out + fmt::format(", range {}-{} m", c.min_range_m, c.max_range_m);
 }
 
+// What a format's files say when a recording is opened: the frames, the
+// camera and depth unit the format implies, and the notes on what it assumed.
+struct Listing {
+  std::vector<RecordingReader::Item> items;
+  std::vector<std::string> notes;
+  std::optional<CameraIntrinsics> camera;
+  std::string camera_source;
+  double scale_m_per_unit = 0.001;
+  DepthEncoding encoding = DepthEncoding::Png;
+  bool needs_scale = false;  // the depth unit is the user's: the first frame's median depth is checked
+};
+
+// A WPCA recording: frames.json (recording.hpp).
+Expected<Listing> list_wpca(const fs::path& path, bool, const std::string&, const ReadOptions&) {
+  Listing l;
+  const std::string file = (path / "frames.json").string();
+  auto text = detail::read_bytes(file);
+  if (!text) return text.error();
+  auto entries = parse_frames_json(*text, file);
+  if (!entries) return entries.error();
+  for (std::size_t i = 0; i < entries->size(); ++i) {
+    const RecordingEntry& e = (*entries)[i];
+    RecordingReader::Item item;
+    item.depth_path = (path / e.depth_path).string();
+    item.rgb_path = e.rgb_path.empty() ? std::string() : (path / e.rgb_path).string();
+    item.timestamp_s = e.timestamp_s;
+    item.camera = e.camera;
+    item.robot_T_camera = e.robot_T_camera;
+    if (e.has_true_pose) item.world_T_robot = e.world_T_robot;
+    item.where = fmt::format("{}: frames[{}]", file, i);
+    l.items.push_back(std::move(item));
+  }
+  if (!l.items.empty()) l.camera = l.items.front().camera;
+  l.scale_m_per_unit = 0.001;  // the format: whole millimetres
+  l.camera_source = file;
+  return l;
+}
+
+// A TUM RGB-D folder: depth.txt, rgb.txt, groundtruth.txt, accelerometer.txt.
+Expected<Listing> list_tum(const fs::path& path, bool, const std::string& path_text, const ReadOptions& options) {
+  Listing l;
+  auto truth = read_tum_trajectory(path / "groundtruth.txt");
+  if (!truth) return truth.error();
+  auto list = read_tum_list(path / "depth.txt");
+  if (!list) return list.error();
+  std::vector<std::pair<double, std::string>> colour;
+  if (is_file(path / "rgb.txt")) {
+    auto c = read_tum_list(path / "rgb.txt");
+    if (!c) return c.error();
+    colour = std::move(*c);
+  }
+  std::vector<std::pair<double, Eigen::Vector3d>> accel;
+  if (is_file(path / "accelerometer.txt")) {
+    auto lines = read_number_lines(path / "accelerometer.txt", {4}, "4 finite numbers \"timestamp ax ay az\"");
+    if (!lines) return lines.error();
+    for (const auto& v : *lines) accel.emplace_back(v[0], tum_accelerometer_to_camera(Eigen::Vector3d(v[1], v[2], v[3])));
+  }
+  sort_by_time(*truth), sort_by_time(colour), sort_by_time(accel);
+  std::size_t colour_missing = 0, colour_unmatched = 0;
+  for (const auto& [t, name] : *list) {
+    RecordingReader::Item item;
+    item.depth_path = (path / name).string();
+    item.timestamp_s = t;
+    item.where = (path / "depth.txt").string();
+    if (const auto* pose = nearest(*truth, t)) item.world_T_robot = *pose;  // the camera is the robot
+    // The accelerometer feels gravity plus the hand's acceleration: the mean
+    // over 0.2 s about the frame keeps gravity (a shaking hand averages out).
+    {
+      constexpr double kHalfWindow_s = 0.1;
+      auto from = std::lower_bound(accel.begin(), accel.end(), t - kHalfWindow_s, [](const auto& s, double x) { return s.first < x; });
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      int count = 0;
+      for (auto it = from; it != accel.end() && it->first <= t + kHalfWindow_s; ++it) sum += it->second, ++count;
+      if (count > 0) item.accelerometer_camera_mps2 = sum / count;
+      else if (const auto* a = nearest(accel, t)) item.accelerometer_camera_mps2 = *a;
+    }
+    if (!colour.empty()) {
+      if (const auto* c = nearest(colour, t)) {
+        if (is_file(path / *c)) item.rgb_path = (path / *c).string();
+        else ++colour_missing;
+      } else {
+        ++colour_unmatched;
+      }
+    }
+    l.items.push_back(std::move(item));
+  }
+  if (l.items.empty()) return Error{ErrorCode::Invalid, fmt::format("{}: depth.txt lists no frames", path_text)};
+  if (colour_missing > 0)
+    l.notes.push_back(fmt::format("colour: {} of {} frames have their rgb.txt image missing: those frames have no colour", colour_missing, l.items.size()));
+  if (colour_unmatched > 0)
+    l.notes.push_back(fmt::format("colour: {} of {} frames have no rgb.txt image within 20 ms: those frames have no colour", colour_unmatched, l.items.size()));
+  if (truth->empty()) l.notes.push_back("poses: no groundtruth.txt: frames have no true pose");
+  l.camera = tum_intrinsics();
+  l.scale_m_per_unit = 1.0 / 5000.0;  // TUM: metres = value / 5000
+  l.camera_source = "TUM RGB-D default";
+  if (!options.camera) l.notes.push_back("camera: TUM default 525/525/319.5/239.5, no distortion, 0.4-8 m (pass --camera or --intrinsics to change)");
+  return l;
+}
+
+// A plain folder of depth images (with pose.txt and colour beside), or one file.
+Expected<Listing> list_images(const fs::path& path, bool folder, const std::string& path_text, const ReadOptions& options) {
+  Listing l;
+  std::error_code ec;
+  // A plain folder of depth images, or one file.
+  std::vector<fs::path> files;
+  std::vector<fs::path> colour_dirs;
+  fs::path base = path;
+  if (folder) {
+    fs::path images = fs::is_directory(path / "depth", ec) ? path / "depth" : path;
+    for (const auto& e : fs::directory_iterator(images, ec))
+      if (e.is_regular_file() && is_depth_extension(extension(e.path()))) files.push_back(e.path());
+    // Beside colour images, only the names with "depth" in them are depth.
+    if (images == path && std::any_of(files.begin(), files.end(), [](const fs::path& p) { return lower(p.filename().string()).find("depth") != std::string::npos; }))
+      files.erase(std::remove_if(files.begin(), files.end(), [](const fs::path& p) { return lower(p.filename().string()).find("depth") == std::string::npos; }),
+                  files.end());
+    if (files.empty())
+      return Error{ErrorCode::Io, fmt::format("{}: no frames.json (a WPCA recording) or depth.txt (a TUM RGB-D folder), and no depth images "
+                                              "(.png, .tif, .tiff, .pgm, .pcd) in it or in depth/",
+                                              path_text)};
+    sort_by_name(files);
+    for (const char* d : {"color", "rgb", "colour"})
+      if (fs::is_directory(path / d, ec)) colour_dirs.push_back(path / d);
+    } else {
+    files.push_back(path);
+    base = path.parent_path();
+    }
+  for (const auto& f : files) {
+    RecordingReader::Item item;
+    item.depth_path = f.string();
+    item.rgb_path = extension(f) == ".pcd" ? std::string() : colour_for(f, colour_dirs);
+    item.where = f.string();
+    l.items.push_back(std::move(item));
+  }
+  // Timestamps: none in the files; frame i is at i / 30 s.
+  for (std::size_t i = 0; i < l.items.size(); ++i) l.items[i].timestamp_s = static_cast<double>(i) / 30.0;
+  if (folder && is_file(path / "pose.txt")) {
+    auto lines = read_number_lines(path / "pose.txt", {7, 8}, "7 finite numbers \"tx ty tz qx qy qz qw\" (or 8 with a timestamp first)");
+    if (!lines) return lines.error();
+    if (lines->size() != l.items.size())
+      return Error{ErrorCode::Invalid, fmt::format("{}: {} poses for {} depth images (one camera-to-world pose per frame, in name order)",
+                                                   (path / "pose.txt").string(), lines->size(), l.items.size())};
+    for (std::size_t i = 0; i < lines->size(); ++i) {
+      const auto& v = (*lines)[i];
+      auto pose = pose_from(v.data() + (v.size() == 8 ? 1 : 0), path / "pose.txt", i + 1);
+      if (!pose) return pose.error();
+      l.items[i].world_T_robot = *pose;
+      if (v.size() == 8) l.items[i].timestamp_s = v[0];
+    }
+  } else if (folder) {
+    l.notes.push_back(fmt::format("poses: no {}: frames have no true pose", (path / "pose.txt").string()));
+  }
+  // The encoding, from the option or the first file.
+  const std::string first_ext = extension(files.front());
+  l.encoding = options.encoding;
+  if (l.encoding == DepthEncoding::Auto) l.encoding = first_ext == ".pgm" ? DepthEncoding::Nyu : DepthEncoding::Png;
+  if (first_ext == ".pcd") l.encoding = DepthEncoding::Auto;  // points, not depth: no encoding
+  l.needs_scale = l.encoding == DepthEncoding::Png;
+  if (l.needs_scale && !options.depth_scale_m_per_unit) {
+    if (folder)
+      return Error{ErrorCode::Invalid, fmt::format("{}: a plain depth folder needs --depth-scale (metres per unit, e.g. 0.0002 for value/5000, 0.001 for mm)", path_text)};
+    return Error{ErrorCode::Invalid,
+                 fmt::format("{}: a 16-bit depth image needs --depth-scale (metres per unit, e.g. 0.0002 for value/5000, 0.001 for mm), or --depth-format sun|nyu",
+                             path_text)};
+  }
+  if (l.encoding == DepthEncoding::Sun) l.scale_m_per_unit = 0.001;
+  if (l.encoding == DepthEncoding::Nyu) {
+    // NYU Depth v2's depth (IR) camera; its colour is in another camera (no extrinsics known here).
+    CameraIntrinsics nyu = plain_camera(582.6245, 582.6910, 313.0448, 238.4439);
+    nyu.width = 640, nyu.height = 480;
+    l.camera = nyu;
+    l.camera_source = "NYU Depth v2 default";
+    if (!options.camera) l.notes.push_back("camera: NYU Depth v2 IR default 582.6245/582.6910/313.0448/238.4439, no distortion (pass --camera or --intrinsics to change)");
+  } else {
+    CameraIntrinsics tum = tum_intrinsics();
+    tum.width = tum.height = 0;  // from the images
+    l.camera = tum;
+    l.camera_source = "TUM RGB-D default";
+    if (!options.camera)
+      l.notes.push_back(fmt::format("camera: TUM default 525/525/319.5/239.5, no distortion, 0.4-8 m (pass --camera or --intrinsics to change){}",
+                                     first_ext == ".pcd" ? "; the PCD's points are used as given" : ""));
+  }
+  if (!options.mount) l.notes.push_back("mount: identity, the camera is the robot (pass --mount or --robot to change)");
+  return l;
+}
+
+// The formats, tried in this order: the first whose detect() holds opens the
+// recording. A new format is one entry here and its list function.
+struct FormatEntry {
+  RecordingFormat format;
+  bool (*detect)(const fs::path& path, bool folder);
+  Expected<Listing> (*list)(const fs::path& path, bool folder, const std::string& path_text, const ReadOptions& options);
+};
+
+const std::vector<FormatEntry>& format_table() {
+  static const std::vector<FormatEntry> table{
+      {{"wpca", "WPCA", true, true, true, false, ".depth", ".rgb"}, [](const fs::path& p, bool folder) { return folder && is_file(p / "frames.json"); }, list_wpca},
+      {{"tum", "TUM RGB-D", true, false, false, true, "", nullptr}, [](const fs::path& p, bool folder) { return folder && is_file(p / "depth.txt"); }, list_tum},
+      {{"folder", "depth folder", false, false, false, false, nullptr, nullptr}, [](const fs::path&, bool folder) { return folder; }, list_images},
+      {{"file", "depth file", false, false, false, false, nullptr, nullptr}, [](const fs::path&, bool folder) { return !folder; }, list_images},
+  };
+  return table;
+}
+
 }  // namespace
+
+std::vector<RecordingFormat> recording_formats() {
+  std::vector<RecordingFormat> out;
+  for (const auto& e : format_table()) out.push_back(e.format);
+  return out;
+}
 
 std::optional<DepthEncoding> parse_depth_encoding(const std::string& name) {
   if (name == "auto") return DepthEncoding::Auto;
@@ -203,180 +412,32 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
   std::error_code ec;
   const bool folder = fs::is_directory(path, ec);
   if (!folder && !is_file(path)) return Error{ErrorCode::Io, fmt::format("{}: no such file or folder", path_text)};
-  std::optional<CameraIntrinsics> format_camera;  // what the format says, when it says
-  bool needs_scale = false;
+  const FormatEntry* entry = nullptr;
+  for (const auto& e : format_table())
+    if (e.detect(path, folder)) {
+      entry = &e;
+      break;
+    }
+  r.format_ = &entry->format;  // "file" holds for every non-folder
+  auto listing = entry->list(path, folder, path_text, options);
+  if (!listing) return listing.error();
+  r.items_ = std::move(listing->items);
+  r.notes_ = std::move(listing->notes);
+  r.scale_m_per_unit_ = listing->scale_m_per_unit;
+  r.encoding_ = listing->encoding;
+  r.camera_.source = std::move(listing->camera_source);
+  std::optional<CameraIntrinsics> format_camera = listing->camera;  // what the format says, when it says
+  bool needs_scale = listing->needs_scale;
 
-  if (folder && is_file(path / "frames.json")) {
-    r.format_ = Format::Wpca;
-    const std::string file = (path / "frames.json").string();
-    auto text = detail::read_bytes(file);
-    if (!text) return text.error();
-    auto entries = parse_frames_json(*text, file);
-    if (!entries) return entries.error();
-    for (std::size_t i = 0; i < entries->size(); ++i) {
-      const RecordingEntry& e = (*entries)[i];
-      Item item;
-      item.depth_path = (path / e.depth_path).string();
-      item.rgb_path = e.rgb_path.empty() ? std::string() : (path / e.rgb_path).string();
-      item.timestamp_s = e.timestamp_s;
-      item.camera = e.camera;
-      item.robot_T_camera = e.robot_T_camera;
-      if (e.has_true_pose) item.world_T_robot = e.world_T_robot;
-      item.where = fmt::format("{}: frames[{}]", file, i);
-      r.items_.push_back(std::move(item));
-    }
-    if (!r.items_.empty()) format_camera = r.items_.front().camera;
-    r.scale_m_per_unit_ = 0.001;  // the format: whole millimetres
-    r.camera_.source = file;
-  } else if (folder && is_file(path / "depth.txt")) {
-    r.format_ = Format::Tum;
-    auto truth = read_tum_trajectory(path / "groundtruth.txt");
-    if (!truth) return truth.error();
-    auto list = read_tum_list(path / "depth.txt");
-    if (!list) return list.error();
-    std::vector<std::pair<double, std::string>> colour;
-    if (is_file(path / "rgb.txt")) {
-      auto c = read_tum_list(path / "rgb.txt");
-      if (!c) return c.error();
-      colour = std::move(*c);
-    }
-    std::vector<std::pair<double, Eigen::Vector3d>> accel;
-    if (is_file(path / "accelerometer.txt")) {
-      auto lines = read_number_lines(path / "accelerometer.txt", {4}, "4 finite numbers \"timestamp ax ay az\"");
-      if (!lines) return lines.error();
-      for (const auto& v : *lines) accel.emplace_back(v[0], tum_accelerometer_to_camera(Eigen::Vector3d(v[1], v[2], v[3])));
-    }
-    sort_by_time(*truth), sort_by_time(colour), sort_by_time(accel);
-    std::size_t colour_missing = 0, colour_unmatched = 0;
-    for (const auto& [t, name] : *list) {
-      Item item;
-      item.depth_path = (path / name).string();
-      item.timestamp_s = t;
-      item.where = (path / "depth.txt").string();
-      if (const auto* pose = nearest(*truth, t)) item.world_T_robot = *pose;  // the camera is the robot
-      // The accelerometer feels gravity plus the hand's acceleration: the mean
-      // over 0.2 s about the frame keeps gravity (a shaking hand averages out).
-      {
-        constexpr double kHalfWindow_s = 0.1;
-        auto from = std::lower_bound(accel.begin(), accel.end(), t - kHalfWindow_s, [](const auto& s, double x) { return s.first < x; });
-        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-        int count = 0;
-        for (auto it = from; it != accel.end() && it->first <= t + kHalfWindow_s; ++it) sum += it->second, ++count;
-        if (count > 0) item.accelerometer_camera_mps2 = sum / count;
-        else if (const auto* a = nearest(accel, t)) item.accelerometer_camera_mps2 = *a;
-      }
-      if (!colour.empty()) {
-        if (const auto* c = nearest(colour, t)) {
-          if (is_file(path / *c)) item.rgb_path = (path / *c).string();
-          else ++colour_missing;
-        } else {
-          ++colour_unmatched;
-        }
-      }
-      r.items_.push_back(std::move(item));
-    }
-    if (r.items_.empty()) return Error{ErrorCode::Invalid, fmt::format("{}: depth.txt lists no frames", path_text)};
-    if (colour_missing > 0)
-      r.notes_.push_back(fmt::format("colour: {} of {} frames have their rgb.txt image missing: those frames have no colour", colour_missing, r.items_.size()));
-    if (colour_unmatched > 0)
-      r.notes_.push_back(fmt::format("colour: {} of {} frames have no rgb.txt image within 20 ms: those frames have no colour", colour_unmatched, r.items_.size()));
-    if (truth->empty()) r.notes_.push_back("poses: no groundtruth.txt: frames have no true pose");
-    format_camera = tum_intrinsics();
-    r.scale_m_per_unit_ = 1.0 / 5000.0;  // TUM: metres = value / 5000
-    r.camera_.source = "TUM RGB-D default";
-    if (!options.camera) r.notes_.push_back("camera: TUM default 525/525/319.5/239.5, no distortion, 0.4-8 m (pass --camera or --intrinsics to change)");
-  } else {
-    // A plain folder of depth images, or one file.
-    std::vector<fs::path> files;
-    std::vector<fs::path> colour_dirs;
-    fs::path base = path;
-    if (folder) {
-      fs::path images = fs::is_directory(path / "depth", ec) ? path / "depth" : path;
-      for (const auto& e : fs::directory_iterator(images, ec))
-        if (e.is_regular_file() && is_depth_extension(extension(e.path()))) files.push_back(e.path());
-      // Beside colour images, only the names with "depth" in them are depth.
-      if (images == path && std::any_of(files.begin(), files.end(), [](const fs::path& p) { return lower(p.filename().string()).find("depth") != std::string::npos; }))
-        files.erase(std::remove_if(files.begin(), files.end(), [](const fs::path& p) { return lower(p.filename().string()).find("depth") == std::string::npos; }),
-                    files.end());
-      if (files.empty())
-        return Error{ErrorCode::Io, fmt::format("{}: no frames.json (a WPCA recording) or depth.txt (a TUM RGB-D folder), and no depth images "
-                                                "(.png, .tif, .tiff, .pgm, .pcd) in it or in depth/",
-                                                path_text)};
-      sort_by_name(files);
-      for (const char* d : {"color", "rgb", "colour"})
-        if (fs::is_directory(path / d, ec)) colour_dirs.push_back(path / d);
-      r.format_ = Format::Folder;
-    } else {
-      files.push_back(path);
-      base = path.parent_path();
-      r.format_ = Format::File;
-    }
-    for (const auto& f : files) {
-      Item item;
-      item.depth_path = f.string();
-      item.rgb_path = extension(f) == ".pcd" ? std::string() : colour_for(f, colour_dirs);
-      item.where = f.string();
-      r.items_.push_back(std::move(item));
-    }
-    // Timestamps: none in the files; frame i is at i / 30 s.
-    for (std::size_t i = 0; i < r.items_.size(); ++i) r.items_[i].timestamp_s = static_cast<double>(i) / 30.0;
-    if (folder && is_file(path / "pose.txt")) {
-      auto lines = read_number_lines(path / "pose.txt", {7, 8}, "7 finite numbers \"tx ty tz qx qy qz qw\" (or 8 with a timestamp first)");
-      if (!lines) return lines.error();
-      if (lines->size() != r.items_.size())
-        return Error{ErrorCode::Invalid, fmt::format("{}: {} poses for {} depth images (one camera-to-world pose per frame, in name order)",
-                                                     (path / "pose.txt").string(), lines->size(), r.items_.size())};
-      for (std::size_t i = 0; i < lines->size(); ++i) {
-        const auto& v = (*lines)[i];
-        auto pose = pose_from(v.data() + (v.size() == 8 ? 1 : 0), path / "pose.txt", i + 1);
-        if (!pose) return pose.error();
-        r.items_[i].world_T_robot = *pose;
-        if (v.size() == 8) r.items_[i].timestamp_s = v[0];
-      }
-    } else if (folder) {
-      r.notes_.push_back(fmt::format("poses: no {}: frames have no true pose", (path / "pose.txt").string()));
-    }
-    // The encoding, from the option or the first file.
-    const std::string first_ext = extension(files.front());
-    r.encoding_ = options.encoding;
-    if (r.encoding_ == DepthEncoding::Auto) r.encoding_ = first_ext == ".pgm" ? DepthEncoding::Nyu : DepthEncoding::Png;
-    if (first_ext == ".pcd") r.encoding_ = DepthEncoding::Auto;  // points, not depth: no encoding
-    needs_scale = r.encoding_ == DepthEncoding::Png;
-    if (needs_scale && !options.depth_scale_m_per_unit) {
-      if (folder)
-        return Error{ErrorCode::Invalid, fmt::format("{}: a plain depth folder needs --depth-scale (metres per unit, e.g. 0.0002 for value/5000, 0.001 for mm)", path_text)};
-      return Error{ErrorCode::Invalid,
-                   fmt::format("{}: a 16-bit depth image needs --depth-scale (metres per unit, e.g. 0.0002 for value/5000, 0.001 for mm), or --depth-format sun|nyu",
-                               path_text)};
-    }
-    if (r.encoding_ == DepthEncoding::Sun) r.scale_m_per_unit_ = 0.001;
-    if (r.encoding_ == DepthEncoding::Nyu) {
-      // NYU Depth v2's depth (IR) camera; its colour is in another camera (no extrinsics known here).
-      CameraIntrinsics nyu = plain_camera(582.6245, 582.6910, 313.0448, 238.4439);
-      nyu.width = 640, nyu.height = 480;
-      format_camera = nyu;
-      r.camera_.source = "NYU Depth v2 default";
-      if (!options.camera) r.notes_.push_back("camera: NYU Depth v2 IR default 582.6245/582.6910/313.0448/238.4439, no distortion (pass --camera or --intrinsics to change)");
-    } else {
-      CameraIntrinsics tum = tum_intrinsics();
-      tum.width = tum.height = 0;  // from the images
-      format_camera = tum;
-      r.camera_.source = "TUM RGB-D default";
-      if (!options.camera)
-        r.notes_.push_back(fmt::format("camera: TUM default 525/525/319.5/239.5, no distortion, 0.4-8 m (pass --camera or --intrinsics to change){}",
-                                       first_ext == ".pcd" ? "; the PCD's points are used as given" : ""));
-    }
-    if (!options.mount) r.notes_.push_back("mount: identity, the camera is the robot (pass --mount or --robot to change)");
-  }
   if (options.depth_scale_m_per_unit) {
     const double s = *options.depth_scale_m_per_unit;
     if (!std::isfinite(s) || s <= 0) return Error{ErrorCode::Invalid, fmt::format("{}: the depth scale must be a positive number of metres per unit, got {}", path_text, s)};
-    if (r.format_ == Format::Wpca || r.format_ == Format::Tum) needs_scale = true;  // the user's word over the format's
+    if (r.format_->self_describing) needs_scale = true;  // the user's word over the format's
     r.scale_m_per_unit_ = s;
-    if (r.encoding_ != DepthEncoding::Png && r.format_ != Format::Wpca && r.format_ != Format::Tum)
+    if (r.encoding_ != DepthEncoding::Png && !r.format_->self_describing)
       r.notes_.push_back("depth: --depth-scale is ignored: this encoding fixes its unit");
   }
-  if (r.format_ == Format::Tum) needs_scale = true;  // check the TUM scale on the first frame too
+  if (r.format_->check_first_depth) needs_scale = true;
 
   // The camera: the caller's, else the format's.
   if (options.camera) {
@@ -399,7 +460,7 @@ Expected<RecordingReader> RecordingReader::open(const std::string& path_text, co
   r.selected_ = select(r.items_.size(), options.range);
   if (!r.selected_.empty()) {
     // The first frame: its size completes a camera of unknown size, and its depth is checked against the scale.
-    if (r.camera_.depth.width == 0 && r.format_ != Format::Wpca) {
+    if (r.camera_.depth.width == 0 && !r.format_->camera_per_frame) {
       // Decode once without a size check to learn it.
       const Item& item = r.items_[r.selected_.front()];
       int w = 0, h = 0;
@@ -457,12 +518,11 @@ Expected<DepthFrame> RecordingReader::decode(std::size_t index) const {
   DepthFrame f;
   const bool pcd = extension(item.depth_path) == ".pcd";
   CameraIntrinsics camera = camera_.depth;
-  if (format_ == Format::Wpca && !options_.camera && item.camera) camera = *item.camera;
+  if (format_->camera_per_frame && !options_.camera && item.camera) camera = *item.camera;
   if (options_.range_m) camera.min_range_m = options_.range_m->first, camera.max_range_m = options_.range_m->second;
   auto frame_error = [&](const Error& e) {
-    if (format_ == Format::Wpca) return Error{e.code, fmt::format("{}.depth: {}", item.where, e.message)};
-    if (format_ == Format::Tum) return Error{e.code, fmt::format("{}: {}", item.where, e.message)};
-    return e;
+    if (format_->depth_error_field == nullptr) return e;
+    return Error{e.code, fmt::format("{}{}: {}", item.where, format_->depth_error_field, e.message)};
   };
   std::vector<std::uint8_t> pcd_rgb;
   if (pcd) {
@@ -476,7 +536,7 @@ Expected<DepthFrame> RecordingReader::decode(std::size_t index) const {
   } else {
     auto bytes = detail::read_bytes(item.depth_path);
     if (!bytes) return frame_error(bytes.error());
-    if (format_ == Format::Wpca || format_ == Format::Tum) {
+    if (format_->self_describing) {
       // The formats' PNGs: header checked against the camera before decoding.
       auto depth = decode_depth_png(*bytes, camera, scale_m_per_unit_, item.depth_path);
       if (!depth) return depth.error();
@@ -501,7 +561,9 @@ Expected<DepthFrame> RecordingReader::decode(std::size_t index) const {
     f.rgb = std::move(pcd_rgb);
   } else if (!item.rgb_path.empty() && colour_in_frame_camera) {
     auto bytes = detail::read_bytes(item.rgb_path);
-    if (!bytes) return format_ == Format::Wpca ? Error{bytes.error().code, fmt::format("{}.rgb: {}", item.where, bytes.error().message)} : bytes.error();
+    if (!bytes)
+      return format_->rgb_error_field != nullptr ? Error{bytes.error().code, fmt::format("{}{}: {}", item.where, format_->rgb_error_field, bytes.error().message)}
+                                                 : bytes.error();
     auto rgb = decode_rgb_image(*bytes, f.camera.width, f.camera.height, item.rgb_path);
     if (!rgb) return rgb.error();
     f.rgb = std::move(*rgb);
@@ -514,7 +576,7 @@ Expected<DepthFrame> RecordingReader::decode(std::size_t index) const {
   if (item.world_T_robot) {
     f.has_true_pose = true;
     // TUM and pose.txt give the camera's pose: with a mount, the robot is where the camera pose puts it.
-    f.world_T_robot = format_ == Format::Wpca || !mount ? *item.world_T_robot : Eigen::Isometry3d(*item.world_T_robot * mount->inverse());
+    f.world_T_robot = format_->poses_of_robot || !mount ? *item.world_T_robot : Eigen::Isometry3d(*item.world_T_robot * mount->inverse());
   }
   return f;
 }
@@ -539,8 +601,7 @@ std::string RecordingReader::describe() const {
   else if (selected_.empty()) which = "no frames";
   else if (selected_.size() == 1) which = fmt::format("frame {}", selected_.front());
   else which = fmt::format("frames {}..{} step {}", selected_.front(), selected_.back(), selected_[1] - selected_[0]);
-  const char* kind = format_ == Format::Wpca ? "WPCA" : format_ == Format::Tum ? "TUM RGB-D" : format_ == Format::Folder ? "depth folder" : "depth file";
-  return fmt::format("recording {} ({}): {}, {} of {}; camera {} ({})", path_, kind, which, selected_.size(), items_.size(), camera_text(output_camera_.depth),
+  return fmt::format("recording {} ({}): {}, {} of {}; camera {} ({})", path_, format_->kind, which, selected_.size(), items_.size(), camera_text(output_camera_.depth),
                      camera_.source);
 }
 

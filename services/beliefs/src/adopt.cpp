@@ -22,8 +22,7 @@ bool innate_kind(BeliefType t) {
 }
 bool combined_kind(BeliefType t) { return t == BeliefType::PlanePair || t == BeliefType::Corner || t == BeliefType::Cube; }
 
-std::optional<Error> unit(BeliefId id, const Belief& b, std::size_t at, const char* what) {
-  const Eigen::Vector3d v = vec3(b, at);
+std::optional<Error> unit(BeliefId id, const Eigen::Vector3d& v, std::size_t at, const char* what) {
   if (std::abs(1.0 - v.norm()) > 1e-3)
     return bad(id, fmt::format("value[{}..{}] ({}) is not unit length (|v| = {:g})", at, at + 2, what, v.norm()));
   return std::nullopt;
@@ -54,13 +53,8 @@ Status check_foreign(const Belief& b) {
   if (b.image.size() > kMaxImageBytes) return bad(id, fmt::format("image has {} bytes, more than {} (6 MiB)", b.image.size(), kMaxImageBytes));
   if (static_cast<int>(b.frame) > 1) return bad(id, fmt::format("frame {} is neither robot (0) nor world (1)", static_cast<int>(b.frame)));
 
-  const std::size_t want = value_size(b.type);
-  // Belief 11 keeps the camera that took it: [w, h, fx, fy, cx, cy, camera_T_world (16)] (sharing/matching.hpp).
-  const bool image_with_camera = b.type == BeliefType::Image2 && b.value.size() == 22;
-  if (b.value.size() != want && !image_with_camera)
-    return bad(id, fmt::format("value has {} numbers; a {} has {}{}", b.value.size(), tn, want, b.type == BeliefType::Image2 ? " (or 22 with its camera)" : ""));
-  for (std::size_t i = 0; i < b.value.size(); ++i)
-    if (!std::isfinite(b.value[i])) return bad(id, fmt::format("value[{}] is not finite ({})", i, b.value[i]));
+  // Belief 11 keeps the camera that took it (sharing/matching.hpp): check_flat allows its 22.
+  if (auto e = check_flat(b.type, b.value)) return bad(id, *e);
 
   // Uncertainties: >= 0; inf ("unknown", Appendix A) only on the innate
   // kinds; the pose covariance (9, Algorithm 9) may have negative off-diagonal terms.
@@ -74,27 +68,33 @@ Status check_foreign(const Belief& b) {
   }
 
   switch (b.type) {
-    case BeliefType::Plane:
-      if (auto e = unit(id, b, 0, "the plane's normal")) return *e;
-      if (b.value[7] < 0) return bad(id, fmt::format("value[7] (the plane's area) is negative ({:g})", b.value[7]));
+    case BeliefType::Plane: {
+      const PlaneValue v = b.as<PlaneValue>();
+      if (auto e = unit(id, v.normal, 0, "the plane's normal")) return *e;
+      if (v.area_m2 < 0) return bad(id, fmt::format("value[7] (the plane's area) is negative ({:g})", v.area_m2));
       break;
+    }
     case BeliefType::Line:
-      if (auto e = unit(id, b, 3, "the line's direction")) return *e;
+      if (auto e = unit(id, b.as<LineValue>().direction, 3, "the line's direction")) return *e;
       break;
     case BeliefType::Point:
+      if (auto e = corner_kind(id, b.as<PointValue>().kind)) return *e;
+      break;
     case BeliefType::Corner:
-      if (auto e = corner_kind(id, b.value[3])) return *e;
+      if (auto e = corner_kind(id, b.as<CornerValue>().kind)) return *e;
       break;
     case BeliefType::Cylinder: {
-      if (auto e = unit(id, b, 3, "the cylinder's axis")) return *e;
-      const double r = b.value[6], max_r = RevisionConfig{}.max_cylinder_radius_m;
+      const CylinderValue v = b.as<CylinderValue>();
+      if (auto e = unit(id, v.axis, 3, "the cylinder's axis")) return *e;
+      const double r = v.radius_m, max_r = RevisionConfig{}.max_cylinder_radius_m;
       if (!(r > 0 && r < max_r)) return bad(id, fmt::format("value[6] (the cylinder's radius_m) = {:g} is not a radius (0 < r < {:g} m)", r, max_r));
-      if (b.value[7] < 0) return bad(id, fmt::format("value[7] (the cylinder's length_m) is negative ({:g})", b.value[7]));
-      if (b.value[8] < 0) return bad(id, fmt::format("value[8] (the cylinder's support) is negative ({:g})", b.value[8]));
+      if (v.length_m < 0) return bad(id, fmt::format("value[7] (the cylinder's length_m) is negative ({:g})", v.length_m));
+      if (v.support < 0) return bad(id, fmt::format("value[8] (the cylinder's support) is negative ({:g})", v.support));
       break;
     }
     case BeliefType::Image2: {
-      const double w = b.value[0], h = b.value[1];
+      const Image2Value im = b.as<Image2Value>();
+      const double w = im.width, h = im.height;
       if (w < 0 || h < 0 || w != std::floor(w) || h != std::floor(h) || w > 65535 || h > 65535)
         return bad(id, fmt::format("value ({:g} x {:g}) is not an image size (whole numbers 0..65535)", w, h));
       const auto need = static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3;
@@ -210,7 +210,7 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
       else if (!own || own->type != BeliefType::Image2) skip(b, "this store has no IMAGE2 belief 11 (world_frame_image) to take it");
       else {
         Belief& m = work.modify_begin(own->id);
-        m.value = b.value;
+        m.set(b.as<Image2Value>());
         m.image = b.image;
         m.provenance = Provenance{b.id, b.revision, {}, 0.0, 0.0};
         work.modify_end(m.id, Change::Kind::Updated);
@@ -247,33 +247,37 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
 
     const BeliefId next_before = work.state.next_id;
     const double min_m = work.config.min_sigma_m, min_rad = work.config.min_sigma_rad;
-    auto sigma0 = [&](double floor) { return std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], floor); };
+    // The first sigma of each kind: offset_m, position_m, radial_m (belief_values.hpp).
+    auto sigma0 = [&](double floor) { return std::max(b.sigma<PositionSigma>().position_m, floor); };
     BeliefId into = 0;
     switch (b.type) {
       case BeliefType::Plane: {
         // n' = R n, c' = T c, and n'·x = d' with d' = d + n'·t.
-        const Eigen::Vector3d n_src = vec3(b, 0), c_src = vec3(b, 4);
+        const PlaneValue v = b.as<PlaneValue>();
+        const Eigen::Vector3d n_src = v.normal, c_src = v.centroid;
         perception::Plane p;
         p.normal = (T.linear() * n_src).normalized();
         p.centroid = T * c_src;
-        p.offset_m = b.value[3] + p.normal.dot(T.translation());
-        p.area_m2 = b.value[7];
-        const double sigma_d = carried_sigma(sigma0(min_m), c_src, how);
-        const double sigma_n0 = std::max(b.uncertainty.size() > 1 ? b.uncertainty[1] : 0.0, min_rad);
+        p.offset_m = v.offset_m + p.normal.dot(T.translation());
+        p.area_m2 = v.area_m2;
+        const double sigma_d = carried_sigma(std::max(b.sigma<PlaneSigma>().offset_m, min_m), c_src, how);
+        const double sigma_n0 = std::max(b.sigma<PlaneSigma>().normal_rad, min_rad);
         const double sigma_n = std::sqrt(sigma_n0 * sigma_n0 + how.transform_sigma_rad * how.transform_sigma_rad);
         into = work.revise_plane(p, sigma_d, sigma_n, Frame::World, seq, how.source_robot);
         changed_planes.insert(into);
         break;
       }
       case BeliefType::Line: {
-        const Eigen::Vector3d p_src = vec3(b, 0);
-        into = work.revise_line(T * p_src, (T.linear() * vec3(b, 3)).normalized(), carried_sigma(sigma0(min_m), p_src, how), Frame::World, seq,
+        const LineValue v = b.as<LineValue>();
+        const Eigen::Vector3d p_src = v.point;
+        into = work.revise_line(T * p_src, (T.linear() * v.direction).normalized(), carried_sigma(sigma0(min_m), p_src, how), Frame::World, seq,
                                 how.source_robot);
         break;
       }
       case BeliefType::Point: {
-        const Eigen::Vector3d p_src = vec3(b, 0);
-        into = work.revise_point(T * p_src, carried_sigma(sigma0(min_m), p_src, how), static_cast<CornerKind>(static_cast<int>(b.value[3])),
+        const PointValue v = b.as<PointValue>();
+        const Eigen::Vector3d p_src = v.position;
+        into = work.revise_point(T * p_src, carried_sigma(sigma0(min_m), p_src, how), v.corner_kind(),
                                  Frame::World, seq, how.source_robot);
         break;
       }
@@ -283,8 +287,8 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
         const Eigen::Vector3d p_src = c.axis_point;
         c.axis_point = T * p_src;
         c.axis = (T.linear() * c.axis).normalized();
-        const double sigma_rad0 = std::max(b.uncertainty.size() > 1 ? b.uncertainty[1] : 0.0, min_rad);
-        into = work.revise_cylinder(c, carried_sigma(sigma0(min_m), p_src, how),
+        const double sigma_rad0 = std::max(b.sigma<CylinderSigma>().axis_rad, min_rad);
+        into = work.revise_cylinder(c, carried_sigma(std::max(b.sigma<CylinderSigma>().radial_m, min_m), p_src, how),
                                     std::sqrt(sigma_rad0 * sigma_rad0 + how.transform_sigma_rad * how.transform_sigma_rad), Frame::World, seq,
                                     how.source_robot);
         break;

@@ -2,6 +2,8 @@
 
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace wpca::beliefs {
 
@@ -9,6 +11,9 @@ namespace {
 // The order of BeliefType (and of wpca::msg::BeliefType in idl/wpca.idl).
 constexpr std::array<const char*, kBeliefTypeCount> kTypeNames{
     "POSE", "VECTOR", "ACTION", "FACT", "IMAGE2", "PLANE", "LINE", "POINT", "PLANE_PAIR", "CORNER", "CUBE", "WORLD_FRAME", "CYLINDER"};
+constexpr std::array<const char*, kBeliefTypeCount> kIdlTypeNames{
+    "BELIEF_POSE",   "BELIEF_VECTOR",     "BELIEF_ACTION", "BELIEF_FACT", "BELIEF_IMAGE2",      "BELIEF_PLANE",   "BELIEF_LINE",
+    "BELIEF_POINT",  "BELIEF_PLANE_PAIR", "BELIEF_CORNER", "BELIEF_CUBE", "BELIEF_WORLD_FRAME", "BELIEF_CYLINDER"};
 }  // namespace
 
 const char* type_name(BeliefType type) {
@@ -16,9 +21,16 @@ const char* type_name(BeliefType type) {
   return i < kTypeNames.size() ? kTypeNames[i] : "UNKNOWN";
 }
 
+const char* idl_type_name(BeliefType type) {
+  const auto i = static_cast<std::size_t>(type);
+  return i < kIdlTypeNames.size() ? kIdlTypeNames[i] : "BELIEF_UNKNOWN";
+}
+
+const char* idl_frame_name(Frame frame) { return frame == Frame::World ? "FRAME_WORLD" : "FRAME_ROBOT"; }
+
 std::optional<BeliefType> parse_type(std::string_view name) {
   for (std::size_t i = 0; i < kTypeNames.size(); ++i)
-    if (name == kTypeNames[i]) return static_cast<BeliefType>(i);
+    if (name == kTypeNames[i] || name == kIdlTypeNames[i]) return static_cast<BeliefType>(i);
   return std::nullopt;
 }
 
@@ -31,24 +43,15 @@ const char* corner_kind_name(CornerKind kind) {
   return "unknown";
 }
 
-Eigen::Vector3d vec3(const Belief& b, std::size_t at) {
-  if (b.value.size() < at + 3) return Eigen::Vector3d::Constant(std::nan(""));
-  return {b.value[at], b.value[at + 1], b.value[at + 2]};
+void Belief::check_type(BeliefType want) const {
+  if (type != want)
+    throw std::logic_error("belief " + std::to_string(id) + " is a " + type_name(type) + ", read as a " + type_name(want));
 }
 
 Eigen::Isometry3d pose(const Belief& b) {
-  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
-  if (b.value.size() < 16) return out;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) out.matrix()(r, c) = b.value[static_cast<std::size_t>(r * 4 + c)];
-  return out;
-}
-
-std::vector<double> pose_value(const Eigen::Isometry3d& pose) {
-  std::vector<double> v(16);
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) v[static_cast<std::size_t>(r * 4 + c)] = pose.matrix()(r, c);
-  return v;
+  if (b.type == BeliefType::Pose) return b.as<PoseValue>().pose;
+  if (b.type == BeliefType::WorldFrame) return b.as<WorldFrameValue>().robot_T_world;
+  return Eigen::Isometry3d::Identity();
 }
 
 }  // namespace wpca::beliefs

@@ -18,8 +18,8 @@ namespace {
 struct Combo {
   BeliefType type;
   std::vector<BeliefId> children;  // sorted
-  std::vector<double> value;
-  std::vector<double> uncertainty;
+  BeliefValue value;
+  PositionSigma sigma;  // the planes' largest offset sigma
   std::string wp;
   std::uint32_t observations = 0;
   Frame frame = Frame::World;
@@ -127,7 +127,7 @@ struct Geometry {
 
   double max_sigma(const std::vector<BeliefId>& ids) const {
     double u = 0;
-    for (BeliefId id : ids) u = std::max(u, at(id).uncertainty.empty() ? 0.0 : at(id).uncertainty[0]);
+    for (BeliefId id : ids) u = std::max(u, at(id).sigma<PlaneSigma>().offset_m);
     return u;
   }
   std::uint32_t min_observations(const std::vector<BeliefId>& ids) const {
@@ -159,8 +159,8 @@ struct Geometry {
     Combo c{BeliefType::PlanePair, sorted({a, b}), {}, {}, "", 0, p.frame};
     const Belief& first = at(c.children[0]);
     const Eigen::Vector3d n = plane_normal(first);
-    c.value = {n.x(), n.y(), n.z(), separation};
-    c.uncertainty = {max_sigma(c.children)};
+    c.value = PlanePairValue{n, separation};
+    c.sigma = PositionSigma{max_sigma(c.children)};
     c.wp = pair_wp(n);
     c.observations = min_observations(c.children);
     return c;
@@ -203,8 +203,8 @@ struct Geometry {
           if (ahead <= 0) kind = CornerKind::Convex;
         }
     Combo r{BeliefType::Corner, sorted({a, b, c}), {}, {}, "", 0, p[0]->frame};
-    r.value = {x.x(), x.y(), x.z(), static_cast<double>(kind)};
-    r.uncertainty = {max_sigma(r.children)};
+    r.value = CornerValue{x, static_cast<double>(kind)};
+    r.sigma = PositionSigma{max_sigma(r.children)};
     r.wp = corner_wp(x, r.frame);
     r.observations = min_observations(r.children);
     return r;
@@ -235,7 +235,7 @@ struct Geometry {
       const Belief &p = at(c.children[0]), &q = at(c.children[1]);
       A.row(i) = plane_normal(p).transpose();
       mid(i) = 0.5 * (plane_offset(p) - plane_offset(q));  // halfway between n·x = d1 and n·x = -d2
-      size(i) = c.value[3];
+      size(i) = std::get<PlanePairValue>(c.value).separation_m;
     }
     for (int i = 0; i < 3; ++i)
       for (int j = i + 1; j < 3; ++j)
@@ -246,8 +246,8 @@ struct Geometry {
       if ((centre - plane_centroid(at(id))).norm() > reach(at(id)) + 0.5 * size.maxCoeff())
         return std::nullopt;
     Combo r{BeliefType::Cube, planes, {}, {}, "", 0, at(planes[0]).frame};
-    r.value = {centre.x(), centre.y(), centre.z(), size.x(), size.y(), size.z()};
-    r.uncertainty = {max_sigma(planes)};
+    r.value = CubeValue{centre, size};
+    r.sigma = PositionSigma{max_sigma(planes)};
     r.wp = cube_wp(centre, r.frame);
     r.observations = min_observations(planes);
     return r;
@@ -289,10 +289,12 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     }
     const Belief& b = it->second;
     if (b.type == BeliefType::PlanePair) changed_pairs.insert(id);
-    if (b.value == combo->value && b.uncertainty == combo->uncertainty && b.wp == combo->wp && b.observations == combo->observations) continue;
+    if (b.value == encode(combo->value) && b.uncertainty == encode_sigma(combo->sigma) && b.wp == combo->wp &&
+        b.observations == combo->observations)
+      continue;
     Belief& m = modify_begin(id);
-    m.value = combo->value;
-    m.uncertainty = combo->uncertainty;
+    m.set(combo->value);
+    m.set_sigma(combo->sigma);
     m.wp = combo->wp;
     m.observations = combo->observations;
     m.last_seq = std::max(m.last_seq, seq);
@@ -348,9 +350,8 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
   }
   for (auto& [key, c] : found) {
     Belief b;
-    b.type = c.type;
-    b.value = std::move(c.value);
-    b.uncertainty = std::move(c.uncertainty);
+    b.set(c.value);
+    b.set_sigma(c.sigma);
     b.children = c.children;
     b.wp = std::move(c.wp);
     b.source_robot = robot_id;
@@ -389,7 +390,8 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     auto it = beliefs.find(aid);
     if (it == beliefs.end()) continue;
     const Belief& a = it->second;
-    const Eigen::Vector3d na = vec3(a, 0), ca = pair_centre(a);
+    const PlanePairValue av = a.as<PlanePairValue>();
+    const Eigen::Vector3d na = av.normal, ca = pair_centre(a);
     std::vector<BeliefId> corners, planes, pairs;
     for (BeliefId x : a.children) combos_of_type(x, BeliefType::Corner, corners);
     for (BeliefId k : corners)
@@ -404,9 +406,10 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     std::vector<Partner> near;
     for (BeliefId bid : pairs) {
       const Belief& b = beliefs.at(bid);
-      if (bid == aid || !g.perpendicular(na, vec3(b, 0))) continue;
+      const PlanePairValue bv = b.as<PlanePairValue>();
+      if (bid == aid || !g.perpendicular(na, bv.normal)) continue;
       const Eigen::Vector3d cb = pair_centre(b);
-      if (close(a.value[3], ca, b.value[3], cb)) near.push_back({(cb - ca).norm(), bid, vec3(b, 0), cb, b.value[3]});
+      if (close(av.separation_m, ca, bv.separation_m, cb)) near.push_back({(cb - ca).norm(), bid, bv.normal, cb, bv.separation_m});
     }
     std::sort(near.begin(), near.end(), [](const Partner& x, const Partner& y) { return std::tie(x.distance, x.id) < std::tie(y.distance, y.id); });
     if (near.size() > config.max_candidates) near.resize(config.max_candidates);
@@ -423,9 +426,8 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
   }
   for (auto& [six, c] : cubes) {
     Belief b;
-    b.type = BeliefType::Cube;
-    b.value = std::move(c.value);
-    b.uncertainty = std::move(c.uncertainty);
+    b.set(c.value);
+    b.set_sigma(c.sigma);
     b.children = six;
     b.wp = std::move(c.wp);
     b.source_robot = robot_id;
@@ -435,7 +437,7 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     add(std::move(b));
   }
   // Belief 10 (§3.6.5): WPs have been combined into higher level WPs.
-  if (!combo_by_children.empty()) set_innate("wps_combined", 10, {1.0});
+  if (!combo_by_children.empty()) set_innate("wps_combined", 10, FactValue{1.0});
 }
 
 }  // namespace wpca::beliefs

@@ -40,18 +40,22 @@ std::string known_properties() {
 std::optional<Eigen::Vector3d> vector_of(const Belief& b, Prop p) {
   using T = BeliefType;
   if (p == Prop::Normal) {
-    if (b.type == T::Plane || b.type == T::PlanePair) return vec3(b, 0);
-    if (b.type == T::Line || b.type == T::Cylinder) return vec3(b, 3);  // a cylinder's axis
-    if (b.type == T::Vector) return vec3(b, 0);
-    return std::nullopt;
+    switch (b.type) {
+      case T::Plane: return b.as<PlaneValue>().normal;
+      case T::PlanePair: return b.as<PlanePairValue>().normal;
+      case T::Line: return b.as<LineValue>().direction;
+      case T::Cylinder: return b.as<CylinderValue>().axis;
+      case T::Vector: return b.as<VectorValue>().v;
+      default: return std::nullopt;
+    }
   }
   switch (b.type) {
-    case T::Plane: return vec3(b, 4);
-    case T::Line:
-    case T::Point:
-    case T::Corner:
-    case T::Cube:
-    case T::Cylinder: return vec3(b, 0);  // a cylinder's axis point
+    case T::Plane: return b.as<PlaneValue>().centroid;
+    case T::Line: return b.as<LineValue>().point;
+    case T::Point: return b.as<PointValue>().position;
+    case T::Corner: return b.as<CornerValue>().position;
+    case T::Cube: return b.as<CubeValue>().centre;
+    case T::Cylinder: return b.as<CylinderValue>().axis_point;
     case T::Pose:
     case T::WorldFrame: return pose(b).translation();
     default: return std::nullopt;
@@ -62,16 +66,18 @@ std::optional<double> scalar_of(const Belief& b, Prop p) {
   using T = BeliefType;
   switch (p) {
     case Prop::Offset:
-      if (b.type == T::Plane) return b.value[3];
+      if (b.type == T::Plane) return b.as<PlaneValue>().offset_m;
       return std::nullopt;
     case Prop::Distance:
-      if (b.type == T::Plane) return std::abs(b.value[3]);
-      if (b.type == T::PlanePair) return b.value[3];
-      if (b.type == T::Line || b.type == T::Cylinder) return geom::Line{vec3(b, 0), vec3(b, 3)}.distance(Eigen::Vector3d::Zero());
+      if (b.type == T::Plane) return std::abs(b.as<PlaneValue>().offset_m);
+      if (b.type == T::PlanePair) return b.as<PlanePairValue>().separation_m;
+      if (b.type == T::Line) return geom::Line{b.as<LineValue>().point, b.as<LineValue>().direction}.distance(Eigen::Vector3d::Zero());
+      if (b.type == T::Cylinder)
+        return geom::Line{b.as<CylinderValue>().axis_point, b.as<CylinderValue>().axis}.distance(Eigen::Vector3d::Zero());
       if (auto v = vector_of(b, Prop::Position)) return v->norm();
       return std::nullopt;
     case Prop::Separation:
-      if (b.type == T::PlanePair) return b.value[3];
+      if (b.type == T::PlanePair) return b.as<PlanePairValue>().separation_m;
       return std::nullopt;
     case Prop::Uncertainty: {
       double u = 0;
@@ -79,17 +85,18 @@ std::optional<double> scalar_of(const Belief& b, Prop p) {
       return u;
     }
     case Prop::Area:
-      if (b.type == T::Plane) return b.value[7];
+      if (b.type == T::Plane) return b.as<PlaneValue>().area_m2;
       return std::nullopt;
     case Prop::Support: return static_cast<double>(b.observations);
     case Prop::Kind:
-      if (b.type == T::Corner || b.type == T::Point) return b.value[3];
+      if (b.type == T::Corner) return b.as<CornerValue>().kind;
+      if (b.type == T::Point) return b.as<PointValue>().kind;
       return std::nullopt;
     case Prop::Radius:
-      if (b.type == T::Cylinder) return b.value[6];
+      if (b.type == T::Cylinder) return b.as<CylinderValue>().radius_m;
       return std::nullopt;
     case Prop::Length:
-      if (b.type == T::Cylinder) return b.value[7];
+      if (b.type == T::Cylinder) return b.as<CylinderValue>().length_m;
       return std::nullopt;
     case Prop::Height:
       if (auto v = vector_of(b, Prop::Position)) return v->z();
@@ -179,8 +186,9 @@ struct Resolver {
       const Belief* b = nullptr;
       if (auto it = s.by_name.find(v.text); it != s.by_name.end()) b = &s.beliefs.at(it->second);
       if (!b) return Error{ErrorCode::NotFound, fmt::format("unknown name '{}' (not a belief of this store)", v.text), lang::to_location(v.range)};
-      if (b->value.size() != 1) return unsupported(v.range, fmt::format("'{}' is a {}, not a number", v.text, type_name(b->type)));
-      return b->value[0];
+      if (b->type == BeliefType::Fact) return b->as<FactValue>().value;
+      if (b->type == BeliefType::Action) return b->as<ActionValue>().state;
+      return unsupported(v.range, fmt::format("'{}' is a {}, not a number", v.text, type_name(b->type)));
     }
     return unsupported(v.range, fmt::format("'{}' is not a number", lang::print(v)));
   }

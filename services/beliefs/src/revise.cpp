@@ -83,9 +83,8 @@ BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, double sigm
 
   if (best == 0) {
     Belief b;
-    b.type = BeliefType::Plane;
-    b.value = {p.normal.x(), p.normal.y(), p.normal.z(), p.offset_m, p.centroid.x(), p.centroid.y(), p.centroid.z(), p.area_m2};
-    b.uncertainty = {sigma_d, sigma_n};
+    b.set(PlaneValue{p.normal, p.offset_m, p.centroid, p.area_m2});
+    b.set_sigma(PlaneSigma{sigma_d, sigma_n});
     b.wp = plane_wp(p.normal, p.centroid, frame);
     b.source_robot = source;
     b.observations = 1;
@@ -95,7 +94,8 @@ BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, double sigm
   }
 
   Belief& b = modify_begin(best);
-  const Weights wd = weights(b.uncertainty.at(0), sigma_d), wn = weights(b.uncertainty.at(1), sigma_n);
+  const PlaneSigma had = b.sigma<PlaneSigma>();
+  const Weights wd = weights(had.offset_m, sigma_d), wn = weights(had.normal_rad, sigma_n);
   const Eigen::Vector3d n = (wn.w1 * plane_normal(b) + wn.w2 * p.normal).normalized();
   const double d = wd.w1 * plane_offset(b) + wd.w2 * p.offset_m;
   // Extent: area-weighted centroid; the area of the union of two views is
@@ -105,8 +105,8 @@ BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, double sigm
   Eigen::Vector3d centroid = a1 + a2 > 0 ? Eigen::Vector3d((a1 * c1 + a2 * p.centroid) / (a1 + a2)) : Eigen::Vector3d(0.5 * (c1 + p.centroid));
   centroid -= (n.dot(centroid) - d) * n;  // on the merged plane
   const double area = std::min(a1 + a2, std::max(a1, a2) + (c1 - p.centroid).norm() * std::sqrt(std::min(a1, a2)));
-  b.value = {n.x(), n.y(), n.z(), d, centroid.x(), centroid.y(), centroid.z(), area};
-  b.uncertainty = {wd.sigma, wn.sigma};
+  b.set(PlaneValue{n, d, centroid, area});
+  b.set_sigma(PlaneSigma{wd.sigma, wn.sigma});
   b.wp = plane_wp(n, centroid, frame);
   ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
@@ -130,8 +130,9 @@ BeliefId BeliefStore::Impl::revise_line(const Eigen::Vector3d& point, const Eige
         for (BeliefId id : *ids) {
           const Belief& q = beliefs.at(id);
           if (q.frame != frame) continue;
-          const double cosine = std::abs(direction.dot(vec3(q, 3)));
-          const double dist = geom::Line{vec3(q, 0), vec3(q, 3)}.distance(point);
+          const auto ql = q.as<LineValue>();
+          const double cosine = std::abs(direction.dot(ql.direction));
+          const double dist = geom::Line{ql.point, ql.direction}.distance(point);
           if (cosine <= cos_max || dist >= c.line_distance_m) continue;
           const double score = (1.0 - cosine) / (1.0 - cos_max) + dist / c.line_distance_m;
           if (score < best_score || (score == best_score && id < best)) best_score = score, best = id;
@@ -139,9 +140,8 @@ BeliefId BeliefStore::Impl::revise_line(const Eigen::Vector3d& point, const Eige
       }
   if (best == 0) {
     Belief b;
-    b.type = BeliefType::Line;
-    b.value = {point.x(), point.y(), point.z(), direction.x(), direction.y(), direction.z()};
-    b.uncertainty = {sigma_m};
+    b.set(LineValue{point, direction});
+    b.set_sigma(PositionSigma{sigma_m});
     b.wp = line_wp(point, direction, frame);
     b.source_robot = source;
     b.observations = 1;
@@ -150,14 +150,15 @@ BeliefId BeliefStore::Impl::revise_line(const Eigen::Vector3d& point, const Eige
     return add(std::move(b));
   }
   Belief& b = modify_begin(best);
-  const Weights w = weights(b.uncertainty.at(0), sigma_m);
-  const Eigen::Vector3d p1 = vec3(b, 0), d1 = vec3(b, 3);
+  const Weights w = weights(b.sigma<PositionSigma>().position_m, sigma_m);
+  const LineValue had = b.as<LineValue>();
+  const Eigen::Vector3d p1 = had.point, d1 = had.direction;
   const Eigen::Vector3d d2 = d1.dot(direction) < 0 ? Eigen::Vector3d(-direction) : direction;
   const Eigen::Vector3d p2 = point + (p1 - point).dot(d2) * d2;  // the new line's point nearest the old one's
   const Eigen::Vector3d d = (w.w1 * d1 + w.w2 * d2).normalized();
   const Eigen::Vector3d p = w.w1 * p1 + w.w2 * p2;
-  b.value = {p.x(), p.y(), p.z(), d.x(), d.y(), d.z()};
-  b.uncertainty = {w.sigma};
+  b.set(LineValue{p, d});
+  b.set_sigma(PositionSigma{w.sigma});
   b.wp = line_wp(p, d, frame);
   ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
@@ -180,15 +181,14 @@ BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double
         for (BeliefId id : *ids) {
           const Belief& q = beliefs.at(id);
           if (q.frame != frame) continue;
-          const double dist = (vec3(q, 0) - position).norm();
+          const double dist = (q.as<PointValue>().position - position).norm();
           if (dist < c.point_distance_m && (dist < best_dist || (dist == best_dist && id < best))) best_dist = dist, best = id;
         }
       }
   if (best == 0) {
     Belief b;
-    b.type = BeliefType::Point;
-    b.value = {position.x(), position.y(), position.z(), static_cast<double>(kind)};
-    b.uncertainty = {sigma_m};
+    b.set(PointValue{position, static_cast<double>(kind)});
+    b.set_sigma(PositionSigma{sigma_m});
     b.wp = point_wp(position, frame);
     b.source_robot = source;
     b.observations = 1;
@@ -197,11 +197,12 @@ BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double
     return add(std::move(b));
   }
   Belief& b = modify_begin(best);
-  const Weights w = weights(b.uncertainty.at(0), sigma_m);
-  const Eigen::Vector3d p = w.w1 * vec3(b, 0) + w.w2 * position;
-  const double k = b.value.at(3) == static_cast<double>(CornerKind::Unknown) ? static_cast<double>(kind) : b.value.at(3);
-  b.value = {p.x(), p.y(), p.z(), k};
-  b.uncertainty = {w.sigma};
+  const Weights w = weights(b.sigma<PositionSigma>().position_m, sigma_m);
+  const PointValue had = b.as<PointValue>();
+  const Eigen::Vector3d p = w.w1 * had.position + w.w2 * position;
+  const double k = had.kind == static_cast<double>(CornerKind::Unknown) ? static_cast<double>(kind) : had.kind;
+  b.set(PointValue{p, k});
+  b.set_sigma(PositionSigma{w.sigma});
   b.wp = point_wp(p, frame);
   ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
@@ -246,9 +247,8 @@ BeliefId BeliefStore::Impl::revise_cylinder(const perception::Cylinder& c, doubl
   const double s2 = static_cast<double>(std::max<std::size_t>(c.support, 1));
   if (best == 0) {
     Belief b;
-    b.type = BeliefType::Cylinder;
-    b.value = {c.axis_point.x(), c.axis_point.y(), c.axis_point.z(), c.axis.x(), c.axis.y(), c.axis.z(), c.radius_m, c.length_m, s2};
-    b.uncertainty = {sigma_m, sigma_rad};
+    b.set(CylinderValue{c.axis_point, c.axis, c.radius_m, c.length_m, s2});
+    b.set_sigma(CylinderSigma{sigma_m, sigma_rad});
     b.wp = cylinder_wp(c.axis_point, c.axis, c.radius_m, c.length_m, frame);
     b.source_robot = source;
     b.observations = 1;
@@ -277,10 +277,11 @@ BeliefId BeliefStore::Impl::revise_cylinder(const perception::Cylinder& c, doubl
   const Eigen::Vector3d p = centre + 0.5 * (lo + hi) * d;
   const double radius = w1 * cylinder_radius(b) + w2 * c.radius_m;
   const double length = hi - lo;
-  b.value = {p.x(), p.y(), p.z(), d.x(), d.y(), d.z(), radius, length, s1 + s2};
+  b.set(CylinderValue{p, d, radius, length, s1 + s2});
   // Pooled (support-weighted RMS) sigmas: the residual of the surface.
   auto pooled = [&](double a, double x) { return std::sqrt(w1 * a * a + w2 * x * x); };
-  b.uncertainty = {pooled(b.uncertainty.at(0), sigma_m), pooled(b.uncertainty.at(1), sigma_rad)};
+  const CylinderSigma had = b.sigma<CylinderSigma>();
+  b.set_sigma(CylinderSigma{pooled(had.radial_m, sigma_m), pooled(had.axis_rad, sigma_rad)});
   b.wp = cylinder_wp(p, d, radius, length, frame);
   ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
@@ -525,15 +526,14 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
 
   // Belief 9 holds the id of the floor plane (§3.6.5).
   if (w.floor >= 0 && plane_ids[static_cast<std::size_t>(w.floor)] != 0)
-    s.set_innate("floor", 9, {static_cast<double>(plane_ids[static_cast<std::size_t>(w.floor)])});
+    s.set_innate("floor", 9, FactValue{static_cast<double>(plane_ids[static_cast<std::size_t>(w.floor)])});
 
   if (adopt) {
     const auto& f = *w.world_frame;
     Belief b;
-    b.type = BeliefType::WorldFrame;
+    b.set(WorldFrameValue{f.robot_T_world});
     b.name = "";
-    b.value = pose_value(f.robot_T_world);
-    b.uncertainty = {f.uncertainty[0], f.uncertainty[1], f.uncertainty[2]};
+    b.set_sigma(WorldFrameSigma{f.uncertainty[0], f.uncertainty[1], f.uncertainty[2]});
     for (int i : f.planes)
       if (i >= 0 && plane_ids[static_cast<std::size_t>(i)] != 0) b.children.push_back(plane_ids[static_cast<std::size_t>(i)]);
     std::sort(b.children.begin(), b.children.end());
@@ -544,19 +544,15 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     b.frame = Frame::World;
     b.first_seq = b.last_seq = o.seq;
     s.add(std::move(b));
-    s.set_innate("ever_localized", 8, {1.0});
+    s.set_innate("ever_localized", 8, FactValue{1.0});
     if (!o.rgb.empty()) {
       // Belief 11 (§3.6.5) with its camera (§5.5.1): [w, h, fx, fy, cx, cy, camera_T_world].
-      std::vector<double> value{static_cast<double>(o.rgb_width), static_cast<double>(o.rgb_height)};
-      if (o.rgb_fx != 0.0) {
-        value.insert(value.end(), {o.rgb_fx, o.rgb_fy, o.rgb_cx, o.rgb_cy});
-        const auto pose = pose_value(o.robot_T_camera.inverse() * f.robot_T_world);
-        value.insert(value.end(), pose.begin(), pose.end());
-      }
-      s.set_image("world_frame_image", 11, std::move(value), o.rgb);
+      Image2Value value{static_cast<double>(o.rgb_width), static_cast<double>(o.rgb_height), std::nullopt};
+      if (o.rgb_fx != 0.0) value.camera = ImageCamera{o.rgb_fx, o.rgb_fy, o.rgb_cx, o.rgb_cy, o.robot_T_camera.inverse() * f.robot_T_world};
+      s.set_image("world_frame_image", 11, value, o.rgb);
     }
   }
-  if (world_T_robot) s.set_innate("robot_pose", 1, pose_value(*world_T_robot));
+  if (world_T_robot) s.set_innate("robot_pose", 1, PoseValue{*world_T_robot});
 
   s.combine(changed, o.seq);
   s.state.has_last_seq = true;
@@ -649,39 +645,35 @@ void BeliefStore::Impl::reexpress_in_world(const Eigen::Isometry3d& T, std::uint
     for (BeliefId id : ids) {
       if (beliefs.at(id).frame != Frame::Robot) continue;
       Belief& b = modify_begin(id);
-      auto put = [&b](std::size_t at, const Eigen::Vector3d& v) {
-        for (int k = 0; k < 3; ++k) b.value.at(at + static_cast<std::size_t>(k)) = v[k];
-      };
       b.frame = Frame::World;
       switch (t) {
         case BeliefType::Plane: {
           const geom::Plane moved = geom::Plane{plane_normal(b), plane_offset(b)}.transformed(T);
           const Eigen::Vector3d& n = moved.normal;
           const Eigen::Vector3d c = T * plane_centroid(b);
-          put(0, n);
-          b.value.at(3) = moved.offset_m;
-          put(4, c);
+          b.set(PlaneValue{n, moved.offset_m, c, plane_area(b)});
           b.wp = plane_wp(n, c, b.frame);
           planes.insert(id);
           break;
         }
         case BeliefType::Line: {
-          const Eigen::Vector3d p = T * vec3(b, 0), d = (T.linear() * vec3(b, 3)).normalized();
-          put(0, p);
-          put(3, d);
+          const LineValue had = b.as<LineValue>();
+          const Eigen::Vector3d p = T * had.point, d = (T.linear() * had.direction).normalized();
+          b.set(LineValue{p, d});
           b.wp = line_wp(p, d, b.frame);
           break;
         }
         case BeliefType::Point: {
-          const Eigen::Vector3d p = T * vec3(b, 0);
-          put(0, p);
+          const PointValue had = b.as<PointValue>();
+          const Eigen::Vector3d p = T * had.position;
+          b.set(PointValue{p, had.kind});
           b.wp = point_wp(p, b.frame);
           break;
         }
         default: {  // Cylinder
-          const Eigen::Vector3d p = T * cylinder_point(b), a = (T.linear() * cylinder_axis(b)).normalized();
-          put(0, p);
-          put(3, a);
+          const CylinderValue had = b.as<CylinderValue>();
+          const Eigen::Vector3d p = T * had.axis_point, a = (T.linear() * had.axis).normalized();
+          b.set(CylinderValue{p, a, had.radius_m, had.length_m, had.support});
           b.wp = cylinder_wp(p, a, cylinder_radius(b), cylinder_length(b), b.frame);
           break;
         }
@@ -700,28 +692,26 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
     return invalid(fmt::format("from_robot '{}' is not this store's robot '{}'", from_robot, s.robot_id));
   if (static_cast<int>(b.type) >= kBeliefTypeCount) return invalid(fmt::format("type {} is not a belief type", static_cast<int>(b.type)));
   const char* tn = type_name(b.type);
-  const std::size_t want = value_size(b.type);
-  // An IMAGE2 is [w, h] or, with its camera (belief 11, §5.5.1), [w, h, fx, fy, cx, cy, camera_T_world (16)].
-  const bool image_with_camera = b.type == BeliefType::Image2 && b.value.size() == 22;
-  if (b.value.size() != want && !image_with_camera)
-    return invalid(fmt::format("value has {} numbers; a {} has {}{}", b.value.size(), tn, want, b.type == BeliefType::Image2 ? " (or 22 with its camera)" : ""));
-  for (std::size_t i = 0; i < b.value.size(); ++i)
-    if (!std::isfinite(b.value[i])) return invalid(fmt::format("value[{}] is not finite ({})", i, b.value[i]));
+  if (auto e = check_flat(b.type, b.value)) return invalid(*e);
   for (std::size_t i = 0; i < b.uncertainty.size(); ++i)
     if (std::isnan(b.uncertainty[i]) || b.uncertainty[i] < 0)
       return invalid(fmt::format("uncertainty[{}] is not a non-negative number ({})", i, b.uncertainty[i]));
   if (b.type == BeliefType::Plane)
-    if (auto e = check_unit(vec3(b, 0), "value[0..2] (the plane's normal)")) return *e;
+    if (auto e = check_unit(b.as<PlaneValue>().normal, "value[0..2] (the plane's normal)")) return *e;
   if (b.type == BeliefType::Line)
-    if (auto e = check_unit(vec3(b, 3), "value[3..5] (the line's direction)")) return *e;
+    if (auto e = check_unit(b.as<LineValue>().direction, "value[3..5] (the line's direction)")) return *e;
   if (b.type == BeliefType::Cylinder) {
-    if (auto e = check_unit(vec3(b, 3), "value[3..5] (the cylinder's axis)")) return *e;
-    if (auto e = check_radius(b.value[6], s.config.max_cylinder_radius_m, "value[6] (the cylinder's radius_m)")) return *e;
-    if (b.value[7] < 0) return invalid(fmt::format("value[7] (the cylinder's length_m) is negative ({:g})", b.value[7]));
-    if (b.value[8] < 0) return invalid(fmt::format("value[8] (the cylinder's support) is negative ({:g})", b.value[8]));
+    const CylinderValue c = b.as<CylinderValue>();
+    if (auto e = check_unit(c.axis, "value[3..5] (the cylinder's axis)")) return *e;
+    if (auto e = check_radius(c.radius_m, s.config.max_cylinder_radius_m, "value[6] (the cylinder's radius_m)")) return *e;
+    if (c.length_m < 0) return invalid(fmt::format("value[7] (the cylinder's length_m) is negative ({:g})", c.length_m));
+    if (c.support < 0) return invalid(fmt::format("value[8] (the cylinder's support) is negative ({:g})", c.support));
   }
-  if (b.type == BeliefType::Image2 && b.image.size() != static_cast<std::size_t>(b.value[0] * b.value[1] * 3))
-    return invalid(fmt::format("image has {} bytes; {} x {} RGB needs {}", b.image.size(), b.value[0], b.value[1], b.value[0] * b.value[1] * 3));
+  if (b.type == BeliefType::Image2) {
+    const Image2Value im = b.as<Image2Value>();
+    if (b.image.size() != im.rgb_bytes())
+      return invalid(fmt::format("image has {} bytes; {} x {} RGB needs {}", b.image.size(), im.width, im.height, im.width * im.height * 3));
+  }
   const std::string want_sig = type_signature(b.type);
   if (!b.wp.empty() || !want_sig.empty()) {
     auto sig = wp_signature(b.wp);
@@ -742,31 +732,35 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
   switch (b.type) {
     case BeliefType::Plane: {
       if (auto r = frame_ok(); !r) return r.error();
+      const PlaneValue v = b.as<PlaneValue>();
       perception::Plane p;
-      p.normal = vec3(b, 0);
-      p.offset_m = b.value[3];
-      p.centroid = vec3(b, 4);
-      p.area_m2 = std::max(0.0, b.value[7]);
-      p.rms_m = b.uncertainty.empty() ? s.config.min_sigma_m : b.uncertainty[0];
+      p.normal = v.normal;
+      p.offset_m = v.offset_m;
+      p.centroid = v.centroid;
+      p.area_m2 = std::max(0.0, v.area_m2);
+      p.rms_m = b.has_sigma() ? b.sigma<PlaneSigma>().offset_m : s.config.min_sigma_m;
       changed.insert(s.revise_plane(p, mode, seq, source));
       break;
     }
     case BeliefType::Line:
       if (auto r = frame_ok(); !r) return r.error();
-      s.revise_line(vec3(b, 0), vec3(b, 3), std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], s.config.min_sigma_m), mode, seq, source);
+      s.revise_line(b.as<LineValue>().point, b.as<LineValue>().direction, std::max(b.sigma<PositionSigma>().position_m, s.config.min_sigma_m), mode, seq,
+                    source);
       break;
     case BeliefType::Point: {
       if (auto r = frame_ok(); !r) return r.error();
-      const int k = static_cast<int>(b.value[3]);
-      if (k < 0 || k > 2) return invalid(fmt::format("value[3] = {} is not a corner kind (0 unknown, 1 concave, 2 convex)", b.value[3]));
-      s.revise_point(vec3(b, 0), std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], s.config.min_sigma_m), static_cast<CornerKind>(k),
+      const PointValue v = b.as<PointValue>();
+      const int k = static_cast<int>(v.kind);
+      if (k < 0 || k > 2) return invalid(fmt::format("value[3] = {} is not a corner kind (0 unknown, 1 concave, 2 convex)", v.kind));
+      s.revise_point(v.position, std::max(b.sigma<PositionSigma>().position_m, s.config.min_sigma_m), static_cast<CornerKind>(k),
                      mode, seq, source);
       break;
     }
     case BeliefType::Cylinder: {
       if (auto r = frame_ok(); !r) return r.error();
-      const double sigma_m = std::max(b.uncertainty.empty() ? 0.0 : b.uncertainty[0], s.config.min_sigma_m);
-      const double sigma_rad = std::max(b.uncertainty.size() > 1 ? b.uncertainty[1] : 0.0, s.config.min_sigma_rad);
+      const CylinderSigma sigma = b.sigma<CylinderSigma>();
+      const double sigma_m = std::max(sigma.radial_m, s.config.min_sigma_m);
+      const double sigma_rad = std::max(sigma.axis_rad, s.config.min_sigma_rad);
       s.revise_cylinder(cylinder_of(b), sigma_m, sigma_rad, mode, seq, source);
       break;
     }

@@ -47,8 +47,12 @@ void BeliefStore::Impl::index(const Belief& b) {
       plane_by_normal_offset.insert(normal_offset_key(plane_normal(b), plane_offset(b)), b.id);
       plane_by_normal.insert(normal_space_key(plane_normal(b), plane_centroid(b)), b.id);
       break;
-    case BeliefType::Line: line_foot.insert(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
-    case BeliefType::Point: point_position.insert(position_key(vec3(b, 0), kPointCell_m), b.id); break;
+    case BeliefType::Line: {
+      const auto l = b.as<LineValue>();
+      line_foot.insert(position_key(foot(l.point, l.direction), kLineCell_m), b.id);
+      break;
+    }
+    case BeliefType::Point: point_position.insert(position_key(b.as<PointValue>().position, kPointCell_m), b.id); break;
     case BeliefType::Cylinder:
       cylinder_foot.insert(position_key(axis_foot(cylinder_point(b), cylinder_axis(b)), kCylinderCell_m), b.id);
       break;
@@ -84,8 +88,12 @@ void BeliefStore::Impl::unindex(const Belief& b) {
       plane_by_normal_offset.erase(normal_offset_key(plane_normal(b), plane_offset(b)), b.id);
       plane_by_normal.erase(normal_space_key(plane_normal(b), plane_centroid(b)), b.id);
       break;
-    case BeliefType::Line: line_foot.erase(position_key(foot(vec3(b, 0), vec3(b, 3)), kLineCell_m), b.id); break;
-    case BeliefType::Point: point_position.erase(position_key(vec3(b, 0), kPointCell_m), b.id); break;
+    case BeliefType::Line: {
+      const auto l = b.as<LineValue>();
+      line_foot.erase(position_key(foot(l.point, l.direction), kLineCell_m), b.id);
+      break;
+    }
+    case BeliefType::Point: point_position.erase(position_key(b.as<PointValue>().position, kPointCell_m), b.id); break;
     case BeliefType::Cylinder:
       cylinder_foot.erase(position_key(axis_foot(cylinder_point(b), cylinder_axis(b)), kCylinderCell_m), b.id);
       break;
@@ -210,19 +218,20 @@ const Belief* BeliefStore::Impl::named(const std::string& name, BeliefId fallbac
   return nullptr;
 }
 
-void BeliefStore::Impl::set_innate(const std::string& name, BeliefId fallback_id, std::vector<double> value) {
+void BeliefStore::Impl::set_innate(const std::string& name, BeliefId fallback_id, const BeliefValue& value) {
   const Belief* b = named(name, fallback_id);
-  if (!b || b->value == value) return;
+  std::vector<double> flat = encode(value);
+  if (!b || b->value == flat) return;
   Belief& m = modify_begin(b->id);
-  m.value = std::move(value);
+  m.value = std::move(flat);
   modify_end(m.id, Change::Kind::Updated);
 }
 
-void BeliefStore::Impl::set_image(const std::string& name, BeliefId fallback_id, std::vector<double> value, const std::vector<std::uint8_t>& rgb) {
+void BeliefStore::Impl::set_image(const std::string& name, BeliefId fallback_id, const Image2Value& value, const std::vector<std::uint8_t>& rgb) {
   const Belief* b = named(name, fallback_id);
   if (!b || b->type != BeliefType::Image2) return;
   Belief& m = modify_begin(b->id);
-  m.value = std::move(value);
+  m.set(value);
   m.image = rgb;
   modify_end(m.id, Change::Kind::Updated);
 }
@@ -269,37 +278,41 @@ Status innate_value(Belief& b, const lang::BeliefDecl& decl, const lang::Program
     case BeliefType::Pose: {
       auto p = robot::evaluate_pose(v, program);  // identity, rot_x(..) then translate(..), symmbot.kinect.mount
       if (!p) return Error{p.error().code, fmt::format("{}: {}", what, p.error().message), p.error().where};
-      b.value = pose_value(*p);
+      b.set(PoseValue{*p});
       return std::monostate{};
     }
     case BeliefType::Vector: {
       if (v.kind != K::Tuple || v.items.size() != 3) return at_value(v, fmt::format("{}: a VECTOR is a 3-tuple, got '{}'", what, lang::print(v)));
       const lang::Unit unit = lang::collective_unit(v);
-      for (const auto& item : v.items) {
+      VectorValue out;
+      for (int k = 0; k < 3; ++k) {
+        const auto& item = v.items[static_cast<std::size_t>(k)];
         auto x = lang::number_si(item, unit);
         if (!x) return at_value(item, fmt::format("{}: '{}' is not a number", what, lang::print(item)));
-        b.value.push_back(*x);
+        out.v[k] = *x;
       }
+      b.set(out);
       return std::monostate{};
     }
     case BeliefType::Action:
     case BeliefType::Fact: {
       auto x = scalar(v, what);
       if (!x) return x.error();
-      b.value = {*x};
+      if (b.type == BeliefType::Action) b.set(ActionValue{*x});
+      else b.set(FactValue{*x});
       return std::monostate{};
     }
     case BeliefType::Image2:
       // Empty until the world frame is found (belief 11): width, height = 0.
       if (v.kind == K::String && v.text.empty()) {
-        b.value = {0, 0};
+        b.set(Image2Value{});
         return std::monostate{};
       }
       if (v.kind == K::Size && v.items.size() == 2) {
         auto w = scalar(v.items[0], what), h = scalar(v.items[1], what);
         if (!w) return w.error();
         if (!h) return h.error();
-        b.value = {*w, *h};
+        b.set(Image2Value{*w, *h, std::nullopt});
         b.image.assign(static_cast<std::size_t>(std::max(0.0, *w * *h * 3)), 0);
         return std::monostate{};
       }
@@ -454,9 +467,10 @@ nlohmann::json numbers(const std::vector<double>& v) {
 nlohmann::json to_json(const Belief& b) {
   nlohmann::json j;
   j["id"] = b.id;
-  j["type"] = type_name(b.type);
+  j["type"] = idl_type_name(b.type);  // the IDL's spelling (idl/README.md, "Beliefs as JSON")
   j["name"] = b.name;
-  j["value"] = numbers(b.value);
+  j["value"] = numbers(b.value);                // the IDL's flat `value`
+  j["fields"] = value_json(b.typed());          // the same, named (belief_values.hpp)
   j["uncertainty"] = numbers(b.uncertainty);
   j["parent"] = b.parent;
   j["children"] = b.children;
@@ -464,7 +478,7 @@ nlohmann::json to_json(const Belief& b) {
   j["source_robot"] = b.source_robot;
   j["revision"] = b.revision;
   j["observations"] = b.observations;
-  j["frame"] = b.frame == Frame::World ? "world" : "robot";
+  j["frame"] = idl_frame_name(b.frame);
   j["first_seq"] = b.first_seq;
   j["last_seq"] = b.last_seq;
   if (b.type == BeliefType::Image2) j["image_bytes"] = b.image.size();
@@ -500,7 +514,10 @@ std::string BeliefStore::describe() const {
     std::string what = b.wp;
     if (what.empty()) {
       std::vector<std::string> v;
-      for (std::size_t i = 0; i < b.value.size() && i < 16; ++i) v.push_back(num(b.value[i]));
+      for (double x : b.value) {  // the flat (wire) numbers, as they are
+        if (v.size() == 16) break;
+        v.push_back(num(x));
+      }
       what = "[" + fmt::format("{}", fmt::join(v, ", ")) + "]";
     }
     out += fmt::format("{:>6} {:<11} {:<18} {:<5} obs {:>3} rev {:>3}  {}\n", id, type_name(b.type), b.name,

@@ -125,9 +125,9 @@ struct BeliefStore::Impl {
   void note(BeliefId id, Change::Kind kind);
   FrameReport finish(std::uint64_t seq, std::size_t wps_in);
   const Belief* named(const std::string& name, BeliefId fallback_id) const;
-  void set_innate(const std::string& name, BeliefId fallback_id, std::vector<double> value);
+  void set_innate(const std::string& name, BeliefId fallback_id, const BeliefValue& value);
   // An IMAGE2 belief's pixels (value: width, height[, fx, fy, cx, cy, camera_T_world]).
-  void set_image(const std::string& name, BeliefId fallback_id, std::vector<double> value, const std::vector<std::uint8_t>& rgb);
+  void set_image(const std::string& name, BeliefId fallback_id, const Image2Value& value, const std::vector<std::uint8_t>& rgb);
 
   // --- revision (revise.cpp)
   BeliefId revise_plane(const perception::Plane& plane, Frame frame, std::uint64_t seq, const std::string& source);
@@ -173,29 +173,30 @@ struct BeliefStore::Impl {
                                       Frame frame);
 [[nodiscard]] std::string world_frame_wp();
 [[nodiscard]] std::string signature_of(const lang::WpExpr& wp);
-[[nodiscard]] std::size_t value_size(BeliefType type);  // 0: any (innate kinds checked elsewhere)
+[[nodiscard]] inline std::size_t value_size(BeliefType type) { return flat_size(type); }
 
-// Plane belief views (value: normal(3), offset_m, centroid(3), area_m2).
-[[nodiscard]] inline Eigen::Vector3d plane_normal(const Belief& b) { return vec3(b, 0); }
-[[nodiscard]] inline double plane_offset(const Belief& b) { return b.value.at(3); }
-[[nodiscard]] inline Eigen::Vector3d plane_centroid(const Belief& b) { return vec3(b, 4); }
-[[nodiscard]] inline double plane_area(const Belief& b) { return b.value.at(7); }
-[[nodiscard]] inline double plane_extent(const Belief& b) { return std::sqrt(std::max(0.0, plane_area(b))); }
-// Cylinder belief views (value: axis_point(3), axis(3), radius_m, length_m, support).
-[[nodiscard]] inline Eigen::Vector3d cylinder_point(const Belief& b) { return vec3(b, 0); }
-[[nodiscard]] inline Eigen::Vector3d cylinder_axis(const Belief& b) { return vec3(b, 3); }
-[[nodiscard]] inline double cylinder_radius(const Belief& b) { return b.value.at(6); }
-[[nodiscard]] inline double cylinder_length(const Belief& b) { return b.value.at(7); }
-[[nodiscard]] inline double cylinder_support(const Belief& b) { return b.value.at(8); }
+// Plane belief views.
+[[nodiscard]] inline Eigen::Vector3d plane_normal(const Belief& b) { return b.as<PlaneValue>().normal; }
+[[nodiscard]] inline double plane_offset(const Belief& b) { return b.as<PlaneValue>().offset_m; }
+[[nodiscard]] inline Eigen::Vector3d plane_centroid(const Belief& b) { return b.as<PlaneValue>().centroid; }
+[[nodiscard]] inline double plane_area(const Belief& b) { return b.as<PlaneValue>().area_m2; }
+[[nodiscard]] inline double plane_extent(const Belief& b) { return b.as<PlaneValue>().extent_m(); }
+// Cylinder belief views.
+[[nodiscard]] inline Eigen::Vector3d cylinder_point(const Belief& b) { return b.as<CylinderValue>().axis_point; }
+[[nodiscard]] inline Eigen::Vector3d cylinder_axis(const Belief& b) { return b.as<CylinderValue>().axis; }
+[[nodiscard]] inline double cylinder_radius(const Belief& b) { return b.as<CylinderValue>().radius_m; }
+[[nodiscard]] inline double cylinder_length(const Belief& b) { return b.as<CylinderValue>().length_m; }
+[[nodiscard]] inline double cylinder_support(const Belief& b) { return b.as<CylinderValue>().support; }
 // A cylinder belief as a percept (for revision: asserted, adopted); rms_m from the radial sigma.
 [[nodiscard]] inline perception::Cylinder cylinder_of(const Belief& b) {
+  const auto v = b.as<CylinderValue>();
   perception::Cylinder c;
-  c.axis_point = cylinder_point(b);
-  c.axis = cylinder_axis(b);
-  c.radius_m = cylinder_radius(b);
-  c.length_m = cylinder_length(b);
-  c.support = static_cast<std::size_t>(std::clamp(cylinder_support(b), 1.0, 1e15));
-  c.rms_m = b.uncertainty.empty() ? 0.0 : b.uncertainty[0];
+  c.axis_point = v.axis_point;
+  c.axis = v.axis;
+  c.radius_m = v.radius_m;
+  c.length_m = v.length_m;
+  c.support = static_cast<std::size_t>(std::clamp(v.support, 1.0, 1e15));
+  c.rms_m = b.sigma<CylinderSigma>().radial_m;
   return c;
 }
 [[nodiscard]] inline Eigen::Vector3d axis_foot(const Eigen::Vector3d& p, const Eigen::Vector3d& d) { return p - p.dot(d) * d; }

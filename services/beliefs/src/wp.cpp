@@ -122,23 +122,4 @@ const char* type_signature(BeliefType type) {
   }
 }
 
-std::size_t value_size(BeliefType type) {
-  switch (type) {
-    case BeliefType::Pose:
-    case BeliefType::WorldFrame: return 16;
-    case BeliefType::Vector: return 3;
-    case BeliefType::Action:
-    case BeliefType::Fact: return 1;
-    case BeliefType::Image2: return 2;
-    case BeliefType::Plane: return 8;
-    case BeliefType::Line: return 6;
-    case BeliefType::Point:
-    case BeliefType::PlanePair:
-    case BeliefType::Corner: return 4;
-    case BeliefType::Cube: return 6;
-    case BeliefType::Cylinder: return 9;
-  }
-  return 0;
-}
-
 }  // namespace wpca::beliefs

@@ -4,6 +4,7 @@
 
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
+#include "wpca/sensor/source.hpp"
 #include "wpca/wplang/ast.hpp"
 
 namespace wpca::embedded {
@@ -67,7 +68,7 @@ Expected<executor::CycleResult> SimRig::run(std::uint64_t seq, const executor::C
     case Kind::TakeData: {
       auto t0 = std::chrono::steady_clock::now();
       const Eigen::Isometry3d truth = motion_->base().truth();
-      robot::DepthFrame frame = kinect_->render(truth, options_.seed * 1000003 + seq, drive().time_s());
+      robot::DepthFrame frame = sensor::sense(*kinect_, truth, options_.seed, seq, drive().time_s());
       times_.render_s += seconds_since(t0);
       t0 = std::chrono::steady_clock::now();
       perception::WpSet wps = perception::perceive(frame, options_.perception);
@@ -114,14 +115,15 @@ Expected<executor::CycleResult> SimRig::run(std::uint64_t seq, const executor::C
       auto t0 = std::chrono::steady_clock::now();
       const motion::Control control{command.kind == Kind::Rotate ? motion::Control::Kind::Rotate : motion::Control::Kind::Translate,
                                     command.value};
-      auto outcome = motion_->execute(control);
-      if (!outcome) return outcome.error();
+      auto acted = motion::act(*motion_, control);
+      if (!acted) return acted.error();
       times_.act_s += seconds_since(t0);
       ++times_.motions;
-      result.bumped = outcome->report.bumped;
-      result.executed = outcome->report.executed;
+      result.bumped = acted->bumped;
+      result.executed_rad = acted->executed_rad;
+      result.executed_m = acted->executed_m;
       t0 = std::chrono::steady_clock::now();
-      report = store_->motion_update(seq, outcome->odometry.isometry(), outcome->odometry.covariance);
+      report = store_->motion_update(seq, acted->odometry.isometry(), acted->odometry.covariance);
       times_.revise_s += seconds_since(t0);
       break;
     }

@@ -139,7 +139,7 @@ struct Executor::Impl {
     // Where the candidate is in the odometry frame: the pose belief (1) is
     // odom_T_robot until the world frame is known (BeliefStore::motion_update).
     Eigen::Isometry3d odom_T_robot = Eigen::Isometry3d::Identity();
-    if (const auto* pose = ports->beliefs().find("robot_pose"); pose && pose->type == beliefs::BeliefType::Pose && pose->value.size() == 16)
+    if (const auto* pose = ports->beliefs().find("robot_pose"); pose && pose->type == beliefs::BeliefType::Pose)
       odom_T_robot = beliefs::pose(*pose);
     const Eigen::Vector3d at = odom_T_robot * result.percept->world_frame->robot_T_world.translation();
     const auto scored = matcher->add(*patch, at);

@@ -58,7 +58,9 @@ const Belief* belief_named(const SkillContext& c, const BeliefRef& ref) { return
 
 double flag(const SkillContext& c, std::string_view name) {
   const Belief* b = c.beliefs->find(name);
-  return b && !b->value.empty() ? b->value[0] : 0.0;
+  if (b && b->type == beliefs::BeliefType::Fact) return b->as<beliefs::FactValue>().value;
+  if (b && b->type == beliefs::BeliefType::Action) return b->as<beliefs::ActionValue>().state;
+  return 0.0;
 }
 
 template <std::size_t I>

@@ -90,12 +90,12 @@ PoseEstimate update_pose(const PoseEstimate& prior, const Control& control, cons
 
 BaseReport SimBase::rotate_deg(double command_deg) {
   const robot::sim::MotionResult r = drive_->rotate(command_deg);
-  return {r.bumped, r.executed};
+  return {.bumped = r.bumped, .executed_deg = r.executed, .executed_m = 0.0};
 }
 
 BaseReport SimBase::translate_m(double command_m) {
   const robot::sim::MotionResult r = drive_->translate(command_m);
-  return {r.bumped, r.executed};
+  return {.bumped = r.bumped, .executed_deg = 0.0, .executed_m = r.executed};
 }
 
 MotionService::MotionService(std::unique_ptr<Base> base, MotionConfig config)
@@ -118,17 +118,32 @@ Expected<MotionOutcome> MotionService::execute(const Control& control) {
   Control happened = control;  // what odometry integrates: the request, as compensation intends
   if (rotate) {
     const double wanted_deg = control.value / kDegToRad;
-    out.sent = config_.compensate ? compensate_rotation_deg(wanted_deg, config_.model) : wanted_deg;
-    out.report = base_->rotate_deg(out.sent);
+    out.sent_deg = config_.compensate ? compensate_rotation_deg(wanted_deg, config_.model) : wanted_deg;
+    out.report = base_->rotate_deg(out.sent_deg);
+    out.executed_rad = out.report.executed_deg * kDegToRad;
   } else {
-    out.sent = config_.compensate ? compensate_translation_m(control.value, config_.model) : control.value;
-    out.report = base_->translate_m(out.sent);
+    out.sent_m = config_.compensate ? compensate_translation_m(control.value, config_.model) : control.value;
+    out.report = base_->translate_m(out.sent_m);
+    out.executed_m = out.report.executed_m;
     // A bump stops the base early; its encoders' distance is the best we know.
-    if (out.report.bumped) happened.value = out.report.executed;
+    if (out.report.bumped) happened.value = out.report.executed_m;
   }
   odometry_ = update_pose(odometry_, happened, config_.model);
   out.odometry = odometry_;
   return out;
+}
+
+Expected<ActResult> act(MotionService& service, const Control& control) {
+  auto outcome = service.execute(control);
+  if (!outcome) return outcome.error();
+  ActResult r;
+  r.bumped = outcome->report.bumped;
+  r.executed_rad = outcome->executed_rad;
+  r.executed_m = outcome->executed_m;
+  r.odometry = outcome->odometry;
+  r.has_truth = service.base().has_truth();
+  r.truth_T_robot = service.base().truth();
+  return r;
 }
 
 }  // namespace wpca::motion

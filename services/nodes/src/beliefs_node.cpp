@@ -132,8 +132,8 @@ struct BeliefsNode::Impl {
     obs.rgb_width = wire.world_frame_rgb_width();
     obs.rgb_height = wire.world_frame_rgb_height();
     obs.rgb = wire.world_frame_rgb();  // the store checks its size
-    if (!obs.rgb.empty() && wire.world_frame_camera()[0] != 0.0) {  // the camera of belief 11 (§5.5.1)
-      const auto& k = wire.world_frame_camera();
+    if (!obs.rgb.empty() && wire.world_frame_camera_px()[0] != 0.0) {  // the camera of belief 11 (§5.5.1)
+      const auto& k = wire.world_frame_camera_px();
       obs.rgb_fx = k[0];
       obs.rgb_fy = k[1];
       obs.rgb_cx = k[2];
@@ -242,8 +242,7 @@ struct BeliefsNode::Impl {
     std::scoped_lock lock(mutex);
     auto odom = pose_from_wire(r.odom_T_robot(), "odom_T_robot");
     if (!odom) return finish_cycle(odom.error(), r.seq(), "a motion result");
-    Eigen::Matrix3d covariance;
-    for (int i = 0; i < 9; ++i) covariance(i / 3, i % 3) = r.covariance()[static_cast<std::size_t>(i)];
+    const Eigen::Matrix3d covariance = covariance_from_wire(r.covariance_m_rad());
     // A refused motion did not move the robot: the cycle still ends here.
     finish_cycle(r.ok() ? store->motion_update(r.seq(), *odom, covariance) : store->apply(beliefs::StoreCommand::Nothing, r.seq()), r.seq(),
                  "a motion result");

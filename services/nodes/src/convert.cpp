@@ -53,7 +53,21 @@ Expected<Eigen::Isometry3d> pose_from_wire(const std::array<double, 16>& m, cons
   return pose;
 }
 
-msg::DepthFrame to_wire(const robot::DepthFrame& frame, const std::string& robot, std::uint64_t seq) {
+std::array<double, 9> covariance_to_wire(const Eigen::Matrix3d& c) {
+  std::array<double, 9> out{};
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) out[static_cast<std::size_t>(r * 3 + k)] = c(r, k);
+  return out;
+}
+
+Eigen::Matrix3d covariance_from_wire(const std::array<double, 9>& c) {
+  Eigen::Matrix3d out;
+  for (int i = 0; i < 9; ++i) out(i / 3, i % 3) = c[static_cast<std::size_t>(i)];
+  return out;
+}
+
+msg::DepthFrame to_wire(const robot::DepthFrame& frame, const std::string& robot, std::uint64_t seq,
+                        const std::optional<Eigen::Isometry3d>& odom_T_robot) {
   msg::DepthFrame out;
   out.robot(robot);
   out.seq(seq);
@@ -61,10 +75,10 @@ msg::DepthFrame to_wire(const robot::DepthFrame& frame, const std::string& robot
   auto& c = out.camera();
   c.width(static_cast<std::uint16_t>(frame.camera.width));
   c.height(static_cast<std::uint16_t>(frame.camera.height));
-  c.fx(frame.camera.fx);
-  c.fy(frame.camera.fy);
-  c.cx(frame.camera.cx);
-  c.cy(frame.camera.cy);
+  c.fx_px(frame.camera.fx);
+  c.fy_px(frame.camera.fy);
+  c.cx_px(frame.camera.cx);
+  c.cy_px(frame.camera.cy);
   c.k1(frame.camera.k1);
   c.k2(frame.camera.k2);
   c.p1(frame.camera.p1);
@@ -73,28 +87,31 @@ msg::DepthFrame to_wire(const robot::DepthFrame& frame, const std::string& robot
   c.min_range_m(frame.camera.min_range_m);
   c.max_range_m(frame.camera.max_range_m);
   out.robot_T_camera(to_wire(frame.robot_T_camera));
-  out.has_odometry(frame.has_true_pose);
-  out.odom_T_robot(to_wire(frame.world_T_robot));
+  out.has_odometry(odom_T_robot.has_value());
+  out.odom_T_robot(to_wire(odom_T_robot.value_or(Eigen::Isometry3d::Identity())));
+  out.has_truth(frame.has_true_pose);
+  out.truth_T_robot(to_wire(frame.world_T_robot));
   out.depth_m(frame.depth_m);
   out.rgb(frame.rgb);
   return out;
 }
 
-Expected<robot::DepthFrame> from_wire(const msg::DepthFrame& in) {
-  robot::DepthFrame f;
+Expected<ReceivedFrame> from_wire(const msg::DepthFrame& in) {
+  ReceivedFrame received;
+  robot::DepthFrame& f = received.frame;
   const auto& c = in.camera();
   f.camera.width = c.width();
   f.camera.height = c.height();
   if (f.camera.width == 0 || f.camera.height == 0) return bad(fmt::format("camera size {} x {} is empty", c.width(), c.height()));
-  const std::array<double, 13> numbers{c.fx(), c.fy(), c.cx(), c.cy(), c.k1(), c.k2(), c.p1(), c.p2(), c.k3(), c.min_range_m(), c.max_range_m(), in.stamp_s(), 0.0};
+  const std::array<double, 13> numbers{c.fx_px(), c.fy_px(), c.cx_px(), c.cy_px(), c.k1(), c.k2(), c.p1(), c.p2(), c.k3(), c.min_range_m(), c.max_range_m(), in.stamp_s(), 0.0};
   if (!all_finite(numbers)) return bad("camera intrinsics or stamp_s hold a NaN or infinite value");
   // fy may be negative (ICL-NUIM); zero focal lengths cannot back-project.
-  if (c.fx() == 0 || c.fy() == 0) return bad("camera focal length fx or fy is zero");
+  if (c.fx_px() == 0 || c.fy_px() == 0) return bad("camera focal length fx or fy is zero");
   if (c.min_range_m() < 0 || c.max_range_m() <= c.min_range_m()) return bad("camera range [min_range_m, max_range_m] is empty or negative");
-  f.camera.fx = c.fx();
-  f.camera.fy = c.fy();
-  f.camera.cx = c.cx();
-  f.camera.cy = c.cy();
+  f.camera.fx = c.fx_px();
+  f.camera.fy = c.fy_px();
+  f.camera.cx = c.cx_px();
+  f.camera.cy = c.cy_px();
   f.camera.k1 = c.k1();
   f.camera.k2 = c.k2();
   f.camera.p1 = c.p1();
@@ -112,13 +129,18 @@ Expected<robot::DepthFrame> from_wire(const msg::DepthFrame& in) {
   if (in.has_odometry()) {
     auto odom = pose_from_wire(in.odom_T_robot(), "odom_T_robot");
     if (!odom) return odom.error();
+    received.odom_T_robot = *odom;
+  }
+  if (in.has_truth()) {
+    auto truth = pose_from_wire(in.truth_T_robot(), "truth_T_robot");
+    if (!truth) return truth.error();
     f.has_true_pose = true;
-    f.world_T_robot = *odom;
+    f.world_T_robot = *truth;
   }
   f.timestamp_s = in.stamp_s();
   f.depth_m = in.depth_m();  // NaN means "no depth"; infinities too (perception skips non-finite depth)
   f.rgb = in.rgb();
-  return f;
+  return received;
 }
 
 msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s, bool has_odometry,
@@ -137,32 +159,32 @@ msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::
     w.offset_m(p.offset_m);
     w.rms_m(p.rms_m);
     w.support(static_cast<std::uint32_t>(p.support));
-    w.centroid(arr3(p.centroid));
+    w.centroid_m(arr3(p.centroid));
     w.area_m2(p.area_m2);
     out.planes().push_back(w);
   }
   for (const auto& l : set.lines) {
     msg::LineWp w;
-    w.point(arr3(l.point));
+    w.point_m(arr3(l.point));
     w.direction(arr3(l.direction));
     w.plane_a(l.plane_a);
     w.plane_b(l.plane_b);
-    w.uncertainty(l.uncertainty);
+    w.uncertainty_m(l.uncertainty);
     out.lines().push_back(w);
   }
   for (const auto& p : set.points) {
     msg::PointWp w;
-    w.position(arr3(p.position));
+    w.position_m(arr3(p.position));
     w.plane_a(p.plane_a);
     w.plane_b(p.plane_b);
     w.plane_c(p.plane_c);
-    w.uncertainty(p.uncertainty);
+    w.uncertainty_m(p.uncertainty);
     w.corner(static_cast<msg::CornerKind>(p.corner));
     out.points().push_back(w);
   }
   for (const auto& c : set.cylinders) {
     msg::CylinderWp w;
-    w.axis_point(arr3(c.axis_point));
+    w.axis_point_m(arr3(c.axis_point));
     w.axis(arr3(c.axis));
     w.radius_m(c.radius_m);
     w.length_m(c.length_m);
@@ -181,7 +203,7 @@ msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::
     wf.robot_T_world(to_wire(set.world_frame->robot_T_world));
     wf.planes(set.world_frame->planes);
     wf.score(set.world_frame->score);
-    wf.uncertainty(set.world_frame->uncertainty);
+    wf.uncertainty_m(set.world_frame->uncertainty);
   }
   return out;
 }
@@ -199,54 +221,54 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
   auto index_ok = [&](long i) { return i >= 0 && i < n_planes; };
   for (std::size_t i = 0; i < in.planes().size(); ++i) {
     const auto& w = in.planes()[i];
-    const std::array<double, 9> v{w.normal()[0], w.normal()[1], w.normal()[2], w.offset_m(), w.rms_m(), w.centroid()[0], w.centroid()[1], w.centroid()[2], w.area_m2()};
+    const std::array<double, 9> v{w.normal()[0], w.normal()[1], w.normal()[2], w.offset_m(), w.rms_m(), w.centroid_m()[0], w.centroid_m()[1], w.centroid_m()[2], w.area_m2()};
     if (!all_finite(v)) return bad(fmt::format("planes[{}] has a NaN or infinite parameter", i));
     perception::Plane p;
     p.normal = vec3(w.normal());
     p.offset_m = w.offset_m();
     p.rms_m = w.rms_m();
     p.support = w.support();
-    p.centroid = vec3(w.centroid());
+    p.centroid = vec3(w.centroid_m());
     p.area_m2 = w.area_m2();
     set.planes.push_back(p);
   }
   for (std::size_t i = 0; i < in.lines().size(); ++i) {
     const auto& w = in.lines()[i];
-    const std::array<double, 7> v{w.point()[0], w.point()[1], w.point()[2], w.direction()[0], w.direction()[1], w.direction()[2], w.uncertainty()};
+    const std::array<double, 7> v{w.point_m()[0], w.point_m()[1], w.point_m()[2], w.direction()[0], w.direction()[1], w.direction()[2], w.uncertainty_m()};
     if (!all_finite(v)) return bad(fmt::format("lines[{}] has a NaN or infinite parameter", i));
     if (!index_ok(w.plane_a()) || !index_ok(w.plane_b())) return bad(fmt::format("lines[{}] names a plane that is not in the set", i));
     perception::Line l;
-    l.point = vec3(w.point());
+    l.point = vec3(w.point_m());
     l.direction = vec3(w.direction());
     l.plane_a = w.plane_a();
     l.plane_b = w.plane_b();
-    l.uncertainty = w.uncertainty();
+    l.uncertainty = w.uncertainty_m();
     set.lines.push_back(l);
   }
   for (std::size_t i = 0; i < in.points().size(); ++i) {
     const auto& w = in.points()[i];
-    const std::array<double, 4> v{w.position()[0], w.position()[1], w.position()[2], w.uncertainty()};
+    const std::array<double, 4> v{w.position_m()[0], w.position_m()[1], w.position_m()[2], w.uncertainty_m()};
     if (!all_finite(v)) return bad(fmt::format("points[{}] has a NaN or infinite parameter", i));
     if (!index_ok(w.plane_a()) || !index_ok(w.plane_b()) || !index_ok(w.plane_c()))
       return bad(fmt::format("points[{}] names a plane that is not in the set", i));
     const auto kind = static_cast<int>(w.corner());
     if (kind < 0 || kind > 2) return bad(fmt::format("points[{}].corner {} is not a corner kind", i, kind));
     perception::Point p;
-    p.position = vec3(w.position());
+    p.position = vec3(w.position_m());
     p.plane_a = w.plane_a();
     p.plane_b = w.plane_b();
     p.plane_c = w.plane_c();
-    p.uncertainty = w.uncertainty();
+    p.uncertainty = w.uncertainty_m();
     p.corner = static_cast<geom::CornerKind>(kind);
     set.points.push_back(p);
   }
   for (std::size_t i = 0; i < in.cylinders().size(); ++i) {
     const auto& w = in.cylinders()[i];
-    const std::array<double, 10> v{w.axis_point()[0], w.axis_point()[1], w.axis_point()[2], w.axis()[0], w.axis()[1], w.axis()[2],
+    const std::array<double, 10> v{w.axis_point_m()[0], w.axis_point_m()[1], w.axis_point_m()[2], w.axis()[0], w.axis()[1], w.axis()[2],
                                    w.radius_m(),      w.length_m(),      w.rms_m(),         w.area_m2()};
     if (!all_finite(v)) return bad(fmt::format("cylinders[{}] has a NaN or infinite parameter", i));
     perception::Cylinder c;
-    c.axis_point = vec3(w.axis_point());
+    c.axis_point = vec3(w.axis_point_m());
     c.axis = vec3(w.axis());
     c.radius_m = w.radius_m();
     c.length_m = w.length_m();
@@ -269,12 +291,12 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
     if (!pose) return pose.error();
     for (const long i : wf.planes())
       if (!index_ok(i)) return bad("world_frame names a plane that is not in the set");
-    if (!std::isfinite(wf.score()) || !all_finite(wf.uncertainty())) return bad("world_frame has a NaN or infinite score or uncertainty");
+    if (!std::isfinite(wf.score()) || !all_finite(wf.uncertainty_m())) return bad("world_frame has a NaN or infinite score or uncertainty");
     perception::WorldFrame frame;
     frame.robot_T_world = *pose;
     frame.planes = {wf.planes()[0], wf.planes()[1], wf.planes()[2]};
     frame.score = wf.score();
-    frame.uncertainty = wf.uncertainty();
+    frame.uncertainty = wf.uncertainty_m();
     set.world_frame = frame;
   }
   return set;

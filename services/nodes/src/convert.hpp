@@ -5,6 +5,7 @@
 // field, before it reaches a library.
 
 #include <array>
+#include <optional>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -21,8 +22,20 @@ namespace wpca::nodes {
 // A rigid transform: finite, the rotation orthonormal within 1e-3, last row 0 0 0 1.
 [[nodiscard]] Expected<Eigen::Isometry3d> pose_from_wire(const std::array<double, 16>& m, const std::string& field);
 
-[[nodiscard]] msg::DepthFrame to_wire(const robot::DepthFrame& frame, const std::string& robot, std::uint64_t seq);
-[[nodiscard]] Expected<robot::DepthFrame> from_wire(const msg::DepthFrame& frame);
+// ActionResult.covariance_m_rad: (x_m, y_m, yaw_rad), 3x3 row-major.
+[[nodiscard]] std::array<double, 9> covariance_to_wire(const Eigen::Matrix3d& covariance);
+[[nodiscard]] Eigen::Matrix3d covariance_from_wire(const std::array<double, 9>& covariance);
+
+// A depth frame on the wire carries the frame's ground truth (has_true_pose,
+// world_T_robot: DepthFrame.has_truth, truth_T_robot) and, apart, what the
+// robot believes: its odometry (has_odometry, odom_T_robot).
+[[nodiscard]] msg::DepthFrame to_wire(const robot::DepthFrame& frame, const std::string& robot, std::uint64_t seq,
+                                      const std::optional<Eigen::Isometry3d>& odom_T_robot);
+struct ReceivedFrame {
+  robot::DepthFrame frame;                        // has_true_pose / world_T_robot: the truth, when sent
+  std::optional<Eigen::Isometry3d> odom_T_robot;  // the odometry, when sent
+};
+[[nodiscard]] Expected<ReceivedFrame> from_wire(const msg::DepthFrame& frame);
 
 [[nodiscard]] msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s,
                                  bool has_odometry, const Eigen::Isometry3d& odom_T_robot);

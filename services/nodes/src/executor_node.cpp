@@ -96,7 +96,7 @@ struct ExecutorNode::Impl final : executor::Ports {
       for (auto& p : set->planes) p.pixels.clear();
       // The candidate's image and camera, for world-frame matching (§5.5.1).
       corner_images.erase(w.seq());
-      if (set->world_frame && !w.world_frame_rgb().empty() && w.world_frame_camera()[0] != 0.0) {
+      if (set->world_frame && !w.world_frame_rgb().empty() && w.world_frame_camera_px()[0] != 0.0) {
         auto mount = pose_from_wire(w.world_frame_robot_T_camera(), "world_frame_robot_T_camera");
         const std::size_t pixels = static_cast<std::size_t>(w.world_frame_rgb_width()) * w.world_frame_rgb_height();
         if (!mount || w.world_frame_rgb().size() != 3 * pixels) {
@@ -107,10 +107,10 @@ struct ExecutorNode::Impl final : executor::Ports {
           image.width = w.world_frame_rgb_width();
           image.height = w.world_frame_rgb_height();
           image.rgb = w.world_frame_rgb();
-          image.fx = w.world_frame_camera()[0];
-          image.fy = w.world_frame_camera()[1];
-          image.cx = w.world_frame_camera()[2];
-          image.cy = w.world_frame_camera()[3];
+          image.fx = w.world_frame_camera_px()[0];
+          image.fy = w.world_frame_camera_px()[1];
+          image.cx = w.world_frame_camera_px()[2];
+          image.cy = w.world_frame_camera_px()[3];
           image.camera_T_world = mount->inverse() * set->world_frame->robot_T_world;
           corner_images[w.seq()] = std::move(image);
         }
@@ -202,7 +202,8 @@ struct ExecutorNode::Impl final : executor::Ports {
       const auto& r = motion_results.at(seq);
       if (!r.ok()) return Error{ErrorCode::Invalid, fmt::format("motion refused cycle {}: {}", seq, r.message().to_string())};
       out.bumped = r.bumped();
-      out.executed = r.executed();
+      out.executed_rad = r.executed_rad();
+      out.executed_m = r.executed_m();
       last_motion_seq = seq;
       if (auto odom = pose_from_wire(r.odom_T_robot(), "odom_T_robot")) odometry.push_back({seq, *odom});
       if (r.has_truth())

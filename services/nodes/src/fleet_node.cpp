@@ -6,7 +6,7 @@
 // Every robot writes in its own partition and reads the fleet's (wpca/*);
 // a sample whose robot field is not the robot of its writer's partition is
 // dropped (the ownership rule the security issue enforces with permissions).
-#include "wpca/nodes/fleet.hpp"
+#include "wpca/nodes/fleet_node.hpp"
 
 #include <atomic>
 #include <condition_variable>

@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 
-#include "wpca/nodes/fleet.hpp"
+#include "wpca/nodes/fleet_node.hpp"
 
 namespace wpca::nodes {
 

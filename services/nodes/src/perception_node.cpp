@@ -26,20 +26,23 @@ struct PerceptionNode::Impl {
     PerceptionProgress progress;
     progress.seq = wire.seq();
     if (wire.robot().to_string() != robot) return;  // another robot's sensor on this domain
-    auto frame = from_wire(wire);
-    if (!frame) {
-      progress.rejected = frame.error().message;
-      spdlog::warn("perception: rejected depth frame seq {}: {}", wire.seq(), frame.error().message);
+    auto received = from_wire(wire);
+    if (!received) {
+      progress.rejected = received.error().message;
+      spdlog::warn("perception: rejected depth frame seq {}: {}", wire.seq(), received.error().message);
       if (on_frame) on_frame(progress);
       return;
     }
+    const robot::DepthFrame* frame = &received->frame;
     const perception::WpSet set = perception::perceive(*frame, config);
-    msg::WpSet out = to_wire(set, robot, wire.seq(), wire.stamp_s(), frame->has_true_pose, frame->world_T_robot);
+    // The WP set goes on with the frame's odometry (what the belief store places it with), never its truth.
+    msg::WpSet out = to_wire(set, robot, wire.seq(), wire.stamp_s(), received->odom_T_robot.has_value(),
+                             received->odom_T_robot.value_or(Eigen::Isometry3d::Identity()));
     if (set.world_frame && !frame->rgb.empty()) {  // belief 11: the world frame image
       out.world_frame_rgb_width(static_cast<std::uint16_t>(frame->camera.width));
       out.world_frame_rgb_height(static_cast<std::uint16_t>(frame->camera.height));
       out.world_frame_rgb(frame->rgb);
-      out.world_frame_camera({frame->camera.fx, frame->camera.fy, frame->camera.cx, frame->camera.cy});
+      out.world_frame_camera_px({frame->camera.fx, frame->camera.fy, frame->camera.cx, frame->camera.cy});
       out.world_frame_robot_T_camera(to_wire(frame->robot_T_camera));
     }
     wp_sets->write(&out);

@@ -74,7 +74,11 @@ Expected<std::size_t> SensorNode::wait_done(const std::function<bool()>& stop) {
     if (!next->has_value()) break;
     ++seq;
     if (seq <= s.acked) continue;
-    msg::DepthFrame wire = to_wire(**next, s.robot, seq);
+    // A frame source has no odometry of its own: where it knows the truth
+    // (a simulator's pose, a recording's reference trajectory) that truth
+    // stands in for the odometry (sensor/source.hpp), and travels as both.
+    const robot::DepthFrame& frame = **next;
+    msg::DepthFrame wire = to_wire(frame, s.robot, seq, frame.has_true_pose ? std::optional(frame.world_T_robot) : std::nullopt);
     SensorProgress progress{seq, static_cast<std::size_t>(seq - 1), total, 0};
     if (!s.frames->write(&wire)) return Error{ErrorCode::Io, fmt::format("could not publish depth frame seq {}", seq)};
     ++sent;

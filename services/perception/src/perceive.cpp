@@ -21,13 +21,15 @@ WpSet perceive_with(const robot::DepthFrame& frame, PerceptionConfig config, Bef
     set.status = Status::EmptyFrame;
     return set;
   }
-  if (config.segmenter == Segmenter::Ransac) {
-    set.planes = ransac_planes(cloud, config.ransac);
-  } else {
-    auto found = organized_segment(cloud, config.organized);
-    set.planes = std::move(found.planes);
-    set.cylinders = std::move(found.cylinders);
+  const SegmenterEntry* segmenter = find_segmenter(config.segmenter);
+  if (segmenter == nullptr) {
+    set.status = Status::NoPlanes;
+    set.message = "no segmenter is called '" + config.segmenter + "' (known: " + segmenter_names() + ")";
+    return set;
   }
+  auto found = segmenter->segment(cloud, config);
+  set.planes = std::move(found.planes);
+  set.cylinders = std::move(found.cylinders);
   std::erase_if(set.planes, [&](const Plane& p) { return p.area_m2 < config.min_area_m2; });
   if (set.planes.empty()) {
     set.status = Status::NoPlanes;
@@ -52,7 +54,7 @@ WpSet perceive_with(const robot::DepthFrame& frame, PerceptionConfig config, Bef
     }
     if (floor_pixels.size() != floor.pixels.size()) floor = fit_plane(cloud, floor_pixels);
     // Planes left with too few points after the cleaning are dropped.
-    const std::size_t min_support = config.segmenter == Segmenter::Ransac ? 50 : config.organized.min_support / 4;
+    const std::size_t min_support = segmenter->min_support_after_cleaning(config);
     std::vector<Plane> kept;
     int floor_index = -1;
     for (std::size_t i = 0; i < set.planes.size(); ++i) {

@@ -105,4 +105,11 @@ std::vector<robot::sim::Pose2> random_poses(const robot::sim::World& world, std:
   return out;
 }
 
+std::uint64_t frame_seed(std::uint64_t seed, std::uint64_t seq) { return seed * 1000003 + seq; }
+
+robot::DepthFrame sense(const robot::sim::KinectSimulator& kinect, const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, std::uint64_t seq,
+                        double stamp_s) {
+  return kinect.render(world_T_robot, frame_seed(seed, seq), stamp_s);  // the renderer sets has_true_pose and world_T_robot
+}
+
 }  // namespace wpca::sensor

@@ -59,6 +59,21 @@ struct ReadOptions {
 // The plausible median depth of a first frame: [kMinPlausibleDepth_m, 3 x max range].
 inline constexpr double kMinPlausibleDepth_m = 0.1;
 
+// A recording format the reader opens (the table in reader.cpp, tried in
+// order: WPCA frames.json, TUM RGB-D, a folder of depth images, one file).
+// Its traits are what the rest of the reader asks of it.
+struct RecordingFormat {
+  const char* name;                 // "wpca", "tum", "folder", "file"
+  const char* kind;                 // as describe() prints it: "WPCA", "TUM RGB-D", ...
+  bool self_describing;             // its files fix the depth unit; their PNG headers are checked against the camera
+  bool camera_per_frame;            // every frame names its camera (and its size)
+  bool poses_of_robot;              // true poses are world_T_robot; else the camera's (a mount moves them to the robot)
+  bool check_first_depth;           // the first frame's median depth is checked against the fixed scale
+  const char* depth_error_field;    // a frame's depth error is "<where><field>: ..."; nullptr: the file's own error
+  const char* rgb_error_field;      // the same for its colour image
+};
+[[nodiscard]] std::vector<RecordingFormat> recording_formats();
+
 class RecordingReader {
  public:
   [[nodiscard]] static Expected<RecordingReader> open(const std::string& path, const ReadOptions& options = {});
@@ -81,8 +96,7 @@ class RecordingReader {
   // Every default assumed ("camera: TUM default 525/525/319.5/239.5 (pass --camera or --intrinsics to change)").
   [[nodiscard]] std::vector<std::string> notes() const { return notes_; }
 
-  enum class Format { Wpca, Tum, Folder, File };
-  [[nodiscard]] Format format() const { return format_; }
+  [[nodiscard]] const RecordingFormat& format() const { return *format_; }
 
   // One frame of the recording, as listed at open (paths and per-frame metadata only).
   struct Item {
@@ -101,7 +115,7 @@ class RecordingReader {
   [[nodiscard]] Expected<DepthFrame> decode(std::size_t index) const;
 
   std::string path_;
-  Format format_ = Format::Folder;
+  const RecordingFormat* format_ = nullptr;  // an entry of the format table
   ReadOptions options_;
   CameraSetup camera_;        // as configured: depth camera (+ rgb, extrinsics)
   CameraSetup output_camera_; // what frames carry (depth: the frames' camera)

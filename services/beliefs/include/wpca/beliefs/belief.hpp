@@ -11,35 +11,21 @@
 
 #include <Eigen/Geometry>
 
+#include "wpca/beliefs/belief_values.hpp"
 #include "wpca/core/geometry.hpp"
 
 namespace wpca::beliefs {
 
 using BeliefId = std::uint32_t;  // 1..12 are the innate beliefs (Appendix A.1); 0 is "none"
 
-// The same order as wpca::msg::BeliefType in idl/wpca.idl.
-enum class BeliefType : std::uint8_t {
-  Pose,        // value: 16 (4x4 row-major)
-  Vector,      // value: 3
-  Action,      // value: 1 (0 not active, 1 active)
-  Fact,        // value: 1 (a flag, a count or a belief id)
-  Image2,      // value: width, height; pixels in Belief::image
-  Plane,       // e wr R2: normal(3), offset_m, centroid(3), area_m2
-  Line,        // e wr R: point(3), direction(3)
-  Point,       // e: position(3), corner kind
-  PlanePair,   // [R x R] wr Z2: normal(3) of the first child, separation_m
-  Corner,      // e wr [R x R] wr Z3: position(3), corner kind
-  Cube,        // e wr Z2 wr R2 wr Z2 wr Z3: centre(3), size(3)
-  WorldFrame,  // the adopted world frame: 16 (world_T_corner = identity, kept as robot_T_world at adoption)
-  Cylinder,    // O wr R: axis_point(3), axis(3) (unit), radius_m, length_m, support (inliers merged: the merge weight)
-};
-inline constexpr int kBeliefTypeCount = 13;
 
 // "POSE", "VECTOR", ... "WORLD_FRAME", "CYLINDER" (Appendix A spelling for the innate kinds).
 [[nodiscard]] const char* type_name(BeliefType type);
 [[nodiscard]] std::optional<BeliefType> parse_type(std::string_view name);
+// The IDL's spelling (wpca::msg::BeliefType): "BELIEF_POSE", ... "BELIEF_CYLINDER";
+// the JSON exports use it (idl/README.md).
+[[nodiscard]] const char* idl_type_name(BeliefType type);
 
-using geom::CornerKind;  // Unknown, Concave, Convex (core/geometry.hpp)
 [[nodiscard]] const char* corner_kind_name(CornerKind kind);
 
 // The same order as wpca::msg::BeliefFrame. Robot: before the world frame,
@@ -47,6 +33,8 @@ using geom::CornerKind;  // Unknown, Concave, Convex (core/geometry.hpp)
 // by Algorithm 9's pose) when frames carry odometry, else that moment's robot
 // frame (thesis §3.2.3); World: the adopted world frame.
 enum class Frame : std::uint8_t { Robot, World };
+// The IDL's spelling (wpca::msg::BeliefFrame): "FRAME_ROBOT", "FRAME_WORLD".
+[[nodiscard]] const char* idl_frame_name(Frame frame);
 
 // Where an adopted belief came from (fleet sharing, thesis §5.5; issue 10
 // §2). The source robot is Belief::source_robot; this is the rest. A belief
@@ -68,8 +56,14 @@ struct Belief {
   BeliefId id = 0;
   BeliefType type = BeliefType::Fact;
   std::string name;
-  std::vector<double> value;        // layout by type (above)
-  std::vector<double> uncertainty;  // Plane: (offset_m, normal_rad); Line/Point/Corner: (position_m); Cylinder: (radial_m, axis_rad); innate: as declared
+  // The value in its flat (wire) layout: read it with as<V>(), write it with
+  // set(V) (belief_values.hpp); only belief_values.cpp knows the layout.
+  std::vector<double> value;
+  // Its uncertainty, flat: read it with sigma<S>(), write it with
+  // set_sigma(S). Plane: PlaneSigma; Line/Point/PlanePair/Corner/Cube:
+  // PositionSigma; Cylinder: CylinderSigma; WorldFrame: WorldFrameSigma;
+  // Pose: PoseCovariance once moved; innate: the numbers declared.
+  std::vector<double> uncertainty;
   BeliefId parent = 0;
   std::vector<BeliefId> children;   // combined WPs name the beliefs they are made of
   std::string wp;                   // annotated WP string (wplang's ASCII printer)
@@ -81,7 +75,38 @@ struct Belief {
   std::vector<std::uint8_t> image;  // Image2: RGB bytes (width * height * 3); stays in the store
   Provenance provenance;            // adopted from a peer: where from (above)
 
+  // The typed value. V must be the value type of `type` (else LogicError-like
+  // std::logic_error: a bug of the caller).
+  template <typename V>
+  [[nodiscard]] V as() const {
+    check_type(V::kType);
+    return decode_as<V>(value);
+  }
+  [[nodiscard]] BeliefValue typed() const { return decode(type, value); }
+  // Sets the value (and the type it is of).
+  template <typename V>
+  void set(const V& v) {
+    type = V::kType;
+    value = encode(BeliefValue{v});
+  }
+  void set(const BeliefValue& v) {
+    type = type_of(v);
+    value = encode(v);
+  }
+  template <typename S>
+  [[nodiscard]] S sigma() const {
+    return decode_sigma<S>(uncertainty);
+  }
+  template <typename S>
+  void set_sigma(const S& s) {
+    uncertainty = encode_sigma(s);
+  }
+  [[nodiscard]] bool has_sigma() const { return !uncertainty.empty(); }
+
   friend bool operator==(const Belief&, const Belief&) = default;
+
+ private:
+  void check_type(BeliefType want) const;
 };
 
 // One entry of the adoption ledger (issue 10 §2): a peer's belief, as it
@@ -114,9 +139,9 @@ struct StoreState {
   }
 };
 
-// Typed views of Belief::value (the caller checks the type).
-[[nodiscard]] Eigen::Vector3d vec3(const Belief& b, std::size_t at = 0);
-[[nodiscard]] Eigen::Isometry3d pose(const Belief& b);  // Pose, WorldFrame
-[[nodiscard]] std::vector<double> pose_value(const Eigen::Isometry3d& pose);
+// A Pose's or a WorldFrame's transform (identity for other types).
+[[nodiscard]] Eigen::Isometry3d pose(const Belief& b);
+// A transform's flat form (16, row-major): Provenance::transform, world_T_odom.
+[[nodiscard]] inline std::vector<double> pose_value(const Eigen::Isometry3d& pose) { return flat_pose(pose); }
 
 }  // namespace wpca::beliefs

@@ -1,9 +1,12 @@
 #pragma once
 // One simulated Symmbot with its whole brain in one process and no DDS: the
 // simulated Kinect and Create (robot/sim), perception, the belief store and
-// motion, behind executor::Ports. The reference for the DDS run (the same
-// seed gives the same beliefs), the end-to-end tests and the per-stage
-// benchmark (render, perceive, revise, decide, act).
+// motion, behind executor::Ports. Each cycle calls the services' stages
+// (sensor::sense, perception::perceive, the store's revise / apply /
+// motion_update, motion::act), the same ones the DDS nodes call, so it is the
+// reference for the DDS run (the same seed gives the same beliefs and the
+// same executed_rad / executed_m: tests/nodes/one_cycle_test.cpp), the
+// end-to-end tests and the per-stage benchmark (render, perceive, revise, decide, act).
 
 #include <chrono>
 #include <cstdint>
@@ -33,7 +36,7 @@ struct RigOptions {
   std::string world_path;  // a .wp file with a world
   std::string world_name;  // which world of it; empty: the first
   robot::sim::Pose2 start;
-  std::uint64_t seed = 1;  // the drive's noise; frame k is rendered with seed * 1000003 + k
+  std::uint64_t seed = 1;  // the drive's noise; frame k is rendered with sensor::frame_seed(seed, k)
   bool noise = true;
   perception::PerceptionConfig perception;
   motion::MotionConfig motion;

@@ -71,7 +71,10 @@ class BeliefView {
 struct CycleResult {
   std::optional<perception::WpSet> percept;  // TakeData: what perception found (robot frame)
   bool bumped = false;                       // Translate: the bumper stopped it
-  double executed = 0.0;                     // Rotate / Translate: what the base reports it did
+  // What the base did (motion::act), in the units of Command::value: a
+  // rotation in radians, a translation in metres; the other one is 0.
+  double executed_rad = 0.0;
+  double executed_m = 0.0;
   bool world_frame_known = false;
   std::size_t belief_count = 0;
   // TakeData whose percept has a world frame candidate: the frame's

@@ -49,11 +49,13 @@ struct Control {
 // heading, scaled by the distance).
 [[nodiscard]] PoseEstimate update_pose(const PoseEstimate& prior, const Control& control, const MotionModel& model);
 
-// What a base did with one command (the Create reports bumps and, on a bump,
-// the distance its encoders measured).
+// What a base did with one command, in the base's own units (the Create
+// turns in degrees; it reports bumps and, on a bump, the distance its
+// encoders measured). Only the field of the command's kind is set.
 struct BaseReport {
   bool bumped = false;
-  double executed = 0.0;  // degrees or metres, as reported by the base
+  double executed_deg = 0.0;  // rotate_deg: the rotation done (+ counter-clockwise)
+  double executed_m = 0.0;    // translate_m: the distance driven (+ forward)
 };
 
 // A differential base: the simulated one (SimBase) or, later, the Create's
@@ -91,8 +93,13 @@ struct MotionConfig {
 // and the odometry after it (Algorithm 9).
 struct MotionOutcome {
   Control requested;
-  double sent = 0.0;  // the compensated command, degrees or metres
-  BaseReport report;
+  double sent_deg = 0.0;  // Rotate: the compensated command sent to the base
+  double sent_m = 0.0;    // Translate: the compensated command sent to the base
+  BaseReport report;      // in the base's units (degrees, metres)
+  // What the base did, in the units of Control: radians for a rotation,
+  // metres for a translation (the other one 0).
+  double executed_rad = 0.0;
+  double executed_m = 0.0;
   PoseEstimate odometry;  // after the motion, in the odometry frame (the start pose is its origin)
 };
 
@@ -115,5 +122,20 @@ class MotionService {
   MotionConfig config_;
   PoseEstimate odometry_;
 };
+
+// The motion stage of one cycle, the same in process (services/embedded
+// SimRig) and over DDS (the motion node): one control on the service, and
+// what the cycle reports of it. Units are SI and in the names.
+struct ActResult {
+  bool bumped = false;
+  double executed_rad = 0.0;  // Rotate: the rotation the base did (+ counter-clockwise)
+  double executed_m = 0.0;    // Translate: the distance the base drove (+ forward)
+  PoseEstimate odometry;      // odom_T_robot after the motion, with its covariance (x_m, y_m, yaw_rad)
+  // The base's ground truth after the motion (a simulator), world_T_robot.
+  bool has_truth = false;
+  Eigen::Isometry3d truth_T_robot = Eigen::Isometry3d::Identity();
+};
+// MotionService::execute, then the base's truth. An Error: the control was refused.
+[[nodiscard]] Expected<ActResult> act(MotionService& service, const Control& control);
 
 }  // namespace wpca::motion

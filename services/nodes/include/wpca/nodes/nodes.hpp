@@ -158,7 +158,7 @@ struct SimRobotSpec {
   std::string world_name;  // which world of it; empty: the first
   Eigen::Isometry3d robot_T_camera = robot::kinect_mount();  // belief 6 of the robot file
   robot::sim::Pose2 start;
-  std::uint64_t seed = 1;  // the drive's noise; frame k is rendered with seed * 1000003 + k (as embedded::SimRig)
+  std::uint64_t seed = 1;  // the drive's noise; frame k is rendered with sensor::frame_seed(seed, k) (as embedded::SimRig)
   bool noise = true;
   // Resuming a run: where the drive was and what its odometry said.
   std::optional<robot::sim::DriveState> drive;
@@ -167,8 +167,9 @@ struct SimRobotSpec {
 
 // The simulated Kinect as a service: on each ACTION_TAKE_DATA it renders the
 // frame at the true pose the motion node reported for the action's pose_seq
-// (waiting for that ActionResult), with that result's odometry, and publishes
-// it on wpca/depth_frames with the action's seq.
+// (waiting for that ActionResult) through sensor::sense, the stage SimRig
+// calls too, and publishes it on wpca/depth_frames with the action's seq,
+// that result's odometry (odom_T_robot) and, apart, the truth (truth_T_robot).
 class SimSensorNode {
  public:
   [[nodiscard]] static Expected<std::unique_ptr<SimSensorNode>> start(const NodeOptions& options, const SimRobotSpec& spec);
@@ -183,8 +184,9 @@ class SimSensorNode {
 };
 
 // Motion as a service (thesis §3.6.8.1): ACTION_ROTATE / ACTION_TRANSLATE
-// executed once per seq on the simulated Create (compensated, Table 3.1 /
-// Eq. 3.3), the result (odometry by Algorithm 9, bump, ground truth) on
+// executed once per seq on the simulated Create through motion::act, the
+// stage SimRig calls too (compensated, Table 3.1 / Eq. 3.3), the result
+// (executed_rad or executed_m, odometry by Algorithm 9, bump, ground truth) on
 // wpca/action_results. A resent action gets the same result again.
 class MotionNode {
  public:

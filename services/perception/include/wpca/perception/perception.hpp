@@ -3,6 +3,8 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "wpca/perception/types.hpp"
 #include "wpca/robot/frame.hpp"
@@ -93,10 +95,30 @@ struct OrganizedResult {
   return c;
 }
 
-enum class Segmenter { Ransac, Organized };
+struct PerceptionConfig;
+
+// The planes (and cylinders) a segmenter finds in one cloud.
+struct Segmentation {
+  std::vector<Plane> planes;
+  std::vector<Cylinder> cylinders;
+};
+
+// Plane segmenters are perception's extension point: each is one entry of
+// the table in segmenters.cpp, chosen by name (PerceptionConfig::segmenter,
+// `--segmenter NAME`). Adding one is one entry there.
+struct SegmenterEntry {
+  std::string_view name;     // "organized", "ransac"
+  std::string_view summary;  // one line for --help
+  Segmentation (*segment)(const Cloud& cloud, const PerceptionConfig& config);
+  // After the floor is cleaned (§5.3.2.1), planes left with fewer inliers than this are dropped.
+  std::size_t (*min_support_after_cleaning)(const PerceptionConfig& config);
+};
+[[nodiscard]] const std::vector<SegmenterEntry>& segmenters();
+[[nodiscard]] const SegmenterEntry* find_segmenter(std::string_view name);  // nullptr: none of that name
+[[nodiscard]] std::string segmenter_names();                                // "organized, ransac"
 
 struct PerceptionConfig {
-  Segmenter segmenter = Segmenter::Organized;
+  std::string segmenter = "organized";  // a name of segmenters()
   RansacConfig ransac;
   OrganizedConfig organized;
   Eigen::Vector3d gravity{0, 0, -1};  // belief 2; resolve_gravity (gravity.hpp) chooses it per frame

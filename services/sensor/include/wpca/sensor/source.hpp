@@ -106,6 +106,15 @@ class SimSource final : public FrameSource {
 
 [[nodiscard]] Expected<std::unique_ptr<FrameSource>> open_source(const SourceSpec& spec);
 
+// The sensor stage of a simulated cycle, the same in process (services/embedded
+// SimRig) and over DDS (the simulated sensor node): the frame the Kinect sees
+// from the true pose world_T_robot in cycle `seq` of a run with `seed`
+// (rendered with noise seed frame_seed(seed, seq): the same bytes on both
+// paths). The frame's truth is world_T_robot; its odometry is the caller's.
+[[nodiscard]] std::uint64_t frame_seed(std::uint64_t seed, std::uint64_t seq);
+[[nodiscard]] robot::DepthFrame sense(const robot::sim::KinectSimulator& kinect, const Eigen::Isometry3d& world_T_robot, std::uint64_t seed,
+                                      std::uint64_t seq, double stamp_s);
+
 // "x,y,yaw_deg" (finite metres and degrees), as `wpca sim --pose` takes it.
 [[nodiscard]] std::optional<robot::sim::Pose2> parse_pose(const std::string& text);
 // `count` seeded poses inside the room's bounding box, 0.4 m clear of walls

@@ -1,0 +1,25 @@
+#pragma once
+// The DDS Security documents (internal to wpca_security): the governance and a
+// member's permissions, filled in from the XML templates in
+// security/templates/ (compiled in at build time).
+#include <string>
+#include <string_view>
+
+#include "wpca/security/fleet_pki.hpp"
+
+namespace wpca::security::detail {
+
+// OMG DDS Security 1.1 governance: authenticated, access-controlled,
+// discovery, liveliness and data encrypted (templates/governance.xml).
+[[nodiscard]] const std::string& governance_xml();
+
+// The grant of one member (templates/permissions.xml): a robot publishes in
+// its own partition wpca/<name> and on the query and proposal topics
+// (robot_publish.xml), a client only sends queries (client_publish.xml);
+// both subscribe to everything (subscribe.xml).
+[[nodiscard]] std::string permissions_xml(const MemberInfo& m);
+
+// XML character escapes for text and attribute values.
+[[nodiscard]] std::string xml_escape(std::string_view text);
+
+}  // namespace wpca::security::detail

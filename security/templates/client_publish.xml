@@ -1,0 +1,5 @@
+        <publish>
+          <topics>
+            <topic>wpca/query_requests</topic>
+          </topics>
+        </publish>

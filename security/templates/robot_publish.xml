@@ -1,0 +1,15 @@
+        <publish>
+          <topics>
+            <topic>*</topic>
+          </topics>
+          <partitions>
+            <partition>wpca/{name}</partition>
+          </partitions>
+        </publish>
+        <publish>
+          <topics>
+            <topic>wpca/query_requests</topic>
+            <topic>wpca/query_replies</topic>
+            <topic>wpca/belief_proposals</topic>
+          </topics>
+        </publish>
