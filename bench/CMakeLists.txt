@@ -43,7 +43,7 @@ set_tests_properties(bench/beliefs_smoke PROPERTIES LABELS bench TIMEOUT 120)
 # The BDI brain's embedded cycle per stage (render, perceive, revise, decide,
 # act) against the Kinect's 33.3 ms frame period (README, issue 8).
 add_executable(brain_bench brain_bench.cpp)
-target_link_libraries(brain_bench PRIVATE wpca::embedded wpca::executor wpca::sensor fmt::fmt wpca::warnings)
+target_link_libraries(brain_bench PRIVATE wpca::robot wpca::embedded wpca::executor wpca::sensor fmt::fmt wpca::warnings)
 target_compile_definitions(brain_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(brain_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # A smoke run: Find World Frame from 2 start poses in each world.

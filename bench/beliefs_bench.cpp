@@ -137,7 +137,7 @@ Observation frame(const Room& r, bool looking_north, std::uint64_t seq, bool wit
   ob.odom_T_robot = world_T_robot;  // ground-truth odometry
   auto& w = ob.wps;
   for (const WorldPlane& wp : visible(r, eye, looking_north)) {
-    perception::Plane p;
+    wp::Plane p;
     const Eigen::Vector3d n =
         (wp.normal + 0.5 * kDeg * Eigen::Vector3d(noise(rng), noise(rng), noise(rng))).normalized();
     static_cast<geom::Plane&>(p) = geom::Plane{n, n.dot(wp.centroid) + 0.01 * noise(rng)}.transformed(robot_T_world);
@@ -171,7 +171,7 @@ Observation frame(const Room& r, bool looking_north, std::uint64_t seq, bool wit
     }
   if (with_world_frame) {
     // The first room's (0, 0) corner: floor, west wall, south wall (looking south).
-    perception::WorldFrame f;
+    wp::WorldFrame f;
     f.robot_T_world = robot_T_world;
     f.planes = {0, 1, 3};
     f.uncertainty = {0.01, 0.01, 0.01};

@@ -7,7 +7,7 @@
 // What it does: Find World Frame (examples/plans/find_world_frame.wp, the
 // goals choose the plans) on a SimRig (services/embedded: the simulated
 // Kinect and Create, perception, the belief store and motion in this process,
-// no DDS) from N seeded start poses in the lab and N in the atrium
+// no DDS; make_robot's embedded robot, services/robot) from N seeded start poses in the lab and N in the atrium
 // (sensor::random_poses(world, N, 2026), drive seed 100 + i, as
 // tests/executor/brain_e2e_test.cpp), each run to its end
 // (Finish::Terminated; a run that hits --max-cycles, default 200, is left out
@@ -53,6 +53,7 @@
 
 #include "wpca/embedded/sim_rig.hpp"
 #include "wpca/executor/executor.hpp"
+#include "wpca/robot/robot.hpp"
 #include "wpca/sensor/source.hpp"
 
 namespace {
@@ -143,9 +144,11 @@ Run run_one(const executor::LoadedProgram& program, const std::string& world_nam
   options.world_path = world_path;
   options.start = start;
   options.seed = 100 + index;
-  auto rig = embedded::SimRig::create(program.program, options);
-  if (!rig) throw std::runtime_error(world_name + ": " + rig.error().message);
-  TimedPorts ports(**rig);
+  wpca::robot::RobotConfig config;
+  config.embedded = wpca::robot::EmbeddedConfig{&program.program, options};
+  auto bot = wpca::robot::make_robot(std::move(config));
+  if (!bot) throw std::runtime_error(world_name + ": " + bot.error().message);
+  TimedPorts ports(*(*bot)->embedded());
   executor::ExecutorOptions eo;
   eo.max_cycles = max_cycles;
   auto brain = executor::Executor::create(program.plans, ports, eo);

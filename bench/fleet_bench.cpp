@@ -82,8 +82,8 @@ int child_raw(int domain, std::size_t n) {
       m.id(b.id);
       m.type(wpca::msg::BELIEF_PLANE);
       m.name(b.name);
-      m.value(b.value);
-      m.uncertainty(b.uncertainty);
+      m.value(b.flat_value());
+      m.uncertainty(b.flat_sigma());
       m.wp(b.wp);
       m.source_robot(b.source_robot);
       m.revision(1);

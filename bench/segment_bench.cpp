@@ -40,7 +40,7 @@ std::string data_root() {
 struct Set {
   std::string name;
   std::vector<perception::Cloud> clouds;
-  std::vector<std::vector<perception::Plane>> reference;  // full-resolution RANSAC
+  std::vector<std::vector<wp::Plane>> reference;  // full-resolution RANSAC
 };
 
 std::vector<Set> load_sets() {
@@ -83,7 +83,7 @@ const std::vector<Set>& sets() {
   return s;
 }
 
-std::vector<perception::Plane> omps(const perception::Cloud& cloud) {
+std::vector<wp::Plane> omps(const perception::Cloud& cloud) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr pcd(new pcl::PointCloud<pcl::PointXYZ>);
   pcd->width = static_cast<std::uint32_t>(cloud.width), pcd->height = static_cast<std::uint32_t>(cloud.height);
   pcd->is_dense = false;
@@ -105,12 +105,12 @@ std::vector<perception::Plane> omps(const perception::Cloud& cloud) {
   std::vector<pcl::ModelCoefficients> coefficients;
   std::vector<pcl::PointIndices> inliers;
   mps.segment(coefficients, inliers);
-  std::vector<perception::Plane> planes;
+  std::vector<wp::Plane> planes;
   for (const auto& in : inliers) planes.push_back(perception::fit_plane(cloud, in.indices));
   return planes;
 }
 
-using Method = std::function<std::vector<perception::Plane>(const perception::Cloud&)>;
+using Method = std::function<std::vector<wp::Plane>(const perception::Cloud&)>;
 
 const std::vector<std::pair<std::string, Method>>& methods() {
   static const std::vector<std::pair<std::string, Method>> m{
@@ -127,14 +127,14 @@ struct Row {
 };
 std::map<std::pair<std::string, std::string>, Row> rows;  // (set, method)
 
-bool same_plane(const perception::Plane& a, const perception::Plane& b) {
+bool same_plane(const wp::Plane& a, const wp::Plane& b) {
   const double c = a.normal.dot(b.normal);
   const double flip = c < 0 ? -1 : 1;
   return std::abs(c) > std::cos(5 * M_PI / 180) && std::abs(a.offset_m - flip * b.offset_m) < 0.05;
 }
 
 void run(benchmark::State& state, const Set& set, const std::string& name, const Method& method) {
-  std::vector<std::vector<perception::Plane>> found(set.clouds.size());
+  std::vector<std::vector<wp::Plane>> found(set.clouds.size());
   for (auto _ : state)
     for (std::size_t i = 0; i < set.clouds.size(); ++i) found[i] = method(set.clouds[i]);
   Row row;
@@ -145,7 +145,7 @@ void run(benchmark::State& state, const Set& set, const std::string& name, const
     for (const auto& r : set.reference[i]) {
       if (r.area_m2 < 0.5) continue;
       ++reference;
-      matched += std::any_of(found[i].begin(), found[i].end(), [&](const perception::Plane& p) { return same_plane(p, r); }) ? 1 : 0;
+      matched += std::any_of(found[i].begin(), found[i].end(), [&](const wp::Plane& p) { return same_plane(p, r); }) ? 1 : 0;
     }
   }
   const auto n = static_cast<double>(found.size());

@@ -27,7 +27,7 @@ std::vector<cv::Point2f> project(const robot::DepthFrame& f, const std::vector<E
 }
 }  // namespace
 
-bool draw_wp_set(const robot::DepthFrame& f, const perception::WpSet& set, const std::string& png_path) {
+bool draw_wp_set(const robot::DepthFrame& f, const wp::WpSet& set, const std::string& png_path) {
   const int w = f.camera.width, h = f.camera.height;
   cv::Mat image(h, w, CV_8UC3);
   for (int v = 0; v < h; ++v)

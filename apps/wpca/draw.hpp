@@ -9,5 +9,5 @@
 #include "wpca/robot/frame.hpp"
 
 namespace wpca::app {
-bool draw_wp_set(const robot::DepthFrame& frame, const perception::WpSet& set, const std::string& png_path);
+bool draw_wp_set(const robot::DepthFrame& frame, const wp::WpSet& set, const std::string& png_path);
 }

@@ -6,6 +6,8 @@
 #include <iostream>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
 
 #include "command.hpp"
 #include "signals.hpp"
@@ -58,6 +60,11 @@ int apply_app_options(const app::AppOptions& o, const app::Command& command) {
 }
 
 int run(int argc, char** argv) {
+  // Logs go to stderr: stdout is each command's output (a --json document, a
+  // table), which a log line must never come ahead of (issue 22 §4). Fast
+  // DDS's own log is routed there too (wpca::dds, participant.cpp).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("wpca"));
+  spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
   CLI::App app{"wpca: the simulated Symmbot, its perception and its beliefs over DDS"};
   app.require_subcommand(1);
   app::AppOptions options;

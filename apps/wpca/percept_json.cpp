@@ -18,23 +18,23 @@ struct Frames {
   std::optional<Eigen::Isometry3d> world_T_robot;
 };
 
-json plane_in(const perception::Plane& p, const Eigen::Isometry3d& a_T_robot) {
+json plane_in(const wp::Plane& p, const Eigen::Isometry3d& a_T_robot) {
   const geom::Plane q = p.transformed(a_T_robot);  // n' = R n, d' = d + n'·t
   return {{"normal", vec(q.normal)}, {"offset_m", num(q.offset_m)}, {"centroid_m", vec(a_T_robot * p.centroid)}};
 }
 
-json cylinder_in(const perception::Cylinder& c, const Eigen::Isometry3d& a_T_robot) {
+json cylinder_in(const wp::Cylinder& c, const Eigen::Isometry3d& a_T_robot) {
   return {{"axis", vec(a_T_robot.linear() * c.axis)}, {"axis_point_m", vec(a_T_robot * c.axis_point)}};
 }
 
-json line_in(const perception::Line& l, const Eigen::Isometry3d& a_T_robot) {
+json line_in(const wp::Line& l, const Eigen::Isometry3d& a_T_robot) {
   return {{"point_m", vec(a_T_robot * l.point)},
           {"direction", vec(a_T_robot.linear() * l.direction)},
           {"start_m", l.bounded ? vec(a_T_robot * l.start()) : json(nullptr)},
           {"end_m", l.bounded ? vec(a_T_robot * l.end()) : json(nullptr)}};
 }
 
-json point_in(const perception::Point& p, const Eigen::Isometry3d& a_T_robot) { return {{"position_m", vec(a_T_robot * p.position)}}; }
+json point_in(const wp::Point& p, const Eigen::Isometry3d& a_T_robot) { return {{"position_m", vec(a_T_robot * p.position)}}; }
 
 // {"camera": f(camera_T_robot), "robot": f(identity), "world": f(world_T_robot) when known}.
 template <class F>
@@ -45,17 +45,17 @@ void add_frames(json& out, const Frames& frames, F&& in) {
 }
 }  // namespace
 
-const char* status_key(perception::Status s) {
+const char* status_key(wp::Status s) {
   switch (s) {
-    case perception::Status::Ok: return "ok";
-    case perception::Status::EmptyFrame: return "empty_frame";
-    case perception::Status::NoPlanes: return "no_planes";
-    case perception::Status::NoFloor: return "no_floor";
+    case wp::Status::Ok: return "ok";
+    case wp::Status::EmptyFrame: return "empty_frame";
+    case wp::Status::NoPlanes: return "no_planes";
+    case wp::Status::NoFloor: return "no_floor";
   }
   return "?";
 }
 
-json percept_json(std::size_t index, const robot::DepthFrame& frame, const perception::WpSet& set,
+json percept_json(std::size_t index, const robot::DepthFrame& frame, const wp::WpSet& set,
                   const std::vector<perception::PlaneLabel>& labels, const perception::Gravity& gravity) {
   Frames frames{frame.robot_T_camera.inverse(), std::nullopt};
   if (frame.has_true_pose) frames.world_T_robot = frame.world_T_robot;
@@ -106,7 +106,7 @@ json percept_json(std::size_t index, const robot::DepthFrame& frame, const perce
 
   json points = json::array();
   for (const auto& p : set.points) {
-    json j = {{"corner", perception::corner_kind_name(p.corner)},
+    json j = {{"corner", wp::corner_kind_name(p.corner)},
            {"planes", json::array({p.plane_a, p.plane_b, p.plane_c})},
            {"uncertainty_m", num(p.uncertainty)}};
     add_frames(j, frames, [&](const Eigen::Isometry3d& t) { return point_in(p, t); });

@@ -15,10 +15,10 @@ namespace wpca::app {
 
 // `labels` is label_planes(set, ...) (same order as set.planes; a shorter
 // vector gives null labels). Non-finite numbers are written as null.
-[[nodiscard]] nlohmann::json percept_json(std::size_t index, const robot::DepthFrame& frame, const perception::WpSet& set,
+[[nodiscard]] nlohmann::json percept_json(std::size_t index, const robot::DepthFrame& frame, const wp::WpSet& set,
                                           const std::vector<perception::PlaneLabel>& labels, const perception::Gravity& gravity);
 
 // "ok", "empty_frame", "no_planes", "no_floor": the JSON's "status".
-[[nodiscard]] const char* status_key(perception::Status s);
+[[nodiscard]] const char* status_key(wp::Status s);
 
 }  // namespace wpca::app

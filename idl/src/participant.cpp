@@ -9,6 +9,8 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/rtps/attributes/PropertyPolicy.h>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -256,7 +258,23 @@ Expected<int> parse_domain_id(long long value) {
   return static_cast<int>(value);
 }
 
+namespace {
+// Fast DDS logs to stdout by default; its warnings (a revoked member, a
+// refused handshake) would then come ahead of a command's --json output.
+// Every log goes to stderr, stdout stays the command's own (issue 22 §4).
+void fast_dds_logs_to_stderr() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    auto consumer = std::make_unique<fdds::StdoutErrConsumer>();
+    consumer->stderr_threshold(fdds::Log::Kind::Info);  // everything, infos included
+    fdds::Log::ClearConsumers();
+    fdds::Log::RegisterConsumer(std::move(consumer));
+  });
+}
+}  // namespace
+
 Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const std::string& name, const ParticipantOptions& options) {
+  fast_dds_logs_to_stderr();
   if (auto d = parse_domain_id(domain_id); !d) return d.error();
   if (!options.robot.empty())
     if (auto r = check_robot_id(options.robot); !r) return r.error();

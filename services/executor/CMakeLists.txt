@@ -8,5 +8,5 @@ add_library(wpca::executor ALIAS wpca_executor)
 target_compile_features(wpca_executor PUBLIC cxx_std_20)
 target_include_directories(wpca_executor PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_executor
-  PUBLIC wpca::core wpca::wplang wpca::beliefs wpca::perception wpca::sharing
+  PUBLIC wpca::core wpca::wplang wpca::beliefs wpca::sharing
   PRIVATE fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)

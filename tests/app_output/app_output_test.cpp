@@ -34,7 +34,7 @@ Eigen::Vector3d vec(const json& j) { return Eigen::Vector3d(j.at(0).get<double>(
 struct Perceived {
   robot::DepthFrame frame;
   perception::Gravity gravity;
-  perception::WpSet set;
+  wp::WpSet set;
   std::vector<perception::PlaneLabel> labels;
 };
 
@@ -131,7 +131,7 @@ TEST(PerceptJson, NonFiniteNumbersAreNullAndNoWorldWithoutAPose) {
   p.set.clear_ahead_m = std::numeric_limits<double>::infinity();
   p.set.planes[0].rms_m = NAN;
   p.set.planes[0].centroid.x() = -std::numeric_limits<double>::infinity();
-  perception::Cylinder c;
+  wp::Cylinder c;
   c.radius_m = NAN;
   c.pixels = {1, 2, 3};
   p.set.cylinders.push_back(c);
@@ -158,7 +158,7 @@ TEST(DrawWpSet, WritesAPngWithPlanesCylindersAndSegments) {
   Perceived p = corner();
   const int w = p.frame.camera.width;
   // A cylinder patch where no plane is: its pixels are coloured too.
-  perception::Cylinder c;
+  wp::Cylinder c;
   for (int v = 10; v < 20; ++v)
     for (int u = 10; u < 20; ++u) c.pixels.push_back(v * w + u);
   p.set.cylinders.push_back(c);
@@ -171,7 +171,7 @@ TEST(DrawWpSet, WritesAPngWithPlanesCylindersAndSegments) {
   EXPECT_EQ(image.cols, w);
   EXPECT_EQ(image.rows, p.frame.camera.height);
   // Without the primitives the cylinder's pixels look different.
-  perception::WpSet nothing;
+  wp::WpSet nothing;
   const std::string bare = (dir / "bare.png").string();
   ASSERT_TRUE(draw_wp_set(p.frame, nothing, bare));
   const cv::Mat plain = cv::imread(bare, cv::IMREAD_COLOR);

@@ -79,7 +79,7 @@ TEST(BeliefValues, BeliefsAreReadAndWrittenTyped) {
   EXPECT_EQ(b.as<PlaneValue>().offset_m, -2);
   EXPECT_EQ(b.as<PlaneValue>().extent_m(), std::sqrt(3.0));
   EXPECT_EQ(b.sigma<PlaneSigma>().normal_rad, 0.002);
-  EXPECT_EQ(b.uncertainty, (std::vector<double>{0.01, 0.002}));
+  EXPECT_EQ(b.flat_sigma(), (std::vector<double>{0.01, 0.002}));
   EXPECT_THROW((void)b.as<LineValue>(), std::logic_error);  // a bug of the caller, named
   Eigen::Matrix3d cov;
   cov << 1, 2, 3, 2, 5, 6, 3, 6, 9;

@@ -22,11 +22,11 @@ namespace fs = std::filesystem;
 
 // A pillar given in the world frame (a vertical axis through (x, y), from
 // z0 to z1), as perception reports it from world_T_robot.
-perception::Cylinder pillar(double x, double y, double radius_m, double z0 = 0.0, double z1 = 2.0, std::size_t support = 1000,
+wp::Cylinder pillar(double x, double y, double radius_m, double z0 = 0.0, double z1 = 2.0, std::size_t support = 1000,
                             const Eigen::Isometry3d& world_T_robot = Eigen::Isometry3d::Identity(),
                             const Eigen::Vector3d& axis = Eigen::Vector3d::UnitZ()) {
   const Eigen::Isometry3d robot_T_world = world_T_robot.inverse();
-  perception::Cylinder c;
+  wp::Cylinder c;
   c.axis_point = robot_T_world * Eigen::Vector3d(x, y, 0.5 * (z0 + z1));
   c.axis = robot_T_world.linear() * axis.normalized();
   c.radius_m = radius_m;
@@ -38,13 +38,13 @@ perception::Cylinder pillar(double x, double y, double radius_m, double z0 = 0.0
   return c;
 }
 
-Observation with_cylinders(Observation o, std::vector<perception::Cylinder> cylinders) {
+Observation with_cylinders(Observation o, std::vector<wp::Cylinder> cylinders) {
   o.wps.cylinders = std::move(cylinders);
   return o;
 }
 
 // A robot-frame observation of cylinders alone (no odometry, no world frame).
-Observation cylinders_only(std::uint64_t seq, std::vector<perception::Cylinder> cylinders) {
+Observation cylinders_only(std::uint64_t seq, std::vector<wp::Cylinder> cylinders) {
   return with_cylinders(frame(seq, {}, Eigen::Isometry3d::Identity(), false, false), std::move(cylinders));
 }
 
@@ -74,7 +74,7 @@ TEST(Cylinders, TwoViewsOfOnePillarMergeAndAPillarThreeMetresAwayIsAnother) {
   const Belief& a = *s.find(ids[0]);
   EXPECT_EQ(a.observations, 2u);
   EXPECT_EQ(a.frame, Frame::Robot);
-  ASSERT_EQ(a.value.size(), 9u);
+  ASSERT_EQ(a.flat_value().size(), 9u);
   EXPECT_NEAR(a.as<CylinderValue>().radius_m, (1000 * 0.30 + 3000 * 0.32) / 4000.0, 1e-12);  // support-weighted radius
   EXPECT_EQ(a.as<CylinderValue>().support, 4000.0);                                         // the supports add up
   // The axis: the support-weighted mean of +z and the tilted view turned to agree with it.
@@ -102,7 +102,7 @@ TEST(Cylinders, TwoViewsOfOnePillarMergeAndAPillarThreeMetresAwayIsAnother) {
 TEST(Cylinders, PsiNeedsParallelAxesCloseAxisLinesAndEqualRadii) {
   // Each of these is another cylinder: 8° tilted, the axis 0.15 m over, the radius 8 cm larger.
   const Eigen::Vector3d tilted = Eigen::AngleAxisd(8.0 * M_PI / 180, Eigen::Vector3d::UnitX()) * Eigen::Vector3d::UnitZ();
-  const std::vector<perception::Cylinder> others{pillar(2.0, 2.0, 0.30, 0.0, 2.0, 1000, Eigen::Isometry3d::Identity(), tilted),
+  const std::vector<wp::Cylinder> others{pillar(2.0, 2.0, 0.30, 0.0, 2.0, 1000, Eigen::Isometry3d::Identity(), tilted),
                                                  pillar(2.15, 2.0, 0.30), pillar(2.0, 2.0, 0.38)};
   for (std::size_t i = 0; i < others.size(); ++i) {
     BeliefStore s("r1");
@@ -186,14 +186,14 @@ TEST(Cylinders, ValidationRejectsABadCylinderNamingTheFieldAndLeavesTheStoreUnto
   ASSERT_TRUE(s.revise(with_cylinders(frame(1, {floor_plane()}, robot_at(1, 1, 0)), {pillar(2, 2, 0.3)})));
   const auto before = s.all();
   const auto state = s.state();
-  auto expect_rejected = [&](perception::Cylinder c, const std::string& message) {
+  auto expect_rejected = [&](wp::Cylinder c, const std::string& message) {
     auto r = s.revise(with_cylinders(frame(2, {floor_plane()}, robot_at(1, 1, 0)), {pillar(5, 5, 0.3), c}));
     ASSERT_FALSE(r) << message;
     EXPECT_NE(r.error().message.find(message), std::string::npos) << r.error().message;
     EXPECT_EQ(s.all(), before);
     EXPECT_EQ(s.state(), state);
   };
-  perception::Cylinder c = pillar(2, 2, 0.3);
+  wp::Cylinder c = pillar(2, 2, 0.3);
   c.axis_point.x() = std::nan("");
   expect_rejected(c, "cylinders[1].axis_point is not finite");
   c = pillar(2, 2, 0.3);
@@ -217,7 +217,7 @@ TEST(Cylinders, ValidationRejectsABadCylinderNamingTheFieldAndLeavesTheStoreUnto
   c = pillar(2, 2, 0.3);
   c.rms_m = std::nan("");
   expect_rejected(c, "cylinders[1].rms_m is not finite");
-  Observation many = with_cylinders(frame(2, {floor_plane()}, robot_at(1, 1, 0)), std::vector<perception::Cylinder>(65, pillar(2, 2, 0.3)));
+  Observation many = with_cylinders(frame(2, {floor_plane()}, robot_at(1, 1, 0)), std::vector<wp::Cylinder>(65, pillar(2, 2, 0.3)));
   auto r = s.revise(many);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("cylinders: 65 cylinders, more than max_cylinders (64)"), std::string::npos) << r.error().message;
@@ -266,7 +266,7 @@ TEST(Cylinders, AnAssertedCylinderMergesAndABadOneIsRejected) {
   Belief p;
   p.type = BeliefType::Cylinder;
   p.set(CylinderValue{{3.01, 2.5, 2.0}, {0, 0, 1}, 0.27, 1.0, 1000});
-  p.uncertainty = {0.004, 0.004};
+  p.set_sigma(CylinderSigma{0.004, 0.004});
   p.wp = "e{at:(3.01, 2.5, 2) m} wr O{radius:0.27 m, axis:(0, 0, 1)} wr R{dir:(0, 0, 1), range:[-0.5, 0.5 m]}";
   p.frame = Frame::World;
   auto r = s.assert_belief(p, "r1");
@@ -282,14 +282,19 @@ TEST(Cylinders, AnAssertedCylinderMergesAndABadOneIsRejected) {
     EXPECT_NE(e.error().message.find(message), std::string::npos) << e.error().message;
     EXPECT_EQ(s.all(), before);
   };
-  Belief b = p;
-  b.value.pop_back();
+  // p with its flat value changed: the malformed numbers a peer could send.
+  const auto with_flat = [&p](auto change) {
+    Belief spoilt = p;
+    std::vector<double> v = p.flat_value();
+    change(v);
+    spoilt.set_flat_value(std::move(v));
+    return spoilt;
+  };
+  Belief b = with_flat([](std::vector<double>& v) { v.pop_back(); });
   rejected(b, "value has 8 numbers; a CYLINDER has 9");
-  b = p;
-  b.value[5] = 0;
+  b = with_flat([](std::vector<double>& v) { v[5] = 0; });
   rejected(b, "value[3..5] (the cylinder's axis) is not unit length");
-  b = p;
-  b.value[6] = -0.2;
+  b = with_flat([](std::vector<double>& v) { v[6] = -0.2; });
   rejected(b, "value[6] (the cylinder's radius_m) = -0.2 is not a cylinder radius");
   b = p;
   b.wp = "e wr R";
@@ -360,7 +365,7 @@ TEST(Cylinders, TheWpStringIsAValidWpThatThePrinterRendersAsOWreathR) {
 }
 
 TEST(Cylinders, DescribeListsThemWithTheirWpString) {
-  perception::WpSet set;
+  wp::WpSet set;
   set.cylinders.push_back(pillar(3.0, 2.5, 0.3, 0.0, 2.0, 1234));
   const std::string text = perception::describe(set);
   EXPECT_EQ(text,

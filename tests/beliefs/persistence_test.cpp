@@ -58,8 +58,8 @@ Belief plane(BeliefId id, std::uint64_t seq) {
   b.id = id;
   b.type = BeliefType::Plane;
   b.name = "plane_" + std::to_string(id);
-  b.value = {0.0, 0.0, 1.0, 0.25 * id, 1.0, 2.0, 0.0, 3.5};
-  b.uncertainty = {0.01, 0.002};
+  b.set(PlaneValue{{0.0, 0.0, 1.0}, 0.25 * id, {1.0, 2.0, 0.0}, 3.5});
+  b.set_sigma(PlaneSigma{0.01, 0.002});
   b.wp = "e wr R2{normal:(0, 0, 1)}";
   b.source_robot = "r1";
   b.revision = 1;
@@ -96,8 +96,8 @@ void expect_same(const Belief& got, const Belief& want) {
   EXPECT_EQ(got.id, want.id);
   EXPECT_EQ(got.type, want.type);
   EXPECT_EQ(got.name, want.name);
-  EXPECT_TRUE(same_bits(got.value, want.value)) << "belief " << want.id;
-  EXPECT_TRUE(same_bits(got.uncertainty, want.uncertainty)) << "belief " << want.id;
+  EXPECT_TRUE(same_bits(got.flat_value(), want.flat_value())) << "belief " << want.id;
+  EXPECT_TRUE(same_bits(got.flat_sigma(), want.flat_sigma())) << "belief " << want.id;
   EXPECT_EQ(got.parent, want.parent);
   EXPECT_EQ(got.children, want.children);
   EXPECT_EQ(got.wp, want.wp);
@@ -144,8 +144,8 @@ TEST_F(BeliefDbTest, RoundTripsEveryFieldBitExact) {
     pose.id = 1;
     pose.type = BeliefType::Pose;
     pose.name = "Robot Pose";
-    pose.value = {1, 0, 0, 0.1, 0, 1, 0, -0.2, 0, 0, 1, 0, 0, 0, 0, 1};
-    pose.uncertainty = {kInf, kInf, kInf};
+    pose.set_flat_value({1, 0, 0, 0.1, 0, 1, 0, -0.2, 0, 0, 1, 0, 0, 0, 0, 1});
+    pose.set_flat_sigma({kInf, kInf, kInf});
     pose.frame = Frame::World;
     beliefs.push_back(pose);
   }
@@ -154,8 +154,8 @@ TEST_F(BeliefDbTest, RoundTripsEveryFieldBitExact) {
     odd.id = 7;
     odd.type = BeliefType::Corner;
     odd.name = std::string("wall \xE2\x89\x80 corner\0with nul", 25);  // UTF-8 and an embedded NUL
-    odd.value = {-0.0, std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max(), -kInf, 0.1 + 0.2, 2.0};
-    odd.uncertainty = {nan_payload, neg_nan, kInf, -kInf, 1e-300};
+    odd.set_flat_value({-0.0, std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max(), -kInf, 0.1 + 0.2, 2.0});
+    odd.set_flat_sigma({nan_payload, neg_nan, kInf, -kInf, 1e-300});
     odd.parent = 4294967295u;
     odd.children = {3, 4, 5, 4294967295u};
     odd.wp = "e wr [R x R] wr Z3{center:(1, 2, 0) m}";
@@ -172,7 +172,7 @@ TEST_F(BeliefDbTest, RoundTripsEveryFieldBitExact) {
     image.id = 9;
     image.type = BeliefType::Image2;
     image.name = "wall texture";
-    image.value = {4, 3};
+    image.set_flat_value({4, 3});
     image.image.resize(4 * 3 * 3);
     for (std::size_t i = 0; i < image.image.size(); ++i) image.image[i] = static_cast<std::uint8_t>(i * 37 + 1);
     image.image[5] = 0;  // zero bytes inside the blob
@@ -224,7 +224,11 @@ TEST_F(BeliefDbTest, UpsertReplacesAndLoadIsOrderedById) {
   changed.first_seq = 1;
   changed.revision = 2;
   changed.observations = 2;
-  changed.value[3] = 9.5;
+  {
+    PlaneValue v = changed.as<PlaneValue>();
+    v.offset_m = 9.5;
+    changed.set(v);
+  }
   changed.children = {25, 30};
   ASSERT_TRUE(db.commit({changed}, {30}, state_at(2, 31), frame_of(2)));
   auto loaded = db.load();
@@ -334,7 +338,11 @@ TEST_F(BeliefDbTest, FailedCommitRollsBackEverything) {
   // Frame 2 removes belief 2, changes 1, adds 6 — then a belief whose type
   // violates the table's CHECK constraint fails the transaction at its end.
   Belief changed = plane(1, 2);
-  changed.value[3] = -7.0;
+  {
+    PlaneValue v = changed.as<PlaneValue>();
+    v.offset_m = -7.0;
+    changed.set(v);
+  }
   Belief bad = plane(8, 2);
   bad.type = static_cast<BeliefType>(200);
   StoreState s2 = state_at(2, 9);
@@ -477,7 +485,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
     EXPECT_EQ(b.id, 13u);
     EXPECT_EQ(b.name, "wall");
     EXPECT_EQ(b.type, BeliefType::Plane);
-    EXPECT_EQ(b.value, std::vector<double>(8, 0.0));
+    EXPECT_EQ(b.flat_value(), std::vector<double>(8, 0.0));
     EXPECT_EQ(b.revision, 3u);
     EXPECT_EQ(b.last_seq, 7u);
     EXPECT_EQ(b.provenance, Provenance{});  // the defaults: observed by the robot itself
@@ -512,8 +520,8 @@ Belief cylinder(BeliefId id, std::uint64_t seq) {
   Belief b;
   b.id = id;
   b.type = BeliefType::Cylinder;
-  b.value = {3.0, 2.5, 1.0, 0.0, 0.0, 1.0, 0.3, 2.0, 4000};  // axis_point, axis, radius_m, length_m, support
-  b.uncertainty = {0.004, 0.002};
+  b.set(CylinderValue{{3.0, 2.5, 1.0}, {0.0, 0.0, 1.0}, 0.3, 2.0, 4000});  // axis_point, axis, radius_m, length_m, support
+  b.set_sigma(CylinderSigma{0.004, 0.002});
   b.wp = "e{at:(3, 2.5, 1) m} wr O{radius:0.3 m, axis:(0, 0, 1)} wr R{dir:(0, 0, 1), range:[-1, 1 m]}";
   b.source_robot = "r1";
   b.revision = 2;
@@ -607,7 +615,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
     ASSERT_EQ(loaded->beliefs.size(), 2u);
     EXPECT_EQ(loaded->beliefs[0].name, "wall");
     EXPECT_EQ(loaded->beliefs[0].type, BeliefType::Plane);
-    EXPECT_EQ(loaded->beliefs[0].value, std::vector<double>(8, 0.0));
+    EXPECT_EQ(loaded->beliefs[0].flat_value(), std::vector<double>(8, 0.0));
     EXPECT_EQ(loaded->beliefs[1].type, BeliefType::Line);
     EXPECT_EQ(loaded->beliefs[1].provenance.source_id, 9u);
     EXPECT_EQ(loaded->beliefs[1].provenance.transform, std::vector<double>(16, 0.0));
@@ -741,7 +749,7 @@ void commit_crash_frame(BeliefDb& db, std::uint64_t f, std::vector<std::uint8_t>
   Belief img;
   img.id = 50;
   img.type = BeliefType::Image2;
-  img.value = {128, 170};
+  img.set(Image2Value{.width = 128, .height = 170, .camera = std::nullopt});
   pixels.assign(128 * 170 * 3, static_cast<std::uint8_t>(f));
   img.image = pixels;
   img.last_seq = f;
@@ -877,13 +885,13 @@ TEST_F(BeliefDbTest, ExportsJson) {
   pose.id = 1;
   pose.type = BeliefType::Pose;
   pose.name = "Robot Pose";
-  pose.value = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  pose.uncertainty = {kInf, -kInf, std::nan("")};
+  pose.set(PoseValue{Eigen::Isometry3d::Identity()});
+  pose.set_flat_sigma({kInf, -kInf, std::nan("")});
   Belief image;
   image.id = 9;
   image.type = BeliefType::Image2;
   image.name = "bad utf-8 \xff\xfe";
-  image.value = {2, 2};
+  image.set(Image2Value{.width = 2, .height = 2, .camera = std::nullopt});
   image.image.assign(12, 200);
   image.children = {1};
   image.frame = Frame::Robot;
@@ -990,10 +998,10 @@ TEST_F(BeliefDbTest, MigratesAStoreWrittenByTheCurrentRelease) {
       const std::size_t tail = w.size() - 8;
       std::vector<double> uncertainty;
       for (; at < tail; ++at) uncertainty.push_back(std::strtod(w[at].c_str(), nullptr));
-      EXPECT_TRUE(same_bits(b.value, value)) << "belief " << b.id;
-      EXPECT_TRUE(same_bits(b.uncertainty, uncertainty)) << "belief " << b.id;
+      EXPECT_TRUE(same_bits(b.flat_value(), value)) << "belief " << b.id;
+      EXPECT_TRUE(same_bits(b.flat_sigma(), uncertainty)) << "belief " << b.id;
       // The typed value is the same numbers, named (belief_values.hpp).
-      EXPECT_TRUE(same_bits(encode(b.typed()), b.value)) << "belief " << b.id << " (" << type_name(b.type) << ")";
+      EXPECT_TRUE(same_bits(encode(b.typed()), b.flat_value())) << "belief " << b.id << " (" << type_name(b.type) << ")";
       EXPECT_EQ(b.parent, std::stoul(w[tail]));
       EXPECT_EQ(4 * b.children.size(), std::stoul(w[tail + 1]));  // the BLOB's bytes: uint32 ids
       EXPECT_EQ(b.revision, std::stoul(w[tail + 2]));

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "wpca/beliefs/store.hpp"
-#include "wpca/perception/types.hpp"
+#include "wpca/core/wp_set.hpp"
 #include "wpca/wplang/compiler.hpp"
 
 namespace wpca::beliefs::test {
@@ -19,8 +19,8 @@ struct WorldPlane {
   double rms_m = 0.01;
 };
 
-inline perception::Plane seen(const WorldPlane& w, const Eigen::Isometry3d& world_T_robot) {
-  perception::Plane p;
+inline wp::Plane seen(const WorldPlane& w, const Eigen::Isometry3d& world_T_robot) {
+  wp::Plane p;
   const Eigen::Isometry3d robot_T_world = world_T_robot.inverse();
   static_cast<geom::Plane&>(p) = geom::Plane{w.normal.normalized(), w.offset_m}.transformed(robot_T_world);
   p.centroid = robot_T_world * w.centroid;
@@ -53,7 +53,7 @@ inline Observation frame(std::uint64_t seq, const std::vector<WorldPlane>& plane
   for (std::size_t i = 0; i < planes.size(); ++i)
     if (planes[i].normal.z() > 0.9 && std::abs(planes[i].offset_m) < 1e-9) o.wps.floor = static_cast<int>(i);
   if (with_world_frame) {
-    perception::WorldFrame f;
+    wp::WorldFrame f;
     f.robot_T_world = world_T_robot.inverse();  // the world frame is the (0,0) corner
     f.planes = {0, 1, 2};
     f.uncertainty = {0.01, 0.01, 0.01};

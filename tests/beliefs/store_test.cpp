@@ -32,16 +32,18 @@ TEST(Innate, SymmbotDeclaresTheTwelveBeliefsOfAppendixA) {
     EXPECT_EQ(all[i].observations, 0u);
   }
   EXPECT_TRUE(pose(*s.find(1)).isApprox(Eigen::Isometry3d::Identity()));
-  EXPECT_EQ(s.find(1)->uncertainty, std::vector<double>{kInf});
-  EXPECT_EQ(s.find(2)->value, (std::vector<double>{0, 0, -1}));
-  EXPECT_EQ(s.find(2)->uncertainty, (std::vector<double>{kInf, kInf, kInf}));
-  EXPECT_EQ(s.find(3)->value, std::vector<double>{0});
+  EXPECT_EQ(s.find(1)->sigma<DeclaredSigma>().numbers, std::vector<double>{kInf});
+  EXPECT_EQ(s.find(2)->as<VectorValue>().v, Eigen::Vector3d(0, 0, -1));
+  EXPECT_EQ(s.find(2)->sigma<DeclaredSigma>().numbers, (std::vector<double>{kInf, kInf, kInf}));
+  EXPECT_EQ(s.find(3)->as<ActionValue>().state, 0.0);
   EXPECT_TRUE(pose(*s.find("camera_pose")).isApprox(robot::kinect_mount(), 1e-12));
-  EXPECT_EQ(s.find(6)->uncertainty, std::vector<double>{0.0001});
-  EXPECT_EQ(s.find(8)->value, std::vector<double>{0});
-  EXPECT_EQ(s.find(9)->value, std::vector<double>{0});
-  EXPECT_EQ(s.find(9)->uncertainty, std::vector<double>{kInf});
-  EXPECT_EQ(s.find(11)->value, (std::vector<double>{0, 0}));
+  EXPECT_EQ(s.find(6)->sigma<DeclaredSigma>().numbers, std::vector<double>{0.0001});
+  EXPECT_EQ(s.find(8)->as<FactValue>().value, 0.0);
+  EXPECT_EQ(s.find(9)->as<FactValue>().value, 0.0);
+  EXPECT_EQ(s.find(9)->sigma<DeclaredSigma>().numbers, std::vector<double>{kInf});
+  EXPECT_EQ(s.find(11)->as<Image2Value>().width, 0.0);
+  EXPECT_EQ(s.find(11)->as<Image2Value>().height, 0.0);
+  EXPECT_FALSE(s.find(11)->as<Image2Value>().camera);
   EXPECT_TRUE(s.find(11)->image.empty());
   EXPECT_EQ(s.query_names(), (std::vector<std::string>{"opposite_walls", "walls"}));
   EXPECT_EQ(s.state().next_id, 13u);
@@ -134,7 +136,7 @@ TEST(WorldFrame, AdoptionWithoutOdometryRemovesEarlierRobotFrameDataAndLocalizes
   EXPECT_EQ(floor.type, BeliefType::Plane);
   EXPECT_NEAR(floor.as<PlaneValue>().normal.z(), 1.0, 1e-9);
   EXPECT_NEAR(floor.as<PlaneValue>().offset_m, 0.0, 1e-9);
-  EXPECT_EQ(s.find("ever_localized")->value, std::vector<double>{1});
+  EXPECT_EQ(s.find("ever_localized")->as<FactValue>().value, 1.0);
   EXPECT_TRUE(pose(*s.find("robot_pose")).isApprox(T, 1e-9));
 }
 
@@ -258,7 +260,9 @@ TEST(WorldFrame, TheFrameThatFixesItGivesTheWorldFrameImage) {
   ASSERT_NE(image, nullptr);
   EXPECT_EQ(image->id, 11u);  // Appendix A.1
   EXPECT_EQ(image->type, BeliefType::Image2);
-  EXPECT_EQ(image->value, (std::vector<double>{4, 2}));
+  EXPECT_EQ(image->as<Image2Value>().width, 4.0);
+  EXPECT_EQ(image->as<Image2Value>().height, 2.0);
+  EXPECT_FALSE(image->as<Image2Value>().camera);  // 2 numbers: no camera
   EXPECT_EQ(image->image, o.rgb);
   EXPECT_NE(std::find(r->changes.begin(), r->changes.end(), Change{11, Change::Kind::Updated}), r->changes.end());
 }
@@ -285,13 +289,15 @@ TEST(WorldFrame, TheWorldFrameImageKeepsItsCameraForMatching) {
   ASSERT_TRUE(s.revise(o));
   const Belief* image = s.find("world_frame_image");
   ASSERT_NE(image, nullptr);
-  ASSERT_EQ(image->value.size(), 22u);
-  EXPECT_EQ((std::vector<double>(image->value.begin(), image->value.begin() + 6)), (std::vector<double>{4, 2, 362.3, -362.5, 2.0, 1.0}));
+  const Image2Value im = image->as<Image2Value>();
+  ASSERT_TRUE(im.camera);  // 22 numbers
+  EXPECT_EQ((std::vector<double>{im.width, im.height, im.camera->fx, im.camera->fy, im.camera->cx, im.camera->cy}),
+            (std::vector<double>{4, 2, 362.3, -362.5, 2.0, 1.0}));
   const auto frames = s.ids_of(BeliefType::WorldFrame);
   ASSERT_EQ(frames.size(), 1u);
   const Eigen::Isometry3d camera_T_world = o.robot_T_camera.inverse() * pose(*s.find(frames[0]));
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) EXPECT_NEAR(image->value[static_cast<std::size_t>(6 + 4 * r + c)], camera_T_world.matrix()(r, c), 1e-12);
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(im.camera->camera_T_world.matrix()(r, c), camera_T_world.matrix()(r, c), 1e-12);
   // The belief, proposed to another store as it is (fleet sharing), is a valid IMAGE2.
   BeliefStore other = symmbot_store();
   Belief proposal = *image;
@@ -491,7 +497,7 @@ TEST(Assert, AProposedPlaneMergesAndBadProposalsAreRejected) {
   Belief p;
   p.type = BeliefType::Plane;
   p.set(PlaneValue{{1, 0, 0}, 0.02, {0, 1.5, 1.0}, 4.0});
-  p.uncertainty = {0.01, 0.01};
+  p.set_sigma(PlaneSigma{0.01, 0.01});
   p.wp = "e{at:(0, 1.5, 1) m} wr R2{u:(0, 1, 0), v:(0, 0, 1)}";
   p.frame = Frame::World;
   auto r = s.assert_belief(p, "r1");
@@ -506,14 +512,19 @@ TEST(Assert, AProposedPlaneMergesAndBadProposalsAreRejected) {
     EXPECT_EQ(s.all(), before);
   };
   rejected(p, "r9", "from_robot 'r9'");
-  Belief b = p;
-  b.value.pop_back();
+  // p with its flat value changed: the malformed numbers a peer could send.
+  const auto with_flat = [&p](auto change) {
+    Belief spoilt = p;
+    std::vector<double> v = p.flat_value();
+    change(v);
+    spoilt.set_flat_value(std::move(v));
+    return spoilt;
+  };
+  Belief b = with_flat([](std::vector<double>& v) { v.pop_back(); });
   rejected(b, "r1", "value has 7 numbers; a PLANE has 8");
-  b = p;
-  b.value[0] = 2;
+  b = with_flat([](std::vector<double>& v) { v[0] = 2; });
   rejected(b, "r1", "not unit length");
-  b = p;
-  b.value[4] = std::nan("");
+  b = with_flat([](std::vector<double>& v) { v[4] = std::nan(""); });
   rejected(b, "r1", "value[4] is not finite");
   b = p;
   b.wp = "e wr wr R2";

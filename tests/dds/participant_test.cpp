@@ -6,6 +6,7 @@
 #include <cmath>
 #include <set>
 
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "wpca/dds/participant.hpp"
@@ -26,6 +27,24 @@ TEST(DdsParticipant, RejectsDomainIdsOutOfRange) {
   auto p = wpca::dds::Participant::create(400, "bad");
   ASSERT_FALSE(p);
   EXPECT_NE(p.error().message.find("0..232"), std::string::npos) << p.error().message;
+}
+
+// A command's stdout is its output (`wpca fleet --json`): Fast DDS's own
+// warnings (a revoked member, a refused handshake) go to stderr once a
+// participant exists (issue 22 §4).
+TEST(DdsParticipant, FastDdsLogsGoToStderrNotStdout) {
+  auto p = wpca::dds::Participant::create(102, "test-logs");
+  ASSERT_TRUE(p) << p.error().message;
+  fdds::Log::SetVerbosity(fdds::Log::Kind::Warning);
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  EPROSIMA_LOG_WARNING(WPCA_TEST, "a warning that must not reach stdout");
+  fdds::Log::Flush();
+  const std::string out = testing::internal::GetCapturedStdout();
+  const std::string err = testing::internal::GetCapturedStderr();
+  fdds::Log::SetVerbosity(fdds::Log::Kind::Error);
+  EXPECT_EQ(out.find("must not reach stdout"), std::string::npos) << out;
+  EXPECT_NE(err.find("must not reach stdout"), std::string::npos) << err;
 }
 
 TEST(DdsParticipant, LateJoinerGetsEveryBeliefInstance) {

@@ -13,6 +13,7 @@
 
 #include "wpca/embedded/sim_rig.hpp"
 #include "wpca/executor/executor.hpp"
+#include "wpca/robot/robot.hpp"
 #include "wpca/sensor/source.hpp"
 
 namespace {
@@ -20,6 +21,13 @@ using namespace wpca;
 
 const std::string kSource = WPCA_SOURCE_DIR;
 constexpr std::uint64_t kMaxCycles = 400;  // wpca run's default
+
+// The whole robot in this process (make_robot's embedded robot, no DDS).
+Expected<std::unique_ptr<wpca::robot::Robot>> embedded_robot(const lang::Program& program, const embedded::RigOptions& options) {
+  wpca::robot::RobotConfig config;
+  config.embedded = wpca::robot::EmbeddedConfig{&program, options};
+  return wpca::robot::make_robot(std::move(config));
+}
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
@@ -46,11 +54,12 @@ Outcome find_world_frame(const std::string& world_name, std::uint64_t seed, std:
   options.world_path = world_path;
   options.start = start ? *start : sensor::random_poses(*world, 1, seed).front();  // wpca run's start for --seed
   options.seed = seed;
-  auto rig = embedded::SimRig::create(program->program, options);
-  if (!rig) return out.summary = rig.error().message, out;
+  auto bot = embedded_robot(program->program, options);
+  if (!bot) return out.summary = bot.error().message, out;
+  embedded::SimRig* rig = (*bot)->embedded();
   executor::ExecutorOptions eo;
   eo.max_cycles = kMaxCycles;
-  auto brain = executor::Executor::create(program->plans, **rig, eo);
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
   if (!brain) return out.summary = brain.error().message, out;
   out.finish = (*brain)->run([&](const executor::CycleReport& r) {
     out.log += fmt::format("{} {}/{}/{} {}{}\n", r.seq, r.goal, r.plan, r.state, r.action, r.result.bumped ? " BUMP" : "");
@@ -58,8 +67,8 @@ Outcome find_world_frame(const std::string& world_name, std::uint64_t seed, std:
   const std::string from = fmt::format("{} seed {:2} from ({:.2f}, {:.2f}, {:.0f} deg)", world_name, seed, options.start.x_m, options.start.y_m,
                                        options.start.yaw_rad * 180 / M_PI);
   Eigen::Isometry3d sim_T_world;
-  out.adopted = (*rig)->store().world_frame_known();
-  if (!out.adopted || !(*rig)->world_frame_in_sim(sim_T_world)) {
+  out.adopted = rig->store().world_frame_known();
+  if (!out.adopted || !rig->world_frame_in_sim(sim_T_world)) {
     out.summary = fmt::format("{}: no world frame after {} cycles ({})", from, (*brain)->cycles(), executor::finish_name(out.finish));
     return out;
   }
@@ -78,10 +87,10 @@ Outcome find_world_frame(const std::string& world_name, std::uint64_t seed, std:
     // A success is a whole one: the plans in order, floor known, belief 11
     // the registered RGB of the corner's frame with its camera (§5.5.1).
     const auto& done = (*brain)->plans_done();
-    const auto* image = (*rig)->store().find("world_frame_image");
+    const auto* image = rig->store().find("world_frame_image");
     const bool whole = out.finish == executor::Finish::Terminated && done.size() >= 2 && done[0] == "find_floor_plane" &&
                        done[done.size() - 2] == "find_world_frame" &&
-                       beliefs::BeliefStore::uncertainty_level(*(*rig)->store().find("floor")) <= 0.1 && image && image->value.size() == 22 &&
+                       beliefs::BeliefStore::uncertainty_level(*rig->store().find("floor")) <= 0.1 && image && image->flat_value().size() == 22 &&
                        image->as<beliefs::Image2Value>().width == 512 && image->as<beliefs::Image2Value>().height == 424 && image->as<beliefs::Image2Value>().camera &&
                        image->as<beliefs::Image2Value>().camera->fx == robot::CameraIntrinsics::kinect_v2().fx &&
                        image->image.size() == 512u * 424u * 3u;
@@ -125,23 +134,24 @@ TEST_P(OdometryFrame, EightFramesTurningInPlaceLeaveEveryPlaneOnATrueSurface) {
   options.world_path = world_path;
   options.start = {1.8, 2.0, 0.0};
   options.seed = GetParam();
-  auto rig = embedded::SimRig::create(program->program, options);
-  ASSERT_TRUE(rig) << rig.error().message;
+  auto bot = embedded_robot(program->program, options);
+  ASSERT_TRUE(bot) << bot.error().message;
+  embedded::SimRig* rig = (*bot)->embedded();
   executor::ExecutorOptions eo;
   eo.plan = "look_around";
-  auto brain = executor::Executor::create(program->plans, **rig, eo);
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
   ASSERT_TRUE(brain) << brain.error().message;
   int frames = 0;
   const auto finish = (*brain)->run([&](const executor::CycleReport& r) { frames += r.command.kind == executor::Command::Kind::TakeData ? 1 : 0; });
   ASSERT_EQ(finish, executor::Finish::PlanDone) << (*brain)->why();
   ASSERT_EQ(frames, 8);
-  ASSERT_FALSE((*rig)->store().world_frame_known());
+  ASSERT_FALSE(rig->store().world_frame_known());
 
   // The odometry frame is the start pose's robot frame.
   const Eigen::Isometry3d sim_T_odom = options.start.isometry();
   std::set<std::string> walls_seen;
   int vertical = 0;
-  for (const auto& b : (*rig)->store().all()) {
+  for (const auto& b : rig->store().all()) {
     if (b.type != beliefs::BeliefType::Plane) continue;
     const Eigen::Vector3d n = sim_T_odom.linear() * b.as<beliefs::PlaneValue>().normal, c = sim_T_odom * b.as<beliefs::PlaneValue>().centroid;
     const std::string what = fmt::format("plane belief {} (normal ({:.3f}, {:.3f}, {:.3f}), centroid ({:.2f}, {:.2f}, {:.2f}), {} views)", b.id, n.x(),
@@ -206,11 +216,12 @@ TEST_P(MotionPrograms, EndWithinTheExpectedErrorOfTheTarget) {
   options.world_path = kSource + "/examples/worlds/atrium.wp";  // open floor around (6, 2)
   options.start = {6.0, 2.0, 0.0};
   options.seed = c.seed;
-  auto rig = embedded::SimRig::create(program->program, options);
-  ASSERT_TRUE(rig) << rig.error().message;
+  auto bot = embedded_robot(program->program, options);
+  ASSERT_TRUE(bot) << bot.error().message;
+  embedded::SimRig* rig = (*bot)->embedded();
   executor::ExecutorOptions eo;
   eo.plan = c.plan;
-  auto brain = executor::Executor::create(program->plans, **rig, eo);
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
   ASSERT_TRUE(brain) << brain.error().message;
   std::string log;
   const auto finish = (*brain)->run([&](const executor::CycleReport& r) { log += fmt::format("{} {}{}\n", r.seq, r.action, r.result.bumped ? " BUMP" : ""); });
@@ -220,8 +231,8 @@ TEST_P(MotionPrograms, EndWithinTheExpectedErrorOfTheTarget) {
   const auto& start = options.start;
   const Eigen::Vector2d right(std::cos(start.yaw_rad), std::sin(start.yaw_rad)), forward(-std::sin(start.yaw_rad), std::cos(start.yaw_rad));
   const Eigen::Vector2d target = Eigen::Vector2d(start.x_m, start.y_m) + c.target_in_robot_m.x() * right + c.target_in_robot_m.y() * forward;
-  const auto& end = (*rig)->drive().pose();
-  const Eigen::Matrix3d cov = (*rig)->motion().odometry().covariance;
+  const auto& end = rig->drive().pose();
+  const Eigen::Matrix3d cov = rig->motion().odometry().covariance;
   const double sigma_xy = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov.topLeftCorner<2, 2>()).eigenvalues().maxCoeff());
   const double sigma_yaw = std::sqrt(cov(2, 2));
   const double miss_m = (Eigen::Vector2d(end.x_m, end.y_m) - target).norm();
@@ -232,7 +243,7 @@ TEST_P(MotionPrograms, EndWithinTheExpectedErrorOfTheTarget) {
   EXPECT_LT(yaw_miss, 3 * sigma_yaw + 0.5 * M_PI / 180) << fmt::format("heading off by {:.2f} deg; sigma {:.2f} deg", yaw_miss * 180 / M_PI,
                                                                        sigma_yaw * 180 / M_PI);
   // The odometry's own estimate is the target (compensation makes the mean motion the commanded one).
-  const auto& odom = (*rig)->motion().odometry();
+  const auto& odom = rig->motion().odometry();
   const Eigen::Vector2d odom_end = Eigen::Vector2d(start.x_m, start.y_m) + odom.x_m * right + odom.y_m * forward;
   EXPECT_LT((odom_end - target).norm(), 1e-6);
   std::printf("%s seed %llu: missed the target by %.3f m (3 sigma %.3f m), heading by %.2f deg\n", c.plan.c_str(),

@@ -65,7 +65,7 @@ class FakePorts final : public executor::Ports {
     executor::CycleResult result;
     switch (command.kind) {
       case Kind::TakeData: {
-        perception::WpSet wps;
+        wp::WpSet wps;
         if (!percepts.empty()) {
           wps = std::move(percepts.front());
           percepts.pop_front();
@@ -115,7 +115,7 @@ class FakePorts final : public executor::Ports {
 
   std::string setup_error;
   std::vector<std::pair<std::uint64_t, Command>> received;
-  std::deque<perception::WpSet> percepts;
+  std::deque<wp::WpSet> percepts;
   std::deque<bool> bumps;
   std::map<std::uint64_t, std::string> fail_at;  // seq -> the error the cycle returns
   std::function<void(std::uint64_t, const Command&, executor::BeliefView&)> on_command;
@@ -163,7 +163,7 @@ void set_uncertainty(executor::BeliefView& view, const std::string& name, double
   const beliefs::Belief* b = view.find(name);
   ASSERT_NE(b, nullptr) << name;
   beliefs::Belief copy = *b;
-  copy.uncertainty = {u};
+  copy.set_sigma(beliefs::DeclaredSigma{{u}});
   view.upsert(std::move(copy));
 }
 
@@ -209,8 +209,8 @@ std::string trace_of(const RunLog& r) {
   return s;
 }
 
-perception::Plane plane(Eigen::Vector3d normal, double offset_m, double area_m2, double rms_m = 0.01) {
-  perception::Plane p;
+wp::Plane plane(Eigen::Vector3d normal, double offset_m, double area_m2, double rms_m = 0.01) {
+  wp::Plane p;
   p.normal = normal.normalized();
   p.offset_m = offset_m;
   p.area_m2 = area_m2;
@@ -219,19 +219,19 @@ perception::Plane plane(Eigen::Vector3d normal, double offset_m, double area_m2,
   p.centroid = p.normal * p.offset_m;  // the foot of the perpendicular from the robot
   return p;
 }
-perception::Plane floor_plane(double rms_m = 0.01) {
-  perception::Plane p = plane({0, 0, 1}, 0.0, 20.0, rms_m);
+wp::Plane floor_plane(double rms_m = 0.01) {
+  wp::Plane p = plane({0, 0, 1}, 0.0, 20.0, rms_m);
   p.centroid = {0, 2, 0};
   return p;
 }
 // A WP set with the floor (index 0) and the given planes.
-perception::WpSet percept(std::vector<perception::Plane> others = {}, bool world_frame = false) {
-  perception::WpSet w;
+wp::WpSet percept(std::vector<wp::Plane> others = {}, bool world_frame = false) {
+  wp::WpSet w;
   w.planes.push_back(floor_plane());
   w.floor = 0;
   for (auto& p : others) w.planes.push_back(std::move(p));
   if (world_frame) {
-    perception::WorldFrame f;
+    wp::WorldFrame f;
     f.planes = {0, 1, 2};
     f.uncertainty = {0.01, 0.01, 0.01};
     w.world_frame = f;
@@ -551,7 +551,7 @@ plan steps {
   EXPECT_EQ(r.reports[4].action, "set_plan_done");
   // The fake applied it: belief 12 is set.
   ASSERT_NE(ports.view.find("plan_done"), nullptr);
-  EXPECT_EQ(ports.view.find("plan_done")->value, std::vector<double>{1.0});
+  EXPECT_EQ(ports.view.find("plan_done")->as<beliefs::FactValue>().value, 1.0);
 }
 
 // --- 4. Find World Frame against scripted percepts -------------------------------
@@ -603,7 +603,7 @@ TEST(FindWorldFrame, WalksTheStatesUntilACornerIsInViewThenAdoptsIt) {
   }
   EXPECT_TRUE(ports.percepts.empty());
   EXPECT_TRUE(ports.view.world_frame_known());
-  EXPECT_EQ(ports.view.find("plan_done")->value, std::vector<double>{1.0});
+  EXPECT_EQ(ports.view.find("plan_done")->as<beliefs::FactValue>().value, 1.0);
   EXPECT_EQ(r.done, std::vector<std::string>{"find_world_frame"});
 }
 
@@ -631,7 +631,7 @@ TEST(FindWorldFrame, GoalsRunFindFloorFirstThenTheWorldFrameThenShutdown) {
   FakePorts ports(p.program, /*real_store=*/true);
   ASSERT_EQ(ports.setup_error, "");
   ports.percepts.push_back(percept());
-  perception::WpSet corner = percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true);
+  wp::WpSet corner = percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true);
   corner.world_frame->robot_T_world.translation() = Eigen::Vector3d(-1, -1, 0);
   ports.percepts.push_back(corner);
   const RunLog r = run_all(p.plans, ports);
@@ -886,7 +886,7 @@ TEST(RunEnd, TerminateEndsTheRun) {
   EXPECT_EQ(r.finish, Finish::Terminated) << trace_of(r);
   ASSERT_EQ(ports.received.size(), 1u);
   EXPECT_EQ(ports.received[0].second, executor::store_command(beliefs::StoreCommand::Terminate));
-  EXPECT_EQ(ports.view.find("terminate")->value, std::vector<double>{1.0});
+  EXPECT_EQ(ports.view.find("terminate")->as<beliefs::ActionValue>().state, 1.0);
 }
 
 // --- 8. a trace with an actuator the robot lacks --------------------------------
@@ -949,7 +949,7 @@ plan probe {
   ASSERT_EQ(ports.setup_error, "");
   ASSERT_NE(ports.view.find("floor"), nullptr);
   EXPECT_TRUE(std::isinf(beliefs::BeliefStore::uncertainty_level(*ports.view.find("floor"))));
-  perception::WpSet w;
+  wp::WpSet w;
   w.planes.push_back(floor_plane(0.005));
   w.floor = 0;
   ports.percepts.push_back(w);
@@ -978,7 +978,7 @@ plan probe {
 )"));
   FakePorts ports(p.program, /*real_store=*/true);
   ASSERT_EQ(ports.setup_error, "");
-  perception::WpSet w;
+  wp::WpSet w;
   w.planes.push_back(plane({0, -1, 0}, -3.0, 8.0));  // a wall, no floor
   ports.percepts.push_back(w);
   executor::ExecutorOptions o;
@@ -1085,9 +1085,9 @@ TEST(Resume, EveryCutOfFindWorldFrameByGoalsResumesToTheSameRun) {
   // the next state's guards read) all come back.
   LOAD(p, executor::load_program(kSource + "/examples/plans/find_world_frame.wp"));
   const auto script = [] {
-    std::deque<perception::WpSet> s;
+    std::deque<wp::WpSet> s;
     for (int i = 0; i < 8; ++i) s.push_back(percept({plane({0, -1, 0}, -3.0, 6.0)}));
-    perception::WpSet corner = percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true);
+    wp::WpSet corner = percept({plane({1, 0, 0}, -1.0, 4.0), plane({0, 1, 0}, -1.0, 4.0)}, true);
     corner.world_frame->robot_T_world.translation() = Eigen::Vector3d(-1, -1, 0);
     s.push_back(corner);
     return s;
@@ -1200,7 +1200,7 @@ TEST(Resume, TheIntentionRoundTripsThroughJsonExactly) {
   s.bumped = true;
   s.failures = 2;
   s.plans_done = {"find_floor_plane"};
-  perception::WpSet w = percept({plane({1, 0.3, 0}, -1.0 / 7.0, 4.25, 0.0123456789)}, true);
+  wp::WpSet w = percept({plane({1, 0.3, 0}, -1.0 / 7.0, 4.25, 0.0123456789)}, true);
   w.world_frame->robot_T_world.translation() = Eigen::Vector3d(-1.0 / 3.0, 2.0 / 3.0, 1e-17);
   w.world_frame->score = 0.7;
   w.planes[1].extent_m = {2.5, 1.0 / 9.0};

@@ -50,23 +50,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 0: {
       wpca::msg::WpSet wire;
       if (!read_sample(data, size, wire)) return 0;
-      auto set = wpca::nodes::from_wire(wire);
-      if (!set) return 0;
-      wpca::beliefs::Observation obs;
-      obs.robot_id = wire.robot().to_string();
-      obs.seq = wire.seq();
-      obs.wps = std::move(*set);
-      obs.rgb_width = wire.world_frame_rgb_width();
-      obs.rgb_height = wire.world_frame_rgb_height();
-      obs.rgb = wire.world_frame_rgb();
-      if (wire.has_odometry()) {
-        auto odom = wpca::nodes::pose_from_wire(wire.odom_T_robot(), "odom_T_robot");
-        if (!odom) return 0;
-        obs.has_odometry = true;
-        obs.odom_T_robot = *odom;
-      }
+      auto obs = wpca::nodes::observation_from_wire(wire);
+      if (!obs) return 0;
       wpca::beliefs::BeliefStore store = base_store();
-      auto report = store.revise(obs);
+      auto report = store.revise(*obs);
       if (!report) check(store.all() == base_store().all());  // rejected: untouched
       return 0;
     }

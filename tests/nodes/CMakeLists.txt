@@ -16,7 +16,7 @@ add_custom_command(
 add_executable(nodes_tests nodes_test.cpp one_cycle_test.cpp ${FOREIGN_GEN}/foreign.cxx ${FOREIGN_GEN}/foreignPubSubTypes.cxx)
 target_include_directories(nodes_tests SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
 target_include_directories(nodes_tests PRIVATE ${PROJECT_SOURCE_DIR}/services/nodes/src)  # convert.hpp: the wire conversions
-target_link_libraries(nodes_tests PRIVATE wpca::nodes wpca::embedded wpca::executor wpca::beliefs wpca::belief_db wpca::dds wpca::wplang GTest::gtest_main)
+target_link_libraries(nodes_tests PRIVATE wpca::robot wpca::nodes wpca::embedded wpca::executor wpca::beliefs wpca::belief_db wpca::dds wpca::wplang GTest::gtest_main)
 target_compile_definitions(nodes_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(nodes_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)
 

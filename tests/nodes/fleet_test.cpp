@@ -69,8 +69,8 @@ std::vector<wpca::beliefs::Belief> planes(std::size_t n, const std::string& sour
     b.type = wpca::beliefs::BeliefType::Plane;
     b.name = "plane_" + std::to_string(b.id);
     const double offset = 0.5 + 0.01 * static_cast<double>(i);
-    b.value = {1, 0, 0, offset, offset, 0.5, 1.0, 2.0};
-    b.uncertainty = {0.01, 0.01};
+    b.set(wpca::beliefs::PlaneValue{{1, 0, 0}, offset, {offset, 0.5, 1.0}, 2.0});
+    b.set_sigma(wpca::beliefs::PlaneSigma{0.01, 0.01});
     b.wp = "e wr R2";
     b.source_robot = source;
     b.revision = 1;
@@ -239,7 +239,7 @@ TEST(Fleet, ABeliefSetArrivesWholeInBoundedChunksUnderFlowControl) {
   ASSERT_EQ(got->beliefs.size(), set.size());
   for (std::size_t i = 0; i < set.size(); ++i) {
     EXPECT_EQ(got->beliefs[i].id, set[i].id);
-    EXPECT_EQ(got->beliefs[i].value, set[i].value);
+    EXPECT_EQ(got->beliefs[i].flat_value(), set[i].flat_value());  // through the wire, number for number
     EXPECT_EQ(got->beliefs[i].source_robot, "alpha");
   }
   EXPECT_TRUE(eventually([&] { return (*alpha)->transfers_served() == 1; }));

@@ -42,8 +42,8 @@ TEST(Convert, ProvenanceOfABeliefRoundTripsThroughTheWire) {
   wpca::beliefs::Belief b;
   b.id = 20;
   b.type = wpca::beliefs::BeliefType::Plane;
-  b.value = {0, 1, 0, 4, 0, 4, 1, 4};
-  b.uncertainty = {0.05, 0.01};
+  b.set(wpca::beliefs::PlaneValue{{0, 1, 0}, 4, {0, 4, 1}, 4});
+  b.set_sigma(wpca::beliefs::PlaneSigma{0.05, 0.01});
   b.wp = "e{at:(0, 4, 1) m} wr R2{u:(0, 0, 1), v:(1, 0, 0)}";
   b.source_robot = "bob";
   b.revision = 2;
@@ -73,7 +73,7 @@ TEST(Convert, ProvenanceOfABeliefRoundTripsThroughTheWire) {
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(back->provenance, b.provenance);
   EXPECT_EQ(back->source_robot, "bob");
-  EXPECT_EQ(back->value, b.value);
+  EXPECT_EQ(back->flat_value(), b.flat_value());
 
   // A belief the robot observed itself: no provenance either way.
   wpca::beliefs::Belief own = b;
@@ -104,14 +104,14 @@ TEST(Convert, ProvenanceOfABeliefRoundTripsThroughTheWire) {
 
 // Cylinders O ≀ R (the atrium's pillars) in a WP set: to_wire, CDR, from_wire.
 TEST(Convert, CylindersOfAWpSetRoundTripThroughTheWire) {
-  wpca::perception::WpSet set;
-  wpca::perception::Plane floor;
+  wpca::wp::WpSet set;
+  wpca::wp::Plane floor;
   floor.normal = {0, 0, 1};
   floor.offset_m = 0;
   floor.support = 5000;
   set.planes.push_back(floor);
   set.floor = 0;
-  wpca::perception::Cylinder pillar;
+  wpca::wp::Cylinder pillar;
   pillar.axis_point = {3.0, 1.5, 1.2};
   pillar.axis = {0, 0, 1};
   pillar.radius_m = 0.3;
@@ -121,7 +121,7 @@ TEST(Convert, CylindersOfAWpSetRoundTripThroughTheWire) {
   pillar.area_m2 = 2.1;
   pillar.convex = true;
   pillar.pixels = {1, 2, 3};  // pixels stay in perception
-  wpca::perception::Cylinder tunnel = pillar;
+  wpca::wp::Cylinder tunnel = pillar;
   tunnel.axis_point = {0, 8, 2};
   tunnel.axis = {0, 1, 0};
   tunnel.radius_m = 2.5;
@@ -419,7 +419,7 @@ TEST(BeliefsNode, APillarInAWpSetIsACylinderBeliefThatAShapeQueryReturns) {
     const auto& b = reply->matches.at(0);
     EXPECT_EQ(b.type, wpca::beliefs::BeliefType::Cylinder);
     EXPECT_EQ(b.observations, 2u);
-    ASSERT_EQ(b.value.size(), 9u);
+    ASSERT_EQ(b.flat_value().size(), 9u);
     EXPECT_NEAR(b.as<wpca::beliefs::CylinderValue>().radius_m, 0.31, 1e-9);  // equal supports: the mean radius
     EXPECT_NE(b.wp.find("wr O{radius:0.31 m"), std::string::npos) << b.wp;
   }

@@ -3,17 +3,19 @@
 // nodes in this process) call the same stages, so the same commands with
 // the same seed report the same cycle results, in the same units: what the
 // base did as executed_rad for a rotation and executed_m for a translation.
-// DDS domain 145 (rule 6: each test its own).
+// Both robots come from make_robot (services/robot), as `wpca run` makes
+// them. DDS domain 145 (rule 6: each test its own).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
-#include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
 #include "wpca/embedded/sim_rig.hpp"
 #include "wpca/executor/executor.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/executor_node.hpp"
+#include "wpca/nodes/sim_robot_spec.hpp"
+#include "wpca/robot/robot.hpp"
 
 namespace {
 
@@ -45,13 +47,16 @@ std::vector<executor::CycleResult> run_embedded(const executor::LoadedProgram& p
   options.world_path = kWorld;
   options.start = kStart;
   options.seed = kSeed;
-  auto rig = wpca::embedded::SimRig::create(program.program, options);
-  EXPECT_TRUE(rig) << rig.error().message;
+  wpca::robot::RobotConfig config;
+  config.embedded = wpca::robot::EmbeddedConfig{&program.program, options};
+  auto robot = wpca::robot::make_robot(std::move(config));
+  EXPECT_TRUE(robot) << robot.error().message;
   std::vector<executor::CycleResult> out;
-  if (!rig) return out;
+  if (!robot) return out;
+  executor::Ports& ports = *(*robot)->ports();
   std::uint64_t seq = 0;
   for (const auto& c : commands()) {
-    auto r = (*rig)->run(++seq, c);
+    auto r = ports.run(++seq, c);
     EXPECT_TRUE(r) << executor::describe(c) << ": " << r.error().message;
     if (!r) return out;
     out.push_back(std::move(*r));
@@ -64,27 +69,31 @@ std::vector<executor::CycleResult> run_over_dds(const executor::LoadedProgram& p
   auto store = wpca::beliefs::BeliefStore::from_program("symmbot", program.program, revision());
   EXPECT_TRUE(store) << store.error().message;
   if (!store) return out;
-  const nodes::NodeOptions node{kDomain, "symmbot"};
   nodes::SimRobotSpec spec;
   spec.world_path = kWorld;
   spec.start = kStart;
   spec.seed = kSeed;
   spec.robot_T_camera = wpca::beliefs::pose(*store->find("camera_pose"));
-  auto perception = nodes::PerceptionNode::start(node);
-  auto sensor = nodes::SimSensorNode::start(node, spec);
-  auto motion = nodes::MotionNode::start(node, spec);
-  nodes::ExecutorNodeOptions eo;
-  eo.start_truth = kStart.isometry();
-  auto brain = nodes::ExecutorNode::start(node, eo);
-  auto beliefs = nodes::BeliefsNode::start(node, std::make_unique<wpca::beliefs::BeliefStore>(std::move(*store)), nullptr);
-  EXPECT_TRUE(perception && sensor && motion && brain && beliefs);
-  if (!perception || !sensor || !motion || !brain || !beliefs) return out;
-  auto last = (*brain)->wait_for_store();
+  wpca::robot::RobotConfig config;  // what `wpca run` starts: every service of the simulated Symmbot
+  config.node = {kDomain, "symmbot"};
+  config.perception = wpca::perception::PerceptionConfig{};
+  config.sim_sensor = spec;
+  config.motion = spec;
+  config.executor = nodes::ExecutorNodeOptions{};
+  config.executor->start_truth = kStart.isometry();
+  config.open_store = [&store]() -> wpca::Expected<wpca::robot::StoreParts> {
+    return wpca::robot::StoreParts{std::make_unique<wpca::beliefs::BeliefStore>(std::move(*store)), nullptr};
+  };
+  auto robot = wpca::robot::make_robot(std::move(config));
+  EXPECT_TRUE(robot) << robot.error().message;
+  if (!robot) return out;
+  nodes::ExecutorNode* brain = (*robot)->executor();
+  auto last = brain->wait_for_store();
   EXPECT_TRUE(last) << last.error().message;
   if (!last) return out;
   std::uint64_t seq = *last;
   for (const auto& c : commands()) {
-    auto r = (*brain)->ports().run(++seq, c);
+    auto r = (*robot)->ports()->run(++seq, c);
     EXPECT_TRUE(r) << executor::describe(c) << ": " << r.error().message;
     if (!r) return out;
     out.push_back(std::move(*r));

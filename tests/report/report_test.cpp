@@ -65,7 +65,7 @@ std::vector<Stamped> straight_line(double y_m) {
 beliefs::Belief plane(const Eigen::Vector3d& normal, double offset_m, const Eigen::Vector3d& centroid, double area_m2, beliefs::Frame frame) {
   beliefs::Belief b;
   b.type = beliefs::BeliefType::Plane;
-  b.value = {normal.x(), normal.y(), normal.z(), offset_m, centroid.x(), centroid.y(), centroid.z(), area_m2};
+  b.set(beliefs::PlaneValue{normal, offset_m, centroid, area_m2});
   b.frame = frame;
   return b;
 }

@@ -8,7 +8,7 @@ gtest_discover_tests(sharing_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 # Robot A's world frame image matched by robot B in the simulated fleet rooms,
 # and B's Find World Frame run with A's reference (thesis §5.5.1).
 add_executable(sharing_sim_tests fleet_sim_test.cpp)
-target_link_libraries(sharing_sim_tests PRIVATE wpca::sharing wpca::executor wpca::embedded wpca::beliefs wpca::perception wpca::robot_sim
+target_link_libraries(sharing_sim_tests PRIVATE wpca::robot wpca::sharing wpca::executor wpca::embedded wpca::beliefs wpca::perception wpca::robot_sim
   wpca::robot_frames wpca::motion wpca::sensor GTest::gtest_main wpca::warnings)
 target_compile_definitions(sharing_sim_tests PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(sharing_sim_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)

@@ -18,6 +18,7 @@
 #include "wpca/executor/executor.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/robot/frame.hpp"
+#include "wpca/robot/robot.hpp"
 #include "wpca/robot/sim/kinect.hpp"
 #include "wpca/sensor/source.hpp"
 #include "wpca/sharing/matching.hpp"
@@ -30,6 +31,13 @@ const std::string kFleetWorlds = kSource + "/examples/fleet/worlds/fleet_room.wp
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+// The whole robot in this process (make_robot's embedded robot, no DDS).
+Expected<std::unique_ptr<wpca::robot::Robot>> embedded_robot(const lang::Program& program, const embedded::RigOptions& options) {
+  wpca::robot::RobotConfig config;
+  config.embedded = wpca::robot::EmbeddedConfig{&program, options};
+  return wpca::robot::make_robot(std::move(config));
 }
 
 // Which room corner (index into World::room_corners()) a frame's origin is on; -1: none within 15 cm.
@@ -59,25 +67,26 @@ void run_robot_a(const std::string& world_name, std::size_t start_index, RobotA&
   options.world_name = world_name;
   options.start = starts[start_index];
   options.seed = 100 + start_index;
-  auto rig = embedded::SimRig::create(program->program, options);
-  ASSERT_TRUE(rig) << rig.error().message;
+  auto bot = embedded_robot(program->program, options);
+  ASSERT_TRUE(bot) << bot.error().message;
+  embedded::SimRig* rig = (*bot)->embedded();
   executor::ExecutorOptions eo;
   eo.max_cycles = 300;
-  auto brain = executor::Executor::create(program->plans, **rig, eo);
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
   ASSERT_TRUE(brain) << brain.error().message;
   ASSERT_EQ((*brain)->run(), executor::Finish::Terminated) << (*brain)->why();
-  ASSERT_TRUE((*rig)->world_frame_in_sim(a.sim_T_world));
+  ASSERT_TRUE(rig->world_frame_in_sim(a.sim_T_world));
   a.corner = corner_at(*world, a.sim_T_world.translation());
   ASSERT_GE(a.corner, 0) << "A's world frame is on no room corner";
 
   // Belief 11 holds the 22-value layout: camera_T_world = robot_T_camera⁻¹ · robot_T_world at adoption.
-  const auto* image = (*rig)->store().find("world_frame_image");
+  const auto* image = rig->store().find("world_frame_image");
   ASSERT_NE(image, nullptr);
-  ASSERT_EQ(image->value.size(), sharing::kCornerImageValues);
-  const auto frames = (*rig)->store().ids_of(beliefs::BeliefType::WorldFrame);
+  ASSERT_EQ(image->flat_value().size(), sharing::kCornerImageValues);
+  const auto frames = rig->store().ids_of(beliefs::BeliefType::WorldFrame);
   ASSERT_EQ(frames.size(), 1u);
-  const Eigen::Isometry3d robot_T_world = beliefs::pose(*(*rig)->store().find(frames[0]));
-  const Eigen::Isometry3d mount = beliefs::pose(*(*rig)->store().find("camera_pose"));
+  const Eigen::Isometry3d robot_T_world = beliefs::pose(*rig->store().find(frames[0]));
+  const Eigen::Isometry3d mount = beliefs::pose(*rig->store().find("camera_pose"));
   auto reference = sharing::corner_image_from_belief(*image);
   ASSERT_TRUE(reference) << reference.error().message;
   EXPECT_TRUE(reference->camera_T_world.matrix().isApprox((mount.inverse() * robot_T_world).matrix(), 1e-9));
@@ -113,7 +122,7 @@ std::vector<Candidate> look_at_corners(const robot::sim::World& world, std::uint
       if (world.collides({pose.x_m, pose.y_m}, 0.2)) continue;
       const Eigen::Isometry3d truth = pose.isometry();
       const robot::DepthFrame frame = kinect.render(truth, seed * 1000003 + k * 16 + static_cast<std::uint64_t>(attempt), 0.0);
-      const perception::WpSet wps = perception::perceive(frame);
+      const wp::WpSet wps = perception::perceive(frame);
       if (!wps.world_frame) continue;
       const Eigen::Vector3d origin = truth * wps.world_frame->robot_T_world.translation();
       if (corner_at(world, origin) != static_cast<int>(k)) continue;
@@ -263,12 +272,13 @@ TEST(FleetMatching, RobotBRunsFindWorldFrameWithAsReferenceAndAdoptsAsCorner) {
     options.robot_id = "robot_b";
     options.start = starts.at(b);
     options.seed = 700 + b;
-    auto rig = embedded::SimRig::create(program->program, options);
-    ASSERT_TRUE(rig) << rig.error().message;
+    auto bot = embedded_robot(program->program, options);
+    ASSERT_TRUE(bot) << bot.error().message;
+    embedded::SimRig* rig = (*bot)->embedded();
     executor::ExecutorOptions eo;
     eo.max_cycles = 400;
     eo.fleet_reference = executor::ExecutorOptions::FleetReference{a.reference, {}, {}};
-    auto brain = executor::Executor::create(program->plans, **rig, eo);
+    auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
     ASSERT_TRUE(brain) << brain.error().message;
     std::string log;
     const auto finish = (*brain)->run([&](const executor::CycleReport& r) {
@@ -280,7 +290,7 @@ TEST(FleetMatching, RobotBRunsFindWorldFrameWithAsReferenceAndAdoptsAsCorner) {
     ASSERT_EQ(finish, executor::Finish::Terminated) << (*brain)->why();
     EXPECT_EQ((*brain)->match_decision().kind, sharing::CornerMatcher::Decision::Kind::Accepted);
     Eigen::Isometry3d sim_T_world;
-    ASSERT_TRUE((*rig)->world_frame_in_sim(sim_T_world));
+    ASSERT_TRUE(rig->world_frame_in_sim(sim_T_world));
     // B's world frame is A's: the same corner, the same axes (through the simulator's truth).
     EXPECT_EQ(corner_at(*world, sim_T_world.translation()), a.corner);
     EXPECT_LT((sim_T_world.translation() - a.sim_T_world.translation()).norm(), 0.05);

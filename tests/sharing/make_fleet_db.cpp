@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   o.odom_T_robot = at;
   const int side = 40;  // 40 x 40 cells of 0.5 m: up to 1600 points a layer
   for (int i = 0; i < points; ++i) {
-    wpca::perception::Point p;
+    wpca::wp::Point p;
     const Eigen::Vector3d world(0.25 + 0.5 * (i % side), 0.25 + 0.5 * ((i / side) % side), height_m + 0.5 * (i / (side * side)));
     p.position = at.inverse() * world;
     p.uncertainty = 0.01;

@@ -296,14 +296,14 @@ TEST(CornerImageBelief, TheValueLayoutRoundTrips) {
   b.id = 11;
   b.name = "world_frame_image";
   b.type = beliefs::BeliefType::Image2;
-  b.value = sharing::corner_image_value(im);
+  b.set_flat_value(sharing::corner_image_value(im));
   b.image = im.rgb;
-  ASSERT_EQ(b.value.size(), sharing::kCornerImageValues);
+  ASSERT_EQ(b.flat_value().size(), sharing::kCornerImageValues);
   EXPECT_EQ(b.as<beliefs::Image2Value>().width, 320);
   EXPECT_EQ(b.as<beliefs::Image2Value>().height, 240);
   ASSERT_TRUE(b.as<beliefs::Image2Value>().camera);
   EXPECT_EQ(b.as<beliefs::Image2Value>().camera->fx, im.fx);
-  EXPECT_EQ(b.value[6 + 3], im.camera_T_world.matrix()(0, 3));  // row-major: row 0, column 3
+  EXPECT_EQ(b.flat_value()[6 + 3], im.camera_T_world.matrix()(0, 3));  // row-major: row 0, column 3
   auto back = sharing::corner_image_from_belief(b);
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(back->width, im.width);
@@ -319,11 +319,11 @@ TEST(CornerImageBelief, EmptyOldOrBrokenBeliefsAreRefusedByName) {
   b.id = 11;
   b.name = "world_frame_image";
   b.type = beliefs::BeliefType::Image2;
-  b.value = {0, 0};  // the innate IMAGE2 = ""
+  b.set(beliefs::Image2Value{.width = 0, .height = 0, .camera = std::nullopt});  // the innate IMAGE2 = ""
   auto r = sharing::corner_image_from_belief(b);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().code, ErrorCode::NotFound);
-  b.value = {4, 2};  // the layout without a camera
+  b.set(beliefs::Image2Value{.width = 4, .height = 2, .camera = std::nullopt});  // the layout without a camera
   b.image.assign(24, 9);
   r = sharing::corner_image_from_belief(b);
   ASSERT_FALSE(r);

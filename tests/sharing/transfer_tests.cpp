@@ -38,13 +38,26 @@ std::vector<Belief> numbered(std::size_t n, BeliefId first = 13) {
   return out;
 }
 
+// A belief's flat value or uncertainty changed as a peer's malformed message
+// could bring it (the validation of foreign numbers).
+void spoil_value(Belief& b, const std::function<void(std::vector<double>&)>& change) {
+  std::vector<double> v = b.flat_value();
+  change(v);
+  b.set_flat_value(std::move(v));
+}
+void spoil_sigma(Belief& b, const std::function<void(std::vector<double>&)>& change) {
+  std::vector<double> u = b.flat_sigma();
+  change(u);
+  b.set_flat_sigma(std::move(u));
+}
+
 Belief image_belief(BeliefId id, int w, int h) {
   Belief b;
   b.id = id;
   b.type = BeliefType::Image2;
   b.name = "world_frame_image";
-  b.value = {double(w), double(h)};
-  b.uncertainty = {0};
+  b.set(beliefs::Image2Value{.width = double(w), .height = double(h), .camera = std::nullopt});
+  b.set_sigma(beliefs::DeclaredSigma{{0}});
   b.image.resize(static_cast<std::size_t>(w * h * 3));
   for (std::size_t i = 0; i < b.image.size(); ++i) b.image[i] = static_cast<std::uint8_t>(i * 7);
   b.source_robot = "bob";
@@ -158,7 +171,11 @@ TEST(Assembler, RejectsBadChunksAndStaysAsItWas) {
   c.total_beliefs = 7;
   expect_rejected(c, "total_beliefs 7 does not match the transfer's total_beliefs 6");
   c = chunks[0];
-  c.beliefs[0].value[0] = 42;
+  {
+    beliefs::PointValue moved = c.beliefs[0].as<beliefs::PointValue>();
+    moved.position.x() = 42;
+    c.beliefs[0].set(moved);
+  }
   expect_rejected(c, "arrived again with other beliefs");
   c = chunks[1];
   c.beliefs = numbered(5);
@@ -277,15 +294,15 @@ struct Spoilt {
 TEST(ValidateForeign, RejectsEveryBadFieldWithAMessageNamingIt) {
   ASSERT_TRUE(validate_foreign(good_plane(), "bob")) << validate_foreign(good_plane(), "bob").error().message;
   const std::vector<Spoilt> cases{
-      {"NaN value", [](Belief& b) { b.value[1] = kNaN; }, "belief 17: value[1] is not finite (nan)"},
-      {"inf value", [](Belief& b) { b.value[0] = kInf; }, "belief 17: value[0] is not finite (inf)"},
-      {"NaN uncertainty", [](Belief& b) { b.uncertainty[0] = kNaN; }, "belief 17: uncertainty[0] is NaN"},
-      {"inf uncertainty", [](Belief& b) { b.uncertainty[1] = kInf; }, "belief 17: uncertainty[1] is not finite (inf)"},
-      {"negative uncertainty", [](Belief& b) { b.uncertainty[0] = -1; }, "belief 17: uncertainty[0] is negative"},
-      {"value size", [](Belief& b) { b.value.pop_back(); }, "belief 17: value has 7 numbers; a PLANE has 8"},
+      {"NaN value", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[1] = kNaN; }); }, "belief 17: value[1] is not finite (nan)"},
+      {"inf value", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[0] = kInf; }); }, "belief 17: value[0] is not finite (inf)"},
+      {"NaN uncertainty", [](Belief& b) { spoil_sigma(b, [](std::vector<double>& u) { u[0] = kNaN; }); }, "belief 17: uncertainty[0] is NaN"},
+      {"inf uncertainty", [](Belief& b) { spoil_sigma(b, [](std::vector<double>& u) { u[1] = kInf; }); }, "belief 17: uncertainty[1] is not finite (inf)"},
+      {"negative uncertainty", [](Belief& b) { spoil_sigma(b, [](std::vector<double>& u) { u[0] = -1; }); }, "belief 17: uncertainty[0] is negative"},
+      {"value size", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v.pop_back(); }); }, "belief 17: value has 7 numbers; a PLANE has 8"},
       {"unknown type", [](Belief& b) { b.type = static_cast<BeliefType>(42); }, "belief 17: type 42 is not a belief type"},
-      {"oversized value", [](Belief& b) { b.value.resize(33); }, "belief 17: value has 33 numbers, more than 32"},
-      {"oversized uncertainty", [](Belief& b) { b.uncertainty.resize(10); }, "belief 17: uncertainty has 10 numbers, more than 9"},
+      {"oversized value", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v.resize(33); }); }, "belief 17: value has 33 numbers, more than 32"},
+      {"oversized uncertainty", [](Belief& b) { spoil_sigma(b, [](std::vector<double>& u) { u.resize(10); }); }, "belief 17: uncertainty has 10 numbers, more than 9"},
       {"oversized children", [](Belief& b) { b.children.resize(33, 13); }, "belief 17: children has 33 ids, more than 32"},
       {"oversized wp", [](Belief& b) { b.wp = std::string(1025, 'R'); }, "belief 17: wp has 1025 characters, more than 1024"},
       {"oversized name", [](Belief& b) { b.name = std::string(65, 'n'); }, "belief 17: name has 65 characters, more than 64"},
@@ -295,7 +312,7 @@ TEST(ValidateForeign, RejectsEveryBadFieldWithAMessageNamingIt) {
       {"partition mismatch", [](Belief& b) { b.source_robot = "carol"; },
        "belief 17: source_robot 'carol' does not match the partition 'bob' it arrived in"},
       {"no source robot", [](Belief& b) { b.source_robot.clear(); }, "belief 17: source_robot is empty"},
-      {"normal not unit", [](Belief& b) { b.value[0] = 2; }, "belief 17: value[0..2] (the plane's normal) is not unit length"},
+      {"normal not unit", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[0] = 2; }); }, "belief 17: value[0..2] (the plane's normal) is not unit length"},
       {"image on a plane", [](Belief& b) { b.image.resize(3); }, "belief 17: image: a PLANE carries no image"},
       {"bad frame", [](Belief& b) { b.frame = static_cast<beliefs::Frame>(7); }, "belief 17: frame 7 is neither robot"},
       {"provenance transform size", [](Belief& b) { b.provenance.transform = {1, 0, 0}; }, "belief 17: provenance.transform has 3 numbers"},
@@ -326,7 +343,7 @@ TEST(ValidateForeign, ChecksAnImagesBytesAndSize) {
   ASSERT_FALSE(r);
   EXPECT_TRUE(contains(r.error().message, "belief 11: image has 35 bytes; 4 x 3 RGB needs 36")) << r.error().message;
   b = image_belief(11, 0, 0);
-  b.value = {2048, 1025};  // 6 297 600 bytes
+  b.set(beliefs::Image2Value{.width = 2048, .height = 1025, .camera = std::nullopt});  // 6 297 600 bytes
   r = validate_foreign(b, "bob");
   ASSERT_FALSE(r);
   EXPECT_TRUE(contains(r.error().message, "belief 11: image: 2048 x 1025 RGB is 6297600 bytes, more than 6291456 (6 MiB)")) << r.error().message;
@@ -336,7 +353,7 @@ TEST(ValidateForeign, ChecksAnImagesBytesAndSize) {
   ASSERT_FALSE(r);
   EXPECT_TRUE(contains(r.error().message, "belief 11: image has 6291457 bytes, more than 6291456")) << r.error().message;
   b = image_belief(11, 4, 3);
-  b.value = {4.5, 3};
+  b.set_flat_value({4.5, 3});
   r = validate_foreign(b, "bob");
   ASSERT_FALSE(r);
   EXPECT_TRUE(contains(r.error().message, "belief 11: value (4.5 x 3) is not an image size")) << r.error().message;
@@ -409,7 +426,7 @@ TEST(Adopt, APlaneMovedByAKnownTransformLandsWhereExpectedWithTheTransformsUncer
   EXPECT_NEAR(plane.as<beliefs::PlaneValue>().centroid.z(), 1.0, 1e-12);
   EXPECT_NEAR(plane.as<beliefs::PlaneValue>().area_m2, 4.0, 1e-12);
   // Variances add: 0.01² + 0.05² + (|c| 0.01)² with |c| = sqrt(6); normal 0.005² + 0.01².
-  ASSERT_EQ(plane.uncertainty.size(), 2u);
+  ASSERT_EQ(plane.flat_sigma().size(), 2u);
   EXPECT_NEAR(plane.sigma<beliefs::PlaneSigma>().offset_m, std::sqrt(0.0001 + 0.0025 + 6 * 0.0001), 1e-12);
   EXPECT_NEAR(plane.sigma<beliefs::PlaneSigma>().normal_rad, std::sqrt(0.000025 + 0.0001), 1e-12);
   EXPECT_GT(plane.sigma<beliefs::PlaneSigma>().offset_m, 0.05);
@@ -427,14 +444,14 @@ TEST(Adopt, APlaneMovedByAKnownTransformLandsWhereExpectedWithTheTransformsUncer
   ASSERT_EQ(line.type, BeliefType::Line);
   EXPECT_NEAR((line.as<beliefs::LineValue>().point - Eigen::Vector3d(-2, 2, 0)).norm(), 0.0, 1e-12);
   EXPECT_NEAR((line.as<beliefs::LineValue>().direction - Eigen::Vector3d(0, 0, 1)).norm(), 0.0, 1e-12);
-  EXPECT_NEAR(line.uncertainty.at(0), std::sqrt(0.0004 + 0.0025 + 9 * 0.0001), 1e-12);
+  EXPECT_NEAR(line.sigma<beliefs::PositionSigma>().position_m, std::sqrt(0.0004 + 0.0025 + 9 * 0.0001), 1e-12);
   EXPECT_EQ(line.provenance.source_id, 21u);
 
   const Belief& point = *alice.find(report->changes.changes[2].id);
   ASSERT_EQ(point.type, BeliefType::Point);
   EXPECT_NEAR((point.as<beliefs::PointValue>().position - Eigen::Vector3d(1, 5, 2)).norm(), 0.0, 1e-12);
   EXPECT_EQ(point.as<beliefs::PointValue>().kind, 1.0);  // the corner kind stays
-  EXPECT_NEAR(point.uncertainty.at(0), std::sqrt(0.0009 + 0.0025 + 13 * 0.0001), 1e-12);
+  EXPECT_NEAR(point.sigma<beliefs::PositionSigma>().position_m, std::sqrt(0.0009 + 0.0025 + 13 * 0.0001), 1e-12);
   EXPECT_EQ(point.provenance.source_id, 22u);
   EXPECT_EQ(point.provenance.source_revision, 2u);
 
@@ -548,7 +565,7 @@ TEST(Adopt, ARejectedSetLeavesTheStoreExactlyAsItWas) {
   auto set = bob.snapshot();
   Belief bad = good_plane();
   bad.id = 500;
-  bad.value[2] = kNaN;
+  spoil_value(bad, [](std::vector<double>& v) { v[2] = kNaN; });
   set.push_back(bad);  // the last one: the good ones before it must not have gone in
   auto r = alice.adopt(set, from_bob());
   ASSERT_FALSE(r);
@@ -604,7 +621,9 @@ TEST(Adopt, TheWorldFrameImageIsTakenOnlyWhenAsked) {
   EXPECT_EQ(asked->updated, 1u);
   const Belief& own = *alice.find(11);
   EXPECT_EQ(own.image, image.image);
-  EXPECT_EQ(own.value, image.value);
+  EXPECT_EQ(own.as<beliefs::Image2Value>().width, image.as<beliefs::Image2Value>().width);
+  EXPECT_EQ(own.as<beliefs::Image2Value>().height, image.as<beliefs::Image2Value>().height);
+  EXPECT_EQ(own.as<beliefs::Image2Value>().camera.has_value(), image.as<beliefs::Image2Value>().camera.has_value());
   EXPECT_EQ(own.name, "world_frame_image");  // still the robot's own belief 11
   EXPECT_EQ(own.provenance.source_id, 11u);
   ASSERT_EQ(asked->changes.changes.size(), 1u);
@@ -657,14 +676,14 @@ TEST(ValidateForeign, ACylindersAxisRadiusAndSizeAreChecked) {
   const Belief good = foreign_cylinder(30, {2, 1, 1}, {1, 0, 0}, 0.3, 2.0);
   ASSERT_TRUE(validate_foreign(good, "bob")) << validate_foreign(good, "bob").error().message;
   const std::vector<Spoilt> cases{
-      {"value size", [](Belief& b) { b.value.pop_back(); }, "belief 30: value has 8 numbers; a CYLINDER has 9"},
-      {"NaN axis", [](Belief& b) { b.value[4] = kNaN; }, "belief 30: value[4] is not finite (nan)"},
-      {"zero axis", [](Belief& b) { b.value[3] = 0; }, "belief 30: value[3..5] (the cylinder's axis) is not unit length (|v| = 0)"},
-      {"negative radius", [](Belief& b) { b.value[6] = -0.3; }, "belief 30: value[6] (the cylinder's radius_m) = -0.3 is not a radius"},
-      {"huge radius", [](Belief& b) { b.value[6] = 80; }, "belief 30: value[6] (the cylinder's radius_m) = 80 is not a radius (0 < r < 50 m)"},
-      {"negative length", [](Belief& b) { b.value[7] = -1; }, "belief 30: value[7] (the cylinder's length_m) is negative"},
-      {"negative support", [](Belief& b) { b.value[8] = -5; }, "belief 30: value[8] (the cylinder's support) is negative"},
-      {"inf uncertainty", [](Belief& b) { b.uncertainty[1] = kInf; }, "belief 30: uncertainty[1] is not finite (inf)"},
+      {"value size", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v.pop_back(); }); }, "belief 30: value has 8 numbers; a CYLINDER has 9"},
+      {"NaN axis", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[4] = kNaN; }); }, "belief 30: value[4] is not finite (nan)"},
+      {"zero axis", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[3] = 0; }); }, "belief 30: value[3..5] (the cylinder's axis) is not unit length (|v| = 0)"},
+      {"negative radius", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[6] = -0.3; }); }, "belief 30: value[6] (the cylinder's radius_m) = -0.3 is not a radius"},
+      {"huge radius", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[6] = 80; }); }, "belief 30: value[6] (the cylinder's radius_m) = 80 is not a radius (0 < r < 50 m)"},
+      {"negative length", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[7] = -1; }); }, "belief 30: value[7] (the cylinder's length_m) is negative"},
+      {"negative support", [](Belief& b) { spoil_value(b, [](std::vector<double>& v) { v[8] = -5; }); }, "belief 30: value[8] (the cylinder's support) is negative"},
+      {"inf uncertainty", [](Belief& b) { spoil_sigma(b, [](std::vector<double>& u) { u[1] = kInf; }); }, "belief 30: uncertainty[1] is not finite (inf)"},
       {"wrong signature", [](Belief& b) { b.wp = "e{at:(2, 1, 1) m} wr R2"; }, "has the structure 'R2'; a CYLINDER is 'O wr R'"},
   };
   for (const auto& c : cases) {
@@ -694,7 +713,7 @@ TEST(Adopt, APeersCylinderIsCarriedIntoThisWorldFrameAndAnotherPeersViewMergesIn
     EXPECT_EQ(c.as<beliefs::CylinderValue>().length_m, 2.0);
     EXPECT_EQ(c.as<beliefs::CylinderValue>().support, 2000.0);
     // Variances add: 0.01² + 0.05² + (|p| 0.01)² with |p| = sqrt(6); the axis 0.005² + 0.01².
-    ASSERT_EQ(c.uncertainty.size(), 2u);
+    ASSERT_EQ(c.flat_sigma().size(), 2u);
     EXPECT_NEAR(c.sigma<beliefs::CylinderSigma>().radial_m, std::sqrt(0.0001 + 0.0025 + 6 * 0.0001), 1e-12);
     EXPECT_NEAR(c.sigma<beliefs::CylinderSigma>().axis_rad, std::sqrt(0.000025 + 0.0001), 1e-12);
     EXPECT_EQ(c.source_robot, "bob");

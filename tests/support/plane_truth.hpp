@@ -64,16 +64,16 @@ struct Score {
 
 // Planes above `min_area_m2` (in view, resp. detected) count; a match is
 // within `max_angle_deg` and `max_offset_m`.
-inline Score score(const std::vector<perception::Plane>& detected, const std::vector<TruePlane>& truths, double min_area_m2 = 0.5,
+inline Score score(const std::vector<wp::Plane>& detected, const std::vector<TruePlane>& truths, double min_area_m2 = 0.5,
                    double max_angle_deg = 5.0, double max_offset_m = 0.05) {
   Score s;
-  auto matches = [&](const perception::Plane& p, const TruePlane& t) {
+  auto matches = [&](const wp::Plane& p, const TruePlane& t) {
     return angle_deg(p.normal, t.normal) < max_angle_deg && std::abs(p.offset_m - t.offset_m) < max_offset_m;
   };
   for (const auto& t : truths) {
     if (t.visible_area_m2 < min_area_m2) continue;
     ++s.truths;
-    const perception::Plane* best = nullptr;
+    const wp::Plane* best = nullptr;
     for (const auto& p : detected)
       if (matches(p, t) && (!best || angle_deg(p.normal, t.normal) < angle_deg(best->normal, t.normal))) best = &p;
     if (!best) continue;

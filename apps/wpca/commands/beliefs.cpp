@@ -4,6 +4,7 @@
 
 #include "brain_common.hpp"
 #include "registry.hpp"
+#include "wpca/nodes/query_client.hpp"
 
 namespace wpca::app {
 

@@ -194,7 +194,7 @@ namespace {
 std::string summary(const beliefs::Belief& b) {
   std::string out;
   std::size_t n = 0;  // the first four numbers of the flat (wire) value
-  for (double x : b.value) {
+  for (double x : b.flat_value()) {
     if (n == 4) {
       out += ", ...";
       break;
@@ -205,10 +205,10 @@ std::string summary(const beliefs::Belief& b) {
 }
 
 std::string uncertainty_text(const beliefs::Belief& b) {
-  if (b.uncertainty.empty()) return "-";
+  if (!b.has_sigma()) return "-";
   std::string out;
   std::size_t n = 0;
-  for (double u : b.uncertainty) {
+  for (double u : b.flat_sigma()) {  // the first three numbers, as on the wire
     if (n == 3) break;
     out += fmt::format("{}{:.3g}", n++ ? ", " : "", u);
   }

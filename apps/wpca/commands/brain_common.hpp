@@ -16,7 +16,9 @@
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
 #include "wpca/core/expected.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/beliefs_node.hpp"
+#include "wpca/nodes/query_client.hpp"
+#include "wpca/nodes/sensor_node.hpp"
 #include "wpca/perception/perception.hpp"
 #include "wpca/sensor/source.hpp"
 

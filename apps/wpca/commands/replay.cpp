@@ -7,6 +7,7 @@
 #include "brain_common.hpp"
 #include "registry.hpp"
 #include "signals.hpp"
+#include "wpca/nodes/beliefs_node.hpp"
 #include "wpca/robot/robot.hpp"
 
 namespace wpca::app {

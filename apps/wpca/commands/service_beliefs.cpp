@@ -10,6 +10,7 @@
 #include "registry.hpp"
 #include "wpca/robot/robot.hpp"
 #include "signals.hpp"
+#include "wpca/nodes/beliefs_node.hpp"
 #include "wpca/nodes/fleet_node.hpp"
 
 namespace wpca::app {

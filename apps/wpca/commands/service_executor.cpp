@@ -12,7 +12,7 @@
 #include "run_common.hpp"
 #include "signals.hpp"
 #include "options.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/executor_node.hpp"
 
 namespace wpca::app {
 

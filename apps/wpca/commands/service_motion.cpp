@@ -11,7 +11,7 @@
 #include "wpca/robot/robot.hpp"
 #include "run_common.hpp"
 #include "signals.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/sim_robot_spec.hpp"
 #include "wpca/sensor/source.hpp"
 
 namespace wpca::app {

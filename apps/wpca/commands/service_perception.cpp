@@ -5,6 +5,7 @@
 
 #include "brain_common.hpp"
 #include "registry.hpp"
+#include "wpca/nodes/perception_node.hpp"
 #include "wpca/robot/robot.hpp"
 
 namespace wpca::app {

@@ -6,6 +6,8 @@
 
 #include "brain_common.hpp"
 #include "registry.hpp"
+#include "wpca/nodes/sensor_node.hpp"
+#include "wpca/nodes/sim_robot_spec.hpp"
 #include "wpca/robot/robot.hpp"
 #include "signals.hpp"
 #include "wpca/robot/pose_value.hpp"

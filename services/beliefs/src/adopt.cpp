@@ -41,10 +41,13 @@ Status check_foreign(const Belief& b) {
   const auto type = static_cast<int>(b.type);
   if (type < 0 || type >= kBeliefTypeCount) return bad(id, fmt::format("type {} is not a belief type (0..{})", type, kBeliefTypeCount - 1));
   const char* tn = type_name(b.type);
-  // Sequence bounds first: nothing below walks an oversized sequence.
-  if (b.value.size() > kMaxValues) return bad(id, fmt::format("value has {} numbers, more than {}", b.value.size(), kMaxValues));
-  if (b.uncertainty.size() > kMaxUncertainties)
-    return bad(id, fmt::format("uncertainty has {} numbers, more than {}", b.uncertainty.size(), kMaxUncertainties));
+  // The peer's numbers as they came (the flat layout): checked here, read
+  // typed once they pass. Sequence bounds first: nothing below walks an oversized sequence.
+  const std::vector<double>& value = b.flat_value();
+  const std::vector<double>& uncertainty = b.flat_sigma();
+  if (value.size() > kMaxValues) return bad(id, fmt::format("value has {} numbers, more than {}", value.size(), kMaxValues));
+  if (uncertainty.size() > kMaxUncertainties)
+    return bad(id, fmt::format("uncertainty has {} numbers, more than {}", uncertainty.size(), kMaxUncertainties));
   if (b.children.size() > kMaxChildren) return bad(id, fmt::format("children has {} ids, more than {}", b.children.size(), kMaxChildren));
   if (b.wp.size() > kMaxWpChars) return bad(id, fmt::format("wp has {} characters, more than {}", b.wp.size(), kMaxWpChars));
   if (b.name.size() > kMaxNameChars) return bad(id, fmt::format("name has {} characters, more than {}", b.name.size(), kMaxNameChars));
@@ -54,13 +57,13 @@ Status check_foreign(const Belief& b) {
   if (static_cast<int>(b.frame) > 1) return bad(id, fmt::format("frame {} is neither robot (0) nor world (1)", static_cast<int>(b.frame)));
 
   // Belief 11 keeps the camera that took it (sharing/matching.hpp): check_flat allows its 22.
-  if (auto e = check_flat(b.type, b.value)) return bad(id, *e);
+  if (auto e = check_flat(b.type, value)) return bad(id, *e);
 
   // Uncertainties: >= 0; inf ("unknown", Appendix A) only on the innate
   // kinds; the pose covariance (9, Algorithm 9) may have negative off-diagonal terms.
-  const bool covariance = b.type == BeliefType::Pose && b.uncertainty.size() == 9;
-  for (std::size_t i = 0; i < b.uncertainty.size(); ++i) {
-    const double u = b.uncertainty[i];
+  const bool covariance = b.type == BeliefType::Pose && uncertainty.size() == 9;
+  for (std::size_t i = 0; i < uncertainty.size(); ++i) {
+    const double u = uncertainty[i];
     if (std::isnan(u)) return bad(id, fmt::format("uncertainty[{}] is NaN", i));
     if (std::isinf(u) && !innate_kind(b.type)) return bad(id, fmt::format("uncertainty[{}] is not finite ({}); a {} needs a number", i, u, tn));
     const bool diagonal = !covariance || i % 4 == 0;
@@ -255,7 +258,7 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
         // n' = R n, c' = T c, and n'·x = d' with d' = d + n'·t.
         const PlaneValue v = b.as<PlaneValue>();
         const Eigen::Vector3d n_src = v.normal, c_src = v.centroid;
-        perception::Plane p;
+        wp::Plane p;
         p.normal = (T.linear() * n_src).normalized();
         p.centroid = T * c_src;
         p.offset_m = v.offset_m + p.normal.dot(T.translation());
@@ -283,7 +286,7 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
       }
       case BeliefType::Cylinder: {
         // The axis point moves with T, the axis turns with R; radius and length are kept.
-        perception::Cylinder c = cylinder_of(b);
+        wp::Cylinder c = cylinder_of(b);
         const Eigen::Vector3d p_src = c.axis_point;
         c.axis_point = T * p_src;
         c.axis = (T.linear() * c.axis).normalized();

@@ -48,6 +48,8 @@ void Belief::check_type(BeliefType want) const {
     throw std::logic_error("belief " + std::to_string(id) + " is a " + type_name(type) + ", read as a " + type_name(want));
 }
 
+double Belief::largest_sigma() const { return beliefs::largest_sigma(uncertainty_); }
+
 Eigen::Isometry3d pose(const Belief& b) {
   if (b.type == BeliefType::Pose) return b.as<PoseValue>().pose;
   if (b.type == BeliefType::WorldFrame) return b.as<WorldFrameValue>().robot_T_world;

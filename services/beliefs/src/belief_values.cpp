@@ -5,6 +5,7 @@
 
 #include "wpca/beliefs/belief.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -363,6 +364,26 @@ PoseCovariance decode_sigma<PoseCovariance>(const std::vector<double>& flat) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) s.covariance(r, c) = at_or_zero(flat, static_cast<std::size_t>(c * 3 + r));
   return s;
+}
+
+std::vector<double> encode_sigma(const DeclaredSigma& s) { return s.numbers; }
+template <>
+DeclaredSigma decode_sigma<DeclaredSigma>(const std::vector<double>& flat) {
+  return {flat};
+}
+
+double largest_sigma(const std::vector<double>& flat) {
+  if (flat.size() == 9) {  // a 3x3 covariance (the pose belief): its largest standard deviation
+    const Eigen::Matrix3d c = decode_sigma<PoseCovariance>(flat).covariance;
+    const double v = std::max({c(0, 0), c(1, 1), c(2, 2)});
+    return std::isnan(v) ? v : std::sqrt(std::max(0.0, v));
+  }
+  double level = 0.0;
+  for (double u : flat) {
+    if (std::isnan(u)) return u;
+    level = std::max(level, u);
+  }
+  return level;
 }
 
 std::vector<double> flat_pose(const Eigen::Isometry3d& pose) {

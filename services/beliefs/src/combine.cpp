@@ -289,9 +289,10 @@ void BeliefStore::Impl::combine(const std::set<BeliefId>& changed_planes, std::u
     }
     const Belief& b = it->second;
     if (b.type == BeliefType::PlanePair) changed_pairs.insert(id);
-    if (b.value == encode(combo->value) && b.uncertainty == encode_sigma(combo->sigma) && b.wp == combo->wp &&
-        b.observations == combo->observations)
-      continue;
+    Belief derived = b;
+    derived.set(combo->value);
+    derived.set_sigma(combo->sigma);
+    if (derived.same_numbers(b) && b.wp == combo->wp && b.observations == combo->observations) continue;
     Belief& m = modify_begin(id);
     m.set(combo->value);
     m.set_sigma(combo->sigma);

@@ -66,16 +66,16 @@ CommandResult find_floor(BeliefStore::Impl& s, std::uint64_t) {
   const Belief* floor = s.named("floor", 9);
   const Eigen::Vector3d n = plane_normal(plane);
   const PlaneSigma sigma = plane.sigma<PlaneSigma>();
-  const std::vector<double> floor_sigma{sigma.offset_m};  // belief 9 declares one number
-  if (floor->uncertainty != floor_sigma) {
+  const DeclaredSigma floor_sigma{{sigma.offset_m}};  // belief 9 declares one number
+  if (floor->sigma<DeclaredSigma>().numbers != floor_sigma.numbers) {
     Belief& f = s.modify_begin(floor->id);
-    f.uncertainty = floor_sigma;
+    f.set_sigma(floor_sigma);
     s.modify_end(f.id, Change::Kind::Updated);
   }
   if (const Belief* g = s.named("gravity", 2); g && g->type == BeliefType::Vector) {
     Belief& m = s.modify_begin(g->id);
     m.set(VectorValue{-n});
-    m.uncertainty = {sigma.normal_rad, sigma.normal_rad, sigma.normal_rad};  // the declared (x, y, z) of belief 2
+    m.set_sigma(DeclaredSigma{{sigma.normal_rad, sigma.normal_rad, sigma.normal_rad}});  // the declared (x, y, z) of belief 2
     s.modify_end(m.id, Change::Kind::Updated);
   }
   return std::nullopt;
@@ -113,7 +113,7 @@ CommandResult extend_wps(BeliefStore::Impl& s, std::uint64_t seq) {
     const PlaneValue v = later.as<PlaneValue>();
     const BeliefId into = s.match_plane(v.normal, v.offset_m, later.frame, later.id);
     if (into == 0 || into > later.id) continue;
-    perception::Plane p;
+    wp::Plane p;
     p.normal = v.normal;
     p.offset_m = v.offset_m;
     p.centroid = v.centroid;
@@ -132,7 +132,7 @@ CommandResult extend_wps(BeliefStore::Impl& s, std::uint64_t seq) {
     auto it = s.beliefs.find(id);
     if (it == s.beliefs.end()) continue;
     const Belief later = it->second;
-    const perception::Cylinder c = cylinder_of(later);
+    const wp::Cylinder c = cylinder_of(later);
     const BeliefId into = s.match_cylinder(c, later.frame, later.id);
     if (into == 0 || into > later.id) continue;
     s.remove(later.id);
@@ -189,18 +189,9 @@ const char* store_command_name(StoreCommand command) {
 bool BeliefStore::world_frame_pending() const { return impl_->pending_world_frame.has_value(); }
 
 double BeliefStore::uncertainty_level(const Belief& b) {
-  if (b.uncertainty.empty()) return std::numeric_limits<double>::infinity();
-  if (b.uncertainty.size() == 9) {  // a 3x3 covariance (the pose belief)
-    const Eigen::Matrix3d c = b.sigma<PoseCovariance>().covariance;
-    const double v = std::max({c(0, 0), c(1, 1), c(2, 2)});
-    return std::isnan(v) ? std::numeric_limits<double>::infinity() : std::sqrt(std::max(0.0, v));
-  }
-  double level = 0.0;
-  for (double u : b.uncertainty) {
-    if (std::isnan(u)) return std::numeric_limits<double>::infinity();
-    level = std::max(level, u);
-  }
-  return level;
+  if (!b.has_sigma()) return std::numeric_limits<double>::infinity();
+  const double level = b.largest_sigma();  // a pose covariance: its largest standard deviation
+  return std::isnan(level) ? std::numeric_limits<double>::infinity() : level;
 }
 
 Expected<FrameReport> BeliefStore::apply(StoreCommand command, std::uint64_t seq) {

@@ -19,8 +19,8 @@ BeliefDb::Result BeliefDb::Impl::bind_belief(const Belief& b) const {
   ok(sqlite3_bind_int64(s, 2, b.id));
   ok(sqlite3_bind_int(s, 3, static_cast<int>(b.type)));
   ok(bind_text(s, 4, b.name));
-  ok(bind_vector(s, 5, b.value));
-  ok(bind_vector(s, 6, b.uncertainty));
+  ok(bind_vector(s, 5, b.flat_value()));  // the flat layout (belief_values.hpp), as on the wire
+  ok(bind_vector(s, 6, b.flat_sigma()));
   ok(sqlite3_bind_int64(s, 7, b.parent));
   ok(bind_vector(s, 8, b.children));
   ok(bind_text(s, 9, b.wp));
@@ -58,9 +58,12 @@ Expected<Belief> BeliefDb::Impl::read_belief(sqlite3_stmt* s) const {
   b.frame = static_cast<Frame>(frame);
   b.first_seq = column_u64(s, 12);
   b.last_seq = column_u64(s, 13);
-  if (!column_vector(s, 3, b.value) || !column_vector(s, 4, b.uncertainty) || !column_vector(s, 6, b.children) ||
+  std::vector<double> value, uncertainty;
+  if (!column_vector(s, 3, value) || !column_vector(s, 4, uncertainty) || !column_vector(s, 6, b.children) ||
       !column_vector(s, 14, b.image) || !column_vector(s, 17, b.provenance.transform))
     return store_error(ErrorCode::Parse, path, fmt::format("belief {} has a BLOB of a bad length", b.id));
+  b.set_flat_value(std::move(value));
+  b.set_flat_sigma(std::move(uncertainty));
   b.provenance.source_id = column_u32(s, 15);
   b.provenance.source_revision = column_u32(s, 16);
   b.provenance.transform_sigma_m = sqlite3_column_double(s, 18);

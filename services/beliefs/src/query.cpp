@@ -79,11 +79,7 @@ std::optional<double> scalar_of(const Belief& b, Prop p) {
     case Prop::Separation:
       if (b.type == T::PlanePair) return b.as<PlanePairValue>().separation_m;
       return std::nullopt;
-    case Prop::Uncertainty: {
-      double u = 0;
-      for (double x : b.uncertainty) u = std::max(u, x);
-      return u;
-    }
+    case Prop::Uncertainty: return b.largest_sigma();
     case Prop::Area:
       if (b.type == T::Plane) return b.as<PlaneValue>().area_m2;
       return std::nullopt;

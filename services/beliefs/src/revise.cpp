@@ -29,7 +29,7 @@ double angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::a
 
 // For every pair (i, j), plane j's centroid in front of plane i (normals
 // face the sensor, so a room's corner is seen from inside: §3.6.7).
-CornerKind classify(const std::array<const perception::Plane*, 3>& p) {
+CornerKind classify(const std::array<const wp::Plane*, 3>& p) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       if (i != j && p[static_cast<std::size_t>(i)]->distance(p[static_cast<std::size_t>(j)]->centroid) <= 0) return CornerKind::Convex;
@@ -69,7 +69,7 @@ BeliefId BeliefStore::Impl::match_plane(const Eigen::Vector3d& normal, double of
   return best;
 }
 
-BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, Frame frame, std::uint64_t seq, const std::string& source) {
+BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, Frame frame, std::uint64_t seq, const std::string& source) {
   const RevisionConfig& c = config;
   const double sigma_d = std::max(p.rms_m, c.min_sigma_m);
   // A fit's normal error is about its RMS over its extent.
@@ -77,7 +77,7 @@ BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, Frame frame
   return revise_plane(p, sigma_d, sigma_n, frame, seq, source);
 }
 
-BeliefId BeliefStore::Impl::revise_plane(const perception::Plane& p, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
+BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
                                          const std::string& source) {
   const BeliefId best = match_plane(p.normal, p.offset_m, frame);
 
@@ -210,7 +210,7 @@ BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double
   return best;
 }
 
-BeliefId BeliefStore::Impl::match_cylinder(const perception::Cylinder& c, Frame frame, BeliefId exclude) const {
+BeliefId BeliefStore::Impl::match_cylinder(const wp::Cylinder& c, Frame frame, BeliefId exclude) const {
   const RevisionConfig& k = config;
   const double cos_max = std::cos(deg(k.cylinder_angle_deg));
   // Two axes within the angle and distance have feet (the points nearest
@@ -241,7 +241,7 @@ BeliefId BeliefStore::Impl::match_cylinder(const perception::Cylinder& c, Frame 
   return best;
 }
 
-BeliefId BeliefStore::Impl::revise_cylinder(const perception::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
+BeliefId BeliefStore::Impl::revise_cylinder(const wp::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
                                             const std::string& source) {
   const BeliefId best = match_cylinder(c, frame);
   const double s2 = static_cast<double>(std::max<std::size_t>(c.support, 1));
@@ -496,7 +496,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   std::vector<BeliefId> plane_ids(w.planes.size());
   std::set<BeliefId> changed;
   for (std::size_t i = 0; i < w.planes.size(); ++i) {
-    perception::Plane p = w.planes[i];
+    wp::Plane p = w.planes[i];
     static_cast<geom::Plane&>(p) = p.transformed(T);
     p.centroid = T * p.centroid;
     // Re-expressed already: the belief each plane went into, found again.
@@ -514,7 +514,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
       s.revise_point(T * p.position, std::max(p.uncertainty, s.config.min_sigma_m), kind, frame, o.seq, s.robot_id);
     }
     for (const auto& cy : w.cylinders) {
-      perception::Cylinder c = cy;
+      wp::Cylinder c = cy;
       c.axis_point = T * cy.axis_point;
       c.axis = (T.linear() * cy.axis).normalized();
       const double sigma_m = std::max(c.rms_m, s.config.min_sigma_m);
@@ -560,7 +560,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   return s.finish(o.seq, wps_in);
 }
 
-Eigen::Isometry3d BeliefStore::Impl::register_in_odometry_frame(const perception::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const {
+Eigen::Isometry3d BeliefStore::Impl::register_in_odometry_frame(const wp::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const {
   const RevisionConfig& c = config;
   if (c.register_max_yaw_deg <= 0) return odom_T_robot;
   const double max_yaw = deg(c.register_max_yaw_deg);
@@ -692,10 +692,12 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
     return invalid(fmt::format("from_robot '{}' is not this store's robot '{}'", from_robot, s.robot_id));
   if (static_cast<int>(b.type) >= kBeliefTypeCount) return invalid(fmt::format("type {} is not a belief type", static_cast<int>(b.type)));
   const char* tn = type_name(b.type);
-  if (auto e = check_flat(b.type, b.value)) return invalid(*e);
-  for (std::size_t i = 0; i < b.uncertainty.size(); ++i)
-    if (std::isnan(b.uncertainty[i]) || b.uncertainty[i] < 0)
-      return invalid(fmt::format("uncertainty[{}] is not a non-negative number ({})", i, b.uncertainty[i]));
+  // The asserted numbers as they came (the flat layout): checked here, read typed below.
+  if (auto e = check_flat(b.type, b.flat_value())) return invalid(*e);
+  const std::vector<double>& uncertainty = b.flat_sigma();
+  for (std::size_t i = 0; i < uncertainty.size(); ++i)
+    if (std::isnan(uncertainty[i]) || uncertainty[i] < 0)
+      return invalid(fmt::format("uncertainty[{}] is not a non-negative number ({})", i, uncertainty[i]));
   if (b.type == BeliefType::Plane)
     if (auto e = check_unit(b.as<PlaneValue>().normal, "value[0..2] (the plane's normal)")) return *e;
   if (b.type == BeliefType::Line)
@@ -733,7 +735,7 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
     case BeliefType::Plane: {
       if (auto r = frame_ok(); !r) return r.error();
       const PlaneValue v = b.as<PlaneValue>();
-      perception::Plane p;
+      wp::Plane p;
       p.normal = v.normal;
       p.offset_m = v.offset_m;
       p.centroid = v.centroid;
@@ -785,10 +787,10 @@ Expected<FrameReport> BeliefStore::assert_belief(const Belief& b, std::string_vi
       if (!target && !b.name.empty()) target = find(b.name);
       if (!target) return Error{ErrorCode::NotFound, fmt::format("no belief with id {} or name '{}' to update", b.id, b.name)};
       if (target->type != b.type) return invalid(fmt::format("belief {} is a {}, not a {}", target->id, type_name(target->type), tn));
-      if (target->value != b.value || target->uncertainty != b.uncertainty || target->image != b.image) {
+      if (!target->same_numbers(b) || target->image != b.image) {
         Belief& m = s.modify_begin(target->id);
-        m.value = b.value;
-        m.uncertainty = b.uncertainty;
+        m.set(b.typed());
+        m.set_sigma(b.sigma<DeclaredSigma>());  // an innate kind: the numbers as asserted
         m.image = b.image;
         s.modify_end(m.id, Change::Kind::Updated);
       }

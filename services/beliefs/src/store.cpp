@@ -220,10 +220,12 @@ const Belief* BeliefStore::Impl::named(const std::string& name, BeliefId fallbac
 
 void BeliefStore::Impl::set_innate(const std::string& name, BeliefId fallback_id, const BeliefValue& value) {
   const Belief* b = named(name, fallback_id);
-  std::vector<double> flat = encode(value);
-  if (!b || b->value == flat) return;
+  if (!b) return;
+  Belief changed = *b;
+  changed.set(value);
+  if (changed.same_numbers(*b)) return;
   Belief& m = modify_begin(b->id);
-  m.value = std::move(flat);
+  m.set(value);
   modify_end(m.id, Change::Kind::Updated);
 }
 
@@ -350,22 +352,24 @@ Status BeliefStore::load_innate(const lang::Program& program) {
     if (auto r = innate_value(b, *decl, program); !r) return r.error();
     if (decl->uncertainty) {
       const lang::Value& u = *decl->uncertainty;
+      DeclaredSigma declared;
       if (u.kind == lang::Value::Kind::Tuple) {
         const lang::Unit unit = lang::collective_unit(u);
         for (const auto& item : u.items) {
           if (item.kind == lang::Value::Kind::Inf) {
-            b.uncertainty.push_back(std::numeric_limits<double>::infinity());
+            declared.numbers.push_back(std::numeric_limits<double>::infinity());
             continue;
           }
           auto x = lang::number_si(item, unit);
           if (!x) return at_value(item, fmt::format("belief '{}': uncertainty '{}' is not a number", d.name, lang::print(item)));
-          b.uncertainty.push_back(*x);
+          declared.numbers.push_back(*x);
         }
       } else {
         auto x = scalar(u, fmt::format("belief '{}': uncertainty", d.name));
         if (!x) return x.error();
-        b.uncertainty = {*x};
+        declared.numbers = {*x};
       }
+      b.set_sigma(declared);
     }
     innate.push_back(std::move(b));
   }
@@ -425,9 +429,9 @@ Status BeliefStore::restore(std::vector<Belief> beliefs, const StoreState& state
     if (static_cast<int>(b.type) >= kBeliefTypeCount)
       return Error{ErrorCode::Invalid, fmt::format("restore: belief {} has type {}, not a belief type", b.id, static_cast<int>(b.type))};
     if (b.type != BeliefType::Image2 && b.type != BeliefType::Fact && b.type != BeliefType::Action &&
-        b.value.size() != value_size(b.type))
+        b.flat_value().size() != value_size(b.type))  // the numbers as the file had them
       return Error{ErrorCode::Invalid, fmt::format("restore: belief {} ({}) has {} values, expected {}", b.id, type_name(b.type),
-                                                   b.value.size(), value_size(b.type))};
+                                                   b.flat_value().size(), value_size(b.type))};
     max_id = std::max(max_id, b.id);
     const BeliefId id = b.id;
     if (!by_id.emplace(id, std::move(b)).second) return Error{ErrorCode::Invalid, fmt::format("restore: belief id {} appears twice", id)};
@@ -469,9 +473,9 @@ nlohmann::json to_json(const Belief& b) {
   j["id"] = b.id;
   j["type"] = idl_type_name(b.type);  // the IDL's spelling (idl/README.md, "Beliefs as JSON")
   j["name"] = b.name;
-  j["value"] = numbers(b.value);                // the IDL's flat `value`
+  j["value"] = numbers(b.flat_value());         // the IDL's flat `value`
   j["fields"] = value_json(b.typed());          // the same, named (belief_values.hpp)
-  j["uncertainty"] = numbers(b.uncertainty);
+  j["uncertainty"] = numbers(b.flat_sigma());
   j["parent"] = b.parent;
   j["children"] = b.children;
   j["wp"] = b.wp;
@@ -514,7 +518,7 @@ std::string BeliefStore::describe() const {
     std::string what = b.wp;
     if (what.empty()) {
       std::vector<std::string> v;
-      for (double x : b.value) {  // the flat (wire) numbers, as they are
+      for (double x : b.flat_value()) {  // the flat (wire) numbers, as they are
         if (v.size() == 16) break;
         v.push_back(num(x));
       }

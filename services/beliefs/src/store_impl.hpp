@@ -130,9 +130,9 @@ struct BeliefStore::Impl {
   void set_image(const std::string& name, BeliefId fallback_id, const Image2Value& value, const std::vector<std::uint8_t>& rgb);
 
   // --- revision (revise.cpp)
-  BeliefId revise_plane(const perception::Plane& plane, Frame frame, std::uint64_t seq, const std::string& source);
+  BeliefId revise_plane(const wp::Plane& plane, Frame frame, std::uint64_t seq, const std::string& source);
   // The same with the observation's sigmas given (offset_m, normal_rad): adopted beliefs bring their own.
-  BeliefId revise_plane(const perception::Plane& plane, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
+  BeliefId revise_plane(const wp::Plane& plane, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
                         const std::string& source);
   BeliefId revise_line(const Eigen::Vector3d& point, const Eigen::Vector3d& direction, double sigma_m, Frame frame,
                        std::uint64_t seq, const std::string& source);
@@ -140,10 +140,10 @@ struct BeliefStore::Impl {
                         const std::string& source);
   // A cylinder O ≀ R in `frame` (already transformed into it), with its
   // sigmas (radial_m, axis_rad): merged into the matching belief or added.
-  BeliefId revise_cylinder(const perception::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
+  BeliefId revise_cylinder(const wp::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
                            const std::string& source);
   // Ψ_O≀R: the best matching cylinder belief in `frame` (0: none), `exclude` skipped.
-  BeliefId match_cylinder(const perception::Cylinder& c, Frame frame, BeliefId exclude = 0) const;
+  BeliefId match_cylinder(const wp::Cylinder& c, Frame frame, BeliefId exclude = 0) const;
 
   // Ψ_[R×R]: the best matching plane belief in `frame` (0: none), `exclude` skipped.
   BeliefId match_plane(const Eigen::Vector3d& normal, double offset_m, Frame frame, BeliefId exclude = 0) const;
@@ -154,7 +154,7 @@ struct BeliefStore::Impl {
   void reexpress_in_world(const Eigen::Isometry3d& world_T_odom, std::uint64_t seq);
   // Before the world frame: odometry's placement of a frame corrected by the
   // large vertical planes it sees again (DESIGN.md §3, "Frames").
-  Eigen::Isometry3d register_in_odometry_frame(const perception::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const;
+  Eigen::Isometry3d register_in_odometry_frame(const wp::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const;
 
   // --- combination (combine.cpp): over the planes changed by this operation.
   void combine(const std::set<BeliefId>& changed_planes, std::uint64_t seq);
@@ -188,9 +188,9 @@ struct BeliefStore::Impl {
 [[nodiscard]] inline double cylinder_length(const Belief& b) { return b.as<CylinderValue>().length_m; }
 [[nodiscard]] inline double cylinder_support(const Belief& b) { return b.as<CylinderValue>().support; }
 // A cylinder belief as a percept (for revision: asserted, adopted); rms_m from the radial sigma.
-[[nodiscard]] inline perception::Cylinder cylinder_of(const Belief& b) {
+[[nodiscard]] inline wp::Cylinder cylinder_of(const Belief& b) {
   const auto v = b.as<CylinderValue>();
-  perception::Cylinder c;
+  wp::Cylinder c;
   c.axis_point = v.axis_point;
   c.axis = v.axis;
   c.radius_m = v.radius_m;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "wpca/beliefs/observe.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/kinect.hpp"
 #include "wpca/sensor/source.hpp"
@@ -31,7 +32,7 @@ Expected<std::unique_ptr<SimRig>> SimRig::create(const lang::Program& program, c
   rig->store_ = std::make_unique<beliefs::BeliefStore>(std::move(*store));
   // The Kinect mount is belief 6 (camera_pose, Appendix A.1).
   Eigen::Isometry3d mount = robot::kinect_mount();
-  if (const auto* pose = rig->store_->find("camera_pose"); pose && pose->type == beliefs::BeliefType::Pose && pose->value.size() == 16)
+  if (const auto* pose = rig->store_->find("camera_pose"); pose && pose->type == beliefs::BeliefType::Pose)
     mount = beliefs::pose(*pose);
   robot::sim::KinectNoise noise;
   noise.enabled = options.noise;
@@ -71,25 +72,11 @@ Expected<executor::CycleResult> SimRig::run(std::uint64_t seq, const executor::C
       robot::DepthFrame frame = sensor::sense(*kinect_, truth, options_.seed, seq, drive().time_s());
       times_.render_s += seconds_since(t0);
       t0 = std::chrono::steady_clock::now();
-      perception::WpSet wps = perception::perceive(frame, options_.perception);
+      wp::WpSet wps = perception::perceive(frame, options_.perception);
       times_.perceive_s += seconds_since(t0);
       t0 = std::chrono::steady_clock::now();
-      beliefs::Observation o;
-      o.robot_id = options_.robot_id;
-      o.seq = seq;
-      o.wps = wps;
-      o.has_odometry = true;
-      o.odom_T_robot = motion_->odometry().isometry();
-      if (wps.world_frame && !frame.rgb.empty()) {  // the world frame image, belief 11
-        o.rgb_width = frame.camera.width;
-        o.rgb_height = frame.camera.height;
-        o.rgb = frame.rgb;
-        // The camera, so that belief 11 can be matched by another robot (§5.5.1).
-        o.rgb_fx = frame.camera.fx;
-        o.rgb_fy = frame.camera.fy;
-        o.rgb_cx = frame.camera.cx;
-        o.rgb_cy = frame.camera.cy;
-        o.robot_T_camera = frame.robot_T_camera;
+      beliefs::Observation o = beliefs::observe(options_.robot_id, seq, wps, frame, motion_->odometry().isometry());
+      if (!o.rgb.empty()) {  // the world frame image, belief 11, as sharing matches it (§5.5.1)
         sharing::CornerImage image;
         image.width = frame.camera.width;
         image.height = frame.camera.height;

@@ -10,7 +10,7 @@ namespace wpca::executor {
 
 struct SkillContext {
   const BeliefView* beliefs = nullptr;
-  std::optional<perception::WpSet> percept;  // the last take_data's WP set (robot frame)
+  std::optional<wp::WpSet> percept;  // the last take_data's WP set (robot frame)
   bool last_bumped = false;                  // the last translation hit something
   std::vector<Command> out;                  // action skills append the cycles they ask for
   SkillConfig config;

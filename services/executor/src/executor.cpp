@@ -680,23 +680,23 @@ Command command_of(const json& j) {
   throw std::invalid_argument(fmt::format("unknown command kind \"{}\" (take_data, rotate, translate, store)", kind));
 }
 
-const char* status_text(perception::Status s) {
+const char* status_text(wp::Status s) {
   switch (s) {
-    case perception::Status::Ok: return "ok";
-    case perception::Status::EmptyFrame: return "empty_frame";
-    case perception::Status::NoPlanes: return "no_planes";
-    case perception::Status::NoFloor: return "no_floor";
+    case wp::Status::Ok: return "ok";
+    case wp::Status::EmptyFrame: return "empty_frame";
+    case wp::Status::NoPlanes: return "no_planes";
+    case wp::Status::NoFloor: return "no_floor";
   }
   return "?";
 }
-perception::Status status_of(const std::string& s) {
-  for (auto v : {perception::Status::Ok, perception::Status::EmptyFrame, perception::Status::NoPlanes, perception::Status::NoFloor})
+wp::Status status_of(const std::string& s) {
+  for (auto v : {wp::Status::Ok, wp::Status::EmptyFrame, wp::Status::NoPlanes, wp::Status::NoFloor})
     if (s == status_text(v)) return v;
   throw std::invalid_argument(fmt::format("unknown percept status \"{}\"", s));
 }
 }  // namespace
 
-nlohmann::json to_json(const perception::WpSet& w) {
+nlohmann::json to_json(const wp::WpSet& w) {
   json planes = json::array(), cylinders = json::array(), lines = json::array(), points = json::array();
   for (const auto& p : w.planes)
     planes.push_back({{"normal", vec(p.normal)}, {"offset_m", num(p.offset_m)}, {"rms_m", num(p.rms_m)}, {"support", p.support},
@@ -723,13 +723,13 @@ nlohmann::json to_json(const perception::WpSet& w) {
   return j;
 }
 
-Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j) {
+Expected<wp::WpSet> wp_set_from_json(const nlohmann::json& j) {
   try {
-    perception::WpSet w;
+    wp::WpSet w;
     w.status = status_of(j.at("status").get<std::string>());
     w.message = j.at("message").get<std::string>();
     for (const auto& p : j.at("planes")) {
-      perception::Plane x;
+      wp::Plane x;
       x.normal = vec_of(p.at("normal"));
       x.offset_m = num_of(p.at("offset_m"));
       x.rms_m = num_of(p.at("rms_m"));
@@ -743,7 +743,7 @@ Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j) {
       w.planes.push_back(std::move(x));
     }
     for (const auto& c : j.at("cylinders")) {
-      perception::Cylinder x;
+      wp::Cylinder x;
       x.axis_point = vec_of(c.at("axis_point"));
       x.axis = vec_of(c.at("axis"));
       x.radius_m = num_of(c.at("radius_m"));
@@ -755,7 +755,7 @@ Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j) {
       w.cylinders.push_back(std::move(x));
     }
     for (const auto& l : j.at("lines")) {
-      perception::Line x;
+      wp::Line x;
       x.point = vec_of(l.at("point"));
       x.direction = vec_of(l.at("direction"));
       x.plane_a = l.at("plane_a").get<int>();
@@ -767,7 +767,7 @@ Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j) {
       w.lines.push_back(std::move(x));
     }
     for (const auto& p : j.at("points")) {
-      perception::Point x;
+      wp::Point x;
       x.position = vec_of(p.at("position"));
       const auto& planes = p.at("planes");
       if (!planes.is_array() || planes.size() != 3) throw std::invalid_argument("a point's planes must be 3 indices");
@@ -784,7 +784,7 @@ Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j) {
     w.floor_ahead_m = num_of(j.at("floor_ahead_m"));
     if (j.contains("world_frame")) {
       const auto& f = j.at("world_frame");
-      perception::WorldFrame x;
+      wp::WorldFrame x;
       x.robot_T_world = mat_of(f.at("robot_T_world"));
       const auto& planes = f.at("planes");
       const auto& u = f.at("uncertainty");

@@ -23,31 +23,31 @@ Error no_percept(std::string_view skill) {
 }
 
 // A plane named by a PlaneRef: "percept:<i>" (the last WP set) or a belief id "<id>".
-Expected<std::optional<perception::Plane>> resolve_plane(const SkillContext& c, const PlaneRef& ref, std::string_view skill) {
-  if (ref.name.empty()) return std::optional<perception::Plane>{};  // "no plane in view"
+Expected<std::optional<wp::Plane>> resolve_plane(const SkillContext& c, const PlaneRef& ref, std::string_view skill) {
+  if (ref.name.empty()) return std::optional<wp::Plane>{};  // "no plane in view"
   if (ref.name.rfind(kPerceptPrefix, 0) == 0) {
     if (!c.percept) return no_percept(skill);
     const std::size_t i = std::stoul(ref.name.substr(std::char_traits<char>::length(kPerceptPrefix)));
     if (i >= c.percept->planes.size())
       return Error{ErrorCode::NotFound, fmt::format("{}: plane '{}' is not in the last percept ({} planes)", skill, ref.name, c.percept->planes.size())};
-    return std::optional<perception::Plane>(c.percept->planes[i]);
+    return std::optional<wp::Plane>(c.percept->planes[i]);
   }
   return Error{ErrorCode::NotFound, fmt::format("{}: '{}' names no plane (expected one from largest_plane())", skill, ref.name)};
 }
 
 // The angle to turn so that the robot's +Y faces the plane (its normal
 // points back at the robot): a counter-clockwise turn by θ takes +Y to (-sin θ, cos θ).
-double facing_angle(const perception::Plane& p) {
+double facing_angle(const wp::Plane& p) {
   const Eigen::Vector2d f(-p.normal.x(), -p.normal.y());
   return std::atan2(-f.x(), f.y());
 }
 
-bool is_wall(const perception::Plane& p, const SkillConfig& config) {
+bool is_wall(const wp::Plane& p, const SkillConfig& config) {
   return std::abs(p.normal.z()) < config.vertical_tolerance && p.area_m2 >= config.wall_min_area_m2;
 }
 
 // How far the robot drives along +Y before it reaches the plane (infinite if never).
-double ahead_distance(const perception::Plane& p) {
+double ahead_distance(const wp::Plane& p) {
   // n·(0, t, 0) = d  ->  t = d / n_y (n faces the robot, so n_y < 0 in front)
   if (std::abs(p.normal.y()) < 1e-6) return std::numeric_limits<double>::infinity();
   const double t = p.offset_m / p.normal.y();

@@ -12,7 +12,7 @@
 #include "convert.hpp"
 #include "wpca/beliefs/persistence.hpp"
 #include "wpca/beliefs/store.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/beliefs_node.hpp"
 
 namespace wpca::nodes {
 
@@ -122,33 +122,10 @@ struct BeliefsNode::Impl {
       spdlog::warn("beliefs: rejected wp set seq {} from robot '{}': {}", wire.seq(), wire.robot().to_string(), why);
       if (on_frame) on_frame(progress);
     };
-    auto set = from_wire(wire);
-    if (!set) return reject(set.error().message);
-    beliefs::Observation obs;
-    obs.robot_id = wire.robot().to_string();
-    obs.seq = wire.seq();
-    obs.wps = std::move(*set);
-    obs.has_odometry = wire.has_odometry();
-    obs.rgb_width = wire.world_frame_rgb_width();
-    obs.rgb_height = wire.world_frame_rgb_height();
-    obs.rgb = wire.world_frame_rgb();  // the store checks its size
-    if (!obs.rgb.empty() && wire.world_frame_camera_px()[0] != 0.0) {  // the camera of belief 11 (§5.5.1)
-      const auto& k = wire.world_frame_camera_px();
-      obs.rgb_fx = k[0];
-      obs.rgb_fy = k[1];
-      obs.rgb_cx = k[2];
-      obs.rgb_cy = k[3];
-      auto mount = pose_from_wire(wire.world_frame_robot_T_camera(), "world_frame_robot_T_camera");
-      if (!mount) return reject(mount.error().message);
-      obs.robot_T_camera = *mount;
-    }
-    if (wire.has_odometry()) {
-      auto odom = pose_from_wire(wire.odom_T_robot(), "odom_T_robot");
-      if (!odom) return reject(odom.error().message);
-      obs.odom_T_robot = *odom;
-    }
+    auto obs = observation_from_wire(wire);
+    if (!obs) return reject(obs.error().message);
     std::scoped_lock lock(mutex);
-    finish_cycle(store->revise(obs), wire.seq(), fmt::format("the wp set of robot '{}'", wire.robot().to_string()));
+    finish_cycle(store->revise(*obs), wire.seq(), fmt::format("the wp set of robot '{}'", wire.robot().to_string()));
   }
 
   void handle(const msg::Belief& wire) {

@@ -20,12 +20,12 @@ Error bad(const std::string& what) { return Error{ErrorCode::Invalid, what}; }
 std::array<double, 3> arr3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 Eigen::Vector3d vec3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
-const char* wire_status(perception::Status s) {
+const char* wire_status(wp::Status s) {
   switch (s) {
-    case perception::Status::Ok: return "ok";
-    case perception::Status::EmptyFrame: return "empty-frame";
-    case perception::Status::NoPlanes: return "no-planes";
-    case perception::Status::NoFloor: return "no-floor";
+    case wp::Status::Ok: return "ok";
+    case wp::Status::EmptyFrame: return "empty-frame";
+    case wp::Status::NoPlanes: return "no-planes";
+    case wp::Status::NoFloor: return "no-floor";
   }
   return "ok";
 }
@@ -143,7 +143,7 @@ Expected<ReceivedFrame> from_wire(const msg::DepthFrame& in) {
   return received;
 }
 
-msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s, bool has_odometry,
+msg::WpSet to_wire(const wp::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s, bool has_odometry,
                    const Eigen::Isometry3d& odom_T_robot) {
   msg::WpSet out;
   out.robot(robot);
@@ -208,13 +208,13 @@ msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::
   return out;
 }
 
-Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
-  perception::WpSet set;
+Expected<wp::WpSet> from_wire(const msg::WpSet& in) {
+  wp::WpSet set;
   const std::string status = in.status().to_string();
-  if (status == "ok") set.status = perception::Status::Ok;
-  else if (status == "empty-frame") set.status = perception::Status::EmptyFrame;
-  else if (status == "no-planes") set.status = perception::Status::NoPlanes;
-  else if (status == "no-floor") set.status = perception::Status::NoFloor;
+  if (status == "ok") set.status = wp::Status::Ok;
+  else if (status == "empty-frame") set.status = wp::Status::EmptyFrame;
+  else if (status == "no-planes") set.status = wp::Status::NoPlanes;
+  else if (status == "no-floor") set.status = wp::Status::NoFloor;
   else return bad(fmt::format("status '{}' is not one of ok, empty-frame, no-planes, no-floor", status));
   set.message = in.message().to_string();
   const auto n_planes = static_cast<long>(in.planes().size());
@@ -223,7 +223,7 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
     const auto& w = in.planes()[i];
     const std::array<double, 9> v{w.normal()[0], w.normal()[1], w.normal()[2], w.offset_m(), w.rms_m(), w.centroid_m()[0], w.centroid_m()[1], w.centroid_m()[2], w.area_m2()};
     if (!all_finite(v)) return bad(fmt::format("planes[{}] has a NaN or infinite parameter", i));
-    perception::Plane p;
+    wp::Plane p;
     p.normal = vec3(w.normal());
     p.offset_m = w.offset_m();
     p.rms_m = w.rms_m();
@@ -237,7 +237,7 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
     const std::array<double, 7> v{w.point_m()[0], w.point_m()[1], w.point_m()[2], w.direction()[0], w.direction()[1], w.direction()[2], w.uncertainty_m()};
     if (!all_finite(v)) return bad(fmt::format("lines[{}] has a NaN or infinite parameter", i));
     if (!index_ok(w.plane_a()) || !index_ok(w.plane_b())) return bad(fmt::format("lines[{}] names a plane that is not in the set", i));
-    perception::Line l;
+    wp::Line l;
     l.point = vec3(w.point_m());
     l.direction = vec3(w.direction());
     l.plane_a = w.plane_a();
@@ -253,7 +253,7 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
       return bad(fmt::format("points[{}] names a plane that is not in the set", i));
     const auto kind = static_cast<int>(w.corner());
     if (kind < 0 || kind > 2) return bad(fmt::format("points[{}].corner {} is not a corner kind", i, kind));
-    perception::Point p;
+    wp::Point p;
     p.position = vec3(w.position_m());
     p.plane_a = w.plane_a();
     p.plane_b = w.plane_b();
@@ -267,7 +267,7 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
     const std::array<double, 10> v{w.axis_point_m()[0], w.axis_point_m()[1], w.axis_point_m()[2], w.axis()[0], w.axis()[1], w.axis()[2],
                                    w.radius_m(),      w.length_m(),      w.rms_m(),         w.area_m2()};
     if (!all_finite(v)) return bad(fmt::format("cylinders[{}] has a NaN or infinite parameter", i));
-    perception::Cylinder c;
+    wp::Cylinder c;
     c.axis_point = vec3(w.axis_point_m());
     c.axis = vec3(w.axis());
     c.radius_m = w.radius_m();
@@ -292,7 +292,7 @@ Expected<perception::WpSet> from_wire(const msg::WpSet& in) {
     for (const long i : wf.planes())
       if (!index_ok(i)) return bad("world_frame names a plane that is not in the set");
     if (!std::isfinite(wf.score()) || !all_finite(wf.uncertainty_m())) return bad("world_frame has a NaN or infinite score or uncertainty");
-    perception::WorldFrame frame;
+    wp::WorldFrame frame;
     frame.robot_T_world = *pose;
     frame.planes = {wf.planes()[0], wf.planes()[1], wf.planes()[2]};
     frame.score = wf.score();
@@ -310,14 +310,58 @@ msg::QueryError query_error(ErrorCode code) {
   }
 }
 
+msg::WpSet to_wire(const beliefs::Observation& o, double stamp_s) {
+  msg::WpSet out = to_wire(o.wps, o.robot_id, o.seq, stamp_s, o.has_odometry, o.odom_T_robot);
+  if (!o.rgb.empty()) {  // belief 11: the world frame image and its camera
+    out.world_frame_rgb_width(static_cast<std::uint16_t>(o.rgb_width));
+    out.world_frame_rgb_height(static_cast<std::uint16_t>(o.rgb_height));
+    out.world_frame_rgb(o.rgb);
+    out.world_frame_camera_px({o.rgb_fx, o.rgb_fy, o.rgb_cx, o.rgb_cy});
+    out.world_frame_robot_T_camera(to_wire(o.robot_T_camera));
+  }
+  return out;
+}
+
+Expected<beliefs::Observation> observation_from_wire(const msg::WpSet& wire) {
+  auto set = from_wire(wire);
+  if (!set) return set.error();
+  beliefs::Observation o;
+  o.robot_id = wire.robot().to_string();
+  o.seq = wire.seq();
+  o.wps = std::move(*set);
+  o.has_odometry = wire.has_odometry();
+  if (wire.has_odometry()) {
+    auto odom = pose_from_wire(wire.odom_T_robot(), "odom_T_robot");
+    if (!odom) return odom.error();
+    o.odom_T_robot = *odom;
+  }
+  o.rgb_width = wire.world_frame_rgb_width();
+  o.rgb_height = wire.world_frame_rgb_height();
+  o.rgb = wire.world_frame_rgb();  // the store checks its size
+  if (!o.rgb.empty() && wire.world_frame_camera_px()[0] != 0.0) {  // the camera of belief 11 (§5.5.1)
+    const auto& k = wire.world_frame_camera_px();
+    o.rgb_fx = k[0];
+    o.rgb_fy = k[1];
+    o.rgb_cx = k[2];
+    o.rgb_cy = k[3];
+    auto mount = pose_from_wire(wire.world_frame_robot_T_camera(), "world_frame_robot_T_camera");
+    if (!mount) return mount.error();
+    o.robot_T_camera = *mount;
+  }
+  return o;
+}
+
 msg::Belief to_wire(const beliefs::Belief& b, const std::string& robot) {
   msg::Belief out;
   out.robot(robot);
   out.id(b.id);
   out.type(static_cast<msg::BeliefType>(b.type));
   out.name(b.name.substr(0, 64));
-  out.value(std::vector<double>(b.value.begin(), b.value.begin() + static_cast<long>(std::min<std::size_t>(b.value.size(), 32))));
-  out.uncertainty(std::vector<double>(b.uncertainty.begin(), b.uncertainty.begin() + static_cast<long>(std::min<std::size_t>(b.uncertainty.size(), 9))));
+  // The flat layouts (belief_values.hpp) are the IDL's sequences, bounded as the IDL bounds them.
+  const std::vector<double>& value = b.flat_value();
+  const std::vector<double>& uncertainty = b.flat_sigma();
+  out.value(std::vector<double>(value.begin(), value.begin() + static_cast<long>(std::min<std::size_t>(value.size(), 32))));
+  out.uncertainty(std::vector<double>(uncertainty.begin(), uncertainty.begin() + static_cast<long>(std::min<std::size_t>(uncertainty.size(), 9))));
   out.parent(b.parent);
   out.children(std::vector<std::uint32_t>(b.children.begin(), b.children.begin() + static_cast<long>(std::min<std::size_t>(b.children.size(), 32))));
   out.wp(b.wp.substr(0, 1024));
@@ -359,8 +403,8 @@ Expected<beliefs::Belief> from_wire(const msg::Belief& in) {
   b.id = in.id();
   b.type = static_cast<beliefs::BeliefType>(type);
   b.name = in.name().to_string();
-  b.value = in.value();
-  b.uncertainty = in.uncertainty();
+  b.set_flat_value(in.value());
+  b.set_flat_sigma(in.uncertainty());
   b.parent = in.parent();
   b.children = in.children();
   b.wp = in.wp().to_string();

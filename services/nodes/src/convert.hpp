@@ -11,9 +11,10 @@
 #include <Eigen/Geometry>
 
 #include "wpca/beliefs/belief.hpp"
+#include "wpca/beliefs/store.hpp"
 #include "wpca/core/expected.hpp"
 #include "wpca/msg/wpca.h"
-#include "wpca/perception/types.hpp"
+#include "wpca/core/wp_set.hpp"
 #include "wpca/robot/frame.hpp"
 
 namespace wpca::nodes {
@@ -37,11 +38,16 @@ struct ReceivedFrame {
 };
 [[nodiscard]] Expected<ReceivedFrame> from_wire(const msg::DepthFrame& frame);
 
-[[nodiscard]] msg::WpSet to_wire(const perception::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s,
+[[nodiscard]] msg::WpSet to_wire(const wp::WpSet& set, const std::string& robot, std::uint64_t seq, double stamp_s,
                                  bool has_odometry, const Eigen::Isometry3d& odom_T_robot);
 // Structural checks only (sizes, finite numbers, indexes); the belief store
 // validates the geometry (unit normals and axes, radii) itself.
-[[nodiscard]] Expected<perception::WpSet> from_wire(const msg::WpSet& set);
+[[nodiscard]] Expected<wp::WpSet> from_wire(const msg::WpSet& set);
+// The beliefs stage's input (beliefs::observe) on the wire: the WP set with
+// the frame's odometry and, when it holds the world frame, the RGB and the
+// camera of belief 11 (§5.5.1); and back, with the same checks as above.
+[[nodiscard]] msg::WpSet to_wire(const beliefs::Observation& observation, double stamp_s);
+[[nodiscard]] Expected<beliefs::Observation> observation_from_wire(const msg::WpSet& set);
 
 [[nodiscard]] msg::Belief to_wire(const beliefs::Belief& belief, const std::string& robot);
 // Why a store could not answer a query (a shape query, a belief-set request).

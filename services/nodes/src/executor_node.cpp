@@ -10,7 +10,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/executor_node.hpp"
 
 namespace wpca::nodes {
 
@@ -52,7 +52,7 @@ struct ExecutorNode::Impl final : executor::Ports {
   executor::BeliefView view;
   bool has_update = false;
   msg::BeliefUpdate last_update;
-  std::map<std::uint64_t, perception::WpSet> percepts;
+  std::map<std::uint64_t, wp::WpSet> percepts;
   std::map<std::uint64_t, sharing::CornerImage> corner_images;  // by seq: the world frame candidates' images
   std::map<std::uint64_t, msg::ActionResult> motion_results;
   std::uint64_t last_motion_seq = 0;

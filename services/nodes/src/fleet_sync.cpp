@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "wpca/nodes/beliefs_node.hpp"
 #include "wpca/nodes/fleet_node.hpp"
 
 namespace wpca::nodes {

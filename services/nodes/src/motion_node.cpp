@@ -8,7 +8,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/motion_node.hpp"
 #include "wpca/robot/sim/drive.hpp"
 #include "wpca/robot/sim/world.hpp"
 

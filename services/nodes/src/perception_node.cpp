@@ -6,7 +6,8 @@
 
 #include "common.hpp"
 #include "convert.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/beliefs/observe.hpp"
+#include "wpca/nodes/perception_node.hpp"
 
 namespace wpca::nodes {
 
@@ -34,17 +35,10 @@ struct PerceptionNode::Impl {
       return;
     }
     const robot::DepthFrame* frame = &received->frame;
-    const perception::WpSet set = perception::perceive(*frame, config);
+    const wp::WpSet set = perception::perceive(*frame, config);
     // The WP set goes on with the frame's odometry (what the belief store places it with), never its truth.
-    msg::WpSet out = to_wire(set, robot, wire.seq(), wire.stamp_s(), received->odom_T_robot.has_value(),
-                             received->odom_T_robot.value_or(Eigen::Isometry3d::Identity()));
-    if (set.world_frame && !frame->rgb.empty()) {  // belief 11: the world frame image
-      out.world_frame_rgb_width(static_cast<std::uint16_t>(frame->camera.width));
-      out.world_frame_rgb_height(static_cast<std::uint16_t>(frame->camera.height));
-      out.world_frame_rgb(frame->rgb);
-      out.world_frame_camera_px({frame->camera.fx, frame->camera.fy, frame->camera.cx, frame->camera.cy});
-      out.world_frame_robot_T_camera(to_wire(frame->robot_T_camera));
-    }
+    const beliefs::Observation observation = beliefs::observe(robot, wire.seq(), set, *frame, received->odom_T_robot);
+    msg::WpSet out = to_wire(observation, wire.stamp_s());
     wp_sets->write(&out);
     progress.planes = set.planes.size();
     progress.lines = set.lines.size();

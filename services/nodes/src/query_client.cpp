@@ -10,7 +10,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/query_client.hpp"
 
 namespace wpca::nodes {
 

@@ -7,7 +7,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/sensor_node.hpp"
 #include "wpca/sensor/source.hpp"
 
 namespace wpca::nodes {

@@ -8,7 +8,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/sim_sensor_node.hpp"
 #include "wpca/robot/sim/kinect.hpp"
 #include "wpca/robot/sim/world.hpp"
 #include "wpca/sensor/source.hpp"

@@ -10,25 +10,6 @@ std::size_t Cloud::valid_count() const {
   return n;
 }
 
-const char* status_name(Status s) {
-  switch (s) {
-    case Status::Ok: return "ok";
-    case Status::EmptyFrame: return "empty frame (no valid depth)";
-    case Status::NoPlanes: return "no planes found";
-    case Status::NoFloor: return "no floor found";
-  }
-  return "?";
-}
-
-const char* corner_kind_name(geom::CornerKind k) {
-  switch (k) {
-    case geom::CornerKind::Unknown: return "unknown";
-    case geom::CornerKind::Concave: return "concave";
-    case geom::CornerKind::Convex: return "convex";
-  }
-  return "?";
-}
-
 Cloud back_project(const robot::DepthFrame& frame, bool to_robot_frame) {
   Cloud cloud;
   cloud.width = frame.camera.width;

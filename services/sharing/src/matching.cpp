@@ -272,13 +272,14 @@ Expected<CornerImage> corner_image_from_belief(const beliefs::Belief& b) {
   if (b.type != beliefs::BeliefType::Image2)
     return invalid(fmt::format("belief {} ('{}') is a {}, not the IMAGE2 of a world frame", b.id, b.name, beliefs::type_name(b.type)));
   const beliefs::Image2Value v = b.as<beliefs::Image2Value>();
-  if (!v.camera && b.value.size() == 2 && v.width == 0.0 && v.height == 0.0)
+  const std::vector<double>& flat = b.flat_value();  // the numbers as they came, checked before they are trusted
+  if (!v.camera && flat.size() == 2 && v.width == 0.0 && v.height == 0.0)
     return Error{ErrorCode::NotFound, fmt::format("belief {} ('{}') is empty: the world frame has not been adopted yet", b.id, b.name)};
-  if (b.value.size() != kCornerImageValues)
+  if (flat.size() != kCornerImageValues)
     return invalid(fmt::format("belief {} ('{}') has {} values; a world frame image has {} (width, height, fx, fy, cx, cy, camera_T_world 4x4)",
-                               b.id, b.name, b.value.size(), kCornerImageValues));
-  for (std::size_t i = 0; i < b.value.size(); ++i)
-    if (!std::isfinite(b.value[i])) return invalid(fmt::format("belief {} ('{}'): value[{}] is not finite", b.id, b.name, i));
+                               b.id, b.name, flat.size(), kCornerImageValues));
+  for (std::size_t i = 0; i < flat.size(); ++i)
+    if (!std::isfinite(flat[i])) return invalid(fmt::format("belief {} ('{}'): value[{}] is not finite", b.id, b.name, i));
   CornerImage image;
   image.width = static_cast<int>(v.width);
   image.height = static_cast<int>(v.height);

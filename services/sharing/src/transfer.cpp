@@ -18,7 +18,7 @@ Error invalid(std::string message) { return Error{ErrorCode::Invalid, std::move(
 // ---- chunks ------------------------------------------------------------------------
 
 std::size_t encoded_size(const Belief& b) {
-  return kBeliefOverheadBytes + 8 * (b.value.size() + b.uncertainty.size() + b.provenance.transform.size()) + 4 * b.children.size() +
+  return kBeliefOverheadBytes + 8 * (b.flat_value().size() + b.flat_sigma().size() + b.provenance.transform.size()) + 4 * b.children.size() +
          b.name.size() + b.wp.size() + b.source_robot.size() + b.image.size();
 }
 

@@ -56,14 +56,6 @@ struct Belief {
   BeliefId id = 0;
   BeliefType type = BeliefType::Fact;
   std::string name;
-  // The value in its flat (wire) layout: read it with as<V>(), write it with
-  // set(V) (belief_values.hpp); only belief_values.cpp knows the layout.
-  std::vector<double> value;
-  // Its uncertainty, flat: read it with sigma<S>(), write it with
-  // set_sigma(S). Plane: PlaneSigma; Line/Point/PlanePair/Corner/Cube:
-  // PositionSigma; Cylinder: CylinderSigma; WorldFrame: WorldFrameSigma;
-  // Pose: PoseCovariance once moved; innate: the numbers declared.
-  std::vector<double> uncertainty;
   BeliefId parent = 0;
   std::vector<BeliefId> children;   // combined WPs name the beliefs they are made of
   std::string wp;                   // annotated WP string (wplang's ASCII printer)
@@ -75,38 +67,57 @@ struct Belief {
   std::vector<std::uint8_t> image;  // Image2: RGB bytes (width * height * 3); stays in the store
   Provenance provenance;            // adopted from a peer: where from (above)
 
-  // The typed value. V must be the value type of `type` (else LogicError-like
+  // The typed value. V must be the value type of `type` (else
   // std::logic_error: a bug of the caller).
   template <typename V>
   [[nodiscard]] V as() const {
     check_type(V::kType);
-    return decode_as<V>(value);
+    return decode_as<V>(value_);
   }
-  [[nodiscard]] BeliefValue typed() const { return decode(type, value); }
+  [[nodiscard]] BeliefValue typed() const { return decode(type, value_); }
   // Sets the value (and the type it is of).
   template <typename V>
   void set(const V& v) {
     type = V::kType;
-    value = encode(BeliefValue{v});
+    value_ = encode(BeliefValue{v});
   }
   void set(const BeliefValue& v) {
     type = type_of(v);
-    value = encode(v);
+    value_ = encode(v);
   }
+  // The uncertainty. Plane: PlaneSigma; Line/Point/PlanePair/Corner/Cube:
+  // PositionSigma; Cylinder: CylinderSigma; WorldFrame: WorldFrameSigma;
+  // Pose: PoseCovariance once moved; innate beliefs: DeclaredSigma.
   template <typename S>
   [[nodiscard]] S sigma() const {
-    return decode_sigma<S>(uncertainty);
+    return decode_sigma<S>(uncertainty_);
   }
   template <typename S>
   void set_sigma(const S& s) {
-    uncertainty = encode_sigma(s);
+    uncertainty_ = encode_sigma(s);
   }
-  [[nodiscard]] bool has_sigma() const { return !uncertainty.empty(); }
+  [[nodiscard]] bool has_sigma() const { return !uncertainty_.empty(); }
+  // The largest sigma, whatever the kind (NaN if one is NaN; 0 if none): a
+  // belief's uncertainty as one number (queries' `uncertainty`).
+  [[nodiscard]] double largest_sigma() const;
+
+  // The flat (wire) layout of the value and the uncertainty, for the
+  // conversions only: the IDL (idl/), the SQLite rows (persistence), the
+  // checks of numbers that came from a peer or a file (check_flat), and
+  // listings that print every number. Everything else uses as/set above.
+  [[nodiscard]] const std::vector<double>& flat_value() const { return value_; }
+  [[nodiscard]] const std::vector<double>& flat_sigma() const { return uncertainty_; }
+  void set_flat_value(std::vector<double> flat) { value_ = std::move(flat); }
+  void set_flat_sigma(std::vector<double> flat) { uncertainty_ = std::move(flat); }
+  // Same value and uncertainty, number for number.
+  [[nodiscard]] bool same_numbers(const Belief& o) const { return value_ == o.value_ && uncertainty_ == o.uncertainty_; }
 
   friend bool operator==(const Belief&, const Belief&) = default;
 
  private:
   void check_type(BeliefType want) const;
+  std::vector<double> value_;        // the value, flat: only belief_values.cpp knows the layout
+  std::vector<double> uncertainty_;  // the uncertainty, flat
 };
 
 // One entry of the adoption ledger (issue 10 §2): a peer's belief, as it

@@ -8,6 +8,7 @@
 // value_json() (documented in idl/README.md, "Beliefs as JSON").
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <variant>
@@ -153,6 +154,12 @@ struct WorldFrameSigma {
 struct PoseCovariance {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
 };
+// An innate belief's (Appendix A.1): the numbers its declaration gives, as
+// many as it declares (belief 9, the floor: one, its offset sigma; belief 2,
+// gravity: x, y, z).
+struct DeclaredSigma {
+  std::vector<double> numbers;
+};
 
 // ---- the one conversion to and from the flat layout ---------------------------
 
@@ -178,6 +185,7 @@ struct PoseCovariance {
 [[nodiscard]] std::vector<double> encode_sigma(const CylinderSigma& s);
 [[nodiscard]] std::vector<double> encode_sigma(const WorldFrameSigma& s);
 [[nodiscard]] std::vector<double> encode_sigma(const PoseCovariance& s);
+[[nodiscard]] std::vector<double> encode_sigma(const DeclaredSigma& s);
 template <typename S>
 [[nodiscard]] S decode_sigma(const std::vector<double>& flat);
 template <>
@@ -190,6 +198,11 @@ template <>
 [[nodiscard]] WorldFrameSigma decode_sigma<WorldFrameSigma>(const std::vector<double>& flat);
 template <>
 [[nodiscard]] PoseCovariance decode_sigma<PoseCovariance>(const std::vector<double>& flat);
+template <>
+[[nodiscard]] DeclaredSigma decode_sigma<DeclaredSigma>(const std::vector<double>& flat);
+// The largest number of an uncertainty's flat layout (NaN if one is NaN,
+// 0 if none); a PoseCovariance's largest standard deviation.
+[[nodiscard]] double largest_sigma(const std::vector<double>& flat);
 
 // A 4x4 transform, row-major (16): the flat form of poses and frames.
 [[nodiscard]] std::vector<double> flat_pose(const Eigen::Isometry3d& pose);

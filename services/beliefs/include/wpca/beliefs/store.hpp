@@ -21,7 +21,7 @@
 
 #include "wpca/beliefs/belief.hpp"
 #include "wpca/core/expected.hpp"
-#include "wpca/perception/types.hpp"
+#include "wpca/core/wp_set.hpp"
 
 namespace wpca::lang {
 struct Program;
@@ -109,7 +109,7 @@ struct RevisionConfig {
 struct Observation {
   std::string robot_id;
   std::uint64_t seq = 0;
-  perception::WpSet wps;
+  wp::WpSet wps;
   bool has_odometry = false;
   Eigen::Isometry3d odom_T_robot = Eigen::Isometry3d::Identity();
   // The frame's registered RGB image (3 bytes a pixel, row-major) when the

@@ -25,7 +25,7 @@
 #include "wpca/beliefs/belief.hpp"
 #include "wpca/beliefs/store.hpp"
 #include "wpca/core/expected.hpp"
-#include "wpca/perception/types.hpp"
+#include "wpca/core/wp_set.hpp"
 #include "wpca/sharing/matching.hpp"
 #include "wpca/wplang/plan_ir.hpp"
 #include "wpca/wplang/skill_registry.hpp"
@@ -69,7 +69,7 @@ class BeliefView {
 
 // What a cycle brought back.
 struct CycleResult {
-  std::optional<perception::WpSet> percept;  // TakeData: what perception found (robot frame)
+  std::optional<wp::WpSet> percept;  // TakeData: what perception found (robot frame)
   bool bumped = false;                       // Translate: the bumper stopped it
   // What the base did (motion::act), in the units of Command::value: a
   // rotation in radians, a translation in metres; the other one is 0.
@@ -170,13 +170,13 @@ struct IntentionState {
   // The last take_data's WP set (robot frame): the guards of the next state
   // read it (corner_visible(), largest_plane(), ...). Inlier pixel lists are
   // not kept (no skill reads them; the DDS executor drops them too).
-  std::optional<perception::WpSet> percept;
+  std::optional<wp::WpSet> percept;
 };
 // JSON for run.json; every double round-trips exactly (non-finite ones as "inf", "-inf", "nan").
 [[nodiscard]] nlohmann::json to_json(const IntentionState& state);
 [[nodiscard]] Expected<IntentionState> intention_from_json(const nlohmann::json& j);
-[[nodiscard]] nlohmann::json to_json(const perception::WpSet& set);
-[[nodiscard]] Expected<perception::WpSet> wp_set_from_json(const nlohmann::json& j);
+[[nodiscard]] nlohmann::json to_json(const wp::WpSet& set);
+[[nodiscard]] Expected<wp::WpSet> wp_set_from_json(const nlohmann::json& j);
 
 class Executor {
  public:

@@ -17,9 +17,11 @@
 
 #include "wpca/beliefs/belief.hpp"
 #include "wpca/core/expected.hpp"
-#include "wpca/nodes/nodes.hpp"
+#include "wpca/nodes/node_options.hpp"
 
 namespace wpca::nodes {
+
+class BeliefsNode;  // wpca/nodes/beliefs_node.hpp
 
 // What a robot says about itself in its heartbeat.
 struct RobotState {

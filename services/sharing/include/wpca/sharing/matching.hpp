@@ -38,7 +38,7 @@ struct CornerImage {
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
   // The candidate corner's frame in the camera's optical frame: origin at
   // the corner on the floor, z up, the walls are its planes x = 0 and y = 0
-  // (perception::WorldFrame, Algorithm 7), room inside at x, y > 0.
+  // (wp::WorldFrame, Algorithm 7), room inside at x, y > 0.
   Eigen::Isometry3d camera_T_world = Eigen::Isometry3d::Identity();
 };
 
