@@ -26,5 +26,7 @@ set_tests_properties(nodes/processes PROPERTIES LABELS "dds;integration" TIMEOUT
 
 # Fleet sharing over DDS (issue 10): discovery, liveness, ownership, transfers.
 add_executable(fleet_tests fleet_test.cpp)
-target_link_libraries(fleet_tests PRIVATE wpca::nodes wpca::dds GTest::gtest_main)
+target_link_libraries(fleet_tests PRIVATE wpca::nodes wpca::dds wpca::belief_db GTest::gtest_main)
+# A store a real `wpca run` wrote (tests/beliefs/data/README.md).
+target_compile_definitions(fleet_tests PRIVATE WPCA_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/beliefs/data")
 gtest_discover_tests(fleet_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)

@@ -2,7 +2,7 @@
 // partitions find each other, see each other go and come back, drop samples
 // that claim another robot, and trade belief sets in chunks; a peer that
 // stops mid-transfer fails the transfer and nothing partial is returned.
-// Each test has its own DDS domain id (rule 6): 160..169.
+// Each test has its own DDS domain id (rule 6): 160..169, 186.
 #include <gtest/gtest.h>
 
 #include <poll.h>
@@ -17,6 +17,7 @@
 #include <limits>
 #include <mutex>
 #include <csignal>
+#include <filesystem>
 #include <thread>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -499,6 +500,80 @@ TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
   ASSERT_TRUE(partial) << partial.error().message;
   EXPECT_EQ(partial->added + partial->merged, 10u);
   EXPECT_FALSE((*store)->snapshot() == before);
+}
+
+// Issue 22 §1: the sync fetches sets without images, so a real store's
+// world frame image (belief 11) arrives without its pixels; that must not
+// fail the whole set. alpha serves the store a real `wpca run
+// examples/plans/find_world_frame.wp` wrote (tests/beliefs/data: 114 beliefs,
+// an 8 x 6 world frame image); bravo's FleetSync adopts it.
+TEST(Fleet, AStoreFromARealRunSyncsAlthoughItsImagesAreNotFetched) {
+  constexpr int kDomain = 186;
+  const std::string file = ::testing::TempDir() + "/fleet_real_alpha.db";
+  std::filesystem::remove(file);
+  std::filesystem::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file);
+  auto db = wpca::beliefs::BeliefDb::open_existing(file);
+  ASSERT_TRUE(db) << db.error().message;
+  auto loaded = db->load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_TRUE(loaded->state.world_frame_known);
+  const auto* image = [&]() -> const wpca::beliefs::Belief* {
+    for (const auto& b : loaded->beliefs)
+      if (b.id == 11 && b.type == wpca::beliefs::BeliefType::Image2) return &b;
+    return nullptr;
+  }();
+  ASSERT_NE(image, nullptr);
+  ASSERT_EQ(image->image.size(), image->as<wpca::beliefs::Image2Value>().rgb_bytes());
+  ASSERT_GT(image->image.size(), 0u) << "the fixture's world frame image has pixels: the server strips them";
+  std::size_t planes_served = 0;
+  for (const auto& b : loaded->beliefs) planes_served += b.type == wpca::beliefs::BeliefType::Plane && b.frame == wpca::beliefs::Frame::World;
+  ASSERT_GT(planes_served, 0u);
+
+  // The peer is the robot that wrote the store (its beliefs name it).
+  const std::string peer_name = loaded->robot;
+  ASSERT_FALSE(peer_name.empty());
+  const std::vector<wpca::beliefs::Belief> served = loaded->beliefs;
+  auto alpha = FleetNode::start({kDomain, peer_name}, fast_options(),
+                                [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> { return served; });
+  ASSERT_TRUE(alpha) << alpha.error().message;
+  wpca::nodes::RobotState s;
+  s.world_frame_known = true;
+  s.belief_count = served.size();
+  (*alpha)->update(s);
+
+  auto store = wpca::nodes::BeliefsNode::start({kDomain, "bravo"}, bravo_store(), nullptr);
+  ASSERT_TRUE(store) << store.error().message;
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(bravo) << bravo.error().message;
+  std::mutex mutex;
+  std::vector<wpca::nodes::SyncEvent> events;
+  wpca::nodes::SyncOptions so;  // the default fetch: no images
+  ASSERT_FALSE(so.fetch.with_images);
+  auto sync = wpca::nodes::FleetSync::start(**bravo, **store, so, [&](const wpca::nodes::SyncEvent& e) {
+    std::scoped_lock lock(mutex);
+    events.push_back(e);
+  });
+  ASSERT_TRUE(sync) << sync.error().message;
+  auto first = [&](wpca::nodes::SyncEvent::Kind kind) -> std::optional<wpca::nodes::SyncEvent> {
+    std::scoped_lock lock(mutex);
+    for (const auto& e : events)
+      if (e.kind == kind && e.peer == peer_name) return e;
+    return std::nullopt;
+  };
+  ASSERT_TRUE(eventually([&] { return first(wpca::nodes::SyncEvent::Kind::Synced) || first(wpca::nodes::SyncEvent::Kind::Failed); }, 30s))
+      << "the sync of " << peer_name << " never ended";
+  sync->reset();
+  const auto failed = first(wpca::nodes::SyncEvent::Kind::Failed);
+  ASSERT_FALSE(failed) << "the real store's set was rejected: " << failed->detail;
+  const auto synced = first(wpca::nodes::SyncEvent::Kind::Synced);
+  ASSERT_TRUE(synced);
+  EXPECT_EQ(synced->received, served.size());
+  EXPECT_GE(synced->added + synced->merged, planes_served) << synced->detail;
+  EXPECT_NE(synced->detail.find("1 image(s) not fetched"), std::string::npos) << synced->detail;
+  std::size_t adopted_planes = 0;
+  for (const auto& b : (*store)->snapshot())
+    adopted_planes += b.type == wpca::beliefs::BeliefType::Plane && b.source_robot == peer_name;
+  EXPECT_GT(adopted_planes, 0u) << "no plane of alpha's store reached bravo's";
 }
 
 TEST(Fleet, WithTheDiscoveryServerRobotsFindEachOtherOnlyThroughIt) {

@@ -422,6 +422,10 @@ struct FleetNode::Impl {
     if (!set) return fail(set.error());
     for (auto& b : *set)
       if (auto it = images.find(b.id); it != images.end()) b.image = std::move(it->second);
+    if (!f.with_images)  // asked without images: the peer withheld their pixels (issue 22 §1)
+      out.images_withheld = static_cast<std::size_t>(std::erase_if(*set, [](const beliefs::Belief& b) {
+        return b.type == beliefs::BeliefType::Image2 && b.image.empty() && b.as<beliefs::Image2Value>().rgb_bytes() > 0;
+      }));
     if (auto ok = sharing::validate_set(*set, peer); !ok) return fail(Error{ErrorCode::Invalid, fmt::format("from '{}': {}", peer, ok.error().message)});
     out.beliefs = std::move(*set);
     out.chunks = assembler.count();

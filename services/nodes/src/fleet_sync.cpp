@@ -5,6 +5,7 @@
 #include <map>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -71,6 +72,10 @@ struct FleetSync::Impl {
       emit({SyncEvent::Kind::Failed, name, set.error().message + fmt::format(" (retrying in {:.0f} s)", options.retry.count() / 1000.0), 0, 0, 0, 0});
       return;
     }
+    // Fetched without images (the default: the sync never takes a peer's
+    // innate beliefs, so IMAGE2 pixels would be sent for nothing): the ones
+    // withheld are counted as skipped (issue 22 §1).
+    const std::size_t withheld = set->images_withheld;
     beliefs::Adoption how;
     how.source_robot = name;
     how.transform_sigma_m = options.sigma_m;
@@ -89,8 +94,9 @@ struct FleetSync::Impl {
     p.status.in_sync = true;
     p.due = false;
     emit({SyncEvent::Kind::Synced, name,
-          fmt::format("{} belief(s) in {} chunk(s), {:.2f} s", set->beliefs.size(), set->chunks, set->seconds), report->received,
-          report->added, report->merged, report->skipped.size()});
+          fmt::format("{} belief(s) in {} chunk(s), {:.2f} s{}", set->beliefs.size() + withheld, set->chunks, set->seconds,
+                      withheld ? fmt::format(" ({} image(s) not fetched)", withheld) : ""),
+          report->received + withheld, report->added, report->merged, report->skipped.size() + withheld});
   }
 
   void run() {

@@ -57,6 +57,7 @@ struct MotionNode::Impl {
     r.covariance_m_rad(covariance_to_wire(service->odometry().covariance));
     r.has_truth(service->base().has_truth());
     r.truth_T_robot(to_wire(service->base().truth()));
+    r.stamp_s(drive->time_s());
     return r;
   }
 

@@ -45,7 +45,7 @@ struct SimSensorNode::Impl {
         spdlog::warn("sensor: rejected action result seq {}: {}", r.seq(), !truth ? truth.error().message : odom.error().message);
         return;
       }
-      poses[r.seq()] = {*truth, *odom, 0.0};
+      poses[r.seq()] = {*truth, *odom, r.stamp_s()};
     }, std::chrono::milliseconds(0));
   }
 
@@ -57,7 +57,7 @@ struct SimSensorNode::Impl {
       frames->write(&last);
       return true;
     }
-    const robot::DepthFrame frame = sensor::sense(*kinect, it->second.truth, spec.seed, a.seq(), 0.0);
+    const robot::DepthFrame frame = sensor::sense(*kinect, it->second.truth, spec.seed, a.seq(), it->second.stamp_s);  // stamped as embedded::SimRig stamps it
     // The frame carries the odometry (what the robot believes) and, apart, the truth it was rendered from.
     msg::DepthFrame wire = to_wire(frame, robot, a.seq(), it->second.odometry);
     frames->write(&wire);
@@ -103,7 +103,7 @@ Expected<std::unique_ptr<SimSensorNode>> SimSensorNode::start(const NodeOptions&
   impl->spec = spec;
   impl->robot = options.robot_id;
   const robot::sim::Pose2 start = spec.drive ? spec.drive->pose : spec.start;
-  impl->poses[0] = {start.isometry(), spec.odometry ? spec.odometry->isometry() : Eigen::Isometry3d::Identity(), 0.0};
+  impl->poses[0] = {start.isometry(), spec.odometry ? spec.odometry->isometry() : Eigen::Isometry3d::Identity(), spec.drive ? spec.drive->time_s : 0.0};
   auto participant = dds::Participant::create(options.domain_id, "wpca-sensor", {options.robot_id});
   if (!participant) return participant.error();
   impl->participant = std::move(*participant);

@@ -76,11 +76,15 @@ struct ReceivedSet {
   std::size_t chunks = 0;
   std::size_t bytes = 0;           // the set's size as sharing::encoded_size counts it, images included
   double seconds = 0.0;            // request to last chunk
+  // Fetched without images: the IMAGE2 beliefs whose pixels the peer
+  // withheld. They are not in `beliefs` (an IMAGE2 without its pixels is no
+  // belief to validate or adopt), only counted here.
+  std::size_t images_withheld = 0;
 };
 
 struct FetchOptions {
   std::string query = "*";
-  bool with_images = true;
+  bool with_images = true;  // false: IMAGE2 pixels stay with the peer (ReceivedSet::images_withheld)
   std::size_t beliefs_per_chunk = 0;  // 0: the peer's default
   std::size_t window = 0;
   std::chrono::milliseconds timeout{60000};  // the whole transfer
