@@ -133,7 +133,10 @@ int main(int argc, char** argv) {
                                                               fdds::TOPIC_QOS_DEFAULT),
                                     "request topic"),
                              kQueryRequests.profile);
-    auto* replies = ensure(participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT), "publisher")
+    // Written where a store writes its replies: its robot's partition (idl/README.md).
+    fdds::PublisherQos in_own_partition = fdds::PUBLISHER_QOS_DEFAULT;
+    in_own_partition.partition().push_back("wpca/echo");
+    auto* replies = ensure(participant->create_publisher(in_own_partition), "publisher")
                         ->create_datawriter_with_profile(
                             ensure(participant->create_topic(kQueryReplies.name, kQueryReplies.type,
                                                              fdds::TOPIC_QOS_DEFAULT),

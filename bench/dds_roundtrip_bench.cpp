@@ -176,7 +176,10 @@ class Requester {
     writer_ = ensure(ensure(participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT), "publisher")
                          ->create_datawriter_with_profile(request_topic, kQueryRequests.profile),
                      "request writer");
-    reader_ = ensure(ensure(participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT), "subscriber")
+    // Replies come in the answering robot's partition wpca/R (idl/README.md): read them all.
+    fdds::SubscriberQos in_robot_partitions = fdds::SUBSCRIBER_QOS_DEFAULT;
+    in_robot_partitions.partition().push_back("wpca/*");
+    reader_ = ensure(ensure(participant_->create_subscriber(in_robot_partitions), "subscriber")
                          ->create_datareader_with_profile(reply_topic, kQueryReplies.profile),
                      "reply reader");
   }

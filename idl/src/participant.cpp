@@ -157,7 +157,7 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
       if (n.size() > prefix.size() && n.compare(0, prefix.size(), prefix) == 0 && check_robot_id(n.substr(prefix.size())))
         robot = n.substr(prefix.size());
     }
-    robots_[handle] = robot;
+    robots_[handle] = {robot, info.info.topicName().to_string()};
   }
   void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
@@ -188,12 +188,23 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
     std::scoped_lock lock(mutex_);
     auto it = robots_.find(writer);
     if (it == robots_.end()) return std::nullopt;
-    return it->second;
+    return it->second.robot;
+  }
+  std::vector<std::string> robots_writing(const std::string& topic) const {
+    std::scoped_lock lock(mutex_);
+    std::set<std::string> robots;
+    for (const auto& [handle, w] : robots_)
+      if (w.topic == topic && !w.robot.empty()) robots.insert(w.robot);
+    return {robots.begin(), robots.end()};
   }
 
  private:
   mutable std::mutex mutex_;
-  std::map<fdds::InstanceHandle_t, std::string> robots_;
+  struct Writer {
+    std::string robot;  // empty: in no robot's partition
+    std::string topic;
+  };
+  std::map<fdds::InstanceHandle_t, Writer> robots_;
   std::set<fdds::InstanceHandle_t> participants_, authorized_;
 };
 
@@ -233,6 +244,8 @@ std::string Participant::sample_robot(const fdds::SampleInfo& info) const {
   }
   return {};
 }
+
+std::vector<std::string> Participant::writer_robots(const TopicSpec& topic) const { return core_->writers->robots_writing(topic.name); }
 
 Expected<std::string> load_qos_profiles() {
   static std::mutex mutex;
@@ -370,7 +383,9 @@ Participant::~Participant() {
       pub->delete_contained_entities();
       participant_->delete_publisher(pub);
     }
-  for (fdds::Subscriber* sub : {subscriber_, public_subscriber_, fleet_subscriber_})
+  std::vector<fdds::Subscriber*> subscribers{subscriber_, public_subscriber_};
+  for (const auto& [partition, sub] : partition_subscribers_) subscribers.push_back(sub);
+  for (fdds::Subscriber* sub : subscribers)
     if (sub) {
       sub->delete_contained_entities();
       participant_->delete_subscriber(sub);
@@ -407,17 +422,18 @@ Expected<fdds::DataWriter*> Participant::make_writer(const TopicSpec& spec, fdds
 }
 
 Expected<fdds::DataReader*> Participant::make_reader(const TopicSpec& spec, fdds::TypeSupport type, fdds::DataReaderListener* listener,
-                                                     bool fleet) {
+                                                     const std::string& partition) {
   auto t = topic(spec, type);
   if (!t) return t.error();
   fdds::Subscriber* subscriber = subscriber_;
-  if (fleet && spec.scope == Scope::Robot) {
-    if (!fleet_subscriber_) {
+  if (!partition.empty() && spec.scope == Scope::Robot) {
+    fdds::Subscriber*& sub = partition_subscribers_[partition];
+    if (!sub) {
       fdds::SubscriberQos q = fdds::SUBSCRIBER_QOS_DEFAULT;
-      q.partition().push_back(kFleetPartition);
-      fleet_subscriber_ = participant_->create_subscriber(q);
+      q.partition().push_back(partition.c_str());
+      sub = participant_->create_subscriber(q);
     }
-    subscriber = fleet_subscriber_;
+    subscriber = sub;
   } else if (spec.scope == Scope::Public && !robot_.empty()) {
     if (!public_subscriber_) public_subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     subscriber = public_subscriber_;
@@ -425,7 +441,8 @@ Expected<fdds::DataReader*> Participant::make_reader(const TopicSpec& spec, fdds
   if (!subscriber) return Error{ErrorCode::Io, "cannot create a DDS subscriber"};
   fdds::DataReader* r = subscriber->create_datareader_with_profile(*t, spec.profile, listener);
   if (!r && !member_.empty())
-    return Error{ErrorCode::Invalid, fmt::format("access control refused member '{}' reading {}", member_, spec.name)};
+    return Error{ErrorCode::Invalid, fmt::format("access control refused member '{}' reading {}{}", member_, spec.name,
+                                                 partition.empty() ? std::string() : " in partition '" + partition + "'")};
   if (!r) return Error{ErrorCode::Io, fmt::format("cannot create a reader of {} with QoS profile '{}'", spec.name, spec.profile)};
   return r;
 }

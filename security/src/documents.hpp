@@ -14,7 +14,8 @@ namespace wpca::security::detail {
 [[nodiscard]] const std::string& governance_xml();
 
 // The grant of one member (templates/permissions.xml): a robot publishes in
-// its own partition wpca/<name> and on the query and proposal topics
+// its own partition wpca/<name> (its store's query replies included) and
+// query requests and proposals in the default partition
 // (robot_publish.xml), a client only sends queries (client_publish.xml);
 // both subscribe to everything (subscribe.xml).
 [[nodiscard]] std::string permissions_xml(const MemberInfo& m);

@@ -9,7 +9,6 @@
         <publish>
           <topics>
             <topic>wpca/query_requests</topic>
-            <topic>wpca/query_replies</topic>
             <topic>wpca/belief_proposals</topic>
           </topics>
         </publish>

@@ -505,7 +505,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
   EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);
-  EXPECT_EQ(BeliefDb::kSchemaVersion, 4);
+  EXPECT_EQ(BeliefDb::kSchemaVersion, 5);
   sqlite3_finalize(s);
   sqlite3_close(raw);
   BeliefDb again = open_ok(file());
@@ -662,11 +662,11 @@ TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
 
 TEST_F(BeliefDbTest, RefusesANewerSchemaVersion) {
   { BeliefDb db = open_ok(file()); }
-  raw_sql(file(), "PRAGMA user_version = 5;");
+  raw_sql(file(), "PRAGMA user_version = 6;");
   auto newer = BeliefDb::open(file(), "r1");
   ASSERT_FALSE(newer);
   EXPECT_EQ(newer.error().code, ErrorCode::Unsupported);
-  EXPECT_NE(newer.error().message.find("schema version 5, newer than this build's 4"), std::string::npos) << newer.error().message;
+  EXPECT_NE(newer.error().message.find("schema version 6, newer than this build's 5"), std::string::npos) << newer.error().message;
 }
 
 TEST_F(BeliefDbTest, RefusesAnotherSqliteDatabase) {
@@ -1028,7 +1028,7 @@ TEST_F(BeliefDbTest, MigratesAStoreWrittenByTheCurrentRelease) {
         EXPECT_NEAR(b.as<PlaneValue>().normal.norm(), 1.0, 1e-9) << b.id;
       }
 
-    // Written again at schema 4, and read back the same.
+    // Written again at the current schema, and read back the same.
     ASSERT_TRUE(db->commit({loaded->beliefs.front()}, {}, loaded->state, frame_of(loaded->state.last_seq + 1)));
     auto again = db->load();
     ASSERT_TRUE(again) << again.error().message;
@@ -1040,7 +1040,7 @@ TEST_F(BeliefDbTest, MigratesAStoreWrittenByTheCurrentRelease) {
   sqlite3_stmt* s = nullptr;
   ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int(s, 0), 4);
+  EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);
   sqlite3_finalize(s);
   ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT t.idl_name, t.value_numbers, count(*) FROM beliefs b JOIN belief_types t USING(type) "
                                     "WHERE b.type = 9 GROUP BY b.type", -1, &s, nullptr),

@@ -439,7 +439,10 @@ TEST_F(DdsSecurity, ClientMayAskAndReadButNotWrite) {
   EXPECT_FALSE(viewer->writer<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefProposals)) << "a client may not propose beliefs";
   EXPECT_FALSE(viewer->writer<wpca::msg::BeliefPubSubType>(wpca::dds::kBeliefs)) << "a client may not write beliefs";
   EXPECT_TRUE(viewer->fleet_reader<wpca::msg::RobotStatusPubSubType>(wpca::dds::kFleet)) << "a client may read the fleet";
-  EXPECT_TRUE(viewer->reader<wpca::msg::ShapeQueryReplyPubSubType>(wpca::dds::kQueryReplies)) << "a client may read replies";
+  // Replies are in the stores' partitions (issue 22 §3): a client reads them there, and writes none.
+  EXPECT_TRUE(viewer->fleet_reader<wpca::msg::ShapeQueryReplyPubSubType>(wpca::dds::kQueryReplies)) << "a client may read every store's replies";
+  EXPECT_TRUE(viewer->robot_reader<wpca::msg::ShapeQueryReplyPubSubType>(wpca::dds::kQueryReplies, "bravo")) << "a client may read bravo's replies";
+  EXPECT_FALSE(viewer->writer<wpca::msg::ShapeQueryReplyPubSubType>(wpca::dds::kQueryReplies)) << "a client may not answer queries";
 }
 
 TEST_F(DdsSecurity, DepthFramesOfEverySizeArriveWholeEncrypted) {

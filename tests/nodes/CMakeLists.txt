@@ -24,9 +24,12 @@ add_test(NAME nodes/processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/processes_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR} 141)
 set_tests_properties(nodes/processes PROPERTIES LABELS "dds;integration" TIMEOUT 300)
 
-# Fleet sharing over DDS (issue 10): discovery, liveness, ownership, transfers.
-add_executable(fleet_tests fleet_test.cpp)
-target_link_libraries(fleet_tests PRIVATE wpca::nodes wpca::dds wpca::belief_db GTest::gtest_main)
+# Fleet sharing over DDS (issue 10): discovery, liveness, ownership, transfers;
+# query replies bound to their writer's partition, with and without DDS Security
+# (issue 22 §3, query_ownership_test.cpp: domains 188, 189).
+add_executable(fleet_tests fleet_test.cpp query_ownership_test.cpp)
+find_package(spdlog REQUIRED)  # the compiled library the nodes log with: the test reads their log lines
+target_link_libraries(fleet_tests PRIVATE wpca::nodes wpca::dds wpca::belief_db wpca::security spdlog::spdlog GTest::gtest_main)
 # A store a real `wpca run` wrote (tests/beliefs/data/README.md).
 target_compile_definitions(fleet_tests PRIVATE WPCA_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/beliefs/data")
 gtest_discover_tests(fleet_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60)

@@ -354,6 +354,8 @@ TEST_F(FleetPki, RobotsPublishInTheirPartitionClientsOnlyQueryRequests) {
   EXPECT_NE(robot_publish[0].find("<topic>*</topic>"), std::string::npos);
   EXPECT_EQ(robot_publish[1].find("<partitions>"), std::string::npos);  // the default partition
   EXPECT_NE(robot_publish[1].find("<topic>wpca/belief_proposals</topic>"), std::string::npos);
+  // A store's query replies only in its own partition (issue 22 §3): no member answers as another robot's store.
+  EXPECT_EQ(robot_publish[1].find("wpca/query_replies"), std::string::npos);
 
   const auto client_publish = elements(client, "publish");
   ASSERT_EQ(client_publish.size(), 1U);

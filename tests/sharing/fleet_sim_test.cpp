@@ -8,12 +8,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <iostream>
 #include <random>
 #include <set>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "wpca/beliefs/store.hpp"
 #include "wpca/embedded/sim_rig.hpp"
 #include "wpca/executor/executor.hpp"
 #include "wpca/perception/perception.hpp"
@@ -296,6 +300,169 @@ TEST(FleetMatching, RobotBRunsFindWorldFrameWithAsReferenceAndAdoptsAsCorner) {
     EXPECT_LT((sim_T_world.translation() - a.sim_T_world.translation()).norm(), 0.05);
     for (int axis = 0; axis < 3; ++axis) EXPECT_LT(angle_deg(sim_T_world.linear().col(axis), a.sim_T_world.linear().col(axis)), 2.0) << "axis " << axis;
   }
+}
+
+// Issue 22 §2, on the stores of two real runs: robots alpha and bravo run
+// Find World Frame in the lab from the same start with different seeds (so
+// the same corner, their own noise), then sync every way for 1,000 rounds
+// with the identity transform, as `--share` does. The first exchange merges
+// what each saw (independent evidence); after it, evidence that comes back
+// is its own: no count and no uncertainty changes again, nothing is revised
+// (so nothing is fetched back), and no belief ends surer than the surer of
+// the two stores, nor counts more frames than both stores together saw.
+struct RealStore {
+  std::unique_ptr<beliefs::BeliefStore> store;
+  Eigen::Isometry3d sim_T_world = Eigen::Isometry3d::Identity();
+};
+
+void run_find_world_frame(const std::string& robot_id, std::uint64_t seed, RealStore& out) {
+  auto program = executor::load_program(kSource + "/examples/plans/find_world_frame.wp");
+  ASSERT_TRUE(program) << program.error().message;
+  embedded::RigOptions options;
+  options.world_path = kSource + "/examples/worlds/lab.wp";
+  options.robot_id = robot_id;
+  options.start = {1.8, 2.0, 0.0};
+  options.seed = seed;
+  auto bot = embedded_robot(program->program, options);
+  ASSERT_TRUE(bot) << bot.error().message;
+  embedded::SimRig* rig = (*bot)->embedded();
+  executor::ExecutorOptions eo;
+  eo.max_cycles = 300;
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
+  ASSERT_TRUE(brain) << brain.error().message;
+  ASSERT_EQ((*brain)->run(), executor::Finish::Terminated) << (*brain)->why();
+  ASSERT_TRUE(rig->world_frame_in_sim(out.sim_T_world));
+  out.store = std::make_unique<beliefs::BeliefStore>(robot_id);
+  auto restored = out.store->restore(rig->store().all(), rig->store().state(), rig->store().adopted());
+  ASSERT_TRUE(restored) << restored.error().message;
+}
+
+struct EvidenceTotals {
+  std::uint64_t observations = 0;  // over the world-frame planes, lines, points and cylinders
+  double min_plane_sigma_m = std::numeric_limits<double>::infinity();
+};
+EvidenceTotals totals(const beliefs::BeliefStore& s) {
+  EvidenceTotals t;
+  for (const auto& b : s.all()) {
+    using T = beliefs::BeliefType;
+    if (b.frame != beliefs::Frame::World || !(b.type == T::Plane || b.type == T::Line || b.type == T::Point || b.type == T::Cylinder)) continue;
+    t.observations += b.observations;
+    if (b.type == T::Plane) t.min_plane_sigma_m = std::min(t.min_plane_sigma_m, b.sigma<beliefs::PlaneSigma>().offset_m);
+  }
+  return t;
+}
+
+TEST(FleetEvidence, AThousandResyncsOfTwoRealStoresCountEveryFrameOnce) {
+  RealStore alpha, bravo;
+  ASSERT_NO_FATAL_FAILURE(run_find_world_frame("alpha", 1, alpha));
+  ASSERT_NO_FATAL_FAILURE(run_find_world_frame("bravo", 2, bravo));
+  ASSERT_LT((alpha.sim_T_world.translation() - bravo.sim_T_world.translation()).norm(), 0.05) << "the two runs chose different corners";
+  const EvidenceTotals a0 = totals(*alpha.store), b0 = totals(*bravo.store);
+  // What each store is with the other's evidence taken once, as independent
+  // frames (the most certain an honest merge can be): the bound below.
+  auto once = [](const beliefs::BeliefStore& own, const beliefs::BeliefStore& other, const beliefs::Adoption& how) {
+    auto copy = std::make_unique<beliefs::BeliefStore>(own.robot_id());
+    if (auto ok = copy->restore(own.all(), own.state(), own.adopted()); !ok) throw std::runtime_error(ok.error().message);
+    if (auto r = copy->adopt(other.snapshot(), how); !r) throw std::runtime_error(r.error().message);
+    return copy;
+  };
+  ASSERT_GT(a0.observations, 0u);
+  ASSERT_GT(b0.observations, 0u);
+  beliefs::Adoption from_alpha, from_bravo;
+  from_alpha.source_robot = "alpha";
+  from_bravo.source_robot = "bravo";
+  from_alpha.transform_sigma_m = from_bravo.transform_sigma_m = 0.02;  // SyncOptions' defaults: one world frame
+  from_alpha.transform_sigma_rad = from_bravo.transform_sigma_rad = 0.035;
+  const auto once_alpha = once(*alpha.store, *bravo.store, from_bravo), once_bravo = once(*bravo.store, *alpha.store, from_alpha);
+
+  auto sync = [&](int round, std::size_t& changed) {
+    auto into_alpha = alpha.store->adopt(bravo.store->snapshot(), from_bravo);
+    ASSERT_TRUE(into_alpha) << "round " << round << ": " << into_alpha.error().message;
+    auto into_bravo = bravo.store->adopt(alpha.store->snapshot(), from_alpha);
+    ASSERT_TRUE(into_bravo) << "round " << round << ": " << into_bravo.error().message;
+    changed = into_alpha->changes.changes.size() + into_bravo->changes.changes.size();
+  };
+  // The first exchanges: each takes the other's frames, then the echoes settle.
+  int settled_after = -1;
+  for (int round = 1; round <= 5 && settled_after < 0; ++round) {
+    std::size_t changed = 0;
+    ASSERT_NO_FATAL_FAILURE(sync(round, changed));
+    if (round > 1 && changed == 0) settled_after = round;
+  }
+  ASSERT_GT(settled_after, 0) << "the stores still change each other after 5 syncs";
+  const auto alpha_settled = alpha.store->snapshot(), bravo_settled = bravo.store->snapshot();
+  const EvidenceTotals a1 = totals(*alpha.store), b1 = totals(*bravo.store);
+  // Every frame counted at most once; no belief surer than with the other's
+  // evidence taken once (the echoes added no certainty).
+  EXPECT_LE(a1.observations, a0.observations + b0.observations);
+  EXPECT_LE(b1.observations, a0.observations + b0.observations);
+  EXPECT_GT(a1.observations, a0.observations) << "alpha took nothing of bravo's";
+  EXPECT_GT(b1.observations, b0.observations) << "bravo took nothing of alpha's";
+  for (const auto& [settled, bound] : {std::pair{alpha.store.get(), once_alpha.get()}, std::pair{bravo.store.get(), once_bravo.get()}}) {
+    std::size_t compared = 0;
+    for (const auto& b : settled->all()) {
+      const beliefs::Belief* ref = bound->find(b.id);
+      if (!ref || ref->type != b.type || b.type != beliefs::BeliefType::Plane) continue;
+      ++compared;
+      EXPECT_GE(b.sigma<beliefs::PlaneSigma>().offset_m, ref->sigma<beliefs::PlaneSigma>().offset_m - 1e-12) << settled->robot_id() << " plane " << b.id;
+      EXPECT_LE(b.observations, ref->observations) << settled->robot_id() << " plane " << b.id;
+    }
+    EXPECT_GT(compared, 0u);
+  }
+
+  for (int round = 0; round < 1000; ++round) {
+    std::size_t changed = 0;
+    ASSERT_NO_FATAL_FAILURE(sync(round, changed));
+    ASSERT_EQ(changed, 0u) << "resync " << round << " after settling changed beliefs";
+  }
+  EXPECT_TRUE(alpha.store->snapshot() == alpha_settled) << "1,000 resyncs changed alpha's store";
+  EXPECT_TRUE(bravo.store->snapshot() == bravo_settled) << "1,000 resyncs changed bravo's store";
+  std::cout << fmt::format("settled after {} syncs; observations alpha {} -> {}, bravo {} -> {}\n", settled_after, a0.observations,
+                           a1.observations, b0.observations, b1.observations);
+}
+
+// The same with three robots in a ring (alpha -> bravo -> charlie ->
+// alpha): bravo's beliefs reach alpha through charlie, who keeps their
+// origins (contributors), so alpha recognises its own and bravo's evidence
+// there. The ring settles, and 100 rounds after that change nothing.
+TEST(FleetEvidence, ARingOfThreeRealStoresSettlesAndCountsEveryFrameOnce) {
+  RealStore stores[3];
+  const char* names[3] = {"alpha", "bravo", "charlie"};
+  for (int i = 0; i < 3; ++i) ASSERT_NO_FATAL_FAILURE(run_find_world_frame(names[i], static_cast<std::uint64_t>(i + 1), stores[i]));
+  std::uint64_t all = 0;
+  for (const auto& s : stores) {
+    ASSERT_LT((s.sim_T_world.translation() - stores[0].sim_T_world.translation()).norm(), 0.05) << "the runs chose different corners";
+    all += totals(*s.store).observations;
+  }
+  auto from = [&](int i) {
+    beliefs::Adoption how;
+    how.source_robot = names[i];
+    how.transform_sigma_m = 0.02;
+    how.transform_sigma_rad = 0.035;
+    return how;
+  };
+  auto round_trip = [&]() {  // one round: bravo <- alpha, charlie <- bravo, alpha <- charlie
+    std::size_t changed = 0;
+    for (int i = 0; i < 3; ++i) {
+      const int to = (i + 1) % 3;
+      auto r = stores[to].store->adopt(stores[i].store->snapshot(), from(i));
+      if (!r) throw std::runtime_error(r.error().message);
+      changed += r->changes.changes.size();
+    }
+    return changed;
+  };
+  int settled_after = -1;
+  for (int round = 1; round <= 10 && settled_after < 0; ++round)
+    if (round_trip() == 0) settled_after = round;
+  ASSERT_GT(settled_after, 0) << "the ring still changes after 10 rounds";
+  std::vector<std::vector<beliefs::Belief>> settled;
+  for (const auto& s : stores) {
+    settled.push_back(s.store->snapshot());
+    EXPECT_LE(totals(*s.store).observations, all) << s.store->robot_id() << " counts some frame twice";
+  }
+  for (int round = 0; round < 100; ++round) ASSERT_EQ(round_trip(), 0u) << "round " << round << " after settling changed beliefs";
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(stores[i].store->snapshot() == settled[static_cast<std::size_t>(i)]) << names[i];
+  std::cout << fmt::format("the ring settled after {} rounds\n", settled_after);
 }
 
 }  // namespace

@@ -543,7 +543,9 @@ TEST(Adopt, TheSameSetTwiceChangesNothingTheSecondTime) {
   EXPECT_EQ(already, 5u);
   EXPECT_TRUE(Snapshot(alice) == after_first) << "a second adoption of the same set changed the store";
 
-  // A newer revision of one of bob's planes is revised in again.
+  // A newer revision of one of bob's planes is revised in again; its
+  // evidence is bob's, which alice holds already (issue 22 §2): fused by
+  // covariance intersection, the same numbers change nothing but the ledger.
   std::vector<Belief> newer = bob.snapshot();
   Belief* east = nullptr;
   for (auto& b : newer)
@@ -552,10 +554,30 @@ TEST(Adopt, TheSameSetTwiceChangesNothingTheSecondTime) {
   ++east->revision;
   auto third = alice.adopt(newer, from_bob());
   ASSERT_TRUE(third) << third.error().message;
-  EXPECT_EQ(third->merged, 1u);
+  EXPECT_EQ(third->merged, 0u);
   EXPECT_EQ(third->added, 0u);
+  EXPECT_TRUE(third->changes.changes.empty());
+  EXPECT_TRUE(alice.snapshot() == after_first.beliefs) << "bob's evidence, sent again, changed alice's beliefs";
+  EXPECT_TRUE(alice.state() == after_first.state);
+  std::size_t agreed = 0;
+  for (const auto& s : third->skipped) agreed += contains(s.reason, "no new evidence") ? 1 : 0;
+  EXPECT_EQ(agreed, 1u);
   EXPECT_EQ(third->adopted.size(), 1u);
   EXPECT_EQ(third->adopted[0].source_revision, east->revision);
+
+  // A newer revision that is surer (bob saw the wall again): taken, but
+  // never surer than bob's own, and counted no more than bob counts it.
+  const BeliefId into = third->adopted[0].into;
+  const Belief had = *alice.find(into);
+  ++east->revision;
+  east->observations += 3;
+  east->set_sigma(beliefs::PlaneSigma{0.5 * east->sigma<beliefs::PlaneSigma>().offset_m, east->sigma<beliefs::PlaneSigma>().normal_rad});
+  auto fourth = alice.adopt(newer, from_bob());
+  ASSERT_TRUE(fourth) << fourth.error().message;
+  EXPECT_EQ(fourth->merged, 1u);
+  const Belief& now = *alice.find(into);
+  EXPECT_LT(now.sigma<beliefs::PlaneSigma>().offset_m, had.sigma<beliefs::PlaneSigma>().offset_m);
+  EXPECT_EQ(now.observations, std::max(had.observations, east->observations));
 }
 
 TEST(Adopt, ARejectedSetLeavesTheStoreExactlyAsItWas) {

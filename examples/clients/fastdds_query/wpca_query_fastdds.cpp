@@ -16,6 +16,14 @@
 //
 // QoS comes from config/wpca_qos.xml (profile "wpca.requests"), or the file
 // named by $WPCA_QOS.
+//
+// Requests go out in the default partition; a store of robot R answers in its
+// partition "wpca/R" (which, under DDS Security, only R may write). This
+// client reads the replies of "wpca/R" with --robot R, else of "wpca/*", and
+// keeps a reply only if its `robot` is the robot of the partition its writer
+// writes in (the writer's partition comes from discovery); any other is
+// dropped with a line on stderr and the client waits on (idl/README.md,
+// "Partitions").
 
 #include "wpca/dds/topics.hpp"
 #include "wpca/msg/wpca.h"
@@ -23,6 +31,7 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -37,7 +46,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -88,9 +99,49 @@ T* ensure(T* entity, const char* what) {
   return entity;
 }
 
+// Remote writers and the robot of the partition each writes in: exactly one
+// partition "wpca/<robot>", else none (""). Fast DDS 2.9 does not implement
+// DataReader::get_matched_publication_data, so this listens to discovery; a
+// sample's SampleInfo::publication_handle is its writer's GUID.
+class WriterPartitions : public fdds::DomainParticipantListener {
+ public:
+  void on_publisher_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    const fdds::InstanceHandle_t writer(info.info.guid());
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::REMOVED_WRITER) {
+      robots_.erase(writer);
+      return;
+    }
+    std::string robot;
+    const auto names = info.info.m_qos.m_partition.names();
+    const std::string prefix = wpca::dds::kPartitionPrefix;
+    if (names.size() == 1 && names[0].size() > prefix.size() && names[0].compare(0, prefix.size(), prefix) == 0 &&
+        names[0].find_first_of("*?[]") == std::string::npos)
+      robot = names[0].substr(prefix.size());
+    robots_[writer] = robot;
+  }
+  // "" when the writer is unknown or writes in no single robot's partition.
+  // Discovery of a writer precedes its samples; allow it a moment.
+  std::string robot_of(const fdds::InstanceHandle_t& writer) const {
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        const auto it = robots_.find(writer);
+        if (it != robots_.end()) return it->second;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return {};
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<fdds::InstanceHandle_t, std::string> robots_;
+};
+
 class QueryClient {
  public:
-  QueryClient(int domain, const std::string& qos_file, const std::string& fleet_dir, const std::string& member)
+  QueryClient(int domain, const std::string& qos_file, const std::string& fleet_dir, const std::string& member, const std::string& robot)
       : id_("fastdds-client-" + std::to_string(::getpid())) {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     factory->load_profiles();  // before anything reads a default QoS, or the XML is ignored
@@ -113,7 +164,7 @@ class QueryClient {
       p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", mine + "permissions.p7s");
       p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
     }
-    participant_.reset(ensure(factory->create_participant(domain, qos),
+    participant_.reset(ensure(factory->create_participant(domain, qos, &writers_, fdds::StatusMask::none()),
                               fleet_dir.empty() ? "participant" : "secure participant (is the member in the fleet folder, valid, not revoked?)"));
 
     fdds::TypeSupport request_type(new wpca::msg::ShapeQueryRequestPubSubType());
@@ -127,7 +178,10 @@ class QueryClient {
     auto* reply_topic =
         ensure(participant_->create_topic(replies.name, replies.type, fdds::TOPIC_QOS_DEFAULT), "reply topic");
     auto* publisher = ensure(participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT), "publisher");
-    auto* subscriber = ensure(participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT), "subscriber");
+    // Replies: in the partition of the robot asked, or of every robot.
+    fdds::SubscriberQos subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    subscriber_qos.partition().push_back(robot.empty() ? wpca::dds::kFleetPartition : (wpca::dds::kPartitionPrefix + robot).c_str());
+    auto* subscriber = ensure(participant_->create_subscriber(subscriber_qos), "subscriber");
     writer_ = ensure(publisher->create_datawriter_with_profile(request_topic, requests.profile), "request writer");
     reader_ = ensure(subscriber->create_datareader_with_profile(reply_topic, replies.profile), "reply reader");
   }
@@ -174,8 +228,17 @@ class QueryClient {
       }
       reader_->wait_for_unread_message(eprosima::fastrtps::Duration_t(0.01));
       while (reader_->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
-        if (info.valid_data && reply.client() == request.client() && reply.request_id() == request.request_id())
-          return reply;  // others' replies, and copies of ours already answered, are dropped
+        if (!info.valid_data || reply.client() != request.client() || reply.request_id() != request.request_id())
+          continue;  // others' replies, and copies of ours already answered, are dropped
+        // Bound to its writer: the robot it names is the robot of the writer's partition.
+        const std::string writer_robot = writers_.robot_of(info.publication_handle);
+        if (writer_robot.empty() || writer_robot != reply.robot() || (!robot.empty() && reply.robot() != robot)) {
+          std::fprintf(stderr, "wpca_query_fastdds: dropped a reply claiming robot '%s' from a writer in %s%s; waiting for the store's own\n",
+                       reply.robot().c_str(), writer_robot.empty() ? "no robot's partition" : "partition wpca/",
+                       writer_robot.c_str());
+          continue;
+        }
+        return reply;
       }
     }
     return std::nullopt;
@@ -184,6 +247,7 @@ class QueryClient {
  private:
   std::string id_;  // unique per process: the store echoes it, we keep our replies
   unsigned long long next_request_id_ = 1;
+  WriterPartitions writers_;  // outlives the participant (declared before it)
   std::unique_ptr<fdds::DomainParticipant, ParticipantDeleter> participant_;
   fdds::DataWriter* writer_ = nullptr;  // owned by the participant
   fdds::DataReader* reader_ = nullptr;
@@ -288,7 +352,7 @@ int main(int argc, char** argv) {
   const char* qos_env = std::getenv(wpca::dds::kQosFileEnv);
   const std::string qos_file = qos_env != nullptr ? qos_env : WPCA_QOS_FILE;
   try {
-    QueryClient client(options->domain, qos_file, options->fleet_dir, options->member);
+    QueryClient client(options->domain, qos_file, options->fleet_dir, options->member, options->robot);
     const auto no_store = [&] {
       std::fprintf(stderr, "wpca_query_fastdds: no belief store answered on domain %d within %g s\n",
                    options->domain, options->timeout_s);

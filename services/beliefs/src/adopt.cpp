@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -249,6 +250,11 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
     }
 
     const BeliefId next_before = work.state.next_id;
+    // The peer's estimate may hold this store's own evidence (issue 22 §2):
+    // merged by covariance intersection, its count as the larger (store_impl.hpp).
+    const std::vector<std::string> tokens = evidence_tokens(b);
+    work.peer_evidence = BeliefStore::Impl::PeerEvidence{std::max<std::uint32_t>(1, b.observations), tokens};
+    work.merged_changed = true;
     const double min_m = work.config.min_sigma_m, min_rad = work.config.min_sigma_rad;
     // The first sigma of each kind: offset_m, position_m, radial_m (belief_values.hpp).
     auto sigma0 = [&](double floor) { return std::max(b.sigma<PositionSigma>().position_m, floor); };
@@ -267,7 +273,7 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
         const double sigma_n0 = std::max(b.sigma<PlaneSigma>().normal_rad, min_rad);
         const double sigma_n = std::sqrt(sigma_n0 * sigma_n0 + how.transform_sigma_rad * how.transform_sigma_rad);
         into = work.revise_plane(p, sigma_d, sigma_n, Frame::World, seq, how.source_robot);
-        changed_planes.insert(into);
+        if (into >= next_before || work.merged_changed) changed_planes.insert(into);
         break;
       }
       case BeliefType::Line: {
@@ -297,17 +303,25 @@ Expected<AdoptReport> BeliefStore::adopt(const std::vector<Belief>& foreign, con
         break;
       }
       default:
+        work.peer_evidence.reset();
         skip(b, fmt::format("a {} is not carried over", type_name(b.type)));
         continue;
     }
+    work.peer_evidence.reset();
     Belief& m = work.beliefs.at(into);  // provenance and counts are not indexed
     if (into >= next_before) {
       m.provenance = Provenance{b.id, b.revision, transform, how.transform_sigma_m, how.transform_sigma_rad};
       m.observations = std::max<std::uint32_t>(1, b.observations);
+      m.contributors.clear();  // the evidence of the peer's belief, its origin included (issue 22 §2)
+      const std::string own = origin_token(m);
+      for (const auto& token : tokens)
+        if (token != own) m.contributors.push_back(token);
       ++report.added;
-    } else {
-      m.observations += std::max<std::uint32_t>(1, b.observations) - 1;  // the revision counted one
+    } else if (work.merged_changed) {
       ++report.merged;
+    } else {
+      // Recorded in the ledger all the same: this revision is adopted (into `into`).
+      skip(b, fmt::format("agrees with belief {} already: no new evidence", into));
     }
     ledger(b, into);
   }

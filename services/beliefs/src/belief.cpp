@@ -1,5 +1,6 @@
 #include "wpca/beliefs/belief.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -46,6 +47,18 @@ const char* corner_kind_name(CornerKind kind) {
 void Belief::check_type(BeliefType want) const {
   if (type != want)
     throw std::logic_error("belief " + std::to_string(id) + " is a " + type_name(type) + ", read as a " + type_name(want));
+}
+
+std::string origin_token(const Belief& b) {
+  return b.source_robot + "#" + std::to_string(b.provenance.adopted() ? b.provenance.source_id : b.id);
+}
+
+std::vector<std::string> evidence_tokens(const Belief& b) {
+  std::vector<std::string> out = b.contributors;
+  out.push_back(origin_token(b));
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
 double Belief::largest_sigma() const { return beliefs::largest_sigma(uncertainty_); }

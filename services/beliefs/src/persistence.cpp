@@ -24,13 +24,13 @@ BeliefDb::Result BeliefDb::Impl::prepare_all() {
     std::string sql;
   };
   const std::string upsert_sql = fmt::format(
-      "INSERT INTO beliefs(robot, {}) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21) "
+      "INSERT INTO beliefs(robot, {}) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22) "
       "ON CONFLICT(id) DO UPDATE SET robot = excluded.robot, type = excluded.type, name = excluded.name, value = excluded.value, "
       "uncertainty = excluded.uncertainty, parent = excluded.parent, children = excluded.children, wp = excluded.wp, "
       "source_robot = excluded.source_robot, revision = excluded.revision, observations = excluded.observations, "
       "frame = excluded.frame, first_seq = excluded.first_seq, last_seq = excluded.last_seq, image = excluded.image, "
       "source_id = excluded.source_id, source_revision = excluded.source_revision, source_transform = excluded.source_transform, "
-      "transform_sigma_m = excluded.transform_sigma_m, transform_sigma_rad = excluded.transform_sigma_rad",
+      "transform_sigma_m = excluded.transform_sigma_m, transform_sigma_rad = excluded.transform_sigma_rad, contributors = excluded.contributors",
       kBeliefColumns);
   const Item items[] = {
       {&begin_write, "BEGIN IMMEDIATE"},

@@ -146,7 +146,7 @@ inline Eigen::Isometry3d blob_pose(const std::vector<double>& v) {
 
 inline constexpr const char* kBeliefColumns =
     "id, type, name, value, uncertainty, parent, children, wp, source_robot, revision, observations, frame, first_seq, last_seq, image, "
-    "source_id, source_revision, source_transform, transform_sigma_m, transform_sigma_rad";
+    "source_id, source_revision, source_transform, transform_sigma_m, transform_sigma_rad, contributors";
 inline constexpr const char* kFrameColumns = "seq, wps_in, added, merged, removed, belief_count, committed_at";
 
 

@@ -36,6 +36,8 @@ BeliefDb::Result BeliefDb::Impl::bind_belief(const Belief& b) const {
   ok(bind_vector(s, 19, b.provenance.transform));
   ok(sqlite3_bind_double(s, 20, b.provenance.transform_sigma_m));
   ok(sqlite3_bind_double(s, 21, b.provenance.transform_sigma_rad));
+  const std::string contributors = fmt::format("{}", fmt::join(b.contributors, "\n"));  // origins ("robot#id") hold no newline
+  ok(sqlite3_bind_text64(s, 22, contributors.data(), contributors.size(), SQLITE_TRANSIENT, SQLITE_UTF8));  // a local: copied
   if (rc != SQLITE_OK) return error(fmt::format("cannot bind belief {}", b.id), rc);
   return std::monostate{};
 }
@@ -68,6 +70,12 @@ Expected<Belief> BeliefDb::Impl::read_belief(sqlite3_stmt* s) const {
   b.provenance.source_revision = column_u32(s, 16);
   b.provenance.transform_sigma_m = sqlite3_column_double(s, 18);
   b.provenance.transform_sigma_rad = sqlite3_column_double(s, 19);
+  const std::string contributors = column_text(s, 20);
+  for (std::string_view rest = contributors; !rest.empty();) {
+    const std::size_t end = rest.find('\n');
+    b.contributors.emplace_back(rest.substr(0, end));
+    rest = end == std::string_view::npos ? std::string_view{} : rest.substr(end + 1);
+  }
   return b;
 }
 

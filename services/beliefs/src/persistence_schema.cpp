@@ -35,9 +35,14 @@ constexpr const char* kAdoptedTable = R"sql(CREATE TABLE adopted(
 
 constexpr const char* kU32 = "BETWEEN 0 AND 4294967295";
 
-// The beliefs table of this version under `name`: its type CHECK follows
-// kBeliefTypeCount, so a new belief type is a new schema version.
-std::string beliefs_table_sql(const char* name) {
+// Schema 5: the origins ("robot#id") of the other beliefs whose evidence is
+// fused into a belief (Belief::contributors), one per line.
+constexpr const char* kContributorsColumn = "contributors TEXT NOT NULL DEFAULT ''";
+
+// The beliefs table under `name`: its type CHECK follows kBeliefTypeCount,
+// so a new belief type is a new schema version. Schemas 3 and 4 had no
+// contributors (the 2 -> 3 rebuild makes the table of schema 3).
+std::string beliefs_table_sql(const char* name, bool with_contributors = true) {
   return fmt::format(R"sql(CREATE TABLE {2}(
   id INTEGER PRIMARY KEY CHECK(id BETWEEN 1 AND 4294967295),
   robot TEXT NOT NULL,
@@ -55,9 +60,10 @@ std::string beliefs_table_sql(const char* name) {
   first_seq INTEGER NOT NULL,
   last_seq INTEGER NOT NULL,
   image BLOB NOT NULL,
-  {3});
+  {3}{4});
 )sql",
-                     kU32, kBeliefTypeCount - 1, name, fmt::join(provenance_columns(), ",\n  "));
+                     kU32, kBeliefTypeCount - 1, name, fmt::join(provenance_columns(), ",\n  "),
+                     with_contributors ? fmt::format(",\n  {}", kContributorsColumn) : "");
 }
 
 // Schema 4: the belief types as a table, named as idl/wpca.idl spells them
@@ -124,7 +130,7 @@ std::string migrate_v2_sql() {
   constexpr const char* columns =
       "id, robot, type, name, value, uncertainty, parent, children, wp, source_robot, revision, observations, frame, first_seq, last_seq, "
       "image, source_id, source_revision, source_transform, transform_sigma_m, transform_sigma_rad";
-  std::string sql = beliefs_table_sql("beliefs_v3");
+  std::string sql = beliefs_table_sql("beliefs_v3", false);
   sql += fmt::format("INSERT INTO beliefs_v3({0}) SELECT {0} FROM beliefs;\n", columns);
   sql += "DROP TABLE beliefs;\nALTER TABLE beliefs_v3 RENAME TO beliefs;\nPRAGMA user_version = 3;\n";
   return sql;
@@ -134,9 +140,14 @@ std::string migrate_v2_sql() {
 // rows are untouched (the flat layout of every type is the same).
 std::string migrate_v3_sql() { return belief_types_sql() + "PRAGMA user_version = 4;\n"; }
 
+// Version 4 -> 5 (run inside BEGIN IMMEDIATE): the contributors of each
+// belief (fleet sharing, issue 22 §2); a belief of an older store has none
+// but its source robot.
+std::string migrate_v4_sql() { return fmt::format("ALTER TABLE beliefs ADD COLUMN {};\nPRAGMA user_version = 5;\n", kContributorsColumn); }
+
 // The migrations, by the version they start from.
 using Migration = std::string (*)();
-constexpr Migration kMigrations[] = {nullptr, migrate_v1_sql, migrate_v2_sql, migrate_v3_sql};
+constexpr Migration kMigrations[] = {nullptr, migrate_v1_sql, migrate_v2_sql, migrate_v3_sql, migrate_v4_sql};
 static_assert(std::size(kMigrations) == BeliefDb::kSchemaVersion, "one migration to each schema version");
 
 }  // namespace

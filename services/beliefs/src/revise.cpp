@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <limits>
 
 #include <Eigen/Eigenvalues>
@@ -23,6 +24,31 @@ struct Weights {
 Weights weights(double sigma1, double sigma2) {
   const double w1 = 1.0 / (sigma1 * sigma1), w2 = 1.0 / (sigma2 * sigma2);
   return {w1 / (w1 + w2), w2 / (w1 + w2), 1.0 / std::sqrt(w1 + w2)};
+}
+
+// Covariance intersection of two scalar estimates whose correlation is
+// unknown (Julier & Uhlmann 1997): 1/σ² = ω/σ1² + (1-ω)/σ2², with ω
+// minimising σ, is the more certain estimate (ω = 1 or 0); equal sigmas
+// average (ω = 1/2, so CI(a, b) = CI(b, a)). Each of a belief's sigmas is
+// a scalar of its own (PlaneSigma's offset_m and normal_rad, ...), so each
+// is intersected on its own. Never below the smaller sigma: evidence that
+// comes back from a peer adds no certainty.
+Weights intersect(double sigma1, double sigma2) {
+  if (sigma1 < sigma2) return {1.0, 0.0, sigma1};
+  if (sigma2 < sigma1) return {0.0, 1.0, sigma2};
+  return {0.5, 0.5, sigma1};
+}
+
+// Whether two beliefs carry the same numbers, up to rounding (a merge under
+// peer evidence that changed nothing).
+bool same_within_rounding(const Belief& a, const Belief& b) {
+  auto close = [](const std::vector<double>& x, const std::vector<double>& y) {
+    if (x.size() != y.size()) return false;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (!(std::abs(x[i] - y[i]) <= 1e-12 + 1e-9 * std::max(std::abs(x[i]), std::abs(y[i])))) return false;
+    return true;
+  };
+  return a.observations == b.observations && close(a.flat_value(), b.flat_value()) && close(a.flat_sigma(), b.flat_sigma());
 }
 
 double angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::acos(std::clamp(a.dot(b), -1.0, 1.0)); }
@@ -69,6 +95,53 @@ BeliefId BeliefStore::Impl::match_plane(const Eigen::Vector3d& normal, double of
   return best;
 }
 
+bool BeliefStore::Impl::shared_evidence(const Belief& b) const {
+  if (!peer_evidence) return false;
+  const std::vector<std::string> mine = evidence_tokens(b);
+  const auto& theirs = peer_evidence->tokens;
+  auto i = mine.begin();
+  auto j = theirs.begin();
+  while (i != mine.end() && j != theirs.end()) {  // both sorted
+    if (*i == *j) return true;
+    if (*i < *j) ++i;
+    else ++j;
+  }
+  return false;
+}
+
+void BeliefStore::Impl::finish_merge(BeliefId id, const std::optional<Belief>& before) {
+  Belief& b = beliefs.at(id);
+  const std::string own = origin_token(b);
+  auto join = [&](const std::string& token) {  // evidence that is now in it
+    if (token != own && !std::binary_search(b.contributors.begin(), b.contributors.end(), token))
+      b.contributors.insert(std::upper_bound(b.contributors.begin(), b.contributors.end(), token), token);
+  };
+  if (!peer_evidence) {
+    ++b.observations;
+    merged_changed = true;
+    modify_end(id, Change::Kind::Merged);
+    return;
+  }
+  const bool shared = before && shared_evidence(*before);
+  // The robots of the peer's evidence join this one's.
+  for (const auto& token : peer_evidence->tokens) join(token);
+  if (!shared) {  // independent evidence: counted as the observations it is
+    b.observations += peer_evidence->observations;
+    merged_changed = true;
+    modify_end(id, Change::Kind::Merged);
+    return;
+  }
+  b.observations = std::max(b.observations, peer_evidence->observations);
+  if (same_within_rounding(*before, b) && before->contributors == b.contributors) {  // the peer's evidence is in already: no change
+    b = *before;
+    index(b);
+    merged_changed = false;
+    return;
+  }
+  merged_changed = true;
+  modify_end(id, Change::Kind::Merged);
+}
+
 BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, Frame frame, std::uint64_t seq, const std::string& source) {
   const RevisionConfig& c = config;
   const double sigma_d = std::max(p.rms_m, c.min_sigma_m);
@@ -94,8 +167,11 @@ BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, double sigma_d, dou
   }
 
   Belief& b = modify_begin(best);
+  const std::optional<Belief> before = peer_evidence ? std::optional<Belief>(b) : std::nullopt;
   const PlaneSigma had = b.sigma<PlaneSigma>();
-  const Weights wd = weights(had.offset_m, sigma_d), wn = weights(had.normal_rad, sigma_n);
+  const bool shared = shared_evidence(b);
+  const auto fuse = shared ? intersect : weights;
+  const Weights wd = fuse(had.offset_m, sigma_d), wn = fuse(had.normal_rad, sigma_n);
   const Eigen::Vector3d n = (wn.w1 * plane_normal(b) + wn.w2 * p.normal).normalized();
   const double d = wd.w1 * plane_offset(b) + wd.w2 * p.offset_m;
   // Extent: area-weighted centroid; the area of the union of two views is
@@ -103,14 +179,19 @@ BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, double sigma_d, dou
   const double a1 = plane_area(b), a2 = p.area_m2;
   const Eigen::Vector3d c1 = plane_centroid(b);
   Eigen::Vector3d centroid = a1 + a2 > 0 ? Eigen::Vector3d((a1 * c1 + a2 * p.centroid) / (a1 + a2)) : Eigen::Vector3d(0.5 * (c1 + p.centroid));
+  double area = std::min(a1 + a2, std::max(a1, a2) + (c1 - p.centroid).norm() * std::sqrt(std::min(a1, a2)));
+  if (shared) {
+    // The peer's extent may be grown from this one's already: the larger of
+    // the two, not their union (which would grow on every resync).
+    centroid = a2 > a1 ? p.centroid : c1;
+    area = std::max(a1, a2);
+  }
   centroid -= (n.dot(centroid) - d) * n;  // on the merged plane
-  const double area = std::min(a1 + a2, std::max(a1, a2) + (c1 - p.centroid).norm() * std::sqrt(std::min(a1, a2)));
   b.set(PlaneValue{n, d, centroid, area});
   b.set_sigma(PlaneSigma{wd.sigma, wn.sigma});
   b.wp = plane_wp(n, centroid, frame);
-  ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
-  modify_end(best, Change::Kind::Merged);
+  finish_merge(best, before);
   return best;
 }
 
@@ -150,7 +231,8 @@ BeliefId BeliefStore::Impl::revise_line(const Eigen::Vector3d& point, const Eige
     return add(std::move(b));
   }
   Belief& b = modify_begin(best);
-  const Weights w = weights(b.sigma<PositionSigma>().position_m, sigma_m);
+  const std::optional<Belief> before = peer_evidence ? std::optional<Belief>(b) : std::nullopt;
+  const Weights w = (shared_evidence(b) ? intersect : weights)(b.sigma<PositionSigma>().position_m, sigma_m);
   const LineValue had = b.as<LineValue>();
   const Eigen::Vector3d p1 = had.point, d1 = had.direction;
   const Eigen::Vector3d d2 = d1.dot(direction) < 0 ? Eigen::Vector3d(-direction) : direction;
@@ -160,9 +242,8 @@ BeliefId BeliefStore::Impl::revise_line(const Eigen::Vector3d& point, const Eige
   b.set(LineValue{p, d});
   b.set_sigma(PositionSigma{w.sigma});
   b.wp = line_wp(p, d, frame);
-  ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
-  modify_end(best, Change::Kind::Merged);
+  finish_merge(best, before);
   return best;
 }
 
@@ -197,16 +278,16 @@ BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double
     return add(std::move(b));
   }
   Belief& b = modify_begin(best);
-  const Weights w = weights(b.sigma<PositionSigma>().position_m, sigma_m);
+  const std::optional<Belief> before = peer_evidence ? std::optional<Belief>(b) : std::nullopt;
+  const Weights w = (shared_evidence(b) ? intersect : weights)(b.sigma<PositionSigma>().position_m, sigma_m);
   const PointValue had = b.as<PointValue>();
   const Eigen::Vector3d p = w.w1 * had.position + w.w2 * position;
   const double k = had.kind == static_cast<double>(CornerKind::Unknown) ? static_cast<double>(kind) : had.kind;
   b.set(PointValue{p, k});
   b.set_sigma(PositionSigma{w.sigma});
   b.wp = point_wp(p, frame);
-  ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
-  modify_end(best, Change::Kind::Merged);
+  finish_merge(best, before);
   return best;
 }
 
@@ -260,8 +341,15 @@ BeliefId BeliefStore::Impl::revise_cylinder(const wp::Cylinder& c, double sigma_
   // inliers are its evidence); the merged extent along the axis covers both
   // views' (a pillar seen low, then high, grows).
   Belief& b = modify_begin(best);
+  const std::optional<Belief> before = peer_evidence ? std::optional<Belief>(b) : std::nullopt;
   const double s1 = std::max(cylinder_support(b), 1.0);
-  const double w1 = s1 / (s1 + s2), w2 = s2 / (s1 + s2);
+  double w1 = s1 / (s1 + s2), w2 = s2 / (s1 + s2);
+  const bool shared = shared_evidence(b);
+  if (shared) {  // the peer's support may hold this one's: intersected on the radial sigma (as planes, above)
+    const Weights ci = intersect(b.sigma<CylinderSigma>().radial_m, sigma_m);
+    w1 = ci.w1;
+    w2 = ci.w2;
+  }
   const Eigen::Vector3d p1 = cylinder_point(b), d1 = cylinder_axis(b);
   const Eigen::Vector3d d2 = d1.dot(c.axis) < 0 ? Eigen::Vector3d(-c.axis) : c.axis;
   const Eigen::Vector3d d = (w1 * d1 + w2 * d2).normalized();
@@ -277,15 +365,14 @@ BeliefId BeliefStore::Impl::revise_cylinder(const wp::Cylinder& c, double sigma_
   const Eigen::Vector3d p = centre + 0.5 * (lo + hi) * d;
   const double radius = w1 * cylinder_radius(b) + w2 * c.radius_m;
   const double length = hi - lo;
-  b.set(CylinderValue{p, d, radius, length, s1 + s2});
+  b.set(CylinderValue{p, d, radius, length, shared ? std::max(s1, s2) : s1 + s2});
   // Pooled (support-weighted RMS) sigmas: the residual of the surface.
   auto pooled = [&](double a, double x) { return std::sqrt(w1 * a * a + w2 * x * x); };
   const CylinderSigma had = b.sigma<CylinderSigma>();
   b.set_sigma(CylinderSigma{pooled(had.radial_m, sigma_m), pooled(had.axis_rad, sigma_rad)});
   b.wp = cylinder_wp(p, d, radius, length, frame);
-  ++b.observations;
   b.last_seq = std::max(b.last_seq, seq);
-  modify_end(best, Change::Kind::Merged);
+  finish_merge(best, before);
   return best;
 }
 

@@ -486,6 +486,7 @@ nlohmann::json to_json(const Belief& b) {
   j["first_seq"] = b.first_seq;
   j["last_seq"] = b.last_seq;
   if (b.type == BeliefType::Image2) j["image_bytes"] = b.image.size();
+  if (!b.contributors.empty()) j["contributors"] = b.contributors;  // the origins of other beliefs fused in (issue 22 §2)
   if (b.provenance != Provenance{}) {
     // Adopted from a peer (§5.5; belief.hpp Provenance).
     const Provenance& p = b.provenance;

@@ -111,6 +111,29 @@ struct BeliefStore::Impl {
   // The adoption ledger (fleet sharing): (source robot, source id) -> record.
   std::map<std::pair<std::string, BeliefId>, AdoptedRecord> adopted;
 
+  // Set while adopt() merges a peer's belief (issue 22 §2). When the
+  // evidence it holds and the matched belief's share a token, the
+  // peer's estimate may already hold this one's evidence (it adopted it
+  // before, or both have it from a third robot), and nothing says how much.
+  // It is then fused by covariance intersection (Julier & Uhlmann 1997),
+  // which never counts shared evidence twice, not by the inverse-variance
+  // merge of independent observations; the observation count is the larger
+  // of the two, not their sum; and a merge that changes nothing is no change
+  // (no revision, so the peer does not fetch it back). Evidence of robots
+  // apart is independent: merged as observations are, the counts added.
+  // `merged_changed` says whether the last merge changed the belief.
+  struct PeerEvidence {
+    std::uint32_t observations = 1;
+    std::vector<std::string> tokens;  // the evidence the peer's belief holds (evidence_tokens), sorted
+  };
+  std::optional<PeerEvidence> peer_evidence;
+  bool merged_changed = false;
+  // Whether a merge into `b` is of shared evidence (above).
+  [[nodiscard]] bool shared_evidence(const Belief& b) const;
+  // The end of a merge: under peer_evidence, a merge that left the belief as
+  // it was (`before`) is undone without a revision; else modify_end(Merged).
+  void finish_merge(BeliefId id, const std::optional<Belief>& before);
+
   // The changes of the operation under way, consolidated per id.
   std::map<BeliefId, Change::Kind> changes;
 

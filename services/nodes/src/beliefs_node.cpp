@@ -1,7 +1,8 @@
 // The belief store over DDS (thesis §3.6.4-§3.6.5; DESIGN.md §3):
 //   wpca/wp_sets, wpca/belief_proposals, wpca/query_requests in;
 //   wpca/beliefs (keyed, transient-local), wpca/belief_updates (the
-//   lockstep acknowledgement), wpca/query_replies out.
+//   lockstep acknowledgement), wpca/query_replies out, all three in the
+//   robot's partition wpca/<robot> (a reply is bound to its store so).
 // Each frame is revised, committed to SQLite in one transaction, and only
 // then published: what a reader sees is on disk.
 #include <mutex>
@@ -263,6 +264,8 @@ BeliefsNode::~BeliefsNode() {
 Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& options, std::unique_ptr<beliefs::BeliefStore> store,
                                                           std::unique_ptr<beliefs::BeliefDb> db, std::function<void(const BeliefsProgress&)> on_frame) {
   if (!store) return Error{ErrorCode::Invalid, "the beliefs service has no store"};
+  // Its replies go in wpca/<robot>, where clients read them: no robot, no answer would reach one.
+  if (auto id = dds::check_robot_id(options.robot_id); !id) return Error{ErrorCode::Invalid, "the beliefs service: " + id.error().message};
   auto impl = std::make_unique<Impl>();
   impl->robot = options.robot_id;
   impl->store = std::move(store);

@@ -1,5 +1,6 @@
 #include "convert.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -375,6 +376,9 @@ msg::Belief to_wire(const beliefs::Belief& b, const std::string& robot) {
   if (b.provenance.transform.size() == 16) out.source_transform(b.provenance.transform);
   out.transform_sigma_m(b.provenance.transform_sigma_m);
   out.transform_sigma_rad(b.provenance.transform_sigma_rad);
+  // At most 64 on the wire (the IDL's bound): a belief of more keeps the
+  // first 64, so a receiver may miss a shared one there.
+  for (std::size_t i = 0; i < std::min<std::size_t>(b.contributors.size(), 64); ++i) out.contributors().push_back(b.contributors[i].substr(0, 80));
   return out;
 }
 
@@ -424,6 +428,14 @@ Expected<beliefs::Belief> from_wire(const msg::Belief& in) {
   b.provenance.transform = t;
   b.provenance.transform_sigma_m = in.transform_sigma_m();
   b.provenance.transform_sigma_rad = in.transform_sigma_rad();
+  for (const auto& name : in.contributors()) {
+    const std::string robot = name.to_string();
+    const bool printable = !robot.empty() && std::all_of(robot.begin(), robot.end(), [](char ch) { return ch > ' ' && ch != 0x7f; });
+    if (!printable) return bad(fmt::format("belief {}: contributor '{}' is not a belief's origin (empty, or a space or control character)", in.id(), robot));
+    b.contributors.push_back(robot);
+  }
+  std::sort(b.contributors.begin(), b.contributors.end());
+  b.contributors.erase(std::unique(b.contributors.begin(), b.contributors.end()), b.contributors.end());
   return b;
 }
 

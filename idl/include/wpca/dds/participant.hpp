@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -113,13 +114,25 @@ class Participant {
   template <class PubSubType>
   [[nodiscard]] Expected<eprosima::fastdds::dds::DataReader*> fleet_reader(const TopicSpec& topic,
                                                                           eprosima::fastdds::dds::DataReaderListener* listener = nullptr) {
-    return make_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), listener, true);
+    return make_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), listener, kFleetPartition);
+  }
+  // A reader of a Robot-scope topic in one robot's partition `wpca/<robot>`
+  // only (a query client asking that robot's store). Check each sample with
+  // sample_robot() all the same: without DDS Security anyone may write there.
+  template <class PubSubType>
+  [[nodiscard]] Expected<eprosima::fastdds::dds::DataReader*> robot_reader(const TopicSpec& topic, const std::string& robot,
+                                                                          eprosima::fastdds::dds::DataReaderListener* listener = nullptr) {
+    if (auto r = check_robot_id(robot); !r) return r.error();
+    return make_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), listener, partition_of(robot));
   }
   // The robot whose partition the sample's writer writes in (from DDS
   // discovery of that writer); empty when the writer is unknown or writes in
   // no robot's partition. The ownership rule of the fleet: a sample whose
   // robot field differs from this is dropped.
   [[nodiscard]] std::string sample_robot(const eprosima::fastdds::dds::SampleInfo& info) const;
+  // The robots with a remote writer of `topic` in their partition, from DDS
+  // discovery (sorted, once each): e.g. the belief stores a client could ask.
+  [[nodiscard]] std::vector<std::string> writer_robots(const TopicSpec& topic) const;
 
   // Remote participants discovered and not gone (for a Discovery Server: its clients).
   // With DDS Security: only those whose handshake succeeded.
@@ -137,7 +150,8 @@ class Participant {
   Expected<eprosima::fastdds::dds::DataWriter*> make_writer(const TopicSpec& spec, eprosima::fastdds::dds::TypeSupport type,
                                                             eprosima::fastdds::dds::DataWriterListener* listener);
   Expected<eprosima::fastdds::dds::DataReader*> make_reader(const TopicSpec& spec, eprosima::fastdds::dds::TypeSupport type,
-                                                            eprosima::fastdds::dds::DataReaderListener* listener, bool fleet = false);
+                                                            eprosima::fastdds::dds::DataReaderListener* listener,
+                                                            const std::string& partition = {});  // non-empty: a Robot-scope topic read there
 
   class WriterPartitions;  // DomainParticipantListener: remote writer GUID -> its robot partition
 
@@ -154,7 +168,7 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::Publisher* public_publisher_ = nullptr;   // the default partition: Public topics
   eprosima::fastdds::dds::Subscriber* public_subscriber_ = nullptr;
-  eprosima::fastdds::dds::Subscriber* fleet_subscriber_ = nullptr;  // wpca/*
+  std::map<std::string, eprosima::fastdds::dds::Subscriber*> partition_subscribers_;  // wpca/* (fleet readers), wpca/<robot> (robot readers)
 };
 
 // Wait until at least `count` remote endpoints match, or the timeout passes.

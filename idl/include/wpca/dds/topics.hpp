@@ -9,8 +9,10 @@ namespace wpca::dds {
 // Robot topics are written in the writing robot's own partition
 // `wpca/<robot>`, so the services of one robot never see another's cycle,
 // and a fleet reader (partition `wpca/*`) sees every robot's; Public
-// topics (the shape-query API, proposals) stay in the default partition,
-// where any DDS application finds them without configuration.
+// topics (query requests, proposals) stay in the default partition,
+// where any DDS application finds them without configuration. A store's
+// query replies are Robot-scope: written in its robot's partition, which
+// only that robot may write (issue 22 §3).
 enum class Scope { Robot, Public };
 
 struct TopicSpec {
@@ -27,7 +29,7 @@ inline constexpr TopicSpec kBeliefUpdates{"wpca/belief_updates", "wpca::msg::Bel
 // Beliefs other participants propose (fleet sharing, tools): validated, then merged.
 inline constexpr TopicSpec kBeliefProposals{"wpca/belief_proposals", "wpca::msg::Belief", "wpca.requests", Scope::Public};
 inline constexpr TopicSpec kQueryRequests{"wpca/query_requests", "wpca::msg::ShapeQueryRequest", "wpca.requests", Scope::Public};
-inline constexpr TopicSpec kQueryReplies{"wpca/query_replies", "wpca::msg::ShapeQueryReply", "wpca.requests", Scope::Public};
+inline constexpr TopicSpec kQueryReplies{"wpca/query_replies", "wpca::msg::ShapeQueryReply", "wpca.requests", Scope::Robot};
 inline constexpr TopicSpec kActions{"wpca/actions", "wpca::msg::Action", "wpca.state"};
 inline constexpr TopicSpec kActionResults{"wpca/action_results", "wpca::msg::ActionResult", "wpca.state"};
 inline constexpr TopicSpec kPlanStatus{"wpca/plan_status", "wpca::msg::PlanStatus", "wpca.state"};

@@ -32,7 +32,7 @@
 namespace wpca::security {
 
 enum class MemberKind {
-  Robot,   // publishes everything in partition wpca/<name> plus the fleet query/belief topics
+  Robot,   // publishes everything in partition wpca/<name> (its query replies too), plus query requests and proposals
   Client,  // query clients, `wpca fleet` observers, tools: publishes wpca/query_requests only
 };
 

@@ -66,6 +66,12 @@ struct Belief {
   std::uint64_t first_seq = 0, last_seq = 0;  // frames that first and last saw it
   std::vector<std::uint8_t> image;  // Image2: RGB bytes (width * height * 3); stays in the store
   Provenance provenance;            // adopted from a peer: where from (above)
+  // The other beliefs whose evidence is fused into it (issue 22 §2), each as
+  // its origin "robot#id" (evidence_tokens below), sorted and unique. A
+  // peer's belief whose evidence shares a token with this one's may hold the
+  // same evidence: it is merged by covariance intersection, never counted
+  // twice (adopt.cpp).
+  std::vector<std::string> contributors;
 
   // The typed value. V must be the value type of `type` (else
   // std::logic_error: a bug of the caller).
@@ -149,6 +155,14 @@ struct StoreState {
            world_T_odom.matrix() == o.world_T_odom.matrix();
   }
 };
+
+// A belief's own origin, "robot#id": the robot that first held it and its id
+// there (an adopted belief: source_robot and provenance.source_id; else
+// source_robot and its id). The same belief has the same origin in every
+// store it reaches.
+[[nodiscard]] std::string origin_token(const Belief& b);
+// The evidence a belief holds (sorted): its origin and its contributors.
+[[nodiscard]] std::vector<std::string> evidence_tokens(const Belief& b);
 
 // A Pose's or a WorldFrame's transform (identity for other types).
 [[nodiscard]] Eigen::Isometry3d pose(const Belief& b);

@@ -91,7 +91,7 @@ class BeliefDb {
   // types by their IDL names, with their value sizes). An older file is
   // migrated on open (1 -> 2: ALTER TABLE ADD COLUMN with defaults; 2 -> 3:
   // the beliefs table rebuilt; 3 -> 4: belief_types created, rows untouched).
-  static constexpr int kSchemaVersion = 4;
+  static constexpr int kSchemaVersion = 5;
 
   // Creates the file (and its tables) or opens an existing belief store of
   // `robot_id`. ":memory:" gives a private in-memory store. Refuses a file

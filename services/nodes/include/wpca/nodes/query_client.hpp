@@ -1,6 +1,7 @@
 #pragma once
 // A client of the belief stores' shape queries over DDS (wpca/query_requests
-// out, wpca/query_replies in). No DDS type appears here.
+// out, wpca/query_replies in, read in the partition of the robot asked, a
+// reply kept only if it names its writer's robot). No DDS type appears here.
 
 #include <chrono>
 #include <cstddef>
