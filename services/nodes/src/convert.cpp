@@ -376,9 +376,14 @@ msg::Belief to_wire(const beliefs::Belief& b, const std::string& robot) {
   if (b.provenance.transform.size() == 16) out.source_transform(b.provenance.transform);
   out.transform_sigma_m(b.provenance.transform_sigma_m);
   out.transform_sigma_rad(b.provenance.transform_sigma_rad);
-  // At most 64 on the wire (the IDL's bound): a belief of more keeps the
-  // first 64, so a receiver may miss a shared one there.
-  for (std::size_t i = 0; i < std::min<std::size_t>(b.contributors.size(), 64); ++i) out.contributors().push_back(b.contributors[i].substr(0, 80));
+  // Within the IDL's 1024 characters, one origin a line: a belief of more
+  // keeps the first that fit, so a receiver may miss a shared one there.
+  std::string contributors;
+  for (const auto& origin : b.contributors) {
+    if (contributors.size() + origin.size() + 1 > 1024) break;
+    contributors += (contributors.empty() ? "" : "\n") + origin;
+  }
+  out.contributors(contributors);
   return out;
 }
 
@@ -428,8 +433,11 @@ Expected<beliefs::Belief> from_wire(const msg::Belief& in) {
   b.provenance.transform = t;
   b.provenance.transform_sigma_m = in.transform_sigma_m();
   b.provenance.transform_sigma_rad = in.transform_sigma_rad();
-  for (const auto& name : in.contributors()) {
-    const std::string robot = name.to_string();
+  const std::string lines = in.contributors().to_string();
+  for (std::size_t at = 0; at < lines.size();) {
+    const std::size_t end = std::min(lines.find('\n', at), lines.size());
+    const std::string robot = lines.substr(at, end - at);
+    at = end + 1;
     const bool printable = !robot.empty() && std::all_of(robot.begin(), robot.end(), [](char ch) { return ch > ' ' && ch != 0x7f; });
     if (!printable) return bad(fmt::format("belief {}: contributor '{}' is not a belief's origin (empty, or a space or control character)", in.id(), robot));
     b.contributors.push_back(robot);
