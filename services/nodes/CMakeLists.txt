@@ -17,12 +17,13 @@ target_link_libraries(wpca_nodes_api INTERFACE wpca::core)
 
 # The adapters' common part (private to them): participants' helpers
 # (common.hpp) and the wire <-> value type conversions (convert.hpp).
-add_library(wpca_nodes_common STATIC src/common.cpp src/convert.cpp)
+# refusal.hpp: why DDS Security keeps a participant apart (issue 22 §5), for the "nobody answered" errors.
+add_library(wpca_nodes_common STATIC src/common.cpp src/convert.cpp src/refusal.cpp)
 target_include_directories(wpca_nodes_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>)
 target_link_libraries(wpca_nodes_common
   PUBLIC wpca::nodes_api wpca::core wpca::perception wpca::beliefs wpca::sensor wpca::executor wpca::motion wpca::robot_sim wpca::robot_frames
          wpca::dds spdlog::spdlog fmt::fmt Threads::Threads
-  PRIVATE $<BUILD_INTERFACE:wpca::warnings>)
+  PRIVATE wpca::security $<BUILD_INTERFACE:wpca::warnings>)
 
 # wpca_nodes_adapter(NAME SOURCES... [API libs...] [DEPENDS libs...]): one
 # service's adapter; API: what its public header names, DEPENDS: what only its sources use.

@@ -425,9 +425,13 @@ TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
   const auto before = (*store)->snapshot();
   const auto state_before = (*store)->state();
   ASSERT_EQ(before.size(), 3u);
-  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
-  ASSERT_TRUE(bravo);
   std::mutex mutex;
+  std::vector<wpca::nodes::FleetEvent> fleet_events;
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options(), {}, [&](const wpca::nodes::FleetEvent& e) {
+    std::scoped_lock lock(mutex);
+    fleet_events.push_back(e);
+  });
+  ASSERT_TRUE(bravo);
   std::vector<wpca::nodes::SyncEvent> events;
   wpca::nodes::SyncOptions so;
   so.fetch = {"*", false, 10, 1};  // 10000 chunks, one in flight
@@ -489,6 +493,18 @@ TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
   ASSERT_EQ(std::sscanf(failed.c_str() + after, " after %lu chunk(s) of %lu", &got, &of), 2) << failed;
   EXPECT_GT(got, 0u) << "killed before it sent anything: " << failed;
   EXPECT_LT(got, of) << "the transfer had completed: " << failed;
+  // Issue 22 §5: the sync noticed the outage only when its blocked fetch
+  // failed, yet reports the fleet layer's figure, not its own later one.
+  {
+    std::scoped_lock lock(mutex);
+    std::string gone, outage;
+    for (const auto& e : fleet_events)
+      if (e.kind == wpca::nodes::FleetEvent::Kind::Gone && e.robot == "alpha") gone = e.detail;
+    for (const auto& e : events)
+      if (e.kind == wpca::nodes::SyncEvent::Kind::Outage) outage = e.detail;
+    ASSERT_FALSE(gone.empty()) << "the fleet layer reported no outage of alpha";
+    EXPECT_EQ(outage, gone) << "the sync and the fleet layer disagree about alpha's outage";
+  }
 
   // The control: the chunks that did arrive, adopted, would have shown: the
   // first ten of alpha's planes are each added or merged into bravo's, and
@@ -547,8 +563,8 @@ TEST(Fleet, AStoreFromARealRunSyncsAlthoughItsImagesAreNotFetched) {
   ASSERT_TRUE(bravo) << bravo.error().message;
   std::mutex mutex;
   std::vector<wpca::nodes::SyncEvent> events;
-  wpca::nodes::SyncOptions so;  // the default fetch: no images
-  ASSERT_FALSE(so.fetch.with_images);
+  wpca::nodes::SyncOptions so;
+  so.fetch.with_images = false;  // the images stay with the peer
   auto sync = wpca::nodes::FleetSync::start(**bravo, **store, so, [&](const wpca::nodes::SyncEvent& e) {
     std::scoped_lock lock(mutex);
     events.push_back(e);
@@ -574,6 +590,99 @@ TEST(Fleet, AStoreFromARealRunSyncsAlthoughItsImagesAreNotFetched) {
   for (const auto& b : (*store)->snapshot())
     adopted_planes += b.type == wpca::beliefs::BeliefType::Plane && b.source_robot == peer_name;
   EXPECT_GT(adopted_planes, 0u) << "no plane of alpha's store reached bravo's";
+}
+
+// Issue 22 §1: the sync takes the images of a real store, once per image
+// revision. bravo syncs with alpha's store (from a real run) every 300 ms:
+// the first fetch carries belief 11's pixels, the next ones do not (bravo
+// names the revision it holds) and the set still arrives whole; once alpha's
+// world-frame image changes (a new revision), the next fetch carries it again.
+TEST(Fleet, TheSyncFetchesAnImageOncePerRevision) {
+  constexpr int kDomain = 194;
+  const std::string file = ::testing::TempDir() + "/fleet_real_images.db";
+  std::filesystem::remove(file);
+  std::filesystem::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file);
+  auto db = wpca::beliefs::BeliefDb::open_existing(file);
+  ASSERT_TRUE(db) << db.error().message;
+  auto loaded = db->load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  const std::string peer_name = loaded->robot;
+  std::mutex served_mutex;
+  std::vector<wpca::beliefs::Belief> served = loaded->beliefs;
+  auto image_of = [](std::vector<wpca::beliefs::Belief>& set) -> wpca::beliefs::Belief* {
+    for (auto& b : set)
+      if (b.id == 11 && b.type == wpca::beliefs::BeliefType::Image2) return &b;
+    return nullptr;
+  };
+  ASSERT_NE(image_of(served), nullptr);
+  const std::size_t image_bytes = image_of(served)->image.size();
+  ASSERT_GT(image_bytes, 0u);
+  auto alpha = FleetNode::start({kDomain, peer_name}, fast_options(), [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> {
+    std::scoped_lock lock(served_mutex);
+    return served;
+  });
+  ASSERT_TRUE(alpha) << alpha.error().message;
+  wpca::nodes::RobotState s;
+  s.world_frame_known = true;
+  s.belief_count = served.size();
+  (*alpha)->update(s);
+
+  auto store = wpca::nodes::BeliefsNode::start({kDomain, "bravo"}, bravo_store(), nullptr);
+  ASSERT_TRUE(store) << store.error().message;
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(bravo) << bravo.error().message;
+  std::mutex mutex;
+  std::vector<wpca::nodes::SyncEvent> events;
+  wpca::nodes::SyncOptions so;
+  ASSERT_TRUE(so.fetch.with_images) << "the sync takes images by default";
+  so.period = 300ms;
+  auto sync = wpca::nodes::FleetSync::start(**bravo, **store, so, [&](const wpca::nodes::SyncEvent& e) {
+    std::scoped_lock lock(mutex);
+    events.push_back(e);
+  });
+  ASSERT_TRUE(sync) << sync.error().message;
+  auto synced = [&](wpca::nodes::SyncEvent::Kind kind = wpca::nodes::SyncEvent::Kind::Synced) {
+    std::scoped_lock lock(mutex);
+    std::vector<wpca::nodes::SyncEvent> out;
+    for (const auto& e : events)
+      if (e.kind == kind && e.peer == peer_name) out.push_back(e);
+    return out;
+  };
+  ASSERT_TRUE(eventually([&] { return synced().size() >= 4; }, 30s)) << "fewer than 4 syncs of " << peer_name;
+  ASSERT_TRUE(synced(wpca::nodes::SyncEvent::Kind::Failed).empty()) << synced(wpca::nodes::SyncEvent::Kind::Failed).front().detail;
+  {
+    const auto done = synced();
+    EXPECT_EQ(done[0].images_received, 1u) << done[0].detail;
+    EXPECT_EQ(done[0].images_reused, 0u) << done[0].detail;
+    for (std::size_t i = 1; i < done.size(); ++i) {
+      EXPECT_EQ(done[i].images_received, 0u) << "sync " << i << " fetched the same image again: " << done[i].detail;
+      EXPECT_EQ(done[i].images_reused, 1u) << "sync " << i << ": " << done[i].detail;
+      EXPECT_EQ(done[i].received, served.size()) << "sync " << i << " lost beliefs: " << done[i].detail;
+    }
+  }
+  // alpha's world-frame image changes (a world frame found again): a new revision.
+  std::size_t before = 0;
+  {
+    std::scoped_lock lock(served_mutex);
+    wpca::beliefs::Belief* image = image_of(served);
+    for (auto& px : image->image) px = static_cast<std::uint8_t>(255 - px);
+    ++image->revision;
+    before = synced().size();
+  }
+  ASSERT_TRUE(eventually([&] { return synced().size() >= before + 3; }, 30s));
+  sync->reset();
+  const auto done = synced();
+  std::size_t fetched_again = 0;
+  for (std::size_t i = before; i < done.size(); ++i) fetched_again += done[i].images_received;
+  // (A sync in flight at the change carries the old image; the revision is
+  // read under the same lock, so every fetch of the new one comes after `before`.)
+  EXPECT_EQ(fetched_again, 1u) << "the new revision crossed the wire " << fetched_again << " time(s)";
+  EXPECT_EQ(done.back().images_received, 0u) << done.back().detail;
+  EXPECT_EQ(done.back().images_reused, 1u) << done.back().detail;
+  EXPECT_NE(done.front().detail.find("1 image(s) fetched"), std::string::npos) << done.front().detail;
+  EXPECT_NE(done.back().detail.find("1 image(s) held from before"), std::string::npos) << done.back().detail;
+  // Bytes on the wire: the same beliefs each time, the pixels only in the first.
+  EXPECT_EQ(done[0].bytes, done[1].bytes + image_bytes);
 }
 
 TEST(Fleet, WithTheDiscoveryServerRobotsFindEachOtherOnlyThroughIt) {

@@ -7,6 +7,7 @@
 // Find World Frame with A's reference and adopts A's corner.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -352,6 +353,62 @@ EvidenceTotals totals(const beliefs::BeliefStore& s) {
   return t;
 }
 
+// The world-frame landmarks of a store: what robots share.
+std::vector<const beliefs::Belief*> landmarks(const beliefs::BeliefStore& s) {
+  std::vector<const beliefs::Belief*> out;
+  using T = beliefs::BeliefType;
+  for (const auto id : s.ids_of(T::Plane)) out.push_back(s.find(id));
+  for (const auto id : s.ids_of(T::Line)) out.push_back(s.find(id));
+  for (const auto id : s.ids_of(T::Point)) out.push_back(s.find(id));
+  for (const auto id : s.ids_of(T::Cylinder)) out.push_back(s.find(id));
+  std::erase_if(out, [](const beliefs::Belief* b) { return b->frame != beliefs::Frame::World; });
+  return out;
+}
+std::size_t count_of(const std::vector<const beliefs::Belief*>& set, beliefs::BeliefType type) {
+  return static_cast<std::size_t>(std::count_if(set.begin(), set.end(), [&](const beliefs::Belief* b) { return b->type == type; }));
+}
+// The landmark of `set` of b's type nearest to b within Ψ's thresholds
+// (10°, 0.10 m: RevisionConfig's defaults), or none.
+const beliefs::Belief* closest_within_psi(const beliefs::Belief& b, const std::vector<const beliefs::Belief*>& set) {
+  constexpr double kMaxDeg = 10.0, kMaxM = 0.10;
+  auto deg = [](const Eigen::Vector3d& u, const Eigen::Vector3d& v) {  // between two directions, either sign
+    return std::acos(std::clamp(std::abs(u.normalized().dot(v.normalized())), 0.0, 1.0)) * 180.0 / M_PI;
+  };
+  const beliefs::Belief* best = nullptr;
+  double best_m = kMaxM;
+  for (const beliefs::Belief* r : set) {
+    if (r->type != b.type) continue;
+    double m = std::numeric_limits<double>::infinity(), angle = 0.0;
+    switch (b.type) {
+      case beliefs::BeliefType::Plane: {
+        const auto p = b.as<beliefs::PlaneValue>(), q = r->as<beliefs::PlaneValue>();
+        if (p.normal.dot(q.normal) <= 0) continue;  // facing the other way: the other side of a wall
+        angle = deg(p.normal, q.normal);
+        m = std::abs(p.offset_m - q.offset_m);
+        break;
+      }
+      case beliefs::BeliefType::Line: {
+        const auto p = b.as<beliefs::LineValue>(), q = r->as<beliefs::LineValue>();
+        angle = deg(p.direction, q.direction);
+        const Eigen::Vector3d d = p.point - q.point;
+        m = (d - d.dot(q.direction.normalized()) * q.direction.normalized()).norm();
+        break;
+      }
+      case beliefs::BeliefType::Point: m = (b.as<beliefs::PointValue>().position - r->as<beliefs::PointValue>().position).norm(); break;
+      case beliefs::BeliefType::Cylinder: {
+        const auto p = b.as<beliefs::CylinderValue>(), q = r->as<beliefs::CylinderValue>();
+        angle = deg(p.axis, q.axis);
+        const Eigen::Vector3d d = p.axis_point - q.axis_point;
+        m = (d - d.dot(q.axis.normalized()) * q.axis.normalized()).norm();
+        break;
+      }
+      default: continue;
+    }
+    if (angle < kMaxDeg && m < best_m) best = r, best_m = m;
+  }
+  return best;
+}
+
 TEST(FleetEvidence, AThousandResyncsOfTwoRealStoresCountEveryFrameOnce) {
   RealStore alpha, bravo;
   ASSERT_NO_FATAL_FAILURE(run_find_world_frame("alpha", 1, alpha));
@@ -424,7 +481,8 @@ TEST(FleetEvidence, AThousandResyncsOfTwoRealStoresCountEveryFrameOnce) {
 // The same with three robots in a ring (alpha -> bravo -> charlie ->
 // alpha): bravo's beliefs reach alpha through charlie, who keeps their
 // origins (contributors), so alpha recognises its own and bravo's evidence
-// there. The ring settles, and 100 rounds after that change nothing.
+// there. The ring settles, 100 rounds after that change nothing, and each
+// store ends as one robot that saw all three runs' data would be.
 TEST(FleetEvidence, ARingOfThreeRealStoresSettlesAndCountsEveryFrameOnce) {
   RealStore stores[3];
   const char* names[3] = {"alpha", "bravo", "charlie"};
@@ -441,6 +499,8 @@ TEST(FleetEvidence, ARingOfThreeRealStoresSettlesAndCountsEveryFrameOnce) {
     how.transform_sigma_rad = 0.035;
     return how;
   };
+  std::vector<beliefs::BeliefStore> ring_start;  // each robot's own store, before any exchange
+  for (const auto& s : stores) ring_start.push_back(*s.store);
   auto round_trip = [&]() {  // one round: bravo <- alpha, charlie <- bravo, alpha <- charlie
     std::size_t changed = 0;
     for (int i = 0; i < 3; ++i) {
@@ -463,6 +523,38 @@ TEST(FleetEvidence, ARingOfThreeRealStoresSettlesAndCountsEveryFrameOnce) {
   for (int round = 0; round < 100; ++round) ASSERT_EQ(round_trip(), 0u) << "round " << round << " after settling changed beliefs";
   for (int i = 0; i < 3; ++i) EXPECT_TRUE(stores[i].store->snapshot() == settled[static_cast<std::size_t>(i)]) << names[i];
   std::cout << fmt::format("the ring settled after {} rounds\n", settled_after);
+
+  // Against one robot that saw all the data: each robot's own store with
+  // the other two's evidence taken once, straight from them (independent
+  // frames: the most certain an honest merge can be; each robot's own frames
+  // are the surest to it, the others' carry the transform's sigma). Every
+  // ring store ends with as many landmarks as its reference, each within
+  // Ψ's thresholds of the reference's, and none surer than it.
+  for (int i = 0; i < 3; ++i) {
+    const auto& s = stores[i];
+    SCOPED_TRACE(s.store->robot_id());
+    beliefs::BeliefStore all_seen = ring_start[static_cast<std::size_t>(i)];
+    for (int k = 1; k < 3; ++k) {
+      const int other = (i + k) % 3;
+      ASSERT_TRUE(all_seen.adopt(ring_start[static_cast<std::size_t>(other)].snapshot(), from(other)));
+    }
+    const auto reference = landmarks(all_seen);
+    const auto ring = landmarks(*s.store);
+    for (const auto type : {beliefs::BeliefType::Plane, beliefs::BeliefType::Line, beliefs::BeliefType::Point, beliefs::BeliefType::Cylinder})
+      EXPECT_EQ(count_of(ring, type), count_of(reference, type)) << beliefs::type_name(type) << "s";
+    for (const auto* b : ring) {
+      const beliefs::Belief* match = closest_within_psi(*b, reference);
+      ASSERT_NE(match, nullptr) << s.store->robot_id() << "'s " << beliefs::type_name(b->type) << " " << b->id
+                                << " is not within 10 deg and 0.10 m of any landmark of the robot that saw everything";
+      const auto& sigma = b->flat_sigma();
+      const auto& bound = match->flat_sigma();
+      ASSERT_EQ(sigma.size(), bound.size());
+      for (std::size_t k = 0; k < sigma.size(); ++k)
+        EXPECT_GE(sigma[k], bound[k] - 1e-12) << s.store->robot_id() << "'s " << beliefs::type_name(b->type) << " " << b->id
+                                              << " is surer than the robot that saw everything (sigma " << k << ")";
+      EXPECT_LE(b->observations, match->observations) << beliefs::type_name(b->type) << " " << b->id;
+    }
+  }
 }
 
 }  // namespace

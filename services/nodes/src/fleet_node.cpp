@@ -9,6 +9,7 @@
 #include "wpca/nodes/fleet_node.hpp"
 
 #include <atomic>
+#include <charconv>
 #include <condition_variable>
 #include <filesystem>
 #include <map>
@@ -43,6 +44,45 @@ constexpr std::size_t kChunkBeliefBound = 4096;  // BeliefSetChunk.beliefs
 constexpr std::size_t kChunkImageBound = 4;      // BeliefSetChunk.images
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+// BeliefSetRequest.images_known: "id:revision:bytes" per line, as many as fit.
+constexpr std::size_t kImagesKnownBound = 1024;
+std::string encode_images_known(const std::map<beliefs::BeliefId, KnownImage>& known) {
+  std::string out;
+  for (const auto& [id, k] : known) {
+    if (!k.rgb) continue;
+    std::string line = fmt::format("{}:{}:{}\n", id, k.revision, k.rgb->size());
+    if (out.size() + line.size() > kImagesKnownBound) break;  // the rest is sent again: slower, never wrong
+    out += line;
+  }
+  return out;
+}
+
+struct ImageKey {
+  std::uint32_t revision = 0;
+  std::size_t bytes = 0;
+};
+// A requester's list; a malformed line is ignored (its pixels are then sent, as without the list).
+std::map<beliefs::BeliefId, ImageKey> decode_images_known(std::string_view text) {
+  std::map<beliefs::BeliefId, ImageKey> out;
+  while (!text.empty()) {
+    const std::size_t end = std::min(text.find('\n'), text.size());
+    const std::string_view line = text.substr(0, end);
+    text.remove_prefix(std::min(end + 1, text.size()));
+    beliefs::BeliefId id = 0;
+    ImageKey key;
+    const char* p = line.data();
+    const char* const last = line.data() + line.size();
+    auto r = std::from_chars(p, last, id);
+    if (r.ec != std::errc{} || r.ptr == last || *r.ptr != ':') continue;
+    r = std::from_chars(r.ptr + 1, last, key.revision);
+    if (r.ec != std::errc{} || r.ptr == last || *r.ptr != ':') continue;
+    r = std::from_chars(r.ptr + 1, last, key.bytes);
+    if (r.ec != std::errc{} || r.ptr != last) continue;
+    out[id] = key;
+  }
+  return out;
+}
 
 std::string host_name() {
   char buf[256] = {};
@@ -152,7 +192,8 @@ struct FleetNode::Impl {
         } else if (!p.info.alive) {
           kind = FleetEvent::Kind::Back;
           ++p.info.comebacks;
-          detail = fmt::format("after {:.1f} s", seconds(Clock::now() - p.heard));
+          p.info.last_outage_s = seconds(Clock::now() - p.heard);
+          detail = fmt::format("after {:.1f} s", p.info.last_outage_s);
         }
         p.heard = Clock::now();
         p.info.robot = who;
@@ -176,6 +217,7 @@ struct FleetNode::Impl {
         p.info.silent_s = seconds(Clock::now() - p.heard);
         if (p.info.alive && Clock::now() - p.heard > options.gone_after) {
           p.info.alive = false;
+          p.info.gone_silent_s = p.info.silent_s;
           gone.emplace_back(name, p.info.silent_s);
         }
       }
@@ -203,8 +245,15 @@ struct FleetNode::Impl {
     if (!set) {
       out.error = set.error();
     } else {
-      if (!r.with_images())
+      if (!r.with_images()) {
         for (auto& b : *set) b.image.clear();
+      } else if (r.images_known().size() > 0) {
+        // Pixels the requester holds at this revision are not sent again (issue 22 §1).
+        const auto known = decode_images_known(r.images_known().to_string());
+        for (auto& b : *set)
+          if (auto it = known.find(b.id); !b.image.empty() && it != known.end() && it->second.revision == b.revision && it->second.bytes == b.image.size())
+            b.image.clear();
+      }
       out.pieces = sharing::split(*set, per_chunk, options.max_chunk_bytes);  // an empty set is one empty chunk
     }
     out.window = sharing::SendWindow(out.count(), window);
@@ -343,6 +392,7 @@ struct FleetNode::Impl {
     r.beliefs_per_chunk(static_cast<std::uint32_t>(f.beliefs_per_chunk));
     r.window(static_cast<std::uint32_t>(f.window));
     r.with_images(f.with_images);
+    r.images_known(f.with_images ? encode_images_known(f.images_known) : std::string());
     const auto started = Clock::now();
     requests_out->write(&r);
 
@@ -420,8 +470,20 @@ struct FleetNode::Impl {
     auto set = assembler.take();
     taken = true;
     if (!set) return fail(set.error());
-    for (auto& b : *set)
-      if (auto it = images.find(b.id); it != images.end()) b.image = std::move(it->second);
+    for (auto& b : *set) {
+      if (auto it = images.find(b.id); it != images.end()) {
+        b.image = std::move(it->second);
+        ++out.images_received;
+      } else if (f.with_images && b.type == beliefs::BeliefType::Image2 && b.image.empty()) {
+        // Not sent because we hold it: the same revision, the same size (else validation names the missing pixels).
+        const auto k = f.images_known.find(b.id);
+        if (k != f.images_known.end() && k->second.rgb && k->second.revision == b.revision &&
+            k->second.rgb->size() == b.as<beliefs::Image2Value>().rgb_bytes()) {
+          b.image = *k->second.rgb;
+          ++out.images_reused;
+        }
+      }
+    }
     if (!f.with_images)  // asked without images: the peer withheld their pixels (issue 22 §1)
       out.images_withheld = static_cast<std::size_t>(std::erase_if(*set, [](const beliefs::Belief& b) {
         return b.type == beliefs::BeliefType::Image2 && b.image.empty() && b.as<beliefs::Image2Value>().rgb_bytes() > 0;

@@ -16,7 +16,6 @@ namespace wpca::nodes {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 }  // namespace
 
 const char* sync_event_name(SyncEvent::Kind kind) {
@@ -39,11 +38,13 @@ struct FleetSync::Impl {
   struct Peer {
     PeerSyncStatus status;
     bool alive = false;
-    Clock::time_point gone_at{};
+    bool seen = false;
+    int seen_comebacks = 0;                // PeerInfo::comebacks when last looked at
     bool due = true;                       // fetch at the next chance
     std::size_t synced_count = 0;          // the peer's belief count when last synced
     int synced_comebacks = 0;
     Clock::time_point last_try{};
+    std::map<beliefs::BeliefId, KnownImage> images;  // its pixels as last fetched: not sent again at that revision
   };
   mutable std::mutex mutex;
   std::map<std::string, Peer> peers;
@@ -61,7 +62,12 @@ struct FleetSync::Impl {
   // One peer: fetch its set and adopt it in one transaction (all or nothing).
   void sync(const std::string& name) {
     emit({SyncEvent::Kind::Fetching, name, "", 0, 0, 0, 0});
-    auto set = fleet.fetch(name, options.fetch);
+    FetchOptions fetch = options.fetch;
+    if (fetch.with_images) {
+      std::scoped_lock lock(mutex);
+      fetch.images_known = peers[name].images;
+    }
+    auto set = fleet.fetch(name, fetch);
     std::scoped_lock lock(mutex);
     Peer& p = peers[name];
     p.last_try = Clock::now();
@@ -72,10 +78,14 @@ struct FleetSync::Impl {
       emit({SyncEvent::Kind::Failed, name, set.error().message + fmt::format(" (retrying in {:.0f} s)", options.retry.count() / 1000.0), 0, 0, 0, 0});
       return;
     }
-    // Fetched without images (the default: the sync never takes a peer's
-    // innate beliefs, so IMAGE2 pixels would be sent for nothing): the ones
-    // withheld are counted as skipped (issue 22 §1).
+    // Fetched without images (SyncOptions::fetch.with_images false): the
+    // IMAGE2 beliefs withheld are counted as skipped (issue 22 §1). With
+    // images (the default), the pixels are kept for the next fetch.
     const std::size_t withheld = set->images_withheld;
+    for (const auto& b : set->beliefs)
+      if (b.type == beliefs::BeliefType::Image2 && !b.image.empty())
+        if (auto& known = p.images[b.id]; known.revision != b.revision || !known.rgb || *known.rgb != b.image)
+          known = {b.revision, std::make_shared<const std::vector<std::uint8_t>>(b.image)};
     beliefs::Adoption how;
     how.source_robot = name;
     how.transform_sigma_m = options.sigma_m;
@@ -91,12 +101,22 @@ struct FleetSync::Impl {
     ++p.status.syncs;
     p.status.added += report->added;
     p.status.merged += report->merged;
+    p.status.images_received += set->images_received;
+    p.status.images_reused += set->images_reused;
     p.status.in_sync = true;
     p.due = false;
-    emit({SyncEvent::Kind::Synced, name,
-          fmt::format("{} belief(s) in {} chunk(s), {:.2f} s{}", set->beliefs.size() + withheld, set->chunks, set->seconds,
-                      withheld ? fmt::format(" ({} image(s) not fetched)", withheld) : ""),
-          report->received + withheld, report->added, report->merged, report->skipped.size() + withheld});
+    std::string images;
+    if (withheld) images += fmt::format(", {} image(s) not fetched", withheld);
+    if (set->images_received) images += fmt::format(", {} image(s) fetched", set->images_received);
+    if (set->images_reused) images += fmt::format(", {} image(s) held from before", set->images_reused);
+    SyncEvent done{SyncEvent::Kind::Synced, name,
+                   fmt::format("{} belief(s) in {} chunk(s), {:.2f} s, {} byte(s){}", set->beliefs.size() + withheld, set->chunks, set->seconds,
+                               set->bytes, images),
+                   report->received + withheld, report->added, report->merged, report->skipped.size() + withheld};
+    done.images_received = set->images_received;
+    done.images_reused = set->images_reused;
+    done.bytes = set->bytes;
+    emit(done);
   }
 
   void run() {
@@ -110,20 +130,27 @@ struct FleetSync::Impl {
         for (const PeerInfo& info : fleet.peers()) {
           Peer& p = peers[info.robot];
           p.status.peer = info.robot;
-          if (p.alive && !info.alive) {
+          if (!p.seen) p.seen = true, p.seen_comebacks = info.comebacks;
+          // Gone, or gone and back while this loop was blocked in a fetch
+          // (it counts a comeback): the fleet layer's figures, so both logs agree.
+          const bool missed = info.alive && info.comebacks != p.seen_comebacks;
+          if (p.alive && (!info.alive || missed)) {
             p.alive = false;
-            p.gone_at = Clock::now();
             ++p.status.outages;
             p.status.in_sync = false;
-            emit({SyncEvent::Kind::Outage, info.robot, fmt::format("silent for {:.1f} s", info.silent_s), 0, 0, 0, 0});
-          } else if (!p.alive && info.alive) {
+            emit({SyncEvent::Kind::Outage, info.robot, fmt::format("silent for {:.1f} s", info.gone_silent_s), 0, 0, 0, 0});
+          }
+          if (!p.alive && info.alive) {
             if (p.status.outages > 0)
-              emit({SyncEvent::Kind::Recovered, info.robot, fmt::format("back after {:.1f} s; resynchronising", seconds_since(p.gone_at)), 0, 0, 0, 0});
+              emit({SyncEvent::Kind::Recovered, info.robot, fmt::format("back after {:.1f} s; resynchronising", info.last_outage_s), 0, 0, 0, 0});
             p.alive = true;
             p.due = true;
           }
+          p.seen_comebacks = info.comebacks;
           if (!p.alive || !info.state.world_frame_known) continue;
-          // A comeback (a restart) or a change in what it knows: fetch again.
+          // A comeback (a restart, whose store may number its revisions anew): its images are fetched again.
+          if (info.comebacks != p.synced_comebacks) p.images.clear();
+          // A comeback or a change in what it knows: fetch again.
           if (info.comebacks != p.synced_comebacks || info.state.belief_count != p.synced_count || periodic) p.due = true;
           if (p.due && (p.status.failures == 0 || Clock::now() - p.last_try >= options.retry)) {
             p.synced_comebacks = info.comebacks;

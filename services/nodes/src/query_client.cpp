@@ -14,6 +14,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
+#include "refusal.hpp"
 #include "wpca/nodes/query_client.hpp"
 
 namespace wpca::nodes {
@@ -57,7 +58,13 @@ Expected<std::unique_ptr<QueryClient>> QueryClient::create(int domain_id, std::s
   auto impl = std::make_unique<Impl>();
   impl->client_id = client_id.empty() ? fmt::format("wpca-query-{}-{}", ::getpid(), client_counter++) : std::move(client_id);
   auto participant = dds::Participant::create(domain_id, impl->client_id);
-  if (!participant) return participant.error();
+  if (!participant) {
+    // DDS Security refused this member itself: say what its fleet folder knows of it first.
+    if (const auto security = dds::current_security())
+      if (auto local = local_security_problem(security->fleet_dir, dds::security_member("")); !local.empty())
+        return Error{participant.error().code, participant.error().message + ": " + local};
+    return participant.error();
+  }
   impl->participant = std::move(*participant);
   auto w = impl->participant->writer<msg::ShapeQueryRequestPubSubType>(dds::kQueryRequests);
   if (!w) return w.error();
@@ -83,13 +90,16 @@ Expected<QueryReply> QueryClient::query(const std::string& text, const std::stri
     for (const auto& r : impl_->participant->writer_robots(dds::kQueryReplies)) seen += (seen.empty() ? "" : ", ") + r;
     return seen;
   };
+  // Participants DDS Security keeps from this one (issue 22 §5): the likely cause, appended; nothing when there are none.
   auto no_store = [&](const char* what) {
     const std::string seen = stores_seen();
+    const std::string refused = with_refusal_hint(*impl_->participant);
     if (!robot.empty() && !seen.empty())
-      return Error{ErrorCode::NotFound, fmt::format("no belief store of robot '{}' on DDS domain {} (stores seen: {})", robot, domain, seen)};
+      return Error{ErrorCode::NotFound, fmt::format("no belief store of robot '{}' on DDS domain {} (stores seen: {}){}", robot, domain, seen, refused)};
     if (!robot.empty())
-      return Error{ErrorCode::NotFound, fmt::format("no belief store of robot '{}' {} on DDS domain {} within {:.1f} s", robot, what, domain, timeout.count() / 1000.0)};
-    return Error{ErrorCode::NotFound, fmt::format("no belief store {} on DDS domain {} within {:.1f} s", what, domain, timeout.count() / 1000.0)};
+      return Error{ErrorCode::NotFound, fmt::format("no belief store of robot '{}' {} on DDS domain {} within {:.1f} s{}", robot, what, domain,
+                                                    timeout.count() / 1000.0, refused)};
+    return Error{ErrorCode::NotFound, fmt::format("no belief store {} on DDS domain {} within {:.1f} s{}", what, domain, timeout.count() / 1000.0, refused)};
   };
   if (!dds::wait_matched(impl_->requests, 1, remaining()) || !dds::wait_matched(*replies, 1, remaining())) return no_store("answered");
   if (text.size() > 4096) return Error{ErrorCode::Invalid, fmt::format("the query is {} characters long; at most 4096 fit a request", text.size())};
@@ -146,7 +156,8 @@ Expected<QueryReply> QueryClient::query(const std::string& text, const std::stri
     return Error{ErrorCode::NotFound, fmt::format("no authentic reply to the query on DDS domain {} within {:.1f} s ({} claimed another robot than "
                                                   "their writer's partition and were dropped)",
                                                   domain, timeout.count() / 1000.0, impl_->forged - forged_before)};
-  return Error{ErrorCode::NotFound, fmt::format("no reply to the query on DDS domain {} within {:.1f} s", domain, timeout.count() / 1000.0)};
+  return Error{ErrorCode::NotFound, fmt::format("no reply to the query on DDS domain {} within {:.1f} s{}", domain, timeout.count() / 1000.0,
+                                                with_refusal_hint(*impl_->participant))};
 }
 
 }  // namespace wpca::nodes

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,6 +44,10 @@ struct PeerInfo {
   bool alive = false;
   double silent_s = 0.0;        // since its last heartbeat
   int comebacks = 0;            // how often it was gone and came back
+  // The figures of the fleet's own events (FleetEvent::detail), for anyone
+  // who reports the same outage later (FleetSync, blocked in a fetch):
+  double gone_silent_s = 0.0;   // the silence after which it was last declared gone
+  double last_outage_s = 0.0;   // its last outage, from the heartbeat before it to the one after
 };
 
 struct FleetEvent {
@@ -74,12 +79,22 @@ struct ReceivedSet {
   std::vector<beliefs::Belief> beliefs;
   bool world_frame_known = false;  // the peer's world frame: its beliefs are in it
   std::size_t chunks = 0;
-  std::size_t bytes = 0;           // the set's size as sharing::encoded_size counts it, images included
+  std::size_t bytes = 0;           // what crossed the wire: sharing::encoded_size of each belief, and the pixels received
   double seconds = 0.0;            // request to last chunk
   // Fetched without images: the IMAGE2 beliefs whose pixels the peer
   // withheld. They are not in `beliefs` (an IMAGE2 without its pixels is no
   // belief to validate or adopt), only counted here.
   std::size_t images_withheld = 0;
+  // With images: the IMAGE2 pixels that crossed the wire, and those the
+  // peer did not send again because FetchOptions::images_known held them.
+  std::size_t images_received = 0, images_reused = 0;
+};
+
+// The pixels of a peer's IMAGE2 belief that the requester holds from an
+// earlier fetch (FleetSync keeps them per peer).
+struct KnownImage {
+  std::uint32_t revision = 0;
+  std::shared_ptr<const std::vector<std::uint8_t>> rgb;
 };
 
 struct FetchOptions {
@@ -88,6 +103,10 @@ struct FetchOptions {
   std::size_t beliefs_per_chunk = 0;  // 0: the peer's default
   std::size_t window = 0;
   std::chrono::milliseconds timeout{60000};  // the whole transfer
+  // With images: pixels the requester holds, by belief id. The peer does not
+  // send an image again at the revision (and size) given here; fetch puts
+  // these pixels back before validation, so the set is whole either way.
+  std::map<beliefs::BeliefId, KnownImage> images_known;
 };
 
 class FleetNode {
@@ -131,13 +150,16 @@ class FleetNode {
 // adopted (BeliefsNode::adopt). One world frame for the fleet (as after
 // `wpca run --join`): the identity transform with `sigma_m` / `sigma_rad`.
 // A failed fetch is retried after `retry`; the adoption ledger makes a set
-// adopted twice a no-op, so an outage loses and duplicates nothing.
+// adopted twice a no-op, so an outage loses and duplicates nothing. Images
+// (the world-frame image of a real store) are fetched once per revision:
+// the sync keeps each peer's pixels and names them in the next request, and
+// forgets them when the peer restarts.
 struct SyncOptions {
   std::chrono::milliseconds period{10000};
   std::chrono::milliseconds retry{2000};
   double sigma_m = 0.02, sigma_rad = 0.035;  // 2 cm, 2°
   // Small chunks, few in flight: a slow or lossy link keeps carrying heartbeats between them.
-  FetchOptions fetch{"*", false, 50, 2};
+  FetchOptions fetch{"*", true, 50, 2, std::chrono::milliseconds{60000}, {}};
 };
 
 struct SyncEvent {
@@ -146,6 +168,8 @@ struct SyncEvent {
   std::string peer;
   std::string detail;
   std::size_t received = 0, added = 0, merged = 0, skipped = 0;  // Synced
+  std::size_t images_received = 0, images_reused = 0;            // Synced: pixels fetched / held from before
+  std::size_t bytes = 0;                                         // Synced: what crossed the wire (ReceivedSet::bytes)
 };
 [[nodiscard]] const char* sync_event_name(SyncEvent::Kind kind);
 
@@ -153,6 +177,7 @@ struct PeerSyncStatus {
   std::string peer;
   std::size_t syncs = 0, failures = 0, outages = 0;
   std::size_t added = 0, merged = 0;  // over every sync
+  std::size_t images_received = 0, images_reused = 0;
   bool in_sync = false;               // the last fetch was adopted and the peer has not changed since
 };
 

@@ -32,6 +32,10 @@ class QueryClient {
   QueryClient& operator=(const QueryClient&) = delete;
   // Waits for a store (matched endpoints), sends, waits for the reply with
   // this client's id and request id. `robot` empty: the first store to answer.
+  // When none answers and discovery found participants DDS Security keeps
+  // from this one (issue 22 §5: a certificate of another fleet, revoked or
+  // expired; a client without --security on a secured domain), the error
+  // says so and what may be wrong; otherwise it is the plain timeout.
   [[nodiscard]] Expected<QueryReply> query(const std::string& text, const std::string& robot = {},
                                            std::chrono::milliseconds timeout = std::chrono::seconds(10), std::uint32_t max_results = 0);
 
