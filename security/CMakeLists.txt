@@ -18,7 +18,7 @@ configure_file(src/xml_templates.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/generated/x
 
 add_library(wpca_security
   src/fleet_pki.cpp src/crypto.cpp src/documents.cpp src/fleet_folder.cpp src/registry.cpp src/issuing.cpp
-  src/utc_time.cpp "${CMAKE_CURRENT_BINARY_DIR}/generated/xml_templates.cpp")
+  src/utc_time.cpp src/verifying.cpp "${CMAKE_CURRENT_BINARY_DIR}/generated/xml_templates.cpp")
 add_library(wpca::security ALIAS wpca_security)
 target_compile_features(wpca_security PUBLIC cxx_std_20)
 target_include_directories(wpca_security

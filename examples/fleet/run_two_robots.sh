@@ -52,7 +52,10 @@ for _ in $(seq 1200); do
 done
 grep -E "world frame|after [0-9]+ cycles" "$out/alpha.log" || true
 "$wpca" "${security[@]}" fleet --json --wait 5 --domain "$domain" >"$out/fleet.json"
-echo "the fleet: $(grep -c '"robot"' "$out/fleet.json") robot(s) live (see $out/fleet.json)"
+# The entries of the JSON's robots array (a grep for "robot" also counted the
+# certificate's "kind": "robot" under --secure).
+robots=$(python3 -c 'import json, sys; print(len(json.load(open(sys.argv[1]))["robots"]))' "$out/fleet.json" || echo "?")
+echo "the fleet: $robots robot(s) live (see $out/fleet.json)"
 
 echo
 echo "== bravo: joins alpha's world frame from ($bravo_start)"

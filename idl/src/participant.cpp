@@ -66,11 +66,12 @@ std::string security_member(std::string_view robot) {
   return robot.empty() ? std::string(kClientMember) : std::string(robot);
 }
 
-namespace {
 std::optional<Security> current_security() {
   std::scoped_lock lock(g_discovery_mutex);
   return g_security;
 }
+
+namespace {
 
 // The DDS Security properties of Fast DDS 2.9 (its "Security" chapter) for one member's files.
 Expected<eprosima::fastrtps::rtps::PropertyPolicy> security_properties(const Security& security, const std::string& member) {
@@ -163,8 +164,20 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
     std::scoped_lock lock(mutex_);
     const fdds::InstanceHandle_t handle(info.info.m_guid);
-    if (info.status == Status::DISCOVERED_PARTICIPANT) participants_.insert(handle);
-    else if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) participants_.erase(handle);
+    if (info.status == Status::DISCOVERED_PARTICIPANT) {
+      participants_.insert(handle);
+      // A participant with DDS Security announces its identity token in its
+      // SPDP data (DDS Security 1.1 §7.4.1.3: PID_IDENTITY_TOKEN, class id
+      // "DDS:Auth:PKI-DH:1.0" for the builtin plugin); Fast DDS 2.9 parses it
+      // into ParticipantProxyData::identity_token_ whether or not this
+      // participant is secured. Empty: the remote runs without security.
+      announced_[handle] = {announces_security(info.info), std::chrono::steady_clock::now()};
+    } else if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
+      participants_.erase(handle);
+      announced_.erase(handle);
+      refused_.erase(handle);
+      authorized_.erase(handle);
+    }
   }
 #if HAVE_SECURITY
   // With DDS Security a participant is announced (SPDP) before its handshake:
@@ -173,9 +186,41 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
     using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
     std::scoped_lock lock(mutex_);
     const fdds::InstanceHandle_t handle(info.guid);
-    if (info.status == Status::AUTHORIZED_PARTICIPANT) authorized_.insert(handle);
+    if (info.status == Status::AUTHORIZED_PARTICIPANT) {
+      authorized_.insert(handle);
+      refused_.erase(handle);
+    } else if (info.status == Status::UNAUTHORIZED_PARTICIPANT) {
+      refused_.insert(handle);  // its handshake failed (or it has no identity at all): once per GUID
+    }
   }
 #endif
+  // The remote participants discovered and not gone that this one cannot talk
+  // to because of DDS Security (issue 22 §5), by cause.
+  Participant::RefusedPeers refused_peers(std::chrono::steady_clock::duration handshake_grace) const {
+    std::scoped_lock lock(mutex_);
+    Participant::RefusedPeers out;
+    const auto now = std::chrono::steady_clock::now();
+    for (const auto& handle : participants_) {
+      const auto a = announced_.find(handle);
+      const bool remote_secured = a != announced_.end() && a->second.secured;
+      if (!secure) {
+        out.secured_while_we_are_not += remote_secured;
+        continue;
+      }
+      if (authorized_.count(handle)) continue;
+      if (!remote_secured) {
+        ++out.unsecured_while_we_are;
+        continue;
+      }
+      // Refused by our side, or a handshake that got no answer (the remote
+      // refused our certificate: only the side that fails a check learns it).
+      if (refused_.count(handle) || (a != announced_.end() && now - a->second.at >= handshake_grace)) ++out.unauthenticated;
+    }
+    // Refused ones whose discovery this listener missed.
+    for (const auto& handle : refused_)
+      if (!participants_.count(handle)) ++out.unauthenticated;
+    return out;
+  }
   std::size_t participants() const {
     std::scoped_lock lock(mutex_);
     if (!secure) return participants_.size();
@@ -205,7 +250,21 @@ class Participant::WriterPartitions : public fdds::DomainParticipantListener {
     std::string topic;
   };
   std::map<fdds::InstanceHandle_t, Writer> robots_;
-  std::set<fdds::InstanceHandle_t> participants_, authorized_;
+  std::set<fdds::InstanceHandle_t> participants_, authorized_, refused_;
+  struct Announced {
+    bool secured = false;  // its SPDP data carries a DDS Security identity token
+    std::chrono::steady_clock::time_point at;
+  };
+  std::map<fdds::InstanceHandle_t, Announced> announced_;
+
+  static bool announces_security(const eprosima::fastrtps::rtps::ParticipantProxyData& data) {
+#if HAVE_SECURITY
+    return data.identity_token_.class_id().rfind("DDS:Auth:", 0) == 0;
+#else
+    (void)data;
+    return false;
+#endif
+  }
 };
 
 // One DomainParticipant per robot, identity, transport and discovery in a
@@ -232,6 +291,10 @@ std::map<std::string, std::weak_ptr<Participant::Core>> g_cores;
 }  // namespace
 
 std::size_t Participant::discovered_participants() const { return core_->writers->participants(); }
+
+Participant::RefusedPeers Participant::refused_peers(std::chrono::milliseconds handshake_grace) const {
+  return core_->writers->refused_peers(handshake_grace);
+}
 
 std::string Participant::sample_robot(const fdds::SampleInfo& info) const {
   // A writer of this participant (the robot's own): its partition is ours.
@@ -369,6 +432,7 @@ Expected<std::unique_ptr<Participant>> Participant::create(int domain_id, const 
     sub_qos.partition().push_back(partition_of(options.robot).c_str());
   }
   p->member_ = member;
+  if (security) p->fleet_dir_ = security->fleet_dir;
   p->publisher_ = p->participant_->create_publisher(pub_qos);
   p->subscriber_ = p->participant_->create_subscriber(sub_qos);
   if (!p->publisher_ || !p->subscriber_) return Error{ErrorCode::Io, "cannot create a DDS publisher or subscriber"};

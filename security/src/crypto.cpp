@@ -13,6 +13,7 @@
 #include <openssl/pkcs7.h>
 #include <openssl/x509v3.h>
 
+#include <algorithm>
 #include <ctime>
 
 namespace wpca::security::detail {
@@ -197,6 +198,73 @@ Expected<std::string> smime_sign(std::string_view text, X509* signer, EVP_PKEY* 
   if (!p7) return crypto_error("cannot sign");
   BioPtr out(BIO_new(BIO_s_mem()));
   if (!out || SMIME_write_PKCS7(out.get(), p7.get(), in.get(), kFlags) != 1) return crypto_error("cannot write S/MIME");
+  return bio_text(out.get());
+}
+
+namespace {
+
+// Collects every error into the vector in the context's app data and lets the verifier go on.
+int collect_errors(int ok, X509_STORE_CTX* ctx) {
+  if (ok == 1) return 1;
+  auto* errors = static_cast<std::vector<VerifyError>*>(X509_STORE_CTX_get_app_data(ctx));
+  const VerifyError e{X509_STORE_CTX_get_error(ctx), X509_STORE_CTX_get_error_depth(ctx)};
+  if (errors != nullptr && std::none_of(errors->begin(), errors->end(), [&](const VerifyError& seen) {
+        return seen.code == e.code && seen.depth == e.depth;
+      })) {
+    errors->push_back(e);
+  }
+  return 1;
+}
+
+// A store whose only trust anchor is `ca`.
+Expected<StorePtr> store_of(X509* ca) {
+  StorePtr store(X509_STORE_new());
+  if (!store || X509_STORE_add_cert(store.get(), ca) != 1) return crypto_error("cannot set up a certificate store");
+  return store;
+}
+
+}  // namespace
+
+Expected<std::vector<VerifyError>> verify_certificate(X509* cert, X509* ca) {
+  auto store = store_of(ca);
+  if (!store) return store.error();
+  StoreCtxPtr ctx(X509_STORE_CTX_new());
+  std::vector<VerifyError> errors;
+  if (!ctx || X509_STORE_CTX_init(ctx.get(), store->get(), cert, nullptr) != 1 ||
+      X509_STORE_CTX_set_app_data(ctx.get(), &errors) != 1) {
+    return crypto_error("cannot set up the certificate verifier");
+  }
+  X509_STORE_CTX_set_verify_cb(ctx.get(), collect_errors);
+  const int ok = X509_verify_cert(ctx.get());
+  ERR_clear_error();
+  // ok 1 with errors: the callback let the verifier go on. ok <= 0 without one: it could not run.
+  if (ok != 1 && errors.empty()) {
+    const int code = X509_STORE_CTX_get_error(ctx.get());
+    errors.push_back({code == X509_V_OK ? X509_V_ERR_UNSPECIFIED : code, X509_STORE_CTX_get_error_depth(ctx.get())});
+  }
+  return errors;
+}
+
+std::string verify_error_text(int code) { return X509_verify_cert_error_string(code); }
+
+bool is_revoked(X509_CRL* crl, X509* cert) {
+  X509_REVOKED* entry = nullptr;
+  return X509_CRL_get0_by_cert(crl, &entry, cert) == 1;
+}
+
+Expected<std::string> smime_verify(std::string_view smime, X509* ca) {
+  auto store = store_of(ca);
+  if (!store) return store.error();
+  BioPtr in = memory_bio(smime);
+  BIO* content_raw = nullptr;
+  Pkcs7Ptr p7(in ? SMIME_read_PKCS7(in.get(), &content_raw) : nullptr);
+  BioPtr content(content_raw);
+  if (!p7) return Error{ErrorCode::Parse, fmt::format("not S/MIME ({})", openssl_error())};
+  BioPtr out(BIO_new(BIO_s_mem()));
+  if (!out) return crypto_error("cannot allocate a buffer");
+  if (PKCS7_verify(p7.get(), nullptr, store->get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
+    return Error{ErrorCode::Invalid, openssl_error()};
+  }
   return bio_text(out.get());
 }
 

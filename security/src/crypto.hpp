@@ -42,6 +42,8 @@ using IntPtr = std::unique_ptr<ASN1_INTEGER, Deleter<ASN1_INTEGER_free>>;
 using TimePtr = std::unique_ptr<ASN1_TIME, Deleter<ASN1_TIME_free>>;
 using BnPtr = std::unique_ptr<BIGNUM, Deleter<BN_free>>;
 using Pkcs7Ptr = std::unique_ptr<PKCS7, Deleter<PKCS7_free>>;
+using StorePtr = std::unique_ptr<X509_STORE, Deleter<X509_STORE_free>>;
+using StoreCtxPtr = std::unique_ptr<X509_STORE_CTX, Deleter<X509_STORE_CTX_free>>;
 using OsslString = std::unique_ptr<char, Deleter<free_openssl_string>>;
 
 // The reasons on OpenSSL's error queue (emptied), "; "-separated.
@@ -85,5 +87,27 @@ struct Revocation {
 // Clear-signed (detached) S/MIME with a text/plain part, as
 // `openssl smime -sign -text -in FILE -signer CERT -inkey KEY` writes it.
 [[nodiscard]] Expected<std::string> smime_sign(std::string_view text, X509* signer, EVP_PKEY* key);
+
+// The checks of `wpca fleet list --verify` (issue 22 §5), OpenSSL's verifiers only.
+
+// One error of X509_verify_cert: an X509_V_ERR_* code, and where in the chain
+// (0: the certificate itself, 1: its issuer).
+struct VerifyError {
+  int code = 0;
+  int depth = 0;
+};
+// X509_verify_cert of `cert` with `ca` as the only trust anchor (no CRL: the
+// caller checks revocation with is_revoked). The verifier goes on after an
+// error, so every error is listed, each once; empty: verified (chain,
+// signatures, validity dates now). Fails only when OpenSSL cannot run it.
+[[nodiscard]] Expected<std::vector<VerifyError>> verify_certificate(X509* cert, X509* ca);
+// X509_verify_cert_error_string of `code`.
+[[nodiscard]] std::string verify_error_text(int code);
+// Whether `crl` lists `cert` (its serial, for its issuer): X509_CRL_get0_by_cert.
+[[nodiscard]] bool is_revoked(X509_CRL* crl, X509* cert);
+// PKCS7_verify of a clear-signed S/MIME document against `ca` as the only
+// trust anchor, with PKCS7_TEXT, as Fast DDS checks governance and
+// permissions: the signed text, or an Invalid error with OpenSSL's reasons.
+[[nodiscard]] Expected<std::string> smime_verify(std::string_view smime, X509* ca);
 
 }  // namespace wpca::security::detail

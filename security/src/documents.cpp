@@ -28,6 +28,16 @@ std::string xml_escape(std::string_view text) {
   return out;
 }
 
+std::optional<std::string> permissions_subject(std::string_view xml) {
+  constexpr std::string_view kOpen = "<subject_name>", kClose = "</subject_name>";
+  const auto begin = xml.find(kOpen);
+  if (begin == std::string_view::npos) return std::nullopt;
+  const auto from = begin + kOpen.size();
+  const auto end = xml.find(kClose, from);
+  if (end == std::string_view::npos) return std::nullopt;
+  return std::string(xml.substr(from, end - from));
+}
+
 std::string permissions_xml(const MemberInfo& m) {
   const std::string name = xml_escape(m.name);
   std::string rules = m.kind == MemberKind::Robot ? fmt::format(fmt::runtime(templates::kRobotPublish), fmt::arg("name", name))

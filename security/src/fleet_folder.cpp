@@ -26,6 +26,11 @@ Error fleet_error(ErrorCode code, const fs::path& dir, std::string_view what) {
   return Error{code, fmt::format("fleet '{}': {}", dir.string(), what)};
 }
 
+std::string error_what(const Error& error, const fs::path& dir) {
+  const std::string prefix = fmt::format("fleet '{}': ", dir.string());
+  return error.message.starts_with(prefix) ? error.message.substr(prefix.size()) : error.message;
+}
+
 std::string errno_text(int error) { return std::strerror(error); }
 
 

@@ -20,6 +20,8 @@ using Clock = std::chrono::system_clock;
 
 // "fleet 'DIR': what".
 [[nodiscard]] Error fleet_error(ErrorCode code, const fs::path& dir, std::string_view what);
+// The `what` of an error fleet_error(code, dir, what) made, else the whole message.
+[[nodiscard]] std::string error_what(const Error& error, const fs::path& dir);
 [[nodiscard]] std::string errno_text(int error);
 
 // An owned file descriptor, closed on destruction.

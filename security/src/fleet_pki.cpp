@@ -6,12 +6,14 @@
 //   registry.cpp      fleet.json and the checks of names
 //   issuing.cpp       the CA read back, new CAs, a member's documents on disk
 //   utc_time.cpp      the UTC times of fleet.json and the permissions
+//   verifying.cpp     the folder checked on disk against fleet.json (--verify)
 // Files are written to a temporary name and renamed; the registry
 // (fleet.json) is written last.
 #include "wpca/security/fleet_pki.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <utility>
 
@@ -20,6 +22,7 @@
 #include "issuing.hpp"
 #include "registry.hpp"
 #include "utc_time.hpp"
+#include "verifying.hpp"
 
 namespace wpca::security {
 
@@ -193,6 +196,28 @@ Expected<std::vector<MemberInfo>> list_members(const std::filesystem::path& dir)
   auto reg = load_registry(*root);
   if (!reg) return reg.error();
   return std::move(reg->members);
+}
+
+bool FleetVerification::verified() const {
+  return problems.empty() &&
+         std::all_of(members.begin(), members.end(), [](const MemberVerification& m) { return m.verified(); });
+}
+
+Expected<FleetVerification> verify_members(const std::filesystem::path& dir) {
+  auto root = existing_folder(dir);
+  if (!root) return root.error();
+  auto lock = lock_folder(*root, false);
+  if (!lock) return lock.error();
+  auto reg = load_registry(*root);
+  if (!reg) return reg.error();
+  const FleetTrust trust = check_fleet_files(*root);
+  FleetVerification out;
+  out.problems = trust.problems;
+  for (auto& m : reg->members) {
+    auto problems = check_member(*root, trust, m);
+    out.members.push_back({std::move(m), std::move(problems)});
+  }
+  return out;
 }
 
 Expected<MemberFiles> member_files(const std::filesystem::path& dir, std::string_view name) {

@@ -27,6 +27,15 @@ Expected<X509Ptr> parse_certificate(const fs::path& dir, const fs::path& rel, co
   return cert;
 }
 
+Expected<PkeyPtr> parse_private_key(const fs::path& dir, const fs::path& rel, const std::string& text) {
+  BioPtr bio = memory_bio(text);
+  PkeyPtr key(bio ? PEM_read_bio_PrivateKey(bio.get(), nullptr, nullptr, nullptr) : nullptr);
+  if (!key)
+    return fleet_error(ErrorCode::Parse, dir,
+                       fmt::format("{} is not a PEM private key ({})", rel.string(), openssl_error()));
+  return key;
+}
+
 Expected<Ca> load_ca(const fs::path& dir) {
   auto cert_text = read_file(dir, "ca.pem");
   if (!cert_text) return cert_text.error();
@@ -34,10 +43,9 @@ Expected<Ca> load_ca(const fs::path& dir) {
   if (!cert) return cert.error();
   auto key_text = read_file(dir, "ca.key.pem");
   if (!key_text) return key_text.error();
-  BioPtr bio = memory_bio(*key_text);
-  PkeyPtr key(bio ? PEM_read_bio_PrivateKey(bio.get(), nullptr, nullptr, nullptr) : nullptr);
-  if (!key)
-    return fleet_error(ErrorCode::Parse, dir, fmt::format("ca.key.pem is not a PEM private key ({})", openssl_error()));
+  auto parsed_key = parse_private_key(dir, "ca.key.pem", *key_text);
+  if (!parsed_key) return parsed_key.error();
+  PkeyPtr key = std::move(*parsed_key);
   if (X509_check_private_key(cert->get(), key.get()) != 1) {
     ERR_clear_error();
     return fleet_error(ErrorCode::Invalid, dir, "ca.key.pem is not the key of ca.pem");
@@ -47,16 +55,23 @@ Expected<Ca> load_ca(const fs::path& dir) {
   return Ca{std::move(*cert), std::move(key), *not_after};
 }
 
-Expected<std::uint64_t> crl_number(const fs::path& dir, const Ca& ca) {
+Expected<CrlPtr> load_crl(const fs::path& dir, X509* ca) {
   auto text = read_file(dir, "crl.pem");
   if (!text) return text.error();
   BioPtr bio = memory_bio(*text);
   CrlPtr crl(bio ? PEM_read_bio_X509_CRL(bio.get(), nullptr, nullptr, nullptr) : nullptr);
   if (!crl) return fleet_error(ErrorCode::Parse, dir, fmt::format("crl.pem is not a PEM CRL ({})", openssl_error()));
-  if (X509_CRL_verify(crl.get(), X509_get0_pubkey(ca.cert.get())) != 1) {
+  if (X509_CRL_verify(crl.get(), X509_get0_pubkey(ca)) != 1) {
     ERR_clear_error();
     return fleet_error(ErrorCode::Invalid, dir, "crl.pem is not signed by ca.pem");
   }
+  return crl;
+}
+
+Expected<std::uint64_t> crl_number(const fs::path& dir, const Ca& ca) {
+  auto loaded = load_crl(dir, ca.cert.get());
+  if (!loaded) return loaded.error();
+  const CrlPtr& crl = *loaded;
   IntPtr number(static_cast<ASN1_INTEGER*>(X509_CRL_get_ext_d2i(crl.get(), NID_crl_number, nullptr, nullptr)));
   std::uint64_t value = 0;
   if (!number || ASN1_INTEGER_get_uint64(&value, number.get()) != 1) {

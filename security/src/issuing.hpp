@@ -27,8 +27,12 @@ struct Ca {
   Clock::time_point not_after;
 };
 
+// PEM text of the file DIR/REL; the error names REL.
 [[nodiscard]] Expected<X509Ptr> parse_certificate(const fs::path& dir, const fs::path& rel, const std::string& text);
+[[nodiscard]] Expected<PkeyPtr> parse_private_key(const fs::path& dir, const fs::path& rel, const std::string& text);
 [[nodiscard]] Expected<Ca> load_ca(const fs::path& dir);
+// crl.pem, which must be signed by `ca`.
+[[nodiscard]] Expected<CrlPtr> load_crl(const fs::path& dir, X509* ca);
 // The CRL number of crl.pem, which must be signed by the CA.
 [[nodiscard]] Expected<std::uint64_t> crl_number(const fs::path& dir, const Ca& ca);
 

@@ -6,6 +6,8 @@
 // of loopback (an AF_PACKET socket, so root, as run/fleet_wire) holds only
 // protected submessages and none of the plaintext, which it does find
 // without security. Each test has its own domain id (rule 6), 170..179.
+// Refused participants (issue 22 §5): a query client that DDS Security keeps
+// from a belief store is told why, not only that nobody answered (195..198).
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
@@ -31,8 +33,12 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include "wpca/beliefs/persistence.hpp"
+#include "wpca/beliefs/store.hpp"
 #include "wpca/dds/participant.hpp"
 #include "wpca/msg/wpcaPubSubTypes.h"
+#include "wpca/nodes/beliefs_node.hpp"
+#include "wpca/nodes/query_client.hpp"
 #include "wpca/security/fleet_pki.hpp"
 
 namespace {
@@ -504,6 +510,147 @@ TEST_F(DdsSecurity, UnknownMemberIsAnErrorNamingIt) {
   wpca::dds::set_security(std::nullopt);
   ASSERT_FALSE(p);
   EXPECT_NE(p.error().message.find("nobody"), std::string::npos) << p.error().message;
+}
+
+// Issue 22 §5: a belief store of the fleet in dir_ (robot alpha), and query
+// clients that DDS Security keeps from it. The store's participant is made
+// with its fleet's security; every client with its own (set_security holds
+// for participants created afterwards, so each is set just before).
+class RefusedPeers : public DdsSecurity {
+ protected:
+  void SetUp() override {
+    DdsSecurity::SetUp();
+    wpca::security::IssueOptions client;
+    client.kind = wpca::security::MemberKind::Client;
+    ASSERT_TRUE(wpca::security::add_member(dir_, wpca::dds::kClientMember, client));  // as `wpca fleet init` does
+  }
+  void TearDown() override {
+    for (const auto& d : extra_dirs_) fs::remove_all(d);
+    DdsSecurity::TearDown();
+  }
+  std::unique_ptr<wpca::nodes::BeliefsNode> start_store(int domain) {
+    wpca::dds::set_security(fleet_security(dir_));
+    auto node = wpca::nodes::BeliefsNode::start({domain, "alpha"}, std::make_unique<wpca::beliefs::BeliefStore>("alpha"), nullptr);
+    wpca::dds::set_security(std::nullopt);
+    EXPECT_TRUE(node) << (node ? "" : node.error().message);
+    return node ? std::move(*node) : nullptr;
+  }
+  static wpca::Expected<std::unique_ptr<wpca::nodes::QueryClient>> client(int domain, std::optional<wpca::dds::Security> security) {
+    wpca::dds::set_security(std::move(security));
+    auto c = wpca::nodes::QueryClient::create(domain);
+    wpca::dds::set_security(std::nullopt);
+    return c;
+  }
+  // A folder of its own, removed at the end of the test.
+  fs::path extra_dir(const std::string& suffix) {
+    extra_dirs_.push_back(dir_.string() + "_" + suffix);
+    fs::remove_all(extra_dirs_.back());
+    return extra_dirs_.back();
+  }
+  static bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+  std::vector<fs::path> extra_dirs_;
+};
+
+TEST_F(RefusedPeers, ClientOfAnotherFleetIsToldItsAuthenticationWasRefused) {
+  constexpr int kDomain = 195;
+  auto store = start_store(kDomain);
+  ASSERT_TRUE(store);
+  {
+    // The control: the fleet's own client gets its answer from this store.
+    auto member = client(kDomain, fleet_security(dir_));
+    ASSERT_TRUE(member) << member.error().message;
+    auto reply = (*member)->query("*", "", 10s);
+    ASSERT_TRUE(reply) << reply.error().message;
+    EXPECT_EQ(reply->robot, "alpha");
+  }
+  // Another fleet (another CA) with a client of the same name.
+  const fs::path other = extra_dir("other_fleet");
+  ASSERT_TRUE(wpca::security::init_fleet(other, {"otherfleet"}));
+  wpca::security::IssueOptions kind;
+  kind.kind = wpca::security::MemberKind::Client;
+  ASSERT_TRUE(wpca::security::add_member(other, wpca::dds::kClientMember, kind));
+  auto outsider = client(kDomain, fleet_security(other));
+  ASSERT_TRUE(outsider) << outsider.error().message;
+  auto reply = (*outsider)->query("*", "", 5s);
+  ASSERT_FALSE(reply) << "a client of another fleet got an answer";
+  const std::string& message = reply.error().message;
+  std::cout << "another fleet: " << message << "\n";
+  EXPECT_TRUE(has(message, "no belief store answered on DDS domain 195 within 5.0 s; ")) << message;
+  EXPECT_TRUE(has(message, "discovery found 1 participant(s) that refused this one's authentication as member 'operator' of fleet " +
+                               other.string()))
+      << message;
+  EXPECT_TRUE(has(message, "may be from another fleet (another CA), revoked (a newer crl.pem than this folder's), or expired")) << message;
+  EXPECT_FALSE(has(message, "is revoked")) << "its own folder does not revoke it: " << message;
+}
+
+TEST_F(RefusedPeers, ClientWithoutSecurityIsToldTheFleetUsesIt) {
+  constexpr int kDomain = 196;
+  auto store = start_store(kDomain);
+  ASSERT_TRUE(store);
+  auto plain = client(kDomain, std::nullopt);
+  ASSERT_TRUE(plain) << plain.error().message;
+  auto reply = (*plain)->query("*", "", 5s);
+  ASSERT_FALSE(reply) << "a client without DDS Security got an answer from a secured store";
+  const std::string& message = reply.error().message;
+  std::cout << "without security: " << message << "\n";
+  EXPECT_TRUE(has(message, "no belief store answered on DDS domain 196 within 5.0 s; ")) << message;
+  EXPECT_TRUE(has(message, "1 participant(s) on this domain use DDS Security: run with --security DIR (a fleet folder from `wpca fleet init`/`add`)"))
+      << message;
+  EXPECT_FALSE(has(message, "refused")) << message;
+}
+
+TEST_F(RefusedPeers, RevokedClientIsToldItIsRevoked) {
+  constexpr int kDomain = 197;
+  wpca::security::IssueOptions kind;
+  kind.kind = wpca::security::MemberKind::Client;
+  ASSERT_TRUE(wpca::security::add_member(dir_, "viewer", kind));
+  const fs::path stolen = extra_dir("stolen");  // the folder as it was before the revocation
+  fs::copy(dir_, stolen, fs::copy_options::recursive);
+  ASSERT_TRUE(wpca::security::revoke_member(dir_, "viewer"));
+  const auto serial = [&] {
+    auto members = wpca::security::list_members(dir_);
+    for (const auto& m : members ? *members : std::vector<wpca::security::MemberInfo>{})
+      if (m.name == "viewer") return m.serial;
+    return std::string("?");
+  }();
+  // Revoked in its own crl.pem: Fast DDS refuses to create it, and the error says it is revoked (its serial in crl.pem).
+  auto revoked = client(kDomain, fleet_security(dir_, "viewer"));
+  ASSERT_FALSE(revoked) << "a client revoked in its own crl.pem was created";
+  std::cout << "revoked here: " << revoked.error().message << "\n";
+  EXPECT_TRUE(has(revoked.error().message, "DDS Security refused member 'viewer'")) << revoked.error().message;
+  EXPECT_TRUE(has(revoked.error().message, "this member 'viewer' of fleet " + dir_.string() + " is revoked")) << revoked.error().message;
+  EXPECT_TRUE(has(revoked.error().message, "(its serial " + serial + " is in the fleet's crl.pem)")) << revoked.error().message;
+
+  // With the folder from before its revocation it gets created, and the store (holding the new crl.pem) refuses it:
+  // the error names the refusal, revocation by a newer crl.pem among the causes.
+  auto store = start_store(kDomain);
+  ASSERT_TRUE(store);
+  auto old = client(kDomain, fleet_security(stolen, "viewer"));
+  ASSERT_TRUE(old) << old.error().message;
+  auto reply = (*old)->query("*", "", 5s);
+  ASSERT_FALSE(reply) << "a revoked client got an answer";
+  std::cout << "revoked elsewhere: " << reply.error().message << "\n";
+  EXPECT_TRUE(has(reply.error().message, "participant(s) that refused this one's authentication as member 'viewer'")) << reply.error().message;
+  EXPECT_TRUE(has(reply.error().message, "revoked (a newer crl.pem than this folder's)")) << reply.error().message;
+}
+
+TEST_F(RefusedPeers, NobodyRunningIsThePlainMessage) {
+  constexpr int kDomain = 198;
+  {
+    auto plain = client(kDomain, std::nullopt);
+    ASSERT_TRUE(plain) << plain.error().message;
+    auto reply = (*plain)->query("*", "", 2s);
+    ASSERT_FALSE(reply);
+    EXPECT_EQ(reply.error().message, "no belief store answered on DDS domain 198 within 2.0 s");
+  }
+  {
+    auto member = client(kDomain, fleet_security(dir_));
+    ASSERT_TRUE(member) << member.error().message;
+    auto reply = (*member)->query("*", "", 2s);
+    ASSERT_FALSE(reply);
+    EXPECT_EQ(reply.error().message, "no belief store answered on DDS domain 198 within 2.0 s") << "with DDS Security on and nobody refused";
+  }
 }
 
 }  // namespace

@@ -21,6 +21,9 @@ grep -q "DDS Security on: fleet" "$tmp/fleet/bravo.log" && ok "bravo ran with DD
 grep -q "world-frame match against 'alpha': accepted" "$tmp/example.log" && ok "bravo accepted alpha's corner by correlation" \
   || fail "bravo accepted no corner: $(grep 'world-frame match against' "$tmp/example.log")"
 grep -q "adopted the belief set of 'alpha'" "$tmp/example.log" && ok "bravo adopted alpha's beliefs over the secure fleet" || fail "bravo adopted nothing"
+# Only alpha runs when the observer looks: one robot, though its certificate says "kind": "robot" too.
+line=$(grep -m1 "^the fleet: " "$tmp/example.log")
+[[ $line == "the fleet: 1 robot(s) live"* ]] && ok "the example counted 1 live robot" || fail "the example's robot count: '${line:-no line}'"
 python3 - "$tmp/fleet/fleet.json" <<'PY' && ok "the operator's observer saw alpha and its certificate expiry" || fail "wpca fleet --json with --security: $(head -c 400 "$tmp/fleet/fleet.json")"
 import json, sys
 doc = json.load(open(sys.argv[1]))

@@ -15,7 +15,9 @@
 #include <openssl/x509v3.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
+#include <initializer_list>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -26,6 +28,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 namespace fs = std::filesystem;
@@ -183,6 +186,36 @@ std::string xml_time(const ASN1_TIME* t) {
 fs::perms permissions_of(const fs::path& p) { return fs::status(p).permissions() & fs::perms::mask; }
 constexpr fs::perms kOwnerReadWrite = fs::perms::owner_read | fs::perms::owner_write;
 
+// One bit of the byte at the first `marker` in `path` flipped (the file must hold it).
+void flip_byte_at(const fs::path& path, const std::string& marker) {
+  std::string bytes = read(path);
+  const auto at = bytes.find(marker);
+  ASSERT_NE(at, std::string::npos) << marker << " not in " << path;
+  bytes[at] = static_cast<char>(bytes[at] ^ 0x01);
+  write(path, bytes);
+}
+
+std::string joined(const std::vector<std::string>& problems) {
+  std::string out;
+  for (const auto& p : problems) out += "[" + p + "] ";
+  return out;
+}
+
+// The problems of member `name` in `v` (a test failure when it is not listed).
+std::vector<std::string> problems_of(const sec::FleetVerification& v, const std::string& name) {
+  for (const auto& m : v.members)
+    if (m.member.name == name) return m.problems;
+  ADD_FAILURE() << "no member " << name << " in the verification";
+  return {"<not listed>"};
+}
+
+// Whether one problem holds every one of `parts`.
+bool has_problem(const std::vector<std::string>& problems, std::initializer_list<std::string> parts) {
+  return std::any_of(problems.begin(), problems.end(), [&](const std::string& p) {
+    return std::all_of(parts.begin(), parts.end(), [&](const std::string& part) { return p.find(part) != std::string::npos; });
+  });
+}
+
 class FleetPki : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -213,6 +246,13 @@ class FleetPki : public ::testing::Test {
     return member ? *member : sec::MemberInfo{};
   }
   fs::path member(const std::string& name, const std::string& file) const { return dir_ / "members" / name / file; }
+
+  // verify_members(dir_), which must run (its problems are in the result).
+  sec::FleetVerification verified() {
+    auto v = sec::verify_members(dir_);
+    EXPECT_TRUE(v.has_value()) << v.error().message;
+    return v ? *v : sec::FleetVerification{};
+  }
 
   fs::path root_;
   fs::path dir_;
@@ -524,6 +564,162 @@ TEST_F(FleetPki, OutsiderDoesNotVerifyAgainstTheFleetCa) {
   EXPECT_NE(openssl_verify(dir_, files->certificate).status, 0);
   EXPECT_FALSE(pkcs7_verified_text(dir_ / "ca.pem", files->permissions).has_value());
   EXPECT_FALSE(pkcs7_verified_text(dir_ / "ca.pem", files->governance).has_value());
+}
+
+// --- verify: the files on disk against fleet.json (issue 22 §5) -----------------
+
+TEST_F(FleetPki, VerifyFreshFleetIsCleanEvenWithoutTheCaKey) {
+  init();
+  add("robot1");
+  add("robot2");
+  add("viewer", sec::MemberKind::Client);
+  auto v = verified();
+  EXPECT_TRUE(v.problems.empty()) << joined(v.problems);
+  ASSERT_EQ(v.members.size(), 3U);
+  EXPECT_EQ(v.members[0].member.name, "robot1");
+  EXPECT_EQ(v.members[2].member.name, "viewer");
+  for (const auto& m : v.members) EXPECT_TRUE(m.verified()) << m.member.name << ": " << joined(m.problems);
+  EXPECT_TRUE(v.verified());
+
+  // A robot's copy of the folder has no CA key: verification reads public files only.
+  fs::remove(dir_ / "ca.key.pem");
+  v = verified();
+  EXPECT_TRUE(v.verified()) << joined(v.problems) << joined(problems_of(v, "robot1"));
+}
+
+TEST_F(FleetPki, VerifyCertificateFromAnotherFleetIsReportedForThatMemberOnly) {
+  init();
+  add("robot1");
+  add("robot2");
+  // A second fleet with the same name: its robot1 has the same subject and serial, another CA.
+  sec::InitOptions options;
+  options.fleet_name = "testfleet";
+  const fs::path other = root_ / "other";
+  ASSERT_TRUE(sec::init_fleet(other, options).has_value());
+  ASSERT_TRUE(sec::add_member(other, "robot1", sec::IssueOptions{}).has_value());
+  fs::copy_file(other / "members" / "robot1" / "cert.pem", member("robot1", "cert.pem"), fs::copy_options::overwrite_existing);
+  // The oracle agrees that the fleet's CA did not sign it.
+  ASSERT_NE(verify(dir_ / "ca.pem", dir_ / "crl.pem", member("robot1", "cert.pem")), X509_V_OK);
+
+  const auto v = verified();
+  const auto robot1 = problems_of(v, "robot1");
+  EXPECT_TRUE(has_problem(robot1, {"members/robot1/cert.pem", "is not signed by the fleet CA in ca.pem"})) << joined(robot1);
+  // Its key is robot1's real key, not the key of the foreign certificate.
+  EXPECT_TRUE(has_problem(robot1, {"members/robot1/key.pem", "is not the private key of members/robot1/cert.pem"}))
+      << joined(robot1);
+  EXPECT_EQ(robot1.size(), 2U) << joined(robot1);
+  EXPECT_TRUE(problems_of(v, "robot2").empty()) << joined(problems_of(v, "robot2"));
+  EXPECT_TRUE(v.problems.empty()) << joined(v.problems);
+  EXPECT_FALSE(v.verified());
+}
+
+TEST_F(FleetPki, VerifyKeyReplacedByAnotherMembersKeyIsReportedForThatMemberOnly) {
+  init();
+  add("robot1");
+  add("robot2");
+  fs::copy_file(member("robot2", "key.pem"), member("robot1", "key.pem"), fs::copy_options::overwrite_existing);
+  const auto v = verified();
+  const auto robot1 = problems_of(v, "robot1");
+  ASSERT_EQ(robot1.size(), 1U) << joined(robot1);
+  EXPECT_TRUE(has_problem(robot1, {"members/robot1/key.pem", "is not the private key of members/robot1/cert.pem"}))
+      << joined(robot1);
+  EXPECT_TRUE(problems_of(v, "robot2").empty()) << joined(problems_of(v, "robot2"));
+  EXPECT_TRUE(v.problems.empty()) << joined(v.problems);
+}
+
+TEST_F(FleetPki, VerifyPermissionsWithAByteFlippedIsReportedForThatMemberOnly) {
+  init();
+  add("robot1");
+  add("robot2");
+  flip_byte_at(member("robot1", "permissions.p7s"), "DENY");  // in the signed text: <default>EENY</default>
+  ASSERT_FALSE(pkcs7_verified_text(dir_ / "ca.pem", member("robot1", "permissions.p7s")).has_value());  // the oracle agrees
+  const auto v = verified();
+  const auto robot1 = problems_of(v, "robot1");
+  ASSERT_EQ(robot1.size(), 1U) << joined(robot1);
+  EXPECT_TRUE(has_problem(robot1, {"members/robot1/permissions.p7s", "does not verify as signed by the fleet CA"}))
+      << joined(robot1);
+  EXPECT_TRUE(problems_of(v, "robot2").empty()) << joined(problems_of(v, "robot2"));
+  EXPECT_TRUE(v.problems.empty()) << joined(v.problems);
+}
+
+TEST_F(FleetPki, VerifyPermissionsSignedForAnotherSubjectAreReported) {
+  init();
+  add("robot1");
+  add("robot2");
+  // Signed by the CA, so PKCS7_verify accepts it, but it grants robot2's subject.
+  fs::copy_file(member("robot2", "permissions.p7s"), member("robot1", "permissions.p7s"), fs::copy_options::overwrite_existing);
+  const auto v = verified();
+  const auto robot1 = problems_of(v, "robot1");
+  ASSERT_EQ(robot1.size(), 1U) << joined(robot1);
+  EXPECT_TRUE(has_problem(robot1, {"members/robot1/permissions.p7s", "O=WPCA fleet testfleet,CN=robot2",
+                                   "O=WPCA fleet testfleet,CN=robot1", "members/robot1/cert.pem"}))
+      << joined(robot1);
+  EXPECT_TRUE(problems_of(v, "robot2").empty()) << joined(problems_of(v, "robot2"));
+}
+
+TEST_F(FleetPki, VerifyRevokedMemberIsAProblemForThatMemberOnly) {
+  init();
+  const auto robot1 = add("robot1");
+  add("robot2");
+  ASSERT_TRUE(sec::revoke_member(dir_, "robot1").has_value());
+  const auto v = verified();
+  const auto problems = problems_of(v, "robot1");
+  ASSERT_EQ(problems.size(), 1U) << joined(problems);
+  EXPECT_TRUE(has_problem(problems, {"members/robot1/cert.pem", "is revoked", "crl.pem", robot1.serial})) << joined(problems);
+  EXPECT_TRUE(problems_of(v, "robot2").empty()) << joined(problems_of(v, "robot2"));
+  EXPECT_TRUE(v.problems.empty()) << joined(v.problems);  // the re-signed CRL is the CA's
+  EXPECT_FALSE(v.verified());
+}
+
+TEST_F(FleetPki, VerifyTamperedGovernanceIsAFleetProblemNoMembers) {
+  init();
+  add("robot1");
+  add("robot2");
+  flip_byte_at(dir_ / "governance.p7s", "ENCRYPT");
+  ASSERT_FALSE(pkcs7_verified_text(dir_ / "ca.pem", dir_ / "governance.p7s").has_value());  // the oracle agrees
+  const auto v = verified();
+  ASSERT_EQ(v.problems.size(), 1U) << joined(v.problems);
+  EXPECT_TRUE(has_problem(v.problems, {"governance.p7s", "does not verify as signed by the fleet CA"})) << joined(v.problems);
+  for (const auto& m : v.members) EXPECT_TRUE(m.verified()) << m.member.name << ": " << joined(m.problems);
+  EXPECT_FALSE(v.verified());
+}
+
+TEST_F(FleetPki, VerifyCrlOfAnotherCaIsAFleetProblemAndLeavesRevocationUnchecked) {
+  init();
+  add("robot1");
+  const fs::path other = root_ / "other";
+  ASSERT_TRUE(sec::init_fleet(other, sec::InitOptions{}).has_value());
+  fs::copy_file(other / "crl.pem", dir_ / "crl.pem", fs::copy_options::overwrite_existing);
+  const auto v = verified();
+  EXPECT_TRUE(has_problem(v.problems, {"crl.pem is not signed by ca.pem"})) << joined(v.problems);
+  const auto robot1 = problems_of(v, "robot1");
+  ASSERT_EQ(robot1.size(), 1U) << joined(robot1);
+  EXPECT_TRUE(has_problem(robot1, {"members/robot1/cert.pem", "revocation not checked", "crl.pem"})) << joined(robot1);
+}
+
+TEST_F(FleetPki, VerifyExpiredCertificateAndMissingKeyAreNamed) {
+  init();
+  sec::IssueOptions options;
+  options.not_before = Clock::now() - std::chrono::hours(24 * 10);
+  options.not_after = Clock::now() - std::chrono::hours(24);
+  auto old = sec::add_member(dir_, "old", options);
+  ASSERT_TRUE(old.has_value()) << old.error().message;
+  add("robot1");
+  fs::remove(member("robot1", "key.pem"));
+  const auto v = verified();
+  const auto expired = problems_of(v, "old");
+  ASSERT_EQ(expired.size(), 1U) << joined(expired);
+  EXPECT_TRUE(has_problem(expired, {"members/old/cert.pem", "expired on " + sec::iso8601(old->not_after)})) << joined(expired);
+  const auto robot1 = problems_of(v, "robot1");
+  ASSERT_EQ(robot1.size(), 1U) << joined(robot1);
+  EXPECT_EQ(robot1[0], "members/robot1/key.pem is missing");
+}
+
+TEST_F(FleetPki, VerifyWithoutARegistryIsAnError) {
+  fs::create_directories(dir_);
+  auto v = sec::verify_members(dir_);
+  ASSERT_FALSE(v.has_value());
+  EXPECT_NE(v.error().message.find("fleet.json is missing"), std::string::npos) << v.error().message;
 }
 
 // --- errors ---------------------------------------------------------------------

@@ -5,7 +5,11 @@
 //   wpca fleet init DIR        a fleet for DDS Security: CA, governance, the `operator` client (issue 11)
 //   wpca fleet add DIR NAME    a robot's (or --client's) certificate, key and permissions
 //   wpca fleet revoke DIR NAME take a member out (the CRL)
-//   wpca fleet list DIR        members, kinds, expiry, revoked
+//   wpca fleet list DIR        members, kinds, expiry, revoked (what fleet.json says)
+//   wpca fleet list DIR --verify   and each member's files checked on disk with OpenSSL (issue 22 §5):
+//                              certificate signed by ca.pem and in date, not in crl.pem, key matching it,
+//                              permissions.p7s signed by ca.pem for its subject, governance.p7s signed by
+//                              ca.pem; "verified" or "INVALID: <problems>", exit 1 if anything is INVALID
 #include <cstdlib>
 #include <iostream>
 #include <map>
@@ -14,6 +18,7 @@
 #include <unistd.h>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -39,6 +44,7 @@ struct FleetOptions {
   std::string dir, name, fleet_name = "wpca";
   int days = 365, ca_days = 3650;
   bool client = false;
+  bool verify = false;  // list --verify
   std::string security_dir;  // --security: expiry in the table
 };
 
@@ -67,9 +73,10 @@ nlohmann::json member_json(const security::MemberInfo& m) {
           {"revoked", m.revoked}};
 }
 
-std::string member_line(const security::MemberInfo& m) {
+// One row of `fleet list`; `state` overrides the registry's (valid, expired, revoked), as --verify does.
+std::string member_line(const security::MemberInfo& m, std::string state = {}) {
   const double left = days_left(m.not_after);
-  const std::string state = m.revoked ? "revoked" : left < 0 ? "expired" : "valid";
+  if (state.empty()) state = m.revoked ? "revoked" : left < 0 ? "expired" : "valid";
   return fmt::format("{:<20} {:<7} {:<8} {:<21} {:>9.1f} {}\n", m.name, security::member_kind_name(m.kind), state, security::iso8601(m.not_after),
                      left, m.subject_rfc2253);
 }
@@ -124,7 +131,55 @@ int run_revoke(const FleetOptions& o) {
   return 0;
 }
 
+// `fleet list --verify`: the registry and the files on disk; exit 1 when anything is INVALID.
+int run_verify(const FleetOptions& o) {
+  auto checked = security::verify_members(o.dir);
+  if (!checked) {
+    std::cerr << "wpca fleet list: " << checked.error().message << "\n";
+    return 1;
+  }
+  std::vector<std::string> invalid;
+  for (const auto& m : checked->members)
+    if (!m.verified()) invalid.push_back(m.member.name);
+  if (o.json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& m : checked->members) {
+      nlohmann::json j = member_json(m.member);
+      j["verified"] = m.verified();
+      j["problems"] = m.problems;
+      out.push_back(std::move(j));
+    }
+    std::cout << nlohmann::json{{"fleet", o.dir},
+                                {"verified", checked->verified()},
+                                {"fleet_problems", checked->problems},
+                                {"members", out}}
+                     .dump(2)
+              << "\n";
+  } else {
+    std::cout << fmt::format("{:<20} {:<7} {:<8} {:<21} {:>9} {}\n", "MEMBER", "KIND", "STATE", "EXPIRES (UTC)", "DAYS LEFT", "SUBJECT");
+    for (const auto& m : checked->members) {
+      std::cout << member_line(m.member, m.verified() ? "verified" : "INVALID");
+      if (!m.verified()) std::cout << fmt::format("  INVALID: {}\n", fmt::join(m.problems, "; "));
+    }
+    std::cout << (checked->problems.empty() ? std::string("fleet files (ca.pem, crl.pem, governance.p7s): verified\n")
+                                            : fmt::format("fleet files: INVALID: {}\n", fmt::join(checked->problems, "; ")));
+  }
+  if (checked->verified()) {
+    std::cerr << fmt::format("wpca fleet list --verify: {} verified: the fleet's files and all {} member(s)\n", o.dir,
+                             checked->members.size());
+    return 0;
+  }
+  std::vector<std::string> summary;
+  if (!invalid.empty())
+    summary.push_back(fmt::format("{} of {} member(s) fail ({})", invalid.size(), checked->members.size(), fmt::join(invalid, ", ")));
+  if (!checked->problems.empty())
+    summary.push_back(fmt::format("{} problem(s) with the fleet's own files (ca.pem, crl.pem, governance.p7s)", checked->problems.size()));
+  std::cerr << fmt::format("wpca fleet list --verify: {} is INVALID: {}\n", o.dir, fmt::join(summary, "; "));
+  return 1;
+}
+
 int run_members(const FleetOptions& o) {
+  if (o.verify) return run_verify(o);
   auto members = security::list_members(o.dir);
   if (!members) {
     std::cerr << "wpca fleet list: " << members.error().message << "\n";
@@ -270,9 +325,14 @@ class FleetCommand final : public Command {
     revoke_ = cmd.add_subcommand("revoke", "take a member out: its serial goes into the fleet's revocation list (crl.pem)");
     revoke_->add_option("dir", o_.dir, "the fleet folder")->required()->check(CLI::ExistingDirectory);
     revoke_->add_option("name", o_.name, "the member")->required();
-    list_ = cmd.add_subcommand("list", "the members of a fleet folder: kind, certificate expiry, revoked");
+    list_ = cmd.add_subcommand("list", "the members of a fleet folder: kind, certificate expiry, revoked (--verify: checked on disk)");
     list_->add_option("dir", o_.dir, "the fleet folder")->required()->check(CLI::ExistingDirectory);
-    list_->add_flag("--json", o_.json, "as JSON");
+    list_->add_flag("--json", o_.json, "as JSON (with --verify: \"verified\" and \"problems\" per member, \"fleet_problems\")");
+    list_->add_flag("--verify", o_.verify,
+                    "check each member's files on disk with OpenSSL, not only fleet.json: its certificate signed by ca.pem and in date, "
+                    "not in crl.pem (itself signed by ca.pem), its key matching it, its permissions.p7s signed by ca.pem for the "
+                    "certificate's subject; and governance.p7s signed by ca.pem. STATE is \"verified\" or INVALID with the problems; "
+                    "exit 1 if any");
   }
   // init, add, revoke, list manage a folder: no DDS, and no --security.
   bool uses_security() const override { return !(init_->parsed() || add_->parsed() || revoke_->parsed() || list_->parsed()); }

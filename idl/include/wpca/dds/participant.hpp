@@ -67,6 +67,8 @@ struct Security {
 };
 inline constexpr const char* kClientMember = "operator";  // `wpca fleet init` adds it: the tools' identity
 void set_security(std::optional<Security> security);
+// What set_security set last (nullopt: DDS Security off for participants created from now on).
+[[nodiscard]] std::optional<Security> current_security();
 // The member a participant of `robot` ("" for none) is authenticated as.
 [[nodiscard]] std::string security_member(std::string_view robot);
 
@@ -138,10 +140,29 @@ class Participant {
   // With DDS Security: only those whose handshake succeeded.
   [[nodiscard]] std::size_t discovered_participants() const;
 
+  // Remote participants discovered and not gone that DDS Security keeps
+  // apart from this one (issue 22 §5), by what is likely wrong. With DDS
+  // Security here: `unauthenticated` ones announce DDS Security but their
+  // handshake with this one failed (either side refused the other's
+  // certificate), or has not succeeded `handshake_grace` after their
+  // discovery (the side that refuses does not answer); `unsecured_while_we_are`
+  // ones announce no DDS Security at all. Without it here:
+  // `secured_while_we_are_not` ones announce DDS Security (an identity token
+  // in their discovery data), so they will not talk to this one.
+  struct RefusedPeers {
+    std::size_t unauthenticated = 0;
+    std::size_t unsecured_while_we_are = 0;
+    std::size_t secured_while_we_are_not = 0;
+    [[nodiscard]] bool any() const { return unauthenticated + unsecured_while_we_are + secured_while_we_are_not > 0; }
+  };
+  [[nodiscard]] RefusedPeers refused_peers(std::chrono::milliseconds handshake_grace = std::chrono::seconds(2)) const;
+
   [[nodiscard]] int domain_id() const { return domain_id_; }
   [[nodiscard]] const std::string& robot() const { return robot_; }
   // The fleet member it is authenticated as; empty without DDS Security.
   [[nodiscard]] const std::string& member() const { return member_; }
+  // The fleet folder of its DDS Security files (Security::fleet_dir); empty without DDS Security.
+  [[nodiscard]] const std::string& fleet_dir() const { return fleet_dir_; }
   [[nodiscard]] eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
 
  private:
@@ -162,6 +183,7 @@ class Participant {
   int domain_id_ = 0;
   std::string robot_;
   std::string member_;
+  std::string fleet_dir_;
   std::shared_ptr<Core> core_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;  // core_'s
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;          // the robot's partition (or the default one)

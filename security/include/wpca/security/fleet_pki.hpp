@@ -95,6 +95,32 @@ struct MemberInfo {
 // The registry, in the order members were added (reads fleet.json only).
 [[nodiscard]] Expected<std::vector<MemberInfo>> list_members(const std::filesystem::path& dir);
 
+// The registry checked against the files on disk (issue 22 §5, `wpca fleet
+// list --verify`), with OpenSSL's verifiers, reading only public files (no
+// ca.key.pem). For the fleet: ca.pem is a self-signed certificate within its
+// dates, crl.pem is signed by it and not past its next update, and
+// governance.p7s verifies as S/MIME signed by it. For each member:
+// members/<name>/cert.pem parses, is signed by the CA, is within its dates,
+// has fleet.json's subject and serial and is in crl.pem exactly when
+// fleet.json says it is revoked (a revoked member is not verified); key.pem
+// is the certificate's private key; permissions.p7s verifies as S/MIME signed
+// by the CA and its <subject_name> is the certificate's subject. Each problem
+// is a sentence that names the file at fault (relative to DIR).
+struct MemberVerification {
+  MemberInfo member;                  // as fleet.json lists it
+  std::vector<std::string> problems;  // empty: verified
+  [[nodiscard]] bool verified() const { return problems.empty(); }
+};
+struct FleetVerification {
+  std::vector<std::string> problems;         // the fleet's own files: ca.pem, crl.pem, governance.p7s
+  std::vector<MemberVerification> members;   // in fleet.json's order
+  // No problem with the fleet's files or any member.
+  [[nodiscard]] bool verified() const;
+};
+// An error only when DIR or its fleet.json cannot be read: every other fault
+// is a problem in the result.
+[[nodiscard]] Expected<FleetVerification> verify_members(const std::filesystem::path& dir);
+
 // What a DDS participant of member `name` needs, as absolute paths, each
 // checked to exist. Revoked members still get their files (so tests can show
 // that the others refuse them); list_members tells who is revoked.
