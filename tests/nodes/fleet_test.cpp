@@ -18,6 +18,7 @@
 #include <mutex>
 #include <csignal>
 #include <filesystem>
+#include <random>
 #include <thread>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -683,6 +684,54 @@ TEST(Fleet, TheSyncFetchesAnImageOncePerRevision) {
   EXPECT_NE(done.back().detail.find("1 image(s) held from before"), std::string::npos) << done.back().detail;
   // Bytes on the wire: the same beliefs each time, the pixels only in the first.
   EXPECT_EQ(done[0].bytes, done[1].bytes + image_bytes);
+}
+
+// A Kinect v2 world-frame image (512 x 424 RGB, 651,264 bytes) travels in
+// slices of 64 KiB, each a chunk of its own after the beliefs, so that a slow
+// link makes progress chunk by chunk; it arrives byte for byte.
+TEST(Fleet, AFullSizeImageTravelsInSlicesAndArrivesWhole) {
+  constexpr int kDomain = 201;
+  const std::string file = ::testing::TempDir() + "/fleet_full_image.db";
+  std::filesystem::remove(file);
+  std::filesystem::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file);
+  auto db = wpca::beliefs::BeliefDb::open_existing(file);
+  ASSERT_TRUE(db) << db.error().message;
+  auto loaded = db->load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  std::vector<wpca::beliefs::Belief> served = loaded->beliefs;
+  std::vector<std::uint8_t> pixels;
+  for (auto& b : served) {
+    if (b.id != 11 || b.type != wpca::beliefs::BeliefType::Image2) continue;
+    auto v = b.as<wpca::beliefs::Image2Value>();
+    v.width = 512;
+    v.height = 424;
+    b.set(v);
+    std::mt19937 noise(7);
+    pixels.resize(v.rgb_bytes());
+    for (auto& px : pixels) px = static_cast<std::uint8_t>(noise());
+    b.image = pixels;
+  }
+  ASSERT_EQ(pixels.size(), 651264u);
+  auto alpha = FleetNode::start({kDomain, loaded->robot}, fast_options(),
+                                [&](const std::string&) -> wpca::Expected<std::vector<wpca::beliefs::Belief>> { return served; });
+  ASSERT_TRUE(alpha) << alpha.error().message;
+  auto bravo = FleetNode::start({kDomain, "bravo"}, fast_options());
+  ASSERT_TRUE(bravo) << bravo.error().message;
+  ASSERT_TRUE(eventually([&] { return peer(**bravo, loaded->robot).has_value(); }));
+  wpca::nodes::FetchOptions f;
+  f.beliefs_per_chunk = 50;
+  auto set = (*bravo)->fetch(loaded->robot, f);
+  ASSERT_TRUE(set) << set.error().message;
+  const std::size_t belief_chunks = (served.size() + 49) / 50, slices = (pixels.size() + 65535) / 65536;
+  EXPECT_EQ(set->chunks, belief_chunks + slices);
+  EXPECT_EQ(set->images_received, 1u);
+  ASSERT_EQ(set->beliefs.size(), served.size());
+  const wpca::beliefs::Belief* image = nullptr;
+  for (const auto& b : set->beliefs)
+    if (b.id == 11) image = &b;
+  ASSERT_NE(image, nullptr);
+  EXPECT_TRUE(image->image == pixels) << "the image arrived changed (" << image->image.size() << " bytes)";
+  EXPECT_GE(set->bytes, pixels.size());
 }
 
 TEST(Fleet, WithTheDiscoveryServerRobotsFindEachOtherOnlyThroughIt) {

@@ -16,7 +16,7 @@ set_tests_properties(run/fleet_processes PROPERTIES LABELS "dds;integration;e2e"
 # Fleets that survive partitions (issue 11 §3): two robots in network namespaces, the link cut and
 # restored mid-exchange, then a restart with beliefs.db (domain 157; needs root, as CI runs).
 add_test(NAME run/fleet_partition
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_partition_test.sh $<TARGET_FILE:wpca> $<TARGET_FILE:sharing_make_fleet_db>)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fleet_partition_test.sh $<TARGET_FILE:wpca> ${PROJECT_SOURCE_DIR})
 set_tests_properties(run/fleet_partition PROPERTIES LABELS "dds;integration" TIMEOUT 400 RUN_SERIAL TRUE)
 
 # DDS Security on the wire (issue 11 §2): a loopback capture with tcpdump finds the beliefs'

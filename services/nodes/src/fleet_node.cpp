@@ -41,7 +41,9 @@ const char* fleet_event_name(FleetEvent::Kind kind) {
 
 namespace {
 constexpr std::size_t kChunkBeliefBound = 4096;  // BeliefSetChunk.beliefs
-constexpr std::size_t kChunkImageBound = 4;      // BeliefSetChunk.images
+constexpr std::size_t kImageSliceBytes = 65536;  // BeliefImage.rgb
+constexpr std::size_t kImageMaxBytes = 6291456;  // BeliefImage.total_bytes (2048 x 1024 RGB)
+constexpr std::size_t kTransferImageBytes = 64u << 20;  // every image of one transfer together
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -127,11 +129,18 @@ struct FleetNode::Impl {
     std::string requester;
     std::uint64_t request_id = 0;
     std::vector<sharing::Chunk> pieces;
+    // The image slices, after the beliefs' chunks: chunk pieces.size() + i carries slices[i].
+    struct Slice {
+      beliefs::BeliefId id = 0;
+      std::shared_ptr<const std::vector<std::uint8_t>> rgb;
+      std::size_t offset = 0, length = 0;
+    };
+    std::vector<Slice> slices;
     std::optional<Error> error;  // the query failed: one chunk that says why
     bool world_frame_known = false;
     sharing::SendWindow window;
     Clock::time_point progress;
-    [[nodiscard]] std::size_t count() const { return error ? 1 : pieces.size(); }
+    [[nodiscard]] std::size_t count() const { return error ? 1 : pieces.size() + slices.size(); }
   };
   msg::BeliefSetChunk scratch;   // the chunk being sent
   msg::BeliefSetChunk incoming;  // the chunk being received (fetch)
@@ -239,7 +248,7 @@ struct FleetNode::Impl {
     }
     const std::size_t per_chunk = std::clamp<std::size_t>(r.beliefs_per_chunk() ? r.beliefs_per_chunk() : options.beliefs_per_chunk, 1, kChunkBeliefBound);
     const std::size_t window = std::max<std::size_t>(1, r.window() ? r.window() : options.window);
-    Outgoing out{requester, r.request_id(), {}, std::nullopt, world_frame_known(), sharing::SendWindow(0, window), Clock::now()};
+    Outgoing out{requester, r.request_id(), {}, {}, std::nullopt, world_frame_known(), sharing::SendWindow(0, window), Clock::now()};
     Expected<std::vector<beliefs::Belief>> set = provider ? provider(r.query().to_string())
                                                          : Expected<std::vector<beliefs::Belief>>(Error{ErrorCode::Unsupported, "this robot serves no beliefs"});
     if (!set) {
@@ -254,7 +263,17 @@ struct FleetNode::Impl {
           if (auto it = known.find(b.id); !b.image.empty() && it != known.end() && it->second.revision == b.revision && it->second.bytes == b.image.size())
             b.image.clear();
       }
+      // The pixels leave the beliefs and follow them in slices.
+      for (auto& b : *set) {
+        if (b.image.empty()) continue;
+        auto rgb = std::make_shared<const std::vector<std::uint8_t>>(std::move(b.image));
+        b.image.clear();
+        for (std::size_t at = 0; at < rgb->size(); at += kImageSliceBytes)
+          out.slices.push_back({b.id, rgb, at, std::min(kImageSliceBytes, rgb->size() - at)});
+      }
       out.pieces = sharing::split(*set, per_chunk, options.max_chunk_bytes);  // an empty set is one empty chunk
+      const std::size_t count = out.pieces.size() + out.slices.size();
+      for (auto& piece : out.pieces) piece.count = count;
     }
     out.window = sharing::SendWindow(out.count(), window);
     spdlog::info("fleet: serving {} belief(s) in {} chunk(s) to {} (request {}, query '{}')", set ? set->size() : 0, out.count(), requester,
@@ -281,21 +300,25 @@ struct FleetNode::Impl {
       c.count(0);
       c.total_beliefs(0);
     } else {
-      const sharing::Chunk& piece = o.pieces[i];
       c.error(msg::QUERY_OK);
       c.error_message("");
-      c.index(static_cast<std::uint32_t>(piece.index));
-      c.count(static_cast<std::uint32_t>(piece.count));
-      c.total_beliefs(static_cast<std::uint32_t>(piece.total_beliefs));
+      c.index(static_cast<std::uint32_t>(i));
+      c.count(static_cast<std::uint32_t>(o.count()));
       c.world_frame_known(o.world_frame_known);
-      for (const auto& b : piece.beliefs) {
-        c.beliefs().push_back(to_wire(b, robot));
-        if (!b.image.empty() && c.images().size() < kChunkImageBound) {
-          msg::BeliefImage image;
-          image.id(b.id);
-          image.rgb(b.image);
-          c.images().push_back(std::move(image));
-        }
+      if (i < o.pieces.size()) {
+        const sharing::Chunk& piece = o.pieces[i];
+        c.total_beliefs(static_cast<std::uint32_t>(piece.total_beliefs));
+        for (const auto& b : piece.beliefs) c.beliefs().push_back(to_wire(b, robot));
+      } else {
+        const Outgoing::Slice& slice = o.slices[i - o.pieces.size()];
+        c.total_beliefs(static_cast<std::uint32_t>(o.pieces.front().total_beliefs));
+        msg::BeliefImage image;
+        image.id(slice.id);
+        image.offset(static_cast<std::uint32_t>(slice.offset));
+        image.total_bytes(static_cast<std::uint32_t>(slice.rgb->size()));
+        const auto from = slice.rgb->begin() + static_cast<std::ptrdiff_t>(slice.offset);
+        image.rgb().assign(from, from + static_cast<std::ptrdiff_t>(slice.length));
+        c.images().push_back(std::move(image));
       }
     }
     chunks_out->write(&c);
@@ -400,7 +423,14 @@ struct FleetNode::Impl {
     ReceivedSet out;
     out.peer = peer;
     out.request_id = id;
-    std::map<std::uint32_t, std::vector<std::uint8_t>> images;
+    // The images as their slices arrive: the bytes, and which of them came (a redelivered slice counts once).
+    struct Incoming {
+      std::vector<std::uint8_t> rgb;
+      std::vector<bool> have;
+      std::size_t filled = 0;
+    };
+    std::map<std::uint32_t, Incoming> images;
+    std::size_t image_bytes = 0;  // allocated for them, bounded
     auto progress = Clock::now();
     auto resent = Clock::now();
     bool taken = false;
@@ -439,8 +469,34 @@ struct FleetNode::Impl {
         chunk.count = c.count();
         chunk.total_beliefs = c.total_beliefs();
         for (const auto& image : c.images()) {
-          out.bytes += image.rgb().size();
-          images[image.id()] = image.rgb();
+          const std::size_t total = image.total_bytes(), at = image.offset(), n = image.rgb().size();
+          if (total == 0 || total > kImageMaxBytes || at > total || n > total - at) {
+            bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}': image slice of belief {} at {} (+{}) does not fit an image of {} bytes "
+                                                        "(at most {})", c.index(), peer, image.id(), at, n, total, kImageMaxBytes)};
+            return;
+          }
+          Incoming& in = images[image.id()];
+          if (in.rgb.empty()) {
+            if (image_bytes + total > kTransferImageBytes) {
+              bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}': images of more than {} bytes in one transfer", c.index(), peer,
+                                                          kTransferImageBytes)};
+              return;
+            }
+            image_bytes += total;
+            in.rgb.assign(total, 0);
+            in.have.assign(total, false);
+          }
+          if (in.rgb.size() != total) {
+            bad = Error{ErrorCode::Invalid, fmt::format("chunk {} of '{}': belief {}'s image is {} bytes here, {} in an earlier slice", c.index(),
+                                                        peer, image.id(), total, in.rgb.size())};
+            return;
+          }
+          std::copy(image.rgb().begin(), image.rgb().end(), in.rgb.begin() + static_cast<std::ptrdiff_t>(at));
+          std::size_t fresh = 0;
+          for (std::size_t k = at; k < at + n; ++k)
+            if (!in.have[k]) in.have[k] = true, ++fresh;
+          in.filled += fresh;
+          out.bytes += fresh;  // a redelivered slice counts once
         }
         for (const auto& wb : c.beliefs()) {
           if (wb.robot().to_string() != peer) {
@@ -472,7 +528,11 @@ struct FleetNode::Impl {
     if (!set) return fail(set.error());
     for (auto& b : *set) {
       if (auto it = images.find(b.id); it != images.end()) {
-        b.image = std::move(it->second);
+        if (it->second.filled != it->second.rgb.size())
+          return fail(Error{ErrorCode::Invalid, fmt::format("from '{}': the image of belief {} is incomplete ({} of {} bytes)", peer, b.id,
+                                                            it->second.filled, it->second.rgb.size())});
+        b.image = std::move(it->second.rgb);
+        images.erase(it);
         ++out.images_received;
       } else if (f.with_images && b.type == beliefs::BeliefType::Image2 && b.image.empty()) {
         // Not sent because we hold it: the same revision, the same size (else validation names the missing pixels).
@@ -484,6 +544,8 @@ struct FleetNode::Impl {
         }
       }
     }
+    if (!images.empty())
+      return fail(Error{ErrorCode::Invalid, fmt::format("from '{}': image slices for belief {}, which is not in the set", peer, images.begin()->first)});
     if (!f.with_images)  // asked without images: the peer withheld their pixels (issue 22 §1)
       out.images_withheld = static_cast<std::size_t>(std::erase_if(*set, [](const beliefs::Belief& b) {
         return b.type == beliefs::BeliefType::Image2 && b.image.empty() && b.as<beliefs::Image2Value>().rgb_bytes() > 0;

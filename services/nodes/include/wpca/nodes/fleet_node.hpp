@@ -79,7 +79,7 @@ struct ReceivedSet {
   std::vector<beliefs::Belief> beliefs;
   bool world_frame_known = false;  // the peer's world frame: its beliefs are in it
   std::size_t chunks = 0;
-  std::size_t bytes = 0;           // what crossed the wire: sharing::encoded_size of each belief, and the pixels received
+  std::size_t bytes = 0;           // the set received: sharing::encoded_size of each belief, and each pixel byte once
   double seconds = 0.0;            // request to last chunk
   // Fetched without images: the IMAGE2 beliefs whose pixels the peer
   // withheld. They are not in `beliefs` (an IMAGE2 without its pixels is no
