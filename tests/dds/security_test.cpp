@@ -653,4 +653,39 @@ TEST_F(RefusedPeers, NobodyRunningIsThePlainMessage) {
   }
 }
 
+// What the counts say, participant by participant: a member (alpha) with a
+// fellow member (bravo), a participant of another CA (mallory) and one
+// without DDS Security (plain) on one domain.
+TEST_F(RefusedPeers, ParticipantsCountWhatDdsSecurityKeepsApart) {
+  constexpr int kDomain = 199;
+  const fs::path outsider = extra_dir("outsider");
+  ASSERT_TRUE(wpca::security::make_outsider(outsider, "mallory"));
+  auto alpha = make(kDomain, "alpha", fleet_security(dir_));
+  auto bravo = make(kDomain, "bravo", fleet_security(dir_));
+  auto mallory = make(kDomain, "mallory", fleet_security(outsider));
+  auto plain = make(kDomain, "plain", std::nullopt);
+  ASSERT_TRUE(alpha && bravo && mallory && plain);
+  // Discovery, the handshakes and their failures, and the 2 s of grace for an unanswered one.
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (std::chrono::steady_clock::now() < deadline &&
+         !(alpha->refused_peers().unauthenticated == 1 && plain->refused_peers().secured_while_we_are_not == 3 &&
+           mallory->refused_peers().unauthenticated == 2))
+    std::this_thread::sleep_for(100ms);
+  std::this_thread::sleep_for(500ms);  // and nothing more comes
+  const auto a = alpha->refused_peers(), m = mallory->refused_peers(), p = plain->refused_peers();
+  EXPECT_EQ(alpha->discovered_participants(), 1u) << "alpha took in only bravo";
+  EXPECT_EQ(a.unauthenticated, 1u) << "alpha: mallory's handshake fails, bravo's succeeds";
+  EXPECT_EQ(a.unsecured_while_we_are, 1u) << "alpha: plain announces no DDS Security";
+  EXPECT_EQ(a.secured_while_we_are_not, 0u);
+  EXPECT_EQ(m.unauthenticated, 2u) << "mallory: neither member lets it in";
+  EXPECT_EQ(m.unsecured_while_we_are, 1u);
+  EXPECT_EQ(p.secured_while_we_are_not, 3u) << "plain: alpha, bravo and mallory announce an identity token";
+  EXPECT_EQ(p.unauthenticated, 0u);
+  EXPECT_EQ(p.unsecured_while_we_are, 0u);
+  // Fast DDS's own verdict (UNAUTHORIZED_PARTICIPANT), without the grace for unanswered handshakes: the side whose
+  // check fails learns it, so between alpha and mallory at least one.
+  EXPECT_GE(alpha->refused_peers(std::chrono::hours(1)).unauthenticated + mallory->refused_peers(std::chrono::hours(1)).unauthenticated, 1u);
+  EXPECT_FALSE(bravo->refused_peers(std::chrono::hours(1)).unauthenticated > 1) << "bravo: at most mallory";
+}
+
 }  // namespace

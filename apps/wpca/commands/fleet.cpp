@@ -221,7 +221,7 @@ nlohmann::json peer_json_with_certificate(const nodes::PeerInfo& p, const std::m
   return j;
 }
 
-std::string table(const std::vector<nodes::PeerInfo>& peers, const FleetOptions& o) {
+std::string table(const std::vector<nodes::PeerInfo>& peers, const FleetOptions& o, const std::string& hint) {
   const auto members = fleet_members(o);
   std::string out = fmt::format("{:<16} {:<6} {:>8} {:<22} {:<24} {:>7} {:>8} {:<6}{}\n", "ROBOT", "STATE", "SILENT", "PROGRAM", "PLAN / STATE", "CYCLE",
                                 "BELIEFS", "FRAME", members.empty() ? "" : " CERT EXPIRES (UTC)");
@@ -238,7 +238,7 @@ std::string table(const std::vector<nodes::PeerInfo>& peers, const FleetOptions&
                                 : fmt::format(" {}{}\n", security::iso8601(m->second.not_after), m->second.revoked ? " (revoked)" : "");
     }
   }
-  if (peers.empty()) out += "(no robot heard yet)\n";
+  if (peers.empty()) out += hint.empty() ? "(no robot heard yet)\n" : "(no robot heard yet: " + hint + ")\n";
   return out;
 }
 
@@ -262,6 +262,8 @@ int run_list(const FleetOptions& o) {
     const auto members = fleet_members(o);
     for (const auto& p : (*observer)->peers()) robots.push_back(peer_json_with_certificate(p, members));
     std::cout << nlohmann::json{{"domain", o.domain}, {"robots", robots}}.dump(2) << "\n";
+    if (robots.empty())
+      if (const std::string hint = (*observer)->refusal_hint(); !hint.empty()) std::cerr << "wpca fleet: no robot heard: " << hint << "\n";
     return 0;
   }
   std::cerr << fmt::format("wpca fleet: watching DDS domain {} (robots silent for {:.1f} s are gone); Ctrl-C to stop\n", o.domain,
@@ -270,7 +272,7 @@ int run_list(const FleetOptions& o) {
   while (!stop_requested() && (o.duration_s <= 0 || elapsed() < o.duration_s)) {
     std::this_thread::sleep_for(std::chrono::seconds(1));
     if (tty) std::cout << "\x1b[H\x1b[2J";  // refresh in place on a terminal; a log gets one table a second
-    std::cout << fmt::format("fleet on DDS domain {} at {:.0f} s\n", o.domain, elapsed()) << table((*observer)->peers(), o) << std::flush;
+    std::cout << fmt::format("fleet on DDS domain {} at {:.0f} s\n", o.domain, elapsed()) << table((*observer)->peers(), o, (*observer)->refusal_hint()) << std::flush;
   }
   return 0;
 }

@@ -22,6 +22,7 @@
 
 #include "common.hpp"
 #include "convert.hpp"
+#include "refusal.hpp"
 #include "wpca/security/fleet_pki.hpp"
 #include "wpca/sharing/transfer.hpp"
 
@@ -620,6 +621,8 @@ std::vector<PeerInfo> FleetNode::peers() const {
   }
   return out;
 }
+
+std::string FleetNode::refusal_hint() const { return nodes::refusal_hint(*impl_->participant); }
 
 Expected<ReceivedSet> FleetNode::fetch(const std::string& peer, const FetchOptions& options) { return impl_->fetch(peer, options); }
 std::size_t FleetNode::ownership_drops() const { return impl_->drops; }

@@ -136,6 +136,10 @@ class FleetNode {
   [[nodiscard]] std::size_t ownership_drops() const;
   // Transfers served to completion / given up (for logs and tests).
   [[nodiscard]] std::size_t transfers_served() const;
+  // Why DDS Security may keep this node from participants discovery found
+  // (refused authentication, security on one side only), as a sentence
+  // naming the likely cause; empty when nothing was kept apart.
+  [[nodiscard]] std::string refusal_hint() const;
 
   struct Impl;
 
