@@ -2,7 +2,12 @@
 // spellings, where-constraints, named queries, and their errors.
 #include <gtest/gtest.h>
 
+#include <set>
+
+#include <fmt/format.h>
+
 #include "scenes.hpp"
+#include "wpca/wplang/query_properties.hpp"
 
 namespace wpca::beliefs {
 namespace {
@@ -131,6 +136,40 @@ TEST_F(Queries, SyntaxErrorsCarryTheCompilersDiagnostic) {
     EXPECT_NE(r.error().message.find("<query>:1:"), std::string::npos) << r.error().message;
     EXPECT_NE(r.error().message.find("error:"), std::string::npos) << r.error().message;
   }
+}
+
+// One table (issue 21 §5): every property the compiler lets a declared
+// query use, the store evaluates; every one the store evaluates, the
+// compiler knows (lang::query_properties()).
+TEST_F(Queries, TheStoreEvaluatesEveryPropertyTheCompilerKnowsAndNoOther) {
+  using T = lang::QueryProperty::Type;
+  std::set<std::string> compiler;
+  for (const auto& p : lang::query_properties()) {
+    compiler.insert(std::string(p.name));
+    std::string where;
+    switch (p.type) {
+      case T::Direction: where = fmt::format("{} perp (0, 0, 1)", p.name); break;
+      case T::Length: where = fmt::format("{} < 10 m", p.name); break;
+      case T::Number: where = fmt::format("{} < 10", p.name); break;
+      case T::Point: where = fmt::format("{} == (0, 0, 0) m", p.name); break;
+      case T::CornerKind: where = fmt::format("{} == concave", p.name); break;
+    }
+    auto r = store.query("e wr R2 where " + where);
+    EXPECT_TRUE(r) << where << ": " << (r ? "" : r.error().message);
+  }
+  // The store names what it knows in its error: the same list.
+  auto r = store.query("e wr R2 where colour < 3");
+  ASSERT_FALSE(r);
+  const std::string& m = r.error().message;
+  const auto known = m.substr(m.find("(known: ") + 8);
+  std::set<std::string> store_names;
+  for (std::size_t at = 0; at < known.size();) {
+    const std::size_t end = std::min(known.find_first_of(",)", at), known.size());
+    store_names.insert(known.substr(at, end - at));
+    at = known.find_first_not_of(", ", end + 1);
+    if (known[end] == ')') break;
+  }
+  EXPECT_EQ(store_names, compiler) << m;
 }
 
 TEST_F(Queries, UnknownPropertyIsUnsupportedAndNamesTheKnownOnes) {

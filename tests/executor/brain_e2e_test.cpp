@@ -250,6 +250,39 @@ TEST_P(MotionPrograms, EndWithinTheExpectedErrorOfTheTarget) {
               static_cast<unsigned long long>(c.seed), miss_m, 3 * sigma_xy, yaw_miss * 180 / M_PI);
 }
 
+// Issue 21 §1: quantities. examples/plans/approach_wall.wp drives to the
+// largest wall in view minus 1 m and corrects until it is within 2 cm: in the
+// lab, facing the west wall (x = 0) from 1.8 m, the robot ends 1 m ± 2 cm
+// from it (the simulator's truth), from 5 seeds.
+class ApproachWall : public testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(ApproachWall, StopsOneMetreFromTheWallWithinTwoCentimetres) {
+  auto program = executor::load_program(kSource + "/examples/plans/approach_wall.wp");
+  ASSERT_TRUE(program) << program.error().message;
+  embedded::RigOptions options;
+  options.world_path = kSource + "/examples/worlds/lab.wp";
+  options.start = {1.8, 2.4, M_PI / 2};  // +Y forward: yaw 90 deg faces -X, the west wall
+  options.seed = GetParam();
+  auto bot = embedded_robot(program->program, options);
+  ASSERT_TRUE(bot) << bot.error().message;
+  embedded::SimRig* rig = (*bot)->embedded();
+  executor::ExecutorOptions eo;
+  eo.plan = "approach_wall";
+  eo.max_cycles = 60;
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
+  ASSERT_TRUE(brain) << brain.error().message;
+  std::string log;
+  const auto finish = (*brain)->run([&](const executor::CycleReport& r) { log += fmt::format("{} {}{}\n", r.seq, r.action, r.result.bumped ? " BUMP" : ""); });
+  SCOPED_TRACE(log);
+  ASSERT_EQ(finish, executor::Finish::PlanDone) << (*brain)->why();
+  const auto& end = rig->drive().pose();
+  EXPECT_NEAR(end.x_m, 1.0, 0.02) << "the robot stopped " << end.x_m << " m from the west wall";
+  EXPECT_NEAR(end.y_m, 2.4, 0.05) << "it drove off its line";
+  std::printf("seed %llu: %.3f m from the wall after %llu cycles\n", static_cast<unsigned long long>(GetParam()), end.x_m,
+              static_cast<unsigned long long>((*brain)->cycles()));
+}
+INSTANTIATE_TEST_SUITE_P(Seeds, ApproachWall, testing::Values(1, 2, 3, 4, 5));
+
 std::vector<MotionCase> motion_cases() {
   std::vector<MotionCase> out;
   for (std::uint64_t seed : {1, 2, 3, 4, 5}) {

@@ -70,9 +70,13 @@ code=$?
 [[ $code -eq 1 ]] && grep -q "QUERY_SYNTAX" "$tmp/bad.err" && grep -q "error:" "$tmp/bad.err" \
   && ok "malformed query -> exit 1: $(head -1 "$tmp/bad.err")" || { fail "malformed query -> $code"; cat "$tmp/bad.err"; }
 "$wpca" beliefs --json --domain "$d2" >"$tmp/all.json" 2>"$tmp/all.err" \
-  && python3 -c "import json,sys; d=json.load(open('$tmp/all.json')); assert d['total_matches'] >= 12, d['total_matches']" \
+  && python3 -c "import json,sys; d=json.load(open('$tmp/all.json')); assert d['total_matches'] >= 12, d['total_matches']; assert 'error' not in d and 'error_message' not in d, 'an error field without an error'" \
   && ok "wpca beliefs --json: $(python3 -c "import json; print(json.load(open('$tmp/all.json'))['total_matches'])") beliefs" \
   || { fail "wpca beliefs --json"; cat "$tmp/all.err"; }
+# --json reports the store's error only when there is one (issue 21 §5).
+"$wpca" query 'e wr R2 wr (((' --json --domain "$d2" >"$tmp/bad.json" 2>/dev/null
+python3 -c "import json; d=json.load(open('$tmp/bad.json')); assert d['error'] == 'QUERY_SYNTAX' and d['error_message'], d" \
+  && ok "wpca query --json on a malformed query: error QUERY_SYNTAX" || { fail "wpca query --json, malformed: $(head -c 300 "$tmp/bad.json")"; }
 start=$(date +%s)
 "$wpca" query 'e' --domain $((domain + 2)) --timeout 2 >/dev/null 2>"$tmp/none.err"
 code=$?

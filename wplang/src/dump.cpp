@@ -30,8 +30,10 @@ class Dumper {
       default: break;
     }
     const char* kind = v.kind == Value::Kind::Tuple ? "tuple" : v.kind == Value::Kind::List ? "list"
-                     : v.kind == Value::Kind::Size ? "size" : v.kind == Value::Kind::Call ? "call" : "chain";
-    line(d, fmt::format("{}{}{}{}", prefix, kind, v.kind == Value::Kind::Call ? " " + v.text : "", u), v.range);
+                     : v.kind == Value::Kind::Size ? "size" : v.kind == Value::Kind::Call ? "call"
+                     : v.kind == Value::Kind::Arith ? "arith" : "chain";
+    const bool named = v.kind == Value::Kind::Call || v.kind == Value::Kind::Arith;
+    line(d, fmt::format("{}{}{}{}", prefix, kind, named ? " " + v.text : "", u), v.range);
     for (const auto& i : v.items) value(d + 1, i);
   }
 

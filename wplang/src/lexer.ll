@@ -210,6 +210,9 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
 "="                     { return Parser::make_ASSIGN(LOC); }
 "."                     { return Parser::make_DOT(LOC); }
 "-"                     { return Parser::make_MINUS(LOC); }
+"+"                     { return Parser::make_PLUS(LOC); }
+"*"                     { return Parser::make_STAR(LOC); }
+"/"                     { return Parser::make_SLASH(LOC); }
 
 {U2}|{U3}|{U4}          {
     yyextra->error(LOC, fmt::format("unexpected character '{}' (U+{:04X})", yytext, decode_utf8(yytext, yyleng)));

@@ -47,6 +47,14 @@ Value make_value(Value::Kind kind, const SourceRange& range) {
   v.range = range;
   return v;
 }
+Value make_arith(Value lhs, std::string op, Value rhs, const SourceRange& range) {
+  Value v = make_value(Value::Kind::Arith, range);
+  v.text = std::move(op);
+  v.items.push_back(std::move(lhs));
+  v.items.push_back(std::move(rhs));
+  return v;
+}
+
 Value with_unit(Value v, Unit unit, const SourceRange& range) {
   v.unit = unit;
   v.range.end = range.end;
@@ -101,7 +109,7 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %token <std::string> IDENT "identifier" STRING "string"
 %token <double> NUMBER "number"
 %token LPAREN "(" RPAREN ")" LBRACKET "[" RBRACKET "]" LBRACE "{" RBRACE "}"
-%token COMMA "," SEMICOLON ";" COLON ":" ASSIGN "=" DOT "." MINUS "-"
+%token COMMA "," SEMICOLON ";" COLON ":" ASSIGN "=" DOT "." MINUS "-" PLUS "+" STAR "*" SLASH "/"
 
 %type <std::unique_ptr<Decl>> decl
 %type <WpExpr> wp
@@ -110,7 +118,7 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %type <std::string> opt_tag dotted comp_kind opt_type target
 %type <std::vector<Annotation>> opt_annotations annotation_list
 %type <Annotation> annotation
-%type <Value> value term simple_term number opt_paren_args call
+%type <Value> value sum scaled cmp_sum cmp_scaled cmp_lhs cmp_lhs_scaled term simple_term number opt_paren_args call
 %type <std::vector<Value>> value_list opt_values
 %type <Unit> unit opt_unit
 %type <Expr> cond cond_and cond_not cond_atom
@@ -242,8 +250,8 @@ annotation
 /* ---- values ---- */
 
 value
-  : term              { $$ = std::move($1); }
-  | value THEN term
+  : sum               { $$ = std::move($1); }
+  | value THEN sum
       {
         if ($1.kind == Value::Kind::Chain) {
           $$ = std::move($1);
@@ -256,15 +264,33 @@ value
       }
   ;
 
+/* Arithmetic on quantities (issue 21 §1): + - bind looser than * /, both
+   left to right; sema checks the units (anywhere but in plan arguments and
+   comparisons it is an error). */
+sum
+  : scaled             { $$ = std::move($1); }
+  | sum PLUS scaled    { $$ = make_arith(std::move($1), "+", std::move($3), @$); }
+  | sum MINUS scaled   { $$ = make_arith(std::move($1), "-", std::move($3), @$); }
+  ;
+
+scaled
+  : term               { $$ = std::move($1); }
+  | scaled STAR term   { $$ = make_arith(std::move($1), "*", std::move($3), @$); }
+  | scaled SLASH term  { $$ = make_arith(std::move($1), "/", std::move($3), @$); }
+  ;
+
 term
   : simple_term  { $$ = std::move($1); }
   | wp           { $$ = make_value(Value::Kind::Wp, @$); $$.wp.push_back(std::move($1)); }
-  | number IDENT number
+  | number IDENT NUMBER
       {
+        // The second number unsigned: `5 x - 3` is then arithmetic's, not a size's (no size is negative).
         if ($2 != "x") driver.error(@2, "expected 'x' in a size like '512 x 424', found '" + $2 + "'");
         $$ = make_value(Value::Kind::Size, @$);
         $$.items.push_back(std::move($1));
-        $$.items.push_back(std::move($3));
+        Value height = make_value(Value::Kind::Number, @3);
+        height.number = $3;
+        $$.items.push_back(std::move(height));
       }
   | number IDENT
       {
@@ -386,7 +412,7 @@ cond_atom
         $$.op = std::move($2);
         $$.range = @$;
       }
-  | call cmp_op simple_term
+  | cmp_lhs cmp_op cmp_sum
       {
         $$.kind = Expr::Kind::Compare;
         $$.operands.push_back(std::move($1));
@@ -394,6 +420,33 @@ cond_atom
         $$.op = std::move($2);
         $$.range = @$;
       }
+  ;
+
+/* A comparison's sides: arithmetic on simple terms (an action may follow
+   the right side: `if d < 0.5 m nothing -> done`); the left side starts
+   with a call (a bare name is a query property). */
+cmp_lhs
+  : cmp_lhs_scaled                 { $$ = std::move($1); }
+  | cmp_lhs PLUS cmp_scaled        { $$ = make_arith(std::move($1), "+", std::move($3), @$); }
+  | cmp_lhs MINUS cmp_scaled       { $$ = make_arith(std::move($1), "-", std::move($3), @$); }
+  ;
+
+cmp_lhs_scaled
+  : call                               { $$ = std::move($1); }
+  | cmp_lhs_scaled STAR simple_term    { $$ = make_arith(std::move($1), "*", std::move($3), @$); }
+  | cmp_lhs_scaled SLASH simple_term   { $$ = make_arith(std::move($1), "/", std::move($3), @$); }
+  ;
+
+cmp_sum
+  : cmp_scaled                     { $$ = std::move($1); }
+  | cmp_sum PLUS cmp_scaled        { $$ = make_arith(std::move($1), "+", std::move($3), @$); }
+  | cmp_sum MINUS cmp_scaled       { $$ = make_arith(std::move($1), "-", std::move($3), @$); }
+  ;
+
+cmp_scaled
+  : simple_term                    { $$ = std::move($1); }
+  | cmp_scaled STAR simple_term    { $$ = make_arith(std::move($1), "*", std::move($3), @$); }
+  | cmp_scaled SLASH simple_term   { $$ = make_arith(std::move($1), "/", std::move($3), @$); }
   ;
 
 prop_name

@@ -271,7 +271,20 @@ class Lowering {
         o.type = ValueType::String;
         o.text = v.text;
         break;
+      case Value::Kind::Arith: {
+        o.kind = Operand::Kind::Arith;
+        o.text = v.text;
+        o.operands.push_back(operand(v.items.at(0)));
+        o.operands.push_back(operand(v.items.at(1)));
+        // The checker's rules (sema_plans.cpp, arithmetic_type): the quantity that results.
+        const ValueType l = o.operands[0].type, r = o.operands[1].type;
+        if (v.text == "+" || v.text == "-") o.type = l;
+        else if (v.text == "*") o.type = l == ValueType::Number ? r : l;
+        else o.type = r == ValueType::Number ? l : ValueType::Number;
+        break;
+      }
       case Value::Kind::Tuple:
+        if (v.items.size() == 1 && v.unit == Unit::None) return operand(v.items.front());  // parentheses: (a - b) * 2
         o.kind = Operand::Kind::Vector;
         o.type = ValueType::Vector;
         for (const auto& i : v.items) o.vector.push_back(number_si(i, collective_unit(v)).value_or(0.0));
@@ -413,6 +426,9 @@ nlohmann::json operand_json(const Operand& o) {
     case Operand::Kind::Shape: j = {{"kind", "shape"}, {"name", o.text}, {"wp", o.wp}}; break;
     case Operand::Kind::Wp: j = {{"kind", "wp"}, {"wp", o.text}}; break;
     case Operand::Kind::Call: j = {{"kind", "call"}, {"type", type_name(o.type)}, {"call", call_json(o.call.front())}}; break;
+    case Operand::Kind::Arith:
+      j = {{"kind", "arith"}, {"op", o.text}, {"type", type_name(o.type)}, {"operands", {operand_json(o.operands.at(0)), operand_json(o.operands.at(1))}}};
+      break;
   }
   return j;
 }

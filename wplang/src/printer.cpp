@@ -128,6 +128,9 @@ std::string print(const Value& v, Spelling s) {
     case Value::Kind::Call: return v.text + "(" + items(", ") + ")";
     case Value::Kind::Chain: return items(" then ");
     case Value::Kind::Wp: return v.wp.empty() ? "" : print(v.wp.front(), s);
+    // The parser's precedence built the tree; parentheses written in the
+    // source are a one-item tuple, printed as such.
+    case Value::Kind::Arith: return v.items.size() == 2 ? print(v.items[0], s) + " " + v.text + " " + print(v.items[1], s) : "";
   }
   return "";
 }

@@ -51,6 +51,7 @@ class Checker {
   // Checks a skill call; returns the skill's return type ("" when unknown).
   std::string call(const Value& call);
   std::string argument_type(const Value& arg);
+  std::string arithmetic_type(const Value& arith);
   bool pose(const Value& v);
   // Follows pose references (robot.component.property); reports a cycle once.
   bool pose_cycle(const std::string& ref, const SourceRange& at);

@@ -1,5 +1,6 @@
 // Plans (FSM checks), conditions, shape-query constraints and skill calls.
 #include "sema_internal.hpp"
+#include "wpca/wplang/query_properties.hpp"
 
 #include <map>
 #include <set>
@@ -97,6 +98,44 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
     sink_.error(d.name_range, fmt::format("plan '{}' can never reach 'done': no state reachable from 'start' has a transition to done", d.name));
 }
 
+}  // namespace wpca::lang::sema_detail
+
+namespace wpca::lang {
+
+const std::vector<QueryProperty>& query_properties() {
+  using T = QueryProperty::Type;
+  static const std::vector<QueryProperty> table{
+      {"normal", T::Direction, "a plane's normal (also a line's direction, a cylinder's axis)"},
+      {"dir", T::Direction, "a line's direction (the same as normal)"},
+      {"axis", T::Direction, "a cylinder's axis (the same as normal)"},
+      {"offset", T::Length, "a plane's signed distance from the frame's origin"},
+      {"distance", T::Length, "how far from the frame's origin: a plane's |offset|, a line's or a point's distance, a plane pair's separation"},
+      {"separation", T::Length, "the distance between a plane pair's two planes"},
+      {"height", T::Length, "the z of a point, corner or cylinder axis point"},
+      {"radius", T::Length, "a cylinder's radius"},
+      {"length", T::Length, "a cylinder's length"},
+      {"area", T::Number, "a plane's area in square metres"},
+      {"uncertainty", T::Number, "the belief's largest sigma (m or rad)"},
+      {"support", T::Number, "the observations fused into the belief"},
+      {"observations", T::Number, "the same as support"},
+      {"count", T::Number, "the same as support"},
+      {"position", T::Point, "a point's or corner's position"},
+      {"at", T::Point, "the same as position"},
+      {"kind", T::CornerKind, "a corner's or point's kind: concave, convex or unknown"},
+  };
+  return table;
+}
+
+const QueryProperty* find_query_property(std::string_view name) {
+  for (const auto& p : query_properties())
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+}  // namespace wpca::lang
+
+namespace wpca::lang::sema_detail {
+
 void Checker::condition(const Expr& e) {
   switch (e.kind) {
     case Expr::Kind::Value: {
@@ -128,11 +167,7 @@ void Checker::condition(const Expr& e) {
 }
 
 void Checker::query_condition(const Expr& e) {
-  // §3.6.4 / DESIGN §4.2: the properties a shape query can constrain.
-  static const std::map<std::string, std::string> properties{
-      {"normal", "vector"}, {"dir", "vector"}, {"axis", "vector"}, {"distance", "length"}, {"area", "number"},
-      {"length", "length"}, {"radius", "length"}, {"height", "length"}, {"angle", "angle"}, {"uncertainty", "number"},
-      {"count", "number"}, {"support", "number"}};
+  using T = QueryProperty::Type;
   switch (e.kind) {
     case Expr::Kind::Not:
     case Expr::Kind::And:
@@ -146,16 +181,16 @@ void Checker::query_condition(const Expr& e) {
     condition(e);
     return;
   }
-  const auto it = properties.find(e.lhs().text);
-  if (it == properties.end()) {
+  const QueryProperty* property = find_query_property(e.lhs().text);
+  if (!property) {
     std::string known;
-    for (const auto& [k, _] : properties) known += (known.empty() ? "" : ", ") + k;
+    for (const auto& p : query_properties()) known += fmt::format("{}{}", known.empty() ? "" : ", ", p.name);
     sink_.error(e.lhs().range, fmt::format("unknown query property '{}' (known: {})", e.lhs().text, known));
     return;
   }
   const bool geometric = e.op == "perp" || e.op == "parallel";
   if (geometric) {
-    if (it->second != "vector") {
+    if (property->type != T::Direction) {
       sink_.error(e.range, fmt::format("'{}' needs a direction property (normal, dir, axis), not '{}'", e.op, e.lhs().text));
       return;
     }
@@ -173,23 +208,85 @@ void Checker::query_condition(const Expr& e) {
     }
     return;
   }
-  if (it->second == "vector") {
-    sink_.error(e.range, fmt::format("'{}' is a direction; compare it with perp or parallel", e.lhs().text));
-    return;
+  switch (property->type) {
+    case T::Direction:
+      sink_.error(e.range, fmt::format("'{}' is a direction; compare it with perp or parallel", e.lhs().text));
+      return;
+    case T::Point:
+      if (e.op != "==" && e.op != "!=")
+        sink_.error(e.range, fmt::format("'{}' is a point: compare it with == or != (within the point match distance)", e.lhs().text));
+      else if (e.rhs().kind != Value::Kind::Tuple)
+        sink_.error(e.rhs().range, fmt::format("'{}' is a point, so it is compared with a point like (1, 2, 0) m, not {}", e.lhs().text,
+                                               describe_value(e.rhs())));
+      else
+        value(e.rhs(), PropertyType::Point, fmt::format("the point '{}' is compared with", e.lhs().text));
+      return;
+    case T::CornerKind:
+      if (e.op != "==" && e.op != "!=")
+        sink_.error(e.range, "'kind' is concave, convex or unknown: compare it with == or !=");
+      else if (e.rhs().kind != Value::Kind::Name || (e.rhs().text != "concave" && e.rhs().text != "convex" && e.rhs().text != "unknown"))
+        sink_.error(e.rhs().range, fmt::format("'kind' is concave, convex or unknown, not {}", describe_value(e.rhs())));
+      return;
+    case T::Length:
+    case T::Number: {
+      const std::string want = property->type == T::Length ? "length" : "number";
+      const std::string right = argument_type(e.rhs());
+      if (!right.empty() && right != want)
+        sink_.error(e.rhs().range, fmt::format("'{}' is a {}, so it cannot be compared with {}", e.lhs().text, want, describe_value(e.rhs())));
+      return;
+    }
   }
-  const std::string right = argument_type(e.rhs());
-  if (!right.empty() && right != it->second)
-    sink_.error(e.rhs().range, fmt::format("'{}' is a {}, so it cannot be compared with {}", e.lhs().text, it->second, describe_value(e.rhs())));
+}
+
+// Issue 21 §1: the type of `lhs op rhs` from its sides' types, with the
+// units checked: + and - need the same quantity; * scales a quantity by a
+// plain number; / divides by a plain number or by the same quantity (a ratio).
+std::string Checker::arithmetic_type(const Value& arith) {
+  const std::string left = argument_type(arith.items.at(0)), right = argument_type(arith.items.at(1));
+  if (left.empty() || right.empty()) return "";
+  auto quantity = [](const std::string& t) { return t == "number" || t == "length" || t == "angle"; };
+  auto a = [](const std::string& t) { return t == "angle" ? "an angle" : "a " + t; };
+  const std::string& op = arith.text;
+  if (!quantity(left) || !quantity(right)) {
+    sink_.error(arith.range, fmt::format("'{}' needs numbers, lengths or angles; '{}' is {} and '{}' is {}", op, print(arith.items[0]), a(left),
+                                         print(arith.items[1]), a(right)));
+    return "";
+  }
+  if (op == "+" || op == "-") {
+    if (left == right) return left;
+    const bool plain = left == "number" || right == "number";
+    const std::string other = left == "number" ? right : left;
+    sink_.error(arith.range, fmt::format("'{}' of {} and {}: the units do not match{}", op, a(left), a(right),
+                                         plain ? fmt::format(" (give '{}' a unit: {})", print(left == "number" ? arith.items[0] : arith.items[1]),
+                                                             other == "length" ? "m, cm or mm" : "deg or rad")
+                                               : ""));
+    return "";
+  }
+  if (op == "*") {
+    if (left == "number") return right;
+    if (right == "number") return left;
+    sink_.error(arith.range, fmt::format("'*' of {} and {}: one side must be a plain number (areas and the like are not a type here)", a(left), a(right)));
+    return "";
+  }
+  // "/"
+  if (right == "number") return left;
+  if (left == right) return "number";
+  sink_.error(arith.range, fmt::format("'/' of {} by {}: divide by a plain number or by {} (a ratio)", a(left), a(right), a(left)));
+  return "";
 }
 
 std::string Checker::argument_type(const Value& arg) {
   switch (arg.kind) {
+    case Value::Kind::Arith: return arithmetic_type(arg);
     case Value::Kind::Number:
       return is_length(arg.unit) ? "length" : is_angle(arg.unit) ? "angle" : "number";
     case Value::Kind::Inf: return "number";
     case Value::Kind::Bool: return "bool";
     case Value::Kind::String: return "string";
-    case Value::Kind::Tuple: return "vector";
+    case Value::Kind::Tuple:
+      // One item without a unit: parentheses around arithmetic, `(a - b) * 2`.
+      if (arg.items.size() == 1 && arg.unit == Unit::None) return argument_type(arg.items.front());
+      return "vector";
     case Value::Kind::Wp: wp(arg.wp.front()); return "wp";
     case Value::Kind::Call: return call(arg);
     case Value::Kind::Name: {
@@ -211,6 +308,12 @@ std::string Checker::argument_type(const Value& arg) {
 
 std::string Checker::call(const Value& c) {
   const Skill* skill = skills_.find(c.text);
+  if (const Decl* d = skill ? nullptr : lookup(c.text); d && std::holds_alternative<PlanDecl>(d->body)) {
+    sink_.error(c.range, fmt::format("'{}' is a plan, not a skill: a plan runs as a goal's intention (goal NAME priority N achieve {} when "
+                                     "CONDITION;), it cannot be called from a state",
+                                     c.text, c.text));
+    return "";
+  }
   if (!skill) {
     const std::string guess = skills_.closest(c.text);
     sink_.error(c.range, guess.empty() ? fmt::format("unknown skill '{}' (not in the skill manifest)", c.text)

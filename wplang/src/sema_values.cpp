@@ -28,6 +28,7 @@ std::string describe_value(const Value& v) {
     case Value::Kind::Call: return fmt::format("the call '{}'", print(v));
     case Value::Kind::Chain: return fmt::format("the chain '{}'", print(v));
     case Value::Kind::Wp: return fmt::format("the WP '{}'", print(v));
+    case Value::Kind::Arith: return fmt::format("the arithmetic '{}' (allowed in plan arguments and comparisons only)", print(v));
   }
   return "a value";
 }

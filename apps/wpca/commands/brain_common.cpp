@@ -226,8 +226,12 @@ std::string transform_text(const std::vector<double>& t) {
 
 int print_reply(const nodes::QueryReply& reply, const std::string& asked, bool json) {
   if (json) {
-    nlohmann::json out{{"robot", reply.robot}, {"query", asked}, {"error", reply.error_name}, {"error_message", reply.error_message},
-                       {"total_matches", reply.total_matches}};
+    // "error" and "error_message" only when there is one (issue 21 §5).
+    nlohmann::json out{{"robot", reply.robot}, {"query", asked}, {"total_matches", reply.total_matches}};
+    if (reply.error != 0) {
+      out["error"] = reply.error_name;
+      out["error_message"] = reply.error_message;
+    }
     nlohmann::json list = nlohmann::json::array();
     for (const auto& b : reply.matches) list.push_back(beliefs::to_json(b));
     out["matches"] = std::move(list);

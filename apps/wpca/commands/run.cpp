@@ -327,16 +327,26 @@ std::string world_frame_line(const robot::sim::World& world, const Eigen::Isomet
   return fmt::format("world frame found: origin at ({:.3f}, {:.3f}, {:.3f}) m in the simulator{}", o3.x(), o3.y(), o3.z(), truth_note);
 }
 
+// "find_floor_plane, find_world_frame x2, shutdown": each plan once, in the
+// order it first finished, with how often it ran (issue 21 §5).
+std::string plans_done_line(const std::vector<std::string>& done) {
+  std::vector<std::pair<std::string, int>> counted;
+  for (const auto& p : done) {
+    auto it = std::find_if(counted.begin(), counted.end(), [&](const auto& c) { return c.first == p; });
+    if (it == counted.end()) counted.emplace_back(p, 1);
+    else ++it->second;
+  }
+  std::string out;
+  for (const auto& [plan, n] : counted) out += fmt::format("{}{}{}", out.empty() ? "" : ", ", plan, n > 1 ? fmt::format(" x{}", n) : "");
+  return out;
+}
+
 // `--resume DIR` of a run that finished: say so, report it, run nothing.
 int report_finished(const fs::path& dir, const SavedRun& s) {
   std::cout << fmt::format("wpca run: {} holds a finished run ({} after {} cycles{}): nothing to resume; start a new run with another --out or "
                            "--overwrite\n",
                            dir.string(), s.finish, s.cycles, s.why.empty() ? "" : ": " + s.why);
-  if (!s.plans_done.empty()) {
-    std::string plans;
-    for (const auto& p : s.plans_done) plans += (plans.empty() ? "" : ", ") + p;
-    std::cout << fmt::format("plans done: {}\n", plans);
-  }
+  if (!s.plans_done.empty()) std::cout << fmt::format("plans done: {}\n", plans_done_line(s.plans_done));
   // The world frame: where the run placed it in the simulator, else what beliefs.db says.
   std::optional<beliefs::BeliefId> in_db;
   if (auto db = beliefs::BeliefDb::open_existing((dir / "beliefs.db").string()))
@@ -671,11 +681,7 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   const std::uint64_t session_cycles = (*brain)->cycles();
   std::cout << fmt::format("\nwpca run: {} after {} cycles{}: {}\n", finish_text, session_cycles,
                            saved ? fmt::format(" (resumed after cycle {}; {} in all)", saved->last_seq, run.cycles) : "", (*brain)->why());
-  if (!(*brain)->plans_done().empty()) {
-    std::string plans;
-    for (const auto& p : (*brain)->plans_done()) plans += (plans.empty() ? "" : ", ") + p;
-    std::cout << fmt::format("plans done: {}\n", plans);
-  }
+  if (!(*brain)->plans_done().empty()) std::cout << fmt::format("plans done: {}\n", plans_done_line((*brain)->plans_done()));
   if (state.world_frame_known && adopted && run.sim_T_world) std::cout << world_frame_line(*world, *run.sim_T_world) << "\n";
   else if (state.world_frame_known) std::cout << "world frame found (its place in the simulator is unknown: no frame's truth was recorded)\n";
   else std::cout << "world frame: not found\n";

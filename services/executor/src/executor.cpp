@@ -187,6 +187,29 @@ struct Executor::Impl {
       case K::Call:
         if (o.call.empty()) return at(o.range, "an empty call");
         return call(o.call.front());
+      case K::Arith: {
+        // Issue 21 §1: the units were checked by the compiler; here the values of now.
+        if (o.operands.size() != 2) return at(o.range, "arithmetic needs two operands");
+        auto l = operand(o.operands[0], lang::ValueType::Any), r = operand(o.operands[1], lang::ValueType::Any);
+        if (!l) return l.error();
+        if (!r) return r.error();
+        auto a = number(*l), b = number(*r);
+        if (!a || !b) return at(o.range, fmt::format("'{}' of values that are not numbers", o.text));
+        double x = 0.0;
+        if (o.text == "+") x = *a + *b;
+        else if (o.text == "-") x = *a - *b;
+        else if (o.text == "*") x = *a * *b;
+        else if (o.text == "/") {
+          if (*b == 0.0) return at(o.operands[1].range, "division by zero");
+          x = *a / *b;
+        } else {
+          return at(o.range, fmt::format("unknown arithmetic operator '{}'", o.text));
+        }
+        if (!std::isfinite(x) && std::isfinite(*a) && std::isfinite(*b)) return at(o.range, fmt::format("'{}' overflowed", o.text));
+        if (o.type == lang::ValueType::Length || want == lang::ValueType::Length) return Value{lang::skill::Length{x}};
+        if (o.type == lang::ValueType::Angle || want == lang::ValueType::Angle) return Value{lang::skill::Angle{x}};
+        return Value{x};
+      }
     }
     return at(o.range, "an operand of unknown kind");
   }

@@ -33,6 +33,7 @@ struct Value {
     Call,    // text(items)
     Chain,   // items[0] then items[1] then ...
     Wp,      // wp[0]
+    Arith,   // items[0] text items[1], text one of + - * / (plan arguments and comparisons)
   };
   Kind kind = Kind::Number;
   double number = 0.0;

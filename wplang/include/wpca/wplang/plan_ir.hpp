@@ -64,12 +64,13 @@ struct SkillCall;
 
 // A skill argument or one side of a comparison.
 struct Operand {
-  enum class Kind { Number, Bool, String, Vector, Belief, Shape, Wp, Call };
+  enum class Kind { Number, Bool, String, Vector, Belief, Shape, Wp, Call, Arith };
   Kind kind = Kind::Number;
-  ValueType type = ValueType::Number;  // Number: Number, Length or Angle; Call: the skill's result
+  ValueType type = ValueType::Number;  // Number: Number, Length or Angle; Call: the skill's result; Arith: its quantity
   double si = 0.0;                     // Number, in m or rad (may be infinite)
   bool flag = false;                   // Bool
-  std::string text;                    // String; the Belief or Shape name; Wp: canonical text
+  std::string text;                    // String; the Belief or Shape name; Wp: canonical text; Arith: + - * /
+  std::vector<Operand> operands;       // Arith: left, right (evaluated each time: calls give the values of now)
   std::vector<double> vector;          // Vector, in SI units
   std::string wp;                      // Shape: its canonical WP
   std::vector<SkillCall> call;         // Call: exactly one (a nested call)
