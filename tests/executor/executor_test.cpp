@@ -1308,3 +1308,54 @@ TEST(RunEnd, APortsErrorIsTheServicesAPlanErrorIsTheProgram) {
 }
 
 }  // namespace
+
+// --- quantities (issue 21 §1) --------------------------------------------------
+
+namespace {
+
+// Arithmetic operands are evaluated when the step runs, in SI units: the
+// distance to the plane in view minus 1 m, twice a length, an angle halved.
+TEST(Quantities, ArithmeticArgumentsAreEvaluatedWhenTheStepRuns) {
+  LOAD(p, load_text("arith", import_symmbot() + R"(
+plan approach {
+  start: take_data -> s1;
+  s1: translate(distance_to(largest_plane()) - 1 m), translate(2 * 0.3 m - 10 cm), rotate((90 deg - 10 deg) / 2) -> s2;
+  s2: if distance_to(largest_plane()) * 2 > 3 m -> done else rotate(1 deg) -> done;
+}
+)"));
+  FakePorts ports(p.program);
+  ports.percepts.push_back(percept({plane({0, -1, 0}, -2.5, 6.0)}));  // a wall 2.5 m ahead
+  executor::ExecutorOptions o;
+  o.plan = "approach";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  ASSERT_EQ(r.finish, Finish::PlanDone) << r.why;
+  const auto cmds = ports.commands();
+  ASSERT_EQ(cmds.size(), 4u);
+  EXPECT_EQ(cmds[1].kind, Kind::Translate);
+  EXPECT_NEAR(cmds[1].value, 1.5, 1e-12);
+  EXPECT_NEAR(cmds[2].value, 0.5, 1e-12);
+  EXPECT_EQ(cmds[3].kind, Kind::Rotate);
+  EXPECT_NEAR(cmds[3].value, deg(40), 1e-12);
+}
+
+// A division by zero at run time is an error naming the step's place in the
+// file, never a silent infinity handed to the motors.
+TEST(Quantities, ADivisionByZeroIsAnErrorNamingTheStep) {
+  LOAD(p, load_text("divide", import_symmbot() + R"(
+plan divide {
+  start: translate(1 m / (2 - 2)) -> done;
+}
+)"));
+  FakePorts ports(p.program);
+  executor::ExecutorOptions o;
+  o.plan = "divide";
+  const RunLog r = run_all(p.plans, ports, o);
+  SCOPED_TRACE(trace_of(r));
+  EXPECT_EQ(r.finish, Finish::Failed);
+  EXPECT_NE(r.why.find("division by zero"), std::string::npos) << r.why;
+  EXPECT_NE(r.why.find("line 4:"), std::string::npos) << r.why;  // the import, the plan, its start state
+  EXPECT_TRUE(ports.commands().empty()) << "a command went out";
+}
+
+}  // namespace
