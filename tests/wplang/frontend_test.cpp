@@ -142,7 +142,7 @@ TEST(Frontend, BadNumbersAndUnitsSayWhatIsWrong) {
   has("shape s = O{radius: 1e m};", "malformed number '1e'");
   has("shape s = O{radius: 1e1000 m};", "the exponent has at most 3 digits");
   has("robot r { sensor k : depth { size: 512x424; } }", "write a size with spaces around 'x', like '512 x 424'");
-  has("robot r { sensor k : depth { size: 512 x; } }", "a size needs two numbers, like '512 x 424'");
+  has("robot r { sensor k : depth { size: 512 x; } }", "a size needs two positive numbers, like '512 x 424'");
 }
 
 }  // namespace

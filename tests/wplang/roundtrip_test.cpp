@@ -61,14 +61,28 @@ class RandomProgram {
     }
   }
 
+  // `a op b` as the parser builds it (left to right, * / tighter than + -):
+  // a right operand is never a sum, nor a product under * or /.
+  Value arith(int depth, bool additive) {
+    Value v;
+    v.kind = Value::Kind::Arith;
+    v.text = additive ? (coin() ? "+" : "-") : (coin() ? "*" : "/");
+    Value left = coin() && depth < 3 ? arith(depth + 1, additive ? coin() : false) : simple(depth + 1);
+    Value right = additive && coin() && depth < 3 ? arith(depth + 1, false) : simple(depth + 1);
+    v.items = {std::move(left), std::move(right)};
+    return v;
+  }
+
   Value value(int depth, bool top) {
     Value v;
     const int k = pick(0, 9);
     if (top && k == 0) {
       v.kind = Value::Kind::Size;
       v.items = {number(false), number(false)};
+      v.items[1].number = std::abs(v.items[1].number);  // `5 x -3` is arithmetic, not a size
       return v;
     }
+    if (k == 2 && depth < 3) return arith(depth + 1, pick(0, 1) == 0);
     if (top && k == 1) {
       v.kind = Value::Kind::Chain;
       for (int i = pick(2, 3); i > 0; --i) v.items.push_back(simple(depth + 1));
@@ -121,8 +135,26 @@ class RandomProgram {
       lhs.text = coin() ? name() : "uncertainty";
       static const char* ops[] = {"<", "<=", ">", ">=", "==", "!=", "perp", "parallel"};
       e.op = ops[pick(0, 7)];
+      if (coin()) {
+        // A call's arithmetic compared with arithmetic (issue 21 §1): `f(x) - 1 m < 2 * y`.
+        Value call;
+        call.kind = Value::Kind::Call;
+        call.text = name();
+        lhs = Value{};
+        lhs.kind = Value::Kind::Arith;
+        lhs.text = coin() ? "-" : "*";
+        lhs.items = {std::move(call), simple(2)};
+      }
       e.operands.push_back(std::move(lhs));
-      e.operands.push_back(simple(2));
+      Value rhs = simple(2);
+      if (e.operands[0].kind == Value::Kind::Arith && coin()) {
+        Value sum;
+        sum.kind = Value::Kind::Arith;
+        sum.text = "+";
+        sum.items = {std::move(rhs), simple(2)};
+        rhs = std::move(sum);
+      }
+      e.operands.push_back(std::move(rhs));
     } else if (k == 2) {
       e.kind = Expr::Kind::Not;
       e.args.push_back(condition(depth + 1));

@@ -295,7 +295,7 @@ term
   | number IDENT
       {
         if ($2 == "x")
-          driver.error(@$, "a size needs two numbers, like '512 x 424'");
+          driver.error(@$, "a size needs two positive numbers, like '512 x 424'");
         else if ($2.size() > 1 && $2[0] == 'x' && $2.find_first_not_of("0123456789", 1) == std::string::npos)
           driver.error(@$, "write a size with spaces around 'x', like '512 x 424'");
         else
