@@ -478,6 +478,18 @@ nlohmann::json trace_json(const TraceProgram& t) {
     }
   }
   j["commands"] = std::move(commands);
+  if (t.actuator == Actuator::Base) {
+    // Where the trace leaves the robot (issue 21 §5), in the robot frame at
+    // its start (X right, Y forward, §3.4): a plan that continues or returns
+    // starts from here. heading_deg: the turn from the start, + counter-clockwise.
+    double x = 0.0, y = 0.0, heading = 0.0;
+    for (const auto& c : t.commands) {
+      if (c.op == MotionCommand::Op::Rotate) heading += c.a;
+      if (c.op == MotionCommand::Op::Translate) x += -std::sin(heading) * c.a, y += std::cos(heading) * c.a;
+    }
+    const double deg = std::remainder(heading, 2 * M_PI) * 180.0 / M_PI;
+    j["leaves_robot_at"] = {{"x_m", rounded(x)}, {"y_m", rounded(y)}, {"heading_deg", rounded(deg)}};
+  }
   return j;
 }
 

@@ -150,6 +150,13 @@ void Checker::condition(const Expr& e) {
       for (const auto& a : e.args) condition(a);
       break;
     case Expr::Kind::Compare: {
+      if (e.lhs().kind == Value::Kind::Name && !lookup(e.lhs().text) && find_query_property(e.lhs().text)) {
+        // `if uncertainty < 0.1` in a plan: a property of a query's beliefs, not of the plan.
+        sink_.error(e.lhs().range, fmt::format("'{}' is a property of the beliefs a query matches (query NAME = WP where {} ...;); in a plan "
+                                               "condition ask about one belief: uncertain(NAME), known(NAME), or a skill that measures it",
+                                               e.lhs().text, e.lhs().text));
+        break;
+      }
       std::string left = e.lhs().kind == Value::Kind::Call ? call(e.lhs()) : argument_type(e.lhs());
       std::string right = argument_type(e.rhs());
       const bool numeric = e.op != "perp" && e.op != "parallel";
