@@ -891,8 +891,10 @@ TEST(RunEnd, TerminateEndsTheRun) {
 
 // --- 8. a trace with an actuator the robot lacks --------------------------------
 
+// (A program that declares its robot cannot trace an actuator it lacks: a
+// compile error. One without a robot compiles; the executor refuses at the step.)
 TEST(Actuators, ACameraTraceFailsTheRobotHasNoCamera) {
-  LOAD(p, executor::load_program(kSource + "/examples/plans/straight_line.wp"));
+  LOAD(p, executor::load_program(kSource + "/examples/plans/straight_line_watching.wp"));
   {
     FakePorts ports(p.program);
     executor::ExecutorOptions o;
@@ -1296,7 +1298,7 @@ TEST(RunEnd, APortsErrorIsTheServicesAPlanErrorIsTheProgram) {
     EXPECT_TRUE((*brain)->failed_in_ports());
   }
   {
-    LOAD(q, executor::load_program(kSource + "/examples/plans/straight_line.wp"));
+    LOAD(q, executor::load_program(kSource + "/examples/plans/straight_line_watching.wp"));
     FakePorts ports(q.program);
     executor::ExecutorOptions o;
     o.plan = "scan_path";  // a camera trace on a robot without a camera: the program's fault

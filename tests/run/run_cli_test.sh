@@ -138,7 +138,9 @@ grep -q '"plan": "drive_square"' "$w/run.json" && [[ ! -e "$w/.wpca-overwritten"
 
 # --- 3. exit status ----------------------------------------------------------------------------
 expect 4 "cycle limit reached after 3 cycles" -- run "$square" --plan drive_square "${atrium[@]}" --out "$tmp/cut" --max-cycles 3 --domain $d1
-expect 1 "no camera actuator" -- run "$src/examples/plans/straight_line.wp" --plan scan_path "${atrium[@]}" --out "$tmp/camera" --domain $d1
+# A camera trace on the Symmbot (which has none): the compiler says so, nothing runs (issue 21 §5).
+printf 'import "%s/examples/robots/symmbot.wp";\nplan scan { start: trace e{at:(0,0) m} wr Z2{range:[0, 1 m]} wr R{dir:(0,1)} with camera -> done; }\n' "$src" >"$tmp/camera.wp"
+expect 1 "robot 'symmbot' has no camera" -- run "$tmp/camera.wp" --plan scan "${atrium[@]}" --out "$tmp/camera" --domain $d1
 # No belief store on this domain: the executor waits for it (15 s), then names it: a service gone.
 expect 5 "no belief store of robot 'symmbot' answered" -- service executor "$square" --plan drive_square --domain $d3
 "$wpca" run --help >"$tmp/help" 2>&1

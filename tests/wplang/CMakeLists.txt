@@ -52,7 +52,7 @@ include(golden/cases.cmake)
 # Every example plan file compiles without diagnostics.
 foreach(example
     shapes/table_2_1 shapes/pan_tilt_and_arm plans/straight_line plans/drive_square
-    plans/find_world_frame plans/approach_wall robots/symmbot worlds/lab worlds/atrium)
+    plans/straight_line_watching plans/find_world_frame plans/approach_wall robots/symmbot worlds/lab worlds/atrium)
   add_test(NAME examples/${example}
     COMMAND wpc --check ${PROJECT_SOURCE_DIR}/examples/${example}.wp)
   set_tests_properties(examples/${example} PROPERTIES LABELS golden FAIL_REGULAR_EXPRESSION "error|warning")

@@ -52,6 +52,7 @@ class Checker {
   std::string call(const Value& call);
   std::string argument_type(const Value& arg);
   std::string arithmetic_type(const Value& arith);
+  void actuator_on_robot(const Action& trace);
   bool pose(const Value& v);
   // Follows pose references (robot.component.property); reports a cycle once.
   bool pose_cycle(const std::string& ref, const SourceRange& at);

@@ -54,6 +54,8 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
         }
         if (a.actuator != "base" && a.actuator != "camera" && a.actuator != "arm")
           sink_.error(a.range, fmt::format("unknown actuator '{}': trace with base, camera or arm", a.actuator));
+        else
+          actuator_on_robot(a);
       } else {
         const std::string returns = call(a.call);
         if (!returns.empty() && returns != "action")
@@ -135,6 +137,31 @@ const QueryProperty* find_query_property(std::string_view name) {
 }  // namespace wpca::lang
 
 namespace wpca::lang::sema_detail {
+
+// Issue 21 §5: a program that declares one robot runs on it, so a trace
+// with an actuator it lacks cannot run (`wpca run` would fail at that step):
+// an error here, naming what the robot has. Without a robot (a program for
+// wpc only) any actuator may be traced.
+void Checker::actuator_on_robot(const Action& a) {
+  const Decl* robot = nullptr;
+  for (const auto& d : program_.decls) {
+    if (!std::holds_alternative<RobotDecl>(d.body)) continue;
+    if (robot) return;  // several robots: the one that runs is chosen later
+    robot = &d;
+  }
+  if (!robot) return;
+  std::string has;
+  for (const auto& c : std::get<RobotDecl>(robot->body).components) {
+    if (c.kind == a.actuator) return;
+    has += fmt::format("{}{} {}", has.empty() ? "" : ", ", c.kind, c.name);
+  }
+  sink_.error(a.range, fmt::format("robot '{}' has no {} (it has: {}), so this trace cannot run on it: trace with an actuator it has, or "
+                                   "declare one in the robot (e.g. `{}`)",
+                                   robot->name, a.actuator, has.empty() ? "nothing" : has,
+                                   a.actuator == "camera" ? "camera head : pan_tilt { position: (0, 0) m; height: 1 m; }"
+                                   : a.actuator == "arm"  ? "arm hand : rr { link: 0.5 m; base: (0, 0) m; }"
+                                                          : "base create : differential { axle: 0.258 m; }"));
+}
 
 void Checker::condition(const Expr& e) {
   switch (e.kind) {
