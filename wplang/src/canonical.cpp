@@ -139,6 +139,7 @@ Program canonicalize(Program program) {
             canonical_components(body.items);
           } else if constexpr (std::is_same_v<T, PlanDecl>) {
             if (body.priority) canonical_value(*body.priority, Unit::None);
+            for (auto& l : body.lets) canonical_value(l.value, Unit::None);
             if (body.when) canonical_expr(*body.when);
             for (auto& s : body.states) {
               for (auto& g : s.guards) {

@@ -107,6 +107,7 @@ class Dumper {
           else if constexpr (std::is_same_v<T, WorldDecl>) components(1, b.items);
           else if constexpr (std::is_same_v<T, PlanDecl>) {
             if (b.priority) value(1, *b.priority, "priority");
+            for (const auto& l : b.lets) value(1, l.value, "let " + l.name + " =");
             if (b.when) {
               line(1, "when", b.when->range);
               expr(2, *b.when);

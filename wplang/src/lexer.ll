@@ -125,6 +125,7 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
 "uncertainty"           { return Parser::make_UNCERTAINTY(LOC); }
 "robot"                 { return Parser::make_ROBOT(LOC); }
 "plan"                  { return Parser::make_PLAN(LOC); }
+"let"                   { return Parser::make_LET(LOC); }
 "priority"              { return Parser::make_PRIORITY(LOC); }
 "when"                  { return Parser::make_WHEN(LOC); }
 "if"                    { return Parser::make_IF(LOC); }

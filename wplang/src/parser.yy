@@ -103,7 +103,7 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %token SHAPE "shape" WPCS "wpcs" QUERY "query" WHERE "where" BELIEF "belief"
 %token UNCERTAINTY "uncertainty" ROBOT "robot" PLAN "plan" PRIORITY "priority"
 %token WHEN "when" IF "if" ELSE "else" DONE "done" TRACE "trace" WITH "with"
-%token IMPORT "import" GOAL "goal" ACHIEVE "achieve" WORLD "world" THEN "then"
+%token LET "let" IMPORT "import" GOAL "goal" ACHIEVE "achieve" WORLD "world" THEN "then"
 %token TRUE "true" FALSE "false" INF "inf" AND "and" OR "or" NOT "not"
 %token UNIT_M "m" UNIT_CM "cm" UNIT_MM "mm" DEG "deg" UNIT_RAD "rad"
 %token <std::string> IDENT "identifier" STRING "string"
@@ -402,7 +402,7 @@ cond_atom
         $$.operands.push_back(std::move($2));
         $$.range = @$;
       }
-  | prop_name cmp_op simple_term
+  | prop_name cmp_op cmp_sum
       {
         $$.kind = Expr::Kind::Compare;
         Value lhs = make_value(Value::Kind::Name, @1);
@@ -508,6 +508,8 @@ plan_items
         if ($$->when) $$->repeated_whens.push_back(std::move($3));  // sema reports it
         else $$->when = std::move($3);
       }
+  | plan_items LET IDENT ASSIGN value SEMICOLON
+      { $$ = std::move($1); $$->lets.push_back(Binding{std::move($3), @3, std::move($5), @$}); }
   | plan_items state                      { $$ = std::move($1); $$->states.push_back(std::move($2)); }
   | plan_items error SEMICOLON            { $$ = std::move($1); yyerrok; }
   ;

@@ -181,6 +181,8 @@ class Lowering {
 
  private:
   Plan plan(const Decl& d, const PlanDecl& p) {
+    lets_.clear();
+    for (const auto& l : p.lets) lets_[l.name] = &l.value;
     Plan out;
     out.name = d.name;
     out.range = d.range;
@@ -300,6 +302,7 @@ class Lowering {
         o.type = o.call.front().returns;
         break;
       case Value::Kind::Name: {
+        if (auto let = lets_.find(v.text); let != lets_.end()) return operand(*let->second);  // evaluated where used
         o.text = v.text;
         const auto it = decls_.find(v.text);
         if (it != decls_.end() && std::holds_alternative<ShapeDecl>(it->second->body)) {
@@ -399,6 +402,7 @@ class Lowering {
   const PointOptions& options_;
   DiagnosticSink& sink_;
   std::map<std::string, const Decl*> decls_;
+  std::map<std::string, const Value*> lets_;  // the plan being lowered
 };
 
 // ---------------------------------------------------------------- JSON ----

@@ -215,6 +215,7 @@ std::string print(const Program& program, Spelling s) {
             for (const auto& p : body.repeated_priorities) out += "  priority " + print(p, s) + ";\n";  // an error, kept
             if (body.when) out += "  when " + print(*body.when, s) + ";\n";
             for (const auto& w : body.repeated_whens) out += "  when " + print(w, s) + ";\n";
+            for (const auto& l : body.lets) out += "  let " + l.name + " = " + print(l.value, s) + ";\n";
             for (const auto& st : body.states) {
               out += "  " + st.name + ": ";
               for (const auto& g : st.guards) out += "if " + print(g.condition, s) + " " + print_branch(g.branch, s) + " else ";

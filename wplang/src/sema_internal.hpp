@@ -67,6 +67,7 @@ class Checker {
   const SkillManifest& skills_;
   DiagnosticSink& sink_;
   std::map<std::string, const Decl*> decls_;
+  std::map<std::string, std::string> lets_;  // the plan being checked: its `let` names and their types
   enum class PoseState { Acyclic, Cyclic };
   std::map<std::string, PoseState> pose_states_;
 };

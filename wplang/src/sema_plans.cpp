@@ -25,6 +25,22 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
     sink_.error(extra.range, fmt::format("plan '{}' has one 'when' condition; combine them with 'and'", d.name));
     condition(extra);
   }
+  // `let` names (issue 21 §1), in order: a later one may use an earlier one.
+  struct ForgetLets {
+    std::map<std::string, std::string>& lets;
+    ~ForgetLets() { lets.clear(); }
+  } forget{lets_};
+  lets_.clear();
+  for (const auto& l : p.lets) {
+    if (lets_.count(l.name)) {
+      sink_.error(l.name_range, fmt::format("'{}' is bound twice in plan '{}'", l.name, d.name));
+      continue;
+    }
+    if (const Decl* hidden = lookup(l.name))
+      sink_.error(l.name_range, fmt::format("let '{}' would hide the {} '{}' declared in this file: choose another name", l.name,
+                                            hidden->keyword(), l.name));
+    lets_[l.name] = argument_type(l.value);
+  }
   std::map<std::string, const State*> states;
   for (const auto& s : p.states) {
     auto [it, inserted] = states.emplace(s.name, &s);
@@ -177,7 +193,7 @@ void Checker::condition(const Expr& e) {
       for (const auto& a : e.args) condition(a);
       break;
     case Expr::Kind::Compare: {
-      if (e.lhs().kind == Value::Kind::Name && !lookup(e.lhs().text) && find_query_property(e.lhs().text)) {
+      if (e.lhs().kind == Value::Kind::Name && !lets_.count(e.lhs().text) && !lookup(e.lhs().text) && find_query_property(e.lhs().text)) {
         // `if uncertainty < 0.1` in a plan: a property of a query's beliefs, not of the plan.
         sink_.error(e.lhs().range, fmt::format("'{}' is a property of the beliefs a query matches (query NAME = WP where {} ...;); in a plan "
                                                "condition ask about one belief: uncertain(NAME), known(NAME), or a skill that measures it",
@@ -216,6 +232,10 @@ void Checker::query_condition(const Expr& e) {
     return;
   }
   const QueryProperty* property = find_query_property(e.lhs().text);
+  if (property && e.rhs().kind == Value::Kind::Arith) {
+    sink_.error(e.rhs().range, fmt::format("a query compares '{}' with a literal, not with arithmetic ({})", e.lhs().text, print(e.rhs())));
+    return;
+  }
   if (!property) {
     std::string known;
     for (const auto& p : query_properties()) known += fmt::format("{}{}", known.empty() ? "" : ", ", p.name);
@@ -324,6 +344,7 @@ std::string Checker::argument_type(const Value& arg) {
     case Value::Kind::Wp: wp(arg.wp.front()); return "wp";
     case Value::Kind::Call: return call(arg);
     case Value::Kind::Name: {
+      if (auto let = lets_.find(arg.text); let != lets_.end()) return let->second;
       const Decl* d = lookup(arg.text);
       if (!d) {
         sink_.error(arg.range, fmt::format("unknown name '{}' (not a belief, shape or other declaration in this file)", arg.text));

@@ -196,8 +196,19 @@ struct RobotDecl {
   std::vector<Component> components;
   bool operator==(const RobotDecl&) const = default;
 };
+// `let NAME = VALUE;` in a plan (issue 21 §1): a name for a value, used in
+// its states' arguments and conditions (evaluated where used, each time).
+struct Binding {
+  std::string name;
+  SourceRange name_range;
+  Value value;
+  SourceRange range;
+  bool operator==(const Binding&) const = default;
+};
+
 struct PlanDecl {
   std::optional<Value> priority;
+  std::vector<Binding> lets;
   std::optional<Expr> when;
   std::vector<State> states;
   // A second `priority` or `when` (an error): kept so that sema reports it
