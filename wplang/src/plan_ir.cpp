@@ -181,8 +181,6 @@ class Lowering {
 
  private:
   Plan plan(const Decl& d, const PlanDecl& p) {
-    lets_.clear();
-    for (const auto& l : p.lets) lets_[l.name] = &l.value;
     Plan out;
     out.name = d.name;
     out.range = d.range;
@@ -199,6 +197,8 @@ class Lowering {
       t.range = b.range;
       return t;
     };
+    // The plan's lets hold in its states only (not in `when`, nor in goals).
+    for (const auto& l : p.lets) lets_[l.name] = &l.value;
     for (const auto& s : p.states) {
       PlanState state;
       state.name = s.name;
@@ -207,6 +207,7 @@ class Lowering {
       state.transitions.push_back(transition(s.otherwise, nullptr));
       out.states.push_back(std::move(state));
     }
+    lets_.clear();
     return out;
   }
 
