@@ -62,6 +62,17 @@ bool eventually(Pred pred, std::chrono::milliseconds timeout = 10s) {
   return true;
 }
 
+// The store a real `wpca run` wrote (tests/beliefs/data/beliefs_v3.db),
+// copied to a file of the test's own and loaded (migrated to the current schema).
+wpca::Expected<wpca::beliefs::Loaded> real_store(const std::string& copy_name) {
+  const std::string file = ::testing::TempDir() + "/" + copy_name + ".db";
+  std::filesystem::remove(file);
+  std::filesystem::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file);
+  auto db = wpca::beliefs::BeliefDb::open_existing(file);
+  if (!db) return db.error();
+  return db->load();
+}
+
 // n plane beliefs of a robot's store, ids 13.., in its world frame.
 std::vector<wpca::beliefs::Belief> planes(std::size_t n, const std::string& source) {
   std::vector<wpca::beliefs::Belief> out;
@@ -519,19 +530,14 @@ TEST(Fleet, APeerKilledWithSigkillMidTransferIsReportedAndNothingIsAdopted) {
   EXPECT_FALSE((*store)->snapshot() == before);
 }
 
-// Issue 22 §1: the sync fetches sets without images, so a real store's
-// world frame image (belief 11) arrives without its pixels; that must not
+// Issue 22 §1: a sync set to fetch without images (with_images false) gets
+// a real store's world frame image (belief 11) without its pixels; that must not
 // fail the whole set. alpha serves the store a real `wpca run
 // examples/plans/find_world_frame.wp` wrote (tests/beliefs/data: 114 beliefs,
 // an 8 x 6 world frame image); bravo's FleetSync adopts it.
 TEST(Fleet, AStoreFromARealRunSyncsAlthoughItsImagesAreNotFetched) {
   constexpr int kDomain = 186;
-  const std::string file = ::testing::TempDir() + "/fleet_real_alpha.db";
-  std::filesystem::remove(file);
-  std::filesystem::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file);
-  auto db = wpca::beliefs::BeliefDb::open_existing(file);
-  ASSERT_TRUE(db) << db.error().message;
-  auto loaded = db->load();
+  auto loaded = real_store("fleet_real_alpha");
   ASSERT_TRUE(loaded) << loaded.error().message;
   ASSERT_TRUE(loaded->state.world_frame_known);
   const auto* image = [&]() -> const wpca::beliefs::Belief* {
@@ -600,12 +606,7 @@ TEST(Fleet, AStoreFromARealRunSyncsAlthoughItsImagesAreNotFetched) {
 // world-frame image changes (a new revision), the next fetch carries it again.
 TEST(Fleet, TheSyncFetchesAnImageOncePerRevision) {
   constexpr int kDomain = 194;
-  const std::string file = ::testing::TempDir() + "/fleet_real_images.db";
-  std::filesystem::remove(file);
-  std::filesystem::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file);
-  auto db = wpca::beliefs::BeliefDb::open_existing(file);
-  ASSERT_TRUE(db) << db.error().message;
-  auto loaded = db->load();
+  auto loaded = real_store("fleet_real_images");
   ASSERT_TRUE(loaded) << loaded.error().message;
   const std::string peer_name = loaded->robot;
   std::mutex served_mutex;
@@ -691,12 +692,7 @@ TEST(Fleet, TheSyncFetchesAnImageOncePerRevision) {
 // link makes progress chunk by chunk; it arrives byte for byte.
 TEST(Fleet, AFullSizeImageTravelsInSlicesAndArrivesWhole) {
   constexpr int kDomain = 201;
-  const std::string file = ::testing::TempDir() + "/fleet_full_image.db";
-  std::filesystem::remove(file);
-  std::filesystem::copy_file(WPCA_TEST_DATA_DIR "/beliefs_v3.db", file);
-  auto db = wpca::beliefs::BeliefDb::open_existing(file);
-  ASSERT_TRUE(db) << db.error().message;
-  auto loaded = db->load();
+  auto loaded = real_store("fleet_full_image");
   ASSERT_TRUE(loaded) << loaded.error().message;
   std::vector<wpca::beliefs::Belief> served = loaded->beliefs;
   std::vector<std::uint8_t> pixels;
