@@ -62,6 +62,7 @@ void canonical_value(Value& v, Unit outer) {
   }
   if (v.kind == Value::Kind::Wp) {
     for (auto& w : v.wp) canonical_wp(w);
+    for (auto& e : v.where) canonical_expr(e);
     return;
   }
   Unit inner = Unit::None;
@@ -111,12 +112,15 @@ void canonical_components(std::vector<Component>& list) {
     for (auto& p : c.properties) canonical_value(p.value, Unit::None);
 }
 
-void canonical_branch(Branch& b) {
-  for (auto& a : b.actions) {
+void canonical_actions(std::vector<Action>& actions) {
+  for (auto& a : actions) {
     canonical_value(a.call, Unit::None);
     for (auto& w : a.wp) canonical_wp(w);
+    canonical_actions(a.body);
   }
 }
+
+void canonical_branch(Branch& b) { canonical_actions(b.actions); }
 
 }  // namespace
 
@@ -139,9 +143,12 @@ Program canonicalize(Program program) {
             canonical_components(body.items);
           } else if constexpr (std::is_same_v<T, PlanDecl>) {
             if (body.priority) canonical_value(*body.priority, Unit::None);
+            for (auto& p : body.params)
+              if (p.fallback) canonical_value(*p.fallback, Unit::None);
             for (auto& l : body.lets) canonical_value(l.value, Unit::None);
             if (body.when) canonical_expr(*body.when);
             for (auto& s : body.states) {
+              if (s.timeout) canonical_value(s.timeout->limit, Unit::None);
               for (auto& g : s.guards) {
                 canonical_expr(g.condition);
                 canonical_branch(g.branch);

@@ -26,7 +26,14 @@ class Dumper {
       case Value::Kind::Inf: line(d, prefix + "inf", v.range); return;
       case Value::Kind::String: line(d, fmt::format("{}string {:?}", prefix, v.text), v.range); return;
       case Value::Kind::Name: line(d, fmt::format("{}name {}", prefix, v.text), v.range); return;
-      case Value::Kind::Wp: line(d, prefix + "wp", v.range); wp(d + 1, v.wp.front()); return;
+      case Value::Kind::Wp:
+        line(d, prefix + "wp", v.range);
+        wp(d + 1, v.wp.front());
+        for (const auto& w : v.where) {
+          line(d + 1, "where", w.range);
+          expr(d + 2, w);
+        }
+        return;
       default: break;
     }
     const char* kind = v.kind == Value::Kind::Tuple ? "tuple" : v.kind == Value::Kind::List ? "list"
@@ -67,17 +74,24 @@ class Dumper {
     for (const auto& a : e.args) expr(d + 1, a);
   }
 
-  void branch(int d, const Branch& b) {
-    line(d, "-> " + b.target, b.target_range);
-    for (const auto& a : b.actions) {
+  void actions(int d, const std::vector<Action>& list) {
+    for (const auto& a : list) {
       if (a.kind == Action::Kind::Trace) {
-        line(d + 1, "trace with " + a.actuator, a.range);
-        if (a.wp.empty()) line(d + 2, "shape " + a.shape, a.shape_range);
-        else wp(d + 2, a.wp.front());
+        line(d, "trace with " + a.actuator, a.range);
+        if (a.wp.empty()) line(d + 1, "shape " + a.shape, a.shape_range);
+        else wp(d + 1, a.wp.front());
+      } else if (a.kind == Action::Kind::Repeat) {
+        value(d, a.call, "repeat");
+        actions(d + 1, a.body);
       } else {
-        value(d + 1, a.call, "action");
+        value(d, a.call, "action");
       }
     }
+  }
+
+  void branch(int d, const Branch& b) {
+    line(d, "-> " + b.target, b.target_range);
+    actions(d + 1, b.actions);
   }
 
   void components(int d, const std::vector<Component>& list) {
@@ -106,8 +120,14 @@ class Dumper {
           } else if constexpr (std::is_same_v<T, RobotDecl>) components(1, b.components);
           else if constexpr (std::is_same_v<T, WorldDecl>) components(1, b.items);
           else if constexpr (std::is_same_v<T, PlanDecl>) {
+            for (const auto& p : b.params) {
+              line(1, fmt::format("param {} : {}", p.name, p.type), p.range);
+              if (p.fallback) value(2, *p.fallback, "default");
+            }
             if (b.priority) value(1, *b.priority, "priority");
             for (const auto& l : b.lets) value(1, l.value, "let " + l.name + " =");
+            for (const auto& r : b.urgent_ranges) line(1, "urgent", r);
+            for (const auto& h : b.handlers) line(1, fmt::format("on {} -> {}", h.event, h.target), h.range);
             if (b.when) {
               line(1, "when", b.when->range);
               expr(2, *b.when);
@@ -121,6 +141,10 @@ class Dumper {
               }
               line(2, "else", s.otherwise.range);
               branch(3, s.otherwise);
+              if (s.timeout) {
+                line(2, fmt::format("timeout {} -> {}", s.timeout->unit, s.timeout->target), s.timeout->range);
+                value(3, s.timeout->limit, "limit");
+              }
             }
           } else if constexpr (std::is_same_v<T, GoalDecl>) {
             value(1, b.priority, "priority");

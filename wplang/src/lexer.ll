@@ -126,6 +126,10 @@ U4        \xF0[\x90-\xBF][\x80-\xBF][\x80-\xBF]|[\xF1-\xF3][\x80-\xBF][\x80-\xBF
 "robot"                 { return Parser::make_ROBOT(LOC); }
 "plan"                  { return Parser::make_PLAN(LOC); }
 "let"                   { return Parser::make_LET(LOC); }
+"on"                    { return Parser::make_ON(LOC); }
+"repeat"                { return Parser::make_REPEAT(LOC); }
+"timeout"               { return Parser::make_TIMEOUT(LOC); }
+"urgent"                { return Parser::make_URGENT(LOC); }
 "priority"              { return Parser::make_PRIORITY(LOC); }
 "when"                  { return Parser::make_WHEN(LOC); }
 "if"                    { return Parser::make_IF(LOC); }

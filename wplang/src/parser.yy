@@ -103,6 +103,7 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %token SHAPE "shape" WPCS "wpcs" QUERY "query" WHERE "where" BELIEF "belief"
 %token UNCERTAINTY "uncertainty" ROBOT "robot" PLAN "plan" PRIORITY "priority"
 %token WHEN "when" IF "if" ELSE "else" DONE "done" TRACE "trace" WITH "with"
+%token ON "on" REPEAT "repeat" TIMEOUT "timeout" URGENT "urgent"
 %token LET "let" IMPORT "import" GOAL "goal" ACHIEVE "achieve" WORLD "world" THEN "then"
 %token TRUE "true" FALSE "false" INF "inf" AND "and" OR "or" NOT "not"
 %token UNIT_M "m" UNIT_CM "cm" UNIT_MM "mm" DEG "deg" UNIT_RAD "rad"
@@ -119,7 +120,8 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %type <std::vector<Annotation>> opt_annotations annotation_list
 %type <Annotation> annotation
 %type <Value> value sum scaled cmp_sum cmp_scaled cmp_lhs cmp_lhs_scaled term simple_term number opt_paren_args call
-%type <std::vector<Value>> value_list opt_values
+%type <std::vector<Value>> value_list opt_values opt_args arg_list
+%type <Value> arg
 %type <Unit> unit opt_unit
 %type <Expr> cond cond_and cond_not cond_atom
 %type <std::optional<Expr>> opt_when
@@ -135,6 +137,9 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %type <Branch> branch
 %type <std::vector<Action>> actions
 %type <Action> action
+%type <std::vector<Param>> opt_plan_params plan_params
+%type <Param> plan_param
+%type <std::optional<Timeout>> opt_timeout
 
 %start start
 
@@ -165,8 +170,8 @@ decl
       { $$ = make_decl($2, @2, @$, BeliefDecl{$4, @4, std::move($6), std::move($7)}); }
   | ROBOT IDENT LBRACE components RBRACE
       { $$ = make_decl($2, @2, @$, RobotDecl{std::move($4)}); }
-  | PLAN IDENT LBRACE plan_items RBRACE
-      { $$ = make_decl($2, @2, @$, std::move(*$4)); }
+  | PLAN IDENT opt_plan_params LBRACE plan_items RBRACE
+      { $5->params = std::move($3); $$ = make_decl($2, @2, @$, std::move(*$5)); }
   | GOAL IDENT PRIORITY value ACHIEVE IDENT opt_when SEMICOLON
       { $$ = make_decl($2, @2, @$, GoalDecl{std::move($4), $6, @6, std::move($7)}); }
   | WORLD IDENT LBRACE components RBRACE
@@ -312,6 +317,21 @@ simple_term
       { $$ = make_value(Value::Kind::List, @$); $$.items = std::move($2); $$.unit = $4; }
   | dotted       { $$ = make_value(Value::Kind::Name, @$); $$.text = std::move($1); }
   | call         { $$ = std::move($1); }
+  | MINUS dotted
+      {
+        // -standoff: the name times -1 (the units stay the name's).
+        Value name = make_value(Value::Kind::Name, @2);
+        name.text = std::move($2);
+        Value minus_one = make_value(Value::Kind::Number, @1);
+        minus_one.number = -1;
+        $$ = make_arith(std::move(name), "*", std::move(minus_one), @$);
+      }
+  | MINUS call
+      {
+        Value minus_one = make_value(Value::Kind::Number, @1);
+        minus_one.number = -1;
+        $$ = make_arith(std::move($2), "*", std::move(minus_one), @$);
+      }
   | STRING       { $$ = make_value(Value::Kind::String, @$); $$.text = std::move($1); }
   | TRUE         { $$ = make_value(Value::Kind::Bool, @$); $$.flag = true; }
   | FALSE        { $$ = make_value(Value::Kind::Bool, @$); $$.flag = false; }
@@ -321,13 +341,35 @@ simple_term
   ;
 
 call
-  : IDENT LPAREN opt_values RPAREN
+  : IDENT LPAREN opt_args RPAREN
       { $$ = make_value(Value::Kind::Call, @$); $$.text = std::move($1); $$.items = std::move($3); }
   ;
 
 opt_paren_args
   : %empty                      { $$ = make_value(Value::Kind::Call, @$); }
-  | LPAREN opt_values RPAREN    { $$ = make_value(Value::Kind::Call, @$); $$.items = std::move($2); }
+  | LPAREN opt_args RPAREN      { $$ = make_value(Value::Kind::Call, @$); $$.items = std::move($2); }
+  ;
+
+/* A call's arguments: values, or an inline query (issue 21 §2), bounded
+   by the parentheses: exists(O wr R where radius < 0.5 m). */
+opt_args
+  : %empty     { }
+  | arg_list   { $$ = std::move($1); }
+  ;
+
+arg_list
+  : arg                   { $$.push_back(std::move($1)); }
+  | arg_list COMMA arg    { $$ = std::move($1); $$.push_back(std::move($3)); }
+  ;
+
+arg
+  : value      { $$ = std::move($1); }
+  | wp WHERE cond
+      {
+        $$ = make_value(Value::Kind::Wp, @$);
+        $$.wp.push_back(std::move($1));
+        $$.where.push_back(std::move($3));
+      }
   ;
 
 number
@@ -494,6 +536,23 @@ property
 
 /* ---- plans (§3.6.7) ---- */
 
+/* `plan approach(standoff: length = 1 m, tries: number = 3)` (issue 21 §1). */
+opt_plan_params
+  : %empty                      { }
+  | LPAREN RPAREN               { }
+  | LPAREN plan_params RPAREN   { $$ = std::move($2); }
+  ;
+
+plan_params
+  : plan_param                      { $$.push_back(std::move($1)); }
+  | plan_params COMMA plan_param    { $$ = std::move($1); $$.push_back(std::move($3)); }
+  ;
+
+plan_param
+  : IDENT COLON IDENT               { $$ = Param{std::move($1), @1, std::move($3), @3, std::nullopt, @$}; }
+  | IDENT COLON IDENT ASSIGN value  { $$ = Param{std::move($1), @1, std::move($3), @3, std::move($5), @$}; }
+  ;
+
 plan_items
   : %empty                                { $$ = std::make_unique<PlanDecl>(); }
   | plan_items PRIORITY value SEMICOLON
@@ -510,18 +569,30 @@ plan_items
       }
   | plan_items LET IDENT ASSIGN value SEMICOLON
       { $$ = std::move($1); $$->lets.push_back(Binding{std::move($3), @3, std::move($5), @$}); }
+  | plan_items ON IDENT ARROW target SEMICOLON
+      { $$ = std::move($1); $$->handlers.push_back(Handler{std::move($3), @3, std::move($5), @5, @$}); }
+  | plan_items URGENT SEMICOLON
+      { $$ = std::move($1); $$->urgent = true; $$->urgent_ranges.push_back(@2); }
   | plan_items state                      { $$ = std::move($1); $$->states.push_back(std::move($2)); }
   | plan_items error SEMICOLON            { $$ = std::move($1); yyerrok; }
   ;
 
 state
-  : IDENT COLON body SEMICOLON
+  : IDENT COLON body opt_timeout SEMICOLON
       {
         $$ = std::move($3);
         std::reverse($$.guards.begin(), $$.guards.end());  // body collects them last first
         $$.name = std::move($1);
+        $$.timeout = std::move($4);
         $$.range = @$;
       }
+  ;
+
+/* `... -> s1 timeout 5 s -> s9;` (issue 21 §3). */
+opt_timeout
+  : %empty  { }
+  | TIMEOUT number IDENT ARROW target
+      { $$ = Timeout{std::move($2), std::move($3), @3, std::move($5), @5, @$}; }
   ;
 
 body
@@ -556,6 +627,8 @@ action
       { $$.kind = Action::Kind::Trace; $$.wp.push_back(std::move($2)); $$.actuator = std::move($4); $$.range = @$; }
   | TRACE IDENT WITH IDENT
       { $$.kind = Action::Kind::Trace; $$.shape = std::move($2); $$.shape_range = @2; $$.actuator = std::move($4); $$.range = @$; }
+  | REPEAT number LBRACE actions RBRACE
+      { $$.kind = Action::Kind::Repeat; $$.call = std::move($2); $$.body = std::move($4); $$.range = @$; }
   ;
 
 %%

@@ -189,14 +189,25 @@ class Lowering {
     std::map<std::string, std::int32_t> index;
     for (const auto& s : p.states) index.emplace(s.name, static_cast<std::int32_t>(index.size()));
     out.start = index.count("start") ? index["start"] : 0;
+    auto state_index = [&](const std::string& name) { return name == "done" ? kDone : index.count(name) ? index[name] : kDone; };
     auto transition = [&](const Branch& b, const Expr* guard) {
       Transition t;
       if (guard) t.guard = condition(*guard);
-      for (const auto& a : b.actions) t.steps.push_back(step(a));
-      t.target = b.target == "done" ? kDone : index.count(b.target) ? index[b.target] : kDone;
+      steps(b.actions, t.steps);
+      t.target = state_index(b.target);
       t.range = b.range;
       return t;
     };
+    // Parameters: defaults evaluated when the plan starts (no other parameter is bound yet).
+    for (const auto& prm : p.params) {
+      PlanParam param;
+      param.name = prm.name;
+      param.type = parse_value_type(prm.type).value_or(ValueType::Any);
+      if (prm.fallback) param.fallback = operand(*prm.fallback);
+      param.range = prm.range;
+      out.params.push_back(std::move(param));
+    }
+    for (const auto& prm : p.params) params_[prm.name] = parse_value_type(prm.type).value_or(ValueType::Any);
     // The plan's lets hold in its states only (not in `when`, nor in goals).
     for (const auto& l : p.lets) lets_[l.name] = &l.value;
     for (const auto& s : p.states) {
@@ -205,10 +216,31 @@ class Lowering {
       state.range = s.range;
       for (const auto& g : s.guards) state.transitions.push_back(transition(g.branch, &g.condition));
       state.transitions.push_back(transition(s.otherwise, nullptr));
+      if (s.timeout)
+        state.timeout = StateTimeout{s.timeout->limit.number, s.timeout->unit != "s", state_index(s.timeout->target), s.timeout->range};
       out.states.push_back(std::move(state));
     }
+    for (const auto& h : p.handlers) {
+      if (h.event == "bump") out.on_bump = state_index(h.target);
+      else if (h.event == "failure") out.on_failure = state_index(h.target);
+      else if (h.event == "preempt") out.on_preempt = h.target == "resume" ? kResume : state_index(h.target);
+    }
+    out.urgent = p.urgent;
     lets_.clear();
+    params_.clear();
     return out;
+  }
+
+  // `repeat N { ... }` is its actions N times over (the checker bounds N).
+  void steps(const std::vector<Action>& actions, std::vector<Step>& out) {
+    for (const auto& a : actions) {
+      if (a.kind == Action::Kind::Repeat) {
+        const auto n = static_cast<long>(a.call.number);
+        for (long i = 0; i < n && i < 1000; ++i) steps(a.body, out);
+        continue;
+      }
+      out.push_back(step(a));
+    }
   }
 
   // Conditions are bounded in depth by the parser (not/and/or nest at most 200 deep).
@@ -248,6 +280,27 @@ class Lowering {
         a.param = skill->params[i].name;
         a.param_type = parse_value_type(skill->params[i].type).value_or(ValueType::Any);
       }
+      a.value = operand(v.items[i]);
+      // An inline WP pattern given for a query is one (issue 21 §2).
+      if (a.param_type == ValueType::Query && a.value.kind == Operand::Kind::Wp) {
+        a.value.kind = Operand::Kind::Query;
+        a.value.type = ValueType::Query;
+      }
+      c.args.push_back(std::move(a));
+    }
+    return c;
+  }
+
+  // A plan run as an action: its arguments by parameter (the missing ones
+  // take the defaults when the plan starts).
+  SkillCall plan_call(const Value& v, const PlanDecl& callee) {
+    SkillCall c;
+    c.skill = v.text;
+    c.range = v.range;
+    for (std::size_t i = 0; i < v.items.size() && i < callee.params.size(); ++i) {
+      Argument a;
+      a.param = callee.params[i].name;
+      a.param_type = parse_value_type(callee.params[i].type).value_or(ValueType::Any);
       a.value = operand(v.items[i]);
       c.args.push_back(std::move(a));
     }
@@ -293,9 +346,9 @@ class Lowering {
         for (const auto& i : v.items) o.vector.push_back(number_si(i, collective_unit(v)).value_or(0.0));
         break;
       case Value::Kind::Wp:
-        o.kind = Operand::Kind::Wp;
-        o.type = ValueType::Wp;
-        o.text = print(v.wp.front());
+        o.kind = v.where.empty() ? Operand::Kind::Wp : Operand::Kind::Query;
+        o.type = v.where.empty() ? ValueType::Wp : ValueType::Query;
+        o.text = print(v);  // with `where`: the text the store's query() takes
         break;
       case Value::Kind::Call:
         o.kind = Operand::Kind::Call;
@@ -305,8 +358,18 @@ class Lowering {
       case Value::Kind::Name: {
         if (auto let = lets_.find(v.text); let != lets_.end()) return operand(*let->second);  // evaluated where used
         o.text = v.text;
+        if (auto param = params_.find(v.text); param != params_.end()) {
+          o.kind = Operand::Kind::Param;
+          o.type = param->second;
+          break;
+        }
         const auto it = decls_.find(v.text);
-        if (it != decls_.end() && std::holds_alternative<ShapeDecl>(it->second->body)) {
+        if (it != decls_.end() && std::holds_alternative<QueryDecl>(it->second->body)) {
+          const auto& q = std::get<QueryDecl>(it->second->body);
+          o.kind = Operand::Kind::Query;
+          o.type = ValueType::Query;
+          o.text = print(q.wp) + " where " + print(q.where);
+        } else if (it != decls_.end() && std::holds_alternative<ShapeDecl>(it->second->body)) {
           o.kind = Operand::Kind::Shape;
           o.type = ValueType::Wp;
           o.wp = print(std::get<ShapeDecl>(it->second->body).wp);
@@ -327,6 +390,12 @@ class Lowering {
   Step step(const Action& a) {
     Step s;
     if (a.kind == Action::Kind::Call) {
+      const auto it = skills_.find(a.call.text) ? decls_.end() : decls_.find(a.call.text);
+      if (it != decls_.end() && std::holds_alternative<PlanDecl>(it->second->body)) {
+        s.kind = Step::Kind::Plan;
+        s.skill = plan_call(a.call, std::get<PlanDecl>(it->second->body));
+        return s;
+      }
       s.kind = Step::Kind::Skill;
       s.skill = call(a.call);
       return s;
@@ -404,6 +473,7 @@ class Lowering {
   DiagnosticSink& sink_;
   std::map<std::string, const Decl*> decls_;
   std::map<std::string, const Value*> lets_;  // the plan being lowered
+  std::map<std::string, ValueType> params_;   // its parameters
 };
 
 // ---------------------------------------------------------------- JSON ----
@@ -434,6 +504,8 @@ nlohmann::json operand_json(const Operand& o) {
     case Operand::Kind::Arith:
       j = {{"kind", "arith"}, {"op", o.text}, {"type", type_name(o.type)}, {"operands", {operand_json(o.operands.at(0)), operand_json(o.operands.at(1))}}};
       break;
+    case Operand::Kind::Param: j = {{"kind", "param"}, {"name", o.text}, {"type", type_name(o.type)}}; break;
+    case Operand::Kind::Query: j = {{"kind", "query"}, {"query", o.text}}; break;
   }
   return j;
 }
@@ -505,7 +577,7 @@ std::optional<ValueType> parse_value_type(std::string_view name) {
       {"action", ValueType::Action}, {"bool", ValueType::Bool},     {"number", ValueType::Number}, {"length", ValueType::Length},
       {"angle", ValueType::Angle},   {"string", ValueType::String}, {"vector", ValueType::Vector}, {"belief", ValueType::Belief},
       {"wp", ValueType::Wp},         {"plane", ValueType::Plane},   {"line", ValueType::Line},     {"point", ValueType::Point},
-      {"pose", ValueType::Pose},     {"any", ValueType::Any}};
+      {"pose", ValueType::Pose},     {"target", ValueType::Target}, {"query", ValueType::Query}, {"any", ValueType::Any}};
   for (const auto& [n, t] : names)
     if (n == name) return t;
   return std::nullopt;
@@ -526,6 +598,8 @@ const char* type_name(ValueType type) {
     case ValueType::Line: return "line";
     case ValueType::Point: return "point";
     case ValueType::Pose: return "pose";
+    case ValueType::Target: return "target";
+    case ValueType::Query: return "query";
     case ValueType::Any: return "any";
   }
   return "any";
@@ -562,6 +636,11 @@ nlohmann::json to_json(const PlanProgram& program) {
         for (const auto& step : t.steps) {
           if (step.kind == Step::Kind::Trace) {
             steps.push_back(trace_json(step.trace));
+          } else if (step.kind == Step::Kind::Plan) {
+            nlohmann::json args = nlohmann::json::array();
+            for (const auto& a : step.skill.args)
+              args.push_back({{"param", a.param}, {"type", type_name(a.param_type)}, {"value", operand_json(a.value)}});
+            steps.push_back({{"kind", "plan"}, {"plan", step.skill.skill}, {"args", std::move(args)}});
           } else {
             nlohmann::json j = call_json(step.skill);
             j["kind"] = "skill";
@@ -573,13 +652,31 @@ nlohmann::json to_json(const PlanProgram& program) {
                                {"next", t.target},
                                {"next_name", t.target == kDone ? std::string("done") : p.states[static_cast<std::size_t>(t.target)].name}});
       }
-      states.push_back({{"index", i}, {"name", s.name}, {"transitions", std::move(transitions)}});
+      auto state_name = [&](std::int32_t t) { return t == kDone ? std::string("done") : p.states[static_cast<std::size_t>(t)].name; };
+      nlohmann::json state{{"index", i}, {"name", s.name}, {"transitions", std::move(transitions)}};
+      if (s.timeout)
+        state["timeout"] = {{"limit", rounded(s.timeout->limit)}, {"unit", s.timeout->cycles ? "cycles" : "s"}, {"next", s.timeout->target},
+                            {"next_name", state_name(s.timeout->target)}};
+      states.push_back(std::move(state));
     }
-    plans.push_back({{"name", p.name},
-                     {"priority", p.priority ? nlohmann::json(*p.priority) : nlohmann::json(nullptr)},
-                     {"when", optional_condition(p.when)},
-                     {"start", p.start},
-                     {"states", std::move(states)}});
+    nlohmann::json plan{{"name", p.name},
+                        {"priority", p.priority ? nlohmann::json(*p.priority) : nlohmann::json(nullptr)},
+                        {"when", optional_condition(p.when)},
+                        {"start", p.start},
+                        {"states", std::move(states)}};
+    // Issue 21's parts only where a plan has them: older plans' IR is unchanged.
+    if (!p.params.empty()) {
+      nlohmann::json params = nlohmann::json::array();
+      for (const auto& prm : p.params)
+        params.push_back({{"name", prm.name}, {"type", type_name(prm.type)}, {"default", prm.fallback ? operand_json(*prm.fallback) : nlohmann::json(nullptr)}});
+      plan["params"] = std::move(params);
+    }
+    auto named = [&](std::int32_t t) { return nlohmann::json{{"next", t}, {"next_name", t == kDone ? std::string("done") : p.states[static_cast<std::size_t>(t)].name}}; };
+    if (p.on_bump) plan["on_bump"] = named(*p.on_bump);
+    if (p.on_failure) plan["on_failure"] = named(*p.on_failure);
+    if (p.on_preempt != kResume) plan["on_preempt"] = named(p.on_preempt);
+    if (p.urgent) plan["urgent"] = true;
+    plans.push_back(std::move(plan));
   }
   for (const auto& g : program.goals)
     goals.push_back({{"name", g.name}, {"priority", g.priority}, {"plan", g.plan}, {"plan_index", g.plan_index}, {"when", optional_condition(g.when)}});

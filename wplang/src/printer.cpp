@@ -127,7 +127,9 @@ std::string print(const Value& v, Spelling s) {
     case Value::Kind::Size: return items(" x ");
     case Value::Kind::Call: return v.text + "(" + items(", ") + ")";
     case Value::Kind::Chain: return items(" then ");
-    case Value::Kind::Wp: return v.wp.empty() ? "" : print(v.wp.front(), s);
+    case Value::Kind::Wp:
+      if (v.wp.empty()) return "";
+      return v.where.empty() ? print(v.wp.front(), s) : print(v.wp.front(), s) + " where " + print(v.where.front(), s);
     // The parser's precedence built the tree; parentheses written in the
     // source are a one-item tuple, printed as such.
     case Value::Kind::Arith: return v.items.size() == 2 ? print(v.items[0], s) + " " + v.text + " " + print(v.items[1], s) : "";
@@ -170,6 +172,8 @@ std::string print(const Expr& e, Spelling s) {
 std::string print(const Action& a, Spelling s) {
   if (a.kind == Action::Kind::Trace)
     return "trace " + (a.wp.empty() ? a.shape : print(a.wp.front(), s)) + " with " + a.actuator;
+  if (a.kind == Action::Kind::Repeat)
+    return "repeat " + print(a.call, s) + " { " + join(a.body, ", ", [&](const Action& b) { return print(b, s); }) + " }";
   return print(a.call, s);
 }
 
@@ -210,16 +214,25 @@ std::string print(const Program& program, Spelling s) {
             print_components(out, body.items, s);
             out += "}\n";
           } else if constexpr (std::is_same_v<T, PlanDecl>) {
-            out += "plan " + d.name + " {\n";
+            out += "plan " + d.name;
+            if (!body.params.empty())
+              out += "(" + join(body.params, ", ", [&](const Param& p) {
+                       return p.name + ": " + p.type + (p.fallback ? " = " + print(*p.fallback, s) : std::string());
+                     }) + ")";
+            out += " {\n";
             if (body.priority) out += "  priority " + print(*body.priority, s) + ";\n";
             for (const auto& p : body.repeated_priorities) out += "  priority " + print(p, s) + ";\n";  // an error, kept
             if (body.when) out += "  when " + print(*body.when, s) + ";\n";
             for (const auto& w : body.repeated_whens) out += "  when " + print(w, s) + ";\n";
             for (const auto& l : body.lets) out += "  let " + l.name + " = " + print(l.value, s) + ";\n";
+            for (std::size_t i = 0; i < body.urgent_ranges.size(); ++i) out += "  urgent;\n";
+            for (const auto& h : body.handlers) out += "  on " + h.event + " -> " + h.target + ";\n";
             for (const auto& st : body.states) {
               out += "  " + st.name + ": ";
               for (const auto& g : st.guards) out += "if " + print(g.condition, s) + " " + print_branch(g.branch, s) + " else ";
-              out += print_branch(st.otherwise, s) + ";\n";
+              out += print_branch(st.otherwise, s);
+              if (st.timeout) out += " timeout " + print(st.timeout->limit, s) + " " + st.timeout->unit + " -> " + st.timeout->target;
+              out += ";\n";
             }
             out += "}\n";
           } else if constexpr (std::is_same_v<T, GoalDecl>) {

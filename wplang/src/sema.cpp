@@ -83,11 +83,18 @@ void Checker::run() {
             else if (!std::holds_alternative<PlanDecl>(target->body))
               sink_.error(body.plan_range,
                           fmt::format("goal '{}' achieves '{}', which is a {}, not a plan", d.name, body.plan, target->keyword()));
+            else
+              for (const auto& p : std::get<PlanDecl>(target->body).params)
+                if (!p.fallback)
+                  sink_.error(body.plan_range, fmt::format("goal '{}' achieves '{}', whose parameter '{}' has no default: a goal starts a "
+                                                           "plan without arguments (give it one: {}: {} = ...)",
+                                                           d.name, body.plan, p.name, p.name, p.type));
             if (body.when) condition(*body.when);
           }
         },
         d.body);
   }
+  plan_calls_cycle();
 }
 
 

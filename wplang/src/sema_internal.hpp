@@ -53,6 +53,9 @@ class Checker {
   std::string argument_type(const Value& arg);
   std::string arithmetic_type(const Value& arith);
   void actuator_on_robot(const Action& trace);
+  // A plan called as an action (issue 21 §3): its arguments against its parameters.
+  void plan_call(const Value& call, const Decl& callee);
+  void plan_calls_cycle();
   bool pose(const Value& v);
   // Follows pose references (robot.component.property); reports a cycle once.
   bool pose_cycle(const std::string& ref, const SourceRange& at);

@@ -2,6 +2,7 @@
 #include "sema_internal.hpp"
 #include "wpca/wplang/query_properties.hpp"
 
+#include <functional>
 #include <map>
 #include <set>
 
@@ -31,6 +32,27 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
     ~ForgetLets() { lets.clear(); }
   } forget{lets_};
   lets_.clear();
+  // Parameters (issue 21 §1) are names like lets, bound when the plan starts.
+  static const std::set<std::string> param_types{"length", "angle", "number", "bool", "belief"};
+  for (const auto& prm : p.params) {
+    if (lets_.count(prm.name)) {
+      sink_.error(prm.name_range, fmt::format("plan '{}' has two parameters called '{}'", d.name, prm.name));
+      continue;
+    }
+    if (const Decl* hidden = lookup(prm.name))
+      sink_.error(prm.name_range, fmt::format("parameter '{}' would hide the {} '{}' declared in this file: choose another name", prm.name,
+                                              hidden->keyword(), prm.name));
+    if (!param_types.count(prm.type)) {
+      sink_.error(prm.type_range, fmt::format("parameter '{}' has the unknown type '{}' (a plan parameter is a length, angle, number, "
+                                              "bool or belief)", prm.name, prm.type));
+    } else if (prm.fallback) {
+      const std::string given = argument_type(*prm.fallback);
+      if (!given.empty() && given != prm.type)
+        sink_.error(prm.fallback->range, fmt::format("the default of '{}: {}' is {} ({})", prm.name, prm.type,
+                                                     given == "angle" ? "an angle" : "a " + given, print(*prm.fallback)));
+    }
+    lets_[prm.name] = prm.type;
+  }
   for (const auto& l : p.lets) {
     if (lets_.count(l.name)) {
       sink_.error(l.name_range, fmt::format("'{}' is bound twice in plan '{}'", l.name, d.name));
@@ -57,8 +79,16 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
   if (!has_start) sink_.error(d.name_range, fmt::format("plan '{}' has no 'start' state", d.name));
 
   bool undefined_target = false;  // reported; then "never done" would only repeat it
-  auto branch = [&](const Branch& b) {
-    for (const auto& a : b.actions) {
+  std::function<void(const std::vector<Action>&, int)> actions = [&](const std::vector<Action>& list, int depth) {
+    for (const auto& a : list) {
+      if (a.kind == Action::Kind::Repeat) {
+        const double n = a.call.number;
+        if (a.call.kind != Value::Kind::Number || a.call.unit != Unit::None || n < 1 || n > 1000 || n != static_cast<double>(static_cast<long>(n)))
+          sink_.error(a.call.range, fmt::format("repeat takes a whole number of times from 1 to 1000, not {}", print(a.call)));
+        if (depth >= 4) sink_.error(a.range, "repeat nested more than 4 deep");
+        else actions(a.body, depth + 1);
+        continue;
+      }
       if (a.kind == Action::Kind::Trace) {
         if (!a.wp.empty()) {
           wp(a.wp.front());
@@ -72,12 +102,24 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
           sink_.error(a.range, fmt::format("unknown actuator '{}': trace with base, camera or arm", a.actuator));
         else
           actuator_on_robot(a);
+      } else if (const Decl* callee = skills_.find(a.call.text) ? nullptr : lookup(a.call.text);
+                 callee && std::holds_alternative<PlanDecl>(callee->body)) {
+        plan_call(a.call, *callee);
       } else {
         const std::string returns = call(a.call);
         if (!returns.empty() && returns != "action")
           sink_.error(a.range, fmt::format("skill '{}' returns {}, so it cannot be an action", a.call.text, returns));
       }
     }
+  };
+  auto target_exists = [&](const std::string& target, const SourceRange& at, const char* what) {
+    if (target == "done" || states.count(target)) return true;
+    sink_.error(at, fmt::format("{} to undefined state '{}' in plan '{}'", what, target, d.name));
+    undefined_target = true;
+    return false;
+  };
+  auto branch = [&](const Branch& b) {
+    actions(b.actions, 0);
     if (b.target != "done" && !states.count(b.target)) undefined_target = true;
     if (b.target != "done" && !states.count(b.target))
       sink_.error(b.target_range, fmt::format("transition to undefined state '{}' in plan '{}'", b.target, d.name));
@@ -88,7 +130,36 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
       branch(g.branch);
     }
     branch(s.otherwise);
+    if (s.timeout) {
+      const Timeout& t = *s.timeout;
+      if (t.unit != "s" && t.unit != "cycles" && t.unit != "cycle")
+        sink_.error(t.unit_range, fmt::format("a timeout is in s (simulated seconds) or cycles, not '{}'", t.unit));
+      if (t.limit.number <= 0) sink_.error(t.limit.range, fmt::format("a timeout must be longer than 0, not {}", print(t.limit)));
+      target_exists(t.target, t.target_range, "timeout");
+    }
   }
+  // Handlers (issue 21 §3): after a bump, a failure, or a preemption.
+  std::map<std::string, const Handler*> handlers;
+  for (const auto& h : p.handlers) {
+    if (h.event != "bump" && h.event != "failure" && h.event != "preempt") {
+      sink_.error(h.event_range, fmt::format("unknown event '{}': a plan handles 'on bump -> STATE;', 'on failure -> STATE;' and "
+                                             "'on preempt -> resume;' (or -> STATE)", h.event));
+      continue;
+    }
+    if (auto [it, fresh] = handlers.emplace(h.event, &h); !fresh) {
+      sink_.error(h.range, fmt::format("plan '{}' handles '{}' twice", d.name, h.event));
+      sink_.note(it->second->range, "the first handler is here");
+      continue;
+    }
+    if (h.event == "preempt" && h.target == "resume") continue;
+    if (h.target == "done") {
+      sink_.error(h.target_range, fmt::format("'on {}' goes to a state of the plan{}, not to done", h.event,
+                                              h.event == "preempt" ? " or 'resume'" : ""));
+      continue;
+    }
+    target_exists(h.target, h.target_range, fmt::format("'on {}' goes", h.event).c_str());
+  }
+  if (p.urgent_ranges.size() > 1) sink_.error(p.urgent_ranges[1], fmt::format("plan '{}' is marked urgent twice", d.name));
   if (!has_start) return;
   // Reachability from start (breadth first).
   std::set<std::string> reached{"start"};
@@ -102,6 +173,8 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
     };
     for (const auto& g : s->guards) visit(g.branch);
     visit(s->otherwise);
+    if (s->timeout) visit(Branch{{}, s->timeout->target, {}, {}});
+    for (const auto& h : p.handlers) visit(Branch{{}, h.target, {}, {}});
   }
   bool reaches_done = false;
   for (const auto& s : p.states) {
@@ -109,7 +182,7 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
       sink_.warning(s.range, fmt::format("state '{}' of plan '{}' is unreachable from 'start'", s.name, d.name));
       continue;
     }
-    reaches_done = reaches_done || s.otherwise.target == "done";
+    reaches_done = reaches_done || s.otherwise.target == "done" || (s.timeout && s.timeout->target == "done");
     for (const auto& g : s.guards) reaches_done = reaches_done || g.branch.target == "done";
   }
   if (!reaches_done && !undefined_target)
@@ -341,7 +414,11 @@ std::string Checker::argument_type(const Value& arg) {
       // One item without a unit: parentheses around arithmetic, `(a - b) * 2`.
       if (arg.items.size() == 1 && arg.unit == Unit::None) return argument_type(arg.items.front());
       return "vector";
-    case Value::Kind::Wp: wp(arg.wp.front()); return "wp";
+    case Value::Kind::Wp:
+      wp(arg.wp.front());
+      if (arg.where.empty()) return "wp";
+      query_condition(arg.where.front());
+      return "query";
     case Value::Kind::Call: return call(arg);
     case Value::Kind::Name: {
       if (auto let = lets_.find(arg.text); let != lets_.end()) return let->second;
@@ -352,6 +429,7 @@ std::string Checker::argument_type(const Value& arg) {
       }
       if (std::holds_alternative<BeliefDecl>(d->body)) return "belief";
       if (std::holds_alternative<ShapeDecl>(d->body)) return "wp";
+      if (std::holds_alternative<QueryDecl>(d->body)) return "query";
       sink_.error(arg.range, fmt::format("'{}' is a {}; only beliefs and shapes can be passed to skills", arg.text, d->keyword()));
       return "";
     }
@@ -364,8 +442,8 @@ std::string Checker::argument_type(const Value& arg) {
 std::string Checker::call(const Value& c) {
   const Skill* skill = skills_.find(c.text);
   if (const Decl* d = skill ? nullptr : lookup(c.text); d && std::holds_alternative<PlanDecl>(d->body)) {
-    sink_.error(c.range, fmt::format("'{}' is a plan, not a skill: a plan runs as a goal's intention (goal NAME priority N achieve {} when "
-                                     "CONDITION;), it cannot be called from a state",
+    sink_.error(c.range, fmt::format("'{}' is a plan, not a skill: a plan is an action of a state (`s1: {}() -> s2;` runs it to its end, "
+                                     "then goes on), it gives no value to a condition or an argument",
                                      c.text, c.text));
     return "";
   }
@@ -388,6 +466,15 @@ std::string Checker::call(const Value& c) {
     bool ok = given == p.type;
     if (p.type == "wp" || p.type == "plane" || p.type == "line" || p.type == "point")
       ok = ok || given == "belief" || given == "wp";
+    // Issue 21 §2: a target is a plane in view or a belief (a plane, cylinder, point or corner).
+    if (p.type == "target") ok = ok || given == "plane" || given == "point" || given == "line" || given == "belief";
+    // A query: a declared one by name, or an inline WP pattern (with `where`).
+    if (p.type == "query") ok = ok || given == "wp";
+    if (given == "query" && p.type != "query") {
+      sink_.error(c.items[i].range, fmt::format("'{}' is a query: pass it to exists(), count() or nearest() (argument {} of '{}' must be {} {})",
+                                                print(c.items[i]), i + 1, c.text, p.type == "angle" ? "an" : "a", p.type));
+      continue;
+    }
     if (!ok)
       sink_.error(c.items[i].range, fmt::format("argument {} ('{}') of skill '{}' must be {} {}, got {} ({})", i + 1, p.name, c.text,
                                                 p.type == "angle" ? "an" : "a", p.type, given, print(c.items[i])));
@@ -395,5 +482,79 @@ std::string Checker::call(const Value& c) {
   return skill->returns;
 }
 
+
+}  // namespace wpca::lang::sema_detail
+
+namespace wpca::lang::sema_detail {
+
+void Checker::plan_call(const Value& c, const Decl& callee) {
+  const auto& params = std::get<PlanDecl>(callee.body).params;
+  std::size_t required = 0;
+  for (const auto& p : params) required += p.fallback ? 0 : 1;
+  auto listing = [&] {
+    std::string out;
+    for (const auto& p : params) out += fmt::format("{}{}: {}{}", out.empty() ? "" : ", ", p.name, p.type, p.fallback ? " = " + print(*p.fallback) : "");
+    return fmt::format("{}({})", callee.name, out);
+  };
+  if (c.items.size() < required || c.items.size() > params.size()) {
+    sink_.error(c.range, fmt::format("plan '{}' takes {} argument{}{}, {} given: {}", callee.name,
+                                     required == params.size() ? fmt::format("{}", params.size()) : fmt::format("{} to {}", required, params.size()),
+                                     params.size() == 1 ? "" : "s", "", c.items.size(), listing()));
+    for (const auto& a : c.items) argument_type(a);
+    return;
+  }
+  for (std::size_t i = 0; i < c.items.size(); ++i) {
+    const std::string given = argument_type(c.items[i]);
+    if (!given.empty() && given != params[i].type)
+      sink_.error(c.items[i].range, fmt::format("argument {} ('{}') of plan '{}' must be {} {}, got {} ({})", i + 1, params[i].name, callee.name,
+                                                params[i].type == "angle" ? "an" : "a", params[i].type, given, print(c.items[i])));
+  }
+}
+
+// A plan that calls itself, directly or through others, never ends (each
+// call waits for the next): an error naming the cycle.
+void Checker::plan_calls_cycle() {
+  std::map<std::string, std::vector<std::pair<std::string, SourceRange>>> calls;
+  std::function<void(const std::string&, const std::vector<Action>&)> collect = [&](const std::string& from, const std::vector<Action>& list) {
+    for (const auto& a : list) {
+      if (a.kind == Action::Kind::Repeat) collect(from, a.body);
+      if (a.kind != Action::Kind::Call || skills_.find(a.call.text)) continue;
+      if (const Decl* d = lookup(a.call.text); d && std::holds_alternative<PlanDecl>(d->body)) calls[from].emplace_back(a.call.text, a.range);
+    }
+  };
+  for (const auto& d : program_.decls)
+    if (const auto* p = std::get_if<PlanDecl>(&d.body))
+      for (const auto& s : p->states) {
+        for (const auto& g : s.guards) collect(d.name, g.branch.actions);
+        collect(d.name, s.otherwise.actions);
+      }
+  std::map<std::string, int> colour;  // 0 unseen, 1 on the path, 2 done
+  std::vector<std::string> path;
+  bool reported = false;
+  std::function<void(const std::string&)> visit = [&](const std::string& plan) {
+    colour[plan] = 1;
+    path.push_back(plan);
+    for (const auto& [next, at] : calls[plan]) {
+      if (reported) break;
+      if (colour[next] == 1) {
+        std::string cycle;
+        bool in = false;
+        for (const auto& q : path) {
+          in = in || q == next;
+          if (in) cycle += q + " -> ";
+        }
+        sink_.error(at, fmt::format("plan calls form a cycle ({}{}): a plan cannot call itself, not even through another plan (use a state "
+                                    "that loops back instead)", cycle, next));
+        reported = true;
+      } else if (colour[next] == 0) {
+        visit(next);
+      }
+    }
+    path.pop_back();
+    colour[plan] = 2;
+  };
+  for (const auto& [plan, list] : calls)
+    if (colour[plan] == 0 && !reported) visit(plan);
+}
 
 }  // namespace wpca::lang::sema_detail

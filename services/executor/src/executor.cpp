@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <stdexcept>
 
@@ -100,6 +101,29 @@ Expected<double> number(const Value& v) {
 }
 }  // namespace
 
+// One plan's run inside an intention (issue 21 §3): a plan that calls
+// another waits in its frame, at the step after the call.
+struct Frame {
+  int plan = -1;
+  std::int32_t state = 0;
+  std::int32_t transition = -1;  // the transition under way in `state` (-1: none chosen yet)
+  std::size_t next_step = 0;     // its next step to run (after the queued cycles or the called plan)
+  std::map<std::string, Value> params;
+  std::uint64_t state_cycles = 0;  // since the state was entered from another one (timeouts)
+  double state_seconds = 0.0;
+};
+
+// A goal's intention: its plan frames and the cycles queued by the
+// innermost one's transition.
+struct Intention {
+  int goal = -1;
+  std::vector<Frame> frames;  // outermost first; back() runs
+  std::vector<Command> queue;
+  [[nodiscard]] bool active() const { return !frames.empty(); }
+};
+
+constexpr std::size_t kMaxPlanDepth = 16;  // plans calling plans (the checker refuses cycles)
+
 struct Executor::Impl {
   lang::PlanProgram program;
   Ports* ports = nullptr;
@@ -107,18 +131,18 @@ struct Executor::Impl {
   lang::SkillRegistry registry;
   SkillContext context;
 
-  // The intention: a plan (and the goal it serves) and where its FSM is.
-  int goal = -1, plan = -1;
-  std::int32_t state = 0;
-  std::vector<Command> queue;  // the cycles of the transition under way
-  std::int32_t target = lang::kDone;
+  Intention now;
+  std::vector<Intention> suspended;  // preempted, the most recent last
   bool forced_plan_started = false;
+  // A bump with an `on bump` handler: after the back-off, frame `index` goes to `state`.
+  std::optional<std::pair<std::size_t, std::int32_t>> bump_goto;
 
   std::uint64_t seq = 1, cycle_count = 0;
   Finish finish = Finish::Running;
   std::string why;
   int failures = 0;
   std::vector<std::string> done;
+  std::vector<std::string> events;  // of the step under way (CycleReport::events)
   std::string no_goal = "", no_plan = "";
   std::optional<sharing::CornerMatcher> matcher;  // with options.fleet_reference
   bool ports_failed = false;  // Finish::Failed came from Ports::run
@@ -154,8 +178,13 @@ struct Executor::Impl {
     return hide(fmt::format("corner {}: score {:.2f}, rejected: {}", scored.corner, scored.score, decision.describe()));
   }
 
-  const std::string& goal_name() const { return goal >= 0 ? program.goals[static_cast<std::size_t>(goal)].name : no_goal; }
-  const std::string& plan_name() const { return plan >= 0 ? program.plans[static_cast<std::size_t>(plan)].name : no_plan; }
+  const lang::Plan& plan_of(const Frame& f) const { return program.plans[static_cast<std::size_t>(f.plan)]; }
+  const std::string& goal_name() const { return now.goal >= 0 ? program.goals[static_cast<std::size_t>(now.goal)].name : no_goal; }
+  const std::string& plan_name() const { return now.active() ? plan_of(now.frames.back()).name : no_plan; }
+  std::string state_name(const Frame& f) const {
+    const auto& p = plan_of(f);
+    return f.state >= 0 && static_cast<std::size_t>(f.state) < p.states.size() ? p.states[static_cast<std::size_t>(f.state)].name : "done";
+  }
 
   // --- evaluation of the IR
   Expected<Value> call(const lang::SkillCall& call) {
@@ -171,7 +200,23 @@ struct Executor::Impl {
     return r;
   }
 
+  // A value given where a target is wanted (issue 21 §2): a plane in view, a belief.
+  static Value as_target(Value v) {
+    using namespace lang::skill;
+    if (auto* p = std::get_if<PlaneRef>(&v)) return TargetRef{p->name};
+    if (auto* b = std::get_if<BeliefRef>(&v)) return TargetRef{b->name};
+    if (auto* q = std::get_if<PointRef>(&v)) return TargetRef{q->name};
+    if (auto* l = std::get_if<LineRef>(&v)) return TargetRef{l->name};
+    return v;
+  }
+
   Expected<Value> operand(const lang::Operand& o, lang::ValueType want) {
+    auto v = operand_value(o, want);
+    if (v && want == lang::ValueType::Target) return as_target(std::move(*v));
+    return v;
+  }
+
+  Expected<Value> operand_value(const lang::Operand& o, lang::ValueType want) {
     using K = lang::Operand::Kind;
     switch (o.kind) {
       case K::Number:
@@ -183,7 +228,17 @@ struct Executor::Impl {
       case K::Vector: return Value{lang::skill::Vector{o.vector}};
       case K::Belief: return Value{lang::skill::BeliefRef{o.text}};
       case K::Shape: return Value{lang::skill::WpRef{o.wp.empty() ? o.text : o.wp}};
-      case K::Wp: return Value{lang::skill::WpRef{o.text}};
+      case K::Wp:
+        if (want == lang::ValueType::Query) return Value{lang::skill::QueryRef{o.text}};
+        return Value{lang::skill::WpRef{o.text}};
+      case K::Query: return Value{lang::skill::QueryRef{o.text}};
+      case K::Param: {
+        if (!now.active()) return at(o.range, fmt::format("parameter '{}' outside its plan", o.text));
+        const auto& params = now.frames.back().params;
+        auto it = params.find(o.text);
+        if (it == params.end()) return at(o.range, fmt::format("parameter '{}' has no value in plan {}", o.text, plan_name()));
+        return it->second;
+      }
       case K::Call:
         if (o.call.empty()) return at(o.range, "an empty call");
         return call(o.call.front());
@@ -262,98 +317,297 @@ struct Executor::Impl {
 
   Expected<bool> holds(const std::optional<lang::Condition>& c) { return c ? condition(*c) : Expected<bool>(true); }
 
-  // --- the analyzer and the filter (§3.6.6): the next intention
-  Expected<bool> select() {
-    if (!options.plan.empty()) {
-      if (forced_plan_started) return false;
-      const auto* p = program.find_plan(options.plan);
-      plan = static_cast<int>(p - program.plans.data());
-      goal = -1;
-      forced_plan_started = true;
-      return true;
-    }
+  // --- the analyzer and the filter (§3.6.6)
+  std::int64_t plan_priority(std::size_t g) const {
+    const auto& goal = program.goals[g];
+    return goal.plan_index >= 0 ? program.plans[static_cast<std::size_t>(goal.plan_index)].priority.value_or(std::numeric_limits<std::int64_t>::max())
+                                : std::numeric_limits<std::int64_t>::max();
+  }
+
+  // Whether goal g applies now: its `when` and its plan's own `when` hold.
+  Expected<bool> applies(std::size_t g) {
+    const auto& candidate = program.goals[g];
+    if (candidate.plan_index < 0) return false;
+    auto goal_holds = holds(candidate.when);
+    if (!goal_holds || !*goal_holds) return goal_holds;
+    return holds(program.plans[static_cast<std::size_t>(candidate.plan_index)].when);
+  }
+
+  // The first goal that applies, highest priority first (a plan's own
+  // priority orders equal goals); only goals above `above` if given; -1: none.
+  Expected<int> best_goal(std::optional<std::int64_t> above = std::nullopt) {
     std::vector<std::size_t> order(program.goals.size());
     std::iota(order.begin(), order.end(), 0);
-    auto plan_priority = [&](std::size_t g) {
-      const auto& goal = program.goals[g];
-      return goal.plan_index >= 0 ? program.plans[static_cast<std::size_t>(goal.plan_index)].priority.value_or(std::numeric_limits<std::int64_t>::max())
-                                  : std::numeric_limits<std::int64_t>::max();
-    };
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       const auto pa = program.goals[a].priority, pb = program.goals[b].priority;
       return pa != pb ? pa < pb : plan_priority(a) < plan_priority(b);
     });
     for (std::size_t g : order) {
-      const auto& candidate = program.goals[g];
-      if (candidate.plan_index < 0) continue;
-      auto applies = holds(candidate.when);
-      if (!applies) return applies.error();
-      if (!*applies) continue;
-      auto feasible = holds(program.plans[static_cast<std::size_t>(candidate.plan_index)].when);
-      if (!feasible) return feasible.error();
-      if (!*feasible) continue;
-      goal = static_cast<int>(g);
-      plan = candidate.plan_index;
-      return true;
+      if (above && program.goals[g].priority >= *above) break;
+      auto ok = applies(g);
+      if (!ok) return ok.error();
+      if (*ok) return static_cast<int>(g);
     }
-    return false;
+    return -1;
   }
 
-  // Enters states until one queues at least one cycle (or the plan ends).
-  Expected<std::monostate> plan_ahead() {
+  // Binds a plan's parameters (from `args`, evaluated in the caller's frame,
+  // else the defaults) and pushes its frame.
+  Expected<std::monostate> enter_plan(int plan, const std::vector<lang::Argument>& args) {
     const auto& p = program.plans[static_cast<std::size_t>(plan)];
+    if (now.frames.size() >= kMaxPlanDepth)
+      return Error{ErrorCode::Invalid, fmt::format("plan {}: plans call plans more than {} deep", p.name, kMaxPlanDepth)};
+    Frame f;
+    f.plan = plan;
+    f.state = p.start;
+    for (const auto& param : p.params) {
+      const lang::Argument* given = nullptr;
+      for (const auto& a : args)
+        if (a.param == param.name) given = &a;
+      if (!given && !param.fallback)
+        return at(param.range, fmt::format("plan {}: parameter '{}' has no value (no argument and no default)", p.name, param.name));
+      auto v = operand(given ? given->value : *param.fallback, param.type);
+      if (!v) return v.error();
+      f.params.emplace(param.name, std::move(*v));
+    }
+    now.frames.push_back(std::move(f));
+    return std::monostate{};
+  }
+
+  static void enter_state(Frame& f, std::int32_t next, bool restart_clock = false) {
+    if (next != f.state || restart_clock) f.state_cycles = 0, f.state_seconds = 0.0;
+    f.state = next;
+    f.transition = -1;
+    f.next_step = 0;
+  }
+
+  Expected<std::monostate> run_step(const lang::Step& step) {
+    if (step.kind == lang::Step::Kind::Skill) {
+      auto r = call(step.skill);
+      if (!r) return r.error();
+      return std::monostate{};
+    }
+    if (step.trace.actuator != lang::Actuator::Base)
+      return at(step.trace.range, fmt::format("trace {} with {}: this robot has only its base to move (no {} actuator)",
+                                              step.trace.shape.empty() ? step.trace.wp : step.trace.shape,
+                                              lang::actuator_name(step.trace.actuator), lang::actuator_name(step.trace.actuator)));
+    for (const auto& m : step.trace.commands) context.out.push_back(m.op == lang::MotionCommand::Op::Rotate ? rotate(m.a) : translate(m.a));
+    return std::monostate{};
+  }
+
+  // Steps the intention's FSMs until a transition queues at least one cycle
+  // or the intention ends (§3.6.7): chooses transitions, runs their steps,
+  // enters called plans and returns to their callers.
+  Expected<std::monostate> advance() {
     for (int hops = 0; hops < 64; ++hops) {
-      if (state == lang::kDone) return std::monostate{};
-      const auto& s = p.states.at(static_cast<std::size_t>(state));
-      const lang::Transition* taken = nullptr;
-      for (const auto& t : s.transitions) {
-        auto ok = holds(t.guard);
-        if (!ok) return ok.error();
-        if (*ok) {
-          taken = &t;
+      if (!now.queue.empty() || !now.active()) return std::monostate{};
+      const std::size_t top = now.frames.size() - 1;
+      const auto& p = plan_of(now.frames[top]);
+      if (now.frames[top].state == lang::kDone) {
+        done.push_back(p.name);
+        now.frames.pop_back();  // its caller goes on after the call
+        if (now.frames.empty()) now.goal = -1;
+        continue;
+      }
+      const auto& s = p.states.at(static_cast<std::size_t>(now.frames[top].state));
+      if (now.frames[top].transition < 0) {
+        const lang::Transition* taken = nullptr;
+        for (std::size_t i = 0; i < s.transitions.size() && !taken; ++i) {
+          auto ok = holds(s.transitions[i].guard);
+          if (!ok) return ok.error();
+          if (*ok) {
+            taken = &s.transitions[i];
+            now.frames[top].transition = static_cast<std::int32_t>(i);
+            now.frames[top].next_step = 0;
+          }
+        }
+        if (!taken) return at(s.range, fmt::format("plan {}, state {}: no transition applies", p.name, s.name));
+      }
+      const auto& t = s.transitions.at(static_cast<std::size_t>(now.frames[top].transition));
+      context.out.clear();
+      bool called = false;
+      while (now.frames[top].next_step < t.steps.size()) {
+        const auto& step = t.steps[now.frames[top].next_step];
+        if (step.kind == lang::Step::Kind::Plan) {
+          if (!context.out.empty()) break;  // the cycles of the steps before it run first
+          const auto* callee = program.find_plan(step.skill.skill);
+          if (!callee) return at(step.skill.range, fmt::format("plan {} calls plan {}, which the program lacks", p.name, step.skill.skill));
+          ++now.frames[top].next_step;
+          if (auto r = enter_plan(static_cast<int>(callee - program.plans.data()), step.skill.args); !r) return r.error();
+          called = true;
           break;
         }
+        if (auto r = run_step(step); !r) return r.error();
+        ++now.frames[top].next_step;
       }
-      if (!taken) return at(s.range, fmt::format("plan {}, state {}: no transition applies", p.name, s.name));
-      context.out.clear();
-      for (const auto& step : taken->steps) {
-        if (step.kind == lang::Step::Kind::Skill) {
-          auto r = call(step.skill);
-          if (!r) return r.error();
-        } else {
-          if (step.trace.actuator != lang::Actuator::Base)
-            return at(step.trace.range, fmt::format("trace {} with {}: this robot has only its base to move (no {} actuator)",
-                                                    step.trace.shape.empty() ? step.trace.wp : step.trace.shape,
-                                                    lang::actuator_name(step.trace.actuator), lang::actuator_name(step.trace.actuator)));
-          for (const auto& m : step.trace.commands)
-            context.out.push_back(m.op == lang::MotionCommand::Op::Rotate ? rotate(m.a) : translate(m.a));
-        }
-      }
-      target = taken->target;
+      if (called) continue;
       if (!context.out.empty()) {
-        queue = std::move(context.out);
+        now.queue = std::move(context.out);
         context.out.clear();
         return std::monostate{};
       }
-      state = target;  // a transition without actions (state 13's "-> s5")
+      enter_state(now.frames[top], t.target);  // a transition without cycles (state 13's "-> s5")
     }
-    return Error{ErrorCode::Invalid, fmt::format("plan {}: 64 transitions without an action (a loop that never acts)", p.name)};
+    return Error{ErrorCode::Invalid, fmt::format("plan {}: 64 transitions without an action (a loop that never acts)", plan_name())};
+  }
+
+  // After a cycle: a transition whose steps are all run ends (its state is
+  // left), and a plan that reached done returns to its caller, so that the
+  // intention between two cycles is where the robot is.
+  void settle() {
+    while (now.active() && now.queue.empty()) {
+      Frame& f = now.frames.back();
+      if (f.state == lang::kDone) {
+        done.push_back(plan_of(f).name);
+        now.frames.pop_back();
+        if (now.frames.empty()) now.goal = -1;
+        continue;
+      }
+      if (f.transition < 0) return;
+      const auto& t = plan_of(f).states.at(static_cast<std::size_t>(f.state)).transitions.at(static_cast<std::size_t>(f.transition));
+      if (f.next_step < t.steps.size()) return;  // a called plan or more steps: decided at the next cycle
+      enter_state(f, t.target);
+    }
   }
 
   // Whether the run may pause now, `deferred` cycles after it was asked to.
   bool pausable(std::uint64_t deferred) const { return !options.may_pause || deferred >= options.max_deferred_cycles || options.may_pause(); }
   std::optional<std::uint64_t> stop_asked_at;  // the cycle count when stop() first said so
 
-  void fail_plan(const std::string& message) {
+  // A skill error, a called plan that failed, no transition that applies:
+  // the innermost plan with `on failure` goes to its state (issue 21 §3);
+  // without one the intention is dropped (a goal may choose it again).
+  void fail(const std::string& message) {
     ++failures;
+    now.queue.clear();
+    bump_goto.reset();
+    const bool too_often = failures >= options.max_plan_failures;
+    for (std::size_t i = now.frames.size(); i-- > 0 && !too_often;) {
+      const auto& p = plan_of(now.frames[i]);
+      if (!p.on_failure) continue;
+      events.push_back(fmt::format("plan {}: failure ({}) -> {}", p.name, message,
+                                   *p.on_failure == lang::kDone ? std::string("done") : p.states[static_cast<std::size_t>(*p.on_failure)].name));
+      now.frames.resize(i + 1);
+      enter_state(now.frames[i], *p.on_failure, true);
+      return;
+    }
     why = fmt::format("plan {} failed: {}", plan_name(), message);
-    queue.clear();
-    plan = goal = -1;
-    if (failures >= options.max_plan_failures || !options.plan.empty()) finish = Finish::Failed;
+    now = Intention{};
+    if (too_often || !options.plan.empty()) finish = Finish::Failed;
+  }
+
+  // State timeouts (issue 21 §3), outermost first: one that ran out ends
+  // everything under way inside it.
+  void check_timeouts() {
+    for (std::size_t i = 0; i < now.frames.size(); ++i) {
+      Frame& f = now.frames[i];
+      if (f.state < 0) continue;
+      const auto& p = plan_of(f);
+      const auto& s = p.states.at(static_cast<std::size_t>(f.state));
+      if (!s.timeout) continue;
+      const bool out = s.timeout->cycles ? static_cast<double>(f.state_cycles) >= s.timeout->limit : f.state_seconds >= s.timeout->limit;
+      if (!out) continue;
+      events.push_back(fmt::format("plan {}: state {} timed out after {} -> {}", p.name, s.name,
+                                   s.timeout->cycles ? fmt::format("{} cycles", f.state_cycles) : fmt::format("{:.1f} s", f.state_seconds),
+                                   s.timeout->target == lang::kDone ? std::string("done") : p.states[static_cast<std::size_t>(s.timeout->target)].name));
+      now.frames.resize(i + 1);
+      now.queue.clear();
+      bump_goto.reset();
+      enter_state(now.frames[i], s.timeout->target, true);
+      return;
+    }
+  }
+
+  // Preemption (issue 21 §4): a goal of higher priority that applies takes
+  // over at the next state boundary, or at once when its plan is urgent.
+  // The preempted intention waits and resumes (or restarts) when it is done.
+  Expected<std::monostate> preempt() {
+    if (!options.plan.empty() || !now.active() || now.goal < 0) return std::monostate{};
+    const bool boundary = now.queue.empty() && now.frames.back().transition < 0;
+    auto best = best_goal(program.goals[static_cast<std::size_t>(now.goal)].priority);
+    if (!best) return best.error();
+    if (*best < 0) return std::monostate{};
+    const auto& goal = program.goals[static_cast<std::size_t>(*best)];
+    const auto& plan = program.plans[static_cast<std::size_t>(goal.plan_index)];
+    if (!boundary && !plan.urgent) return std::monostate{};
+    events.push_back(fmt::format("goal {} preempts goal {} (plan {}, state {}){}", goal.name, goal_name(), plan_name(),
+                                 state_name(now.frames.back()), boundary ? "" : ": urgent, at once"));
+    Intention waiting = std::move(now);
+    waiting.queue.clear();  // the state is entered again when it resumes
+    waiting.frames.back().transition = -1;
+    waiting.frames.back().next_step = 0;
+    const auto& outer = plan_of(waiting.frames.front());
+    if (outer.on_preempt != lang::kResume) {
+      waiting.frames.resize(1);
+      enter_state(waiting.frames.front(), outer.on_preempt, true);
+    }
+    bump_goto.reset();
+    suspended.push_back(std::move(waiting));
+    now = Intention{};
+    return start_goal(*best);
+  }
+
+  Expected<std::monostate> start_goal(int g) {
+    now = Intention{};
+    now.goal = g;
+    if (auto r = enter_plan(program.goals[static_cast<std::size_t>(g)].plan_index, {}); !r) {
+      now = Intention{};
+      return r.error();
+    }
+    return std::monostate{};
+  }
+
+  // No intention: a preempted one whose goal still applies resumes unless a
+  // goal above it applies; else the goals choose (§3.6.6). False: nothing to do.
+  Expected<bool> choose() {
+    if (!options.plan.empty()) {
+      if (forced_plan_started) return false;
+      forced_plan_started = true;
+      const auto* p = program.find_plan(options.plan);
+      if (auto r = enter_plan(static_cast<int>(p - program.plans.data()), {}); !r) return r.error();
+      return true;
+    }
+    while (!suspended.empty()) {
+      auto ok = applies(static_cast<std::size_t>(suspended.back().goal));
+      if (!ok) return ok.error();
+      if (*ok) break;
+      events.push_back(fmt::format("goal {} no longer applies: its preempted intention is dropped",
+                                   program.goals[static_cast<std::size_t>(suspended.back().goal)].name));
+      suspended.pop_back();
+    }
+    if (!suspended.empty()) {
+      auto above = best_goal(program.goals[static_cast<std::size_t>(suspended.back().goal)].priority);
+      if (!above) return above.error();
+      if (*above < 0) {
+        now = std::move(suspended.back());
+        suspended.pop_back();
+        events.push_back(fmt::format("goal {} resumes (plan {}, state {})", goal_name(), plan_name(), state_name(now.frames.back())));
+        return true;
+      }
+      if (auto r = start_goal(*above); !r) return r.error();
+      return true;
+    }
+    auto best = best_goal();
+    if (!best) return best.error();
+    if (*best < 0) return false;
+    if (auto r = start_goal(*best); !r) return r.error();
+    return true;
+  }
+
+  double cycle_seconds(const Command& c, const CycleResult& r) const {
+    const auto& clock = options.clock;
+    switch (c.kind) {
+      case Command::Kind::TakeData: return clock.take_data_s;
+      case Command::Kind::Rotate: return std::abs(r.executed_rad != 0.0 ? r.executed_rad : c.value) / clock.turn_speed_radps;
+      case Command::Kind::Translate: return std::abs(r.executed_m != 0.0 ? r.executed_m : c.value) / clock.drive_speed_mps;
+      case Command::Kind::Store: return clock.store_action_s;
+    }
+    return 0.0;
   }
 
   Finish step(CycleReport& report) {
     report = {};
+    events.clear();
     if (finish != Finish::Running) return finish;
     if (cycle_count >= options.max_cycles && pausable(cycle_count - options.max_cycles)) {
       why = fmt::format("{} cycles without finishing (--max-cycles)", cycle_count);
@@ -374,10 +628,15 @@ struct Executor::Impl {
       context.out.clear();
       reactive = true;
     } else {
+      check_timeouts();
+      if (auto r = preempt(); !r) {
+        why = r.error().message;
+        return finish = Finish::Failed;
+      }
       bool selected_now = false;  // the intention was chosen in this step (no cycle has run since)
-      while (queue.empty()) {
-        if (plan < 0) {
-          auto chosen = select();
+      while (now.queue.empty()) {
+        if (!now.active()) {
+          auto chosen = choose();
           if (!chosen) {
             why = chosen.error().message;
             return finish = Finish::Failed;
@@ -390,34 +649,30 @@ struct Executor::Impl {
             why = "no goal's condition holds";
             return finish = Finish::NoGoal;
           }
-          state = program.plans[static_cast<std::size_t>(plan)].start;
           selected_now = true;
         }
-        if (auto r = plan_ahead(); !r) {
-          fail_plan(r.error().message);
+        const std::string chosen_plan = plan_name(), chosen_goal = goal_name();
+        if (auto r = advance(); !r) {
+          fail(r.error().message);
           if (finish != Finish::Running) return finish;
           continue;
         }
-        if (queue.empty()) {  // reached `done` without a further action
-          done.push_back(plan_name());
-          if (selected_now && options.plan.empty()) {
-            // Chosen and done without a cycle: nothing changed, so the same
-            // goal would choose it again, forever, inside this one step.
-            why = fmt::format("plan {} (goal {}) reached done without an action while its goal still holds", plan_name(), goal_name());
-            plan = goal = -1;
-            return finish = Finish::Failed;
-          }
-          plan = goal = -1;
+        if (now.queue.empty() && selected_now && options.plan.empty()) {
+          // Chosen and done without a cycle: nothing changed, so the same
+          // goal would choose it again, forever, inside this one step.
+          why = fmt::format("plan {} (goal {}) reached done without an action while its goal still holds", chosen_plan, chosen_goal);
+          now = Intention{};
+          return finish = Finish::Failed;
         }
       }
-      command = queue.front();
-      queue.erase(queue.begin());
+      command = now.queue.front();
+      now.queue.erase(now.queue.begin());
     }
 
     report.seq = seq;
     report.goal = reactive ? "reactive" : goal_name();
     report.plan = reactive ? "avoid_obstacle" : plan_name();
-    report.state = reactive ? "" : program.plans[static_cast<std::size_t>(plan)].states.at(static_cast<std::size_t>(state)).name;
+    report.state = reactive || !now.active() ? "" : state_name(now.frames.back());
     report.command = command;
     report.action = describe(command);
     report.reactive = reactive;
@@ -428,6 +683,7 @@ struct Executor::Impl {
     if (!result) {
       why = fmt::format("cycle {} ({}): {}", report.seq, report.action, result.error().message);
       ports_failed = true;
+      report.events = events;
       return finish = Finish::Failed;
     }
     if (command.kind == Command::Kind::TakeData) report.match = match(*result);
@@ -436,15 +692,32 @@ struct Executor::Impl {
     if (command.kind == Command::Kind::Translate) context.last_bumped = result->bumped;
     if (command.kind == Command::Kind::Rotate) context.last_bumped = false;
     if (reactive) context.last_bumped = false;
+    const double seconds = cycle_seconds(command, *result);
+    for (auto& f : now.frames) ++f.state_cycles, f.state_seconds += seconds;
 
-    if (!reactive && queue.empty()) {
-      failures = 0;
-      state = target;
-      if (state == lang::kDone) {
-        done.push_back(plan_name());
-        plan = goal = -1;
+    if (reactive && bump_goto) {
+      // The back-off ran: the plan that handles bumps goes to its state (issue 21 §3).
+      const auto [index, state] = *bump_goto;
+      bump_goto.reset();
+      if (index < now.frames.size()) {
+        now.frames.resize(index + 1);
+        now.queue.clear();
+        enter_state(now.frames[index], state, true);
       }
     }
+    if (!reactive && command.kind == Command::Kind::Translate && result->bumped) {
+      for (std::size_t i = now.frames.size(); i-- > 0;) {
+        const auto& p = plan_of(now.frames[i]);
+        if (!p.on_bump) continue;
+        events.push_back(fmt::format("plan {}: bump -> {} (after the back-off)", p.name,
+                                     *p.on_bump == lang::kDone ? std::string("done") : p.states[static_cast<std::size_t>(*p.on_bump)].name));
+        bump_goto = std::make_pair(i, *p.on_bump);
+        break;
+      }
+    }
+    if (!reactive && now.queue.empty()) failures = 0;
+    settle();
+    report.events = events;
     if (command.kind == Command::Kind::Store && command.store == beliefs::StoreCommand::Terminate) {
       why = "the plan terminated the run (belief 7)";
       return finish = Finish::Terminated;
@@ -519,17 +792,112 @@ Finish Executor::run(const std::function<void(const CycleReport&)>& on_cycle, co
   }
 }
 
+namespace {
+nlohmann::json param_json(const lang::skill::Value& v) {
+  using namespace lang::skill;
+  if (auto* d = std::get_if<double>(&v)) return {{"number", *d}};
+  if (auto* l = std::get_if<Length>(&v)) return {{"length_m", l->metres}};
+  if (auto* a = std::get_if<Angle>(&v)) return {{"angle_rad", a->radians}};
+  if (auto* b = std::get_if<bool>(&v)) return {{"bool", *b}};
+  if (auto* s = std::get_if<std::string>(&v)) return {{"string", *s}};
+  if (auto* r = std::get_if<BeliefRef>(&v)) return {{"belief", r->name}};
+  if (auto* t = std::get_if<TargetRef>(&v)) return {{"target", t->name}};
+  return {{"unsupported", std::string(kind_of(v))}};
+}
+
+Expected<lang::skill::Value> param_of(const nlohmann::json& j) {
+  using namespace lang::skill;
+  if (!j.is_object() || j.size() != 1) return Error{ErrorCode::Parse, "a parameter value is one {\"kind\": value} object"};
+  const auto& [key, v] = *j.items().begin();
+  if (key == "number" && v.is_number()) return Value{v.get<double>()};
+  if (key == "length_m" && v.is_number()) return Value{Length{v.get<double>()}};
+  if (key == "angle_rad" && v.is_number()) return Value{Angle{v.get<double>()}};
+  if (key == "bool" && v.is_boolean()) return Value{v.get<bool>()};
+  if (key == "string" && v.is_string()) return Value{v.get<std::string>()};
+  if (key == "belief" && v.is_string()) return Value{BeliefRef{v.get<std::string>()}};
+  if (key == "target" && v.is_string()) return Value{TargetRef{v.get<std::string>()}};
+  return Error{ErrorCode::Parse, fmt::format("a parameter value of unknown kind '{}'", key)};
+}
+}  // namespace
+
+nlohmann::json frames_json(const Executor::Impl& m, const std::vector<Frame>& frames) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& f : frames) {
+    nlohmann::json params = nlohmann::json::object();
+    for (const auto& [name, v] : f.params) params[name] = param_json(v);
+    out.push_back({{"plan", m.plan_of(f).name}, {"state", m.state_name(f)}, {"transition", f.transition}, {"next_step", f.next_step},
+                   {"params", std::move(params)}, {"state_cycles", f.state_cycles}, {"state_seconds", f.state_seconds}});
+  }
+  return out;
+}
+
+Expected<std::vector<Frame>> frames_of(const Executor::Impl& m, const nlohmann::json& j) {
+  std::vector<Frame> out;
+  try {
+    if (!j.is_array() || j.empty() || j.size() > kMaxPlanDepth)
+      return Error{ErrorCode::Parse, fmt::format("resume: frames must be 1 to {} plan frames", kMaxPlanDepth)};
+    for (const auto& fj : j) {
+      Frame f;
+      const auto plan = fj.at("plan").get<std::string>();
+      const auto* p = m.program.find_plan(plan);
+      if (!p) return Error{ErrorCode::NotFound, fmt::format("resume: the program has no plan '{}' (a saved frame's)", plan)};
+      f.plan = static_cast<int>(p - m.program.plans.data());
+      const auto state = fj.at("state").get<std::string>();
+      f.state = -3;
+      if (state == "done") f.state = lang::kDone;
+      for (std::size_t i = 0; i < p->states.size(); ++i)
+        if (p->states[i].name == state) f.state = static_cast<std::int32_t>(i);
+      if (f.state == -3) return Error{ErrorCode::NotFound, fmt::format("resume: plan '{}' has no state '{}'", plan, state)};
+      f.transition = fj.at("transition").get<std::int32_t>();
+      f.next_step = fj.at("next_step").get<std::size_t>();
+      if (f.transition >= 0) {
+        if (f.state < 0 || static_cast<std::size_t>(f.transition) >= p->states[static_cast<std::size_t>(f.state)].transitions.size())
+          return Error{ErrorCode::Invalid, fmt::format("resume: plan '{}', state '{}' has no transition {}", plan, state, f.transition)};
+        if (f.next_step > p->states[static_cast<std::size_t>(f.state)].transitions[static_cast<std::size_t>(f.transition)].steps.size())
+          return Error{ErrorCode::Invalid, fmt::format("resume: plan '{}', state '{}': step {} is past the transition's end", plan, state, f.next_step)};
+      } else if (f.transition != -1) {
+        return Error{ErrorCode::Invalid, fmt::format("resume: transition {} (expected -1 or an index)", f.transition)};
+      }
+      for (const auto& [name, v] : fj.at("params").items()) {
+        auto value = param_of(v);
+        if (!value) return Error{value.error().code, fmt::format("resume: plan '{}', parameter '{}': {}", plan, name, value.error().message)};
+        f.params.emplace(name, std::move(*value));
+      }
+      for (const auto& prm : p->params)
+        if (!f.params.count(prm.name)) return Error{ErrorCode::Invalid, fmt::format("resume: plan '{}' lacks parameter '{}'", plan, prm.name)};
+      f.state_cycles = fj.at("state_cycles").get<std::uint64_t>();
+      f.state_seconds = fj.at("state_seconds").get<double>();
+      if (!std::isfinite(f.state_seconds) || f.state_seconds < 0) return Error{ErrorCode::Invalid, "resume: state_seconds must be finite and >= 0"};
+      out.push_back(std::move(f));
+    }
+  } catch (const std::exception& e) {
+    return Error{ErrorCode::Parse, fmt::format("resume: frames: {}", e.what())};
+  }
+  return out;
+}
+
 IntentionState Executor::intention() const {
   const Impl& m = *impl_;
   IntentionState s;
-  s.goal = m.goal >= 0 ? m.program.goals[static_cast<std::size_t>(m.goal)].name : "";
-  if (m.plan >= 0) {
-    const auto& p = m.program.plans[static_cast<std::size_t>(m.plan)];
+  s.goal = m.goal_name();
+  if (m.now.active()) {
+    const Frame& f = m.now.frames.back();
+    const auto& p = m.plan_of(f);
     s.plan = p.name;
-    if (m.state >= 0 && static_cast<std::size_t>(m.state) < p.states.size()) s.state = p.states[static_cast<std::size_t>(m.state)].name;
-    else if (m.state == lang::kDone) s.state = "done";
-    s.target = m.target >= 0 && static_cast<std::size_t>(m.target) < p.states.size() ? p.states[static_cast<std::size_t>(m.target)].name : "done";
-    s.pending = m.queue;
+    s.state = m.state_name(f);
+    s.target = s.state;
+    if (f.transition >= 0) {
+      const auto t = p.states[static_cast<std::size_t>(f.state)].transitions[static_cast<std::size_t>(f.transition)].target;
+      s.target = t == lang::kDone ? "done" : p.states[static_cast<std::size_t>(t)].name;
+    }
+    s.pending = m.now.queue;
+    s.frames = frames_json(m, m.now.frames);
+  }
+  if (!m.suspended.empty()) {
+    s.suspended = nlohmann::json::array();
+    for (const auto& i : m.suspended) {
+      s.suspended.push_back({{"goal", m.program.goals[static_cast<std::size_t>(i.goal)].name}, {"frames", frames_json(m, i.frames)}});
+    }
   }
   s.plan_started = m.forced_plan_started;
   s.bumped = m.context.last_bumped;
@@ -546,48 +914,103 @@ IntentionState Executor::intention() const {
 Expected<std::monostate> Executor::resume(const IntentionState& s) {
   Impl& m = *impl_;
   if (m.cycle_count > 0 || m.finish != Finish::Running) return Error{ErrorCode::Invalid, "resume: the executor has run already"};
-  int plan = -1, goal = -1;
-  std::int32_t state = 0, target = lang::kDone;
+  auto goal_index = [&](const std::string& name, const std::string& plan) -> Expected<int> {
+    for (std::size_t g = 0; g < m.program.goals.size(); ++g)
+      if (m.program.goals[g].name == name) {
+        const auto& goal = m.program.goals[g];
+        if (goal.plan_index < 0 || m.program.plans[static_cast<std::size_t>(goal.plan_index)].name != plan)
+          return Error{ErrorCode::Invalid, fmt::format("resume: goal '{}' does not achieve plan '{}'", name, plan)};
+        return static_cast<int>(g);
+      }
+    return Error{ErrorCode::NotFound, fmt::format("resume: the program has no goal '{}' (the saved intention's)", name)};
+  };
+  Intention now;
   if (!s.plan.empty()) {
     const auto* p = m.program.find_plan(s.plan);
     if (!p) return Error{ErrorCode::NotFound, fmt::format("resume: the program has no plan '{}' (the saved intention's)", s.plan)};
-    if (!m.options.plan.empty() && m.options.plan != s.plan)
-      return Error{ErrorCode::Invalid, fmt::format("resume: the saved intention is plan '{}', not --plan {}", s.plan, m.options.plan)};
-    plan = static_cast<int>(p - m.program.plans.data());
-    auto index = [&](const std::string& name, const char* what) -> Expected<std::int32_t> {
-      if (name == "done") return lang::kDone;
-      for (std::size_t i = 0; i < p->states.size(); ++i)
-        if (p->states[i].name == name) return static_cast<std::int32_t>(i);
-      return Error{ErrorCode::NotFound, fmt::format("resume: plan '{}' has no state '{}' (the saved intention's {})", s.plan, name, what)};
-    };
-    auto st = index(s.state, "state");
-    if (!st) return st.error();
-    auto tg = index(s.target.empty() ? "done" : s.target, "target");
-    if (!tg) return tg.error();
-    if (*st == lang::kDone && !s.pending.empty()) return Error{ErrorCode::Invalid, "resume: cycles pending in a plan that is done"};
-    state = *st;
-    target = *tg;
+    if (!s.frames.is_null()) {
+      auto frames = frames_of(m, s.frames);
+      if (!frames) return frames.error();
+      now.frames = std::move(*frames);
+      if (m.plan_of(now.frames.back()).name != s.plan)
+        return Error{ErrorCode::Invalid, fmt::format("resume: the last saved frame is plan '{}', not '{}'", m.plan_of(now.frames.back()).name, s.plan)};
+    } else {
+      // A run.json of one plan without frames: plan, state, the transition's target and its pending cycles.
+      Frame f;
+      f.plan = static_cast<int>(p - m.program.plans.data());
+      auto index = [&](const std::string& name, const char* what) -> Expected<std::int32_t> {
+        if (name == "done") return lang::kDone;
+        for (std::size_t i = 0; i < p->states.size(); ++i)
+          if (p->states[i].name == name) return static_cast<std::int32_t>(i);
+        return Error{ErrorCode::NotFound, fmt::format("resume: plan '{}' has no state '{}' (the saved intention's {})", s.plan, name, what)};
+      };
+      auto st = index(s.state, "state");
+      if (!st) return st.error();
+      auto tg = index(s.target.empty() ? "done" : s.target, "target");
+      if (!tg) return tg.error();
+      if (*st == lang::kDone && !s.pending.empty()) return Error{ErrorCode::Invalid, "resume: cycles pending in a plan that is done"};
+      f.state = *st;
+      if (!s.pending.empty()) {
+        // The transition under way: the first of the state's that leads to the target, its steps all run.
+        const auto& ts = p->states[static_cast<std::size_t>(*st)].transitions;
+        for (std::size_t i = 0; i < ts.size() && f.transition < 0; ++i)
+          if (ts[i].target == *tg) f.transition = static_cast<std::int32_t>(i), f.next_step = ts[i].steps.size();
+        if (f.transition < 0)
+          return Error{ErrorCode::Invalid, fmt::format("resume: state '{}' of plan '{}' has no transition to '{}'", s.state, s.plan, s.target)};
+      }
+      for (const auto& prm : p->params) {
+        if (!prm.fallback) return Error{ErrorCode::Invalid, fmt::format("resume: plan '{}' needs parameter '{}' (saved without frames)", s.plan, prm.name)};
+        m.now.frames.assign(1, Frame{});  // operand() reads the innermost frame; defaults need none
+        auto v = m.operand(*prm.fallback, prm.type);
+        m.now.frames.clear();
+        if (!v) return v.error();
+        f.params.emplace(prm.name, std::move(*v));
+      }
+      now.frames.push_back(std::move(f));
+    }
+    if (!m.options.plan.empty() && m.plan_of(now.frames.front()).name != m.options.plan)
+      return Error{ErrorCode::Invalid, fmt::format("resume: the saved intention is plan '{}', not --plan {}", m.plan_of(now.frames.front()).name, m.options.plan)};
+    now.queue = s.pending;
     if (!s.goal.empty()) {
-      for (std::size_t g = 0; g < m.program.goals.size(); ++g)
-        if (m.program.goals[g].name == s.goal) goal = static_cast<int>(g);
-      if (goal < 0) return Error{ErrorCode::NotFound, fmt::format("resume: the program has no goal '{}' (the saved intention's)", s.goal)};
-      if (m.program.goals[static_cast<std::size_t>(goal)].plan_index != plan)
-        return Error{ErrorCode::Invalid, fmt::format("resume: goal '{}' does not achieve plan '{}'", s.goal, s.plan)};
+      auto g = goal_index(s.goal, m.plan_of(now.frames.front()).name);
+      if (!g) return g.error();
+      now.goal = *g;
     }
   } else if (!s.pending.empty() || !s.goal.empty()) {
     return Error{ErrorCode::Invalid, "resume: a saved intention without a plan has a goal or pending cycles"};
   }
+  std::vector<Intention> suspended;
+  if (!s.suspended.is_null()) {
+    if (!s.suspended.is_array()) return Error{ErrorCode::Parse, "resume: suspended must be an array"};
+    for (const auto& sj : s.suspended) {
+      Intention i;
+      try {
+        auto frames = frames_of(m, sj.at("frames"));
+        if (!frames) return frames.error();
+        i.frames = std::move(*frames);
+        auto g = goal_index(sj.at("goal").get<std::string>(), m.plan_of(i.frames.front()).name);
+        if (!g) return g.error();
+        i.goal = *g;
+      } catch (const std::exception& e) {
+        return Error{ErrorCode::Parse, fmt::format("resume: suspended: {}", e.what())};
+      }
+      suspended.push_back(std::move(i));
+    }
+  }
   if (s.failures < 0) return Error{ErrorCode::Invalid, fmt::format("resume: failures must be >= 0, got {}", s.failures)};
-  m.plan = plan;
-  m.goal = goal;
-  m.state = state;
-  m.target = target;
-  m.queue = s.pending;
-  m.forced_plan_started = s.plan_started || (!m.options.plan.empty() && plan >= 0);
+  m.now = std::move(now);
+  m.suspended = std::move(suspended);
+  m.forced_plan_started = s.plan_started || (!m.options.plan.empty() && m.now.active());
   m.context.last_bumped = s.bumped;
   m.failures = s.failures;
   m.done = s.plans_done;
   m.context.percept = s.percept;
+  if (s.bumped)  // the handler the bump chose (found again: the frames are the same)
+    for (std::size_t i = m.now.frames.size(); i-- > 0;)
+      if (const auto& p = m.plan_of(m.now.frames[i]); p.on_bump) {
+        m.bump_goto = std::make_pair(i, *p.on_bump);
+        break;
+      }
   return std::monostate{};
 }
 
@@ -833,6 +1256,8 @@ nlohmann::json to_json(const IntentionState& s) {
          {"pending", pending},   {"plan_started", s.plan_started}, {"bumped", s.bumped}, {"failures", s.failures},
          {"plans_done", s.plans_done}};
   j["percept"] = s.percept ? to_json(*s.percept) : json();
+  if (!s.frames.is_null()) j["frames"] = s.frames;
+  if (!s.suspended.is_null()) j["suspended"] = s.suspended;
   return j;
 }
 
@@ -848,6 +1273,8 @@ Expected<IntentionState> intention_from_json(const nlohmann::json& j) {
     s.bumped = j.at("bumped").get<bool>();
     s.failures = j.at("failures").get<int>();
     s.plans_done = j.at("plans_done").get<std::vector<std::string>>();
+    if (j.contains("frames")) s.frames = j.at("frames");
+    if (j.contains("suspended")) s.suspended = j.at("suspended");
     if (const auto& p = j.at("percept"); !p.is_null()) {
       auto w = wp_set_from_json(p);
       if (!w) return w.error();

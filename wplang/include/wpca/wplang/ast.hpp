@@ -18,6 +18,7 @@ namespace wpca::lang {
 using Unit = units::Unit;
 
 struct WpExpr;
+struct Expr;
 
 // A literal or reference in a property, annotation, argument or condition.
 struct Value {
@@ -42,6 +43,7 @@ struct Value {
   std::string text;
   std::vector<Value> items;
   std::vector<WpExpr> wp;  // exactly one element when kind == Wp
+  std::vector<Expr> where;  // Wp: an inline query's `where` condition (none or one)
   SourceRange range;
 
   bool operator==(const Value&) const;
@@ -86,11 +88,6 @@ struct WpExpr {
   bool operator==(const WpExpr&) const = default;
 };
 
-inline bool Value::operator==(const Value& o) const {
-  return kind == o.kind && number == o.number && flag == o.flag && unit == o.unit && text == o.text &&
-         items == o.items && wp == o.wp;
-}
-
 // Conditions of plans, goals and queries.
 struct Expr {
   enum class Kind { Value, Not, And, Or, Compare };
@@ -108,14 +105,22 @@ struct Expr {
   [[nodiscard]] const Value& rhs() const { return operands.at(1); }
 };
 
+inline bool Value::operator==(const Value& o) const {
+  return kind == o.kind && number == o.number && flag == o.flag && unit == o.unit && text == o.text &&
+         items == o.items && wp == o.wp && where == o.where;
+}
+
 struct Action {
-  enum class Kind { Call, Trace };
+  // Call: a skill, or a plan (which runs to its end before the next action);
+  // Repeat: `repeat N { actions }`, the actions N times in a row.
+  enum class Kind { Call, Trace, Repeat };
   Kind kind = Kind::Call;
-  Value call;  // Call: a Value of kind Call
+  Value call;  // Call: a Value of kind Call; Repeat: the count
   std::vector<WpExpr> wp;  // Trace: exactly one, or none when `shape` names a declared shape
   std::string shape;       // Trace: `trace NAME with ...`
   SourceRange shape_range;
   std::string actuator;    // Trace: base, camera, arm
+  std::vector<Action> body;  // Repeat
   SourceRange range;
   bool operator==(const Action&) const = default;
 };
@@ -134,10 +139,22 @@ struct Guard {
   bool operator==(const Guard&) const = default;
 };
 
+// `timeout 5 s -> s9` or `timeout 8 cycles -> s9` after a state's body.
+struct Timeout {
+  Value limit;
+  std::string unit;  // "s" or "cycles" (checked by sema)
+  SourceRange unit_range;
+  std::string target;
+  SourceRange target_range;
+  SourceRange range;
+  bool operator==(const Timeout&) const = default;
+};
+
 struct State {
   std::string name;
   std::vector<Guard> guards;  // if ... else if ...
   Branch otherwise;
+  std::optional<Timeout> timeout;
   SourceRange range;
   bool operator==(const State&) const = default;
 };
@@ -206,9 +223,34 @@ struct Binding {
   bool operator==(const Binding&) const = default;
 };
 
+// `plan approach(standoff: length = 1 m)`.
+struct Param {
+  std::string name;
+  SourceRange name_range;
+  std::string type;  // length, angle, number, bool, belief (checked by sema)
+  SourceRange type_range;
+  std::optional<Value> fallback;
+  SourceRange range;
+  bool operator==(const Param&) const = default;
+};
+
+// `on bump -> s;`, `on failure -> s;`, `on preempt -> resume;` (or a state).
+struct Handler {
+  std::string event;
+  SourceRange event_range;
+  std::string target;
+  SourceRange target_range;
+  SourceRange range;
+  bool operator==(const Handler&) const = default;
+};
+
 struct PlanDecl {
+  std::vector<Param> params;
   std::optional<Value> priority;
   std::vector<Binding> lets;
+  std::vector<Handler> handlers;
+  bool urgent = false;
+  std::vector<SourceRange> urgent_ranges;  // every `urgent;` (a second one is reported)
   std::optional<Expr> when;
   std::vector<State> states;
   // A second `priority` or `when` (an error): kept so that sema reports it

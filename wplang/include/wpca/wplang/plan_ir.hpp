@@ -56,7 +56,7 @@ inline constexpr const char* kPlanIrFormat = "wpca-plan-ir";
 inline constexpr int kPlanIrVersion = 1;
 
 // The types of skill parameters and results (the manifest's type names).
-enum class ValueType { Action, Bool, Number, Length, Angle, String, Vector, Belief, Wp, Plane, Line, Point, Pose, Any };
+enum class ValueType { Action, Bool, Number, Length, Angle, String, Vector, Belief, Wp, Plane, Line, Point, Pose, Target, Query, Any };
 [[nodiscard]] std::optional<ValueType> parse_value_type(std::string_view manifest_name);
 [[nodiscard]] const char* type_name(ValueType type);
 
@@ -64,12 +64,15 @@ struct SkillCall;
 
 // A skill argument or one side of a comparison.
 struct Operand {
-  enum class Kind { Number, Bool, String, Vector, Belief, Shape, Wp, Call, Arith };
+  // Param: the value a plan parameter holds in this run of the plan (bound
+  // when the plan starts); Query: a store query (a declared one's pattern
+  // and `where`, or an inline pattern) for exists(), count(), nearest().
+  enum class Kind { Number, Bool, String, Vector, Belief, Shape, Wp, Call, Arith, Param, Query };
   Kind kind = Kind::Number;
-  ValueType type = ValueType::Number;  // Number: Number, Length or Angle; Call: the skill's result; Arith: its quantity
+  ValueType type = ValueType::Number;  // Number: Number, Length or Angle; Call: the skill's result; Arith: its quantity; Param: its type
   double si = 0.0;                     // Number, in m or rad (may be infinite)
   bool flag = false;                   // Bool
-  std::string text;                    // String; the Belief or Shape name; Wp: canonical text; Arith: + - * /
+  std::string text;                    // String; the Belief, Shape or Param name; Wp, Query: canonical text; Arith: + - * /
   std::vector<Operand> operands;       // Arith: left, right (evaluated each time: calls give the values of now)
   std::vector<double> vector;          // Vector, in SI units
   std::string wp;                      // Shape: its canonical WP
@@ -124,9 +127,11 @@ struct TraceProgram {
 };
 
 struct Step {
-  enum class Kind { Skill, Trace };
+  // Plan: another plan runs to its end, then the transition goes on
+  // (`skill` holds the call: the plan's name and its arguments by parameter).
+  enum class Kind { Skill, Trace, Plan };
   Kind kind = Kind::Skill;
-  SkillCall skill;     // Skill
+  SkillCall skill;     // Skill; Plan
   TraceProgram trace;  // Trace
 };
 
@@ -139,18 +144,46 @@ struct Transition {
   SourceRange range;
 };
 
+// `timeout 5 s -> s9` / `timeout 8 cycles -> s9` (issue 21 §3): the state
+// is left for `target` once this long has passed since it was entered from
+// another state (a transition back to itself keeps the clock running).
+struct StateTimeout {
+  double limit = 0.0;
+  bool cycles = false;  // false: simulated seconds
+  std::int32_t target = kDone;
+  SourceRange range;
+};
+
 struct PlanState {
   std::string name;
   std::vector<Transition> transitions;  // tried in order; the last has no guard
+  std::optional<StateTimeout> timeout;
   SourceRange range;
 };
+
+// `plan approach(standoff: length = 1 m)`: a parameter, bound when the plan starts.
+struct PlanParam {
+  std::string name;
+  ValueType type = ValueType::Number;
+  std::optional<Operand> fallback;  // the default; none: every call must give it
+  SourceRange range;
+};
+
+inline constexpr std::int32_t kResume = -2;  // on preempt: go on in the state it was in
 
 struct Plan {
   std::string name;
   std::optional<std::int64_t> priority;
   std::optional<Condition> when;
+  std::vector<PlanParam> params;
   std::vector<PlanState> states;
   std::int32_t start = 0;
+  // Handlers (issue 21 §3): the state to go to after a bump (once the
+  // reactive back-off has run) or a failure (a skill error, a sub-plan that
+  // failed, no transition that applies); none: the plan goes on (bump) or fails.
+  std::optional<std::int32_t> on_bump, on_failure;
+  std::int32_t on_preempt = kResume;  // preempted by a goal of higher priority: resume, or restart at this state
+  bool urgent = false;                // preempts at once, not at the next state boundary
   SourceRange range;
 };
 

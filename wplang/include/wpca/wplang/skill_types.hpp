@@ -58,6 +58,19 @@ struct PoseRef {
   std::string name;
   friend bool operator==(const PoseRef&, const PoseRef&) = default;
 };
+// Issue 21 §2: what rotate_to, translate_to, distance_to and go_to drive
+// towards: a plane in view ("percept:<i>", from largest_plane()) or a belief
+// (a plane, cylinder, point or corner) by name or as "#<id>" (from nearest()).
+struct TargetRef {
+  std::string name;
+  friend bool operator==(const TargetRef&, const TargetRef&) = default;
+};
+// A query over the belief store: a declared query's WP pattern and `where`
+// (or an inline pattern), as canonical text the store's query() accepts.
+struct QueryRef {
+  std::string text;
+  friend bool operator==(const QueryRef&, const QueryRef&) = default;
+};
 // What an action skill reports for one executor cycle (STYLE.md §8).
 enum class Status { Running, Success, Failure };
 struct Action {
@@ -68,7 +81,7 @@ struct Action {
 // A typed argument or result as an executor passes it to SkillRegistry::invoke.
 // A parameter of kind `any` is declared with this type itself.
 using Value = std::variant<double, bool, std::string, Length, Angle, Vector, BeliefRef, WpRef, PlaneRef, LineRef, PointRef,
-                           PoseRef, Action>;
+                           PoseRef, TargetRef, QueryRef, Action>;
 
 // ---- Traits: C++ type -> kind name ------------------------------------------
 template <typename T>
@@ -86,12 +99,14 @@ template <> struct Kind<Angle>       : KindOf<Angle, true, true>        { static
 template <> struct Kind<bool>        : KindOf<bool, true, true>         { static constexpr std::string_view name = "bool"; };
 template <> struct Kind<std::string> : KindOf<std::string, true, false> { static constexpr std::string_view name = "string"; };
 template <> struct Kind<Vector>      : KindOf<Vector, true, false>      { static constexpr std::string_view name = "vector"; };
-template <> struct Kind<BeliefRef>   : KindOf<BeliefRef, true, false>   { static constexpr std::string_view name = "belief"; };
+template <> struct Kind<BeliefRef>   : KindOf<BeliefRef, true, true>    { static constexpr std::string_view name = "belief"; };
 template <> struct Kind<WpRef>       : KindOf<WpRef, true, true>        { static constexpr std::string_view name = "wp"; };
 template <> struct Kind<PlaneRef>    : KindOf<PlaneRef, true, true>     { static constexpr std::string_view name = "plane"; };
 template <> struct Kind<LineRef>     : KindOf<LineRef, true, true>      { static constexpr std::string_view name = "line"; };
 template <> struct Kind<PointRef>    : KindOf<PointRef, true, true>     { static constexpr std::string_view name = "point"; };
 template <> struct Kind<PoseRef>     : KindOf<PoseRef, true, true>      { static constexpr std::string_view name = "pose"; };
+template <> struct Kind<TargetRef>   : KindOf<TargetRef, true, false>   { static constexpr std::string_view name = "target"; };
+template <> struct Kind<QueryRef>    : KindOf<QueryRef, true, false>    { static constexpr std::string_view name = "query"; };
 template <> struct Kind<Value>       : KindOf<Value, true, false>       { static constexpr std::string_view name = "any"; };
 template <> struct Kind<Action>      : KindOf<Action, false, true>      { static constexpr std::string_view name = "action"; };
 // clang-format on
@@ -135,10 +150,10 @@ struct Def;
 template <typename R, typename... P>
 struct Def<R(P...)> {
   static_assert(Kind<R>::result,
-                "a skill's result is a result kind: Action, bool, double, Length, Angle, PlaneRef, LineRef, PointRef, PoseRef, WpRef");
+                "a skill's result is a result kind: Action, bool, double, Length, Angle, BeliefRef, PlaneRef, LineRef, PointRef, PoseRef, WpRef");
   static_assert((Kind<P>::param && ...),
                 "a skill's parameters are parameter kinds: double, Length, Angle, bool, std::string, Vector, BeliefRef, WpRef, "
-                "PlaneRef, LineRef, PointRef, PoseRef, Value (any)");
+                "PlaneRef, LineRef, PointRef, PoseRef, TargetRef, QueryRef, Value (any)");
   using Signature = R(P...);
   std::string_view name;
   std::array<std::string_view, sizeof...(P)> params;

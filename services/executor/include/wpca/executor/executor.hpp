@@ -106,6 +106,13 @@ struct SkillConfig {
   // known() / uncertain(): a belief is known when its uncertainty level
   // (BeliefStore::uncertainty_level) is at most this, in metres or radians.
   double known_threshold = 0.1;
+  // translate_to() a cylinder, point or corner drives straight along +Y: the
+  // target must be within this angle of the heading (else rotate_to first).
+  double ahead_tolerance_rad = 0.17453292519943295;  // 10°
+  // exists(), count(), nearest(): the thresholds a query's `where` compares
+  // with (combine_angle_deg for perp/parallel, point_distance_m for
+  // position ==); the store's own when it runs with other ones.
+  beliefs::RevisionConfig query;
 };
 
 struct ExecutorOptions {
@@ -133,6 +140,16 @@ struct ExecutorOptions {
   // more cycles. Empty: it may always pause.
   std::function<bool()> may_pause;
   std::uint64_t max_deferred_cycles = 10;
+  // The executor's clock for `timeout N s` (issue 21 §3): how long a cycle
+  // takes on the robot, from what it did (a bump stops a translation early).
+  // Nominal iRobot Create figures; the simulator has no clock of its own.
+  struct Clock {
+    double take_data_s = 0.5;        // a Kinect frame and its perception
+    double drive_speed_mps = 0.25;   // translate
+    double turn_speed_radps = 0.8;   // rotate (about 46 deg/s)
+    double store_action_s = 0.05;    // a plan action on the belief store
+  };
+  Clock clock;
 };
 
 // One cycle as the progress line prints it.
@@ -146,6 +163,11 @@ struct CycleReport {
   // With a fleet reference, a world frame candidate's score and what became
   // of it: "corner 2: score 0.41 < 0.65, rejected"; empty otherwise.
   std::string match;
+  // What the plan layer did before this cycle (issue 21 §3-4), one line per
+  // event: "goal safety preempts goal drive (plan drive, state s2)",
+  // "plan drive: bump -> recover", "plan drive: failure (...) -> recover",
+  // "plan drive: state s1 timed out after 8 cycles -> lost". Empty: nothing.
+  std::vector<std::string> events;
 };
 
 enum class Finish { Running, Terminated, PlanDone, NoGoal, MaxCycles, Stopped, Failed, Ambiguous };
@@ -171,6 +193,13 @@ struct IntentionState {
   // read it (corner_visible(), largest_plane(), ...). Inlier pixel lists are
   // not kept (no skill reads them; the DDS executor drops them too).
   std::optional<wp::WpSet> percept;
+  // Issue 21 §3-4, in JSON (null when unused): every plan frame of the
+  // intention, outermost first (a plan that calls another waits for it; the
+  // last is `plan` above), with its parameters, the transition under way and
+  // the state's clock; and the intentions a goal of higher priority
+  // preempted, resumed last first.
+  nlohmann::json frames;
+  nlohmann::json suspended;
 };
 // JSON for run.json; every double round-trips exactly (non-finite ones as "inf", "-inf", "nan").
 [[nodiscard]] nlohmann::json to_json(const IntentionState& state);
