@@ -2,6 +2,7 @@
 // spellings, where-constraints, named queries, and their errors.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <set>
 
 #include <fmt/format.h>
@@ -206,6 +207,55 @@ TEST_F(Queries, ARepeatedTextIsAnsweredAfreshByEachStore) {
     ASSERT_FALSE(syntax);
     EXPECT_EQ(syntax.error().code, ErrorCode::Parse);
   }
+}
+
+// query_beliefs (the executor's copy of the store, issue 21 §2): the same
+// texts give the same matches, totals and errors as the store they came from.
+TEST_F(Queries, QueryBeliefsOverACopyAnswersAsTheStore) {
+  std::map<BeliefId, Belief> copy;
+  for (auto& b : store.all()) copy.emplace(b.id, b);
+  for (const char* text :
+       {"*", "e wr [R x R] wr Z3", "e ≀ [ℜ×ℜ] ≀ Z₃", "R2", "[RxR] wr Z2", "e wr R2 where normal perp gravity",
+        "e wr R2 where normal perp gravity and area > 1", "e wr [R x R] wr Z3 where kind == concave",
+        "R2 where height < 50 cm and normal parallel (0, 0, 1)", "[R x R] wr Z2 where separation >= 4 m and uncertainty < 0.1",
+        "e wr R2 where not (offset < 0 m) or position == (0, 0, 0) m", "e wr Z2 wr R wr Z4", "  e wr R2 ;"}) {
+    for (std::size_t max : {std::size_t{0}, std::size_t{2}}) {
+      auto want = store.query(text, max);
+      auto got = query_beliefs(copy, text, store.config(), max);
+      ASSERT_TRUE(want) << text << ": " << want.error().message;
+      ASSERT_TRUE(got) << text << ": " << got.error().message;
+      EXPECT_EQ(got->matches, want->matches) << text;
+      EXPECT_EQ(got->total_matches, want->total_matches) << text;
+    }
+  }
+  // Errors as the store gives them.
+  for (const char* bad : {"e wr wr R2", "e wr R2 where normal perp", "e wr R2 where normal perp levity", "e wr R2 where colour < 3",
+                          "e wr R2 where normal < 3"}) {
+    auto want = store.query(bad);
+    auto got = query_beliefs(copy, bad, store.config());
+    ASSERT_FALSE(want) << bad;
+    ASSERT_FALSE(got) << bad;
+    EXPECT_EQ(got.error().code, want.error().code) << bad;
+    EXPECT_EQ(got.error().message, want.error().message) << bad;
+  }
+  auto syntax = query_beliefs(copy, "e wr [R x");
+  ASSERT_FALSE(syntax);
+  EXPECT_EQ(syntax.error().code, ErrorCode::Parse);
+  EXPECT_NE(syntax.error().message.find("<query>:1:"), std::string::npos) << syntax.error().message;
+  // No query is registered outside a store.
+  auto named = query_beliefs(copy, "walls");
+  ASSERT_FALSE(named);
+  EXPECT_EQ(named.error().code, ErrorCode::NotFound);
+  EXPECT_NE(named.error().message.find("registered: none"), std::string::npos) << named.error().message;
+  // Names in `where` are resolved among the given beliefs: without gravity, an error.
+  std::map<BeliefId, Belief> planes;
+  for (BeliefId id : store.ids_of(BeliefType::Plane)) planes.emplace(id, *store.find(id));
+  auto unknown = query_beliefs(planes, "e wr R2 where normal perp gravity");
+  ASSERT_FALSE(unknown);
+  EXPECT_EQ(unknown.error().code, ErrorCode::NotFound);
+  auto vertical = query_beliefs(planes, "e wr R2 where normal perp (0, 0, 1)");
+  ASSERT_TRUE(vertical) << vertical.error().message;
+  EXPECT_EQ(vertical->total_matches, 6u);
 }
 
 TEST_F(Queries, AnUnknownStructureMatchesNothing) {

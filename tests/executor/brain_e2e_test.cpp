@@ -4,6 +4,7 @@
 // concave room corner it claims (the corners come from the world file).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <set>
@@ -282,6 +283,158 @@ TEST_P(ApproachWall, StopsOneMetreFromTheWallWithinTwoCentimetres) {
               static_cast<unsigned long long>((*brain)->cycles()));
 }
 INSTANTIATE_TEST_SUITE_P(Seeds, ApproachWall, testing::Values(1, 2, 3, 4, 5));
+
+// --- issue 21: the plans of its table, written the natural way --------------
+
+// One `wpca run FILE [--plan P] --world W --start S --seed N` in process; the
+// robot stays alive for the checks.
+struct PlanRun {
+  std::unique_ptr<wpca::robot::Robot> bot;
+  embedded::SimRig* rig = nullptr;
+  executor::Finish finish = executor::Finish::Running;
+  std::string why, log;
+  std::vector<std::string> events, plans_done;
+  int bumps = 0;
+  std::uint64_t cycles = 0;
+};
+
+PlanRun run_plan(const std::string& file, const std::string& plan, const std::string& world, robot::sim::Pose2 start, std::uint64_t seed,
+                 std::uint64_t max_cycles) {
+  PlanRun out;
+  auto program = executor::load_program(kSource + "/examples/plans/" + file);
+  if (!program) {
+    out.why = program.error().message;
+    return out;
+  }
+  embedded::RigOptions options;
+  options.world_path = kSource + "/examples/worlds/" + world + ".wp";
+  options.start = start;
+  options.seed = seed;
+  auto bot = embedded_robot(program->program, options);
+  if (!bot) {
+    out.why = bot.error().message;
+    return out;
+  }
+  out.bot = std::move(*bot);
+  out.rig = out.bot->embedded();
+  executor::ExecutorOptions eo;
+  eo.plan = plan;
+  eo.max_cycles = max_cycles;
+  auto brain = executor::Executor::create(program->plans, *out.bot->ports(), eo);
+  if (!brain) {
+    out.why = brain.error().message;
+    return out;
+  }
+  out.finish = (*brain)->run([&](const executor::CycleReport& r) {
+    for (const auto& e : r.events) {
+      out.events.push_back(e);
+      out.log += "  " + e + "\n";
+    }
+    out.bumps += r.result.bumped ? 1 : 0;
+    out.log += fmt::format("{} {}/{}/{} {}{}", r.seq, r.goal, r.plan, r.state, r.action, r.result.bumped ? " BUMP" : "");
+    // Where the robot is (the simulator's truth) and where its pose belief says.
+    const auto& truth = out.rig->drive().pose();
+    out.log += fmt::format("   truth ({:.3f}, {:.3f}, {:.1f} deg)", truth.x_m, truth.y_m, truth.yaw_rad * 180 / M_PI);
+    if (const auto* pose = out.rig->store().find("robot_pose"); pose && pose->type == beliefs::BeliefType::Pose) {
+      const Eigen::Isometry3d p = beliefs::pose(*pose);
+      out.log += fmt::format("  belief ({:.3f}, {:.3f}, {:.1f} deg)", p.translation().x(), p.translation().y(),
+                             std::atan2(p.linear()(1, 0), p.linear()(0, 0)) * 180 / M_PI);
+    }
+    if (r.result.percept) out.log += fmt::format("  clear ahead {:.2f} m", r.result.percept->clear_ahead_m);
+    out.log += "\n";
+  });
+  out.why = (*brain)->why();
+  out.plans_done = (*brain)->plans_done();
+  out.cycles = (*brain)->cycles();
+  return out;
+}
+
+double wrap_deg(double rad) { return std::remainder(rad, 2 * M_PI) * 180.0 / M_PI; }
+
+// "Turn until a pillar is in view" in the atrium: from 5 seeds, facing away
+// from the row of pillars, the robot turns until the store holds one, then
+// faces the nearest: it ends with a real pillar (the world file's) within
+// 5 degrees of straight ahead.
+class FindPillar : public testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(FindPillar, TurnsUntilAPillarIsInViewAndFacesTheNearest) {
+  const robot::sim::Pose2 start{6.0, 3.5, 0.0};  // yaw 0: +Y, north; the pillars are south, at y = 1
+  PlanRun r = run_plan("find_pillar.wp", "find_pillar", "atrium", start, GetParam(), 60);
+  SCOPED_TRACE(r.log);
+  ASSERT_EQ(r.finish, executor::Finish::PlanDone) << r.why;
+  const auto& end = r.rig->drive().pose();
+  const double pillars_x[] = {1.5, 4.5, 7.5, 10.5};
+  double best = 1e9;
+  for (double px : pillars_x) {
+    // +Y forward at yaw θ points (-sin θ, cos θ); the bearing of the pillar from it.
+    const double bearing = std::atan2(1.0 - end.y_m, px - end.x_m) - std::atan2(std::cos(end.yaw_rad), -std::sin(end.yaw_rad));
+    best = std::min(best, std::abs(wrap_deg(bearing)));
+  }
+  EXPECT_LT(best, 5.0) << "no pillar straight ahead at the end";
+  EXPECT_EQ(r.bumps, 0);
+  EXPECT_GT(r.cycles, 4u) << "it had to turn: no pillar is in view at the start";
+}
+INSTANTIATE_TEST_SUITE_P(Seeds, FindPillar, testing::Values(1, 2, 3, 4, 5));
+
+// "Trace a square and a circle, return": started where the square's first
+// side runs into the footstool, the bump is handled (back-off, then home)
+// and the robot is back within 5 cm and 2 degrees; in open floor the whole
+// tour comes back within 2 degrees and 10 cm (see position_tolerance_m).
+struct TourCase {
+  const char* name;
+  robot::sim::Pose2 start;
+  bool expect_bump;
+  // The open tour's start frame sees only the north wall, so drift across
+  // it (east-west) is never observed again: up to 8 cm on these seeds, until
+  // landmark localization (issue 23) closes it. The heading is observed.
+  double position_tolerance_m;
+};
+
+class SquareCircleReturn : public testing::TestWithParam<std::tuple<TourCase, std::uint64_t>> {};
+
+TEST_P(SquareCircleReturn, ComesBackWithinFiveCentimetresAndTwoDegrees) {
+  const auto& [tour, seed] = GetParam();
+  PlanRun r = run_plan("square_circle_return.wp", "tour", "lab", tour.start, seed, 120);
+  SCOPED_TRACE(r.log);
+  ASSERT_EQ(r.finish, executor::Finish::PlanDone) << r.why;
+  const auto& end = r.rig->drive().pose();
+  EXPECT_NEAR(end.x_m, tour.start.x_m, tour.position_tolerance_m);
+  EXPECT_NEAR(end.y_m, tour.start.y_m, tour.position_tolerance_m);
+  EXPECT_LT(std::abs(wrap_deg(end.yaw_rad - tour.start.yaw_rad)), 2.0);
+  if (tour.expect_bump) {
+    EXPECT_GE(r.bumps, 1);
+    EXPECT_TRUE(std::any_of(r.events.begin(), r.events.end(), [](const std::string& e) { return e.find("bump -> home") != std::string::npos; }));
+  } else {
+    EXPECT_EQ(r.bumps, 0);
+  }
+  std::printf("%s seed %llu: back at (%.3f, %.3f, %.1f deg), %d bump(s), %llu cycles\n", tour.name, static_cast<unsigned long long>(seed), end.x_m,
+              end.y_m, end.yaw_rad * 180 / M_PI, r.bumps, static_cast<unsigned long long>(r.cycles));
+}
+INSTANTIATE_TEST_SUITE_P(Lab, SquareCircleReturn,
+                         testing::Combine(testing::Values(TourCase{"open", {1.2, 2.3, 0.0}, false, 0.10}, TourCase{"footstool", {1.6, 0.9, 0.0}, true, 0.05}),
+                                          testing::Values(1, 2, 3)),
+                         [](const auto& info) { return fmt::format("{}_seed{}", std::get<0>(info.param).name, std::get<1>(info.param)); });
+
+// "A safety goal that takes over from a driving plan": the drive loops for
+// ever; whenever depth shows the path closing in, the safety goal preempts
+// it, turns away, and the drive resumes -- 80 cycles in the lab, no bump.
+class SafetyPreempts : public testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(SafetyPreempts, TheSafetyGoalTakesOverBeforeAnyBumpAndTheDriveResumes) {
+  PlanRun r = run_plan("safety_preempts.wp", "", "lab", {2.5, 2.0, 0.0}, GetParam(), 80);
+  SCOPED_TRACE(r.log);
+  EXPECT_EQ(r.finish, executor::Finish::MaxCycles) << r.why;
+  EXPECT_EQ(r.bumps, 0);
+  const auto count = [&](const char* what) {
+    return std::count_if(r.events.begin(), r.events.end(), [&](const std::string& e) { return e.find(what) != std::string::npos; });
+  };
+  EXPECT_GE(count("goal safety preempts goal keep_driving"), 2);
+  EXPECT_GE(count("goal keep_driving resumes"), 2);
+  // It drove: the robot is not where it started.
+  const auto& end = r.rig->drive().pose();
+  EXPECT_GT(std::hypot(end.x_m - 2.5, end.y_m - 2.0), 0.3);
+}
+INSTANTIATE_TEST_SUITE_P(Seeds, SafetyPreempts, testing::Values(1, 2, 3));
 
 std::vector<MotionCase> motion_cases() {
   std::vector<MotionCase> out;

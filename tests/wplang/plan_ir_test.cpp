@@ -117,7 +117,7 @@ TEST(PlanIr, NestedCallsAreTyped) {
   const auto& steps = ir.plans.at(0).states.at(0).transitions.at(0).steps;
   ASSERT_EQ(steps.size(), 2u);
   const Argument& target = steps[0].skill.args.at(0);
-  EXPECT_EQ(target.param_type, ValueType::Plane);
+  EXPECT_EQ(target.param_type, ValueType::Target);  // issue 21 §2: a plane in view is one kind of target
   ASSERT_EQ(target.value.kind, Operand::Kind::Call);
   EXPECT_EQ(target.value.type, ValueType::Plane);
   EXPECT_EQ(target.value.call.at(0).skill, "largest_plane");

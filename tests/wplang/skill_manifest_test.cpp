@@ -68,10 +68,10 @@ TEST(SkillManifestErrors, ParamFieldsMissingOrNotStrings) {
 TEST(SkillManifestErrors, UnknownKindsAndFields) {
   EXPECT_EQ(error_for(R"({"name": "rotate", "params": [{"name": "angle", "type": "degrees"}]})"),
             "bad.json: skills[0].params[0].type (rotate): unknown parameter type 'degrees' (known: number, bool, string, "
-            "length, angle, vector, belief, wp, plane, line, point, pose, any)");
+            "length, angle, vector, belief, wp, plane, line, point, pose, target, query, any)");
   EXPECT_EQ(error_for(R"({"name": "rotate", "returns": "string"})"),
-            "bad.json: skills[0].returns (rotate): unknown return type 'string' (known: number, bool, length, angle, wp, "
-            "plane, line, point, pose, action)");
+            "bad.json: skills[0].returns (rotate): unknown return type 'string' (known: number, bool, length, angle, belief, "
+            "wp, plane, line, point, pose, action)");
   // A misspelt key would otherwise silently default ("returns" to action).
   EXPECT_EQ(error_for(R"({"name": "localized", "retuns": "bool"})"),
             "bad.json: skills[0] (localized): unknown field \"retuns\" (known: name, params, returns, doc)");

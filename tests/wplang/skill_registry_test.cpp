@@ -17,6 +17,7 @@ using skill::Action;
 using skill::Angle;
 using skill::Length;
 using skill::PlaneRef;
+using skill::TargetRef;
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -48,7 +49,7 @@ static_assert(!skill::SkillFunction<int (*)(Angle)>, "int is not a result kind")
 static_assert(!skill::SkillFunction<Action (*)(float)>, "float is not a parameter kind");
 static_assert(skill::standard_index("rotate") < skill::kStandardSkillCount);
 static_assert(skill::standard_index("no_such_skill") == skill::kStandardSkillCount);
-static_assert(std::is_same_v<std::remove_cvref_t<decltype(skill::standard<"distance_to">())>::Signature, Length(PlaneRef)>);
+static_assert(std::is_same_v<std::remove_cvref_t<decltype(skill::standard<"distance_to">())>::Signature, Length(TargetRef)>);
 
 TEST(SkillTypes, KindNamesComeFromTheTraits) {
   EXPECT_EQ(skill::param_kind<const Length&>(), "length");
@@ -58,9 +59,9 @@ TEST(SkillTypes, KindNamesComeFromTheTraits) {
   EXPECT_EQ(skill::kind_of(skill::Value{Angle{1.0}}), "angle");
   EXPECT_EQ(skill::kind_of(skill::Value{true}), "bool");
   // The manifest's vocabulary, as docs/language.md lists it.
-  const std::vector<std::string> params{"number", "bool", "string", "length", "angle", "vector", "belief",
-                                        "wp",     "plane", "line",  "point",  "pose",  "any"};
-  const std::vector<std::string> results{"number", "bool", "length", "angle", "wp", "plane", "line", "point", "pose", "action"};
+  const std::vector<std::string> params{"number", "bool", "string", "length", "angle",  "vector", "belief", "wp",
+                                        "plane",  "line", "point",  "pose",   "target", "query",  "any"};
+  const std::vector<std::string> results{"number", "bool", "length", "angle", "belief", "wp", "plane", "line", "point", "pose", "action"};
   EXPECT_EQ(skill::param_kinds(), params);
   EXPECT_EQ(skill::result_kinds(), results);
 }
@@ -133,7 +134,7 @@ TEST(SkillRegistry, ResultKindAndArityMismatchesAreErrors) {
   EXPECT_NE(result.error().message.find("() -> action"), std::string::npos) << result.error().message;
   auto arity = registry.bind("distance_to", [] { return Length{}; });
   ASSERT_FALSE(arity);
-  EXPECT_NE(arity.error().message.find("distance_to(target: plane) -> length"), std::string::npos) << arity.error().message;
+  EXPECT_NE(arity.error().message.find("distance_to(target: target) -> length"), std::string::npos) << arity.error().message;
   EXPECT_FALSE(registry.is_bound("corner_visible"));
   EXPECT_FALSE(registry.is_bound("distance_to"));
 }
@@ -183,8 +184,8 @@ TEST(SkillRegistry, InvokesTheBoundFunctionWithTypedArguments) {
   EXPECT_EQ(std::get<Action>(*v), Action{skill::Status::Running});
   EXPECT_EQ(turned, std::vector<double>{0.25});
 
-  ASSERT_TRUE(registry.bind<"distance_to">([](const PlaneRef& p) { return Length{p.name == "wall" ? 1.5 : 0.0}; }));
-  auto d = registry.invoke("distance_to", {PlaneRef{"wall"}});
+  ASSERT_TRUE(registry.bind<"distance_to">([](const TargetRef& p) { return Length{p.name == "wall" ? 1.5 : 0.0}; }));
+  auto d = registry.invoke("distance_to", {TargetRef{"wall"}});
   ASSERT_TRUE(d) << d.error().message;
   EXPECT_EQ(std::get<Length>(*d), Length{1.5});
 }

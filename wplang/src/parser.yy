@@ -116,7 +116,7 @@ std::unique_ptr<Decl> make_decl(std::string name, const SourceRange& name_range,
 %type <WpExpr> wp
 %type <WpGroup> group atom
 %type <std::vector<WpGroup>> product
-%type <std::string> opt_tag dotted comp_kind opt_type target
+%type <std::string> opt_tag dotted comp_kind opt_type target param_type
 %type <std::vector<Annotation>> opt_annotations annotation_list
 %type <Annotation> annotation
 %type <Value> value sum scaled cmp_sum cmp_scaled cmp_lhs cmp_lhs_scaled term simple_term number opt_paren_args call
@@ -549,8 +549,13 @@ plan_params
   ;
 
 plan_param
-  : IDENT COLON IDENT               { $$ = Param{std::move($1), @1, std::move($3), @3, std::nullopt, @$}; }
-  | IDENT COLON IDENT ASSIGN value  { $$ = Param{std::move($1), @1, std::move($3), @3, std::move($5), @$}; }
+  : IDENT COLON param_type               { $$ = Param{std::move($1), @1, std::move($3), @3, std::nullopt, @$}; }
+  | IDENT COLON param_type ASSIGN value  { $$ = Param{std::move($1), @1, std::move($3), @3, std::move($5), @$}; }
+  ;
+
+param_type
+  : IDENT    { $$ = std::move($1); }
+  | BELIEF   { $$ = "belief"; }
   ;
 
 plan_items

@@ -249,6 +249,21 @@ class Lowering {
     c.range = e.range;
     switch (e.kind) {
       case Expr::Kind::Value:
+        if (e.value().items.empty() && (params_.count(e.value().text) || lets_.count(e.value().text))) {
+          // A bool parameter or let: it is true.
+          Value name = e.value();
+          name.kind = Value::Kind::Name;
+          Operand yes;
+          yes.kind = Operand::Kind::Bool;
+          yes.type = ValueType::Bool;
+          yes.flag = true;
+          yes.range = e.range;
+          c.kind = Condition::Kind::Compare;
+          c.op = Condition::Op::Equal;
+          c.sides.push_back(operand(name));
+          c.sides.push_back(yes);
+          break;
+        }
         c.kind = Condition::Kind::Call;
         c.call.push_back(call(e.value()));
         break;

@@ -2,6 +2,8 @@
 #include "sema_internal.hpp"
 #include "wpca/wplang/query_properties.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <map>
 #include <set>
@@ -79,7 +81,17 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
   if (!has_start) sink_.error(d.name_range, fmt::format("plan '{}' has no 'start' state", d.name));
 
   bool undefined_target = false;  // reported; then "never done" would only repeat it
+  // The steps a branch's actions expand to (repeat is written out in full).
+  constexpr double kMaxSteps = 10000;
+  std::function<double(const std::vector<Action>&)> expanded = [&](const std::vector<Action>& list) {
+    double n = 0;
+    for (const auto& a : list) n += a.kind == Action::Kind::Repeat ? std::max(0.0, a.call.number) * expanded(a.body) : 1;
+    return n;
+  };
   std::function<void(const std::vector<Action>&, int)> actions = [&](const std::vector<Action>& list, int depth) {
+    if (depth == 0 && expanded(list) > kMaxSteps)
+      sink_.error(list.front().range, fmt::format("these actions repeat into {:.0f} steps; a transition has at most {:.0f} (use a state that loops "
+                                                  "to itself instead)", expanded(list), kMaxSteps));
     for (const auto& a : list) {
       if (a.kind == Action::Kind::Repeat) {
         const double n = a.call.number;
@@ -135,6 +147,8 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
       if (t.unit != "s" && t.unit != "cycles" && t.unit != "cycle")
         sink_.error(t.unit_range, fmt::format("a timeout is in s (simulated seconds) or cycles, not '{}'", t.unit));
       if (t.limit.number <= 0) sink_.error(t.limit.range, fmt::format("a timeout must be longer than 0, not {}", print(t.limit)));
+      else if (t.unit != "s" && std::floor(t.limit.number) != t.limit.number)
+        sink_.error(t.limit.range, fmt::format("a timeout in cycles is a whole number, not {}", print(t.limit)));
       target_exists(t.target, t.target_range, "timeout");
     }
   }
@@ -185,8 +199,12 @@ void Checker::plan(const Decl& d, const PlanDecl& p) {
     reaches_done = reaches_done || s.otherwise.target == "done" || (s.timeout && s.timeout->target == "done");
     for (const auto& g : s.guards) reaches_done = reaches_done || g.branch.target == "done";
   }
+  // Issue 21 §4: a plan that loops for ever is legitimate (a patrol, a
+  // drive): a goal of higher priority preempts it, a timeout or a handler
+  // leaves it, or the run's cycle limit ends it. Worth a warning all the same.
   if (!reaches_done && !undefined_target)
-    sink_.error(d.name_range, fmt::format("plan '{}' can never reach 'done': no state reachable from 'start' has a transition to done", d.name));
+    sink_.warning(d.name_range, fmt::format("plan '{}' never reaches 'done' (no state reachable from 'start' goes there): it runs until a "
+                                            "goal of higher priority preempts it or the run ends", d.name));
 }
 
 }  // namespace wpca::lang::sema_detail
@@ -255,6 +273,12 @@ void Checker::actuator_on_robot(const Action& a) {
 void Checker::condition(const Expr& e) {
   switch (e.kind) {
     case Expr::Kind::Value: {
+      // `if ready` with a bool parameter or let (issue 21 §1).
+      if (const auto let = lets_.find(e.value().text); let != lets_.end() && e.value().items.empty()) {
+        if (let->second != "bool" && !let->second.empty())
+          sink_.error(e.range, fmt::format("'{}' is {} {}, but a condition needs a bool", e.value().text, let->second == "angle" ? "an" : "a", let->second));
+        break;
+      }
       const std::string returns = call(e.value());
       if (!returns.empty() && returns != "bool")
         sink_.error(e.range, fmt::format("skill '{}' returns {}, but a condition needs a bool", e.value().text, returns));

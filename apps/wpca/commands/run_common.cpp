@@ -79,6 +79,8 @@ Expected<std::monostate> check_domain(int domain) {
 }
 
 void print_cycle(const executor::CycleReport& r, const executor::BeliefView& view) {
+  // What the plan layer did first (issue 21: preemption, handlers, timeouts).
+  for (const auto& e : r.events) std::cout << fmt::format("           {}\n", e);
   const std::string where = r.reactive ? "reactive: bumped, backing off" : fmt::format("{} / {} / {}", r.goal.empty() ? "-" : r.goal, r.plan, r.state);
   std::string what = r.action;
   if (r.result.bumped) what += " (bumped)";

@@ -210,7 +210,11 @@ Expected<FrameReport> BeliefStore::motion_update(std::uint64_t seq, const Eigen:
   if (!odom_T_robot.matrix().allFinite()) return Error{ErrorCode::Invalid, fmt::format("motion update {}: odom_T_robot is not finite", seq)};
   if (!covariance.allFinite() || (covariance - covariance.transpose()).cwiseAbs().maxCoeff() > 1e-9 || covariance.diagonal().minCoeff() < 0)
     return Error{ErrorCode::Invalid, fmt::format("motion update {}: the covariance is not a finite symmetric matrix with a non-negative diagonal", seq)};
-  const Eigen::Isometry3d world_T_robot = s.state.world_frame_known ? s.state.world_T_odom * odom_T_robot : odom_T_robot;
+  // The pose in the frame the beliefs are in: before the world frame is known
+  // world_T_odom is the drift correction that re-seen walls gave
+  // (register_in_odometry_frame), after it the world frame's; either way the
+  // plans' targets and the pose agree (issue 21 §2: nearest(), drive_to()).
+  const Eigen::Isometry3d world_T_robot = s.state.world_T_odom * odom_T_robot;
   if (const Belief* pose = s.named("robot_pose", 1); pose && pose->type == BeliefType::Pose) {
     Belief& m = s.modify_begin(pose->id);
     m.set(PoseValue{world_T_robot});

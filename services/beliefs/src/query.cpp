@@ -6,6 +6,7 @@
 #include <fmt/ranges.h>
 
 #include <cctype>
+#include <functional>
 #include <memory>
 #include <unordered_map>
 
@@ -115,8 +116,25 @@ struct Condition {
   std::vector<Condition> args;
 };
 
+// What a query reads: a store's indexes (StoreSource), or beliefs held
+// outside a store (MapSource: query_beliefs). One evaluation (run_query)
+// over either, so that both answer a text alike.
+class Source {
+ public:
+  virtual ~Source() = default;
+  // The belief a `where` names (a VECTOR, a FACT, ...); nullptr: none.
+  [[nodiscard]] virtual const Belief* named(const std::string& name) const = 0;
+  // Calls `visit` on each belief whose type's signature is `*signature`
+  // (nullptr: every belief), by id, until it returns false; returns how
+  // many there are, visited or not.
+  virtual std::size_t scan(const std::string* signature, const std::function<bool(const Belief&)>& visit) const = 0;
+  [[nodiscard]] virtual const NamedQuery* named_query(const std::string& name) const = 0;
+  [[nodiscard]] virtual std::vector<std::string> query_names() const = 0;
+  [[nodiscard]] virtual const RevisionConfig& config() const = 0;
+};
+
 struct Resolver {
-  const BeliefStore::Impl& s;
+  const Source& s;
 
   Error unsupported(const lang::SourceRange& r, std::string m) const { return Error{ErrorCode::Unsupported, std::move(m), lang::to_location(r)}; }
 
@@ -179,8 +197,7 @@ struct Resolver {
     if (v.kind == lang::Value::Kind::Inf) return std::numeric_limits<double>::infinity();
     if (auto x = lang::number_si(v)) return *x;
     if (v.kind == lang::Value::Kind::Name) {
-      const Belief* b = nullptr;
-      if (auto it = s.by_name.find(v.text); it != s.by_name.end()) b = &s.beliefs.at(it->second);
+      const Belief* b = s.named(v.text);
       if (!b) return Error{ErrorCode::NotFound, fmt::format("unknown name '{}' (not a belief of this store)", v.text), lang::to_location(v.range)};
       if (b->type == BeliefType::Fact) return b->as<FactValue>().value;
       if (b->type == BeliefType::Action) return b->as<ActionValue>().state;
@@ -201,10 +218,10 @@ struct Resolver {
       return out;
     }
     if (v.kind == lang::Value::Kind::Name) {
-      auto it = s.by_name.find(v.text);
-      if (it == s.by_name.end())
+      const Belief* named = s.named(v.text);
+      if (!named)
         return Error{ErrorCode::NotFound, fmt::format("unknown name '{}': '{}' needs a VECTOR belief or a direction", v.text, op), lang::to_location(v.range)};
-      const Belief& b = s.beliefs.at(it->second);
+      const Belief& b = *named;
       if (auto x = vector_of(b, op == "perp" || op == "parallel" ? Prop::Normal : Prop::Position)) return *x;
       return unsupported(v.range, fmt::format("'{}' is a {} belief, but '{}' needs a direction or a point", v.text, type_name(b.type), op));
     }
@@ -330,31 +347,17 @@ Expected<std::shared_ptr<const ParsedQuery>> parse_cached(const std::string& tex
   return *parsed;
 }
 
-}  // namespace
-
-Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_results) const {
-  const Impl& s = *impl_;
+// The one evaluation of a query text over a Source: `*`, a registered
+// query's name, a WP pattern, or a pattern with `where`.
+Expected<QueryResult> run_query(const Source& s, std::string_view raw, std::size_t max_results) {
   const std::string text = trim(raw);
   QueryResult out;
-  auto take = [&](const std::set<BeliefId>& ids, const Condition* where) {
-    if (!where) {  // the index alone answers: no belief is looked at beyond those returned
-      out.total_matches = ids.size();
-      for (auto it = ids.begin(); it != ids.end() && (max_results == 0 || out.matches.size() < max_results); ++it)
-        out.matches.push_back(s.beliefs.at(*it));
-      return;
-    }
-    for (BeliefId id : ids) {
-      const Belief& b = s.beliefs.at(id);
-      if (where && !holds(*where, b, s.config)) continue;
-      ++out.total_matches;
-      if (max_results == 0 || out.matches.size() < max_results) out.matches.push_back(b);
-    }
-  };
+  auto room = [&] { return max_results == 0 || out.matches.size() < max_results; };
   if (text == "*") {
-    for (const auto& [id, b] : s.beliefs) {
-      ++out.total_matches;
-      if (max_results == 0 || out.matches.size() < max_results) out.matches.push_back(b);
-    }
+    out.total_matches = s.scan(nullptr, [&](const Belief& b) {
+      out.matches.push_back(b);
+      return room();
+    });
     return out;
   }
 
@@ -363,14 +366,13 @@ Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_r
   std::string sig;
   std::shared_ptr<const ParsedQuery> parsed;
   if (is_identifier(text)) {
-    auto it = s.queries.find(text);
-    if (it == s.queries.end()) {
-      std::vector<std::string> names;
-      for (const auto& [n, q] : s.queries) names.push_back(n);
+    const NamedQuery* q = s.named_query(text);
+    if (!q) {
+      const auto names = s.query_names();
       return Error{ErrorCode::NotFound, fmt::format("no query named '{}' (registered: {})", text, names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", ")))};
     }
-    pattern = &it->second.wp;
-    if (it->second.has_where) where = &it->second.where;
+    pattern = &q->wp;
+    if (q->has_where) where = &q->where;
     sig = signature_of(*pattern);
   } else {
     auto p = parse_cached(text);
@@ -381,16 +383,102 @@ Expected<QueryResult> BeliefStore::query(std::string_view raw, std::size_t max_r
     sig = parsed->signature;
   }
 
-  std::optional<Condition> condition;
-  if (where) {
-    auto c = Resolver{s}.resolve(*where);
-    if (!c) return c.error();
-    condition = std::move(*c);
+  if (!where) {  // the index alone answers: no belief is looked at beyond those returned
+    out.total_matches = s.scan(&sig, [&](const Belief& b) {
+      out.matches.push_back(b);
+      return room();
+    });
+    return out;
   }
-  auto it = s.by_signature.find(sig);
-  if (it == s.by_signature.end()) return out;
-  take(it->second, condition ? &*condition : nullptr);
+  auto condition = Resolver{s}.resolve(*where);
+  if (!condition) return condition.error();
+  s.scan(&sig, [&](const Belief& b) {
+    if (!holds(*condition, b, s.config())) return true;
+    ++out.total_matches;
+    if (room()) out.matches.push_back(b);
+    return true;
+  });
   return out;
+}
+
+// The store: its signature index, its names, its registered queries.
+class StoreSource final : public Source {
+ public:
+  explicit StoreSource(const BeliefStore::Impl& s) : s_(s) {}
+  const Belief* named(const std::string& name) const override {
+    auto it = s_.by_name.find(name);
+    return it == s_.by_name.end() ? nullptr : &s_.beliefs.at(it->second);
+  }
+  std::size_t scan(const std::string* signature, const std::function<bool(const Belief&)>& visit) const override {
+    if (!signature) {
+      for (const auto& [id, b] : s_.beliefs)
+        if (!visit(b)) break;
+      return s_.beliefs.size();
+    }
+    auto it = s_.by_signature.find(*signature);
+    if (it == s_.by_signature.end()) return 0;
+    for (BeliefId id : it->second)
+      if (!visit(s_.beliefs.at(id))) break;
+    return it->second.size();
+  }
+  const NamedQuery* named_query(const std::string& name) const override {
+    auto it = s_.queries.find(name);
+    return it == s_.queries.end() ? nullptr : &it->second;
+  }
+  std::vector<std::string> query_names() const override {
+    std::vector<std::string> names;
+    for (const auto& [n, q] : s_.queries) names.push_back(n);
+    return names;
+  }
+  const RevisionConfig& config() const override { return s_.config; }
+
+ private:
+  const BeliefStore::Impl& s_;
+};
+
+// Beliefs held outside a store: what its indexes would hold, found by
+// walking the map (in id order, as the store's index sets are). A name
+// held by several beliefs is the one with the highest id's (the store
+// indexes in id order when it rebuilds: the last one wins).
+class MapSource final : public Source {
+ public:
+  MapSource(const std::map<BeliefId, Belief>& beliefs, const RevisionConfig& config) : beliefs_(beliefs), config_(config) {}
+  const Belief* named(const std::string& name) const override {
+    for (auto it = beliefs_.rbegin(); it != beliefs_.rend(); ++it)
+      if (it->second.name == name) return &it->second;
+    return nullptr;
+  }
+  std::size_t scan(const std::string* signature, const std::function<bool(const Belief&)>& visit) const override {
+    std::size_t n = 0;
+    bool visiting = true;
+    for (const auto& [id, b] : beliefs_) {
+      if (signature) {
+        const char* own = type_signature(b.type);
+        if (*own == '\0' || *signature != own) continue;  // the innate kinds are in no signature index
+      }
+      ++n;
+      if (visiting) visiting = visit(b);
+    }
+    return n;
+  }
+  const NamedQuery* named_query(const std::string&) const override { return nullptr; }
+  std::vector<std::string> query_names() const override { return {}; }
+  const RevisionConfig& config() const override { return config_; }
+
+ private:
+  const std::map<BeliefId, Belief>& beliefs_;
+  const RevisionConfig& config_;
+};
+
+}  // namespace
+
+Expected<QueryResult> BeliefStore::query(std::string_view text, std::size_t max_results) const {
+  return run_query(StoreSource{*impl_}, text, max_results);
+}
+
+Expected<QueryResult> query_beliefs(const std::map<BeliefId, Belief>& beliefs, std::string_view text, const RevisionConfig& config,
+                                    std::size_t max_results) {
+  return run_query(MapSource{beliefs, config}, text, max_results);
 }
 
 }  // namespace wpca::beliefs

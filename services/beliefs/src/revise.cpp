@@ -577,6 +577,18 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   }
 
   if (!s.state.world_frame_known && o.has_odometry) s.state.world_T_odom = odom_T_placed * o.odom_T_robot.inverse();
+  // The robot pose belief follows a correction at once, not at the next
+  // motion update: the plans' next decision reads where the robot is
+  // (issue 21 §2: drive_to, nearest). Unchanged when nothing was corrected.
+  if (o.has_odometry)
+    if (const Belief* pose = s.named("robot_pose", 1); pose && pose->type == BeliefType::Pose) {
+      const Eigen::Isometry3d now = s.state.world_T_odom * o.odom_T_robot;
+      if (!now.matrix().isApprox(pose->as<PoseValue>().pose.matrix(), 1e-12)) {
+        Belief& m = s.modify_begin(pose->id);
+        m.set(PoseValue{now});
+        s.modify_end(m.id, Change::Kind::Updated);
+      }
+    }
   const Frame frame = world_T_robot ? Frame::World : Frame::Robot;
   const Eigen::Isometry3d T = world_T_robot.value_or(o.has_odometry ? odom_T_placed : Eigen::Isometry3d::Identity());
   const auto& w = o.wps;

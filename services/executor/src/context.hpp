@@ -12,6 +12,9 @@ struct SkillContext {
   const BeliefView* beliefs = nullptr;
   std::optional<wp::WpSet> percept;  // the last take_data's WP set (robot frame)
   bool last_bumped = false;                  // the last translation hit something
+  // bumped(): the last plan translation hit something, and the robot has not
+  // moved for the plan since (the reactive back-off does not count).
+  bool bumped_since_move = false;
   std::vector<Command> out;                  // action skills append the cycles they ask for
   SkillConfig config;
 };

@@ -692,6 +692,7 @@ struct Executor::Impl {
     if (command.kind == Command::Kind::Translate) context.last_bumped = result->bumped;
     if (command.kind == Command::Kind::Rotate) context.last_bumped = false;
     if (reactive) context.last_bumped = false;
+    if (!reactive && (command.kind == Command::Kind::Translate || command.kind == Command::Kind::Rotate)) context.bumped_since_move = result->bumped;
     const double seconds = cycle_seconds(command, *result);
     for (auto& f : now.frames) ++f.state_cycles, f.state_seconds += seconds;
 
@@ -1002,6 +1003,7 @@ Expected<std::monostate> Executor::resume(const IntentionState& s) {
   m.suspended = std::move(suspended);
   m.forced_plan_started = s.plan_started || (!m.options.plan.empty() && m.now.active());
   m.context.last_bumped = s.bumped;
+  m.context.bumped_since_move = s.bumped;
   m.failures = s.failures;
   m.done = s.plans_done;
   m.context.percept = s.percept;

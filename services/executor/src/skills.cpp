@@ -1,8 +1,12 @@
 // The standard skills (wplang/standard_skills.hpp), each bound to its
 // implementation: conditions over the beliefs and the last percept, actions
 // that queue the cycles a plan step asks for (thesis §3.6.7, §3.6.8, §5.3).
+#include <charconv>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -22,17 +26,113 @@ Error no_percept(std::string_view skill) {
   return Error{ErrorCode::Invalid, fmt::format("{}(): no data taken yet (the plan must take_data first)", skill)};
 }
 
-// A plane named by a PlaneRef: "percept:<i>" (the last WP set) or a belief id "<id>".
-Expected<std::optional<wp::Plane>> resolve_plane(const SkillContext& c, const PlaneRef& ref, std::string_view skill) {
-  if (ref.name.empty()) return std::optional<wp::Plane>{};  // "no plane in view"
+// A whole non-negative number ("12" of "percept:12", "#12"); nullopt if `text` is not one.
+std::optional<std::size_t> whole_number(std::string_view text) {
+  std::size_t n = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), n);
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size()) return std::nullopt;
+  return n;
+}
+
+// A belief as the plans name it: by its name, or "#<id>" (what nearest() returns).
+const Belief* find_belief(const SkillContext& c, std::string_view name) {
+  if (name.size() > 1 && name.front() == '#') {
+    const auto id = whole_number(name.substr(1));
+    return id && *id <= std::numeric_limits<beliefs::BeliefId>::max() ? c.beliefs->find(static_cast<beliefs::BeliefId>(*id)) : nullptr;
+  }
+  return c.beliefs->find(name);
+}
+
+// The robot frame (+Y forward, x right, z up) from the store's: the robot
+// pose belief (1, "robot_pose") is world_T_robot once the world frame is
+// known, else odom_T_robot (BeliefStore::motion_update), the frame the
+// store's beliefs are in. Without one (a store that never moved) the two
+// frames are one.
+Eigen::Isometry3d robot_T_store(const SkillContext& c) {
+  const Belief* pose = c.beliefs->find("robot_pose");
+  if (!pose || pose->type != BeliefType::Pose) return Eigen::Isometry3d::Identity();
+  return beliefs::pose(*pose).inverse();
+}
+
+// What rotate_to, translate_to, distance_to and go_to drive towards, in the
+// robot frame.
+struct Target {
+  enum class Kind { None, Plane, Cylinder, Point };
+  Kind kind = Kind::None;
+  std::string name;
+  wp::Plane plane;  // Plane: its normal points back at the robot (offset <= 0)
+  // Cylinder: the point of its axis nearest the robot; Point: the point (or corner).
+  Eigen::Vector3d at = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;  // Cylinder
+};
+
+// The heading of a pose: its rotation about z (the robot drives on the floor).
+double yaw_of(const Eigen::Isometry3d& store_T_robot) { return std::atan2(store_T_robot.linear()(1, 0), store_T_robot.linear()(0, 0)); }
+
+double horizontal(const Eigen::Vector3d& v) { return std::hypot(v.x(), v.y()); }
+// The angle to turn so that +Y points at `v`: a counter-clockwise turn by θ
+// takes +Y to (-sin θ, cos θ).
+double bearing(const Eigen::Vector3d& v) { return std::atan2(-v.x(), v.y()); }
+
+// A belief as a target in the robot frame (robot_T_store: see above); nullopt
+// for a type that is none (a fact, a pose, a line, a pair, a cube).
+std::optional<Target> target_of(const Belief& b, const Eigen::Isometry3d& robot_T_store) {
+  Target t;
+  t.name = b.name.empty() ? fmt::format("#{}", b.id) : b.name;
+  switch (b.type) {
+    case BeliefType::Plane: {
+      const auto v = b.as<beliefs::PlaneValue>();
+      t.kind = Target::Kind::Plane;
+      static_cast<geom::Plane&>(t.plane) = geom::Plane{v.normal, v.offset_m}.transformed(robot_T_store);
+      if (t.plane.offset_m > 0) t.plane.normal = -t.plane.normal, t.plane.offset_m = -t.plane.offset_m;  // towards the robot
+      t.plane.centroid = robot_T_store * v.centroid;
+      t.plane.area_m2 = v.area_m2;
+      return t;
+    }
+    case BeliefType::Cylinder: {
+      const auto v = b.as<beliefs::CylinderValue>();
+      const Eigen::Vector3d p = robot_T_store * v.axis_point, axis = (robot_T_store.linear() * v.axis).normalized();
+      t.kind = Target::Kind::Cylinder;
+      t.at = p - p.dot(axis) * axis;
+      t.radius_m = v.radius_m;
+      return t;
+    }
+    case BeliefType::Point:
+      t.kind = Target::Kind::Point;
+      t.at = robot_T_store * b.as<beliefs::PointValue>().position;
+      return t;
+    case BeliefType::Corner:
+      t.kind = Target::Kind::Point;
+      t.at = robot_T_store * b.as<beliefs::CornerValue>().position;
+      return t;
+    default: return std::nullopt;
+  }
+}
+
+// A TargetRef: "" (nothing in view), "percept:<i>" (a plane of the last WP
+// set, robot frame: largest_plane()), a belief's name or "#<id>" (nearest()).
+Expected<Target> resolve_target(const SkillContext& c, const TargetRef& ref, std::string_view skill) {
+  if (ref.name.empty()) return Target{};
   if (ref.name.rfind(kPerceptPrefix, 0) == 0) {
     if (!c.percept) return no_percept(skill);
-    const std::size_t i = std::stoul(ref.name.substr(std::char_traits<char>::length(kPerceptPrefix)));
-    if (i >= c.percept->planes.size())
+    const auto i = whole_number(std::string_view(ref.name).substr(std::char_traits<char>::length(kPerceptPrefix)));
+    if (!i || *i >= c.percept->planes.size())
       return Error{ErrorCode::NotFound, fmt::format("{}: plane '{}' is not in the last percept ({} planes)", skill, ref.name, c.percept->planes.size())};
-    return std::optional<wp::Plane>(c.percept->planes[i]);
+    Target t;
+    t.kind = Target::Kind::Plane;
+    t.name = ref.name;
+    t.plane = c.percept->planes[*i];
+    return t;
   }
-  return Error{ErrorCode::NotFound, fmt::format("{}: '{}' names no plane (expected one from largest_plane())", skill, ref.name)};
+  const Belief* b = find_belief(c, ref.name);
+  if (!b)
+    return Error{ErrorCode::NotFound,
+                 fmt::format("{}: '{}' names no belief (a target is a belief's name, '#<id>' or a plane in view from largest_plane())", skill, ref.name)};
+  auto t = target_of(*b, robot_T_store(c));
+  if (!t)
+    return Error{ErrorCode::Unsupported, fmt::format("{}: '{}' is a {} belief; a target is a plane, cylinder, point or corner", skill, ref.name,
+                                                     beliefs::type_name(b->type))};
+  return *t;
 }
 
 // The angle to turn so that the robot's +Y faces the plane (its normal
@@ -54,7 +154,77 @@ double ahead_distance(const wp::Plane& p) {
   return t > 0 ? t : std::numeric_limits<double>::infinity();
 }
 
-const Belief* belief_named(const SkillContext& c, const BeliefRef& ref) { return c.beliefs->find(ref.name); }
+// rotate_to: a plane is faced (+Y along its -normal), anything else pointed
+// at (+Y towards it, horizontally); nothing in view: the search turn.
+double turn_to(const Target& t, const SkillConfig& config) {
+  switch (t.kind) {
+    case Target::Kind::None: return config.search_turn_rad;
+    case Target::Kind::Plane: return facing_angle(t.plane);
+    case Target::Kind::Cylinder:
+    case Target::Kind::Point: return bearing(t.at);
+  }
+  return 0.0;
+}
+
+// distance_to: to a plane, its offset; to a cylinder, its surface (the
+// horizontal distance to the axis less the radius); to a point, the
+// horizontal distance (the robot's on the floor, the point may be above).
+double distance_of(const Target& t) {
+  switch (t.kind) {
+    case Target::Kind::None: return 0.0;
+    case Target::Kind::Plane: return std::abs(t.plane.offset_m);
+    case Target::Kind::Cylinder: return std::max(0.0, horizontal(t.at) - t.radius_m);
+    case Target::Kind::Point: return horizontal(t.at);
+  }
+  return 0.0;
+}
+
+// translate_to: how far to drive along +Y, up to the stand-off distance.
+// A plane: where +Y meets it. A cylinder, a point: straight at it, so it
+// must be ahead. Beyond the sensor's range (the same cap as
+// distance_to_wall(): a plane running almost parallel to the heading meets
+// +Y far beyond what the Kinect can vouch for, §3.4: 4.5 m) one wall_step_m,
+// then look again. Nothing in view: no move.
+Expected<double> drive_to(const Target& t, const SkillConfig& config, std::string_view skill) {
+  double ahead = std::numeric_limits<double>::infinity();
+  switch (t.kind) {
+    case Target::Kind::None: return 0.0;
+    case Target::Kind::Plane: ahead = ahead_distance(t.plane); break;
+    case Target::Kind::Cylinder:
+    case Target::Kind::Point: {
+      const double off = bearing(t.at);
+      if (std::abs(off) > config.ahead_tolerance_rad)
+        return Error{ErrorCode::Invalid, fmt::format("{}({}): not ahead: rotate_to first ({:.1f} deg off the heading)", skill, t.name,
+                                                     off * 180.0 / M_PI)};
+      ahead = distance_of(t);
+      break;
+    }
+  }
+  if (!std::isfinite(ahead)) return 0.0;
+  return ahead > config.max_range_m ? config.wall_step_m : std::max(0.0, ahead - config.standoff_m);
+}
+
+// The target as the robot sees it after turning by `radians` (counter-clockwise) in place.
+Target turned(Target t, double radians) {
+  const Eigen::Isometry3d turned_T_robot(Eigen::AngleAxisd(-radians, Eigen::Vector3d::UnitZ()));
+  static_cast<geom::Plane&>(t.plane) = t.plane.transformed(turned_T_robot);
+  t.plane.centroid = turned_T_robot * t.plane.centroid;
+  t.at = turned_T_robot * t.at;
+  return t;
+}
+
+// nearest(): how far a match is from the robot (a plane: the robot's
+// distance to it; a cylinder: to its axis; a point, a corner: to it,
+// horizontally); nullopt for the other kinds.
+std::optional<double> nearness(const Belief& b, const Eigen::Isometry3d& robot_T_store) {
+  const auto t = target_of(b, robot_T_store);
+  if (!t) return std::nullopt;
+  return t->kind == Target::Kind::Plane ? std::abs(t->plane.offset_m) : horizontal(t->at);
+}
+
+Expected<beliefs::QueryResult> run_query(const SkillContext& c, const QueryRef& q, std::size_t max_results) {
+  return beliefs::query_beliefs(c.beliefs->all(), q.text, c.config.query, max_results);
+}
 
 double flag(const SkillContext& c, std::string_view name) {
   const Belief* b = c.beliefs->find(name);
@@ -95,33 +265,50 @@ WPCA_SKILL("translate") {
   }
 };
 WPCA_SKILL("rotate_to") {
-  // §3.6.7 state 1: the robot's Y axis perpendicular to the plane. With no
-  // plane in view it turns by search_turn_rad and looks again.
+  // §3.6.7 state 1: the robot's Y axis perpendicular to the plane; a
+  // cylinder, point or corner: +Y pointing at it. With nothing in view it
+  // turns by search_turn_rad and looks again.
   static auto make(SkillContext& c) {
-    return [&c](const PlaneRef& target) -> Expected<Action> {
-      auto p = resolve_plane(c, target, "rotate_to");
-      if (!p) return p.error();
-      c.out.push_back(rotate(*p ? facing_angle(**p) : c.config.search_turn_rad));
+    return [&c](const TargetRef& target) -> Expected<Action> {
+      auto t = resolve_target(c, target, "rotate_to");
+      if (!t) return t.error();
+      c.out.push_back(rotate(turn_to(*t, c.config)));
       return Action{};
     };
   }
 };
 WPCA_SKILL("translate_to") {
-  // Up to the stand-off distance (§5.3: 1.5 m) along +Y; nothing in view: no move;
-  // beyond the sensor's range: one wall step.
+  // Up to the stand-off distance (§5.3: 1.5 m) along +Y (drive_to); a
+  // cylinder, point or corner must be ahead (rotate_to first).
   static auto make(SkillContext& c) {
-    return [&c](const PlaneRef& target) -> Expected<Action> {
-      auto p = resolve_plane(c, target, "translate_to");
-      if (!p) return p.error();
-      double d = 0.0;
-      if (*p) {
-        // The same range cap as distance_to_wall(): a plane running almost
-        // parallel to the heading meets +Y far beyond what the Kinect can
-        // vouch for (§3.4: 4.5 m); then one wall_step_m and look again.
-        const double t = ahead_distance(**p);
-        if (std::isfinite(t)) d = t > c.config.max_range_m ? c.config.wall_step_m : std::max(0.0, t - c.config.standoff_m);
+    return [&c](const TargetRef& target) -> Expected<Action> {
+      auto t = resolve_target(c, target, "translate_to");
+      if (!t) return t.error();
+      auto d = drive_to(*t, c.config, "translate_to");
+      if (!d) return d.error();
+      c.out.push_back(translate(*d));
+      return Action{};
+    };
+  }
+};
+WPCA_SKILL("go_to") {
+  // rotate_to then translate_to as one step: two cycles, a turn to face the
+  // target and a straight drive up to the stand-off distance. No path
+  // planning: whatever is in between is the reactive check's (§3.6.6);
+  // issue 24 adds path planning. Nothing in view: the search turn alone.
+  static auto make(SkillContext& c) {
+    return [&c](const TargetRef& target) -> Expected<Action> {
+      auto t = resolve_target(c, target, "go_to");
+      if (!t) return t.error();
+      const double turn = turn_to(*t, c.config);
+      if (t->kind == Target::Kind::None) {
+        c.out.push_back(rotate(turn));
+        return Action{};
       }
-      c.out.push_back(translate(d));
+      auto d = drive_to(turned(*t, turn), c.config, "go_to");
+      if (!d) return d.error();
+      c.out.push_back(rotate(turn));
+      c.out.push_back(translate(*d));
       return Action{};
     };
   }
@@ -158,10 +345,10 @@ WPCA_SKILL("largest_plane") {
 };
 WPCA_SKILL("distance_to") {
   static auto make(SkillContext& c) {
-    return [&c](const PlaneRef& target) -> Expected<Length> {
-      auto p = resolve_plane(c, target, "distance_to");
-      if (!p) return p.error();
-      return Length{*p ? std::abs((*p)->offset_m) : 0.0};
+    return [&c](const TargetRef& target) -> Expected<Length> {
+      auto t = resolve_target(c, target, "distance_to");
+      if (!t) return t.error();
+      return Length{distance_of(*t)};
     };
   }
 };
@@ -232,7 +419,7 @@ WPCA_SKILL("find_floor") {
 WPCA_SKILL("uncertain") {
   static auto make(SkillContext& c) {
     return [&c](const BeliefRef& ref) -> Expected<bool> {
-      const Belief* b = belief_named(c, ref);
+      const Belief* b = find_belief(c, ref.name);
       if (!b) return Error{ErrorCode::NotFound, fmt::format("uncertain({}): no belief of that name", ref.name)};
       return beliefs::BeliefStore::uncertainty_level(*b) > c.config.known_threshold;
     };
@@ -241,17 +428,29 @@ WPCA_SKILL("uncertain") {
 WPCA_SKILL("known") {
   static auto make(SkillContext& c) {
     return [&c](const BeliefRef& ref) -> Expected<bool> {
-      const Belief* b = belief_named(c, ref);
+      const Belief* b = find_belief(c, ref.name);
       if (!b) return Error{ErrorCode::NotFound, fmt::format("known({}): no belief of that name", ref.name)};
       return beliefs::BeliefStore::uncertainty_level(*b) <= c.config.known_threshold;
     };
   }
 };
+// How far the path ahead is known to be clear in the last frame: to the
+// first obstacle in it, and no further than the floor is seen to go on. A
+// wall nearer than the Kinect's minimum range (§3.4: 0.5-0.6 m) gives no
+// depth at all, so "no obstacle seen" alone would call it clear.
+double known_clear_m(const wp::WpSet& w) { return std::min(w.clear_ahead_m, w.floor_ahead_m); }
+
 WPCA_SKILL("obstacle_ahead") {
-  // The reactive check (§3.6.6): the bumper fired, or the last frame shows
-  // something in the path nearer than obstacle_distance_m.
+  // The last depth frame shows something in the path nearer than
+  // obstacle_distance_m (or shows the floor no further). Depth only: the bumper is bumped().
   static auto make(SkillContext& c) {
-    return [&c]() { return c.last_bumped || (c.percept && c.percept->clear_ahead_m < c.config.obstacle_distance_m); };
+    return [&c]() { return c.percept && known_clear_m(*c.percept) < c.config.obstacle_distance_m; };
+  }
+};
+WPCA_SKILL("bumped") {
+  // The bumper stopped the last translation (§3.6.6).
+  static auto make(SkillContext& c) {
+    return [&c]() { return c.bumped_since_move; };
   }
 };
 WPCA_SKILL("avoid_obstacle") {
@@ -295,6 +494,123 @@ WPCA_SKILL("jump_edge_ahead") {
       if (!c.percept) return no_percept("jump_edge_ahead");
       const double explained = std::min(c.percept->clear_ahead_m, c.config.max_range_m);
       return c.percept->floor_ahead_m + threshold.metres < explained;
+    };
+  }
+};
+WPCA_SKILL("exists") {
+  // Issue 21 §2: queries over the executor's copy of the store, with the
+  // store's semantics (beliefs::query_beliefs).
+  static auto make(SkillContext& c) {
+    return [&c](const QueryRef& q) -> Expected<bool> {
+      auto r = run_query(c, q, 1);
+      if (!r) return r.error();
+      return r->total_matches > 0;
+    };
+  }
+};
+WPCA_SKILL("count") {
+  static auto make(SkillContext& c) {
+    return [&c](const QueryRef& q) -> Expected<double> {
+      auto r = run_query(c, q, 1);
+      if (!r) return r.error();
+      return static_cast<double>(r->total_matches);
+    };
+  }
+};
+WPCA_SKILL("nearest") {
+  // The match nearest the robot (nearness); the lowest id of equally near
+  // ones. Matches that are no target (not a plane, cylinder, point or
+  // corner) are passed over. As "#<id>", for the target skills.
+  static auto make(SkillContext& c) {
+    return [&c](const QueryRef& q) -> Expected<BeliefRef> {
+      auto r = run_query(c, q, 0);
+      if (!r) return r.error();
+      const Eigen::Isometry3d T = robot_T_store(c);
+      const Belief* best = nullptr;
+      double best_d = std::numeric_limits<double>::infinity();
+      for (const Belief& b : r->matches) {
+        const auto d = nearness(b, T);
+        if (d && (!best || *d < best_d)) best = &b, best_d = *d;
+      }
+      if (!best) {
+        if (r->total_matches == 0) return Error{ErrorCode::NotFound, fmt::format("nearest({}): no belief matches", q.text)};
+        return Error{ErrorCode::NotFound,
+                     fmt::format("nearest({}): no belief matches that is a plane, cylinder, point or corner ({} other)", q.text, r->total_matches)};
+      }
+      return BeliefRef{fmt::format("#{}", best->id)};
+    };
+  }
+};
+WPCA_SKILL("fail") {
+  // Issue 21 §3: the plan fails here, saying why: its `on failure` handler
+  // takes over, else the intention fails (never a silent `done`).
+  static auto make(SkillContext&) {
+    return [](const std::string& reason) -> Expected<Action> { return Error{ErrorCode::Invalid, fmt::format("fail(): {}", reason)}; };
+  }
+};
+WPCA_SKILL("clear_ahead") {
+  // The free path ahead from depth (perception's corridor of the robot's
+  // width, PerceptionConfig::path_half_width_m); infinite: nothing in the way.
+  static auto make(SkillContext& c) {
+    return [&c]() -> Expected<Length> {
+      // No frame yet: nothing seen in the way (as obstacle_ahead()), so that a
+      // goal's `when clear_ahead() < ...` holds no earlier than the first frame.
+      return Length{c.percept ? known_clear_m(*c.percept) : std::numeric_limits<double>::infinity()};
+    };
+  }
+};
+WPCA_SKILL("pose_x") {
+  static auto make(SkillContext& c) {
+    return [&c]() { return Length{robot_T_store(c).inverse().translation().x()}; };
+  }
+};
+WPCA_SKILL("pose_y") {
+  static auto make(SkillContext& c) {
+    return [&c]() { return Length{robot_T_store(c).inverse().translation().y()}; };
+  }
+};
+WPCA_SKILL("pose_heading") {
+  static auto make(SkillContext& c) {
+    return [&c]() { return Angle{yaw_of(robot_T_store(c).inverse())}; };
+  }
+};
+WPCA_SKILL("drive_to") {
+  // Straight to a point of the store's frame (no path planning: issue 24):
+  // turn towards it, then drive the distance. Already there (within
+  // arrive_tolerance_m): no cycle, the plan goes on.
+  static auto make(SkillContext& c) {
+    return [&c](Length x, Length y) -> Expected<Action> {
+      const Eigen::Isometry3d robot_T = robot_T_store(c);
+      const Eigen::Isometry3d store_T_robot = robot_T.inverse();
+      Eigen::Vector3d v = robot_T * Eigen::Vector3d(x.metres, y.metres, store_T_robot.translation().z());
+      v.z() = 0;
+      if (!std::isfinite(v.x()) || !std::isfinite(v.y())) return Error{ErrorCode::Invalid, "drive_to(): the point is not finite"};
+      if (horizontal(v) < c.config.arrive_tolerance_m) return Action{};
+      // A point behind is reached backwards: no half turn (each turn costs heading).
+      const double ahead = bearing(v), behind = std::remainder(ahead + M_PI, 2 * M_PI);
+      const bool back = std::abs(behind) < std::abs(ahead);
+      c.out.push_back(rotate(back ? behind : ahead));
+      c.out.push_back(translate(back ? -horizontal(v) : horizontal(v)));
+      return Action{};
+    };
+  }
+};
+WPCA_SKILL("turn_to") {
+  static auto make(SkillContext& c) {
+    return [&c](Angle heading) -> Expected<Action> {
+      const double turn = std::remainder(heading.radians - yaw_of(robot_T_store(c).inverse()), 2 * M_PI);
+      if (!std::isfinite(turn)) return Error{ErrorCode::Invalid, "turn_to(): the heading is not finite"};
+      c.out.push_back(rotate(turn));
+      return Action{};
+    };
+  }
+};
+WPCA_SKILL("heading_to") {
+  static auto make(SkillContext& c) {
+    return [&c](Angle heading) -> Expected<Angle> {
+      const double turn = std::remainder(heading.radians - yaw_of(robot_T_store(c).inverse()), 2 * M_PI);
+      if (!std::isfinite(turn)) return Error{ErrorCode::Invalid, "heading_to(): the heading is not finite"};
+      return Angle{turn};
     };
   }
 };

@@ -74,7 +74,23 @@ inline constexpr std::tuple kStandardSkills{
     Def<BeliefRef(QueryRef)>{"nearest", {"query"},
                 "the matching belief nearest to the robot, for rotate_to, translate_to, distance_to and go_to (none matches: a skill error)"},
     Def<Action(TargetRef)>{"go_to", {"target"},
-                "turn to face the target, then drive straight up to the stand-off distance (no path planning yet)"}
+                "turn to face the target, then drive straight up to the stand-off distance (no path planning yet)"},
+    Def<Action(std::string)>{"fail", {"reason"},
+                "the plan fails here with this reason: its on failure handler takes over, else the intention fails"},
+    Def<Length()>{"clear_ahead", {},
+                "how far the path ahead is clear in the last depth frame (a corridor of the robot's width; inf: nothing in the way)"},
+    Def<Length()>{"pose_x", {},
+                "the robot's x in the store's frame (the world frame once it is known, else odometry)"},
+    Def<Length()>{"pose_y", {},
+                "the robot's y in the store's frame (the world frame once it is known, else odometry)"},
+    Def<Angle()>{"pose_heading", {},
+                "the robot's heading (yaw) in the store's frame"},
+    Def<Action(Length, Length)>{"drive_to", {"x", "y"},
+                "turn towards the point (x, y) of the store's frame, then drive straight to it (no path planning yet)"},
+    Def<Action(Angle)>{"turn_to", {"heading"},
+                "turn in place to this heading of the store's frame"},
+    Def<Angle(Angle)>{"heading_to", {"heading"},
+                "the turn (-180..180 deg, + counter-clockwise) from the robot's heading to this one"}
 };
 
 inline constexpr std::size_t kStandardSkillCount = std::tuple_size_v<decltype(kStandardSkills)>;

@@ -166,6 +166,17 @@ struct QueryResult {
   std::size_t total_matches = 0;
 };
 
+// A query over beliefs held outside a store (the executor's copy of one,
+// executor::BeliefView): BeliefStore::query's answer for a store holding
+// exactly `beliefs` and no registered queries, from the same evaluation.
+// `*`, a WP pattern, or a pattern with `where` (names in it, such as
+// gravity, are resolved among `beliefs`); a name is an Error (NotFound: no
+// query is registered). config: the thresholds `where` compares with
+// (combine_angle_deg for perp/parallel, point_distance_m for ==), the
+// store's own when it has other ones. max_results 0: all.
+[[nodiscard]] Expected<QueryResult> query_beliefs(const std::map<BeliefId, Belief>& beliefs, std::string_view text,
+                                                  const RevisionConfig& config = {}, std::size_t max_results = 0);
+
 // StoreState (what persistence keeps beside the beliefs) is in belief.hpp.
 
 // --- fleet sharing: adopting a peer's belief set (thesis §5.5; issue 10 §2) ---

@@ -109,6 +109,7 @@ struct SkillConfig {
   // translate_to() a cylinder, point or corner drives straight along +Y: the
   // target must be within this angle of the heading (else rotate_to first).
   double ahead_tolerance_rad = 0.17453292519943295;  // 10°
+  double arrive_tolerance_m = 0.02;  // drive_to(): this close is there (no turn towards a point underfoot)
   // exists(), count(), nearest(): the thresholds a query's `where` compares
   // with (combine_angle_deg for perp/parallel, point_distance_m for
   // position ==); the store's own when it runs with other ones.
