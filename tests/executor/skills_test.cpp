@@ -297,8 +297,10 @@ TEST_F(Skills, KnownAndUncertainTakeIds) {
 TEST_F(Skills, ObstacleAheadIsDepthOnlyAndBumpedIsTheBumper) {
   wp::WpSet clear;
   clear.clear_ahead_m = 5.0;
+  clear.floor_ahead_m = 4.0;  // the floor seen 4 m on: known clear that far
   context.percept = clear;
   context.last_bumped = true;
+  context.bumped_since_move = true;
   auto obstacle = call("obstacle_ahead");
   ASSERT_TRUE(obstacle);
   EXPECT_FALSE(std::get<bool>(*obstacle));
@@ -308,14 +310,28 @@ TEST_F(Skills, ObstacleAheadIsDepthOnlyAndBumpedIsTheBumper) {
 
   wp::WpSet blocked;
   blocked.clear_ahead_m = 0.2;
+  blocked.floor_ahead_m = 4.0;
   context.percept = blocked;
   context.last_bumped = false;
+  context.bumped_since_move = false;
   obstacle = call("obstacle_ahead");
   ASSERT_TRUE(obstacle);
   EXPECT_TRUE(std::get<bool>(*obstacle));
   bumped = call("bumped");
   ASSERT_TRUE(bumped);
   EXPECT_FALSE(std::get<bool>(*bumped));
+
+  // Nothing in the way, but the floor ends 0.3 m ahead (a wall nearer than
+  // the Kinect's minimum range gives no depth): not known clear.
+  wp::WpSet blind;
+  blind.floor_ahead_m = 0.3;
+  context.percept = blind;
+  obstacle = call("obstacle_ahead");
+  ASSERT_TRUE(obstacle);
+  EXPECT_TRUE(std::get<bool>(*obstacle));
+  auto clear_ahead = call("clear_ahead");
+  ASSERT_TRUE(clear_ahead);
+  EXPECT_DOUBLE_EQ(std::get<lang::skill::Length>(*clear_ahead).metres, 0.3);
 
   context.percept.reset();  // no frame yet: nothing seen
   context.last_bumped = true;
