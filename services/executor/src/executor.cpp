@@ -706,6 +706,11 @@ struct Executor::Impl {
         enter_state(now.frames[index], state, true);
       }
     }
+    if (!reactive && now.queue.empty()) failures = 0;
+    settle();
+    // A bump: the innermost plan still running that handles bumps goes to
+    // its state after the back-off (a plan the bumped translation ended is
+    // done: its handler no longer applies). resume() finds the same one.
     if (!reactive && command.kind == Command::Kind::Translate && result->bumped) {
       for (std::size_t i = now.frames.size(); i-- > 0;) {
         const auto& p = plan_of(now.frames[i]);
@@ -716,8 +721,6 @@ struct Executor::Impl {
         break;
       }
     }
-    if (!reactive && now.queue.empty()) failures = 0;
-    settle();
     report.events = events;
     if (command.kind == Command::Kind::Store && command.store == beliefs::StoreCommand::Terminate) {
       why = "the plan terminated the run (belief 7)";
