@@ -573,9 +573,19 @@ plan_items
         else $$->when = std::move($3);
       }
   | plan_items LET IDENT ASSIGN value SEMICOLON
-      { $$ = std::move($1); $$->lets.push_back(Binding{std::move($3), @3, std::move($5), @$}); }
+      {
+        $$ = std::move($1);
+        SourceRange from_let = @2;
+        from_let.end = @6.end;
+        $$->lets.push_back(Binding{std::move($3), @3, std::move($5), from_let});
+      }
   | plan_items ON IDENT ARROW target SEMICOLON
-      { $$ = std::move($1); $$->handlers.push_back(Handler{std::move($3), @3, std::move($5), @5, @$}); }
+      {
+        $$ = std::move($1);
+        SourceRange from_on = @2;  // `on` to `;`, not the plan items before it
+        from_on.end = @6.end;
+        $$->handlers.push_back(Handler{std::move($3), @3, std::move($5), @5, from_on});
+      }
   | plan_items URGENT SEMICOLON
       { $$ = std::move($1); $$->urgent = true; $$->urgent_ranges.push_back(@2); }
   | plan_items state                      { $$ = std::move($1); $$->states.push_back(std::move($2)); }
