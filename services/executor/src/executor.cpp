@@ -395,6 +395,13 @@ struct Executor::Impl {
     return std::monostate{};
   }
 
+  // The innermost plan reached done: its caller goes on after the call (none: the intention is over).
+  void end_plan() {
+    done.push_back(plan_of(now.frames.back()).name);
+    now.frames.pop_back();
+    if (now.frames.empty()) now.goal = -1;
+  }
+
   // Steps the intention's FSMs until a transition queues at least one cycle
   // or the intention ends (§3.6.7): chooses transitions, runs their steps,
   // enters called plans and returns to their callers.
@@ -404,9 +411,7 @@ struct Executor::Impl {
       const std::size_t top = now.frames.size() - 1;
       const auto& p = plan_of(now.frames[top]);
       if (now.frames[top].state == lang::kDone) {
-        done.push_back(p.name);
-        now.frames.pop_back();  // its caller goes on after the call
-        if (now.frames.empty()) now.goal = -1;
+        end_plan();
         continue;
       }
       const auto& s = p.states.at(static_cast<std::size_t>(now.frames[top].state));
@@ -458,9 +463,7 @@ struct Executor::Impl {
     while (now.active() && now.queue.empty()) {
       Frame& f = now.frames.back();
       if (f.state == lang::kDone) {
-        done.push_back(plan_of(f).name);
-        now.frames.pop_back();
-        if (now.frames.empty()) now.goal = -1;
+        end_plan();
         continue;
       }
       if (f.transition < 0) return;
@@ -598,8 +601,8 @@ struct Executor::Impl {
     const auto& clock = options.clock;
     switch (c.kind) {
       case Command::Kind::TakeData: return clock.take_data_s;
-      case Command::Kind::Rotate: return std::abs(r.executed_rad != 0.0 ? r.executed_rad : c.value) / clock.turn_speed_radps;
-      case Command::Kind::Translate: return std::abs(r.executed_m != 0.0 ? r.executed_m : c.value) / clock.drive_speed_mps;
+      case Command::Kind::Rotate: return std::abs(r.executed_rad) / clock.turn_speed_radps;
+      case Command::Kind::Translate: return std::abs(r.executed_m) / clock.drive_speed_mps;
       case Command::Kind::Store: return clock.store_action_s;
     }
     return 0.0;

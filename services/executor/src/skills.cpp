@@ -69,6 +69,13 @@ struct Target {
 // The heading of a pose: its rotation about z (the robot drives on the floor).
 double yaw_of(const Eigen::Isometry3d& store_T_robot) { return std::atan2(store_T_robot.linear()(1, 0), store_T_robot.linear()(0, 0)); }
 
+// The turn (-π..π, + counter-clockwise) from the robot's heading in the store's frame to `heading`.
+Expected<double> turn_to_heading(const SkillContext& c, Angle heading, std::string_view skill) {
+  const double turn = std::remainder(heading.radians - yaw_of(robot_T_store(c).inverse()), 2 * M_PI);
+  if (!std::isfinite(turn)) return Error{ErrorCode::Invalid, fmt::format("{}(): the heading is not finite", skill)};
+  return turn;
+}
+
 double horizontal(const Eigen::Vector3d& v) { return std::hypot(v.x(), v.y()); }
 // The angle to turn so that +Y points at `v`: a counter-clockwise turn by θ
 // takes +Y to (-sin θ, cos θ).
@@ -545,7 +552,7 @@ WPCA_SKILL("fail") {
   // Issue 21 §3: the plan fails here, saying why: its `on failure` handler
   // takes over, else the intention fails (never a silent `done`).
   static auto make(SkillContext&) {
-    return [](const std::string& reason) -> Expected<Action> { return Error{ErrorCode::Invalid, fmt::format("fail(): {}", reason)}; };
+    return [](const std::string& reason) -> Expected<Action> { return Error{ErrorCode::Invalid, reason}; };
   }
 };
 WPCA_SKILL("clear_ahead") {
@@ -598,9 +605,9 @@ WPCA_SKILL("drive_to") {
 WPCA_SKILL("turn_to") {
   static auto make(SkillContext& c) {
     return [&c](Angle heading) -> Expected<Action> {
-      const double turn = std::remainder(heading.radians - yaw_of(robot_T_store(c).inverse()), 2 * M_PI);
-      if (!std::isfinite(turn)) return Error{ErrorCode::Invalid, "turn_to(): the heading is not finite"};
-      c.out.push_back(rotate(turn));
+      auto turn = turn_to_heading(c, heading, "turn_to");
+      if (!turn) return turn.error();
+      c.out.push_back(rotate(*turn));
       return Action{};
     };
   }
@@ -608,9 +615,9 @@ WPCA_SKILL("turn_to") {
 WPCA_SKILL("heading_to") {
   static auto make(SkillContext& c) {
     return [&c](Angle heading) -> Expected<Angle> {
-      const double turn = std::remainder(heading.radians - yaw_of(robot_T_store(c).inverse()), 2 * M_PI);
-      if (!std::isfinite(turn)) return Error{ErrorCode::Invalid, "heading_to(): the heading is not finite"};
-      return Angle{turn};
+      auto turn = turn_to_heading(c, heading, "heading_to");
+      if (!turn) return turn.error();
+      return Angle{*turn};
     };
   }
 };
