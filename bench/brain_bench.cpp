@@ -3,6 +3,7 @@
 // (30 fps: 33.3 ms), in one run (issue 8).
 //
 //   brain_bench [--n N] [--quick] [--max-cycles C] [--log]
+//   brain_bench --render [FRAMES]   the simulated Kinect alone (see render_mode)
 //
 // What it does: Find World Frame (examples/plans/find_world_frame.wp, the
 // goals choose the plans) on a SimRig (services/embedded: the simulated
@@ -40,6 +41,7 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -54,6 +56,7 @@
 #include "wpca/embedded/sim_rig.hpp"
 #include "wpca/executor/executor.hpp"
 #include "wpca/robot/robot.hpp"
+#include "wpca/robot/sim/kinect.hpp"
 #include "wpca/sensor/source.hpp"
 
 namespace {
@@ -219,12 +222,60 @@ int threads_now() {
 
 const char* met(double ms) { return ms < kFramePeriodMs ? "goal met" : "NOT met"; }
 
+// --render: the simulated Kinect alone on ONE thread, ms per 512x424 frame,
+// the reference (World::intersect per pixel, libm noise) beside the tiled
+// renderer (the default), at the brain runs' start poses (random_poses seed
+// 2026) with seed i; each frame the best of `repeats` (the machine is shared),
+// and whether the two frames are the same bytes.
+int render_mode(const std::string& source, std::size_t frames, int repeats) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  const int cpus = sched_getaffinity(0, sizeof(allowed), &allowed) == 0 ? CPU_COUNT(&allowed) : -1;
+  std::printf("brain_bench --render: the simulated Kinect, 512x424 depth + RGB + labels, ONE render thread, %zu frames per world,\n"
+              "best of %d per frame; this process may run on %d CPU(s)%s\n\n",
+              frames, repeats, cpus, cpus == 1 ? "" : " -- NOT pinned; run `taskset -c 0 brain_bench --render`");
+  std::printf("%-8s %22s %18s %8s %16s\n", "world", "per-pixel BVH (ms)", "tiled (ms)", "ratio", "same bytes");
+  for (const char* name : {"lab", "atrium"}) {
+    auto world = robot::sim::World::load(source + "/examples/worlds/" + name + ".wp");
+    if (!world) throw std::runtime_error(world.error().message);
+    const auto poses = sensor::random_poses(*world, frames, kPoseSeed);
+    robot::sim::KinectSimulator reference(*world), tiled(*world);
+    reference.set_options({1, robot::sim::KinectRenderer::PerPixelRay});
+    tiled.set_options({1, robot::sim::KinectRenderer::Tiled});
+    double ms_reference = 0, ms_tiled = 0;
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      std::vector<int> labels_reference, labels_tiled;
+      robot::DepthFrame a, b;
+      double best_reference = 1e9, best_tiled = 1e9;
+      for (int r = 0; r < repeats; ++r) {
+        auto t0 = Clock::now();
+        a = reference.render(poses[i].isometry(), i, 0.0, &labels_reference);
+        best_reference = std::min(best_reference, seconds_since(t0));
+        t0 = Clock::now();
+        b = tiled.render(poses[i].isometry(), i, 0.0, &labels_tiled);
+        best_tiled = std::min(best_tiled, seconds_since(t0));
+      }
+      ms_reference += best_reference * 1000.0;
+      ms_tiled += best_tiled * 1000.0;
+      same += std::memcmp(a.depth_m.data(), b.depth_m.data(), a.depth_m.size() * sizeof(float)) == 0 && a.rgb == b.rgb &&
+              labels_reference == labels_tiled;
+    }
+    const double k = poses.empty() ? 0.0 : 1.0 / static_cast<double>(poses.size());
+    std::printf("%-8s %22.2f %18.2f %7.1fx %10zu of %zu\n", name, ms_reference * k, ms_tiled * k, ms_reference / std::max(ms_tiled, 1e-9), same,
+                poses.size());
+  }
+  std::fflush(stdout);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::size_t n = 10;
   std::uint64_t max_cycles = 200;
-  bool log = false;
+  bool log = false, quick = false;
+  std::size_t render_frames = 0;  // --render: the Kinect alone
   const char* quick_env = std::getenv("WPCA_BENCH_QUICK");
   if (quick_env != nullptr && std::strcmp(quick_env, "0") != 0) n = 2;
   for (int i = 1; i < argc; ++i) {
@@ -232,15 +283,27 @@ int main(int argc, char** argv) {
     const bool has_value = i + 1 < argc;
     if (arg == "--quick") {
       n = 2;
+      quick = true;
     } else if (arg == "--n" && has_value) {
       n = static_cast<std::size_t>(std::max(1, std::atoi(argv[++i])));
     } else if (arg == "--log") {
       log = true;
+    } else if (arg == "--render") {
+      render_frames = has_value && std::isdigit(static_cast<unsigned char>(argv[i + 1][0])) ? static_cast<std::size_t>(std::max(1, std::atoi(argv[++i]))) : 20;
     } else if (arg == "--max-cycles" && has_value) {
       max_cycles = static_cast<std::uint64_t>(std::max(1, std::atoi(argv[++i])));
     } else {
-      std::fprintf(stderr, "usage: brain_bench [--n N] [--quick] [--max-cycles C] [--log]\n");
+      std::fprintf(stderr, "usage: brain_bench [--n N] [--quick] [--max-cycles C] [--log] | --render [FRAMES]\n");
       return 2;
+    }
+  }
+
+  if (render_frames > 0) {
+    try {
+      return render_mode(WPCA_SOURCE_DIR, render_frames, quick ? 1 : 3);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "brain_bench: %s\n", e.what());
+      return 1;
     }
   }
 

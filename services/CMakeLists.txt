@@ -1,4 +1,5 @@
 add_subdirectory(perception)
+add_subdirectory(mapping)  # the floor map (§5.3): the belief store holds one
 add_subdirectory(beliefs)
 add_subdirectory(sensor)
 add_subdirectory(motion)

@@ -33,7 +33,7 @@ add_executable(wpca main.cpp signals.cpp
   commands/service_executor.cpp commands/service_motion.cpp
   commands/beliefs.cpp commands/query.cpp commands/run.cpp commands/fleet.cpp)
 target_include_directories(wpca PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/commands)
-target_link_libraries(wpca PRIVATE wpca::app_output wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::robot_pose wpca::sensor wpca::beliefs wpca::belief_db wpca::nodes wpca::executor wpca::motion
+target_link_libraries(wpca PRIVATE wpca::app_output wpca::sharing wpca::report wpca::robot_sim wpca::perception wpca::robot_frames wpca::robot_pose wpca::sensor wpca::beliefs wpca::mapping wpca::belief_db wpca::nodes wpca::executor wpca::motion
   wpca::robot wpca::wplang wpca::security CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
   opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d wpca::warnings)
 set_target_properties(wpca PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -3,7 +3,7 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 
 # The default robot: a simulated world, Kinect v2 and differential drive.
-add_library(wpca_robot_sim src/world.cpp src/kinect.cpp src/drive.cpp)
+add_library(wpca_robot_sim src/world.cpp src/kinect.cpp src/drive.cpp src/free_floor.cpp)
 add_library(wpca::robot_sim ALIAS wpca_robot_sim)
 target_compile_features(wpca_robot_sim PUBLIC cxx_std_20)
 target_include_directories(wpca_robot_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -20,7 +20,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # The belief store (thesis §3.2, §3.6.4-§3.6.5): revision, world frame,
 # combination, queries. No DDS or SQLite: their adapters link this.
-add_library(wpca_beliefs src/belief.cpp src/belief_values.cpp src/store.cpp src/revise.cpp src/combine.cpp src/query.cpp src/wp.cpp src/commands.cpp src/adopt.cpp src/observe.cpp)
+add_library(wpca_beliefs src/belief.cpp src/belief_values.cpp src/store.cpp src/revise.cpp src/combine.cpp src/query.cpp src/wp.cpp src/commands.cpp src/adopt.cpp src/observe.cpp src/localize.cpp)
 add_library(wpca::beliefs ALIAS wpca_beliefs)
 target_compile_features(wpca_beliefs PUBLIC cxx_std_20)
 target_include_directories(wpca_beliefs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -28,5 +28,5 @@ target_include_directories(wpca_beliefs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
 # an Observation is made from (observe.hpp), nlohmann for to_json(); the WP
 # language (queries, innate beliefs, pose values) stays private.
 target_link_libraries(wpca_beliefs
-  PUBLIC wpca::core wpca::robot_frames Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC wpca::core wpca::robot_frames wpca::mapping Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE wpca::wplang wpca::robot_pose fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)

@@ -5,7 +5,7 @@ find_package(fmt REQUIRED)
 # Depth frames -> WP primitives (thesis §3.6.3, Algorithms 3, 5-7). PCL stays
 # inside src/ (ransac.cpp): its headers are slow to compile.
 add_library(wpca_perception src/cloud.cpp src/ransac.cpp src/organized.cpp src/primitives.cpp src/perceive.cpp
-  src/gravity.cpp src/labels.cpp src/segmenters.cpp)
+  src/gravity.cpp src/labels.cpp src/segmenters.cpp src/floor_scan.cpp)
 add_library(wpca::perception ALIAS wpca_perception)
 target_compile_features(wpca_perception PUBLIC cxx_std_20)
 target_include_directories(wpca_perception PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

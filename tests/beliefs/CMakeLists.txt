@@ -12,7 +12,7 @@ target_link_libraries(belief_db_tests PRIVATE wpca::belief_db wpca::beliefs SQLi
 target_compile_definitions(belief_db_tests PRIVATE WPCA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(belief_db_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 # ---- end belief_db_tests ------------------------------------------------------
-add_executable(beliefs_tests store_test.cpp query_test.cpp pipeline_test.cpp cylinder_test.cpp belief_values_test.cpp)
+add_executable(beliefs_tests store_test.cpp query_test.cpp pipeline_test.cpp cylinder_test.cpp belief_values_test.cpp localize_test.cpp)
 # belief_db: cylinder_test.cpp closes and reopens a store file.
 target_link_libraries(beliefs_tests PRIVATE wpca::beliefs wpca::belief_db wpca::wplang wpca::perception wpca::robot_sim wpca::robot_frames
   GTest::gtest_main wpca::warnings)

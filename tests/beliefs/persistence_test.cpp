@@ -505,7 +505,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
   EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);
-  EXPECT_EQ(BeliefDb::kSchemaVersion, 5);
+  EXPECT_EQ(BeliefDb::kSchemaVersion, 6);
   sqlite3_finalize(s);
   sqlite3_close(raw);
   BeliefDb again = open_ok(file());
@@ -662,11 +662,11 @@ TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
 
 TEST_F(BeliefDbTest, RefusesANewerSchemaVersion) {
   { BeliefDb db = open_ok(file()); }
-  raw_sql(file(), "PRAGMA user_version = 6;");
+  raw_sql(file(), "PRAGMA user_version = 7;");
   auto newer = BeliefDb::open(file(), "r1");
   ASSERT_FALSE(newer);
   EXPECT_EQ(newer.error().code, ErrorCode::Unsupported);
-  EXPECT_NE(newer.error().message.find("schema version 6, newer than this build's 5"), std::string::npos) << newer.error().message;
+  EXPECT_NE(newer.error().message.find("schema version 7, newer than this build's 6"), std::string::npos) << newer.error().message;
 }
 
 TEST_F(BeliefDbTest, RefusesAnotherSqliteDatabase) {

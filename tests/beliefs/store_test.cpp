@@ -542,7 +542,9 @@ TEST(Export, JsonAndDescribeListEveryBelief) {
   ASSERT_TRUE(s.revise(frame(1, {floor_plane(), west_wall(), south_wall()}, robot_at(1.2, 1.2, 2.3), true)));
   const auto j = s.to_json();
   EXPECT_EQ(j["beliefs"].size(), s.size());
-  EXPECT_EQ(j["beliefs"][0]["uncertainty"][0], "inf");
+  // An infinite sigma is written "inf": gravity's (2) before find_floor (the
+  // pose's is the corner's once the world frame is adopted, issue 23).
+  EXPECT_EQ(j["beliefs"][1]["uncertainty"][0], "inf");
   EXPECT_EQ(j["robot"], "r1");
   const std::string table = s.describe();
   EXPECT_EQ(static_cast<std::size_t>(std::count(table.begin(), table.end(), '\n')), s.size());

@@ -14,7 +14,9 @@
 
 #include "wpca/embedded/sim_rig.hpp"
 #include "wpca/executor/executor.hpp"
+#include "wpca/mapping/floor_map.hpp"
 #include "wpca/robot/robot.hpp"
+#include "wpca/robot/sim/free_floor.hpp"
 #include "wpca/sensor/source.hpp"
 
 namespace {
@@ -449,3 +451,58 @@ std::vector<MotionCase> motion_cases() {
 INSTANTIATE_TEST_SUITE_P(Sim, MotionPrograms, testing::ValuesIn(motion_cases()), motion_name);
 
 }  // namespace
+
+// --- issue 23: floor mapping (thesis §5.3) with landmark localization (§5.4) ----
+
+// examples/plans/map_floor.wp in the lab from seed 1's start: Find World Frame,
+// then left-wall following until the lap closes at the first next point. The
+// floor map covers most of the floor a robot can reach (robot/sim's
+// reachable_floor), and the localized pose ends where the robot is.
+TEST(MapFloor, TheLabLapClosesWithTheFloorMappedAndThePoseLocalized) {
+  auto program = executor::load_program(kSource + "/examples/plans/map_floor.wp");
+  ASSERT_TRUE(program) << program.error().message;
+  embedded::RigOptions options;
+  options.world_path = kSource + "/examples/worlds/lab.wp";
+  options.start = {0.67, 0.55, -18 * M_PI / 180};  // `wpca run --seed 1`'s start
+  options.seed = 1;
+  auto bot = embedded_robot(program->program, options);
+  ASSERT_TRUE(bot) << bot.error().message;
+  embedded::SimRig* rig = (*bot)->embedded();
+  executor::ExecutorOptions eo;
+  eo.max_cycles = 600;
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
+  ASSERT_TRUE(brain) << brain.error().message;
+  std::string log;
+  double worst_sigma_m = 0;
+  const auto finish = (*brain)->run([&](const executor::CycleReport& r) {
+    for (const auto& e : r.events) log += "  " + e + "\n";
+    log += fmt::format("{} {}/{}/{} {}\n", r.seq, r.goal, r.plan, r.state, r.action);
+    EXPECT_FALSE(r.result.lost) << "cycle " << r.seq << ": lost without being moved";
+  });
+  SCOPED_TRACE(log);
+  ASSERT_EQ(finish, executor::Finish::Terminated) << (*brain)->why();
+  const auto done = (*brain)->plans_done();
+  EXPECT_NE(std::find(done.begin(), done.end(), "map_floor"), done.end()) << "the lap closed";
+  Eigen::Isometry3d sim_T_world;
+  ASSERT_TRUE(rig->world_frame_in_sim(sim_T_world));
+  const auto& map = rig->store().floor_map();
+  const GridMask reachable = robot::sim::reachable_floor(rig->world(), Eigen::Vector2d(options.start.x_m, options.start.y_m), 0.17, map.cell_m());
+  Eigen::Isometry2d sim_T_map = Eigen::Isometry2d::Identity();
+  sim_T_map.linear() = Eigen::Rotation2Dd(std::atan2(sim_T_world.linear()(1, 0), sim_T_world.linear()(0, 0))).toRotationMatrix();
+  sim_T_map.translation() = sim_T_world.translation().head<2>();
+  const double covered = mapping::coverage(map, reachable, sim_T_map);
+  // Issue 23's goal is 95 % from every seed; this start reaches 88 % today
+  // (furniture breaks the boundary trace, the lap closes early): a guard
+  // against regressions until the goal is met.
+  EXPECT_GE(covered, 0.85) << "of the reachable floor";
+  // The pose belief against the simulator's truth, through the adopted world frame.
+  const Eigen::Isometry3d believed = sim_T_world * beliefs::pose(*rig->store().find("robot_pose"));
+  const auto& truth = rig->drive().pose();
+  const double miss_m = std::hypot(believed.translation().x() - truth.x_m, believed.translation().y() - truth.y_m);
+  EXPECT_LT(miss_m, 0.05);
+  const Eigen::Matrix3d c = rig->store().find("robot_pose")->sigma<beliefs::PoseCovariance>().covariance;
+  worst_sigma_m = std::sqrt(std::max(c(0, 0), c(1, 1)));
+  EXPECT_LT(worst_sigma_m, 0.05) << "the covariance stays small: landmarks seen again keep correcting it";
+  std::printf("lab seed 1: %.1f %% of the reachable floor mapped, %.1f m2 free; pose %.3f m from the truth (sigma %.3f m) after %llu cycles\n",
+              100 * covered, map.free_area_m2(), miss_m, worst_sigma_m, static_cast<unsigned long long>((*brain)->cycles()));
+}

@@ -194,6 +194,87 @@ TEST(Kinect, SameSeedSameBytesOtherSeedOtherNoise) {
   EXPECT_GT(a.valid_pixels(), a.pixels() * 8 / 10);
 }
 
+// The tiled renderer (the default) against the reference: World::intersect
+// (the BVH) per pixel with libm noise. The same nearest hit and tie rule; the
+// noise's table-driven log/sin/cos/asin differ from libm by ~1e-16, far below
+// every rounding step (whole millimetres, 8-bit colour), so the frames are
+// required to be the same bytes: depth, RGB and labels, on poses in the lab and
+// the atrium, upright and tilted, near furniture and pillars, inside and outside
+// the room, with and without noise, on 1 and 3 threads.
+struct FrameDiff {
+  std::size_t depth = 0, rgb = 0, labels = 0;
+};
+
+FrameDiff compare_renderers(const World& world, const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, bool noise, unsigned threads) {
+  KinectNoise model;
+  model.enabled = noise;
+  KinectSimulator reference(world, CameraIntrinsics::kinect_v2(), kinect_mount(), model), tiled = reference;
+  reference.set_options({1, KinectRenderer::PerPixelRay});
+  tiled.set_options({threads, KinectRenderer::Tiled});
+  std::vector<int> want_labels, got_labels;
+  const DepthFrame want = reference.render(world_T_robot, seed, 0.0, &want_labels), got = tiled.render(world_T_robot, seed, 0.0, &got_labels);
+  FrameDiff d;
+  for (std::size_t i = 0; i < want.depth_m.size(); ++i) {
+    d.depth += std::memcmp(&want.depth_m[i], &got.depth_m[i], sizeof(float)) != 0;
+    d.labels += want_labels[i] != got_labels[i];
+  }
+  for (std::size_t i = 0; i < want.rgb.size(); ++i) d.rgb += want.rgb[i] != got.rgb[i];
+  return d;
+}
+
+Eigen::Isometry3d tilted(double x, double y, double z, double yaw, double pitch, double roll) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(x, y, z);
+  t.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  return t;
+}
+
+TEST(Kinect, TiledRendererGivesTheReferenceRayCastBytes) {
+  auto atrium = World::load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/atrium.wp");
+  ASSERT_TRUE(atrium) << atrium.error().message;
+  struct Case {
+    const World* world;
+    Eigen::Isometry3d pose;
+  };
+  const std::vector<Case> cases = {
+      {&lab(), Pose2{1.2, 1.2, 135.0 * M_PI / 180.0}.isometry()},   // a room corner
+      {&lab(), Pose2{2.5, 1.8, -M_PI / 2}.isometry()},             // the table and boxes
+      {&lab(), Pose2{3.9, 2.2, -2.6}.isometry()},                  // shelf and desk, close
+      {&lab(), Pose2{0.4, 2.0, M_PI / 2}.isometry()},              // the poster, grazing
+      {&lab(), tilted(2.0, 2.0, 0.3, 0.7, 0.5, -0.3)},             // tilted, low
+      {&lab(), tilted(4.3, 0.4, 0.2, 1.0, 0.2, 0.1)},              // inside box_a
+      {&lab(), tilted(-0.5, 2.0, 1.0, -M_PI / 2, 0.0, 0.0)},       // outside the room, behind a wall
+      {&*atrium, Pose2{6.0, 2.5, 0.4}.isometry()},                  // the hall
+      {&*atrium, Pose2{2.2, 1.2, -1.2}.isometry()},                 // pillars, close
+      {&*atrium, Pose2{9.2, 4.4, 0.1}.isometry()},                  // a corridor
+      {&*atrium, tilted(4.5, 1.35, 1.5, 3.0, -0.4, 0.2)},           // touching pillar_2
+      {&*atrium, tilted(1.5, 1.0, 2.0, 0.0, 0.3, 0.0)},             // inside pillar_1
+  };
+  std::uint64_t seed = 900;
+  for (const auto& c : cases)
+    for (const bool noise : {true, false}) {
+      const unsigned threads = seed % 2 ? 3 : 1;
+      const FrameDiff d = compare_renderers(*c.world, c.pose, seed, noise, threads);
+      EXPECT_EQ(d.labels, 0u) << c.world->name() << " seed " << seed;
+      EXPECT_EQ(d.depth, 0u) << c.world->name() << " seed " << seed;
+      EXPECT_EQ(d.rgb, 0u) << c.world->name() << " seed " << seed;
+      ++seed;
+    }
+}
+
+TEST(Kinect, ThreadCountDoesNotChangeTheFrame) {
+  KinectSimulator kinect(lab());
+  const Pose2 pose{2.0, 1.0, 2.0};
+  kinect.set_options({1, KinectRenderer::Tiled});
+  const DepthFrame one = kinect.render(pose.isometry(), 5);
+  kinect.set_options({4, KinectRenderer::Tiled});
+  const DepthFrame four = kinect.render(pose.isometry(), 5);
+  EXPECT_EQ(std::memcmp(one.depth_m.data(), four.depth_m.data(), one.depth_m.size() * sizeof(float)), 0);
+  EXPECT_EQ(one.rgb, four.rgb);
+}
+
 TEST(Recording, WriteThenReadGivesIdenticalFrames) {
   const KinectSimulator kinect(lab());
   std::vector<DepthFrame> frames;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <stdexcept>
 #include <thread>
 
@@ -28,6 +29,8 @@
 #include "wpca/nodes/motion_node.hpp"
 #include "wpca/nodes/sim_robot_spec.hpp"
 #include "wpca/robot/robot.hpp"
+#include "wpca/robot/sim/free_floor.hpp"
+#include "wpca/mapping/floor_map.hpp"
 #include "wpca/sharing/matching.hpp"
 #include "wpca/sensor/source.hpp"
 
@@ -56,7 +59,29 @@ struct RunOptions {
   // plan ends; join a peer's world frame (thesis §5.5.1).
   double serve_for_s = 0.0;
   std::string join;
+  // Floor mapping (thesis §5.3.9): software walls, "x1,y1,x2,y2" in the world frame (m).
+  std::vector<std::string> virtual_walls;
 };
+
+// "x1,y1,x2,y2" (metres): a virtual wall; an Error names what is wrong.
+Expected<std::array<double, 4>> parse_virtual_wall(const std::string& text) {
+  std::array<double, 4> out{};
+  std::size_t at = 0;
+  for (int i = 0; i < 4; ++i) {
+    const std::size_t comma = text.find(',', at);
+    const std::string part = text.substr(at, i < 3 ? comma - at : std::string::npos);
+    if ((i < 3 && comma == std::string::npos) || part.empty())
+      return Error{ErrorCode::Invalid, fmt::format("--virtual-wall '{}': want four numbers x1,y1,x2,y2 (metres, world frame)", text)};
+    char* end = nullptr;
+    out[static_cast<std::size_t>(i)] = std::strtod(part.c_str(), &end);
+    if (end != part.c_str() + part.size() || !std::isfinite(out[static_cast<std::size_t>(i)]) || std::abs(out[static_cast<std::size_t>(i)]) > 1e4)
+      return Error{ErrorCode::Invalid, fmt::format("--virtual-wall '{}': '{}' is not a coordinate in metres", text, part)};
+    at = comma + 1;
+  }
+  if (std::hypot(out[2] - out[0], out[3] - out[1]) < 0.05)
+    return Error{ErrorCode::Invalid, fmt::format("--virtual-wall '{}': its two ends are the same point", text)};
+  return out;
+}
 
 constexpr const char* kExitHelp =
     "Exit status: 0 the program finished (terminated, or the --plan done); 1 the program failed (a plan's skills, no goal applies) "
@@ -411,6 +436,11 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   executor::ExecutorOptions xo;
   xo.plan = o.plan;
   xo.max_cycles = o.max_cycles;
+  for (const auto& text : o.virtual_walls) {
+    auto wall = parse_virtual_wall(text);
+    if (!wall) return fail(wall.error().message, 2);  // command-line usage, as CLI11's
+    xo.skills.virtual_walls.push_back(*wall);
+  }
   const executor::IntentionState* intention = saved && saved->intention ? &*saved->intention : nullptr;
   if (auto checked = executor::Executor::check(loaded->plans, xo, intention); !checked) return fail(checked.error().message + "; nothing was run");
 
@@ -595,9 +625,14 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   std::optional<beliefs::AdoptReport> adoption;
   std::string adoption_error;
   const auto& view = executor_node->ports().beliefs();
+  // The pose belief after each cycle once the world frame is known: the
+  // localized estimate (§5.4), which world_T_odom at the end cannot give back.
+  std::map<std::uint64_t, Eigen::Isometry3d> believed;
   const auto finish = (*brain)->run(
       [&](const executor::CycleReport& r) {
         print_cycle(r, view);
+        if (const auto* pose = view.find("robot_pose"); r.result.world_frame_known && pose && pose->type == beliefs::BeliefType::Pose)
+          believed[r.seq] = beliefs::pose(*pose);
         executor_node->publish_status(r, false, "");
         fleet_state.goal = r.goal;
         fleet_state.plan = r.plan;
@@ -654,13 +689,17 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   // What the run leaves behind.
   const auto state = beliefs_node->state();
   const auto snapshot = beliefs_node->snapshot();
+  const mapping::FloorMap floor_map = beliefs_node->floor_map();
   (*services)->stop();
   std::vector<report::Stamped> truth, estimated;
   for (const auto& t : run.truth) truth.push_back({static_cast<double>(t.seq), t.pose});
-  for (const auto& t : run.estimated)
-    // In the beliefs' frame: the world frame, or before it the odometry frame
-    // as the walls seen again corrected it (BeliefStore: StoreState::world_T_odom).
-    estimated.push_back({static_cast<double>(t.seq), Eigen::Isometry3d(state.world_T_odom * t.pose)});
+  for (const auto& t : run.estimated) {
+    // In the beliefs' frame: the localized pose of that cycle; else (before the
+    // world frame, or cycles of an earlier session) the odometry placed by
+    // the final world_T_odom (BeliefStore: StoreState::world_T_odom).
+    const auto b = believed.find(t.seq);
+    estimated.push_back({static_cast<double>(t.seq), b != believed.end() ? b->second : Eigen::Isometry3d(state.world_T_odom * t.pose)});
+  }
 
   // 0 only when the program finished (interrupted: 130, cycle limit: 4, a service gone: 5, ...).
   int status = exit_status(finish, (*brain)->failed_in_ports());
@@ -718,7 +757,38 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
     std::cerr << "wpca run: " << png.error().message << "\n";
     output_failed();
   }
-  std::cout << fmt::format("wrote {}: beliefs.db, beliefs.json, trajectory_true.tum, trajectory_estimated.tum, birdseye.png, run.json\n", out.string());
+  std::string map_files;
+  // The floor map (thesis §5.3): a picture, ROS map_server's PGM + YAML, and
+  // in the simulator how much of the floor there is to map it holds.
+  if (floor_map.count(mapping::Occupancy::Free) > 0) {
+    mapping::PngOverlay overlay;
+    for (const auto& e : estimated) overlay.path_xy.push_back(e.pose.translation().head<2>());
+    auto png = floor_map.write_png((out / "floor_map.png").string(), overlay);
+    auto ros = floor_map.write_ros_map((out / "floor_map").string());
+    if (!png || !ros) {
+      std::cerr << "wpca run: " << (!png ? png.error().message : ros.error().message) << "\n";
+      output_failed();
+    } else {
+      map_files = ", floor_map.png, floor_map.pgm, floor_map.yaml";
+    }
+    std::string covered;
+    if (picture.world_frame_known) {
+      // The reachable floor is the simulator's; virtual walls are given in the world frame.
+      const Eigen::Isometry3d& sim_T_world = *run.sim_T_world;
+      std::vector<robot::sim::VirtualWall> walls;
+      for (const auto& w : xo.skills.virtual_walls)
+        walls.emplace_back((sim_T_world * Eigen::Vector3d(w[0], w[1], 0)).head<2>(), (sim_T_world * Eigen::Vector3d(w[2], w[3], 0)).head<2>());
+      const GridMask reachable = robot::sim::reachable_floor(*world, Eigen::Vector2d(start.x_m, start.y_m), robot::sim::MotionModel{}.robot_radius_m,
+                                                            floor_map.cell_m(), walls);
+      Eigen::Isometry2d sim_T_map = Eigen::Isometry2d::Identity();
+      sim_T_map.linear() = Eigen::Rotation2Dd(std::atan2(sim_T_world.linear()(1, 0), sim_T_world.linear()(0, 0))).toRotationMatrix();
+      sim_T_map.translation() = sim_T_world.translation().head<2>();
+      covered = fmt::format(", {:.1f} % of the reachable floor (the simulator's)", 100 * mapping::coverage(floor_map, reachable, sim_T_map));
+    }
+    std::cout << fmt::format("floor map: {:.1f} m2 free, boundary {:.1f} m{}\n", floor_map.free_area_m2(), floor_map.boundary_length_m(), covered);
+  }
+  std::cout << fmt::format("wrote {}: beliefs.db, beliefs.json, trajectory_true.tum, trajectory_estimated.tum, birdseye.png{}, run.json\n", out.string(),
+                           map_files);
   if (finish == executor::Finish::Stopped) std::cout << fmt::format("stopped; continue with: wpca run --resume {}\n", out.string());
   if (finish == executor::Finish::MaxCycles) std::cout << fmt::format("the cycle limit is reached; continue with: wpca run --resume {} [--max-cycles N]\n", out.string());
   return status;
@@ -736,6 +806,10 @@ class RunCommand final : public Command {
     cmd.add_option("program", o_.program, "the program (.wp): robot, beliefs, goals and plans, e.g. examples/plans/find_world_frame.wp")
         ->check(CLI::ExistingFile);
     cmd.add_option("--plan", o_.plan, "run this plan once instead of letting the goals choose");
+    cmd.add_option("--virtual-wall", o_.virtual_walls,
+                   "floor mapping (thesis §5.3.9): a software wall the robot does not map past, x1,y1,x2,y2 in metres in the world frame "
+                   "(repeat for more; e.g. a corridor's mouth)")
+        ->allow_extra_args(false);
     add_sim(cmd, o_.sim);
     auto* out = cmd.add_option("--out", o_.out,
                                "folder for beliefs.db, beliefs.json, trajectories, birdseye.png, run.json; one that holds a run already "

@@ -89,6 +89,17 @@ void print_cycle(const executor::CycleReport& r, const executor::BeliefView& vie
     what += fmt::format(": {} planes{}", p.planes.size(), p.world_frame ? ", corner in view" : "");
   }
   std::cout << fmt::format("cycle {:>3}  {:<44} {:<34} {}{}\n", r.seq, where, what, counts(view), r.result.world_frame_known ? ", world frame known" : "");
+  // Localization and the floor map (thesis §5.3-5.4), once there is a map.
+  if (r.result.percept && r.result.world_frame_known) {
+    std::string sigma = "?";
+    if (const auto* pose = view.find("robot_pose"); pose && pose->type == beliefs::BeliefType::Pose && pose->flat_sigma().size() == 9) {
+      const Eigen::Matrix3d c = pose->sigma<beliefs::PoseCovariance>().covariance;
+      sigma = fmt::format("{:.1f} cm / {:.1f} deg", 100 * std::sqrt(std::max(c(0, 0), c(1, 1))), std::sqrt(c(2, 2)) * 180 / M_PI);
+    }
+    std::cout << fmt::format("           localized by {} landmark(s), pose sigma {}; floor map {:.1f} m2 free, boundary {:.1f} m{}\n",
+                             r.result.landmarks_matched, sigma, r.result.floor_free_m2, r.result.floor_boundary_m,
+                             r.result.lost ? "; LOST: no wall in view is the map's (rediscovery, §3.7)" : "");
+  }
   if (!r.match.empty()) std::cout << fmt::format("           world-frame match: {}\n", r.match);
   std::cout << std::flush;
 }

@@ -15,12 +15,15 @@
 #include "wpca/wplang/schema.hpp"
 #include "wpca/wplang/sema.hpp"
 
+#include "ray_cast.hpp"
+
 namespace wpca::robot::sim {
 
 namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
+using detail::inside_2d;
 
 // Coordinates and sizes beyond this are not a room (and would overflow the
 // ray caster's arithmetic): 10 km.
@@ -171,16 +174,6 @@ Polygon make_polygon(std::string name, std::vector<Vector3d> vertices, const Mat
   return p;
 }
 
-bool inside_2d(const std::vector<Vector2d>& poly, const Vector2d& q) {
-  bool inside = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Vector2d& a = poly[i];
-    const Vector2d& b = poly[j];
-    if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < (b.x() - a.x()) * (q.y() - a.y()) / (b.y() - a.y()) + a.x()) inside = !inside;
-  }
-  return inside;
-}
-
 double signed_area(const std::vector<Vector2d>& poly) {
   double a = 0;
   for (std::size_t i = 0; i < poly.size(); ++i) {
@@ -195,22 +188,6 @@ double segment_distance(const Vector2d& p, const Vector2d& a, const Vector2d& b)
   const Vector2d ab = b - a;
   const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
   return (a + t * ab - p).norm();
-}
-
-// Texture value in [0.55, 1] from in-plane coordinates (metres).
-float texture_factor(Texture t, double u, double v) {
-  switch (t) {
-    case Texture::Plain: return 1.0f;
-    case Texture::Checker: return ((static_cast<long>(std::floor(u / 0.2)) + static_cast<long>(std::floor(v / 0.2))) & 1) ? 1.0f : 0.55f;
-    case Texture::Stripes: return (static_cast<long>(std::floor(u / 0.15)) & 1) ? 1.0f : 0.7f;
-    case Texture::Bricks: {
-      const long row = static_cast<long>(std::floor(v / 0.1));
-      const double shifted = u + (row & 1 ? 0.125 : 0.0);
-      const bool mortar = std::fmod(v, 0.1) < 0.012 || std::fmod(shifted + 100.0, 0.25) < 0.012;
-      return mortar ? 0.6f : 1.0f;
-    }
-  }
-  return 1.0f;
 }
 
 }  // namespace
@@ -383,6 +360,21 @@ void World::build_bvh() {
     todo.emplace_back(mid, last);
     node_of_task.push_back(left + 1);
   }
+  // The order in which intersect() meets the primitives when no box is
+  // culled: depth first, the right child popped first, a leaf in order_.
+  ray_rank_.assign(order_.size(), 0);
+  int rank = 0;
+  std::vector<int> stack{0};
+  while (!stack.empty()) {
+    const Node& n = nodes_[static_cast<std::size_t>(stack.back())];
+    stack.pop_back();
+    if (n.left >= 0) {
+      stack.push_back(n.left);
+      stack.push_back(n.right);
+      continue;
+    }
+    for (int k = n.first; k < n.first + n.count; ++k) ray_rank_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])] = rank++;
+  }
 }
 
 namespace {
@@ -417,33 +409,18 @@ std::optional<Hit> World::intersect(const Vector3d& o, const Vector3d& d, double
     }
     for (int k = n.first; k < n.first + n.count; ++k) {
       const int id = order_[static_cast<std::size_t>(k)];
+      double t = 0;
       if (id < polygon_count) {
         const Polygon& p = polygons_[static_cast<std::size_t>(id)];
-        const double denom = p.normal.dot(d);
-        if (std::abs(denom) < 1e-12) continue;
-        const double t = (p.offset_m - p.normal.dot(o)) / denom;
-        if (t <= 1e-6 || t >= limit) continue;
-        const Vector3d x = o + t * d;
-        const Vector2d q((x - p.vertices[0]).dot(p.u_axis), (x - p.vertices[0]).dot(p.v_axis));
-        if (!inside_2d(p.local, q)) continue;
+        Vector2d q;
+        if (!detail::polygon_hit(p, p.normal.dot(o), o, d, limit, t, q)) continue;
         limit = t;
-        const Vector3d facing = denom < 0 ? p.normal : Vector3d(-p.normal);
-        best = Hit{t, facing, p.material.colour * texture_factor(p.material.texture, q.x(), q.y()), id};
+        best = detail::polygon_shade(p, d, t, q, id);
       } else {
         const Cylinder& c = cylinders_[static_cast<std::size_t>(id - polygon_count)];
-        const Vector2d oc(o.x() - c.center.x(), o.y() - c.center.y());
-        const Vector2d dd(d.x(), d.y());
-        const double a = dd.squaredNorm(), b = 2 * oc.dot(dd), cc = oc.squaredNorm() - c.radius_m * c.radius_m;
-        const double disc = b * b - 4 * a * cc;
-        if (a < 1e-15 || disc < 0) continue;
-        const double t = (-b - std::sqrt(disc)) / (2 * a);
-        if (t <= 1e-6 || t >= limit) continue;
-        const Vector3d x = o + t * d;
-        if (x.z() < 0 || x.z() > c.height_m) continue;
+        if (!detail::cylinder_hit(c, o, d, limit, t)) continue;
         limit = t;
-        const Vector3d normal = Vector3d(x.x() - c.center.x(), x.y() - c.center.y(), 0).normalized();
-        const double angle = std::atan2(normal.y(), normal.x());
-        best = Hit{t, normal, c.material.colour * texture_factor(c.material.texture, angle * c.radius_m, x.z()), id};
+        best = detail::cylinder_shade(c, o, d, t, id);
       }
     }
   }

@@ -82,7 +82,21 @@ CommandResult find_floor(BeliefStore::Impl& s, std::uint64_t) {
 }
 
 CommandResult adopt_world_frame(BeliefStore::Impl& s, std::uint64_t seq) {
-  if (s.state.world_frame_known) return std::nullopt;  // already adopted: nothing to do
+  if (s.state.world_frame_known) {
+    // Already adopted. A lost robot (§3.7) rediscovers its pose from the
+    // corner in view: which of the map's corners it is (relocalize). One
+    // it cannot tell apart leaves it lost: the plans look on.
+    if (!s.lost(s.pose_covariance()) || !s.pending_world_frame) return std::nullopt;
+    auto found = s.relocalize(s.pending_world_frame->wps);
+    const Eigen::Isometry3d odom_T_robot = s.pending_world_frame->odom_T_robot;
+    s.pending_world_frame.reset();
+    if (!found) return std::nullopt;
+    s.state.world_T_odom = found->world_T_robot * odom_T_robot.inverse();
+    s.state.unmatched_frames = 0;
+    const double m = 2 * s.config.adopt_sigma_m, r = 2 * s.config.adopt_sigma_rad;
+    s.set_pose(found->world_T_robot, Eigen::Vector3d(m * m, m * m, r * r).asDiagonal());
+    return std::nullopt;
+  }
   if (!s.pending_world_frame)
     return Expected<FrameReport>(Error{ErrorCode::NotFound, fmt::format("adopt_world_frame (cycle {}): the last frame has no world frame candidate", seq)});
   Observation o = *s.pending_world_frame;
@@ -216,11 +230,16 @@ Expected<FrameReport> BeliefStore::motion_update(std::uint64_t seq, const Eigen:
   // plans' targets and the pose agree (issue 21 §2: nearest(), drive_to()).
   const Eigen::Isometry3d world_T_robot = s.state.world_T_odom * odom_T_robot;
   if (const Belief* pose = s.named("robot_pose", 1); pose && pose->type == BeliefType::Pose) {
-    Belief& m = s.modify_begin(pose->id);
-    m.set(PoseValue{world_T_robot});
-    m.set_sigma(PoseCovariance{covariance});
-    s.modify_end(m.id, Change::Kind::Updated);
+    // Before the world frame the pose is odometry's, with its covariance;
+    // after it the EKF predicts (Algorithm 9) from its own covariance.
+    Eigen::Matrix3d sigma = covariance;
+    if (s.state.world_frame_known && s.config.localize) {
+      const Eigen::Isometry3d odom_before = s.state.world_T_odom.inverse() * beliefs::pose(*pose);
+      sigma = s.predict_pose(odom_before, odom_T_robot, covariance, s.pose_covariance());
+    }
+    s.set_pose(world_T_robot, sigma);
   }
+  s.state.odom_covariance = covariance;
   s.state.has_last_seq = true;
   s.state.last_seq = seq;
   return s.finish(seq, 0);

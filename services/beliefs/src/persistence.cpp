@@ -40,10 +40,10 @@ BeliefDb::Result BeliefDb::Impl::prepare_all() {
       {&upsert, upsert_sql},
       {&remove, "DELETE FROM beliefs WHERE id = ?2 AND robot = ?1"},
       {&save_state,
-       "UPDATE state SET next_id = ?1, has_last_seq = ?2, last_seq = ?3, world_frame_known = ?4, world_T_odom = ?5 WHERE one = 1"},
+       "UPDATE state SET next_id = ?1, has_last_seq = ?2, last_seq = ?3, world_frame_known = ?4, world_T_odom = ?5, localization = ?6 WHERE one = 1"},
       {&add_frame, fmt::format("INSERT INTO frames({}) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7)", kFrameColumns)},
       {&select_beliefs, fmt::format("SELECT {} FROM beliefs WHERE robot = ?1 ORDER BY id", kBeliefColumns)},
-      {&select_state, "SELECT next_id, has_last_seq, last_seq, world_frame_known, world_T_odom FROM state WHERE one = 1"},
+      {&select_state, "SELECT next_id, has_last_seq, last_seq, world_frame_known, world_T_odom, localization FROM state WHERE one = 1"},
       {&select_last_frame, fmt::format("SELECT {} FROM frames ORDER BY n DESC LIMIT 1", kFrameColumns)},
       {&select_frames, fmt::format("SELECT {} FROM frames WHERE seq >= ?1 ORDER BY n", kFrameColumns)},
       {&upsert_adopted,
@@ -102,6 +102,8 @@ BeliefDb::Result BeliefDb::Impl::write_frame(const std::vector<Belief>& upserts,
     bind_u64(s, 3, state.last_seq);
     sqlite3_bind_int(s, 4, state.world_frame_known ? 1 : 0);
     bind_vector(s, 5, pose);
+    const std::vector<double> localization = localization_blob(state);
+    bind_vector(s, 6, localization);
     const int rc = run(s);
     std::optional<Error> failed;
     if (rc != SQLITE_DONE) failed = error("cannot save the store state", rc);
@@ -172,6 +174,13 @@ Expected<Loaded> BeliefDb::Impl::read_all() const {
     out.state.last_seq = column_u64(s, 2);
     out.state.world_frame_known = sqlite3_column_int(s, 3) != 0;
     out.state.world_T_odom = blob_pose(pose);
+    // Schema 6: the pose filter's memory (NULL in a migrated store: none yet).
+    std::vector<double> localization;
+    if (sqlite3_column_type(s, 5) != SQLITE_NULL &&
+        (!column_vector(s, 5, localization) || !read_localization_blob(localization, out.state))) {
+      sqlite3_reset(s);
+      return store_error(ErrorCode::Parse, path, "has a bad localization blob in its state row (11 finite numbers, a symmetric covariance)");
+    }
   }
   sqlite3_reset(s);
   if (rc == SQLITE_DONE) return store_error(ErrorCode::Parse, path, "has no state row (damaged?)");
@@ -347,6 +356,9 @@ BeliefDb::Result BeliefDb::export_json(const Loaded& loaded, std::ostream& out, 
   state["last_seq"] = s.has_last_seq ? Json(s.last_seq) : Json(nullptr);
   state["world_frame_known"] = s.world_frame_known;
   state["world_T_odom"] = numbers(pose_blob(s.world_T_odom));  // 4x4 row-major
+  state["odom_covariance"] = numbers(std::vector<double>(s.odom_covariance.data(), s.odom_covariance.data() + 9));
+  state["unmatched_frames"] = s.unmatched_frames;
+  state["unmatched_since_seq"] = s.unmatched_since_seq;
   Json frame = nullptr;
   if (loaded.last_frame) {
     const FrameRecord& f = *loaded.last_frame;

@@ -144,6 +144,28 @@ inline Eigen::Isometry3d blob_pose(const std::vector<double>& v) {
   return pose;
 }
 
+// The state row's localization (schema 6): the odometry covariance (9,
+// column-major), the unmatched-frame count and the seq it started at.
+inline std::vector<double> localization_blob(const StoreState& s) {
+  std::vector<double> out(s.odom_covariance.data(), s.odom_covariance.data() + 9);
+  out.push_back(static_cast<double>(s.unmatched_frames));
+  out.push_back(static_cast<double>(s.unmatched_since_seq));
+  return out;
+}
+inline bool read_localization_blob(const std::vector<double>& v, StoreState& s) {
+  if (v.size() != 11) return false;
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  Eigen::Matrix3d c;
+  for (int i = 0; i < 9; ++i) c.data()[i] = v[static_cast<std::size_t>(i)];
+  if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 || c.diagonal().minCoeff() < 0 || v[9] < 0 || v[9] > 1e9 || v[10] < 0 || v[10] > 9e15)
+    return false;
+  s.odom_covariance = c;
+  s.unmatched_frames = static_cast<std::uint32_t>(v[9]);
+  s.unmatched_since_seq = static_cast<std::uint64_t>(v[10]);
+  return true;
+}
+
 inline constexpr const char* kBeliefColumns =
     "id, type, name, value, uncertainty, parent, children, wp, source_robot, revision, observations, frame, first_seq, last_seq, image, "
     "source_id, source_revision, source_transform, transform_sigma_m, transform_sigma_rad, contributors";

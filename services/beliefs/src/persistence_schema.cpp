@@ -93,7 +93,8 @@ CREATE TABLE state(
   has_last_seq INTEGER NOT NULL CHECK(has_last_seq IN (0, 1)),
   last_seq INTEGER NOT NULL,
   world_frame_known INTEGER NOT NULL CHECK(world_frame_known IN (0, 1)),
-  world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128));
+  world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128),
+  localization BLOB CHECK(localization IS NULL OR length(localization) = 88));
 {1}{4}{5}
 CREATE TABLE frames(
   n INTEGER PRIMARY KEY,
@@ -145,9 +146,16 @@ std::string migrate_v3_sql() { return belief_types_sql() + "PRAGMA user_version 
 // but its source robot.
 std::string migrate_v4_sql() { return fmt::format("ALTER TABLE beliefs ADD COLUMN {};\nPRAGMA user_version = 5;\n", kContributorsColumn); }
 
+// Version 5 -> 6 (run inside BEGIN IMMEDIATE): the pose filter's memory
+// (landmark localization, issue 23 §2); NULL in an older store: the filter
+// starts from the pose belief's covariance.
+std::string migrate_v5_sql() {
+  return "ALTER TABLE state ADD COLUMN localization BLOB CHECK(localization IS NULL OR length(localization) = 88);\nPRAGMA user_version = 6;\n";
+}
+
 // The migrations, by the version they start from.
 using Migration = std::string (*)();
-constexpr Migration kMigrations[] = {nullptr, migrate_v1_sql, migrate_v2_sql, migrate_v3_sql, migrate_v4_sql};
+constexpr Migration kMigrations[] = {nullptr, migrate_v1_sql, migrate_v2_sql, migrate_v3_sql, migrate_v4_sql, migrate_v5_sql};
 static_assert(std::size(kMigrations) == BeliefDb::kSchemaVersion, "one migration to each schema version");
 
 }  // namespace
@@ -206,7 +214,7 @@ BeliefDb::Result BeliefDb::Impl::open_schema(const DbOptions& options) {
         rc = run(insert->get());
       }
       if (rc == SQLITE_OK || rc == SQLITE_DONE) {
-        auto state = prepare("INSERT INTO state VALUES(1, 1, 0, 0, 0, ?1)", false);
+        auto state = prepare("INSERT INTO state VALUES(1, 1, 0, 0, 0, ?1, NULL)", false);
         if (!state) {
           rollback_if_open();
           return state.error();

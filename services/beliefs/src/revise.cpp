@@ -534,16 +534,25 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
                                                          : s.register_in_odometry_frame(o.wps, s.state.world_T_odom * o.odom_T_robot);
   // The brain adopts in state 14 (§3.6.7): until then the candidate waits.
   if (!adopt_pending && !s.config.adopt_world_frame_on_sight) {
-    s.pending_world_frame = !s.state.world_frame_known && o.wps.world_frame ? std::optional<Observation>(o) : std::nullopt;
+    // Lost (§3.7), a corner in view is kept for relocalizing (adopt_world_frame).
+    const bool looking = !s.state.world_frame_known || (s.config.localize && s.lost(s.pose_covariance()));
+    s.pending_world_frame = looking && o.wps.world_frame ? std::optional<Observation>(o) : std::nullopt;
     s.pending_placement = s.pending_world_frame ? std::optional<Eigen::Isometry3d>(odom_T_placed) : std::nullopt;
   }
   if (adopt) s.pending_world_frame.reset(), s.pending_placement.reset();
+  // Landmark localization (§5.4.2): the odometry's prediction corrected by
+  // the map's landmarks this frame sees again.
+  std::optional<Impl::Localized> localized;
   if (adopt) {
     world_T_robot = o.wps.world_frame->robot_T_world.inverse();
   } else if (s.state.world_frame_known) {
-    if (o.has_odometry)
+    if (o.has_odometry) {
       world_T_robot = s.state.world_T_odom * o.odom_T_robot;
-    else if (o.wps.world_frame)
+      if (s.config.localize) {
+        localized = s.localize(o.wps, *world_T_robot, s.pose_covariance());
+        world_T_robot = localized->world_T_robot;
+      }
+    } else if (o.wps.world_frame)
       world_T_robot = o.wps.world_frame->robot_T_world.inverse();  // the corner re-seen: relocalized
     else
       return invalid(fmt::format("frame {} has no odometry and no world frame of its own: it cannot be placed in the world frame", o.seq));
@@ -577,6 +586,35 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   }
 
   if (!s.state.world_frame_known && o.has_odometry) s.state.world_T_odom = odom_T_placed * o.odom_T_robot.inverse();
+  // The correction moves the odometry frame, so the next motion update
+  // predicts from the corrected pose.
+  bool lost_here = false, revise_wps = true;
+  if (localized) {
+    s.state.world_T_odom = localized->world_T_robot * o.odom_T_robot.inverse();
+    Eigen::Matrix3d covariance = localized->covariance;
+    const bool was_lost = s.lost(covariance);
+    if (localized->matched > 0) {
+      s.state.unmatched_frames = 0;
+    } else if (localized->walls_seen >= 2 && !was_lost) {
+      if (s.state.unmatched_frames++ == 0) s.state.unmatched_since_seq = o.seq;
+    }
+    if (!was_lost && s.state.unmatched_frames >= s.config.lost_after_frames) {
+      // Walls in view, frame after frame, and none of them the map's: the
+      // robot is not where it believes (moved without odometry, §3.7).
+      const double m = s.config.lost_sigma_m, r = s.config.lost_sigma_rad;
+      covariance = Eigen::Vector3d(m * m, m * m, r * r).asDiagonal();
+      lost_here = true;
+      // What those frames put into the map was placed wrongly: taken out.
+      std::vector<BeliefId> misplaced;
+      for (const auto& [id, b] : s.beliefs)
+        if (b.frame == Frame::World && b.first_seq >= s.state.unmatched_since_seq && b.name.empty() && b.type != BeliefType::WorldFrame)
+          misplaced.push_back(id);
+      for (BeliefId id : misplaced) s.remove(id);
+    }
+    // A lost robot's frames cannot be placed: nothing goes into the map.
+    revise_wps = !s.lost(covariance);
+    s.set_pose(localized->world_T_robot, covariance);
+  }
   // The robot pose belief follows a correction at once, not at the next
   // motion update: the plans' next decision reads where the robot is
   // (issue 21 §2: drive_to, nearest). Unchanged when nothing was corrected.
@@ -591,10 +629,12 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     }
   const Frame frame = world_T_robot ? Frame::World : Frame::Robot;
   const Eigen::Isometry3d T = world_T_robot.value_or(o.has_odometry ? odom_T_placed : Eigen::Isometry3d::Identity());
+  // §5.3.2.2-3: the frame's floor points and boundary into the floor map.
+  if (frame == Frame::World && revise_wps && !o.wps.floor_scan.empty()) s.floor_map.integrate(T, o.wps.floor_scan);
   const auto& w = o.wps;
   std::vector<BeliefId> plane_ids(w.planes.size());
   std::set<BeliefId> changed;
-  for (std::size_t i = 0; i < w.planes.size(); ++i) {
+  for (std::size_t i = 0; revise_wps && i < w.planes.size(); ++i) {
     wp::Plane p = w.planes[i];
     static_cast<geom::Plane&>(p) = p.transformed(T);
     p.centroid = T * p.centroid;
@@ -602,7 +642,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     plane_ids[i] = already_revised ? s.match_plane(p.normal, p.offset_m, frame) : s.revise_plane(p, frame, o.seq, s.robot_id);
     if (plane_ids[i] != 0) changed.insert(plane_ids[i]);
   }
-  if (!already_revised) {
+  if (!already_revised && revise_wps) {
     for (const auto& l : w.lines)
       s.revise_line(T * l.point, T.linear() * l.direction, std::max(l.uncertainty, s.config.min_sigma_m), frame, o.seq, s.robot_id);
     for (const auto& p : w.points) {
@@ -644,6 +684,10 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     b.first_seq = b.last_seq = o.seq;
     s.add(std::move(b));
     s.set_innate("ever_localized", 8, FactValue{1.0});
+    // The pose starts as certain as the corner fit (Algorithm 7 line 16).
+    const double sm = std::max({s.config.adopt_sigma_m, f.uncertainty[0], f.uncertainty[1], f.uncertainty[2]});
+    s.state.unmatched_frames = 0;
+    s.set_pose(*world_T_robot, Eigen::Vector3d(sm * sm, sm * sm, std::pow(s.config.adopt_sigma_rad, 2)).asDiagonal());
     if (!o.rgb.empty()) {
       // Belief 11 (§3.6.5) with its camera (§5.5.1): [w, h, fx, fy, cx, cy, camera_T_world].
       Image2Value value{static_cast<double>(o.rgb_width), static_cast<double>(o.rgb_height), std::nullopt};
@@ -656,7 +700,14 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   s.combine(changed, o.seq);
   s.state.has_last_seq = true;
   s.state.last_seq = o.seq;
-  return s.finish(o.seq, wps_in);
+  FrameReport report = s.finish(o.seq, wps_in);
+  if (localized) {
+    report.landmarks_matched = localized->matched;
+    report.correction_m = localized->correction_m;
+    report.correction_rad = localized->correction_rad;
+    report.lost = lost_here;
+  }
+  return report;
 }
 
 Eigen::Isometry3d BeliefStore::Impl::register_in_odometry_frame(const wp::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const {

@@ -104,6 +104,7 @@ struct BeliefStore::Impl {
   std::unordered_map<BeliefId, std::set<BeliefId>> combos_of;
 
   std::map<std::string, NamedQuery> queries;
+  mapping::FloorMap floor_map;  // §5.3: in the world frame
   // The last frame's world frame when adopt_world_frame_on_sight is off.
   std::optional<Observation> pending_world_frame;
   std::optional<Eigen::Isometry3d> pending_placement;  // where its WPs were placed in the odometry frame
@@ -178,6 +179,33 @@ struct BeliefStore::Impl {
   // Before the world frame: odometry's placement of a frame corrected by the
   // large vertical planes it sees again (DESIGN.md §3, "Frames").
   Eigen::Isometry3d register_in_odometry_frame(const wp::WpSet& wps, const Eigen::Isometry3d& odom_T_robot) const;
+
+  // --- localization (localize.cpp, thesis §5.4): the pose belief as an EKF.
+  struct Localized {
+    Eigen::Isometry3d world_T_robot = Eigen::Isometry3d::Identity();
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    std::size_t walls_seen = 0;  // landmark-sized upright planes in the frame
+    std::size_t matched = 0;     // correspondences that corrected the pose
+    double correction_m = 0, correction_rad = 0;
+  };
+  // Algorithms 10-12: the predicted pose corrected by the landmarks the frame sees again.
+  [[nodiscard]] Localized localize(const wp::WpSet& wps, const Eigen::Isometry3d& predicted, const Eigen::Matrix3d& covariance) const;
+  // Algorithm 9: the world pose's covariance after the odometry moved from
+  // odom_before to odom_after (its covariance now odom_covariance_after).
+  [[nodiscard]] Eigen::Matrix3d predict_pose(const Eigen::Isometry3d& odom_before, const Eigen::Isometry3d& odom_after,
+                                             const Eigen::Matrix3d& odom_covariance_after, const Eigen::Matrix3d& covariance) const;
+  [[nodiscard]] Eigen::Matrix3d pose_covariance() const;  // the pose belief's (lost if it has none)
+  // A lost robot's pose again (§3.7: rediscovery) from the corner its frame
+  // sees: which of the map's concave corners it is, told by the frame's other
+  // walls and pillars; an Error when none fits or several fit equally.
+  struct Relocalized {
+    Eigen::Isometry3d world_T_robot = Eigen::Isometry3d::Identity();
+    int score = 0;            // the frame's walls and pillars on the map's
+    std::size_t corners = 0;  // the distinct hypotheses weighed
+  };
+  [[nodiscard]] Expected<Relocalized> relocalize(const wp::WpSet& wps) const;
+  [[nodiscard]] bool lost(const Eigen::Matrix3d& covariance) const;
+  void set_pose(const Eigen::Isometry3d& world_T_robot, const Eigen::Matrix3d& covariance);
 
   // --- combination (combine.cpp): over the planes changed by this operation.
   void combine(const std::set<BeliefId>& changed_planes, std::uint64_t seq);

@@ -135,6 +135,10 @@ Expected<executor::CycleResult> SimRig::run(std::uint64_t seq, const executor::C
   track(seq);
   result.world_frame_known = report->world_frame_known;
   result.belief_count = report->belief_count;
+  result.landmarks_matched = report->landmarks_matched;
+  result.lost = report->lost;
+  result.floor_free_m2 = report->floor_free_m2;
+  result.floor_boundary_m = report->floor_boundary_m;
   return result;
 }
 

@@ -1,8 +1,10 @@
 #pragma once
 // What the skills read and write during one decision (src/skills.cpp).
 #include <optional>
+#include <string>
 #include <vector>
 
+#include "floor_mapping.hpp"
 #include "wpca/executor/executor.hpp"
 #include "wpca/wplang/skill_registry.hpp"
 
@@ -16,7 +18,22 @@ struct SkillContext {
   // moved for the plan since (the reactive back-off does not count).
   bool bumped_since_move = false;
   std::vector<Command> out;                  // action skills append the cycles they ask for
+  std::vector<std::string> notes;            // progress lines for the cycle's report (CycleReport::events)
   SkillConfig config;
+  // Floor mapping (§5.3): the first next point (near_start's), the last one
+  // (where the next trace starts), and how far the robot went in between.
+  struct Mapping {
+    std::size_t points = 0;
+    Eigen::Vector2d first = Eigen::Vector2d::Zero(), last = Eigen::Vector2d::Zero();
+    Eigen::Vector2d robot_at_last = Eigen::Vector2d::Zero();
+    double travelled_m = 0.0;
+    // The boundary's direction turns by -360° over one lap of a room followed
+    // on the left (clockwise seen from above): the sum of its turns between
+    // next points, each in -180..180°.
+    double turned_rad = 0.0;
+    std::optional<NextPoint> next;
+  };
+  Mapping mapping;
 };
 
 // Binds every standard skill (standard_skills.hpp) to its implementation

@@ -608,6 +608,12 @@ struct Executor::Impl {
     return 0.0;
   }
 
+  // What the skills said (SkillContext::notes) goes out with the plan layer's events.
+  void take_notes() {
+    for (auto& n : context.notes) events.push_back(std::move(n));
+    context.notes.clear();
+  }
+
   Finish step(CycleReport& report) {
     report = {};
     events.clear();
@@ -686,7 +692,9 @@ struct Executor::Impl {
     if (!result) {
       why = fmt::format("cycle {} ({}): {}", report.seq, report.action, result.error().message);
       ports_failed = true;
-      report.events = events;
+      take_notes();
+      take_notes();
+    report.events = events;
       return finish = Finish::Failed;
     }
     if (command.kind == Command::Kind::TakeData) report.match = match(*result);
@@ -724,6 +732,7 @@ struct Executor::Impl {
         break;
       }
     }
+    take_notes();
     report.events = events;
     if (command.kind == Command::Kind::Store && command.store == beliefs::StoreCommand::Terminate) {
       why = "the plan terminated the run (belief 7)";

@@ -400,9 +400,22 @@ WPCA_SKILL("set_plan_done") {
     };
   }
 };
+// The pose belief's position sigma beyond SkillConfig::lost_sigma_m: the
+// store inflated it (RevisionConfig::lost_after_frames, issue 23 §2).
+bool pose_lost(const SkillContext& c) {
+  const Belief* pose = c.beliefs->find("robot_pose");
+  if (!c.beliefs->world_frame_known() || !pose || pose->type != BeliefType::Pose || pose->flat_sigma().size() != 9) return false;
+  const Eigen::Matrix3d cov = pose->sigma<beliefs::PoseCovariance>().covariance;
+  return std::sqrt(std::max(cov(0, 0), cov(1, 1))) > c.config.lost_sigma_m;
+}
 WPCA_SKILL("localized") {
   static auto make(SkillContext& c) {
-    return [&c]() { return flag(c, "ever_localized") != 0.0 || c.beliefs->world_frame_known(); };
+    return [&c]() { return (flag(c, "ever_localized") != 0.0 || c.beliefs->world_frame_known()) && !pose_lost(c); };
+  }
+};
+WPCA_SKILL("lost") {
+  static auto make(SkillContext& c) {
+    return [&c]() { return pose_lost(c); };
   }
 };
 WPCA_SKILL("floor_found") {
@@ -602,6 +615,19 @@ WPCA_SKILL("drive_to") {
     };
   }
 };
+WPCA_SKILL("turn_towards") {
+  static auto make(SkillContext& c) {
+    return [&c](Length x, Length y) -> Expected<Action> {
+      const Eigen::Isometry3d robot_T = robot_T_store(c);
+      Eigen::Vector3d v = robot_T * Eigen::Vector3d(x.metres, y.metres, robot_T.inverse().translation().z());
+      v.z() = 0;
+      if (!std::isfinite(v.x()) || !std::isfinite(v.y())) return Error{ErrorCode::Invalid, "turn_towards(): the point is not finite"};
+      if (horizontal(v) < c.config.arrive_tolerance_m) return Action{};  // underfoot: no direction to face
+      c.out.push_back(rotate(bearing(v)));
+      return Action{};
+    };
+  }
+};
 WPCA_SKILL("turn_to") {
   static auto make(SkillContext& c) {
     return [&c](Angle heading) -> Expected<Action> {
@@ -618,6 +644,123 @@ WPCA_SKILL("heading_to") {
       auto turn = turn_to_heading(c, heading, "heading_to");
       if (!turn) return turn.error();
       return Angle{*turn};
+    };
+  }
+};
+// --- floor mapping (§5.3) ------------------------------------------------------
+WPCA_SKILL("clean_floor") {
+  static auto make(SkillContext& c) {
+    return [&c]() { return c.percept && c.percept->floor >= 0; };
+  }
+};
+WPCA_SKILL("floor_points") {
+  static auto make(SkillContext& c) {
+    return [&c]() { return c.percept ? static_cast<double>(c.percept->floor_scan.floor_xy.size()) : 0.0; };
+  }
+};
+WPCA_SKILL("floor_boundary") {
+  static auto make(SkillContext& c) {
+    return [&c]() {
+      if (!c.percept) return 0.0;
+      double n = 0;
+      for (const auto& e : c.percept->floor_scan.boundary) n += e.obstacle ? 1.0 : 0.0;
+      return n;
+    };
+  }
+};
+FloorMappingConfig mapping_config(const SkillConfig& s) {
+  FloorMappingConfig m;
+  m.standoff_m = s.standoff_m;
+  for (const auto& w : s.virtual_walls) m.virtual_walls.emplace_back(Eigen::Vector2d(w[0], w[1]), Eigen::Vector2d(w[2], w[3]));
+  return m;
+}
+WPCA_SKILL("next_point") {
+  // No cycle of its own: it decides where the action set goes (next_x,
+  // next_y, next_heading), from the last frame and the pose belief.
+  static auto make(SkillContext& c) {
+    return [&c]() -> Expected<Action> {
+      if (!c.percept) return Error{ErrorCode::NotFound, "next_point(): no frame yet (take_data first)"};
+      if (!c.beliefs->world_frame_known()) return Error{ErrorCode::NotFound, "next_point(): the world frame is not known yet (floor mapping starts at it, §5.3)"};
+      const Eigen::Isometry3d world_T_robot = robot_T_store(c).inverse();
+      auto& m = c.mapping;
+      // The first trace starts at the edge nearest the world origin (§5.3.2.4).
+      auto next = find_next_point(c.percept->floor_scan, world_T_robot, m.points == 0 ? Eigen::Vector2d::Zero() : m.last, mapping_config(c.config));
+      if (!next) return next.error();
+      const Eigen::Vector2d robot = world_T_robot.translation().head<2>();
+      const Eigen::Vector2d along = next->point - next->from;
+      if (m.points == 0) {
+        m.first = next->point, m.travelled_m = 0, m.turned_rad = 0;
+      } else {
+        m.travelled_m += (robot - m.robot_at_last).norm();
+        const Eigen::Vector2d before = m.next->point - m.next->from;
+        m.turned_rad += std::remainder(std::atan2(along.y(), along.x()) - std::atan2(before.y(), before.x()), 2 * M_PI);
+      }
+      m.robot_at_last = robot;
+      m.last = next->point;
+      m.next = *next;
+      ++m.points;
+      c.notes.push_back(fmt::format("next point {}: ({:.2f}, {:.2f}) after {} boundary edges; stand at ({:.2f}, {:.2f}); {:.1f} m driven, the boundary "
+                                    "turned {:.0f} deg since the first",
+                                    m.points, next->point.x(), next->point.y(), next->traced, next->stand.x(), next->stand.y(), m.travelled_m,
+                                    m.turned_rad * 180 / M_PI));
+      return Action{};
+    };
+  }
+};
+Expected<const NextPoint*> current_next(const SkillContext& c, std::string_view skill) {
+  if (!c.mapping.next) return Error{ErrorCode::NotFound, fmt::format("{}(): no next point yet (next_point() first)", skill)};
+  return &*c.mapping.next;
+}
+WPCA_SKILL("next_x") {
+  static auto make(SkillContext& c) {
+    return [&c]() -> Expected<Length> {
+      auto n = current_next(c, "next_x");
+      if (!n) return n.error();
+      return Length{(*n)->stand.x()};
+    };
+  }
+};
+WPCA_SKILL("next_y") {
+  static auto make(SkillContext& c) {
+    return [&c]() -> Expected<Length> {
+      auto n = current_next(c, "next_y");
+      if (!n) return n.error();
+      return Length{(*n)->stand.y()};
+    };
+  }
+};
+WPCA_SKILL("next_distance") {
+  // The straight line to p2 may cross furniture the boundary trace did not
+  // see (a cluttered office, §5.1.2): the robot drives only as far as the
+  // last frame saw its path free, less the back-off distance.
+  static auto make(SkillContext& c) {
+    return [&c]() -> Expected<Length> {
+      auto n = current_next(c, "next_distance");
+      if (!n) return n.error();
+      const Eigen::Vector3d v = robot_T_store(c) * Eigen::Vector3d((*n)->stand.x(), (*n)->stand.y(), 0.0);
+      double d = std::max(0.0, v.y());  // ahead, after turn_towards
+      if (c.percept) d = std::min(d, std::max(0.0, known_clear_m(*c.percept) - c.config.backoff_m));
+      return Length{d};
+    };
+  }
+};
+WPCA_SKILL("next_heading") {
+  static auto make(SkillContext& c) {
+    return [&c]() -> Expected<Angle> {
+      auto n = current_next(c, "next_heading");
+      if (!n) return n.error();
+      return Angle{(*n)->face_yaw_rad};
+    };
+  }
+};
+WPCA_SKILL("near_start") {
+  static auto make(SkillContext& c) {
+    return [&c]() {
+      const FloorMappingConfig m;
+      const auto& s = c.mapping;
+      // A lap: back near the first next point with the boundary turned once round.
+      return s.points >= m.min_points && s.travelled_m >= m.min_travel_m && s.turned_rad <= -m.lap_turn_rad &&
+             (s.last - s.first).norm() <= m.near_start_m;
     };
   }
 };

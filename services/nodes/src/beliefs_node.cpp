@@ -103,6 +103,10 @@ struct BeliefsNode::Impl {
     u.removed(static_cast<std::uint32_t>(report.removed));
     u.belief_count(static_cast<std::uint32_t>(report.belief_count));
     u.world_frame_known(report.world_frame_known);
+    u.landmarks_matched(static_cast<std::uint32_t>(report.landmarks_matched));
+    u.lost(report.lost);
+    u.floor_free_m2(report.floor_free_m2);
+    u.floor_boundary_m(report.floor_boundary_m);
     for (const auto& c : report.changes) {
       if (u.changes().size() >= kUpdateChangeBound) break;
       msg::BeliefChange change;
@@ -379,6 +383,11 @@ Expected<std::vector<beliefs::Belief>> BeliefsNode::belief_set(const std::string
 std::vector<beliefs::Belief> BeliefsNode::snapshot() const {
   std::scoped_lock lock(impl_->mutex);
   return impl_->store->all();
+}
+
+mapping::FloorMap BeliefsNode::floor_map() const {
+  std::scoped_lock lock(impl_->mutex);
+  return impl_->store->floor_map();
 }
 
 beliefs::StoreState BeliefsNode::state() const {

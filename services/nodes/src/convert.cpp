@@ -198,6 +198,17 @@ msg::WpSet to_wire(const wp::WpSet& set, const std::string& robot, std::uint64_t
   out.floor(set.floor);
   out.clear_ahead_m(set.clear_ahead_m);
   out.floor_ahead_m(set.floor_ahead_m);
+  out.floor_cell_m(static_cast<float>(set.floor_scan.cell_m));
+  out.floor_xy_m().reserve(2 * set.floor_scan.floor_xy.size());
+  for (const auto& xy : set.floor_scan.floor_xy) out.floor_xy_m().push_back(xy.x()), out.floor_xy_m().push_back(xy.y());
+  for (const auto& e : set.floor_scan.boundary) {
+    msg::FloorEdgeWp w;
+    w.xy_m({e.xy.x(), e.xy.y()});
+    w.range_m(e.range_m);
+    w.obstacle(e.obstacle);
+    w.jump_before(e.jump_before);
+    out.floor_boundary().push_back(w);
+  }
   if (set.world_frame) {
     auto& wf = out.world_frame();
     wf.found(true);
@@ -286,6 +297,29 @@ Expected<wp::WpSet> from_wire(const msg::WpSet& in) {
     return bad(fmt::format("clear_ahead_m {} / floor_ahead_m {}: not distances", in.clear_ahead_m(), in.floor_ahead_m()));
   set.clear_ahead_m = in.clear_ahead_m();
   set.floor_ahead_m = in.floor_ahead_m();
+  // The floor scan: finite numbers within the Kinect's reach (20 m is far
+  // beyond it), whole cells.
+  if (in.floor_xy_m().size() % 2 != 0) return bad(fmt::format("floor_xy_m has {} numbers, not x, y pairs", in.floor_xy_m().size()));
+  if (!(in.floor_cell_m() > 0.0f && in.floor_cell_m() <= 1.0f) && !(in.floor_xy_m().empty() && in.floor_boundary().empty()))
+    return bad(fmt::format("floor_cell_m {} is not a cell size (0 < cell <= 1 m)", in.floor_cell_m()));
+  set.floor_scan.cell_m = in.floor_cell_m() > 0.0f ? in.floor_cell_m() : set.floor_scan.cell_m;
+  auto on_floor = [](float x, float y) { return std::isfinite(x) && std::isfinite(y) && std::abs(x) < 20.0f && std::abs(y) < 20.0f; };
+  for (std::size_t i = 0; i + 1 < in.floor_xy_m().size(); i += 2) {
+    const float x = in.floor_xy_m()[i], y = in.floor_xy_m()[i + 1];
+    if (!on_floor(x, y)) return bad(fmt::format("floor_xy_m[{}] = ({}, {}) is not a floor point within 20 m", i / 2, x, y));
+    set.floor_scan.floor_xy.emplace_back(x, y);
+  }
+  for (std::size_t i = 0; i < in.floor_boundary().size(); ++i) {
+    const auto& w = in.floor_boundary()[i];
+    if (!on_floor(w.xy_m()[0], w.xy_m()[1]) || !std::isfinite(w.range_m()) || w.range_m() < 0)
+      return bad(fmt::format("floor_boundary[{}] = ({}, {}), range {}: not a floor edge within 20 m", i, w.xy_m()[0], w.xy_m()[1], w.range_m()));
+    wp::FloorScan::Edge e;
+    e.xy = Eigen::Vector2f(w.xy_m()[0], w.xy_m()[1]);
+    e.range_m = w.range_m();
+    e.obstacle = w.obstacle();
+    e.jump_before = w.jump_before();
+    set.floor_scan.boundary.push_back(e);
+  }
   if (in.world_frame().found()) {
     const auto& wf = in.world_frame();
     auto pose = pose_from_wire(wf.robot_T_world(), "world_frame.robot_T_world");

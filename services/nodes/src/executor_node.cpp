@@ -215,6 +215,10 @@ struct ExecutorNode::Impl final : executor::Ports {
     }
     out.world_frame_known = last_update.world_frame_known();
     out.belief_count = last_update.belief_count();
+    out.landmarks_matched = last_update.landmarks_matched();
+    out.lost = last_update.lost();
+    out.floor_free_m2 = last_update.floor_free_m2();
+    out.floor_boundary_m = last_update.floor_boundary_m();
     return out;
   }
 

@@ -70,6 +70,7 @@ WpSet perceive_with(const robot::DepthFrame& frame, PerceptionConfig config, Bef
   add_lines_and_points(set, cloud, config);
   set.world_frame = find_world_frame(set, cloud, config, &set.rejected_corners);
   measure_path_ahead(set, cloud, config);
+  if (set.floor >= 0) measure_floor(set, cloud, config);
   return set;
 }
 

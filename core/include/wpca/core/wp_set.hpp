@@ -89,6 +89,32 @@ struct RejectedCorner {
   std::string reason;
 };
 
+// The floor of one frame (thesis §5.3.2), in the robot frame on the floor
+// (z = 0): where floor was seen, and where it ends. Perception makes it from
+// the cleaned floor (§5.3.2.1-2: every point within the floor margin of the
+// floor plane); the belief store lays it into the floor map with the pose.
+struct FloorScan {
+  // Floor points (§5.3.2.2): the centre of every cell_m x cell_m cell of the
+  // robot frame's floor that holds at least one floor point, each once.
+  double cell_m = 0.05;
+  std::vector<Eigen::Vector2f> floor_xy;
+  // The floor boundary (§5.3.2.3, Algorithm 8) traced left to right across
+  // the image (§5.3.2.4): per image column band, the farthest floor point of
+  // the floor run that starts at the image bottom, and what ends it.
+  struct Edge {
+    Eigen::Vector2f xy = Eigen::Vector2f::Zero();
+    float range_m = 0.0f;  // horizontal distance from the robot centre
+    // An obstacle or a wall rises just beyond it (the boundary proper); false:
+    // the floor goes out of view, out of range, or into missing depth there.
+    bool obstacle = false;
+    // Its range differs from the previous edge's by more than the jump-edge
+    // threshold (0.15 m, §5.3.2.4), or the previous band had no edge.
+    bool jump_before = false;
+  };
+  std::vector<Edge> boundary;  // ordered from the image's left to its right
+  [[nodiscard]] bool empty() const { return floor_xy.empty() && boundary.empty(); }
+};
+
 enum class Status { Ok, EmptyFrame, NoPlanes, NoFloor };
 
 struct WpSet {
@@ -106,6 +132,7 @@ struct WpSet {
   // (a jump edge, §5.3: stairs, a drop). Infinite / 0 when nothing is seen.
   double clear_ahead_m = std::numeric_limits<double>::infinity();
   double floor_ahead_m = 0.0;
+  FloorScan floor_scan;  // empty when the frame has no floor
 };
 
 [[nodiscard]] const char* status_name(Status s);

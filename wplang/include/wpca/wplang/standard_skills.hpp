@@ -44,7 +44,9 @@ inline constexpr std::tuple kStandardSkills{
     Def<Action()>{"set_plan_done", {},
                 "set belief 12, plan done"},
     Def<bool()>{"localized", {},
-                "belief 8: the robot has found the world frame"},
+                "belief 8: the robot has found the world frame, and is not lost()"},
+    Def<bool()>{"lost", {},
+                "the world frame is known but the pose belief's covariance says the robot is not where it believes (moved without odometry, §3.7: find the world frame again)"},
     Def<bool()>{"floor_found", {},
                 "belief 9 points at a floor plane"},
     Def<Action()>{"find_floor", {},
@@ -87,10 +89,31 @@ inline constexpr std::tuple kStandardSkills{
                 "the robot's heading (yaw) in the store's frame"},
     Def<Action(Length, Length)>{"drive_to", {"x", "y"},
                 "turn towards the point (x, y) of the store's frame, then drive straight to it (no path planning yet)"},
+    Def<Action(Length, Length)>{"turn_towards", {"x", "y"},
+                "turn in place until the robot faces the point (x, y) of the store's frame"},
     Def<Action(Angle)>{"turn_to", {"heading"},
                 "turn in place to this heading of the store's frame"},
     Def<Angle(Angle)>{"heading_to", {"heading"},
-                "the turn (-180..180 deg, + counter-clockwise) from the robot's heading to this one"}
+                "the turn (-180..180 deg, + counter-clockwise) from the robot's heading to this one"},
+    // Floor mapping (thesis §5.3, examples/plans/map_floor.wp).
+    Def<bool()>{"clean_floor", {},
+                "the last frame has a floor, cleaned of the points other planes claimed (§5.3.2.1)"},
+    Def<double()>{"floor_points", {},
+                "how many 5 cm cells of floor the last frame saw (§5.3.2.2)"},
+    Def<double()>{"floor_boundary", {},
+                "how many edges of the last frame's floor boundary stand against a wall or an obstacle (§5.3.2.3, Algorithm 8)"},
+    Def<Action()>{"next_point", {},
+                "find the next point by left-wall following (§5.3.2.4) and where to stand to face it (§5.3.2.5, Eq. 5.2); fails if no boundary is in view"},
+    Def<Length()>{"next_x", {},
+                "x of where to stand for the next point (p2 of Eq. 5.2, stand-off 1.5 m)"},
+    Def<Length()>{"next_y", {},
+                "y of where to stand for the next point"},
+    Def<Length()>{"next_distance", {},
+                "how far to drive ahead towards where to stand: the distance to it, but short of the first obstacle or floor gap the last frame saw in the robot's path"},
+    Def<Angle()>{"next_heading", {},
+                "the heading at p2 that faces the next point, square to the boundary (θ2 of Eq. 5.5)"},
+    Def<bool()>{"near_start", {},
+                "the next point is back near the first one after a lap (§5.3.8): the floor is mapped"}
 };
 
 inline constexpr std::size_t kStandardSkillCount = std::tuple_size_v<decltype(kStandardSkills)>;

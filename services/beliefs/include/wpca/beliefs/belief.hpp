@@ -150,9 +150,19 @@ struct StoreState {
   // the correction that walls seen again made to odometry (the beliefs'
   // frame from odometry's; BeliefStore::revise, RevisionConfig::register_*).
   Eigen::Isometry3d world_T_odom = Eigen::Isometry3d::Identity();
+  // The pose filter's memory (thesis §5.4, Algorithm 9 predicts from the
+  // odometry's own growth): the odometry covariance of the last motion
+  // update, and how many frames in a row saw walls but matched none of the
+  // map's (a robot moved without odometry: RevisionConfig::lost_after_frames)
+  // since which frame: what those frames added is no landmark until a frame
+  // matches the map again (a misplaced wall must not confirm itself).
+  Eigen::Matrix3d odom_covariance = Eigen::Matrix3d::Zero();
+  std::uint32_t unmatched_frames = 0;
+  std::uint64_t unmatched_since_seq = 0;
   bool operator==(const StoreState& o) const {
     return next_id == o.next_id && has_last_seq == o.has_last_seq && last_seq == o.last_seq && world_frame_known == o.world_frame_known &&
-           world_T_odom.matrix() == o.world_T_odom.matrix();
+           world_T_odom.matrix() == o.world_T_odom.matrix() && odom_covariance == o.odom_covariance && unmatched_frames == o.unmatched_frames &&
+           unmatched_since_seq == o.unmatched_since_seq;
   }
 };
 

@@ -88,10 +88,11 @@ class BeliefDb {
   // Bumped when the tables change; a file with a newer version is refused.
   // 2: provenance of adopted beliefs and the adoption ledger; 3: the CYLINDER
   // belief type (the beliefs' type CHECK); 4: the belief_types table (the
-  // types by their IDL names, with their value sizes). An older file is
+  // types by their IDL names, with their value sizes); 5: contributors; 6:
+  // the state's localization (the pose filter's memory). An older file is
   // migrated on open (1 -> 2: ALTER TABLE ADD COLUMN with defaults; 2 -> 3:
   // the beliefs table rebuilt; 3 -> 4: belief_types created, rows untouched).
-  static constexpr int kSchemaVersion = 5;
+  static constexpr int kSchemaVersion = 6;
 
   // Creates the file (and its tables) or opens an existing belief store of
   // `robot_id`. ":memory:" gives a private in-memory store. Refuses a file

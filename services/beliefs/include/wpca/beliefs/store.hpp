@@ -19,6 +19,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "wpca/mapping/floor_map.hpp"
 #include "wpca/beliefs/belief.hpp"
 #include "wpca/core/expected.hpp"
 #include "wpca/core/wp_set.hpp"
@@ -102,6 +103,35 @@ struct RevisionConfig {
   double register_max_yaw_deg = 8.0;
   double register_max_shift_m = 0.15;
   double register_min_area_m2 = 0.5;
+  // Landmark localization once the world frame is known (thesis §5.4,
+  // Algorithms 9-12): the pose belief is an EKF. Motion updates predict
+  // (Algorithm 9, with the odometry's own noise); every frame corrects from
+  // the map's landmarks it sees again: upright planes (walls, furniture
+  // faces) as line constraints on the floor with their orientation, corners
+  // and cylinders (pillars) as range-and-bearing constraints (the range is
+  // Algorithm 10's circle). Correspondences (Ψ/τ, Algorithm 11) are the
+  // nearest landmark within a Mahalanobis gate; all of a frame's constraints
+  // are combined by their variances in one update (Algorithm 12's optimal
+  // estimate, generalised to constraints that bind one direction).
+  bool localize = true;
+  double localize_min_area_m2 = 0.3;   // smaller planes are no landmarks (a chair's back, a fragment)
+  double localize_max_angle_deg = 15.0;  // Ψ: a plane's normal within this of the landmark's (beyond the gate's)
+  double localize_gate_sigmas = 3.0;   // τ: a correspondence lies within this many sigmas of the prediction
+  // A plane observation's noise: its fit (RMS over sqrt(support), at least
+  // these) plus the landmark's own sigma.
+  double localize_offset_sigma_m = 0.01;
+  double localize_normal_sigma_rad = 0.00873;  // 0.5°
+  double localize_point_sigma_m = 0.03;        // a corner or a pillar's axis, seen from one side
+  int localize_iterations = 3;                  // the update re-linearised about its estimate (yaw couples)
+  // Adopting the world frame: the pose's sigma starts from the corner fit's,
+  // at least these.
+  double adopt_sigma_m = 0.01, adopt_sigma_rad = 0.00873;
+  // Lost (§3.7: rediscovery): this many frames in a row that see at least
+  // two landmark-sized upright planes and match none of the map's make the
+  // robot lost; its covariance is then inflated to lost_sigma_m /
+  // lost_sigma_rad (lost() in the plans: above lost_threshold_m).
+  std::uint32_t lost_after_frames = 3;
+  double lost_sigma_m = 10.0, lost_sigma_rad = 3.14159;
 };
 
 // One frame for revision: the WP set perception found (robot frame) and the
@@ -144,6 +174,14 @@ struct FrameReport {
   std::vector<Change> changes;  // one per belief id, by id
   bool world_frame_known = false;
   std::size_t belief_count = 0;
+  // Landmark localization (RevisionConfig::localize) in this frame: how
+  // many constraints corrected the pose, by how much, and whether the
+  // robot became lost here.
+  std::size_t landmarks_matched = 0;
+  double correction_m = 0.0, correction_rad = 0.0;
+  bool lost = false;
+  // The floor map after this frame (FloorMap::free_area_m2, boundary_length_m).
+  double floor_free_m2 = 0.0, floor_boundary_m = 0.0;
   friend bool operator==(const FrameReport&, const FrameReport&) = default;
 };
 
@@ -249,6 +287,9 @@ class BeliefStore {
   [[nodiscard]] Expected<FrameReport> apply(StoreCommand command, std::uint64_t seq);
   // Whether the last frame carried a world frame not adopted yet.
   [[nodiscard]] bool world_frame_pending() const;
+  // The floor map (thesis §5.3): every frame's floor scan laid in at its
+  // localized pose, once the world frame is known (and the robot not lost).
+  [[nodiscard]] const mapping::FloorMap& floor_map() const;
   // The motion update (Algorithm 9's result, §5.4.1): the robot pose belief
   // (1) from odometry, in the world frame once it is known (else the
   // odometry frame), its uncertainty the 3x3 (x, y, yaw) covariance.

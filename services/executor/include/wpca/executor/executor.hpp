@@ -10,6 +10,7 @@
 // belief store. No DDS here: Ports carries a cycle to the services (the DDS
 // executor node) or runs them in process (services/embedded).
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -77,6 +78,10 @@ struct CycleResult {
   double executed_m = 0.0;
   bool world_frame_known = false;
   std::size_t belief_count = 0;
+  // The store's localization and floor map after the cycle (FrameReport).
+  std::size_t landmarks_matched = 0;
+  bool lost = false;
+  double floor_free_m2 = 0.0, floor_boundary_m = 0.0;
   // TakeData whose percept has a world frame candidate: the frame's
   // registered RGB, its camera and the candidate in it (what belief 11 keeps
   // when it is adopted), for world-frame matching (thesis §5.5.1).
@@ -106,10 +111,16 @@ struct SkillConfig {
   // known() / uncertain(): a belief is known when its uncertainty level
   // (BeliefStore::uncertainty_level) is at most this, in metres or radians.
   double known_threshold = 0.1;
+  // lost(): the pose belief's position sigma above this (the store inflates
+  // a lost robot's to RevisionConfig::lost_sigma_m, 10 m).
+  double lost_sigma_m = 1.0;
   // translate_to() a cylinder, point or corner drives straight along +Y: the
   // target must be within this angle of the heading (else rotate_to first).
   double ahead_tolerance_rad = 0.17453292519943295;  // 10°
   double arrive_tolerance_m = 0.02;  // drive_to(): this close is there (no turn towards a point underfoot)
+  // Floor mapping (§5.3.9): software walls in the world frame, each (x1, y1,
+  // x2, y2) in metres, that the boundary trace does not cross.
+  std::vector<std::array<double, 4>> virtual_walls;
   // exists(), count(), nearest(): the thresholds a query's `where` compares
   // with (combine_angle_deg for perp/parallel, point_distance_m for
   // position ==); the store's own when it runs with other ones.

@@ -57,6 +57,8 @@ class BeliefsNode {
   [[nodiscard]] std::string failure() const;
   // The store's state (world_T_odom once the world frame is known).
   [[nodiscard]] beliefs::StoreState state() const;
+  // A copy of the store's floor map (thesis §5.3, for the map files on exit).
+  [[nodiscard]] mapping::FloorMap floor_map() const;
   // Whether the store holds the last frame's world-frame candidate, which
   // lives in memory only (not in the database) until a cycle adopts or drops
   // it: a run saved now and resumed would lose it (wpca run pauses after it).

@@ -172,6 +172,21 @@ struct PerceptionConfig {
   double path_half_width_m = 0.22;
   double obstacle_min_height_m = 0.05, obstacle_max_height_m = 1.0;
   double floor_gap_m = 0.15;
+  // The frame's floor map (WpSet::floor_scan, measure_floor; thesis §5.3.2).
+  // A floor point is within floor_map_margin_m of the floor plane. The thesis
+  // takes 0.1 m (§5.3.2.4) to keep its Kinect v1's noisy wall foot on the
+  // floor; the Kinect v2's noise is under 1 cm at 4.5 m, and 5 cm is the
+  // path's obstacle_min_height_m, so what is floor here is never an
+  // obstacle there (a 6 cm doorstop is not floor).
+  double floor_map_margin_m = 0.05;
+  double floor_cell_m = 0.05;      // FloorScan::cell_m
+  int floor_band_px = 4;           // the boundary: one edge per band of this many image columns
+  int floor_gap_px = 6;            // a floor run survives this many missing pixels in a column (dropout)
+  // The run ends at an obstacle when the first pixels above it rise beyond
+  // the margin within this horizontal distance of its last floor point (a
+  // wall or furniture standing there), not farther (something seen across a drop).
+  double floor_obstacle_reach_m = 0.2;
+  double floor_jump_m = 0.15;      // §5.3.2.4: the jump-edge threshold between neighbouring edges
 };
 
 [[nodiscard]] WpSet perceive(const robot::DepthFrame& frame, const PerceptionConfig& config = {});
@@ -202,6 +217,11 @@ struct EdgeEvidence {
                                                const Eigen::Vector3d& corner, double radius_m, const PerceptionConfig& config = {});
 // WpSet::clear_ahead_m and floor_ahead_m from the robot-frame cloud.
 void measure_path_ahead(WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
+// WpSet::floor_scan (thesis §5.3.2.1-4) from the robot-frame organized cloud
+// and the floor plane set.planes[set.floor]: every floor point's 5 cm cell,
+// and per band of image columns the far end of the floor run that starts at
+// the image bottom. Leaves an empty scan when there is no floor.
+void measure_floor(WpSet& set, const Cloud& cloud, const PerceptionConfig& config);
 // The floor: normal against gravity (within floor_angle_deg) and near the
 // robot's z = 0 (belief 9), the one with most support; or, when
 // !config.floor_height_known, the lowest such plane (the camera highest above

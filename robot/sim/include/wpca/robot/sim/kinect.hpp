@@ -22,24 +22,47 @@ struct KinectNoise {
   double max_incidence_deg = 80.0;     // grazing returns beyond this are NaN
 };
 
+// How a frame is ray cast. Both give the same nearest hit per pixel (the
+// same t, primitive and tie rule); Tiled is the default.
+enum class KinectRenderer {
+  // Per frame, primitives are clipped to 16x16-pixel tiles of the (jittered)
+  // rays; each pixel tests its tile's candidates nearest first and stops at
+  // the first that cannot be nearer. The noise uses table-driven log, sin/cos
+  // and asin accurate to ~1e-15 (not libm's bits; the frame can differ from
+  // PerPixelRay only where a value lies within ~1e-13 of a rounding step).
+  Tiled,
+  // The reference: World::intersect (the BVH) per pixel, libm noise.
+  PerPixelRay,
+};
+
+struct KinectOptions {
+  // Render threads; 0: clamp(hardware_concurrency(), 1, 4). The frame does
+  // not depend on the number.
+  unsigned threads = 0;
+  KinectRenderer renderer = KinectRenderer::Tiled;
+};
+
 class KinectSimulator {
  public:
   explicit KinectSimulator(const World& world, CameraIntrinsics camera = CameraIntrinsics::kinect_v2(),
                            Eigen::Isometry3d robot_T_camera = kinect_mount(), KinectNoise noise = {});
 
   // One frame seen from `world_T_robot`. Same pose and seed: the same bytes
-  // (on up to 4 threads; the result does not depend on their number).
+  // (on options().threads threads; the result does not depend on their number).
   // `labels` (optional): the world primitive seen at each pixel with depth, or -1.
   [[nodiscard]] DepthFrame render(const Eigen::Isometry3d& world_T_robot, std::uint64_t seed, double timestamp_s = 0.0,
                                   std::vector<int>* labels = nullptr) const;
 
   [[nodiscard]] const CameraIntrinsics& camera() const { return camera_; }
+  [[nodiscard]] const KinectOptions& options() const { return options_; }
+  void set_options(const KinectOptions& options) { options_ = options; }
 
  private:
   const World& world_;
   CameraIntrinsics camera_;
   Eigen::Isometry3d robot_T_camera_;
   KinectNoise noise_;
+  KinectOptions options_;
   std::vector<Eigen::Vector2f> rays_;  // undistorted (x/z, y/z) per pixel
 };
 

@@ -20,7 +20,8 @@ namespace wpca::robot::sim {
 }
 
 // 53 random bits as a double in the open interval (0, 1).
-[[nodiscard]] constexpr double unit(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }
+// (bits >> 11 < 2^53 converts exactly through a signed integer, which is cheaper.)
+[[nodiscard]] constexpr double unit(std::uint64_t bits) { return (static_cast<double>(static_cast<std::int64_t>(bits >> 11)) + 0.5) * 0x1.0p-53; }
 
 // A stream of standard normal draws: draw n uses mix(key ^ 2n) and
 // mix(key ^ (2n + 1)) through Box–Muller, as the Kinect's lateral jitter does.

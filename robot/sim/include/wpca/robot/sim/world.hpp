@@ -61,7 +61,12 @@ class World {
   // Reads, compiles and builds a .wp file.
   static Expected<World> load(const std::string& path, const std::string& name = "");
 
+  // The nearest hit in (1e-6, t_max) through the BVH. Of hits at the same t
+  // the primitive met first wins: the lowest ray_rank().
   [[nodiscard]] std::optional<Hit> intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_max) const;
+  // Per primitive id (polygons first, then cylinders offset by the polygon
+  // count, as Hit::primitive): its place in intersect()'s traversal, the tie rule.
+  [[nodiscard]] const std::vector<int>& ray_rank() const { return ray_rank_; }
   // Whether a disc of `radius` at `xy` overlaps a wall or an obstacle (bumps).
   [[nodiscard]] bool collides(const Eigen::Vector2d& xy, double radius) const;
   // Whether `xy` lies inside the room outline (the world's floor), walls and obstacles aside.
@@ -96,6 +101,7 @@ class World {
   std::vector<Node> nodes_;
   std::vector<int> order_;  // primitive ids: polygons first, then cylinders (offset by polygon count)
   std::vector<Eigen::AlignedBox3d> boxes_;
+  std::vector<int> ray_rank_;  // by primitive id
   std::vector<Eigen::AlignedBox2d> obstacles_;  // footprints of boxes and pillars, for bumps
   std::vector<double> obstacle_yaw_;
 };
