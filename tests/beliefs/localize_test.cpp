@@ -206,6 +206,26 @@ TEST(Localize, ACornerThatAnotherCornerOfTheMapCouldBeLeavesItLost) {
   EXPECT_GT(sigma, 5.0) << "a guess among look-alike corners is no relocalization";
 }
 
+TEST(Localize, ARoomEnteredForTheFirstTimeIsNotLost) {
+  // Odometry takes the robot 10 m east into another room: all its walls are
+  // new, and no wall of the map is in view there.
+  Drive run;
+  Eigen::Matrix3d cov = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+  run.move(step(0.0, -0.3 - M_PI / 2), step(0.0, -0.3 - M_PI / 2), cov);  // face east (+X)
+  run.move(step(10.0), step(10.0), cov);
+  auto shifted = [](WorldPlane w) {
+    w.offset_m += 10.0 * w.normal.x();
+    w.centroid.x() += 10.0;
+    return w;
+  };
+  for (int i = 0; i < 5; ++i) {
+    auto r = run.look({floor_plane(), shifted(west_wall()), shifted(north_wall()), shifted(south_wall()), shifted(east_wall())});
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_FALSE(r->lost) << "frame " << i;
+  }
+  EXPECT_LT(std::sqrt(pose_covariance(run.store)(0, 0)), 1.0);
+}
+
 TEST(Localize, NewWallsAloneAreNotLost) {
   // Exploring: walls never seen before, but some of the map's too.
   Drive run;

@@ -86,7 +86,7 @@ CommandResult adopt_world_frame(BeliefStore::Impl& s, std::uint64_t seq) {
     // Already adopted. A lost robot (§3.7) rediscovers its pose from the
     // corner in view: which of the map's corners it is (relocalize). One
     // it cannot tell apart leaves it lost: the plans look on.
-    if (!s.lost(s.pose_covariance()) || !s.pending_world_frame) return std::nullopt;
+    if (!s.has_pose_belief() || !s.lost(s.pose_covariance()) || !s.pending_world_frame) return std::nullopt;
     auto found = s.relocalize(s.pending_world_frame->wps);
     const Eigen::Isometry3d odom_T_robot = s.pending_world_frame->odom_T_robot;
     s.pending_world_frame.reset();
@@ -233,7 +233,7 @@ Expected<FrameReport> BeliefStore::motion_update(std::uint64_t seq, const Eigen:
     // Before the world frame the pose is odometry's, with its covariance;
     // after it the EKF predicts (Algorithm 9) from its own covariance.
     Eigen::Matrix3d sigma = covariance;
-    if (s.state.world_frame_known && s.config.localize) {
+    if (s.state.world_frame_known && s.config.localize && s.has_pose_belief()) {
       const Eigen::Isometry3d odom_before = s.state.world_T_odom.inverse() * beliefs::pose(*pose);
       sigma = s.predict_pose(odom_before, odom_T_robot, covariance, s.pose_covariance());
     }

@@ -299,6 +299,22 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
   }
   out.walls_seen = walls_seen;
   out.matched = constraints.size();
+  if (constraints.empty() && walls_seen >= 2) {
+    // Nothing matched: new walls (a room entered), or the wrong place? Only
+    // the latter when a wall of the map should be in view: its centroid
+    // within the camera's field and range, and the robot on its front side.
+    const Eigen::Vector2d at(p0.x, p0.y), heading(-std::sin(p0.yaw), std::cos(p0.yaw));  // +Y forward
+    for (BeliefId id : by_type[static_cast<std::size_t>(BeliefType::Plane)]) {
+      const Belief& b = beliefs.at(id);
+      if (b.frame != Frame::World || plane_area(b) < c.localize_min_area_m2 || suspect(b)) continue;
+      const auto line = floor_line(plane_normal(b), plane_offset(b), max_nz);
+      if (!line || line->n.dot(at) - line->d <= 0.3) continue;
+      const Eigen::Vector2d to = plane_centroid(b).head<2>() - at;
+      const double range = to.norm();
+      if (range < 0.6 || range > c.localize_expect_range_m || to.normalized().dot(heading) < std::cos(c.localize_expect_half_fov_rad)) continue;
+      ++out.expected;
+    }
+  }
   if (constraints.empty()) return out;
 
   // Algorithm 12, as one update over every constraint (iterated: the yaw

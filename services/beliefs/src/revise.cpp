@@ -535,7 +535,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   // The brain adopts in state 14 (§3.6.7): until then the candidate waits.
   if (!adopt_pending && !s.config.adopt_world_frame_on_sight) {
     // Lost (§3.7), a corner in view is kept for relocalizing (adopt_world_frame).
-    const bool looking = !s.state.world_frame_known || (s.config.localize && s.lost(s.pose_covariance()));
+    const bool looking = !s.state.world_frame_known || (s.config.localize && s.has_pose_belief() && s.lost(s.pose_covariance()));
     s.pending_world_frame = looking && o.wps.world_frame ? std::optional<Observation>(o) : std::nullopt;
     s.pending_placement = s.pending_world_frame ? std::optional<Eigen::Isometry3d>(odom_T_placed) : std::nullopt;
   }
@@ -548,7 +548,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   } else if (s.state.world_frame_known) {
     if (o.has_odometry) {
       world_T_robot = s.state.world_T_odom * o.odom_T_robot;
-      if (s.config.localize) {
+      if (s.config.localize && s.has_pose_belief()) {
         localized = s.localize(o.wps, *world_T_robot, s.pose_covariance());
         world_T_robot = localized->world_T_robot;
       }
@@ -595,7 +595,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     const bool was_lost = s.lost(covariance);
     if (localized->matched > 0) {
       s.state.unmatched_frames = 0;
-    } else if (localized->walls_seen >= 2 && !was_lost) {
+    } else if (localized->walls_seen >= 2 && localized->expected > 0 && !was_lost) {
       if (s.state.unmatched_frames++ == 0) s.state.unmatched_since_seq = o.seq;
     }
     if (!was_lost && s.state.unmatched_frames >= s.config.lost_after_frames) {

@@ -186,6 +186,7 @@ struct BeliefStore::Impl {
     Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
     std::size_t walls_seen = 0;  // landmark-sized upright planes in the frame
     std::size_t matched = 0;     // correspondences that corrected the pose
+    std::size_t expected = 0;    // none matched: the map's walls that should have been in view
     double correction_m = 0, correction_rad = 0;
   };
   // Algorithms 10-12: the predicted pose corrected by the landmarks the frame sees again.
@@ -205,6 +206,12 @@ struct BeliefStore::Impl {
   };
   [[nodiscard]] Expected<Relocalized> relocalize(const wp::WpSet& wps) const;
   [[nodiscard]] bool lost(const Eigen::Matrix3d& covariance) const;
+  // The filter lives in the pose belief (1): a store without one (a bare
+  // store, a replay without a robot program) keeps odometry as it is.
+  [[nodiscard]] bool has_pose_belief() const {
+    const Belief* pose = named("robot_pose", 1);
+    return pose && pose->type == BeliefType::Pose;
+  }
   void set_pose(const Eigen::Isometry3d& world_T_robot, const Eigen::Matrix3d& covariance);
 
   // --- combination (combine.cpp): over the planes changed by this operation.

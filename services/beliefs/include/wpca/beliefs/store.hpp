@@ -127,10 +127,14 @@ struct RevisionConfig {
   // at least these.
   double adopt_sigma_m = 0.01, adopt_sigma_rad = 0.00873;
   // Lost (§3.7: rediscovery): this many frames in a row that see at least
-  // two landmark-sized upright planes and match none of the map's make the
+  // two landmark-sized upright planes and match none of the map's makes the
   // robot lost; its covariance is then inflated to lost_sigma_m /
   // lost_sigma_rad (lost() in the plans: above lost_threshold_m).
+  // A frame counts only when a wall of the map should be in view (its
+  // centroid within this range and half field of view, the robot in front of
+  // it): walls of a room entered for the first time are new, not wrong.
   std::uint32_t lost_after_frames = 3;
+  double localize_expect_range_m = 4.5, localize_expect_half_fov_rad = 0.6;
   double lost_sigma_m = 10.0, lost_sigma_rad = 3.14159;
 };
 
