@@ -13,7 +13,7 @@ add_library(wpca::belief_db ALIAS wpca_belief_db)
 target_compile_features(wpca_belief_db PUBLIC cxx_std_20)
 target_include_directories(wpca_belief_db PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(wpca_belief_db
-  PUBLIC wpca::core Eigen3::Eigen
+  PUBLIC wpca::core wpca::mapping Eigen3::Eigen  # mapping: StoreState::floor_map (belief.hpp)
   PRIVATE wpca::beliefs SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:wpca::warnings>)  # beliefs: to_json(Belief)
 # ---- end wpca::belief_db ----------------------------------------------------
 find_package(nlohmann_json 3 REQUIRED)

@@ -373,5 +373,62 @@ TEST(Cylinders, DescribeListsThemWithTheirWpString) {
             "support 1234  area 1.88 m²  convex\n");
 }
 
+// The floor map (issue 23 §1) goes with the store's state: a store laying
+// floor scans in, committed, closed and reopened, has the same cells, and
+// goes on mapping as the store that never stopped.
+wp::FloorScan floor_ahead(double cell = 0.05) {
+  wp::FloorScan f;
+  f.cell_m = cell;
+  for (double x = -0.6 + cell / 2; x < 0.6; x += cell)
+    for (double y = 0.4 + cell / 2; y < 2.0; y += cell) f.floor_xy.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  wp::FloorScan::Edge e;
+  e.xy = Eigen::Vector2f(0.0f, 2.0f);
+  e.range_m = 2.0f;
+  e.obstacle = true;
+  f.boundary.push_back(e);
+  return f;
+}
+
+TEST_F(CylinderDb, TheFloorMapSurvivesClosingAndReopeningTheSqliteStore) {
+  BeliefStore s = symmbot_store();
+  const auto T = robot_at(1.2, 1.2, 135.0 * M_PI / 180);
+  ASSERT_TRUE(s.revise(frame(1, {floor_plane(), west_wall(), south_wall()}, T, true)));
+  ASSERT_TRUE(s.world_frame_known());
+  std::uint64_t seq = 2;
+  for (const auto& pose : {robot_at(1.2, 1.2, 0.3), robot_at(2.0, 1.5, 1.2), robot_at(3.0, 2.0, 2.5)}) {
+    Observation o = frame(seq++, {floor_plane()}, pose);
+    o.wps.floor_scan = floor_ahead();
+    ASSERT_TRUE(s.revise(o));
+  }
+  const mapping::FloorMap& map = s.floor_map();
+  ASSERT_GT(map.count(mapping::Occupancy::Free), 1000u) << "three scans laid in";
+  ASSERT_GT(map.count(mapping::Occupancy::Occupied), 0u);
+  {
+    auto db = BeliefDb::open(file(), "r1");
+    ASSERT_TRUE(db) << db.error().message;
+    ASSERT_TRUE(db->commit(s.all(), {}, s.state(), FrameRecord{seq - 1, 2, 2, 0, 0, static_cast<std::uint32_t>(s.size()), 0}));
+  }
+  auto db = BeliefDb::open(file(), "r1");
+  ASSERT_TRUE(db) << db.error().message;
+  auto loaded = db->load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_FALSE(loaded->floor_map_error);
+  BeliefStore resumed = symmbot_store();
+  ASSERT_TRUE(resumed.restore(loaded->beliefs, loaded->state, loaded->adopted));
+  EXPECT_TRUE(resumed.floor_map() == map);
+  for (double x = -1.0; x < 5.0; x += 0.05)
+    for (double y = -1.0; y < 5.0; y += 0.05) ASSERT_EQ(resumed.floor_map().log_odds({x, y}), map.log_odds({x, y})) << x << ", " << y;
+  EXPECT_EQ(resumed.floor_map().free_area_m2(), map.free_area_m2());
+  EXPECT_EQ(resumed.state(), s.state());
+  // The next scan grows both maps alike.
+  Observation next = frame(seq, {floor_plane()}, robot_at(3.5, 3.0, -2.0));
+  next.wps.floor_scan = floor_ahead();
+  auto a = s.revise(next), b = resumed.revise(next);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(*a, *b);
+  EXPECT_GT(a->floor_free_m2, map.free_area_m2() - 1e-9);
+  EXPECT_TRUE(resumed.floor_map() == s.floor_map());
+}
+
 }  // namespace
 }  // namespace wpca::beliefs

@@ -505,7 +505,7 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &s, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
   EXPECT_EQ(sqlite3_column_int(s, 0), BeliefDb::kSchemaVersion);
-  EXPECT_EQ(BeliefDb::kSchemaVersion, 6);
+  EXPECT_EQ(BeliefDb::kSchemaVersion, 7);  // 7: the floor map (issue 23)
   sqlite3_finalize(s);
   sqlite3_close(raw);
   BeliefDb again = open_ok(file());
@@ -649,6 +649,220 @@ INSERT INTO frames(seq, wps_in, added, merged, removed, belief_count, committed_
   EXPECT_EQ(loaded->adopted.size(), 1u);
 }
 
+// ---- the floor map (schema 7; issue 23 §1) ----------------------------------
+
+// Floor cells filling [x0, x1) x [y0, y1) of the robot frame, and a wall edge.
+wp::FloorScan floor_square(double x0, double y0, double x1, double y1, double cell = 0.05) {
+  wp::FloorScan s;
+  s.cell_m = cell;
+  for (double x = x0 + cell / 2; x < x1; x += cell)
+    for (double y = y0 + cell / 2; y < y1; y += cell) s.floor_xy.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  wp::FloorScan::Edge e;
+  e.xy = Eigen::Vector2f(static_cast<float>(0.5 * (x0 + x1)), static_cast<float>(y1 + cell / 2));
+  e.range_m = e.xy.norm();
+  e.obstacle = true;
+  s.boundary.push_back(e);
+  return s;
+}
+Eigen::Isometry3d floor_pose(double x, double y, double yaw_rad) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  t.translation() = Eigen::Vector3d(x, y, 0);
+  return t;
+}
+// A map of three scans at three poses: free floor and a few wall cells.
+wpca::mapping::FloorMap three_scans() {
+  wpca::mapping::FloorMap map(0.05);
+  EXPECT_TRUE(map.integrate(floor_pose(1.0, 1.0, 0.0), floor_square(-0.5, 0.2, 0.5, 1.5)));
+  EXPECT_TRUE(map.integrate(floor_pose(1.5, 2.0, 0.4), floor_square(-0.6, 0.2, 0.6, 2.0)));
+  EXPECT_TRUE(map.integrate(floor_pose(3.0, 1.0, -1.2), floor_square(-0.4, 0.3, 0.4, 1.0)));
+  EXPECT_GT(map.count(wpca::mapping::Occupancy::Free), 500u);
+  EXPECT_GT(map.count(wpca::mapping::Occupancy::Occupied), 0u);
+  return map;
+}
+// Every cell's log-odds over the union of both maps' bounds, compared one by one.
+void expect_same_cells(const wpca::mapping::FloorMap& got, const wpca::mapping::FloorMap& want) {
+  EXPECT_EQ(got.cell_m(), want.cell_m());
+  Eigen::AlignedBox2d box = want.bounds();
+  box.extend(got.bounds());
+  ASSERT_FALSE(box.isEmpty());
+  std::size_t cells = 0;
+  for (double x = box.min().x() + want.cell_m() / 2; x < box.max().x(); x += want.cell_m())
+    for (double y = box.min().y() + want.cell_m() / 2; y < box.max().y(); y += want.cell_m()) {
+      ASSERT_EQ(got.log_odds({x, y}), want.log_odds({x, y})) << "cell at (" << x << ", " << y << ")";
+      ++cells;
+    }
+  EXPECT_GT(cells, 1000u);
+  for (const auto o : {wpca::mapping::Occupancy::Free, wpca::mapping::Occupancy::Occupied, wpca::mapping::Occupancy::Unknown})
+    EXPECT_EQ(got.count(o), want.count(o)) << wpca::mapping::occupancy_name(o);
+}
+
+TEST_F(BeliefDbTest, TheFloorMapSurvivesClosingAndReopening) {
+  const wpca::mapping::FloorMap map = three_scans();
+  StoreState s = state_at(3, 6);
+  s.world_frame_known = true;
+  s.floor_map = map;
+  {
+    BeliefDb db = open_ok(file());
+    std::vector<Belief> beliefs;
+    for (BeliefId id = 1; id <= 5; ++id) beliefs.push_back(plane(id, 3));
+    ASSERT_TRUE(db.commit(beliefs, {}, s, frame_of(3, 5, 5)));
+  }
+  BeliefDb db = open_ok(file());
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  EXPECT_FALSE(loaded->floor_map_error);
+  EXPECT_EQ(loaded->beliefs.size(), 5u);
+  expect_same_cells(loaded->state.floor_map, map);
+  EXPECT_TRUE(loaded->state.floor_map == map);
+  EXPECT_EQ(loaded->state, s);
+
+  // A frame that leaves the map as it was keeps it; one that grows it saves the growth.
+  StoreState unchanged = s;
+  unchanged.last_seq = 5;
+  ASSERT_TRUE(db.commit({plane(2, 5)}, {}, unchanged, frame_of(5)));
+  expect_same_cells(db.load()->state.floor_map, map);
+  StoreState grown = unchanged;
+  grown.last_seq = 6;
+  ASSERT_TRUE(grown.floor_map.integrate(floor_pose(4.0, 3.0, 2.0), floor_square(-0.5, 0.2, 0.5, 1.0)));
+  ASSERT_NE(grown.floor_map.count(wpca::mapping::Occupancy::Free), map.count(wpca::mapping::Occupancy::Free));
+  ASSERT_TRUE(db.commit({plane(3, 6)}, {}, grown, frame_of(6)));
+  {
+    BeliefDb other = open_ok(file());  // another connection reads what is on disk
+    expect_same_cells(other.load()->state.floor_map, grown.floor_map);
+  }
+
+  // A rolled-back map is not on disk, and the next commit that has it writes it.
+  StoreState wider = grown;
+  wider.last_seq = 7;
+  ASSERT_TRUE(wider.floor_map.integrate(floor_pose(0.5, 3.0, 1.0), floor_square(-0.5, 0.2, 0.5, 1.0)));
+  auto failed = db.commit_adoption({plane(4, 7)}, {}, wider, {AdoptedRecord{"", 0, 0, 4}}, frame_of(7));  // no source: refused after the map is written
+  ASSERT_FALSE(failed);
+  expect_same_cells(db.load()->state.floor_map, grown.floor_map);
+  ASSERT_TRUE(db.commit({plane(4, 7)}, {}, wider, frame_of(7)));
+  BeliefDb reopened = open_ok(file());
+  expect_same_cells(reopened.load()->state.floor_map, wider.floor_map);
+}
+
+TEST_F(BeliefDbTest, MigratesASchemaVersion6StoreKeepingEveryBelief) {
+  // A store of schema 6, as this release's code path writes it less what 7
+  // added (the floor_map table): beliefs, an adoption, the localization state.
+  std::vector<Belief> beliefs;
+  for (BeliefId id = 1; id <= 12; ++id) beliefs.push_back(plane(id, 2));
+  beliefs.push_back(cylinder(13, 2));
+  StoreState s = state_at(2, 14);
+  s.world_frame_known = true;
+  s.odom_covariance = Eigen::Vector3d(0.01, 0.02, 0.003).asDiagonal();
+  s.unmatched_frames = 2;
+  s.unmatched_since_seq = 1;
+  {
+    BeliefDb db = open_ok(file());
+    ASSERT_TRUE(db.commit_adoption(beliefs, {}, s, {{"bob", 7, 2, 13}}, frame_of(2, 13, 13)));
+  }
+  raw_sql(file(), "DROP TABLE floor_map; PRAGMA user_version = 6;");
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(file().c_str(), &raw), SQLITE_OK);
+    sqlite3_stmt* q = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT count(*) FROM sqlite_schema WHERE name = 'floor_map'", -1, &q, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+    EXPECT_EQ(sqlite3_column_int(q, 0), 0) << "the fixture is a schema-6 file";
+    sqlite3_finalize(q);
+    sqlite3_close(raw);
+  }
+  {
+    BeliefDb db = open_ok(file());
+    auto loaded = db.load();
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    EXPECT_FALSE(loaded->floor_map_error);
+    ASSERT_EQ(loaded->beliefs.size(), beliefs.size());
+    for (std::size_t i = 0; i < beliefs.size(); ++i) expect_same(loaded->beliefs[i], beliefs[i]);
+    EXPECT_EQ(loaded->state, s);  // the localization too; the floor map empty, as it never was saved
+    EXPECT_EQ(loaded->state.floor_map.count(wpca::mapping::Occupancy::Free), 0u);
+    EXPECT_EQ(loaded->adopted, (std::vector<AdoptedRecord>{{"bob", 7, 2, 13}}));
+    EXPECT_EQ(*db.integrity_check(), "ok");
+    // The migrated store keeps a floor map from now on.
+    StoreState mapped = loaded->state;
+    mapped.last_seq = 3;
+    mapped.floor_map = three_scans();
+    ASSERT_TRUE(db.commit({}, {}, mapped, frame_of(3)));
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(file().c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* q = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &q, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(q, 0), 7);
+  sqlite3_finalize(q);
+  sqlite3_close(raw);
+  BeliefDb again = open_ok(file());
+  auto loaded = again.load();
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  EXPECT_EQ(loaded->beliefs.size(), beliefs.size());
+  expect_same_cells(loaded->state.floor_map, three_scans());
+}
+
+TEST_F(BeliefDbTest, ADamagedFloorMapIsNamedAndTheBeliefsStillLoad) {
+  StoreState s = state_at(3, 6);
+  s.floor_map = three_scans();
+  std::vector<Belief> beliefs;
+  for (BeliefId id = 1; id <= 5; ++id) beliefs.push_back(plane(id, 3));
+  { ASSERT_TRUE(open_ok(file()).commit(beliefs, {}, s, frame_of(3, 5, 5))); }
+  const auto hex_of = [](const std::vector<std::uint8_t>& bytes) {
+    std::string hex;
+    for (const auto b : bytes) {
+      char two[3];
+      std::snprintf(two, sizeof two, "%02x", static_cast<unsigned>(b));
+      hex += two;
+    }
+    return hex;
+  };
+  const std::string good = hex_of(s.floor_map.serialise());
+  // Each case damages the sound blob.
+  const auto damaged = [&](const std::string& sql, const std::string& words) {
+    raw_sql(file(), "UPDATE floor_map SET map = x'" + good + "'; " + sql);
+    BeliefDb db = open_ok(file());  // the file itself is sound: it opens
+    auto loaded = db.load();
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    ASSERT_TRUE(loaded->floor_map_error) << "after " << sql;
+    const std::string& m = loaded->floor_map_error->message;
+    EXPECT_EQ(loaded->floor_map_error->code, ErrorCode::Parse);
+    EXPECT_NE(m.find(file()), std::string::npos) << m;
+    EXPECT_NE(m.find("damaged floor map"), std::string::npos) << m;
+    EXPECT_NE(m.find(words), std::string::npos) << m;
+    // Everything else is there; the map is empty.
+    ASSERT_EQ(loaded->beliefs.size(), beliefs.size());
+    for (std::size_t i = 0; i < beliefs.size(); ++i) expect_same(loaded->beliefs[i], beliefs[i]);
+    expect_same_state(loaded->state, s);
+    EXPECT_EQ(loaded->state.floor_map.count(wpca::mapping::Occupancy::Free), 0u);
+  };
+  damaged("UPDATE floor_map SET map = substr(map, 1, length(map) - 3);", "truncated");
+  damaged("UPDATE floor_map SET map = x'00';", "fewer than");
+  damaged("UPDATE floor_map SET map = CAST('WPFX' AS BLOB) || substr(map, 5);", "WPFM");
+  // One byte of a cell changed: the checksum says so.
+  {
+    auto bytes = s.floor_map.serialise();
+    bytes[bytes.size() / 2] ^= 0x10;
+    damaged("UPDATE floor_map SET map = x'" + hex_of(bytes) + "';", "checksum");
+  }
+  // The next commit writes a sound map over the damaged one.
+  {
+    BeliefDb db = open_ok(file());
+    auto loaded = db.load();
+    ASSERT_TRUE(loaded);
+    ASSERT_TRUE(loaded->floor_map_error);
+    StoreState next = loaded->state;
+    next.last_seq = 4;
+    next.floor_map = three_scans();
+    ASSERT_TRUE(db.commit({}, {}, next, frame_of(4)));
+  }
+  BeliefDb db = open_ok(file());
+  auto loaded = db.load();
+  ASSERT_TRUE(loaded);
+  EXPECT_FALSE(loaded->floor_map_error);
+  expect_same_cells(loaded->state.floor_map, three_scans());
+}
+
 TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
   { BeliefDb db = open_ok(file(), "symmbot_7"); }
   auto existing = BeliefDb::open_existing(file());
@@ -662,11 +876,11 @@ TEST_F(BeliefDbTest, OpenExistingReadsTheFilesRobotAndNeverCreatesAFile) {
 
 TEST_F(BeliefDbTest, RefusesANewerSchemaVersion) {
   { BeliefDb db = open_ok(file()); }
-  raw_sql(file(), "PRAGMA user_version = 7;");
+  raw_sql(file(), "PRAGMA user_version = 8;");
   auto newer = BeliefDb::open(file(), "r1");
   ASSERT_FALSE(newer);
   EXPECT_EQ(newer.error().code, ErrorCode::Unsupported);
-  EXPECT_NE(newer.error().message.find("schema version 7, newer than this build's 6"), std::string::npos) << newer.error().message;
+  EXPECT_NE(newer.error().message.find("schema version 8, newer than this build's 7"), std::string::npos) << newer.error().message;
 }
 
 TEST_F(BeliefDbTest, RefusesAnotherSqliteDatabase) {

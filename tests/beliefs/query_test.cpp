@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <string>
+#include <string_view>
 #include <set>
 
 #include <fmt/format.h>
@@ -154,6 +156,7 @@ TEST_F(Queries, TheStoreEvaluatesEveryPropertyTheCompilerKnowsAndNoOther) {
       case T::Number: where = fmt::format("{} < 10", p.name); break;
       case T::Point: where = fmt::format("{} == (0, 0, 0) m", p.name); break;
       case T::CornerKind: where = fmt::format("{} == concave", p.name); break;
+      case T::PointDistance: where = fmt::format("{}((0, 0, 0) m) < 10 m", p.name); break;
     }
     auto r = store.query("e wr R2 where " + where);
     EXPECT_TRUE(r) << where << ": " << (r ? "" : r.error().message);
@@ -262,6 +265,157 @@ TEST_F(Queries, AnUnknownStructureMatchesNothing) {
   auto r = store.query("e wr Z2 wr R wr Z4");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->total_matches, 0u);
+}
+
+// ---- queries on the map (issue 23 §4): distance_from and nearest_to ------------
+
+// A store of walls and pillars placed by hand (world frame, the floor at
+// z = 0), beside the innate beliefs: every distance below is worked out from
+// these numbers. A wall's extent is its centroid and area (seen from the
+// floor up: height 2 x the centroid's z, width area / height).
+class MapQueries : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::vector<Belief> all = symmbot_store().all();
+    BeliefId id = 100;
+    const auto wall = [&](const char* name, Eigen::Vector3d n, const Eigen::Vector3d& centroid, double width_m) {
+      n.normalize();
+      Belief b;
+      b.id = id++;
+      b.type = BeliefType::Plane;
+      b.name = name;
+      b.set(PlaneValue{n, n.dot(centroid), centroid, width_m * 2 * centroid.z()});
+      b.set_sigma(PlaneSigma{0.01, 0.002});
+      b.observations = 3;
+      all.push_back(b);
+      ids[name] = b.id;
+    };
+    const auto pillar = [&](const char* name, double x, double y, double radius_m) {
+      Belief b;
+      b.id = id++;
+      b.type = BeliefType::Cylinder;
+      b.name = name;
+      b.set(CylinderValue{{x, y, 1.0}, {0, 0, 1}, radius_m, 2.0, 1000});
+      b.observations = 3;
+      all.push_back(b);
+      ids[name] = b.id;
+    };
+    // From the point P = (1, 1):
+    wall("west", {1, 0, 0}, {0, 1.5, 1.25}, 3.0);      // x = 0, y in [0, 3]: 1 m
+    wall("north", {0, -1, 0}, {1.5, 2.5, 1.25}, 2.0);  // y = 2.5, x in [0.5, 2.5]: 1.5 m
+    wall("stub", {0, 1, 0}, {3.0, -0.5, 1.25}, 2.0);   // y = -0.5, x in [2, 4]: to its end (2, -0.5), 1.80 m
+    // x = 2.5, y in [7, 9]: its infinite plane is 1.5 m from P, its extent 6.18 m.
+    wall("far_end", {-1, 0, 0}, {2.5, 8.0, 1.25}, 2.0);
+    wall("beyond", {0, 1, 0}, {1.0, -1.2, 1.0}, 2.0);  // y = -1.2: 2.2 m
+    wall("east", {-1, 0, 0}, {6.0, 1.0, 1.25}, 4.0);   // x = 6: 5 m
+    Belief floor;
+    floor.id = id++;
+    floor.type = BeliefType::Plane;
+    floor.name = "floor_plane";
+    floor.set(PlaneValue{{0, 0, 1}, 0.0, {2.5, 2.0, 0.0}, 20.0});
+    all.push_back(floor);
+    pillar("pillar_a", 4.0, 1.0, 0.2);     // 3.0 m from P
+    pillar("pillar_b", 1.5, 3.5, 0.2);     // 2.55 m
+    pillar("pillar_c", -2.0, -1.0, 0.25);  // 3.61 m
+    pillar("tank", 1.0, 0.0, 1.0);         // 1 m, but no pillar (radius < 0.5 m)
+    StoreState state;
+    state.next_id = id;
+    state.world_frame_known = true;
+    ASSERT_TRUE(store.restore(all, state));
+    for (const auto& b : all) copy.emplace(b.id, b);
+  }
+  std::set<std::string> names(const Expected<QueryResult>& r) const {
+    std::set<std::string> out;
+    if (r)
+      for (const auto& b : r->matches) out.insert(b.name);
+    return out;
+  }
+  BeliefStore store = symmbot_store();
+  std::map<BeliefId, Belief> copy;  // the same beliefs outside a store (query_beliefs)
+  std::map<std::string, BeliefId> ids;
+};
+
+TEST_F(MapQueries, WallsWithinTwoMetresOfAPointAreMeasuredToTheirExtentNotTheirPlane) {
+  const std::set<std::string> want{"west", "north", "stub"};
+  for (const char* text : {"e wr R2 where normal perp gravity and distance_from((1, 1) m) < 2 m",
+                           "e wr R2 where normal perp gravity and distance_from((1, 1, 0) m) < 2 m",
+                           "e wr R2 where normal perp gravity and distance_from((100, 100, 0) cm) <= 200 cm",
+                           "walls where distance_from((1, 1) m) < 2 m"}) {
+    auto r = store.query(text);
+    ASSERT_TRUE(r) << text << ": " << r.error().message;
+    EXPECT_EQ(names(r), want) << text;
+    EXPECT_EQ(r->total_matches, 3u) << text;
+    if (std::string_view(text).starts_with("walls")) continue;  // a registered query: the store's own
+    auto outside = query_beliefs(copy, text);
+    ASSERT_TRUE(outside) << outside.error().message;
+    EXPECT_EQ(outside->matches, r->matches) << "query_beliefs answers as the store: " << text;
+  }
+  // The trap by itself: near by its plane, far by its extent.
+  auto far_end = store.query("e wr R2 where distance_from((1, 1) m) < 6 m and normal parallel (1, 0, 0)");
+  ASSERT_TRUE(far_end) << far_end.error().message;
+  EXPECT_EQ(names(far_end), (std::set<std::string>{"west", "east"}));  // east: 5 m; far_end: 6.18 m
+  auto around = store.query("e wr R2 where distance_from((1, 1) m) > 6.1 m and distance_from((1, 1) m) < 6.3 m");
+  ASSERT_TRUE(around);
+  EXPECT_EQ(names(around), (std::set<std::string>{"far_end"}));
+  // Without `perp gravity` the floor is a plane too: P lies on it.
+  auto planes = store.query("e wr R2 where distance_from((1, 1) m) < 2 m");
+  ASSERT_TRUE(planes);
+  EXPECT_EQ(names(planes), (std::set<std::string>{"west", "north", "stub", "floor_plane"}));
+  auto above = store.query("e wr R2 where normal parallel gravity and distance_from((1, 1, 0.5) m) == 0.5 m");
+  ASSERT_TRUE(above) << above.error().message;
+  EXPECT_EQ(names(above), (std::set<std::string>{"floor_plane"}));
+}
+
+TEST_F(MapQueries, TheNearestPillarIsTheOneNearestThePoint) {
+  const auto nearest = [&](const std::string& text) {
+    auto r = store.query(text);
+    EXPECT_TRUE(r) << text << ": " << (r ? "" : r.error().message);
+    if (!r || r->matches.size() != 1) return std::string("(") + std::to_string(r ? r->matches.size() : 0) + " matches)";
+    EXPECT_EQ(r->total_matches, 1u);
+    if (!text.starts_with("walls")) {  // a registered query is the store's own
+      auto outside = query_beliefs(copy, text);
+      EXPECT_TRUE(outside && outside->matches == r->matches) << text;
+    }
+    return r->matches.front().name;
+  };
+  EXPECT_EQ(nearest("O wr R where radius < 0.5 m and nearest_to((1, 1) m)"), "pillar_b");
+  EXPECT_EQ(nearest("O wr R where nearest_to((1, 1) m) and radius < 0.5 m"), "pillar_b");
+  EXPECT_EQ(nearest("O wr R where nearest_to((1, 1) m)"), "tank");  // no radius bound: the tank is nearer
+  EXPECT_EQ(nearest("O wr R where radius < 0.5 m and nearest_to((3.5, 0.5, 0) m)"), "pillar_a");
+  EXPECT_EQ(nearest("O wr R where radius < 0.5 m and nearest_to((-1, -1) m)"), "pillar_c");
+  EXPECT_EQ(nearest("O wr R where (radius < 0.5 m or radius > 0.9 m) and nearest_to((1, 3) m)"), "pillar_b");
+  // Walls, by their extent: stub 0.7 m, beyond 1.41 m (past its end), west 2.2 m, north 2.3 m.
+  EXPECT_EQ(nearest("walls where nearest_to((2.2, 0.2) m)"), "stub");
+  // On far_end's plane, 1 m past its end; north 3.5 m, west 3.9 m.
+  EXPECT_EQ(nearest("walls where nearest_to((2.5, 6) m)"), "far_end");
+  // Nothing matches: no belief, no error.
+  auto none = store.query("O wr R where radius > 5 m and nearest_to((1, 1) m)");
+  ASSERT_TRUE(none) << none.error().message;
+  EXPECT_EQ(none->total_matches, 0u);
+  EXPECT_TRUE(none->matches.empty());
+}
+
+TEST_F(MapQueries, NearestToAndDistanceFromRefuseWhatTheyCannotMean) {
+  const auto refused = [&](const char* text, const char* words) {
+    auto r = store.query(text);
+    ASSERT_FALSE(r) << text;
+    EXPECT_EQ(r.error().code, ErrorCode::Unsupported) << text;
+    EXPECT_NE(r.error().message.find(words), std::string::npos) << text << ": " << r.error().message;
+  };
+  refused("O wr R where radius < 0.5 m or nearest_to((1, 1) m)", "not inside `or` or `not`");
+  refused("O wr R where not nearest_to((1, 1) m)", "not inside `or` or `not`");
+  refused("O wr R where nearest_to((1, 1) m) and nearest_to((2, 2) m)", "one nearest_to()");
+  refused("O wr R where nearest_to(1 m)", "takes one point");
+  refused("O wr R where nearest_to((1, 2, 3, 4) m)", "takes one point");
+  refused("O wr R where distance_from < 2 m", "measured from a point");
+  refused("O wr R where distance_from((1, 1) m) perp (0, 0, 1)", "direction property");
+  refused("O wr R where distance_from(3 m) < 2 m", "takes one point");
+  refused("O wr R where distance_from((1, 2) deg) < 2 m", "takes one point of lengths");
+  refused("O wr R where nearest_to((1, 2))", "takes one point of lengths");
+  auto missing = store.query("pillars where nearest_to((1, 1) m)");
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, ErrorCode::NotFound);
+  EXPECT_NE(missing.error().message.find("no query named 'pillars'"), std::string::npos) << missing.error().message;
 }
 
 }  // namespace

@@ -455,9 +455,10 @@ INSTANTIATE_TEST_SUITE_P(Sim, MotionPrograms, testing::ValuesIn(motion_cases()),
 // --- issue 23: floor mapping (thesis §5.3) with landmark localization (§5.4) ----
 
 // examples/plans/map_floor.wp in the lab from seed 1's start: Find World Frame,
-// then left-wall following until the lap closes at the first next point. The
-// floor map covers most of the floor a robot can reach (robot/sim's
-// reachable_floor), and the localized pose ends where the robot is.
+// then left-wall following until the lap closes at the first next point, then
+// views of the floor the lap missed. The floor map covers the floor a robot
+// can reach (robot/sim's reachable_floor), and the localized pose ends where
+// the robot is.
 TEST(MapFloor, TheLabLapClosesWithTheFloorMappedAndThePoseLocalized) {
   auto program = executor::load_program(kSource + "/examples/plans/map_floor.wp");
   ASSERT_TRUE(program) << program.error().message;
@@ -469,7 +470,7 @@ TEST(MapFloor, TheLabLapClosesWithTheFloorMappedAndThePoseLocalized) {
   ASSERT_TRUE(bot) << bot.error().message;
   embedded::SimRig* rig = (*bot)->embedded();
   executor::ExecutorOptions eo;
-  eo.max_cycles = 600;
+  eo.max_cycles = 900;
   auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
   ASSERT_TRUE(brain) << brain.error().message;
   std::string log;
@@ -491,10 +492,10 @@ TEST(MapFloor, TheLabLapClosesWithTheFloorMappedAndThePoseLocalized) {
   sim_T_map.linear() = Eigen::Rotation2Dd(std::atan2(sim_T_world.linear()(1, 0), sim_T_world.linear()(0, 0))).toRotationMatrix();
   sim_T_map.translation() = sim_T_world.translation().head<2>();
   const double covered = mapping::coverage(map, reachable, sim_T_map);
-  // Issue 23's goal is 95 % from every seed; this start reaches 88 % today
-  // (furniture breaks the boundary trace, the lap closes early): a guard
-  // against regressions until the goal is met.
-  EXPECT_GE(covered, 0.85) << "of the reachable floor";
+  // Issue 23's goal: 95 % of the floor a robot can reach (the lap, then the views of what it missed).
+  EXPECT_GE(covered, 0.95) << "of the reachable floor";
+  EXPECT_NE(log.find("the lap is closed"), std::string::npos) << "the lap closed at its first next point, not given up";
+  EXPECT_NE(log.find("after the lap; done"), std::string::npos) << "the views after the lap found nothing more to map";
   // The pose belief against the simulator's truth, through the adopted world frame.
   const Eigen::Isometry3d believed = sim_T_world * beliefs::pose(*rig->store().find("robot_pose"));
   const auto& truth = rig->drive().pose();

@@ -2,6 +2,7 @@
 // frame's floor boundary, and where to stand to face the next point.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "floor_mapping.hpp"
@@ -107,6 +108,93 @@ TEST(NextPoint, WorksInTheWorldFrameOfAnyPose) {
   EXPECT_NEAR(next->stand.x(), 2.5, 0.03);
   EXPECT_NEAR(next->stand.y(), 2.0, 0.03);
   EXPECT_NEAR(std::remainder(next->face_yaw_rad - M_PI / 2, 2 * M_PI), 0.0, 0.02);
+}
+
+// ---- Views after the lap (beyond §5.3): the floor the lap did not see ----
+
+// A 6 x 4 m room seen whole (floor on every 5 cm map cell, walls on the
+// border cells), except the cells `hidden` says were never in view.
+template <class Hidden>
+mapping::FloorMap room_map(Hidden&& hidden) {
+  wp::FloorScan scan;
+  for (int ix = 0; ix < 120; ++ix)
+    for (int iy = 0; iy < 80; ++iy) {
+      const Eigen::Vector2f c(0.05f * (static_cast<float>(ix) + 0.5f), 0.05f * (static_cast<float>(iy) + 0.5f));
+      if (ix == 0 || iy == 0 || ix == 119 || iy == 79) {
+        wp::FloorScan::Edge e;
+        e.xy = c;
+        e.obstacle = true;
+        scan.boundary.push_back(e);
+      } else if (!hidden(c)) {
+        scan.floor_xy.push_back(c);
+      }
+    }
+  mapping::FloorMap map;
+  EXPECT_TRUE(map.integrate(Eigen::Isometry3d::Identity(), scan));
+  return map;
+}
+
+Eigen::Isometry3d at_xy(double x, double y) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(x, y, 0);
+  return t;
+}
+
+// Whether a view from `v` shows xy: in range and in the field of view.
+bool shows(const NextPoint& v, const Eigen::Vector2d& xy, const FloorMappingConfig& c) {
+  const Eigen::Vector2d to = xy - v.stand;
+  const Eigen::Vector2d forward(-std::sin(v.face_yaw_rad), std::cos(v.face_yaw_rad));
+  return to.norm() >= c.view_min_m && to.norm() <= c.view_max_m && std::acos(std::clamp(to.normalized().dot(forward), -1.0, 1.0)) <= c.view_half_fov_rad;
+}
+
+bool in_patch(const Eigen::Vector2f& c) { return c.x() > 4.5f && c.x() < 5.5f && c.y() > 2.5f && c.y() < 3.5f; }
+
+TEST(NextView, LooksAtTheFloorNoFrameShowedFromFloorItCanReach) {
+  const FloorMappingConfig config;
+  const mapping::FloorMap map = room_map(in_patch);
+  auto view = find_next_view(map, at_xy(1, 1), {}, config);
+  ASSERT_TRUE(view) << view.error().message;
+  EXPECT_TRUE(shows(*view, {5.0, 3.0}, config)) << "stand (" << view->stand.transpose() << ") yaw " << view->face_yaw_rad;
+  EXPECT_EQ(map.at(view->stand), mapping::Occupancy::Free);
+  EXPECT_GE(view->stand.x(), config.view_stand_clear_m);
+  EXPECT_LE(view->stand.x(), 6 - config.view_stand_clear_m);
+  EXPECT_GE(view->stand.y(), config.view_stand_clear_m);
+  EXPECT_LE(view->stand.y(), 4 - config.view_stand_clear_m);
+  // The patch is 1 m² (400 cells); the view counts most of it and nothing behind the walls.
+  EXPECT_GT(view->traced, 250u);
+  EXPECT_LE(view->traced, 400u);
+  // Looked at and still unknown (under a table, say): not chosen again.
+  TriedCells tried;
+  for (auto k : view_cells(map, *view, config)) tried.insert(k);
+  auto again = find_next_view(map, at_xy(1, 1), tried, config);
+  ASSERT_FALSE(again);
+  EXPECT_NE(again.error().message.find("no view in reach"), std::string::npos) << again.error().message;
+}
+
+TEST(NextView, AMappedRoomNeedsNoView) {
+  auto view = find_next_view(room_map([](const Eigen::Vector2f&) { return false; }), at_xy(1, 1), {}, {});
+  EXPECT_FALSE(view);
+  auto empty = find_next_view(mapping::FloorMap{}, at_xy(1, 1), {}, {});
+  ASSERT_FALSE(empty);
+  EXPECT_NE(empty.error().message.find("no free floor"), std::string::npos) << empty.error().message;
+}
+
+TEST(NextView, StandsOnlyWhereAStraightDriveOverFreeFloorReaches) {
+  // A band of unknown floor across the room at x = 3 cuts the robot's half
+  // from the rest; the patch lies beyond it. No stand point across the band
+  // is in straight reach, so the view is from the robot's side.
+  const FloorMappingConfig config;
+  const mapping::FloorMap map = room_map([](const Eigen::Vector2f& c) { return in_patch(c) || (c.x() > 2.9f && c.x() < 3.1f); });
+  auto view = find_next_view(map, at_xy(1, 1), {}, config);
+  ASSERT_TRUE(view) << view.error().message;
+  EXPECT_LT(view->stand.x(), 3.0) << "stand (" << view->stand.transpose() << ")";
+}
+
+TEST(NextView, FloorBeyondAVirtualWallIsNotLookedFor) {
+  FloorMappingConfig config;
+  config.virtual_walls.emplace_back(Eigen::Vector2d(4.0, 0.0), Eigen::Vector2d(4.0, 4.0));
+  auto view = find_next_view(room_map(in_patch), at_xy(1, 1), {}, config);
+  EXPECT_FALSE(view) << "stand (" << view->stand.transpose() << ") yaw " << view->face_yaw_rad;
 }
 
 }  // namespace

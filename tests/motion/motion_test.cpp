@@ -344,6 +344,30 @@ TEST(MotionService, UncompensatedSendsTheRequest) {
   EXPECT_NEAR(compensated->odometry.yaw_rad, M_PI / 2, 1e-12);  // odometry integrates the request
 }
 
+// Table 3.1's variance grows fast beyond 90°: a half turn is sent as two
+// quarter turns, each compensated, and odometry integrates each.
+TEST(MotionService, AHalfTurnIsTwoQuarterTurns) {
+  const auto half = sim_service(3).execute({Control::Kind::Rotate, -180 * kDeg});
+  ASSERT_TRUE(half.has_value());
+  EXPECT_NEAR(half->sent_deg, 2 * compensate_rotation_deg(-90.0, MotionModel{}), 1e-9);
+  EXPECT_NEAR(std::abs(half->odometry.yaw_rad), M_PI, 1e-9);
+  const MotionModel model;
+  const double two_quarters = 2 * model.rotation_error(-90.0).variance_deg2 * kDeg * kDeg;
+  EXPECT_NEAR(half->odometry.covariance(2, 2), two_quarters, 1e-12);
+  EXPECT_LT(half->odometry.covariance(2, 2), model.rotation_error(-180.0).variance_deg2 * kDeg * kDeg / 5);
+  // A quarter turn or less is one turn; max_turn_deg 0 sends any turn whole.
+  const auto quarter = sim_service(3).execute({Control::Kind::Rotate, -90 * kDeg});
+  ASSERT_TRUE(quarter.has_value());
+  EXPECT_NEAR(quarter->sent_deg, compensate_rotation_deg(-90.0, MotionModel{}), 1e-12);
+  MotionConfig whole;
+  whole.max_turn_deg = 0;
+  MotionService one(std::make_unique<SimBase>(std::make_unique<DifferentialDrive>(nullptr, Pose2{}, 3)), whole);
+  const auto at_once = one.execute({Control::Kind::Rotate, -180 * kDeg});
+  ASSERT_TRUE(at_once.has_value());
+  EXPECT_NEAR(at_once->sent_deg, compensate_rotation_deg(-180.0, MotionModel{}), 1e-12);
+  EXPECT_NEAR(at_once->odometry.covariance(2, 2), model.rotation_error(-180.0).variance_deg2 * kDeg * kDeg, 1e-12);
+}
+
 // Lab wall x = 0; from (1, 2) facing west the bumper hits after ~0.83 m.
 TEST(MotionService, BumpAdvancesOdometryByTheReportedDistance) {
   const Pose2 start{1.0, 2.0, M_PI / 2};

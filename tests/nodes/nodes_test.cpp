@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <mutex>
 #include <set>
@@ -322,6 +324,65 @@ TEST(BeliefsNode, BadSamplesFromOtherParticipantsAreRejectedAndTheStoreIsUntouch
   ASSERT_FALSE(frames->empty());
   EXPECT_EQ(frames->back().seq, 7u) << "only the good frame was committed";
   std::filesystem::remove(db_path);
+}
+
+// Issue 23 §1: the floor map is in the store file; a node started on it
+// (`wpca run --resume`, `wpca service beliefs --store`) has it, and a node
+// started on a file whose map blob is damaged refuses, naming the file.
+TEST(BeliefsNode, ResumesWithTheSavedFloorMapAndRefusesADamagedOne) {
+  constexpr int kDomain = 215;
+  const auto db_path = std::filesystem::temp_directory_path() / "wpca_nodes_floor_map.sqlite";
+  const auto remove_all = [&] {
+    for (const char* tail : {"", "-wal", "-shm"}) std::filesystem::remove(db_path.string() + tail);
+  };
+  remove_all();
+  wpca::mapping::FloorMap map(0.05);
+  {
+    wpca::wp::FloorScan scan;
+    for (float x = -0.5f; x < 0.5f; x += 0.05f)
+      for (float y = 0.4f; y < 1.8f; y += 0.05f) scan.floor_xy.emplace_back(x, y);
+    Eigen::Isometry3d at = Eigen::Isometry3d::Identity();
+    at.translation() = Eigen::Vector3d(1.0, 1.5, 0.0);
+    ASSERT_TRUE(map.integrate(at, scan));
+    ASSERT_GT(map.count(wpca::mapping::Occupancy::Free), 300u);
+  }
+  {
+    auto db = wpca::beliefs::BeliefDb::open(db_path.string(), "symmbot");
+    ASSERT_TRUE(db) << db.error().message;
+    auto store = symmbot_store();
+    wpca::beliefs::StoreState state = store->state();
+    state.has_last_seq = true;
+    state.last_seq = 3;
+    state.floor_map = map;
+    ASSERT_TRUE(db->commit(store->all(), {}, state, wpca::beliefs::FrameRecord{3, 0, 0, 0, 0, 12, 0}));
+  }
+  {
+    auto db = wpca::beliefs::BeliefDb::open(db_path.string(), "symmbot");
+    ASSERT_TRUE(db) << db.error().message;
+    auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), std::make_unique<wpca::beliefs::BeliefDb>(std::move(*db)));
+    ASSERT_TRUE(node) << node.error().message;
+    EXPECT_TRUE((*node)->floor_map() == map);
+    EXPECT_EQ((*node)->floor_map().free_area_m2(), map.free_area_m2());
+  }
+  // One byte of the blob's "WPFM" changed in the file (it closed checkpointed: no WAL).
+  {
+    std::fstream f(db_path, std::ios::in | std::ios::out | std::ios::binary);
+    ASSERT_TRUE(f);
+    const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    const std::size_t at = bytes.find("WPFM");
+    ASSERT_NE(at, std::string::npos);
+    EXPECT_EQ(bytes.find("WPFM", at + 1), std::string::npos) << "one map blob";
+    f.seekp(static_cast<std::streamoff>(at));
+    f.put('X');
+  }
+  auto db = wpca::beliefs::BeliefDb::open(db_path.string(), "symmbot");
+  ASSERT_TRUE(db) << db.error().message;
+  auto node = wpca::nodes::BeliefsNode::start({kDomain, "symmbot"}, symmbot_store(), std::make_unique<wpca::beliefs::BeliefDb>(std::move(*db)));
+  ASSERT_FALSE(node);
+  EXPECT_NE(node.error().message.find(db_path.string()), std::string::npos) << node.error().message;
+  EXPECT_NE(node.error().message.find("damaged floor map"), std::string::npos) << node.error().message;
+  EXPECT_NE(node.error().message.find("WPFM"), std::string::npos) << node.error().message;
+  remove_all();
 }
 
 TEST(BeliefsNode, OversizedSequenceFromAForeignTypeIsRejectedAndTheNodeGoesOn) {

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "wpca/wplang/printer.hpp"
+#include "wpca/wplang/query_properties.hpp"
 #include "wpca/wplang/sema.hpp"
 #include "wpca/wplang/tree.hpp"
 
@@ -699,6 +700,17 @@ nlohmann::json to_json(const PlanProgram& program) {
 }
 
 namespace {
+// The point of distance_from(P) / nearest_to(P), in metres ((x, y) m: z = 0).
+nlohmann::json query_point_json(const Value& call) {
+  nlohmann::json v = nlohmann::json::array();
+  if (call.items.size() == 1 && call.items.front().kind == Value::Kind::Tuple) {
+    const Value& t = call.items.front();
+    for (const auto& i : t.items) v.push_back(rounded(number_si(i, collective_unit(t)).value_or(0)));
+    if (v.size() == 2) v.push_back(0.0);
+  }
+  return v;
+}
+
 void constraints_json(const Expr& e, nlohmann::json& out) {
   switch (e.kind) {
     case Expr::Kind::And:
@@ -720,7 +732,13 @@ void constraints_json(const Expr& e, nlohmann::json& out) {
       out.push_back({{"not", std::move(inner)}});
       return;
     }
-    case Expr::Kind::Value: out.push_back({{"skill", e.value().text}, {"text", print(e)}}); return;
+    case Expr::Kind::Value:
+      if (e.value().text == kNearestTo) {
+        out.push_back({{"nearest_to", query_point_json(e.value())}});
+        return;
+      }
+      out.push_back({{"skill", e.value().text}, {"text", print(e)}});
+      return;
     case Expr::Kind::Compare: {
       nlohmann::json target;
       if (e.rhs().kind == Value::Kind::Name) target = {{"belief", e.rhs().text}};
@@ -729,6 +747,10 @@ void constraints_json(const Expr& e, nlohmann::json& out) {
         for (const auto& i : e.rhs().items) v.push_back(rounded(number_si(i, collective_unit(e.rhs())).value_or(0)));
         target = {{"vector", std::move(v)}};
       } else target = value_json(e.rhs());
+      if (e.lhs().kind == Value::Kind::Call && e.lhs().text == "distance_from") {
+        out.push_back({{"property", "distance_from"}, {"from", query_point_json(e.lhs())}, {"op", e.op}, {"target", std::move(target)}});
+        return;
+      }
       out.push_back({{"property", e.lhs().kind == Value::Kind::Name ? e.lhs().text : print(e.lhs())}, {"op", e.op}, {"target", std::move(target)}});
       return;
     }

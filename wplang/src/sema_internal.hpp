@@ -47,7 +47,9 @@ class Checker {
   void components(const std::string& owner, const std::vector<Component>& list, bool robot);
   void plan(const Decl& d, const PlanDecl& p);
   void condition(const Expr& e);
-  void query_condition(const Expr& e);
+  // top_level: `e` is the where or a conjunct of its top-level `and` (where nearest_to may stand).
+  void query_condition(const Expr& e, bool top_level = true);
+  void query_point_argument(const Value& call);
   // Checks a skill call; returns the skill's return type ("" when unknown).
   std::string call(const Value& call);
   std::string argument_type(const Value& arg);

@@ -231,6 +231,9 @@ const std::vector<QueryProperty>& query_properties() {
       {"position", T::Point, "a point's or corner's position"},
       {"at", T::Point, "the same as position"},
       {"kind", T::CornerKind, "a corner's or point's kind: concave, convex or unknown"},
+      {"distance_from", T::PointDistance,
+       "the distance from a point, distance_from((x, y, z) m): to a wall's extent (not its infinite plane), a point's or corner's "
+       "position, a line's or cylinder's axis"},
   };
   return table;
 }
@@ -313,22 +316,69 @@ void Checker::condition(const Expr& e) {
   }
 }
 
-void Checker::query_condition(const Expr& e) {
+// The point of distance_from(P) and nearest_to(P): one point (x, y) m or (x, y, z) m.
+void Checker::query_point_argument(const Value& call) {
+  if (call.items.size() != 1 || call.items.front().kind != Value::Kind::Tuple) {
+    sink_.error(call.range, fmt::format("{}() takes one point, like {}((1, 2, 0) m)", call.text, call.text));
+    return;
+  }
+  value(call.items.front(), PropertyType::Point, fmt::format("the point of {}()", call.text));
+}
+
+void Checker::query_condition(const Expr& e, bool top_level) {
   using T = QueryProperty::Type;
   switch (e.kind) {
-    case Expr::Kind::Not:
-    case Expr::Kind::And:
-    case Expr::Kind::Or:
-      for (const auto& a : e.args) query_condition(a);
+    case Expr::Kind::And: {
+      std::size_t nearest = 0;
+      for (const auto& a : e.args) {
+        if (top_level && a.kind == Expr::Kind::Value && a.value().text == kNearestTo && ++nearest == 2)
+          sink_.error(a.range, fmt::format("a query picks one nearest belief: one {}() in its where", kNearestTo));
+        query_condition(a, top_level);
+      }
       return;
-    case Expr::Kind::Value: condition(e); return;
+    }
+    case Expr::Kind::Not:
+    case Expr::Kind::Or:
+      for (const auto& a : e.args) query_condition(a, false);
+      return;
+    case Expr::Kind::Value:
+      if (e.value().text == kNearestTo) {
+        // Issue 23 §4: of the beliefs the rest of `where` matches, the one nearest a point.
+        if (!top_level)
+          sink_.error(e.range, fmt::format("{}() picks one belief of those the rest matches: put it alone in `where` or join it to the "
+                                           "rest with a top-level `and`, not inside `or` or `not`",
+                                           kNearestTo));
+        query_point_argument(e.value());
+        return;
+      }
+      condition(e);
+      return;
     case Expr::Kind::Compare: break;
+  }
+  if (e.lhs().kind == Value::Kind::Call && e.lhs().text == "distance_from") {
+    query_point_argument(e.lhs());
+    if (e.op == "perp" || e.op == "parallel") {
+      sink_.error(e.range, fmt::format("'{}' needs a direction property (normal, dir, axis), not 'distance_from'", e.op));
+      return;
+    }
+    if (e.rhs().kind == Value::Kind::Arith) {
+      sink_.error(e.rhs().range, fmt::format("a query compares 'distance_from' with a literal, not with arithmetic ({})", print(e.rhs())));
+      return;
+    }
+    const std::string right = argument_type(e.rhs());
+    if (!right.empty() && right != "length")
+      sink_.error(e.rhs().range, fmt::format("'distance_from' is a length, so it cannot be compared with {}", describe_value(e.rhs())));
+    return;
   }
   if (e.lhs().kind != Value::Kind::Name) {
     condition(e);
     return;
   }
   const QueryProperty* property = find_query_property(e.lhs().text);
+  if (property && property->type == T::PointDistance) {
+    sink_.error(e.lhs().range, fmt::format("'{}' is measured from a point: write {}((x, y, z) m) {} ...", e.lhs().text, e.lhs().text, e.op));
+    return;
+  }
   if (property && e.rhs().kind == Value::Kind::Arith) {
     sink_.error(e.rhs().range, fmt::format("a query compares '{}' with a literal, not with arithmetic ({})", e.lhs().text, print(e.rhs())));
     return;
@@ -378,6 +428,7 @@ void Checker::query_condition(const Expr& e) {
       else if (e.rhs().kind != Value::Kind::Name || (e.rhs().text != "concave" && e.rhs().text != "convex" && e.rhs().text != "unknown"))
         sink_.error(e.rhs().range, fmt::format("'kind' is concave, convex or unknown, not {}", describe_value(e.rhs())));
       return;
+    case T::PointDistance: return;  // refused above: it needs its point
     case T::Length:
     case T::Number: {
       const std::string want = property->type == T::Length ? "length" : "number";

@@ -52,6 +52,7 @@ int BeliefsCommand::run_db() {
   if (!db) return std::cerr << "wpca beliefs: " << db.error().message << "\n", 2;
   auto loaded = db->load();
   if (!loaded) return std::cerr << "wpca beliefs: " << loaded.error().message << "\n", 2;
+  if (loaded->floor_map_error) std::cerr << "wpca beliefs: warning: " << loaded->floor_map_error->message << "\n";
   if (!source_peer_.empty()) return print_adopted(loaded->robot, loaded->beliefs, source_peer_, client_.json);
   nodes::QueryReply reply;
   reply.robot = loaded->robot;

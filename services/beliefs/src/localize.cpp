@@ -111,7 +111,7 @@ double gate_distance(const Constraint& c, const Eigen::Vector3d& x, const Eigen:
 
 }  // namespace
 
-const mapping::FloorMap& BeliefStore::floor_map() const { return impl_->floor_map; }
+const mapping::FloorMap& BeliefStore::floor_map() const { return impl_->state.floor_map; }
 
 Eigen::Matrix3d BeliefStore::Impl::pose_covariance() const {
   const Belief* pose = named("robot_pose", 1);

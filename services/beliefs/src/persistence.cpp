@@ -10,6 +10,7 @@
 #include <cmath>
 #include <optional>
 #include <ostream>
+#include <span>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -50,6 +51,8 @@ BeliefDb::Result BeliefDb::Impl::prepare_all() {
        "INSERT INTO adopted(source_robot, source_id, source_revision, into_id) VALUES(?1, ?2, ?3, ?4) "
        "ON CONFLICT(source_robot, source_id) DO UPDATE SET source_revision = excluded.source_revision, into_id = excluded.into_id"},
       {&select_adopted, "SELECT source_robot, source_id, source_revision, into_id FROM adopted ORDER BY source_robot, source_id"},
+      {&save_floor_map, "INSERT INTO floor_map(one, map) VALUES(1, ?1) ON CONFLICT(one) DO UPDATE SET map = excluded.map"},
+      {&select_floor_map, "SELECT map FROM floor_map WHERE one = 1"},
   };
   for (const auto& item : items) {
     auto s = prepare(item.sql, true);
@@ -145,6 +148,22 @@ BeliefDb::Result BeliefDb::Impl::write_adopted(const std::vector<AdoptedRecord>&
 }
 
 
+BeliefDb::Result BeliefDb::Impl::write_floor_map(const mapping::FloorMap& map, bool* wrote) const {
+  *wrote = false;
+  if (stored_map && *stored_map == map) return std::monostate{};
+  const std::vector<std::uint8_t> bytes = map.serialise();
+  sqlite3_stmt* s = save_floor_map.get();
+  bind_vector(s, 1, bytes);
+  const int rc = run(s);
+  std::optional<Error> failed;
+  if (rc != SQLITE_DONE) failed = error("cannot save the floor map", rc);
+  sqlite3_clear_bindings(s);  // `bytes` goes out of scope
+  if (failed) return *failed;
+  *wrote = true;
+  return std::monostate{};
+}
+
+
 Expected<Loaded> BeliefDb::Impl::read_all() const {
   Loaded out;
   out.robot = robot;
@@ -197,6 +216,28 @@ Expected<Loaded> BeliefDb::Impl::read_all() const {
     out.adopted.push_back(AdoptedRecord{column_text(s, 0), column_u32(s, 1), column_u32(s, 2), column_u32(s, 3)});
   sqlite3_reset(s);
   if (rc != SQLITE_DONE) return error("cannot read the adoption ledger", rc);
+
+  // Schema 7: the floor map (no row: empty). A blob FloorMap refuses is
+  // reported beside what loaded (Loaded::floor_map_error), not instead of it.
+  s = select_floor_map.get();
+  rc = sqlite3_step(s);
+  if (rc == SQLITE_ROW) {
+    const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(s, 0));
+    const auto n = static_cast<std::size_t>(sqlite3_column_bytes(s, 0));
+    auto map = mapping::FloorMap::deserialise(std::span<const std::uint8_t>(p, p != nullptr ? n : 0));
+    if (map) {
+      out.state.floor_map = std::move(*map);
+    } else {
+      out.floor_map_error = store_error(ErrorCode::Parse, path,
+                                        fmt::format("has a damaged floor map (table floor_map, {} bytes): {}; the beliefs and the rest of the "
+                                                    "state are intact",
+                                                    n, map.error().message));
+    }
+  }
+  sqlite3_reset(s);
+  if (rc != SQLITE_ROW && rc != SQLITE_DONE) return error("cannot read the floor map", rc);
+  if (out.floor_map_error) stored_map.reset();  // the next commit writes the map over the damaged one
+  else stored_map = out.state.floor_map;
   return out;
 }
 
@@ -251,8 +292,12 @@ BeliefDb::Result BeliefDb::commit(const std::vector<Belief>& upserts, const std:
       if (b.id == id)
         return store_error(ErrorCode::Invalid, db.path, fmt::format("frame {}: belief {} is both upserted and removed", frame.seq, id));
   if (const int rc = db.run(db.begin_write.get()); rc != SQLITE_DONE) return db.error(fmt::format("frame {}: cannot begin", frame.seq), rc);
-  if (auto written = db.write_frame(upserts, removed, state, frame); !written) {
+  bool map_written = false;
+  auto written = db.write_frame(upserts, removed, state, frame);
+  if (written) written = db.write_floor_map(state.floor_map, &map_written);
+  if (!written) {
     db.rollback_if_open();
+    db.stored_map.reset();
     Error e = written.error();
     e.message = fmt::format("{} (frame {} rolled back)", e.message, frame.seq);
     return e;
@@ -260,8 +305,10 @@ BeliefDb::Result BeliefDb::commit(const std::vector<Belief>& upserts, const std:
   if (const int rc = db.run(db.commit.get()); rc != SQLITE_DONE) {
     const Error e = db.error(fmt::format("frame {}: cannot commit", frame.seq), rc);
     db.rollback_if_open();
+    db.stored_map.reset();
     return e;
   }
+  if (map_written) db.stored_map = state.floor_map;
   return std::monostate{};
 }
 
@@ -275,10 +322,13 @@ BeliefDb::Result BeliefDb::commit_adoption(const std::vector<Belief>& upserts, c
         return store_error(ErrorCode::Invalid, db.path, fmt::format("adoption at frame {}: belief {} is both upserted and removed", frame.seq, id));
   if (const int rc = db.run(db.begin_write.get()); rc != SQLITE_DONE)
     return db.error(fmt::format("adoption at frame {}: cannot begin", frame.seq), rc);
+  bool map_written = false;
   auto written = db.write_frame(upserts, removed, state, frame);
+  if (written) written = db.write_floor_map(state.floor_map, &map_written);
   if (written) written = db.write_adopted(adopted);
   if (!written) {
     db.rollback_if_open();
+    db.stored_map.reset();
     Error e = written.error();
     e.message = fmt::format("{} (adoption at frame {} rolled back)", e.message, frame.seq);
     return e;
@@ -286,8 +336,10 @@ BeliefDb::Result BeliefDb::commit_adoption(const std::vector<Belief>& upserts, c
   if (const int rc = db.run(db.commit.get()); rc != SQLITE_DONE) {
     const Error e = db.error(fmt::format("adoption at frame {}: cannot commit", frame.seq), rc);
     db.rollback_if_open();
+    db.stored_map.reset();
     return e;
   }
+  if (map_written) db.stored_map = state.floor_map;
   return std::monostate{};
 }
 

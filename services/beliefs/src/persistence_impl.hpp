@@ -29,10 +29,13 @@
 // source_transform, transform_sigma_m/_rad: belief.hpp Provenance) and the
 // adoption ledger (table `adopted`); 3 widens the beliefs' type CHECK for
 // CYLINDER (the table rebuilt); 4 adds the table belief_types (the types by
-// their IDL names and value sizes). An older file is migrated when it is
+// their IDL names and value sizes); 5 the beliefs' contributors; 6 the
+// state's localization column; 7 the table floor_map (the floor map as one
+// FloorMap::serialise() blob). An older file is migrated when it is
 // opened, one version a transaction: 1 -> 2 by ALTER TABLE ADD COLUMN with
 // the defaults of a belief the robot observed itself, 2 -> 3 by copying the
-// beliefs into the new table, 3 -> 4 by creating belief_types.
+// beliefs into the new table, 3 -> 4 by creating belief_types, 6 -> 7 by
+// creating floor_map (no row: an empty map).
 #include "wpca/beliefs/persistence.hpp"
 
 #include <sqlite3.h>
@@ -41,6 +44,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -186,8 +190,13 @@ struct BeliefDb::Impl {
   std::string path, robot;
   DbHandle db;
   Stmt begin_write, begin_read, commit, rollback;
-  Stmt upsert, remove, save_state, add_frame, upsert_adopted;
-  Stmt select_beliefs, select_state, select_last_frame, select_frames, select_adopted;
+  Stmt upsert, remove, save_state, add_frame, upsert_adopted, save_floor_map;
+  Stmt select_beliefs, select_state, select_last_frame, select_frames, select_adopted, select_floor_map;
+  // The floor map as this connection last read or committed it: a commit
+  // writes the map only when the state's differs (a frame that integrated
+  // no floor scan writes none of it). Set only once the transaction that
+  // wrote it has committed; reset when a commit fails.
+  mutable std::optional<mapping::FloorMap> stored_map;
 
   Error error(std::string_view what, int rc) const { return db::sql_error(path, what, db.get(), rc); }
 
@@ -252,6 +261,9 @@ struct BeliefDb::Impl {
   Result write_frame(const std::vector<Belief>& upserts, const std::vector<BeliefId>& removed, const StoreState& state,
                      const FrameRecord& frame) const;
   Result write_adopted(const std::vector<AdoptedRecord>& adopted) const;
+  // Inside a write transaction: the floor map when it differs from stored_map;
+  // true in *wrote when it was written (stored_map is set after the commit).
+  Result write_floor_map(const mapping::FloorMap& map, bool* wrote) const;
   Expected<Loaded> read_all() const;
 };
 

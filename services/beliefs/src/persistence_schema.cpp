@@ -35,6 +35,16 @@ constexpr const char* kAdoptedTable = R"sql(CREATE TABLE adopted(
 
 constexpr const char* kU32 = "BETWEEN 0 AND 4294967295";
 
+// Schema 7: the floor map (thesis §5.3; StoreState::floor_map), one
+// FloorMap::serialise() blob ("WPFM", version, cell size, grid, checksum) in
+// a table of its own, so that a frame that leaves the map as it was writes
+// none of it (a state column would be rewritten with the state row every
+// frame). No row: an empty map (a new or a migrated store).
+constexpr const char* kFloorMapTable = R"sql(CREATE TABLE floor_map(
+  one INTEGER PRIMARY KEY CHECK(one = 1),
+  map BLOB NOT NULL);
+)sql";
+
 // Schema 5: the origins ("robot#id") of the other beliefs whose evidence is
 // fused into a belief (Belief::contributors), one per line.
 constexpr const char* kContributorsColumn = "contributors TEXT NOT NULL DEFAULT ''";
@@ -95,7 +105,7 @@ CREATE TABLE state(
   world_frame_known INTEGER NOT NULL CHECK(world_frame_known IN (0, 1)),
   world_T_odom BLOB NOT NULL CHECK(length(world_T_odom) = 128),
   localization BLOB CHECK(localization IS NULL OR length(localization) = 88));
-{1}{4}{5}
+{1}{4}{5}{6}
 CREATE TABLE frames(
   n INTEGER PRIMARY KEY,
   seq INTEGER NOT NULL,
@@ -109,7 +119,8 @@ CREATE INDEX frames_seq ON frames(seq);
 PRAGMA application_id = {2};
 PRAGMA user_version = {3};
 )sql",
-                     kU32, beliefs_table_sql("beliefs"), kApplicationId, BeliefDb::kSchemaVersion, kAdoptedTable, belief_types_sql());
+                     kU32, beliefs_table_sql("beliefs"), kApplicationId, BeliefDb::kSchemaVersion, kAdoptedTable, belief_types_sql(),
+                     kFloorMapTable);
 }
 
 namespace {
@@ -153,9 +164,14 @@ std::string migrate_v5_sql() {
   return "ALTER TABLE state ADD COLUMN localization BLOB CHECK(localization IS NULL OR length(localization) = 88);\nPRAGMA user_version = 6;\n";
 }
 
+// Version 6 -> 7 (run inside BEGIN IMMEDIATE): the floor map's table,
+// empty (the map of a store older than 7 was never saved: it starts empty);
+// the beliefs and the state row are untouched.
+std::string migrate_v6_sql() { return std::string(kFloorMapTable) + "PRAGMA user_version = 7;\n"; }
+
 // The migrations, by the version they start from.
 using Migration = std::string (*)();
-constexpr Migration kMigrations[] = {nullptr, migrate_v1_sql, migrate_v2_sql, migrate_v3_sql, migrate_v4_sql, migrate_v5_sql};
+constexpr Migration kMigrations[] = {nullptr, migrate_v1_sql, migrate_v2_sql, migrate_v3_sql, migrate_v4_sql, migrate_v5_sql, migrate_v6_sql};
 static_assert(std::size(kMigrations) == BeliefDb::kSchemaVersion, "one migration to each schema version");
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "store_impl.hpp"
 #include "wpca/wplang/frontend.hpp"
 #include "wpca/wplang/printer.hpp"
+#include "wpca/wplang/query_properties.hpp"
 #include "wpca/wplang/sema.hpp"
 
 namespace wpca::beliefs {
@@ -22,14 +23,14 @@ namespace {
 const std::string kQueryFile = "<query>";
 
 // Property -> what it is; the known list is named in Unsupported errors.
-enum class Prop { Normal, Offset, Distance, Separation, Uncertainty, Area, Support, Kind, Position, Height, Radius, Length };
+enum class Prop { Normal, Offset, Distance, Separation, Uncertainty, Area, Support, Kind, Position, Height, Radius, Length, DistanceFrom };
 const std::map<std::string, Prop>& properties() {
   static const std::map<std::string, Prop> p{
       {"normal", Prop::Normal},       {"dir", Prop::Normal},         {"axis", Prop::Normal},      {"offset", Prop::Offset},
       {"distance", Prop::Distance},   {"separation", Prop::Separation}, {"uncertainty", Prop::Uncertainty},
       {"area", Prop::Area},           {"support", Prop::Support},    {"observations", Prop::Support}, {"count", Prop::Support},
       {"kind", Prop::Kind},           {"position", Prop::Position},  {"at", Prop::Position},      {"height", Prop::Height},
-      {"radius", Prop::Radius},       {"length", Prop::Length}};
+      {"radius", Prop::Radius},       {"length", Prop::Length},      {"distance_from", Prop::DistanceFrom}};
   return p;
 }
 std::string known_properties() {
@@ -102,6 +103,47 @@ std::optional<double> scalar_of(const Belief& b, Prop p) {
   }
 }
 
+// distance_from(P) (issue 23 §4): how far a belief is from the point p.
+// A plane belief keeps its normal, centroid and area, not its outline
+// (PlaneValue), so its extent is modelled as a rectangle in the plane,
+// centred on the centroid; the distance is to that rectangle, never to the
+// infinite plane. A wall (a plane within tau of vertical, tau the store's
+// combine angle as for `perp gravity`) is taken as seen from the floor up:
+// its rectangle spans heights 0 to twice the centroid's (at least 0.2 m),
+// and its width along the floor is the area over that height. So a point on
+// the floor is measured to the wall's segment on the floor. Another plane
+// (a floor, a table top) is a square of the same area. Lines and cylinders:
+// to their axis; points, corners, cubes, poses: to their position.
+std::optional<double> distance_from(const Belief& b, const Eigen::Vector3d& p, const RevisionConfig& config) {
+  using T = BeliefType;
+  switch (b.type) {
+    case T::Plane: {
+      const PlaneValue v = b.as<PlaneValue>();
+      const Eigen::Vector3d n = v.normal.normalized();
+      const bool wall = std::abs(n.z()) < std::sin(deg(config.combine_angle_deg));
+      Eigen::Vector3d u = Eigen::Vector3d::UnitZ().cross(n);  // along the floor, in the plane
+      if (u.norm() < 1e-9) u = Eigen::Vector3d::UnitX();      // a horizontal plane: any in-plane axis
+      u = (u - u.dot(n) * n).normalized();
+      const Eigen::Vector3d w = n.cross(u);  // the plane's other axis (up, for a wall)
+      const double area = std::max(0.0, v.area_m2);
+      double half_u = 0.5 * std::sqrt(area), half_w = half_u;
+      if (wall) {
+        half_w = std::max(0.1, v.centroid.z());  // seen height 2 * centroid z: from the floor up
+        half_u = area / (4.0 * half_w);
+      }
+      const Eigen::Vector3d d = p - v.centroid;
+      const double along_n = d.dot(n);
+      const double beyond_u = std::max(0.0, std::abs(d.dot(u)) - half_u), beyond_w = std::max(0.0, std::abs(d.dot(w)) - half_w);
+      return std::sqrt(along_n * along_n + beyond_u * beyond_u + beyond_w * beyond_w);
+    }
+    case T::Line: return geom::Line{b.as<LineValue>().point, b.as<LineValue>().direction.normalized()}.distance(p);
+    case T::Cylinder: return geom::Line{b.as<CylinderValue>().axis_point, b.as<CylinderValue>().axis.normalized()}.distance(p);
+    default:
+      if (auto v = vector_of(b, Prop::Position)) return (*v - p).norm();
+      return std::nullopt;  // a plane pair, the innate kinds
+  }
+}
+
 // A constraint resolved once per query: property, operator, target.
 struct Constraint {
   Prop prop = Prop::Uncertainty;
@@ -150,16 +192,34 @@ struct Resolver {
       }
       return out;
     }
+    if (e.kind == K::Value && e.value().text == lang::kNearestTo)
+      return unsupported(e.range, fmt::format("{}() picks one belief of those the rest matches: put it alone in `where` or join it to "
+                                              "the rest with a top-level `and`, not inside `or` or `not` (and only once)",
+                                              lang::kNearestTo));
     if (e.kind == K::Value) return unsupported(e.range, fmt::format("'{}' is not a constraint: write PROPERTY OP TARGET", lang::print(e)));
+    Constraint& c = out.c;
+    c.op = e.op;
+    const lang::Value& rhs = e.rhs();
+    if (e.lhs().kind == lang::Value::Kind::Call && e.lhs().text == "distance_from") {
+      c.prop = Prop::DistanceFrom;
+      if (e.op == "perp" || e.op == "parallel")
+        return unsupported(e.range, fmt::format("'{}' needs a direction property (normal, dir, axis), not 'distance_from'", e.op));
+      auto p = point_argument(e.lhs());
+      if (!p) return p.error();
+      c.vector = *p;
+      auto x = target_number(rhs);
+      if (!x) return x.error();
+      c.number = *x;
+      return out;
+    }
     if (e.lhs().kind != lang::Value::Kind::Name)
       return unsupported(e.range, fmt::format("'{}': the left side must be a property ({})", lang::print(e), known_properties()));
     const auto it = properties().find(e.lhs().text);
     if (it == properties().end())
       return unsupported(e.lhs().range, fmt::format("unknown query property '{}' (known: {})", e.lhs().text, known_properties()));
-    Constraint& c = out.c;
     c.prop = it->second;
-    c.op = e.op;
-    const lang::Value& rhs = e.rhs();
+    if (c.prop == Prop::DistanceFrom)
+      return unsupported(e.lhs().range, fmt::format("'distance_from' is measured from a point: write distance_from((x, y, z) m) {} ...", e.op));
     const bool geometric = e.op == "perp" || e.op == "parallel";
     if (geometric) {
       if (c.prop != Prop::Normal)
@@ -191,6 +251,28 @@ struct Resolver {
     if (!x) return x.error();
     c.number = *x;
     return out;
+  }
+
+  // The point of distance_from(P) or nearest_to(P): (x, y) m (z = 0) or (x, y, z) m.
+  Expected<Eigen::Vector3d> point_argument(const lang::Value& call) const {
+    if (call.items.size() == 1 && call.items.front().kind == lang::Value::Kind::Tuple &&
+        (call.items.front().items.size() == 2 || call.items.front().items.size() == 3)) {
+      const lang::Value& t = call.items.front();
+      const lang::Unit unit = lang::collective_unit(t);
+      Eigen::Vector3d out = Eigen::Vector3d::Zero();
+      bool ok = true;
+      for (std::size_t i = 0; i < t.items.size(); ++i) {
+        const lang::Value& item = t.items[i];
+        auto x = lang::number_si(item, unit);
+        // Lengths, as the compiler checks a declared query (PropertyType::Point): (1, 2) m, (1 m, 20 cm).
+        ok = ok && item.kind == lang::Value::Kind::Number && units::is_length(item.unit != lang::Unit::None ? item.unit : unit) &&
+             x.has_value() && std::isfinite(*x);
+        if (x) out(static_cast<Eigen::Index>(i)) = *x;
+      }
+      if (ok) return out;
+    }
+    return unsupported(call.range, fmt::format("{}() takes one point of lengths, like {}((1, 2, 0) m), not '{}'", call.text, call.text,
+                                               lang::print(call)));
   }
 
   Expected<double> target_number(const lang::Value& v) const {
@@ -251,6 +333,17 @@ bool holds(const Condition& c, const Belief& b, const RevisionConfig& config) {
     const double cosine = std::abs(v->normalized().dot(k.vector));
     return k.op == "perp" ? cosine < std::sin(tau) : cosine > std::cos(tau);
   }
+  if (k.prop == Prop::DistanceFrom) {
+    const auto x = distance_from(b, k.vector, config);
+    if (!x) return false;
+    if (k.op == "<") return *x < k.number;
+    if (k.op == "<=") return *x <= k.number;
+    if (k.op == ">") return *x > k.number;
+    if (k.op == ">=") return *x >= k.number;
+    if (k.op == "==") return std::abs(*x - k.number) < 1e-9 + 1e-6 * std::abs(k.number);
+    if (k.op == "!=") return *x != k.number;
+    return false;
+  }
   if (k.prop == Prop::Position) {
     const auto v = vector_of(b, Prop::Position);
     if (!v) return false;
@@ -277,6 +370,20 @@ bool is_identifier(std::string_view t) {
   if (t.size() >= 2 && t[0] == 'Z' && std::all_of(t.begin() + 1, t.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)); }))
     return false;
   return true;
+}
+
+// "NAME where REST" (a registered query narrowed): NAME and REST; none for
+// any other text (a WP pattern, with or without where, or a bare name).
+std::optional<std::pair<std::string, std::string>> named_where(const std::string& text) {
+  std::size_t end = 0;
+  while (end < text.size() && (std::isalnum(static_cast<unsigned char>(text[end])) || text[end] == '_')) ++end;
+  if (end == 0 || !is_identifier(std::string_view(text).substr(0, end))) return std::nullopt;
+  std::size_t at = end;
+  while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+  if (at == end || text.compare(at, 5, "where") != 0) return std::nullopt;
+  const std::size_t after = at + 5;
+  if (after < text.size() && !std::isspace(static_cast<unsigned char>(text[after])) && text[after] != '(') return std::nullopt;
+  return std::make_pair(text.substr(0, end), text.substr(after));
 }
 
 std::string trim(std::string_view t) {
@@ -365,7 +472,29 @@ Expected<QueryResult> run_query(const Source& s, std::string_view raw, std::size
   const lang::Expr* where = nullptr;
   std::string sig;
   std::shared_ptr<const ParsedQuery> parsed;
-  if (is_identifier(text)) {
+  lang::Expr narrowed;  // NAME where REST: the named query's where and REST
+  if (const auto named = named_where(text)) {
+    // A registered query narrowed (issue 23 §4): `walls where distance_from((1, 2) m) < 2 m`.
+    const NamedQuery* q = s.named_query(named->first);
+    if (!q) {
+      const auto names = s.query_names();
+      return Error{ErrorCode::NotFound, fmt::format("no query named '{}' (registered: {})", named->first,
+                                                    names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", ")))};
+    }
+    auto p = parse_cached("e where " + named->second);  // the pattern is the named query's: only REST's where is used
+    if (!p) return p.error();
+    parsed = std::move(*p);
+    pattern = &q->wp;
+    sig = signature_of(*pattern);
+    if (q->has_where) {
+      narrowed.kind = lang::Expr::Kind::And;
+      narrowed.args = {q->where, *parsed->where};
+      narrowed.range = parsed->where->range;
+      where = &narrowed;
+    } else {
+      where = parsed->where;
+    }
+  } else if (is_identifier(text)) {
     const NamedQuery* q = s.named_query(text);
     if (!q) {
       const auto names = s.query_names();
@@ -390,14 +519,62 @@ Expected<QueryResult> run_query(const Source& s, std::string_view raw, std::size
     });
     return out;
   }
-  auto condition = Resolver{s}.resolve(*where);
-  if (!condition) return condition.error();
+  // nearest_to(P) (issue 23 §4): alone, or a conjunct of the top-level `and`.
+  std::vector<const lang::Expr*> conjuncts;
+  const std::function<void(const lang::Expr&)> flatten = [&](const lang::Expr& e) {
+    if (e.kind == lang::Expr::Kind::And)
+      for (const auto& a : e.args) flatten(a);
+    else
+      conjuncts.push_back(&e);
+  };
+  flatten(*where);
+  const lang::Value* nearest = nullptr;
+  std::vector<const lang::Expr*> rest;
+  for (const lang::Expr* e : conjuncts) {
+    if (e->kind == lang::Expr::Kind::Value && e->value().text == lang::kNearestTo) {
+      if (nearest)
+        return Error{ErrorCode::Unsupported, fmt::format("a query picks one nearest belief: one {}() in its where", lang::kNearestTo),
+                     lang::to_location(e->range)};
+      nearest = &e->value();
+    } else {
+      rest.push_back(e);
+    }
+  }
+  const Resolver resolver{s};
+  Condition condition;
+  condition.kind = lang::Expr::Kind::And;  // of no conjuncts: true
+  for (const lang::Expr* e : rest) {
+    auto c = resolver.resolve(*e);
+    if (!c) return c.error();
+    condition.args.push_back(std::move(*c));
+  }
+  if (!nearest) {
+    s.scan(&sig, [&](const Belief& b) {
+      if (!holds(condition, b, s.config())) return true;
+      ++out.total_matches;
+      if (room()) out.matches.push_back(b);
+      return true;
+    });
+    return out;
+  }
+  auto from = resolver.point_argument(*nearest);
+  if (!from) return from.error();
+  // Of the matches, the least distance_from(P); the lower id on a tie (the scan is by id).
+  const Belief* best = nullptr;
+  double best_m = std::numeric_limits<double>::infinity();
   s.scan(&sig, [&](const Belief& b) {
-    if (!holds(*condition, b, s.config())) return true;
-    ++out.total_matches;
-    if (room()) out.matches.push_back(b);
+    if (!holds(condition, b, s.config())) return true;
+    const auto d = distance_from(b, *from, s.config());
+    if (d && *d < best_m) {
+      best_m = *d;
+      best = &b;  // the sources' beliefs outlive the scan
+    }
     return true;
   });
+  if (best) {
+    out.total_matches = 1;
+    if (room()) out.matches.push_back(*best);
+  }
   return out;
 }
 

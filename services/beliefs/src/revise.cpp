@@ -589,6 +589,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   // The correction moves the odometry frame, so the next motion update
   // predicts from the corrected pose.
   bool lost_here = false, revise_wps = true;
+  Eigen::Matrix3d placing_covariance = Eigen::Matrix3d::Zero();  // the pose's that places this frame's landmarks (localized frames)
   if (localized) {
     s.state.world_T_odom = localized->world_T_robot * o.odom_T_robot.inverse();
     Eigen::Matrix3d covariance = localized->covariance;
@@ -614,6 +615,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     // A lost robot's frames cannot be placed: nothing goes into the map.
     revise_wps = !s.lost(covariance);
     s.set_pose(localized->world_T_robot, covariance);
+    placing_covariance = covariance;
   }
   // The robot pose belief follows a correction at once, not at the next
   // motion update: the plans' next decision reads where the robot is
@@ -630,16 +632,37 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   const Frame frame = world_T_robot ? Frame::World : Frame::Robot;
   const Eigen::Isometry3d T = world_T_robot.value_or(o.has_odometry ? odom_T_placed : Eigen::Isometry3d::Identity());
   // §5.3.2.2-3: the frame's floor points and boundary into the floor map.
-  if (frame == Frame::World && revise_wps && !o.wps.floor_scan.empty()) s.floor_map.integrate(T, o.wps.floor_scan);
+  if (frame == Frame::World && revise_wps && !o.wps.floor_scan.empty()) s.state.floor_map.integrate(T, o.wps.floor_scan);
   const auto& w = o.wps;
   std::vector<BeliefId> plane_ids(w.planes.size());
   std::set<BeliefId> changed;
+  // §5.4: a landmark placed by a pose is as uncertain as the pose too (to
+  // first order): the map's walls then weigh the frames that placed them
+  // by how well the robot knew where it was, and gate the frames that
+  // localize against them by the same.
+  const Eigen::Vector2d placed_at = T.translation().head<2>();
+  auto plane_pose_variance = [&](const geom::Plane& p, double& var_d, double& var_n) {
+    const Eigen::Vector2d n(p.normal.x(), p.normal.y());
+    // d = n·x: a move δt shifts it by n·δt, a turn δψ about the robot by (Jn)·t δψ.
+    const Eigen::Vector3d j(n.x(), n.y(), -n.y() * placed_at.x() + n.x() * placed_at.y());
+    var_d = j.dot(placing_covariance * j);
+    var_n = n.squaredNorm() * placing_covariance(2, 2);
+  };
+  auto point_pose_variance = [&](const Eigen::Vector3d& world_xyz) {
+    const double lever = (world_xyz.head<2>() - placed_at).norm();
+    return 0.5 * (placing_covariance(0, 0) + placing_covariance(1, 1)) + lever * lever * placing_covariance(2, 2);
+  };
   for (std::size_t i = 0; revise_wps && i < w.planes.size(); ++i) {
     wp::Plane p = w.planes[i];
     static_cast<geom::Plane&>(p) = p.transformed(T);
     p.centroid = T * p.centroid;
+    const double sigma_d = std::max(p.rms_m, s.config.min_sigma_m);
+    const double sigma_n = std::max(sigma_d / std::max(std::sqrt(p.area_m2), 0.1), s.config.min_sigma_rad);  // a fit's normal error: its RMS over its extent
+    double var_d = 0, var_n = 0;
+    if (frame == Frame::World) plane_pose_variance(p, var_d, var_n);
     // Re-expressed already: the belief each plane went into, found again.
-    plane_ids[i] = already_revised ? s.match_plane(p.normal, p.offset_m, frame) : s.revise_plane(p, frame, o.seq, s.robot_id);
+    plane_ids[i] = already_revised ? s.match_plane(p.normal, p.offset_m, frame)
+                                   : s.revise_plane(p, std::sqrt(sigma_d * sigma_d + var_d), std::sqrt(sigma_n * sigma_n + var_n), frame, o.seq, s.robot_id);
     if (plane_ids[i] != 0) changed.insert(plane_ids[i]);
   }
   if (!already_revised && revise_wps) {
@@ -650,15 +673,18 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
       if (p.plane_a >= 0 && p.plane_b >= 0 && p.plane_c >= 0)
         kind = classify({&w.planes[static_cast<std::size_t>(p.plane_a)], &w.planes[static_cast<std::size_t>(p.plane_b)],
                          &w.planes[static_cast<std::size_t>(p.plane_c)]});
-      s.revise_point(T * p.position, std::max(p.uncertainty, s.config.min_sigma_m), kind, frame, o.seq, s.robot_id);
+      const Eigen::Vector3d at = T * p.position;
+      const double sigma = std::max(p.uncertainty, s.config.min_sigma_m);
+      s.revise_point(at, std::sqrt(sigma * sigma + (frame == Frame::World ? point_pose_variance(at) : 0.0)), kind, frame, o.seq, s.robot_id);
     }
     for (const auto& cy : w.cylinders) {
       wp::Cylinder c = cy;
       c.axis_point = T * cy.axis_point;
       c.axis = (T.linear() * cy.axis).normalized();
-      const double sigma_m = std::max(c.rms_m, s.config.min_sigma_m);
+      const double fit_m = std::max(c.rms_m, s.config.min_sigma_m);
       // An axis fit's direction error is about its radial RMS over its length.
-      const double sigma_rad = std::max(sigma_m / std::max(c.length_m, 0.1), s.config.min_sigma_rad);
+      const double sigma_rad = std::max(fit_m / std::max(c.length_m, 0.1), s.config.min_sigma_rad);
+      const double sigma_m = std::sqrt(fit_m * fit_m + (frame == Frame::World ? point_pose_variance(c.axis_point) : 0.0));
       s.revise_cylinder(c, sigma_m, sigma_rad, frame, o.seq, s.robot_id);
     }
   }

@@ -206,8 +206,8 @@ FrameReport BeliefStore::Impl::finish(std::uint64_t seq, std::size_t wps_in) {
   }
   changes.clear();
   r.world_frame_known = state.world_frame_known;
-  r.floor_free_m2 = floor_map.free_area_m2();
-  r.floor_boundary_m = floor_map.boundary_length_m();
+  r.floor_free_m2 = state.floor_map.free_area_m2();
+  r.floor_boundary_m = state.floor_map.boundary_length_m();
   r.belief_count = beliefs.size();
   return r;
 }

@@ -104,7 +104,7 @@ struct BeliefStore::Impl {
   std::unordered_map<BeliefId, std::set<BeliefId>> combos_of;
 
   std::map<std::string, NamedQuery> queries;
-  mapping::FloorMap floor_map;  // §5.3: in the world frame
+  // The floor map (§5.3, in the world frame) is state.floor_map: persisted and restored with the state.
   // The last frame's world frame when adopt_world_frame_on_sight is off.
   std::optional<Observation> pending_world_frame;
   std::optional<Eigen::Isometry3d> pending_placement;  // where its WPs were placed in the odometry frame

@@ -32,9 +32,23 @@ struct SkillContext {
     // next points, each in -180..180°.
     double turned_rad = 0.0;
     std::optional<NextPoint> next;
+    bool lap_closed = false;  // near_start() held once
+    bool lap_given_up = false;  // ... because the lap was given up (FloorMappingConfig::give_up_turn_rad)
+    // After the lap: the floor map of every frame at its localized pose (the
+    // store keeps the same one; this is the executor's view of it, as
+    // BeliefView is of the beliefs), the views taken and what they counted.
+    mapping::FloorMap floor_map;
+    TriedCells tried;
+    std::size_t views = 0;
+    std::optional<NextPoint> view;  // unmapped_floor()'s, for next_view()
+    bool mapped = false;            // floor_mapped()
   };
   Mapping mapping;
 };
+
+// A take_data's frame into the floor mapping's map at the pose belief (once
+// the world frame is known and the robot is not lost).
+void observe_floor(SkillContext& context, const CycleResult& result);
 
 // Binds every standard skill (standard_skills.hpp) to its implementation
 // over `context`; a skill without one does not compile.

@@ -699,7 +699,7 @@ struct Executor::Impl {
     }
     if (command.kind == Command::Kind::TakeData) report.match = match(*result);
     report.result = *result;
-    if (command.kind == Command::Kind::TakeData) context.percept = result->percept;
+    if (command.kind == Command::Kind::TakeData) context.percept = result->percept, observe_floor(context, *result);
     if (command.kind == Command::Kind::Translate) context.last_bumped = result->bumped;
     if (command.kind == Command::Kind::Rotate) context.last_bumped = false;
     if (reactive) context.last_bumped = false;

@@ -686,6 +686,9 @@ WPCA_SKILL("next_point") {
       // The first trace starts at the edge nearest the world origin (§5.3.2.4).
       auto next = find_next_point(c.percept->floor_scan, world_T_robot, m.points == 0 ? Eigen::Vector2d::Zero() : m.last, mapping_config(c.config));
       if (!next) return next.error();
+      if (m.points > 0 && (next->point - m.last).norm() < mapping_config(c.config).min_progress_m)
+        return Error{ErrorCode::NotFound, fmt::format("next_point(): the boundary beyond ({:.2f}, {:.2f}) is out of view (the trace ends {:.2f} m on)",
+                                                      m.last.x(), m.last.y(), (next->point - m.last).norm())};
       const Eigen::Vector2d robot = world_T_robot.translation().head<2>();
       const Eigen::Vector2d along = next->point - next->from;
       if (m.points == 0) {
@@ -756,12 +759,68 @@ WPCA_SKILL("next_heading") {
 WPCA_SKILL("near_start") {
   static auto make(SkillContext& c) {
     return [&c]() {
-      const FloorMappingConfig m;
-      const auto& s = c.mapping;
+      const FloorMappingConfig m = mapping_config(c.config);
+      auto& s = c.mapping;
       // A lap: back near the first next point with the boundary turned once round.
-      return s.points >= m.min_points && s.travelled_m >= m.min_travel_m && s.turned_rad <= -m.lap_turn_rad &&
-             (s.last - s.first).norm() <= m.near_start_m;
+      if (s.lap_closed) return true;
+      s.lap_closed = s.points >= m.min_points && s.travelled_m >= m.min_travel_m && s.turned_rad <= -m.lap_turn_rad &&
+                     (s.last - s.first).norm() <= m.near_start_m;
+      if (s.lap_closed) {
+        c.notes.push_back(fmt::format("floor mapping: the lap is closed: next point {} is {:.2f} m from the first after {:.1f} m", s.points,
+                                      (s.last - s.first).norm(), s.travelled_m));
+      } else if (s.points >= m.give_up_points || s.turned_rad <= -m.give_up_turn_rad) {
+        s.lap_closed = s.lap_given_up = true;
+        c.notes.push_back(fmt::format("floor mapping: the lap is given up after {} next points and {:.0f} deg of boundary without coming back near the "
+                                      "first (an island?); views of the floor not mapped yet follow",
+                                      s.points, s.turned_rad * 180 / M_PI));
+      }
+      return s.lap_closed;
     };
+  }
+};
+WPCA_SKILL("unmapped_floor") {
+  static auto make(SkillContext& c) {
+    return [&c]() {
+      const FloorMappingConfig m = mapping_config(c.config);
+      auto& s = c.mapping;
+      s.view.reset();
+      if (!s.lap_closed || s.mapped) return false;
+      if (s.views >= m.max_views) {
+        c.notes.push_back(fmt::format("floor mapping: {} views after the lap; done", s.views));
+        s.mapped = true;
+        return false;
+      }
+      auto view = find_next_view(s.floor_map, robot_T_store(c).inverse(), s.tried, m);
+      if (!view) {
+        c.notes.push_back(fmt::format("floor mapping: {} after {} view(s) after the lap; done", view.error().message, s.views));
+        s.mapped = true;
+        return false;
+      }
+      s.view = *view;
+      return true;
+    };
+  }
+};
+WPCA_SKILL("next_view") {
+  static auto make(SkillContext& c) {
+    return [&c]() -> Expected<Action> {
+      auto& s = c.mapping;
+      if (!s.view) return Error{ErrorCode::NotFound, "next_view(): no view chosen (guard it with unmapped_floor())"};
+      const FloorMappingConfig m = mapping_config(c.config);
+      for (auto k : view_cells(s.floor_map, *s.view, m)) s.tried.insert(k);
+      ++s.views;
+      c.notes.push_back(fmt::format("view {} after the lap: stand at ({:.2f}, {:.2f}), look at {:.0f} deg: {:.2f} m2 of unmapped floor in view", s.views,
+                                    s.view->stand.x(), s.view->stand.y(), s.view->face_yaw_rad * 180 / M_PI,
+                                    static_cast<double>(s.view->traced) * s.floor_map.cell_m() * s.floor_map.cell_m()));
+      s.next = *s.view;
+      s.view.reset();
+      return Action{};
+    };
+  }
+};
+WPCA_SKILL("floor_mapped") {
+  static auto make(SkillContext& c) {
+    return [&c]() { return c.mapping.mapped; };
   }
 };
 #undef WPCA_SKILL
@@ -772,6 +831,12 @@ Expected<std::monostate> bind_one(lang::SkillRegistry& registry, SkillContext& c
 }
 
 }  // namespace
+
+void observe_floor(SkillContext& context, const CycleResult& result) {
+  if (!result.percept || result.lost || !result.world_frame_known || !context.beliefs || !context.beliefs->world_frame_known()) return;
+  if (result.percept->floor_scan.empty()) return;
+  context.mapping.floor_map.integrate(robot_T_store(context).inverse(), result.percept->floor_scan);
+}
 
 Expected<std::monostate> bind_standard_skills(lang::SkillRegistry& registry, SkillContext& context) {
   Expected<std::monostate> result = std::monostate{};

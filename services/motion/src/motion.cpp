@@ -118,8 +118,19 @@ Expected<MotionOutcome> MotionService::execute(const Control& control) {
   Control happened = control;  // what odometry integrates: the request, as compensation intends
   if (rotate) {
     const double wanted_deg = control.value / kDegToRad;
-    out.sent_deg = config_.compensate ? compensate_rotation_deg(wanted_deg, config_.model) : wanted_deg;
-    out.report = base_->rotate_deg(out.sent_deg);
+    const int turns = config_.max_turn_deg > 0 ? std::max(1, static_cast<int>(std::ceil(std::abs(wanted_deg) / config_.max_turn_deg - 1e-9))) : 1;
+    Control turn = control;
+    turn.value = control.value / turns;
+    for (int i = 0; i < turns; ++i) {
+      const double step_deg = wanted_deg / turns;
+      const double sent = config_.compensate ? compensate_rotation_deg(step_deg, config_.model) : step_deg;
+      const BaseReport r = base_->rotate_deg(sent);
+      out.sent_deg += sent;
+      out.report.bumped = out.report.bumped || r.bumped;
+      out.report.executed_deg += r.executed_deg;
+      if (i + 1 < turns) odometry_ = update_pose(odometry_, turn, config_.model);
+    }
+    happened = turn;  // the last turn; the others are integrated above
     out.executed_rad = out.report.executed_deg * kDegToRad;
   } else {
     out.sent_m = config_.compensate ? compensate_translation_m(control.value, config_.model) : control.value;

@@ -280,6 +280,9 @@ Expected<std::unique_ptr<BeliefsNode>> BeliefsNode::start(const NodeOptions& opt
     // Every committed belief comes back; an empty db gets the innate ones.
     auto loaded = impl->db->load();
     if (!loaded) return loaded.error();
+    // A damaged floor map is damaged state like any other: resuming without
+    // it would map the floor again over beliefs that say it was mapped.
+    if (loaded->floor_map_error) return *loaded->floor_map_error;
     if (!loaded->beliefs.empty()) {
       if (auto ok = impl->store->restore(std::move(loaded->beliefs), loaded->state, std::move(loaded->adopted)); !ok) return ok.error();
       resumed = loaded->last_frame;

@@ -16,11 +16,19 @@ struct QueryProperty {
     Number,     // ... and a plain number
     Point,      // == / != a point (within the store's point match distance)
     CornerKind, // == / != concave, convex or unknown
+    // Called with a point, compared with < <= > >= == != and a length:
+    // distance_from((x, y, z) m) <= 2 m (issue 23 §4).
+    PointDistance,
   };
   std::string_view name;
   Type type;
   std::string_view doc;
 };
+
+// Besides the properties, `where` may hold one `nearest_to(POINT)` (alone or
+// a conjunct of its top-level `and`): of the beliefs the rest matches, the
+// one whose distance_from(POINT) is least (issue 23 §4).
+inline constexpr std::string_view kNearestTo = "nearest_to";
 
 [[nodiscard]] const std::vector<QueryProperty>& query_properties();
 [[nodiscard]] const QueryProperty* find_query_property(std::string_view name);

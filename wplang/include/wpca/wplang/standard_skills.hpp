@@ -113,7 +113,13 @@ inline constexpr std::tuple kStandardSkills{
     Def<Angle()>{"next_heading", {},
                 "the heading at p2 that faces the next point, square to the boundary (θ2 of Eq. 5.5)"},
     Def<bool()>{"near_start", {},
-                "the next point is back near the first one after a lap (§5.3.8): the floor is mapped"}
+                "the next point is back near the first one after a lap (§5.3.8), or the lap is given up (3 turns or 80 next points without: an island); once true it stays true"},
+    Def<bool()>{"unmapped_floor", {},
+                "after the lap: a view in straight reach shows floor the map does not know yet (behind furniture, the middle of a hall); false when none is worth a look (or 40 were taken)"},
+    Def<Action()>{"next_view", {},
+                "choose that view: next_x, next_y and next_heading become where to stand and which way to look; fails if there is none"},
+    Def<bool()>{"floor_mapped", {},
+                "the lap is closed and unmapped_floor() found no view left: the floor is mapped"}
 };
 
 inline constexpr std::size_t kStandardSkillCount = std::tuple_size_v<decltype(kStandardSkills)>;

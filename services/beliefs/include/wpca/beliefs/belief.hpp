@@ -13,6 +13,7 @@
 
 #include "wpca/beliefs/belief_values.hpp"
 #include "wpca/core/geometry.hpp"
+#include "wpca/mapping/floor_map.hpp"
 
 namespace wpca::beliefs {
 
@@ -159,10 +160,14 @@ struct StoreState {
   Eigen::Matrix3d odom_covariance = Eigen::Matrix3d::Zero();
   std::uint32_t unmatched_frames = 0;
   std::uint64_t unmatched_since_seq = 0;
+  // The floor map (thesis §5.3, BeliefStore::floor_map), in the beliefs'
+  // world frame: BeliefDb keeps it in its floor_map table (schema 7), written
+  // by a commit only when it changed since the last one.
+  mapping::FloorMap floor_map{};
   bool operator==(const StoreState& o) const {
     return next_id == o.next_id && has_last_seq == o.has_last_seq && last_seq == o.last_seq && world_frame_known == o.world_frame_known &&
            world_T_odom.matrix() == o.world_T_odom.matrix() && odom_covariance == o.odom_covariance && unmatched_frames == o.unmatched_frames &&
-           unmatched_since_seq == o.unmatched_since_seq;
+           unmatched_since_seq == o.unmatched_since_seq && floor_map == o.floor_map;
   }
 };
 

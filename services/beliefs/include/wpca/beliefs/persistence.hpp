@@ -75,6 +75,12 @@ struct Loaded {
   StoreState state;
   std::optional<FrameRecord> last_frame;  // the last commit's record; none in a new store
   std::vector<AdoptedRecord> adopted;     // the adoption ledger, by (source robot, source id)
+  // Schema 7: a floor map blob that FloorMap::deserialise refuses (damaged
+  // on disk) leaves state.floor_map empty and says here what is wrong, naming
+  // the file; everything else is loaded. A store that resumes from this must
+  // refuse (BeliefsNode::start does), as for any other damaged state; a reader
+  // (`wpca beliefs --db`) shows the beliefs and warns.
+  std::optional<Error> floor_map_error;
 };
 
 struct JsonOptions {
@@ -89,10 +95,12 @@ class BeliefDb {
   // 2: provenance of adopted beliefs and the adoption ledger; 3: the CYLINDER
   // belief type (the beliefs' type CHECK); 4: the belief_types table (the
   // types by their IDL names, with their value sizes); 5: contributors; 6:
-  // the state's localization (the pose filter's memory). An older file is
+  // the state's localization (the pose filter's memory); 7: the floor map
+  // (table floor_map, one FloorMap::serialise() blob). An older file is
   // migrated on open (1 -> 2: ALTER TABLE ADD COLUMN with defaults; 2 -> 3:
-  // the beliefs table rebuilt; 3 -> 4: belief_types created, rows untouched).
-  static constexpr int kSchemaVersion = 6;
+  // the beliefs table rebuilt; 3 -> 4: belief_types created, rows untouched;
+  // 6 -> 7: floor_map created empty, rows untouched).
+  static constexpr int kSchemaVersion = 7;
 
   // Creates the file (and its tables) or opens an existing belief store of
   // `robot_id`. ":memory:" gives a private in-memory store. Refuses a file

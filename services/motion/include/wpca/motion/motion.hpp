@@ -87,6 +87,10 @@ class SimBase final : public Base {
 struct MotionConfig {
   MotionModel model;
   bool compensate = true;  // false: send commands as requested (to measure the bias)
+  // A rotation beyond this is sent as equal turns of at most this much: in
+  // Table 3.1 (§3.6.8.1) a 180° turn errs with 6.6-23.4 deg² of variance, two
+  // 90° turns with 2 x 0.46-0.86. 0: every rotation in one turn.
+  double max_turn_deg = 90.0;
 };
 
 // The result of one motion: what was asked, what was sent, what happened,
