@@ -153,16 +153,19 @@ TEST(Act, ReportsRotationsInRadiansAndTranslationsInMetres) {
 TEST(Algorithm9, TranslationMovesAlongRobotPlusY) {
   const MotionModel model;
   const PoseEstimate a = update_pose({}, {Control::Kind::Translate, 1.0}, model);
-  EXPECT_NEAR(a.x_m, 0.0, 1e-12);
+  // Forward along +Y, and the expected drift (not compensated) to the robot's +X.
+  EXPECT_NEAR(a.x_m, model.drift_per_m, 1e-12);
   EXPECT_NEAR(a.y_m, 1.0, 1e-12);
   EXPECT_NEAR(a.yaw_rad, 0.0, 1e-12);
   PoseEstimate west;
   west.yaw_rad = M_PI / 2;
   const PoseEstimate b = update_pose(west, {Control::Kind::Translate, 1.0}, model);
   EXPECT_NEAR(b.x_m, -1.0, 1e-12);
-  EXPECT_NEAR(b.y_m, 0.0, 1e-12);
-  // Backwards from yaw 0 goes -Y.
-  EXPECT_NEAR(update_pose({}, {Control::Kind::Translate, -0.5}, model).y_m, -0.5, 1e-12);
+  EXPECT_NEAR(b.y_m, model.drift_per_m, 1e-12);  // facing -X, the robot's +X is world +Y
+  // Backwards from yaw 0 goes -Y, drifting to +X all the same (robot/sim's drive).
+  const PoseEstimate back = update_pose({}, {Control::Kind::Translate, -0.5}, model);
+  EXPECT_NEAR(back.y_m, -0.5, 1e-12);
+  EXPECT_NEAR(back.x_m, 0.5 * model.drift_per_m, 1e-12);
 }
 
 TEST(Algorithm9, RotationTurnsAndWraps) {
@@ -202,8 +205,9 @@ TEST(Algorithm9, TranslationCarriesYawUncertaintyIntoPosition) {
   p.covariance(2, 2) = yaw_var;
   const Eigen::Matrix3d s = update_pose(p, {Control::Kind::Translate, 2.0}, model).covariance;
   // From yaw 0 the heading is +Y: dx/dyaw = -d, and the drift is across (along X).
-  EXPECT_NEAR(s(0, 0), 4.0 * yaw_var + model.drift_variance * 2.0, 1e-15);
-  EXPECT_NEAR(s(1, 1), model.along_variance * 2.0, 1e-15);
+  // Both rates are drawn once per translation, so their variance grows with d².
+  EXPECT_NEAR(s(0, 0), 4.0 * yaw_var + model.drift_variance * 4.0, 1e-15);
+  EXPECT_NEAR(s(1, 1), model.along_variance * 4.0, 1e-15);
   EXPECT_NEAR(s(0, 1), 0.0, 1e-15);
   EXPECT_NEAR(s(0, 2), -2.0 * yaw_var, 1e-15);
   EXPECT_NEAR(s(1, 2), 0.0, 1e-15);
@@ -384,7 +388,8 @@ TEST(MotionService, BumpAdvancesOdometryByTheReportedDistance) {
   EXPECT_LT(out->report.executed_m, 1.0);
   // West by the reported distance, not by 3 m (or the compensated 3.09 m).
   EXPECT_NEAR(out->odometry.x_m, start.x_m - out->report.executed_m, 1e-12);
-  EXPECT_NEAR(out->odometry.y_m, start.y_m, 1e-12);
+  // Facing west the expected drift to the robot's +X is north, by the distance driven.
+  EXPECT_NEAR(out->odometry.y_m, start.y_m + out->report.executed_m * MotionModel{}.drift_per_m, 1e-12);
   const Pose2& truth = drive_of(service).pose();
   EXPECT_NEAR(out->odometry.x_m, truth.x_m, 0.01);
   EXPECT_NEAR(out->odometry.y_m, truth.y_m, 0.05);  // the drift, across the heading

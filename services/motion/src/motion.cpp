@@ -73,15 +73,17 @@ PoseEstimate update_pose(const PoseEstimate& prior, const Control& control, cons
     const double heading = prior.yaw_rad + M_PI / 2.0;
     const Eigen::Vector2d along(std::cos(heading), std::sin(heading));
     const Eigen::Vector2d across(std::sin(heading), -std::cos(heading));  // the robot's +X, where it drifts
-    next.x_m = prior.x_m + d * along.x();
-    next.y_m = prior.y_m + d * along.y();
+    // The drift to +X is not compensated (only Eq. 3.3's shortfall is): its mean is predicted.
+    const double drift_m = std::abs(d) * model.drift_per_m;
+    next.x_m = prior.x_m + d * along.x() + drift_m * across.x();
+    next.y_m = prior.y_m + d * along.y() + drift_m * across.y();
     next.yaw_rad = wrap_rad(prior.yaw_rad);
     g(0, 2) = -d * along.y();  // d x / d yaw
     g(1, 2) = d * along.x();   // d y / d yaw
-    // Eq. 3.3 shortfall along the heading, drift across it; both grow with the distance.
-    const double distance = std::abs(d);
-    r.topLeftCorner<2, 2>() = model.along_variance * distance * along * along.transpose() +
-                              model.drift_variance * distance * across * across.transpose();
+    // Eq. 3.3 shortfall along the heading, drift across it: each a rate per
+    // metre drawn once per translation, so their spread grows with d².
+    const double d2 = d * d;
+    r.topLeftCorner<2, 2>() = model.along_variance * d2 * along * along.transpose() + model.drift_variance * d2 * across * across.transpose();
   }
   const Eigen::Matrix3d sigma = g * prior.covariance * g.transpose() + r;
   next.covariance = 0.5 * (sigma + sigma.transpose());  // keep it exactly symmetric against rounding
