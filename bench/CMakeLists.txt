@@ -83,3 +83,23 @@ target_compile_definitions(segment_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOUR
 set_target_properties(segment_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME bench/segment_smoke COMMAND segment_bench --quick)
 set_tests_properties(bench/segment_smoke PROPERTIES LABELS bench TIMEOUT 300)
+
+# Localization at the stops of the floor-mapping run (issue 23 §3; thesis
+# §5.1-5.2, Tables 5.1-5.4): `wpca run examples/plans/map_floor.wp` over
+# worlds x segmenters x seeds; tables, ATE/RPE as evo prints them, TUM and PNG
+# per run (README). The arithmetic (map_metrics) is tested in tests/bench.
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_executable(map_bench map_bench.cpp map_metrics.cpp)
+target_link_libraries(map_bench PRIVATE CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
+  wpca::warnings)
+target_compile_definitions(map_bench PRIVATE WPCA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(map_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_dependencies(map_bench wpca)  # it runs wpca from beside itself
+# A smoke run (CI): one seed, the lab, the organized segmenter, 80 cycles, on
+# this test's own DDS domain; it checks the program runs and writes its
+# tables (exit 1 only when a run leaves no record), not the accuracy.
+add_test(NAME bench/map_smoke COMMAND map_bench --smoke --domain 222 --out ${CMAKE_BINARY_DIR}/bench-map-smoke)
+set_tests_properties(bench/map_smoke PROPERTIES LABELS bench TIMEOUT 300)

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <optional>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -47,6 +49,8 @@ struct Scene {
   std::vector<Segment> walls;  // vertical PLANE beliefs
   std::vector<Vector2d> corner_beliefs, point_beliefs;
   std::optional<Axes> world_frame;
+  std::vector<std::pair<Vector2d, Ellipse>> ellipses;  // centre, 2-sigma ellipse (simulator frame), scaled
+  double ellipse_scale = 1.0;
 };
 
 bool finite(const Vector2d& p) { return p.allFinite(); }
@@ -121,6 +125,17 @@ Scene scene_of(const BirdsEye& in) {
   add_beliefs(in, s);
   s.truth = track_of(in.truth, Eigen::Isometry3d::Identity(), false);
   s.estimated = track_of(in.estimated, in.sim_T_world, true);
+  // The ellipses through sim_T_world's rotation about z: C_sim = R C R^T.
+  const Eigen::Matrix2d r = in.sim_T_world.linear().topLeftCorner<2, 2>();
+  for (const auto& c : in.covariances) {
+    const Vector2d at = floor_of(in.sim_T_world * Vector3d(c.xy_m.x(), c.xy_m.y(), 0.0));
+    if (auto e = sigma_ellipse(r * c.covariance * r.transpose()); e && finite(at) && in.ellipse_scale > 0 && std::isfinite(in.ellipse_scale)) {
+      e->major_m *= in.ellipse_scale;
+      e->minor_m *= in.ellipse_scale;
+      s.ellipses.emplace_back(at, *e);
+    }
+  }
+  s.ellipse_scale = in.ellipse_scale;
   if (in.world_frame_known) {
     const Vector2d o = floor_of(in.sim_T_world.translation());
     const Vector2d x = floor_of(in.sim_T_world.linear() * Vector3d::UnitX()), y = floor_of(in.sim_T_world.linear() * Vector3d::UnitY());
@@ -169,7 +184,7 @@ constexpr int kShift = 4;  // sub-pixel bits for OpenCV's drawing
 // BGR.
 const cv::Scalar kBackground(255, 255, 255), kGrid(232, 232, 232), kGridText(150, 150, 150), kMap(120, 120, 120), kObstacleFill(215, 215, 215),
     kTruth(0, 170, 0), kEstimate(210, 90, 20), kWall(0, 0, 220), kCornerBelief(0, 140, 255), kPointBelief(200, 0, 200), kAxisX(0, 0, 255),
-    kAxisY(0, 190, 0), kRoomCorner(0, 0, 0), kText(30, 30, 30);
+    kAxisY(0, 190, 0), kRoomCorner(0, 0, 0), kText(30, 30, 30), kEllipse(160, 40, 120);
 
 struct Painter {
   cv::Mat image;
@@ -244,6 +259,8 @@ void draw_legend(Painter& p, const Scene& s) {
   if (!s.room_corners.empty()) entries.push_back({"room corners (true)", kRoomCorner, Entry::Cross});
   if (!s.truth.points.empty()) entries.push_back({"true trajectory", kTruth, Entry::Line});
   if (!s.estimated.points.empty()) entries.push_back({"estimated trajectory", kEstimate, Entry::Line});
+  const std::string ellipse_label = s.ellipse_scale == 1.0 ? std::string("2-sigma ellipses") : fmt::format("2-sigma ellipses x{:g}", s.ellipse_scale);
+  if (!s.ellipses.empty()) entries.push_back({ellipse_label.c_str(), kEllipse, Entry::Line});
   if (!s.walls.empty()) entries.push_back({"estimated walls", kWall, Entry::Line});
   if (!s.corner_beliefs.empty()) entries.push_back({"corner beliefs", kCornerBelief, Entry::Dot});
   if (!s.point_beliefs.empty()) entries.push_back({"point beliefs", kPointBelief, Entry::Dot});
@@ -284,6 +301,13 @@ void draw_scene(Painter& p, const Scene& s, const std::string& title) {
   p.polyline(s.truth.points, false, kTruth, 2);
   p.polyline(s.estimated.points, false, kEstimate, 2);
   for (const auto& t : s.estimated.ticks) p.line(t.a, t.b, kEstimate, 1);
+  for (const auto& [c, e] : s.ellipses) {
+    // At least a pixel across: a few millimetres still show where they are.
+    const double a_px = std::max(e.major_m * p.layout.px_per_m, 1.0), b_px = std::max(e.minor_m * p.layout.px_per_m, 1.0);
+    const cv::Size axes(static_cast<int>(std::lround(a_px * (1 << kShift))), static_cast<int>(std::lround(b_px * (1 << kShift))));
+    // The image's y points down: an angle from +x counter-clockwise on the floor is clockwise on screen.
+    cv::ellipse(p.image, p.at(c), axes, -e.angle_rad * 180 / M_PI, 0, 360, kEllipse, 2, cv::LINE_AA, kShift);
+  }
   for (const auto& w : s.walls) p.line(w.a, w.b, kWall, 3);
   for (const auto& c : s.corner_beliefs) p.circle(c, 5, kCornerBelief, cv::FILLED);
   for (const auto& q : s.point_beliefs) p.circle(q, 3, kPointBelief, cv::FILLED);
@@ -316,6 +340,52 @@ Expected<Layout> layout_of(const Scene& s) {
 }
 
 }  // namespace
+
+TrueWorldFrame true_world_frame(const robot::sim::World& world, const Eigen::Isometry3d& sim_T_world) {
+  TrueWorldFrame f;
+  f.sim_T_true = sim_T_world;
+  f.source = "sim_T_world (no true room corner within 0.5 m and 45 deg of the adopted one)";
+  const Vector3d o = sim_T_world.translation();
+  const auto corners = world.room_corners();
+  const robot::sim::RoomCorner* nearest = nullptr;
+  for (const auto& k : corners)
+    if (!nearest || (k.position - o).head<2>().norm() < (nearest->position - o).head<2>().norm()) nearest = &k;
+  if (!nearest) return f;
+  Eigen::Matrix3d r;
+  r.col(0) = nearest->x_axis;
+  r.col(1) = nearest->y_axis;
+  r.col(2) = Vector3d::UnitZ();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = svd.matrixU() * svd.matrixV().transpose();  // = R (RᵀR)^-1/2 (Eq. 3.2)
+  t.translation() = nearest->position;
+  const double offset = (t.translation() - o).norm();
+  const double angle = std::abs(Eigen::AngleAxisd(t.linear().transpose() * sim_T_world.linear()).angle()) * 180 / M_PI;
+  if (!(offset <= 0.5) || !(angle <= 45)) return f;
+  f.sim_T_true = t;
+  f.at_true_corner = true;
+  f.source = fmt::format("the true room corner ({:.2f}, {:.2f}) nearest the adopted origin", nearest->position.x(), nearest->position.y());
+  f.offset_m = offset;
+  f.angle_deg = angle;
+  return f;
+}
+
+std::optional<Ellipse> sigma_ellipse(const Eigen::Matrix2d& covariance, double sigmas) {
+  const Eigen::Matrix2d& c = covariance;
+  if (!c.allFinite() || std::abs(c(0, 1) - c(1, 0)) > 1e-9 * std::max(1.0, c.cwiseAbs().maxCoeff()) || !(sigmas > 0)) return std::nullopt;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(c);
+  if (eig.info() != Eigen::Success) return std::nullopt;
+  const Eigen::Vector2d l = eig.eigenvalues();  // ascending
+  if (l(0) < -1e-12) return std::nullopt;
+  Ellipse e;
+  e.major_m = sigmas * std::sqrt(std::max(l(1), 0.0));
+  e.minor_m = sigmas * std::sqrt(std::max(l(0), 0.0));
+  const Eigen::Vector2d v = eig.eigenvectors().col(1);
+  e.angle_rad = std::atan2(v.y(), v.x());
+  if (e.angle_rad > M_PI / 2) e.angle_rad -= M_PI;  // an axis, not a direction: (-90°, 90°]
+  if (e.angle_rad <= -M_PI / 2) e.angle_rad += M_PI;
+  return e;
+}
 
 std::string tum_trajectory(const std::vector<Stamped>& poses, const std::string& comment) {
   std::string out = comment.empty() ? "#\n" : fmt::format("# {}\n", one_line(comment));

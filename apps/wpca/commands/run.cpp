@@ -61,6 +61,9 @@ struct RunOptions {
   std::string join;
   // Floor mapping (thesis §5.3.9): software walls, "x1,y1,x2,y2" in the world frame (m).
   std::vector<std::string> virtual_walls;
+  // Plane segmentation (thesis §3.6.3): "organized" (pixel-based, Tables
+  // 5.3-5.4) or "ransac" (Tables 5.1-5.2); --resume keeps the saved run's.
+  std::string segmenter = perception::PerceptionConfig{}.segmenter;
 };
 
 // "x1,y1,x2,y2" (metres): a virtual wall; an Error names what is wrong.
@@ -158,6 +161,7 @@ struct SavedRun {
   std::optional<Eigen::Isometry3d> sim_T_world;
   std::vector<std::string> plans_done;
   std::string robot_id, join;  // --robot-id (the program's robot when not given) and --join
+  std::string segmenter;       // --segmenter (empty in older files: the default)
 };
 
 nlohmann::json to_json(const SavedRun& r) {
@@ -180,7 +184,8 @@ nlohmann::json to_json(const SavedRun& r) {
                    {"why", r.why},
                    {"plans_done", r.plans_done},
                    {"robot_id", r.robot_id},
-                   {"join", r.join}};
+                   {"join", r.join},
+                   {"segmenter", r.segmenter}};
   j["intention"] = r.intention ? executor::to_json(*r.intention) : nlohmann::json();
   j["trajectory_true"] = rows_json(r.truth);
   j["trajectory_odometry"] = rows_json(r.estimated);
@@ -222,6 +227,7 @@ Expected<SavedRun> load_saved_run(const std::string& path) {
       r.plans_done = j.value("plans_done", std::vector<std::string>{});
       r.robot_id = j.value("robot_id", "");
       r.join = j.value("join", "");
+      r.segmenter = j.value("segmenter", "");
       if (const auto& i = j.at("intention"); !i.is_null()) {
         auto s = executor::intention_from_json(i);
         if (!s) return Error{s.error().code, fmt::format("{}: {}", path, s.error().message)};
@@ -251,7 +257,8 @@ bool write_atomically(const fs::path& path, const std::string& text) {
 // Every file a run writes into --out (beliefs.db with SQLite's companions).
 const std::vector<std::string>& run_files() {
   static const std::vector<std::string> files{"run.json",    "run.json.partial",    "beliefs.db",          "beliefs.db-wal",           "beliefs.db-shm",
-                                              "beliefs.db-journal", "beliefs.json", "trajectory_true.tum", "trajectory_estimated.tum", "birdseye.png"};
+                                              "beliefs.db-journal", "beliefs.json", "trajectory_true.tum", "trajectory_estimated.tum", "birdseye.png",
+                                              "localization.json"};
   return files;
 }
 bool holds_run(const fs::path& dir) {
@@ -352,6 +359,36 @@ std::string world_frame_line(const robot::sim::World& world, const Eigen::Isomet
   return fmt::format("world frame found: origin at ({:.3f}, {:.3f}, {:.3f}) m in the simulator{}", o3.x(), o3.y(), o3.z(), truth_note);
 }
 
+// --- localization.json: the benchmark's record (issue 23 §3, thesis §5.1-5.2) ------
+
+// A stop of Sprunk's protocol as the thesis ran it (§5.1.3: "each time the
+// robot stops"): State 8 of map_floor, "s8: take_data", the robot standing
+// at the way-point its action set led to (Eqs. 5.2-5.5), and its twin after
+// the lap, "g8: take_data" (the views of floor the lap missed). The rule:
+// the cycle's plan is map_floor, its state s8 or g8, its command take_data,
+// and it is not the reactive behaviour.
+bool is_stop(const executor::CycleReport& r) {
+  return !r.reactive && r.plan == "map_floor" && (r.state == "s8" || r.state == "g8") && r.command.kind == executor::Command::Kind::TakeData;
+}
+
+// The localization of one cycle once the world frame is known: the pose
+// belief (world_T_robot) with its covariance (x, y, yaw).
+struct LocalizedCycle {
+  std::string plan, state, action;
+  bool stop = false, lost = false;
+  std::size_t landmarks = 0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  std::optional<Eigen::Matrix3d> covariance;
+};
+
+nlohmann::json tum_row(const Eigen::Isometry3d& p) {
+  Eigen::Quaterniond q(p.linear());
+  q.normalize();
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const Eigen::Vector3d t = p.translation();
+  return {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
+}
+
 // "find_floor_plane, find_world_frame x2, shutdown": each plan once, in the
 // order it first finished, with how often it ran (issue 21 §5).
 std::string plans_done_line(const std::vector<std::string>& done) {
@@ -409,6 +446,9 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
       std::cerr << fmt::format("wpca run: resuming a --join {} run: the world-frame matcher starts afresh (the scores of corners seen before are not saved)\n",
                                o.join);
     if (o.program.empty()) o.program = s->program;
+    if (cmd.count("--segmenter") > 0 && !s->segmenter.empty() && o.segmenter != s->segmenter)
+      return fail(fmt::format("--segmenter {} with --resume: the saved run used {}; drop --segmenter", o.segmenter, s->segmenter));
+    if (!s->segmenter.empty()) o.segmenter = s->segmenter;
     o.sim.world = s->world;
     o.sim.world_name = s->world_name;
     o.sim.seed = s->seed;
@@ -497,7 +537,7 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   bool store_refused = false;
   robot::RobotConfig config;
   config.node = node;
-  config.perception = perception::PerceptionConfig{};
+  config.perception = perception_config(o.segmenter);
   config.sim_sensor = spec;
   config.motion = spec;
   config.executor = eo;
@@ -592,6 +632,7 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   run.start = start;
   run.robot_id = robot_id;
   run.join = o.join;
+  run.segmenter = o.segmenter;
   run.cycles = saved ? saved->cycles : 0;
   run.last_seq = *last;
   if (saved) {
@@ -628,11 +669,22 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   // The pose belief after each cycle once the world frame is known: the
   // localized estimate (§5.4), which world_T_odom at the end cannot give back.
   std::map<std::uint64_t, Eigen::Isometry3d> believed;
+  std::map<std::uint64_t, LocalizedCycle> localized;  // the same cycles with their covariance (localization.json)
   const auto finish = (*brain)->run(
       [&](const executor::CycleReport& r) {
         print_cycle(r, view);
-        if (const auto* pose = view.find("robot_pose"); r.result.world_frame_known && pose && pose->type == beliefs::BeliefType::Pose)
+        if (const auto* pose = view.find("robot_pose"); r.result.world_frame_known && pose && pose->type == beliefs::BeliefType::Pose) {
           believed[r.seq] = beliefs::pose(*pose);
+          LocalizedCycle& l = localized[r.seq];
+          l.plan = r.plan;
+          l.state = r.state;
+          l.action = r.action;
+          l.stop = is_stop(r);
+          l.lost = r.result.lost;
+          l.landmarks = r.result.landmarks_matched;
+          l.pose = believed[r.seq];
+          if (pose->flat_sigma().size() == 9) l.covariance = pose->sigma<beliefs::PoseCovariance>().covariance;
+        }
         executor_node->publish_status(r, false, "");
         fleet_state.goal = r.goal;
         fleet_state.plan = r.plan;
@@ -752,12 +804,18 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   picture.beliefs = snapshot;
   picture.estimated = estimated;
   picture.truth = truth;
+  // 2-sigma ellipses of the pose belief at the stops (issue 23 §4), ten
+  // times their size: a localized robot's are a few centimetres across.
+  picture.ellipse_scale = 10;
+  for (const auto& [seq, l] : localized)
+    if (l.stop && l.covariance) picture.covariances.push_back({l.pose.translation().head<2>(), l.covariance->topLeftCorner<2, 2>()});
   picture.title = fmt::format("wpca run {} - {} cycles, {}", fs::path(o.program).filename().string(), run.cycles, finish_text);
   if (auto png = report::draw_birds_eye(picture, (out / "birdseye.png").string()); !png) {
     std::cerr << "wpca run: " << png.error().message << "\n";
     output_failed();
   }
   std::string map_files;
+  std::optional<double> coverage_pct;
   // The floor map (thesis §5.3): a picture, ROS map_server's PGM + YAML, and
   // in the simulator how much of the floor there is to map it holds.
   if (floor_map.count(mapping::Occupancy::Free) > 0) {
@@ -783,9 +841,86 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
       Eigen::Isometry2d sim_T_map = Eigen::Isometry2d::Identity();
       sim_T_map.linear() = Eigen::Rotation2Dd(std::atan2(sim_T_world.linear()(1, 0), sim_T_world.linear()(0, 0))).toRotationMatrix();
       sim_T_map.translation() = sim_T_world.translation().head<2>();
-      covered = fmt::format(", {:.1f} % of the reachable floor (the simulator's)", 100 * mapping::coverage(floor_map, reachable, sim_T_map));
+      coverage_pct = 100 * mapping::coverage(floor_map, reachable, sim_T_map);
+      covered = fmt::format(", {:.1f} % of the reachable floor (the simulator's)", *coverage_pct);
     }
     std::cout << fmt::format("floor map: {:.1f} m2 free, boundary {:.1f} m{}\n", floor_map.free_area_m2(), floor_map.boundary_length_m(), covered);
+  }
+  // localization.json (issue 23 §3, the benchmark's record): every cycle of
+  // this session once the world frame is known, the pose belief with its
+  // covariance beside the truth in the true world frame (true_world_frame()),
+  // the stops marked (is_stop()), and how the run went.
+  if (picture.world_frame_known) {
+    const report::TrueWorldFrame tf = report::true_world_frame(*world, *run.sim_T_world);
+    std::map<std::uint64_t, Eigen::Isometry3d> truth_at;
+    for (const auto& t : run.truth) truth_at[t.seq] = t.pose;
+    nlohmann::json rows = nlohmann::json::array();
+    // A resumed run: the earlier sessions' rows first (their localization.json).
+    if (saved) {
+      std::ifstream in(out / "localization.json");
+      try {
+        if (in) {
+          const auto earlier = nlohmann::json::parse(in);  // named: a temporary's .at() would dangle in the loop
+          for (const auto& row : earlier.at("rows"))
+            if (row.at("cycle").get<std::uint64_t>() < first_seq) rows.push_back(row);
+        }
+      } catch (const std::exception& e) {
+        std::cerr << fmt::format("wpca run: the earlier {}: {}; it holds this session's cycles only\n", (out / "localization.json").string(), e.what());
+      }
+    }
+    for (const auto& [seq, l] : localized) {
+      // The truth is kept at the cycles that move the robot; a take_data or
+      // store cycle stands where the last of them left it.
+      auto t = truth_at.upper_bound(seq);
+      if (t == truth_at.begin()) continue;
+      --t;
+      nlohmann::json cov = nlohmann::json();
+      if (l.covariance) {
+        cov = nlohmann::json::array();
+        for (int i = 0; i < 9; ++i) cov.push_back((*l.covariance)(i / 3, i % 3));
+      }
+      rows.push_back({{"cycle", seq},
+                      {"plan", l.plan},
+                      {"state", l.state},
+                      {"action", l.action},
+                      {"stop", l.stop},
+                      {"lost", l.lost},
+                      {"landmarks", l.landmarks},
+                      {"estimated", tum_row(l.pose)},
+                      {"covariance", cov},
+                      {"true", tum_row(tf.sim_T_true.inverse() * t->second)}});
+    }
+    const auto& done = (*brain)->plans_done();
+    nlohmann::json j{{"format", "wpca-localization"},
+                     {"version", 1},
+                     {"program", o.program},
+                     {"world", o.sim.world},
+                     {"world_name", world->name()},
+                     {"seed", o.sim.seed},
+                     {"segmenter", o.segmenter},
+                     {"finish", finish_text},
+                     {"cycles", run.cycles},
+                     {"plans_done", done},
+                     {"loop_closed", std::find(done.begin(), done.end(), "map_floor") != done.end()},
+                     {"coverage_pct", coverage_pct ? nlohmann::json(*coverage_pct) : nlohmann::json()},
+                     {"floor_free_m2", floor_map.free_area_m2()},
+                     {"floor_boundary_m", floor_map.boundary_length_m()},
+                     {"stop_rule", "plan map_floor, state s8 (State 8 of thesis Figure 5.3) or g8 (its twin after the lap), command take_data, not reactive"},
+                     {"pose_order", "x y z qx qy qz qw (TUM); estimated: the pose belief in the adopted world frame; true: the simulator's truth in "
+                                    "the true world frame"},
+                     {"covariance_order", "row-major 3x3 over x (m), y (m), yaw (rad)"},
+                     {"sim_T_world", transform_json(*run.sim_T_world)},
+                     {"sim_T_true_world", transform_json(tf.sim_T_true)},
+                     {"true_world_frame", tf.source},
+                     {"adopted_vs_true", {{"offset_m", tf.offset_m}, {"angle_deg", tf.angle_deg}}},
+                     {"session_first_cycle", first_seq},
+                     {"rows", rows}};
+    if (!write_atomically(out / "localization.json", j.dump(1) + "\n")) {
+      std::cerr << fmt::format("wpca run: cannot write {}\n", (out / "localization.json").string());
+      output_failed();
+    } else {
+      map_files += ", localization.json";
+    }
   }
   std::cout << fmt::format("wrote {}: beliefs.db, beliefs.json, trajectory_true.tum, trajectory_estimated.tum, birdseye.png{}, run.json\n", out.string(),
                            map_files);
@@ -811,8 +946,9 @@ class RunCommand final : public Command {
                    "(repeat for more; e.g. a corridor's mouth)")
         ->allow_extra_args(false);
     add_sim(cmd, o_.sim);
+    add_segmenter(cmd, o_.segmenter);
     auto* out = cmd.add_option("--out", o_.out,
-                               "folder for beliefs.db, beliefs.json, trajectories, birdseye.png, run.json; one that holds a run already "
+                               "folder for beliefs.db, beliefs.json, trajectories, birdseye.png, run.json, localization.json (the pose belief and the truth per cycle, the stops marked: bench/README.md); one that holds a run already "
                                "(run.json or beliefs.db) is refused unless --resume or --overwrite")
                     ->capture_default_str();
     auto* resume = cmd.add_option("--resume", o_.resume,
