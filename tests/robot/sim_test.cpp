@@ -264,6 +264,36 @@ TEST(Kinect, TiledRendererGivesTheReferenceRayCastBytes) {
     }
 }
 
+// The tiled renderer's shortcuts (per-tile coverage of non-convex polygons
+// such as the atrium's floor and ceiling, the bricks' mortar without fmod,
+// whole millimetres by table, the staged noise) against the reference at
+// seeded random poses anywhere on each world's floor, facing anywhere, with
+// and without noise: the same bytes.
+TEST(Kinect, TiledRendererGivesTheReferenceBytesAtRandomPoses) {
+  auto atrium = World::load(std::string(WPCA_SOURCE_DIR) + "/examples/worlds/atrium.wp");
+  ASSERT_TRUE(atrium) << atrium.error().message;
+  std::uint64_t draw = 0;
+  const auto uniform = [&draw] { return unit(mix(0xC0FFEEull ^ draw++)); };
+  std::uint64_t seed = 7000;
+  for (const World* world : std::vector<const World*>{&lab(), &*atrium}) {
+    Eigen::AlignedBox2d box;
+    for (const Eigen::Vector2d& p : world->outline()) box.extend(p);
+    for (int k = 0; k < 6;) {
+      const Eigen::Vector2d xy(box.min().x() + uniform() * box.sizes().x(), box.min().y() + uniform() * box.sizes().y());
+      const double yaw = 2.0 * M_PI * uniform();
+      if (!world->inside(xy) || world->collides(xy, 0.2)) continue;
+      ++k;
+      for (const bool noise : {true, false}) {
+        const FrameDiff d = compare_renderers(*world, Pose2{xy.x(), xy.y(), yaw}.isometry(), seed, noise, 1);
+        EXPECT_EQ(d.labels, 0u) << world->name() << " seed " << seed;
+        EXPECT_EQ(d.depth, 0u) << world->name() << " seed " << seed;
+        EXPECT_EQ(d.rgb, 0u) << world->name() << " seed " << seed;
+        ++seed;
+      }
+    }
+  }
+}
+
 TEST(Kinect, ThreadCountDoesNotChangeTheFrame) {
   KinectSimulator kinect(lab());
   const Pose2 pose{2.0, 1.0, 2.0};

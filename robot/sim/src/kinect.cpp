@@ -6,6 +6,10 @@
 #include <cmath>
 #include <thread>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "ray_cast.hpp"
 #include "wpca/robot/sim/random.hpp"
 
@@ -15,6 +19,16 @@ namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
+
+// The correctly rounded square root (as std::sqrt) without the errno branch
+// for negative arguments, which costs a compare and jump per call.
+inline double exact_sqrt(double x) {
+#if defined(__SSE2__)
+  return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
+#else
+  return std::sqrt(x);
+#endif
+}
 
 // Table-driven transcendental functions for the noise, accurate to about
 // 1e-16 absolute (a few ulp): a table entry and a short Taylor series on the
@@ -78,12 +92,14 @@ class FastMath {
 
   // acos(c) for c in [0, 1], as 2 asin(sqrt((1 - c) / 2)).
   [[nodiscard]] double acos(double c) const {
-    const double x = std::sqrt((1.0 - c) * 0.5);  // [0, 0.7072]
+    const double x = exact_sqrt((1.0 - c) * 0.5);  // [0, 0.7072]
     const int k = std::min(static_cast<int>(x * (kAsin / kAsinRange)), kAsin - 1);
     const double h = x - (k + 0.5) * (kAsinRange / kAsin);
     const auto& b = asin_[static_cast<std::size_t>(k)];
-    double p = b[kAsinDegree];
-    for (int n = kAsinDegree - 1; n >= 0; --n) p = b[static_cast<std::size_t>(n)] + h * p;
+    static_assert(kAsinDegree == 7);
+    // Estrin's scheme: a short chain of dependent operations.
+    const double h2 = h * h;
+    const double p = (b[0] + h * b[1]) + h2 * (b[2] + h * b[3]) + (h2 * h2) * ((b[4] + h * b[5]) + h2 * (b[6] + h * b[7]));
     return 2.0 * p;
   }
 
@@ -108,6 +124,40 @@ float whole_mm(double depth) {
   // For 1 <= mm < 2^52, mm + 0.5 is exact and truncation is std::round.
   const double rounded = mm >= 1.0 && mm < 0x1.0p52 ? static_cast<double>(static_cast<std::int64_t>(mm + 0.5)) : std::round(mm);
   return static_cast<float>(rounded / 1000.0);
+}
+
+// whole_mm by table for depths within [0, 8.192) m: the same floats, without the division.
+class WholeMm {
+ public:
+  WholeMm() {
+    for (std::size_t k = 0; k < kSize; ++k) metres_[k] = static_cast<float>(static_cast<double>(k) / 1000.0);
+  }
+  [[nodiscard]] float operator()(double depth) const {
+    const double mm = depth * 1000.0;
+    if (!(mm >= 1.0 && mm < static_cast<double>(kSize) - 1.0)) return whole_mm(depth);
+    return metres_[static_cast<std::size_t>(mm + 0.5)];
+  }
+
+ private:
+  static constexpr std::size_t kSize = 8192;
+  std::array<float, kSize> metres_{};
+};
+
+const WholeMm& whole_mm_table() {
+  static const WholeMm t;
+  return t;
+}
+
+// detail::texture_factor (the reference's) with std::fmod(x, y) for the
+// bricks' mortar as x - trunc(x / y) y: the same but within ~1e-14 of a
+// mortar line's edge (glibc's fmod is exact and slow).
+float texture_factor_fast(Texture t, double u, double v) {
+  if (t != Texture::Bricks) return detail::texture_factor(t, u, v);
+  const auto mod = [](double x, double y) { return x - std::trunc(x / y) * y; };
+  const long row = detail::floor_long(v / 0.1);
+  const double shifted = u + (row & 1 ? 0.125 : 0.0);
+  const bool mortar = mod(v, 0.1) < 0.012 || mod(shifted + 100.0, 0.25) < 0.012;
+  return mortar ? 0.6f : 1.0f;
 }
 
 constexpr int kTile = 16;
@@ -242,8 +292,18 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
     return frame;
   }
 
+  // Tiled (issue 23): per frame the primitives that can be in view; per
+  // 16x16-pixel tile the candidates that reach into the frustum of its
+  // jittered rays, nearest first, and whether a polygon covers the whole tile
+  // (convex or not: then a ray needs only the plane test); per pixel the
+  // nearest candidate. Each stage runs as short loops over the tile's pixels
+  // with values in arrays, so that the pixels' long dependent chains (mix,
+  // log, sqrt, division) overlap. The frame is the reference's bytes except
+  // where a value lies within ~1e-13 of a rounding step (table-driven
+  // log/sin/cos/asin, the mortar's fmod, |n.d| / |d| for n.(d / |d|)).
   // Tiled: the primitives in front of the camera and within range, in camera coordinates.
   const FastMath& fm = fast_math();
+  const WholeMm& mm = whole_mm_table();
   const Eigen::Matrix3d camera_R_world = r.transpose();
   const std::vector<int>& rank = world_.ray_rank();
   const int polygon_count = static_cast<int>(world_.polygons().size());
@@ -325,107 +385,157 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
     candidates.push_back(c);
   }
 
+  // Whether polygon c is met by every ray within [x0, x1] x [y0, y1] (the
+  // tile's rays with slack): the four corner rays meet its plane in front, at
+  // q0..q3 (in-plane coordinates), and the quadrilateral q0..q3 (which holds
+  // every hit on the plane of the rays between them) lies inside the polygon.
+  // Convex: the corners inside suffice. Otherwise, in addition, no edge of the
+  // polygon may touch the quadrilateral's edges (then the quadrilateral is
+  // wholly inside or wholly outside, and a corner tells). Conservative: where
+  // it says no, each ray gets the full inside test.
+  auto covers = [&](const Candidate& c, double x0, double x1, double y0, double y1) {
+    std::array<Vector2d, 4> q;
+    const std::array<Vector2d, 4> corners = {Vector2d(x0, y0), Vector2d(x1, y0), Vector2d(x1, y1), Vector2d(x0, y1)};
+    for (std::size_t k = 0; k < 4; ++k) {
+      const Vector3d d = r * Vector3d(corners[k].x(), corners[k].y(), 1.0);
+      double t;
+      if (!detail::plane_hit(*c.polygon, c.normal_dot_o, d, INFINITY, t)) return false;
+      q[k] = detail::plane_coordinates(*c.polygon, origin, d, t);
+      if (!detail::inside_2d(c.polygon->local, q[k])) return false;
+    }
+    if (c.convex) return true;
+    const auto orient = [](const Vector2d& a, const Vector2d& b, const Vector2d& p) {
+      return (b.x() - a.x()) * (p.y() - a.y()) - (b.y() - a.y()) * (p.x() - a.x());
+    };
+    Eigen::AlignedBox2d box;
+    for (const Vector2d& p : q) box.extend(p);
+    const std::vector<Vector2d>& poly = c.polygon->local;
+    for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+      const Vector2d& a = poly[j];
+      const Vector2d& b = poly[i];
+      if (std::max(a.x(), b.x()) < box.min().x() || std::min(a.x(), b.x()) > box.max().x() || std::max(a.y(), b.y()) < box.min().y() ||
+          std::min(a.y(), b.y()) > box.max().y())
+        continue;
+      for (std::size_t k = 0; k < 4; ++k) {
+        const Vector2d& p0 = q[k];
+        const Vector2d& p1 = q[(k + 1) % 4];
+        if (orient(a, b, p0) * orient(a, b, p1) <= 0 && orient(p0, p1, a) * orient(p0, p1, b) <= 0) return false;  // they touch
+      }
+    }
+    return true;
+  };
+  // The candidates that reach into the tile [x0, x1] x [y0, y1], nearest first.
+  auto collect = [&](double x0, double x1, double y0, double y1, std::vector<Vector3d>& clipped, std::vector<Vector3d>& spare,
+                     std::vector<TileCandidate>& tile) {
+    tile.clear();
+    for (const Candidate& c : candidates) {
+      if (c.cylinder) {
+        if (!c.everywhere && (c.x1 < x0 || c.x0 > x1 || c.y1 < y0 || c.y0 > y1)) continue;
+        const double near = c.z_min - kDepthSlack * (1 + std::abs(c.z_min));
+        if (c.everywhere)
+          tile.push_back({&c, near, -INFINITY, INFINITY, -INFINITY, INFINITY});
+        else
+          tile.push_back({&c, near, c.x0 - kSlack, c.x1 + kSlack, c.y0 - kSlack, c.y1 + kSlack});
+        continue;
+      }
+      if (c.x1 < x0 || c.x0 > x1 || c.y1 < y0 || c.y0 > y1) continue;
+      clipped.assign(camera_vertices.begin() + static_cast<std::ptrdiff_t>(c.first),
+                  camera_vertices.begin() + static_cast<std::ptrdiff_t>(c.first + c.count));
+      clip(clipped, spare, 0, 0, 1, -kNear);
+      clip(spare, clipped, 0, 0, -1, z_far);
+      clip(clipped, spare, 1, 0, -x0, 0);
+      clip(spare, clipped, -1, 0, x1, 0);
+      clip(clipped, spare, 0, 1, -y0, 0);
+      clip(spare, clipped, 0, -1, y1, 0);
+      if (clipped.empty()) continue;
+      TileCandidate tc{&c, INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
+      for (const Vector3d& p : clipped) {
+        tc.near = std::min(tc.near, p.z());
+        tc.x0 = std::min(tc.x0, p.x() / p.z());
+        tc.x1 = std::max(tc.x1, p.x() / p.z());
+        tc.y0 = std::min(tc.y0, p.y() / p.z());
+        tc.y1 = std::max(tc.y1, p.y() / p.z());
+      }
+      tc.near -= kDepthSlack * (1 + tc.near);
+      tc.x0 -= kSlack;
+      tc.x1 += kSlack;
+      tc.y0 -= kSlack;
+      tc.y1 += kSlack;
+      tc.covers = covers(c, x0, x1, y0, y1);
+      tile.push_back(tc);
+    }
+    std::sort(tile.begin(), tile.end(), [](const TileCandidate& a, const TileCandidate& b) { return a.near < b.near; });
+  };
+
   const std::size_t width = static_cast<std::size_t>(camera_.width), height = static_cast<std::size_t>(camera_.height);
   const std::size_t tiles_x = (width + kTile - 1) / kTile, tile_rows = (height + kTile - 1) / kTile;
+  const double min_range = camera_.min_range_m, max_range = camera_.max_range_m, dropout = noise_.dropout;
+  const bool noisy = noise_.enabled;
+  std::uint8_t* const rgb_out = frame.rgb.data();
+  float* const depth_out = frame.depth_m.data();
+  int* const label_out = labels ? labels->data() : nullptr;
   run(tile_rows, [&](std::size_t first_row, std::size_t last_row) {
     std::vector<Vector3d> clipped, spare;
     std::vector<TileCandidate> tile;
-    std::array<Vector2d, kTile * kTile> ray_xy;
-    struct Found {
-      std::size_t j;  // in the tile
-      const Candidate* c;
-      double t;
-      Vector3d dir;
-    };
-    struct Depth {
-      std::size_t i;
-      double z, cos_incidence;
-      int id;
-    };
-    std::vector<Found> found(kTile * kTile);
-    std::vector<Depth> depth(kTile * kTile);
+    // Every stage below is a short loop over the tile's pixels (or hits) with
+    // the values in arrays, so that the CPU overlaps the pixels' long chains
+    // of dependent arithmetic (mix, log, sqrt, division) instead of waiting
+    // for each pixel's in turn.
+    constexpr std::size_t kPixels = kTile * kTile;
+    std::array<std::size_t, kPixels> index;            // tile pixel -> image pixel
+    std::array<double, kPixels> xs, ys, w0, w1, w2;    // jittered ray (x/z, y/z); scratch
+    std::array<std::size_t, kPixels> hit_i;            // hits: image pixel
+    std::array<const Candidate*, kPixels> hit_c;
+    std::array<double, kPixels> hit_t, hit_dx, hit_dy, hit_dz, hit_cos;
+    std::array<std::size_t, kPixels> depth_k;          // hits with depth in range: their hit number
+    std::array<std::uint8_t, kPixels> keep;
+    std::array<float, kPixels> depth_value;
     for (std::size_t ty = first_row; ty < last_row; ++ty)
       for (std::size_t tx = 0; tx < tiles_x; ++tx) {
         const std::size_t u0 = tx * kTile, v0 = ty * kTile;
         const std::size_t u1 = std::min(u0 + kTile, width), v1 = std::min(v0 + kTile, height);
-        // The tile's rays, jittered as PerPixelRay does, and their bounds.
-        double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+        std::size_t m = 0;
         for (std::size_t v = v0; v < v1; ++v)
-          for (std::size_t u = u0; u < u1; ++u) {
-            const std::size_t i = v * width + u;
-            Vector2d xy(rays_[i].x(), rays_[i].y());
-            if (noise_.enabled) {
-              const std::uint64_t r1 = mix(frame_key ^ (2 * i)), r2 = mix(frame_key ^ (2 * i + 1));
-              const double radius = std::sqrt(-2.0 * fm.log(unit(r1)));
-              double c, s;
-              fm.cos_sin_2pi(unit(r2), c, s);
-              xy += Vector2d(radius * c * lateral_x, radius * s * lateral_y);
-            }
-            ray_xy[(v - v0) * kTile + (u - u0)] = xy;
-            x0 = std::min(x0, xy.x());
-            x1 = std::max(x1, xy.x());
-            y0 = std::min(y0, xy.y());
-            y1 = std::max(y1, xy.y());
+          for (std::size_t u = u0; u < u1; ++u) index[m++] = v * width + u;
+        // The tile's rays, jittered as PerPixelRay does (Box–Muller on two draws), and their bounds.
+        if (noisy) {
+          for (std::size_t j = 0; j < m; ++j) {
+            const std::uint64_t i = index[j];
+            w0[j] = unit(mix(frame_key ^ (2 * i)));
+            w1[j] = unit(mix(frame_key ^ (2 * i + 1)));
           }
+          for (std::size_t j = 0; j < m; ++j) w2[j] = fm.log(w0[j]);
+          for (std::size_t j = 0; j < m; ++j) {
+            const double radius = exact_sqrt(-2.0 * w2[j]);
+            double c, s;
+            fm.cos_sin_2pi(w1[j], c, s);
+            xs[j] = static_cast<double>(rays_[index[j]].x()) + radius * c * lateral_x;
+            ys[j] = static_cast<double>(rays_[index[j]].y()) + radius * s * lateral_y;
+          }
+        } else {
+          for (std::size_t j = 0; j < m; ++j) {
+            xs[j] = rays_[index[j]].x();
+            ys[j] = rays_[index[j]].y();
+          }
+        }
+        double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+        for (std::size_t j = 0; j < m; ++j) {
+          x0 = std::min(x0, xs[j]);
+          x1 = std::max(x1, xs[j]);
+          y0 = std::min(y0, ys[j]);
+          y1 = std::max(y1, ys[j]);
+        }
         x0 -= kSlack;
         x1 += kSlack;
         y0 -= kSlack;
         y1 += kSlack;
-        // The candidates that reach into the tile's frustum, nearest first.
-        tile.clear();
-        for (const Candidate& c : candidates) {
-          if (c.cylinder) {
-            if (!c.everywhere && (c.x1 < x0 || c.x0 > x1 || c.y1 < y0 || c.y0 > y1)) continue;
-            const double near = c.z_min - kDepthSlack * (1 + std::abs(c.z_min));
-            if (c.everywhere)
-              tile.push_back({&c, near, -INFINITY, INFINITY, -INFINITY, INFINITY});
-            else
-              tile.push_back({&c, near, c.x0 - kSlack, c.x1 + kSlack, c.y0 - kSlack, c.y1 + kSlack});
-            continue;
-          }
-          if (c.x1 < x0 || c.x0 > x1 || c.y1 < y0 || c.y0 > y1) continue;
-          clipped.assign(camera_vertices.begin() + static_cast<std::ptrdiff_t>(c.first),
-                      camera_vertices.begin() + static_cast<std::ptrdiff_t>(c.first + c.count));
-          clip(clipped, spare, 0, 0, 1, -kNear);
-          clip(spare, clipped, 0, 0, -1, z_far);
-          clip(clipped, spare, 1, 0, -x0, 0);
-          clip(spare, clipped, -1, 0, x1, 0);
-          clip(clipped, spare, 0, 1, -y0, 0);
-          clip(spare, clipped, 0, -1, y1, 0);
-          if (clipped.empty()) continue;
-          TileCandidate tc{&c, INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
-          for (const Vector3d& p : clipped) {
-            tc.near = std::min(tc.near, p.z());
-            tc.x0 = std::min(tc.x0, p.x() / p.z());
-            tc.x1 = std::max(tc.x1, p.x() / p.z());
-            tc.y0 = std::min(tc.y0, p.y() / p.z());
-            tc.y1 = std::max(tc.y1, p.y() / p.z());
-          }
-          tc.near -= kDepthSlack * (1 + tc.near);
-          tc.x0 -= kSlack;
-          tc.x1 += kSlack;
-          tc.y0 -= kSlack;
-          tc.y1 += kSlack;
-          if (c.convex) {
-            // The tile's corner rays all meet the polygon: then so does every ray between them.
-            tc.covers = true;
-            for (const Vector2d& corner : {Vector2d(x0, y0), Vector2d(x1, y0), Vector2d(x1, y1), Vector2d(x0, y1)}) {
-              const Vector3d d = r * Vector3d(corner.x(), corner.y(), 1.0);
-              double t;
-              tc.covers = tc.covers && detail::plane_hit(*c.polygon, c.normal_dot_o, d, INFINITY, t) &&
-                          detail::inside_2d(c.polygon->local, detail::plane_coordinates(*c.polygon, origin, d, t));
-            }
-          }
-          tile.push_back(tc);
-        }
-        std::sort(tile.begin(), tile.end(), [](const TileCandidate& a, const TileCandidate& b) { return a.near < b.near; });
+        collect(x0, x1, y0, y1, clipped, spare, tile);
 
         // The nearest hit per pixel; of equal t the lowest rank, as World::intersect.
         std::size_t hits = 0;
-        for (std::size_t j = 0; j < (v1 - v0) * kTile; ++j) {
-          if (j % kTile >= u1 - u0) continue;
-          const Vector2d& xy = ray_xy[j];
-          const Vector3d dir = r * Vector3d(xy.x(), xy.y(), 1.0);  // z component in the camera frame stays 1: t is depth
+        for (std::size_t j = 0; j < m; ++j) {
+          const double x = xs[j], y = ys[j];
+          const Vector3d dir = r * Vector3d(x, y, 1.0);  // z component in the camera frame stays 1: t is depth
           double best_t = t_max;
           const Candidate* best = nullptr;
           for (const TileCandidate& tc : tile) {
@@ -436,7 +546,7 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
             if (tc.covers) {
               hit = detail::plane_hit(*c.polygon, c.normal_dot_o, dir, t_max, t);
             } else {
-              if (xy.x() < tc.x0 || xy.x() > tc.x1 || xy.y() < tc.y0 || xy.y() > tc.y1) continue;
+              if (x < tc.x0 || x > tc.x1 || y < tc.y0 || y > tc.y1) continue;
               Vector2d q;
               hit = c.polygon ? detail::polygon_hit(*c.polygon, c.normal_dot_o, origin, dir, t_max, t, q)
                               : detail::cylinder_hit(*c.cylinder, origin, dir, t_max, t);
@@ -445,45 +555,94 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
             best_t = t;
             best = &c;
           }
-          if (!best) continue;
-          found[hits++] = {j, best, best_t, dir};
+          hit_i[hits] = index[j];
+          hit_c[hits] = best;
+          hit_t[hits] = best_t;
+          hit_dx[hits] = dir.x();
+          hit_dy[hits] = dir.y();
+          hit_dz[hits] = dir.z();
+          hits += best != nullptr;
         }
-        // Colour, then depth.
+
+        // Colour: surface colour (texture) shaded by the angle of incidence.
+        for (std::size_t h = 0; h < hits; ++h) {
+          const Vector3d dir(hit_dx[h], hit_dy[h], hit_dz[h]);
+          const Candidate& c = *hit_c[h];
+          const double t = hit_t[h];
+          double facing_dot;
+          Eigen::Vector3f colour;
+          if (c.polygon) {
+            const Polygon& p = *c.polygon;
+            facing_dot = p.normal.dot(dir);  // |facing normal . dir| is |normal . dir|
+            colour = p.material.colour;
+            if (p.material.texture != Texture::Plain) {
+              const Vector2d q = detail::plane_coordinates(p, origin, dir, t);
+              colour = colour * texture_factor_fast(p.material.texture, q.x(), q.y());
+            }
+          } else {
+            const Cylinder& cy = *c.cylinder;
+            const Vector3d x = origin + t * dir;
+            const Vector3d normal = Vector3d(x.x() - cy.center.x(), x.y() - cy.center.y(), 0).normalized();
+            facing_dot = normal.dot(dir);
+            colour = cy.material.colour;
+            if (cy.material.texture != Texture::Plain)
+              colour = colour * detail::texture_factor(cy.material.texture, std::atan2(normal.y(), normal.x()) * cy.radius_m, x.z());
+          }
+          const double cos_incidence = std::abs(facing_dot) / exact_sqrt(dir.squaredNorm());  // dir.norm()
+          hit_cos[h] = cos_incidence;
+          const float shade = static_cast<float>(0.35 + 0.65 * cos_incidence);
+          std::uint8_t* out = rgb_out + 3 * hit_i[h];
+          for (int k = 0; k < 3; ++k) {
+            // std::clamp(value, 0, 255) for the finite value, as min/max (no branches).
+            const float value = colour[k] * shade * 255.0f + 0.5f;
+            out[k] = static_cast<std::uint8_t>(std::min(std::max(value, 0.0f), 255.0f));
+          }
+        }
+
+        // Depth: in range, then the noise (§3.4; KinectNoise), in whole millimetres.
         std::size_t depths = 0;
         for (std::size_t h = 0; h < hits; ++h) {
-          const Found& f = found[h];
-          const std::size_t i = (v0 + f.j / kTile) * width + u0 + f.j % kTile;
-          const Hit hit = f.c->polygon
-                              ? detail::polygon_shade(*f.c->polygon, f.dir, f.t, detail::plane_coordinates(*f.c->polygon, origin, f.dir, f.t), f.c->id)
-                              : detail::cylinder_shade(*f.c->cylinder, origin, f.dir, f.t, f.c->id);
-          const double cos_incidence = std::abs(hit.normal.dot(f.dir)) / f.dir.norm();
-          const float shade = static_cast<float>(0.35 + 0.65 * cos_incidence);
-          for (int c = 0; c < 3; ++c)
-            frame.rgb[3 * i + static_cast<std::size_t>(c)] =
-                static_cast<std::uint8_t>(std::clamp(hit.colour[c] * shade * 255.0f + 0.5f, 0.0f, 255.0f));
-          if (f.t < camera_.min_range_m || f.t > camera_.max_range_m) continue;  // out of range: no depth
-          depth[depths++] = {i, f.t, cos_incidence, f.c->id};
+          depth_k[depths] = h;
+          depths += !(hit_t[h] < min_range || hit_t[h] > max_range);
+        }
+        if (!noisy) {
+          for (std::size_t k = 0; k < depths; ++k) {
+            const std::size_t h = depth_k[k];
+            depth_out[hit_i[h]] = mm(hit_t[h]);
+            if (label_out) label_out[hit_i[h]] = hit_c[h]->id;
+          }
+          continue;
+        }
+        // Draws: r3 (axial), r4 (dropout), mix(r4) (the axial angle).
+        for (std::size_t k = 0; k < depths; ++k) {
+          const std::uint64_t i = hit_i[depth_k[k]];
+          const std::uint64_t r3 = mix(frame_key ^ (2 * i) ^ 0x5555555555555555ull), r4 = mix(r3);
+          w0[k] = unit(r3);
+          keep[k] = !(unit(r4) < dropout);
+          w1[k] = unit(mix(r4));
+        }
+        for (std::size_t k = 0; k < depths; ++k) w2[k] = fm.acos(std::clamp(hit_cos[depth_k[k]], 0.0, 1.0));
+        for (std::size_t k = 0; k < depths; ++k) {
+          double incidence = w2[k];
+          // The cut-off decides as libm would.
+          if (std::abs(incidence - max_incidence) < 1e-9) incidence = w2[k] = std::acos(std::clamp(hit_cos[depth_k[k]], 0.0, 1.0));
+          keep[k] = keep[k] && !(incidence > max_incidence);
+        }
+        for (std::size_t k = 0; k < depths; ++k) w0[k] = fm.log(w0[k]);
+        for (std::size_t k = 0; k < depths; ++k) w1[k] = fm.cos_2pi(w1[k]);
+        for (std::size_t k = 0; k < depths; ++k) {
+          const double z = hit_t[depth_k[k]];
+          const double jz = exact_sqrt(-2.0 * w0[k]) * w1[k];
+          const double theta = std::min(w2[k], M_PI / 2 - 1e-3);
+          const double sigma_mm =
+              1.5 - 0.5 * z + 0.3 * z * z + 0.1 * (z * exact_sqrt(z)) * theta * theta / ((M_PI / 2 - theta) * (M_PI / 2 - theta));
+          depth_value[k] = mm(z + jz * sigma_mm / 1000.0);
         }
         for (std::size_t k = 0; k < depths; ++k) {
-          const Depth& p = depth[k];
-          const double z = p.z;
-          double value = z;
-          if (noise_.enabled) {
-            const std::uint64_t r3 = mix(frame_key ^ (2 * p.i) ^ 0x5555555555555555ull), r4 = mix(r3);
-            if (unit(r4) < noise_.dropout) continue;
-            const double clamped = std::clamp(p.cos_incidence, 0.0, 1.0);
-            double incidence = fm.acos(clamped);
-            // The cut-off decides as libm would.
-            if (std::abs(incidence - max_incidence) < 1e-9) incidence = std::acos(clamped);
-            if (incidence > max_incidence) continue;
-            const double jz = std::sqrt(-2.0 * fm.log(unit(r3))) * fm.cos_2pi(unit(mix(r4)));
-            const double theta = std::min(incidence, M_PI / 2 - 1e-3);
-            const double sigma_mm =
-                1.5 - 0.5 * z + 0.3 * z * z + 0.1 * (z * std::sqrt(z)) * theta * theta / ((M_PI / 2 - theta) * (M_PI / 2 - theta));
-            value += jz * sigma_mm / 1000.0;
-          }
-          frame.depth_m[p.i] = whole_mm(value);
-          if (labels) (*labels)[p.i] = p.id;
+          if (!keep[k]) continue;
+          const std::size_t h = depth_k[k];
+          depth_out[hit_i[h]] = depth_value[k];
+          if (label_out) label_out[hit_i[h]] = hit_c[h]->id;
         }
       }
   });
