@@ -507,3 +507,60 @@ TEST(MapFloor, TheLabLapClosesWithTheFloorMappedAndThePoseLocalized) {
   std::printf("lab seed 1: %.1f %% of the reachable floor mapped, %.1f m2 free; pose %.3f m from the truth (sigma %.3f m) after %llu cycles\n",
               100 * covered, map.free_area_m2(), miss_m, worst_sigma_m, static_cast<unsigned long long>((*brain)->cycles()));
 }
+
+// §3.7 / issue 23 §2: the simulator moves the robot without odometry in the
+// middle of mapping; the walls in view are not where the map has them, and
+// within a few frames the pose belief says lost (and localized() is false),
+// instead of mapping the room again at the wrong place.
+TEST(MapFloor, AKidnappedRobotIsDetectedAsLost) {
+  auto program = executor::load_program(kSource + "/examples/plans/map_floor.wp");
+  ASSERT_TRUE(program) << program.error().message;
+  embedded::RigOptions options;
+  options.world_path = kSource + "/examples/worlds/lab.wp";
+  options.start = {0.67, 0.55, -18 * M_PI / 180};
+  options.seed = 1;
+  auto bot = embedded_robot(program->program, options);
+  ASSERT_TRUE(bot) << bot.error().message;
+  embedded::SimRig* rig = (*bot)->embedded();
+  executor::ExecutorOptions eo;
+  eo.max_cycles = 140;
+  auto brain = executor::Executor::create(program->plans, *(*bot)->ports(), eo);
+  ASSERT_TRUE(brain) << brain.error().message;
+  std::string log;
+  std::optional<std::uint64_t> kidnapped_at, lost_at;
+  std::size_t frames_after = 0;
+  const auto finish = (*brain)->run(
+      [&](const executor::CycleReport& r) {
+        for (const auto& e : r.events) log += "  " + e + "\n";
+        log += fmt::format("{} {}/{}/{} {} lost={} matched={}\n", r.seq, r.goal, r.plan, r.state, r.action, r.result.lost, r.result.landmarks_matched);
+        if (!kidnapped_at) {
+          EXPECT_FALSE(r.result.lost) << "cycle " << r.seq << ": lost before it was moved";
+          // Mapping under way (a dozen localized frames after the world frame): move it.
+          if (r.plan == "map_floor" && r.command.kind == executor::Command::Kind::TakeData && r.result.landmarks_matched > 0 && ++frames_after >= 12) {
+            const robot::sim::Pose2 at = rig->drive().pose();
+            // 1.5 m away across the room, same heading: somewhere free.
+            for (const robot::sim::Pose2& to : {robot::sim::Pose2{at.x_m > 2.5 ? at.x_m - 1.5 : at.x_m + 1.5, at.y_m, at.yaw_rad},
+                                                robot::sim::Pose2{at.x_m, at.y_m > 2 ? at.y_m - 1.5 : at.y_m + 1.5, at.yaw_rad},
+                                                robot::sim::Pose2{2.5, 2.0, at.yaw_rad}, robot::sim::Pose2{4.2, 1.8, at.yaw_rad}})
+              if (rig->kidnap(to)) {
+                kidnapped_at = r.seq;
+                log += fmt::format("  kidnapped from ({:.2f}, {:.2f}) to ({:.2f}, {:.2f})\n", at.x_m, at.y_m, to.x_m, to.y_m);
+                break;
+              }
+            ASSERT_TRUE(kidnapped_at) << "no free pose to move the robot to";
+          }
+        } else if (r.result.lost && !lost_at) {
+          lost_at = r.seq;
+        }
+      },
+      [&] { return lost_at.has_value(); });
+  SCOPED_TRACE(log);
+  (void)finish;
+  ASSERT_TRUE(kidnapped_at) << "mapping never got under way";
+  ASSERT_TRUE(lost_at) << "moved at cycle " << *kidnapped_at << " and never lost";
+  EXPECT_LE(*lost_at - *kidnapped_at, 30u) << "lost within a few frames of being moved";
+  // The store says so too: the position sigma is inflated (RevisionConfig::lost_sigma_m).
+  const Eigen::Matrix3d c = rig->store().find("robot_pose")->sigma<beliefs::PoseCovariance>().covariance;
+  EXPECT_GT(std::sqrt(std::max(c(0, 0), c(1, 1))), 1.0);
+  std::printf("kidnapped at cycle %llu, lost at cycle %llu\n", static_cast<unsigned long long>(*kidnapped_at), static_cast<unsigned long long>(*lost_at));
+}

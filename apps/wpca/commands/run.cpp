@@ -669,10 +669,15 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
   // The pose belief after each cycle once the world frame is known: the
   // localized estimate (§5.4), which world_T_odom at the end cannot give back.
   std::map<std::uint64_t, Eigen::Isometry3d> believed;
+  std::string lap = "open";  // floor mapping's lap: open, closed or given up
   std::map<std::uint64_t, LocalizedCycle> localized;  // the same cycles with their covariance (localization.json)
   const auto finish = (*brain)->run(
       [&](const executor::CycleReport& r) {
         print_cycle(r, view);
+        // Floor mapping's lap (map_floor.wp's near_start(): closed at the first next point, or given up round an island).
+        for (const auto& e : r.events)
+          if (e.starts_with("floor mapping: the lap is closed")) lap = "closed";
+          else if (e.starts_with("floor mapping: the lap is given up")) lap = "given up";
         if (const auto* pose = view.find("robot_pose"); r.result.world_frame_known && pose && pose->type == beliefs::BeliefType::Pose) {
           believed[r.seq] = beliefs::pose(*pose);
           LocalizedCycle& l = localized[r.seq];
@@ -901,7 +906,9 @@ int run_embedded(RunOptions o, const CLI::App& cmd) {
                      {"finish", finish_text},
                      {"cycles", run.cycles},
                      {"plans_done", done},
-                     {"loop_closed", std::find(done.begin(), done.end(), "map_floor") != done.end()},
+                     {"loop_closed", lap == "closed"},
+                     {"lap", lap},
+                     {"map_floor_done", std::find(done.begin(), done.end(), "map_floor") != done.end()},
                      {"coverage_pct", coverage_pct ? nlohmann::json(*coverage_pct) : nlohmann::json()},
                      {"floor_free_m2", floor_map.free_area_m2()},
                      {"floor_boundary_m", floor_map.boundary_length_m()},

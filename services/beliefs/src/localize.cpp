@@ -299,10 +299,12 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
   }
   out.walls_seen = walls_seen;
   out.matched = constraints.size();
-  if (constraints.empty() && walls_seen >= 2) {
-    // Nothing matched: new walls (a room entered), or the wrong place? Only
-    // the latter when a wall of the map should be in view: its centroid
-    // within the camera's field and range, and the robot on its front side.
+  for (const auto& k : constraints) out.walls_matched += k.wall ? 1 : 0;
+  if (walls_seen >= 2 && 2 * out.walls_matched < walls_seen) {
+    // Most walls in view unmatched: new walls (a room entered), or the wrong
+    // place (one wall matching by chance)? Only the latter when a wall of the
+    // map should be in view: its centroid within the camera's field and
+    // range, and the robot on its front side.
     const Eigen::Vector2d at(p0.x, p0.y), heading(-std::sin(p0.yaw), std::cos(p0.yaw));  // +Y forward
     for (BeliefId id : by_type[static_cast<std::size_t>(BeliefType::Plane)]) {
       const Belief& b = beliefs.at(id);

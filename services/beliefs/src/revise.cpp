@@ -594,9 +594,15 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     s.state.world_T_odom = localized->world_T_robot * o.odom_T_robot.inverse();
     Eigen::Matrix3d covariance = localized->covariance;
     const bool was_lost = s.lost(covariance);
-    if (localized->matched > 0) {
+    // Lost (§3.7) shows as frames whose walls mostly do not match while the
+    // map's should be in view; a match by chance among them does not clear it.
+    const bool mostly_unmatched = localized->walls_seen >= 2 && 2 * localized->walls_matched < localized->walls_seen;
+    const bool inconsistent = mostly_unmatched && localized->expected > 0;
+    // A frame of new walls where the map has none in view neither clears nor extends it.
+    const bool consistent = localized->matched > 0 && !mostly_unmatched;
+    if (consistent) {
       s.state.unmatched_frames = 0;
-    } else if (localized->walls_seen >= 2 && localized->expected > 0 && !was_lost) {
+    } else if (inconsistent && !was_lost) {
       if (s.state.unmatched_frames++ == 0) s.state.unmatched_since_seq = o.seq;
     }
     if (!was_lost && s.state.unmatched_frames >= s.config.lost_after_frames) {

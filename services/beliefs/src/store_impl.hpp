@@ -186,7 +186,8 @@ struct BeliefStore::Impl {
     Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
     std::size_t walls_seen = 0;  // landmark-sized upright planes in the frame
     std::size_t matched = 0;     // correspondences that corrected the pose
-    std::size_t expected = 0;    // none matched: the map's walls that should have been in view
+    std::size_t walls_matched = 0;  // of them, those matched to a wall of the map
+    std::size_t expected = 0;       // fewer than half matched: the map's walls that should have been in view
     double correction_m = 0, correction_rad = 0;
   };
   // Algorithms 10-12: the predicted pose corrected by the landmarks the frame sees again.

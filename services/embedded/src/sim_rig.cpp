@@ -46,6 +46,15 @@ Expected<std::unique_ptr<SimRig>> SimRig::create(const lang::Program& program, c
 
 const robot::sim::DifferentialDrive& SimRig::drive() const { return static_cast<const motion::SimBase&>(motion_->base()).drive(); }
 
+bool SimRig::kidnap(const robot::sim::Pose2& to) {
+  if (!robot::sim::check_start(*world_, to, options_.motion.model.robot_radius_m)) return false;
+  auto& drive = static_cast<motion::SimBase&>(motion_->base()).drive();
+  robot::sim::DriveState state = drive.state();
+  state.pose = to;
+  drive.restore(state);
+  return true;
+}
+
 void SimRig::track(std::uint64_t seq) {
   const double t = drive().time_s();
   truth_.push_back({seq, t, motion_->base().truth()});

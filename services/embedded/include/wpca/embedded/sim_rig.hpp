@@ -68,6 +68,9 @@ class SimRig final : public executor::Ports {
   [[nodiscard]] beliefs::BeliefStore& store() { return *store_; }
   [[nodiscard]] const robot::sim::World& world() const { return *world_; }
   [[nodiscard]] const robot::sim::DifferentialDrive& drive() const;
+  // The kidnapped robot (§3.7): the simulator puts the robot at `to` with no
+  // motion the odometry sees. False (nothing moved) where it cannot stand.
+  bool kidnap(const robot::sim::Pose2& to);
   [[nodiscard]] const motion::MotionService& motion() const { return *motion_; }
   [[nodiscard]] const StageTimes& times() const { return times_; }
   // Per cycle: the true pose (simulator frame) and the odometry (odometry frame).

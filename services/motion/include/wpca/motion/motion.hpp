@@ -79,6 +79,7 @@ class SimBase final : public Base {
   [[nodiscard]] bool has_truth() const override { return true; }
   [[nodiscard]] Eigen::Isometry3d truth() const override { return drive_->pose().isometry(); }
   [[nodiscard]] const robot::sim::DifferentialDrive& drive() const { return *drive_; }
+  [[nodiscard]] robot::sim::DifferentialDrive& drive() { return *drive_; }
 
  private:
   std::unique_ptr<robot::sim::DifferentialDrive> drive_;
