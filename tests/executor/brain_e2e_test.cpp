@@ -245,10 +245,14 @@ TEST_P(MotionPrograms, EndWithinTheExpectedErrorOfTheTarget) {
                                                           target.x(), target.y(), sigma_xy);
   EXPECT_LT(yaw_miss, 3 * sigma_yaw + 0.5 * M_PI / 180) << fmt::format("heading off by {:.2f} deg; sigma {:.2f} deg", yaw_miss * 180 / M_PI,
                                                                        sigma_yaw * 180 / M_PI);
-  // The odometry's own estimate is the target (compensation makes the mean motion the commanded one).
+  // The odometry's own estimate is the target plus the base's mean drift to
+  // its right (compensation corrects Eq. 3.3's shortfall, not the drift,
+  // which odometry predicts): 0.0176 m per metre of a straight line, none
+  // over a closed square (its four sides' drifts cancel).
   const auto& odom = rig->motion().odometry();
   const Eigen::Vector2d odom_end = Eigen::Vector2d(start.x_m, start.y_m) + odom.x_m * right + odom.y_m * forward;
-  EXPECT_LT((odom_end - target).norm(), 1e-6);
+  const double expected_drift_m = c.target_in_robot_m.norm() * robot::sim::MotionModel{}.drift_per_m;
+  EXPECT_NEAR((odom_end - target).norm(), expected_drift_m, 1e-6);
   std::printf("%s seed %llu: missed the target by %.3f m (3 sigma %.3f m), heading by %.2f deg\n", c.plan.c_str(),
               static_cast<unsigned long long>(c.seed), miss_m, 3 * sigma_xy, yaw_miss * 180 / M_PI);
 }
