@@ -10,3 +10,9 @@ target_include_directories(wpca_robot_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
 target_link_libraries(wpca_robot_sim
   PUBLIC wpca::core wpca::robot_frames wpca::wplang Eigen3::Eigen
   PRIVATE fmt::fmt Threads::Threads $<BUILD_INTERFACE:wpca::warnings>)
+
+# The Kinect's renderer is the simulator's hot loop (bench/README.md, "The
+# simulated Kinect alone"): -O3 (unrolling and vectorisation; no change to
+# floating-point semantics, so the same bytes) is about 10 % faster there
+# than the build type's -O2. Debug builds keep their flags.
+set_source_files_properties(src/kinect.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")

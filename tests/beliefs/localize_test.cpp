@@ -28,14 +28,21 @@ double yaw_of(const Eigen::Isometry3d& t) { return std::atan2(t.linear()(1, 0), 
 // The odometry frame is the start pose; the world frame is the room's (0, 0)
 // corner, adopted at the start (truth = world_T_robot there).
 struct Drive {
-  BeliefStore store = symmbot_store();
+  BeliefStore store;
   Eigen::Isometry3d start = robot_at(1.0, 1.0, 0.3);
   std::uint64_t seq = 1;
-  Drive() {
-    Observation o = frame(seq++, {floor_plane(), west_wall(), south_wall()}, start, true, true);
+  explicit Drive(const RevisionConfig& config = {}, const std::vector<WorldPlane>& extra = {}) : store(made(config)) {
+    std::vector<WorldPlane> first{floor_plane(), west_wall(), south_wall()};
+    first.insert(first.end(), extra.begin(), extra.end());
+    Observation o = frame(seq++, first, start, true, true);
     o.odom_T_robot = Eigen::Isometry3d::Identity();
     auto r = store.revise(o);
     if (!r || !store.world_frame_known()) throw std::runtime_error("the world frame was not adopted");
+  }
+  static BeliefStore made(const RevisionConfig& config) {
+    auto s = BeliefStore::from_program("r1", symmbot(), config);
+    if (!s) throw std::runtime_error(s.error().message);
+    return std::move(*s);
   }
   // Odometry believes `odom_step` (robot frame) with covariance `cov`; the robot really did `true_step`.
   Eigen::Isometry3d odometry = Eigen::Isometry3d::Identity(), truth = start;
@@ -103,6 +110,41 @@ TEST(Localize, OneWallConstrainsOnlyAlongItsNormal) {
   EXPECT_GT(corrected(1, 1), predicted(1, 1) * 0.9) << "along the wall: as unknown as before";
   const Eigen::Isometry3d after = pose_of(run.store);
   EXPECT_NEAR(after.translation().x(), run.truth.translation().x(), 0.005);
+}
+
+// A 0.3 m pillar at (1.6, 3.0) seen as a plane: a tall facet 0.35 m wide
+// facing the viewer, so from elsewhere it is another plane (normal turned
+// with the bearing, still tangent to the pillar).
+WorldPlane pillar_facet(const Eigen::Vector2d& viewer) {
+  const Eigen::Vector2d axis(1.6, 3.0);
+  const Eigen::Vector2d n = (viewer - axis).normalized();
+  const Eigen::Vector2d on = axis + 0.3 * n;
+  return {{n.x(), n.y(), 0}, n.dot(on), {on.x(), on.y(), 1.25}, 0.35 * 2.5, 0.01, 0.35};
+}
+
+TEST(Localize, APillarsNarrowFacetIsNoWallLandmark) {
+  for (const double min_width_m : {0.5, 0.0}) {
+    RevisionConfig config;
+    config.localize_min_wall_width_m = min_width_m;
+    Drive run(config, {pillar_facet({1.0, 1.0})});
+    Eigen::Matrix3d cov = Eigen::Vector3d(0.0025, 0.0025, std::pow(2.0 * M_PI / 180, 2)).asDiagonal();
+    // 0.15 m sideways: the facet seen now faces the new place, 4° turned
+    // from the mapped one: within the gate.
+    run.move(step(0.0, 0.0, 0.15), step(0.0, 0.0, 0.15), cov);
+    const Eigen::Vector2d at = run.truth.translation().head<2>();
+    auto r = run.look({floor_plane(), west_wall(), south_wall(), pillar_facet(at)});
+    ASSERT_TRUE(r) << r.error().message;
+    const double yaw_error_deg = std::abs(std::remainder(yaw_of(pose_of(run.store)) - yaw_of(run.truth), 2 * M_PI)) * 180 / M_PI;
+    if (min_width_m > 0) {
+      EXPECT_EQ(r->landmarks_matched, 2u) << "the west and south walls; not the facet";
+      EXPECT_LT(yaw_error_deg, 0.05) << "odometry was exact and so are the walls";
+    } else {
+      // The check above can fail: without the width gate the facet is a wall
+      // and turns the pose towards the bearing it was mapped from.
+      EXPECT_EQ(r->landmarks_matched, 3u);
+      EXPECT_GT(yaw_error_deg, 0.3);
+    }
+  }
 }
 
 TEST(Localize, AFrameWithoutLandmarksChangesNothing) {

@@ -2,6 +2,7 @@
 // Hand-made WP sets for the belief store tests: planes given in the world
 // frame, seen from a robot pose (perception reports the robot frame).
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@ struct WorldPlane {
   Eigen::Vector3d centroid;
   double area_m2;
   double rms_m = 0.01;
+  double width_m = 0.0;  // across the floor (upright planes); 0: a square of area_m2
 };
 
 inline wp::Plane seen(const WorldPlane& w, const Eigen::Isometry3d& world_T_robot) {
@@ -25,6 +27,13 @@ inline wp::Plane seen(const WorldPlane& w, const Eigen::Isometry3d& world_T_robo
   static_cast<geom::Plane&>(p) = geom::Plane{w.normal.normalized(), w.offset_m}.transformed(robot_T_world);
   p.centroid = robot_T_world * w.centroid;
   p.area_m2 = w.area_m2;
+  // Extent along the plane's horizontal direction first, as perception
+  // reports it (extent_m along extent_axis, then along normal x extent_axis).
+  const double width = w.width_m > 0 ? w.width_m : std::sqrt(w.area_m2);
+  Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(w.normal.normalized());
+  if (across.norm() < 1e-6) across = Eigen::Vector3d::UnitX();
+  p.extent_axis = robot_T_world.linear() * across.normalized();
+  p.extent_m = Eigen::Vector2d(width, w.area_m2 / width);
   p.rms_m = w.rms_m;
   p.support = 1000;
   return p;

@@ -378,7 +378,7 @@ TEST(FindWorldFrame, WalksTheStatesUntilACornerIsInViewThenAdoptsIt) {
       {"s6", "forget_non_floor"},
       {"s6", "take_data"},  // the frame with the world frame
       {"s14", "adopt_world_frame"},
-      {"s14", "set_plan_done"},
+      {"s15", "set_plan_done"},  // localized: the first corner is the world frame
   };
   ASSERT_EQ(r.reports.size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) {
@@ -406,7 +406,7 @@ TEST(FindWorldFrame, ACornerInTheFirstFrameGoesStraightToState14) {
   EXPECT_EQ(r.reports[0].action, "take_data");
   EXPECT_EQ(r.reports[1].state, "s14");
   EXPECT_EQ(r.reports[1].action, "adopt_world_frame");
-  EXPECT_EQ(r.reports[2].state, "s14");
+  EXPECT_EQ(r.reports[2].state, "s15");
   EXPECT_EQ(r.reports[2].action, "set_plan_done");
 }
 

@@ -171,6 +171,38 @@ TEST(Convert, CylindersOfAWpSetRoundTripThroughTheWire) {
   }
 }
 
+// A plane's in-plane extent crosses the wire: localization tells a wall from
+// a pillar's narrow facet by it.
+TEST(Convert, PlaneExtentsRoundTripThroughTheWire) {
+  wpca::wp::WpSet set;
+  wpca::wp::Plane wall;
+  wall.normal = {0, -1, 0};
+  wall.offset_m = 2.0;
+  wall.support = 4000;
+  wall.area_m2 = 2.4 * 1.5;
+  wall.extent_m = {2.4, 1.5};
+  wall.extent_axis = {0, 0, 1};
+  set.planes.push_back(wall);
+  const wpca::msg::WpSet wire = wpca::nodes::to_wire(set, "symmbot", 3, 0.5, false, Eigen::Isometry3d::Identity());
+  wpca::msg::WpSetPubSubType type;
+  wpca::msg::WpSet copy = wire;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+  ASSERT_TRUE(type.serialize(&copy, &payload));
+  wpca::msg::WpSet decoded;
+  ASSERT_TRUE(type.deserialize(&payload, &decoded));
+  auto back = wpca::nodes::from_wire(decoded);
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_EQ(back->planes.size(), 1u);
+  EXPECT_EQ(back->planes[0].extent_m, wall.extent_m);
+  EXPECT_EQ(back->planes[0].extent_axis, wall.extent_axis);
+
+  wpca::msg::WpSet bad = wire;
+  bad.planes()[0].extent_m()[1] = std::nan("");
+  auto r = wpca::nodes::from_wire(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("planes[0] has a NaN or infinite parameter"), std::string::npos) << r.error().message;
+}
+
 // Collects what the node reports, thread-safely.
 struct Reports {
   std::mutex mutex;

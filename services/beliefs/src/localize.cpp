@@ -53,6 +53,16 @@ std::optional<FloorLine> floor_line(const Eigen::Vector3d& normal, double offset
   return FloorLine{h / h.norm(), offset_m / h.norm()};
 }
 
+// An upright plane's extent across the floor: its in-plane extents projected
+// onto the horizontal direction in the plane.
+double floor_width_m(const wp::Plane& plane) {
+  const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(plane.normal);
+  if (across.norm() < 1e-6) return 0.0;
+  const Eigen::Vector3d a = plane.extent_axis, b = plane.normal.cross(plane.extent_axis);
+  const Eigen::Vector3d h = across.normalized();
+  return std::max(std::abs(a.dot(h)) * plane.extent_m.x(), std::abs(b.dot(h)) * plane.extent_m.y());
+}
+
 // One correspondence's constraint. A wall: the robot-frame distance and
 // normal direction of the plane (line constraint and orientation); a point
 // landmark: its robot-frame position (range and bearing).
@@ -64,6 +74,7 @@ struct Constraint {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // point: the map's (world)
   Eigen::Vector2d seen = Eigen::Vector2d::Zero();      // point: observed (robot frame)
   double var_p = 0;
+  BeliefId id = 0;  // the map's landmark
   [[nodiscard]] int rows() const { return 2; }
 };
 
@@ -206,7 +217,8 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
   // none; a wrong correspondence is worse than none).
   std::vector<Constraint> constraints;
   std::size_t walls_seen = 0;
-  auto choose = [&](std::vector<std::pair<double, Constraint>>& candidates) {
+  std::size_t narrow_matched = 0;  // narrow planes explained by the map: no constraint, but no sign of being lost either
+  auto choose = [&](std::vector<std::pair<double, Constraint>>& candidates, bool constrains = true) {
     if (candidates.empty()) return;
     std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     if (candidates.size() > 1 && candidates[1].first < candidates[0].first + 4.0) {
@@ -218,7 +230,8 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
                                : (a.position - b.position).norm() < 0.05;
       if (!same) return;
     }
-    constraints.push_back(candidates[0].second);
+    if (constrains) constraints.push_back(candidates[0].second);
+    else ++narrow_matched;
   };
 
   for (const auto& seen : wps.planes) {
@@ -226,6 +239,7 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
     const auto line = floor_line(seen.normal, seen.offset_m, max_nz);
     if (!line) continue;
     ++walls_seen;
+    const bool narrow = floor_width_m(seen) < c.localize_min_wall_width_m;
     const double fit_sigma = seen.rms_m / std::sqrt(std::max<double>(1.0, static_cast<double>(seen.support) / 100.0));
     const Eigen::Vector2d n_world = rot2(p0.yaw) * line->n;
     std::vector<std::pair<double, Constraint>> candidates;
@@ -236,6 +250,7 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
       if (!map_line || map_line->n.dot(n_world) < cos_max) return;
       Constraint k;
       k.wall = true;
+      k.id = b.id;
       k.landmark = *map_line;
       k.seen_d = line->d;
       k.seen_alpha = std::atan2(line->n.y(), line->n.x());
@@ -247,7 +262,7 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
       const double m2 = gate_distance(k, x0, covariance, gate, inside);
       if (inside) candidates.emplace_back(m2, k);
     });
-    choose(candidates);
+    choose(candidates, !narrow);
   }
   auto point_constraints = [&](const Eigen::Vector3d& seen_robot, BeliefType type, auto&& accept, double var_p) {
     const Eigen::Vector3d seen_world = predicted * seen_robot;
@@ -258,6 +273,7 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
       if (!at || std::abs(at->z() - seen_world.z()) > 0.15) return;
       Constraint k;
       k.wall = false;
+      k.id = b.id;
       k.position = Eigen::Vector2d(at->x(), at->y());
       k.seen = seen_robot.head<2>();
       k.var_p = var_p + std::pow(b.largest_sigma(), 2);
@@ -299,6 +315,7 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
   }
   out.walls_seen = walls_seen;
   out.matched = constraints.size();
+  out.walls_matched = narrow_matched;
   for (const auto& k : constraints) out.walls_matched += k.wall ? 1 : 0;
   if (walls_seen >= 2 && 2 * out.walls_matched < walls_seen) {
     // Most walls in view unmatched: new walls (a room entered), or the wrong
@@ -393,13 +410,17 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
     if (auto f = corner_frame(b.as<CornerValue>().position, walls[0], walls[1])) corners.push_back(*f);
   }
   // Each corner of the map the seen one might be: a pose, scored by the
-  // frame's other landmarks that it puts onto the map's.
+  // frame's other landmarks that it puts onto the map's, and refused when
+  // anything in view contradicts it: a wall (wide enough to be one) where
+  // the map has none, or the robot standing off the map's free floor. A
+  // wrong corner is worse than none (the robot stays lost and looks on).
   struct Hypothesis {
     Eigen::Isometry3d world_T_robot;
-    int score = 0;
+    int score = 0, contradictions = 0;
   };
   std::vector<Hypothesis> hypotheses;
   const double cos_tol = std::cos(deg(5.0));
+  const bool have_floor = state.floor_map.count(mapping::Occupancy::Free) > 0;
   for (const Eigen::Isometry3d& world_T_corner : corners) {
     Eigen::Isometry3d pose = world_T_corner * robot_T_seen.inverse();
     pose = with_planar(Eigen::Isometry3d::Identity(), planar(pose));
@@ -407,22 +428,32 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
     for (const auto& h : hypotheses)
       duplicate |= (h.world_T_robot.translation() - pose.translation()).norm() < 0.15 && std::abs(wrap(planar(h.world_T_robot).yaw - planar(pose).yaw)) < deg(5.0);
     if (duplicate) continue;
-    Hypothesis h{pose, 0};
+    Hypothesis h{pose, 0, 0};
+    if (have_floor) {
+      // The floor underfoot is rarely in view: free floor within 0.3 m will do.
+      bool on_floor = false;
+      for (double dx : {-0.3, 0.0, 0.3})
+        for (double dy : {-0.3, 0.0, 0.3})
+          on_floor |= state.floor_map.at(pose.translation().head<2>() + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free;
+      if (!on_floor) ++h.contradictions;
+    }
     for (std::size_t i = 0; i < wps.planes.size(); ++i) {
       const auto& seen = wps.planes[i];
-      if (seen.area_m2 < c.localize_min_area_m2) continue;
+      if (seen.area_m2 < c.localize_min_area_m2 || floor_width_m(seen) < c.localize_min_wall_width_m) continue;
       const auto line = floor_line(seen.normal, seen.offset_m, 0.1);
       if (!line) continue;
       const Eigen::Vector2d n = rot2(planar(pose).yaw) * line->n;
       const double d = line->d + n.dot(pose.translation().head<2>());
+      bool matched = false;
       for (BeliefId id : by_type[static_cast<std::size_t>(BeliefType::Plane)]) {
         const Belief& b = beliefs.at(id);
         const auto map_line = b.frame == Frame::World ? floor_line(plane_normal(b), plane_offset(b), 0.1) : std::nullopt;
         if (map_line && map_line->n.dot(n) > cos_tol && std::abs(map_line->d - d) < 0.10) {
-          ++h.score;
+          matched = true;
           break;
         }
       }
+      matched ? ++h.score : ++h.contradictions;
     }
     for (const auto& cy : wps.cylinders) {
       const Eigen::Vector3d at = pose * cy.axis_point;
@@ -436,12 +467,16 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
     }
     hypotheses.push_back(h);
   }
+  const std::size_t considered = hypotheses.size();
+  std::erase_if(hypotheses, [](const Hypothesis& h) { return h.contradictions > 0; });
   std::sort(hypotheses.begin(), hypotheses.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
   // The corner's own two walls agree under every hypothesis: only what
   // else is in view tells the corners apart.
   if (hypotheses.empty() || hypotheses[0].score < 3)
-    return Error{ErrorCode::NotFound, fmt::format("relocalize: no corner of the map explains the view (best: {} of its walls and pillars)",
-                                                  hypotheses.empty() ? 0 : hypotheses[0].score)};
+    return Error{ErrorCode::NotFound,
+                 fmt::format("relocalize: no corner of the map explains the view (of {} corners, {} contradicted by a wall or the floor; best: {} of its "
+                             "walls and pillars)",
+                             considered, considered - hypotheses.size(), hypotheses.empty() ? 0 : hypotheses[0].score)};
   if (hypotheses.size() > 1 && hypotheses[1].score >= hypotheses[0].score)
     return Error{ErrorCode::Invalid, fmt::format("relocalize: ambiguous: {} corners of the map explain the view equally ({} walls and pillars each)",
                                                  std::count_if(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& h) { return h.score == hypotheses[0].score; }),

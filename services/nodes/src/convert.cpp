@@ -162,6 +162,8 @@ msg::WpSet to_wire(const wp::WpSet& set, const std::string& robot, std::uint64_t
     w.support(static_cast<std::uint32_t>(p.support));
     w.centroid_m(arr3(p.centroid));
     w.area_m2(p.area_m2);
+    w.extent_m({p.extent_m.x(), p.extent_m.y()});
+    w.extent_axis(arr3(p.extent_axis));
     out.planes().push_back(w);
   }
   for (const auto& l : set.lines) {
@@ -233,7 +235,9 @@ Expected<wp::WpSet> from_wire(const msg::WpSet& in) {
   auto index_ok = [&](long i) { return i >= 0 && i < n_planes; };
   for (std::size_t i = 0; i < in.planes().size(); ++i) {
     const auto& w = in.planes()[i];
-    const std::array<double, 9> v{w.normal()[0], w.normal()[1], w.normal()[2], w.offset_m(), w.rms_m(), w.centroid_m()[0], w.centroid_m()[1], w.centroid_m()[2], w.area_m2()};
+    const std::array<double, 14> v{w.normal()[0],     w.normal()[1],      w.normal()[2],      w.offset_m(),       w.rms_m(),
+                                   w.centroid_m()[0], w.centroid_m()[1],  w.centroid_m()[2],  w.area_m2(),        w.extent_m()[0],
+                                   w.extent_m()[1],   w.extent_axis()[0], w.extent_axis()[1], w.extent_axis()[2]};
     if (!all_finite(v)) return bad(fmt::format("planes[{}] has a NaN or infinite parameter", i));
     wp::Plane p;
     p.normal = vec3(w.normal());
@@ -242,6 +246,8 @@ Expected<wp::WpSet> from_wire(const msg::WpSet& in) {
     p.support = w.support();
     p.centroid = vec3(w.centroid_m());
     p.area_m2 = w.area_m2();
+    p.extent_m = Eigen::Vector2d(w.extent_m()[0], w.extent_m()[1]);
+    p.extent_axis = vec3(w.extent_axis());
     set.planes.push_back(p);
   }
   for (std::size_t i = 0; i < in.lines().size(); ++i) {

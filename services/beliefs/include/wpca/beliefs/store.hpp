@@ -115,6 +115,11 @@ struct RevisionConfig {
   // estimate, generalised to constraints that bind one direction).
   bool localize = true;
   double localize_min_area_m2 = 0.3;   // smaller planes are no landmarks (a chair's back, a fragment)
+  // Nor are upright planes narrower than this across the floor: a pillar
+  // seen as a plane is a tall, narrow facet (a 0.3 m pillar's facet is under
+  // 0.4 m wide) whose line turns with the viewpoint, so it would pull the
+  // pose wherever the robot looks from.
+  double localize_min_wall_width_m = 0.5;
   double localize_max_angle_deg = 15.0;  // Ψ: a plane's normal within this of the landmark's (beyond the gate's)
   double localize_gate_sigmas = 3.0;   // τ: a correspondence lies within this many sigmas of the prediction
   // A plane observation's noise: its fit (RMS over sqrt(support), at least
