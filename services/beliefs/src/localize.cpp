@@ -444,11 +444,15 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
       if (!line) continue;
       const Eigen::Vector2d n = rot2(planar(pose).yaw) * line->n;
       const double d = line->d + n.dot(pose.translation().head<2>());
+      // On the map's wall itself, not on another wall of the same line (a
+      // building has many): the seen centroid within the two extents.
+      const Eigen::Vector2d seen_at = (pose * seen.centroid).head<2>();
       bool matched = false;
       for (BeliefId id : by_type[static_cast<std::size_t>(BeliefType::Plane)]) {
         const Belief& b = beliefs.at(id);
         const auto map_line = b.frame == Frame::World ? floor_line(plane_normal(b), plane_offset(b), 0.1) : std::nullopt;
-        if (map_line && map_line->n.dot(n) > cos_tol && std::abs(map_line->d - d) < 0.10) {
+        if (map_line && map_line->n.dot(n) > cos_tol && std::abs(map_line->d - d) < 0.10 &&
+            (plane_centroid(b).head<2>() - seen_at).norm() <= plane_extent(b) + floor_width_m(seen)) {
           matched = true;
           break;
         }
@@ -477,10 +481,12 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
                  fmt::format("relocalize: no corner of the map explains the view (of {} corners, {} contradicted by a wall or the floor; best: {} of its "
                              "walls and pillars)",
                              considered, considered - hypotheses.size(), hypotheses.empty() ? 0 : hypotheses[0].score)};
-  if (hypotheses.size() > 1 && hypotheses[1].score >= hypotheses[0].score)
-    return Error{ErrorCode::Invalid, fmt::format("relocalize: ambiguous: {} corners of the map explain the view equally ({} walls and pillars each)",
-                                                 std::count_if(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& h) { return h.score == hypotheses[0].score; }),
-                                                 hypotheses[0].score)};
+  // A unique best by a margin: one wall or pillar more is a chance match.
+  if (hypotheses.size() > 1 && hypotheses[1].score + 1 >= hypotheses[0].score)
+    return Error{ErrorCode::Invalid, fmt::format("relocalize: ambiguous: {} corners of the map explain the view about as well (the best two: {} and {} "
+                                                 "walls and pillars)",
+                                                 std::count_if(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& h) { return h.score + 1 >= hypotheses[0].score; }),
+                                                 hypotheses[0].score, hypotheses[1].score)};
   Relocalized out;
   out.world_T_robot = hypotheses[0].world_T_robot;
   out.score = hypotheses[0].score;
