@@ -436,6 +436,27 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
         for (double dy : {-0.3, 0.0, 0.3})
           on_floor |= state.floor_map.at(pose.translation().head<2>() + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free;
       if (!on_floor) ++h.contradictions;
+      // The frame's floor, placed by the hypothesis, on the map's: most of
+      // its floor cells on known free floor (not on a wall, nor the unknown
+      // beyond one), and hardly a wall or obstacle edge of it 0.15 m deep
+      // inside free floor. A corner that looks like another has other floor
+      // around it (§5.3: the floor map is the map too).
+      std::size_t cells = 0, on_free = 0, edges = 0, deep = 0;
+      for (const Eigen::Vector2f& f : wps.floor_scan.floor_xy) {
+        ++cells;
+        on_free += state.floor_map.at((pose * Eigen::Vector3d(f.x(), f.y(), 0.0)).head<2>()) == mapping::Occupancy::Free ? 1 : 0;
+      }
+      for (const auto& e : wps.floor_scan.boundary) {
+        if (!e.obstacle) continue;
+        ++edges;
+        const Eigen::Vector2d xy = (pose * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0.0)).head<2>();
+        bool inside = true;
+        for (double dx : {-0.15, 0.0, 0.15})
+          for (double dy : {-0.15, 0.0, 0.15}) inside = inside && state.floor_map.at(xy + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free;
+        deep += inside ? 1 : 0;
+      }
+      if (cells >= 50 && 10 * on_free < 7 * cells) ++h.contradictions;
+      if (edges >= 10 && 5 * deep > edges) ++h.contradictions;
     }
     for (std::size_t i = 0; i < wps.planes.size(); ++i) {
       const auto& seen = wps.planes[i];
