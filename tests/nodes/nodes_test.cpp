@@ -9,6 +9,7 @@
 #include <iterator>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -104,6 +105,16 @@ TEST(Convert, ProvenanceOfABeliefRoundTripsThroughTheWire) {
   EXPECT_NE(r.error().message.find("belief 20: source_transform has a NaN or infinite entry"), std::string::npos) << r.error().message;
 }
 
+// A WP set through CDR and back, as a reader receives it.
+std::optional<wpca::msg::WpSet> through_cdr(const wpca::msg::WpSet& wire) {
+  wpca::msg::WpSetPubSubType type;
+  wpca::msg::WpSet copy = wire;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+  wpca::msg::WpSet decoded;
+  if (!type.serialize(&copy, &payload) || !type.deserialize(&payload, &decoded)) return std::nullopt;
+  return decoded;
+}
+
 // Cylinders O ≀ R (the atrium's pillars) in a WP set: to_wire, CDR, from_wire.
 TEST(Convert, CylindersOfAWpSetRoundTripThroughTheWire) {
   wpca::wp::WpSet set;
@@ -132,13 +143,9 @@ TEST(Convert, CylindersOfAWpSetRoundTripThroughTheWire) {
 
   const wpca::msg::WpSet wire = wpca::nodes::to_wire(set, "symmbot", 7, 1.5, false, Eigen::Isometry3d::Identity());
   ASSERT_EQ(wire.cylinders().size(), 2u);
-  wpca::msg::WpSetPubSubType type;
-  wpca::msg::WpSet copy = wire;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
-  ASSERT_TRUE(type.serialize(&copy, &payload));
-  wpca::msg::WpSet decoded;
-  ASSERT_TRUE(type.deserialize(&payload, &decoded));
-  auto back = wpca::nodes::from_wire(decoded);
+  const auto decoded = through_cdr(wire);
+  ASSERT_TRUE(decoded);
+  auto back = wpca::nodes::from_wire(*decoded);
   ASSERT_TRUE(back) << back.error().message;
   ASSERT_EQ(back->cylinders.size(), 2u);
   for (std::size_t i = 0; i < 2; ++i) {
@@ -184,13 +191,9 @@ TEST(Convert, PlaneExtentsRoundTripThroughTheWire) {
   wall.extent_axis = {0, 0, 1};
   set.planes.push_back(wall);
   const wpca::msg::WpSet wire = wpca::nodes::to_wire(set, "symmbot", 3, 0.5, false, Eigen::Isometry3d::Identity());
-  wpca::msg::WpSetPubSubType type;
-  wpca::msg::WpSet copy = wire;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
-  ASSERT_TRUE(type.serialize(&copy, &payload));
-  wpca::msg::WpSet decoded;
-  ASSERT_TRUE(type.deserialize(&payload, &decoded));
-  auto back = wpca::nodes::from_wire(decoded);
+  const auto decoded = through_cdr(wire);
+  ASSERT_TRUE(decoded);
+  auto back = wpca::nodes::from_wire(*decoded);
   ASSERT_TRUE(back) << back.error().message;
   ASSERT_EQ(back->planes.size(), 1u);
   EXPECT_EQ(back->planes[0].extent_m, wall.extent_m);

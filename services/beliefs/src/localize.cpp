@@ -74,7 +74,6 @@ struct Constraint {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // point: the map's (world)
   Eigen::Vector2d seen = Eigen::Vector2d::Zero();      // point: observed (robot frame)
   double var_p = 0;
-  BeliefId id = 0;  // the map's landmark
   [[nodiscard]] int rows() const { return 2; }
 };
 
@@ -250,7 +249,6 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
       if (!map_line || map_line->n.dot(n_world) < cos_max) return;
       Constraint k;
       k.wall = true;
-      k.id = b.id;
       k.landmark = *map_line;
       k.seen_d = line->d;
       k.seen_alpha = std::atan2(line->n.y(), line->n.x());
@@ -273,7 +271,6 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
       if (!at || std::abs(at->z() - seen_world.z()) > 0.15) return;
       Constraint k;
       k.wall = false;
-      k.id = b.id;
       k.position = Eigen::Vector2d(at->x(), at->y());
       k.seen = seen_robot.head<2>();
       k.var_p = var_p + std::pow(b.largest_sigma(), 2);
@@ -421,6 +418,13 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
   std::vector<Hypothesis> hypotheses;
   const double cos_tol = std::cos(deg(5.0));
   const bool have_floor = state.floor_map.count(mapping::Occupancy::Free) > 0;
+  // Of the 3 x 3 points `r_m` apart around xy, how many are on free floor.
+  auto free_around = [&](const Eigen::Vector2d& xy, double r_m) {
+    int n = 0;
+    for (double dx : {-r_m, 0.0, r_m})
+      for (double dy : {-r_m, 0.0, r_m}) n += state.floor_map.at(xy + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free ? 1 : 0;
+    return n;
+  };
   for (const Eigen::Isometry3d& world_T_corner : corners) {
     Eigen::Isometry3d pose = world_T_corner * robot_T_seen.inverse();
     pose = with_planar(Eigen::Isometry3d::Identity(), planar(pose));
@@ -431,11 +435,7 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
     Hypothesis h{pose, 0, 0};
     if (have_floor) {
       // The floor underfoot is rarely in view: free floor within 0.3 m will do.
-      bool on_floor = false;
-      for (double dx : {-0.3, 0.0, 0.3})
-        for (double dy : {-0.3, 0.0, 0.3})
-          on_floor |= state.floor_map.at(pose.translation().head<2>() + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free;
-      if (!on_floor) ++h.contradictions;
+      if (free_around(pose.translation().head<2>(), 0.3) == 0) ++h.contradictions;
       // The frame's floor, placed by the hypothesis, on the map's: most of
       // its floor cells on known free floor (not on a wall, nor the unknown
       // beyond one), and hardly a wall or obstacle edge of it 0.15 m deep
@@ -449,11 +449,7 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
       for (const auto& e : wps.floor_scan.boundary) {
         if (!e.obstacle) continue;
         ++edges;
-        const Eigen::Vector2d xy = (pose * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0.0)).head<2>();
-        bool inside = true;
-        for (double dx : {-0.15, 0.0, 0.15})
-          for (double dy : {-0.15, 0.0, 0.15}) inside = inside && state.floor_map.at(xy + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free;
-        deep += inside ? 1 : 0;
+        deep += free_around((pose * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0.0)).head<2>(), 0.15) == 9 ? 1 : 0;
       }
       if (cells >= 50 && 10 * on_free < 7 * cells) ++h.contradictions;
       if (edges >= 10 && 5 * deep > edges) ++h.contradictions;
