@@ -285,5 +285,304 @@ TEST(Localize, NewWallsAloneAreNotLost) {
   EXPECT_LT(std::sqrt(pose_covariance(run.store)(1, 1)), 0.05);
 }
 
+
+// --- The floor map in relocalization (§3.7; §5.3: the floor map is the map
+// too). The scene is lose_and_find's with the cabinet, whose (0, 0) corner
+// the walls alone pick out; what changes is the floor: the map's, laid in
+// as the world frame is adopted, and the one the corner's frame sees.
+
+bool in_room(const Eigen::Vector2d& xy) { return xy.x() > 0 && xy.x() < 5 && xy.y() > 0 && xy.y() < 4; }
+
+// Where lose_and_find's robot is carried and sees the (0, 0) corner from.
+Eigen::Isometry3d kidnapped() { return robot_at(2.5, 2.5, 0.3 + 120 * M_PI / 180); }
+
+// The floor seen from `world_T_robot` as perception reports it (§5.3.2): the
+// robot frame's 5 cm cells whose centres are on floor (`on_floor`, world xy)
+// within the camera's wedge (+Y forward), and per column band the farthest
+// point of the floor run out from the robot: an obstacle edge where the
+// floor ends within range.
+template <class OnFloor>
+wp::FloorScan floor_seen(const Eigen::Isometry3d& world_T_robot, OnFloor on_floor, double min_m = 0.4, double max_m = 4.0,
+                         double half_fov_rad = 29 * M_PI / 180, int bands = 40) {
+  wp::FloorScan scan;
+  auto world = [&](const Eigen::Vector2d& r) { return Eigen::Vector2d((world_T_robot * Eigen::Vector3d(r.x(), r.y(), 0)).head<2>()); };
+  const int n = static_cast<int>(std::ceil(max_m / scan.cell_m));
+  for (int i = -n; i < n; ++i)
+    for (int j = -n; j < n; ++j) {
+      const Eigen::Vector2d c((i + 0.5) * scan.cell_m, (j + 0.5) * scan.cell_m);
+      if (c.norm() < min_m || c.norm() > max_m || std::abs(std::atan2(c.x(), c.y())) > half_fov_rad || !on_floor(world(c))) continue;
+      scan.floor_xy.push_back(c.cast<float>());
+    }
+  const double step_m = 0.01;
+  for (int b = 0; b < bands; ++b) {
+    const double bearing = -half_fov_rad + (b + 0.5) * 2 * half_fov_rad / bands;
+    const Eigen::Vector2d dir(std::sin(bearing), std::cos(bearing));
+    if (!on_floor(world(min_m * dir))) continue;
+    double r = min_m;
+    while (r + step_m <= max_m && on_floor(world((r + step_m) * dir))) r += step_m;
+    wp::FloorScan::Edge e;
+    e.xy = (r * dir).cast<float>();
+    e.range_m = static_cast<float>(r);
+    e.obstacle = r + step_m <= max_m;
+    scan.boundary.push_back(e);
+  }
+  return scan;
+}
+
+// The share of a scan's floor cells, placed at `world_T_robot`, on the map's free floor.
+double share_on_free(const mapping::FloorMap& map, const Eigen::Isometry3d& world_T_robot, const wp::FloorScan& scan) {
+  std::size_t on = 0;
+  for (const auto& f : scan.floor_xy) on += map.at((world_T_robot * Eigen::Vector3d(f.x(), f.y(), 0)).head<2>()) == mapping::Occupancy::Free ? 1 : 0;
+  return scan.floor_xy.empty() ? 0.0 : static_cast<double>(on) / static_cast<double>(scan.floor_xy.size());
+}
+
+struct Refound {
+  bool lost_before = false;
+  Eigen::Isometry3d found = Eigen::Isometry3d::Identity();
+  double sigma_after = 0;
+  mapping::FloorMap floor_map;
+};
+
+// lose_and_find with the cabinet, the map's floor where `mapped_floor` says
+// (one all-round scan of it from the start pose) and the corner seen with
+// the floor `corner_view`.
+template <class MappedFloor>
+Refound lose_and_find_over_floor(MappedFloor mapped_floor, const wp::FloorScan& corner_view) {
+  RevisionConfig config;
+  config.adopt_world_frame_on_sight = false;
+  auto made = BeliefStore::from_program("r1", symmbot(), config);
+  if (!made) throw std::runtime_error(made.error().message);
+  BeliefStore& s = *made;
+  const Eigen::Isometry3d start = robot_at(1.0, 1.0, 0.3);
+  std::uint64_t seq = 1;
+  const std::vector<WorldPlane> first_view{floor_plane(), west_wall(), south_wall(), east_wall(), cabinet()};
+  Observation first = frame(seq++, first_view, start, true, true);
+  first.odom_T_robot = Eigen::Isometry3d::Identity();
+  first.wps.floor_scan = floor_seen(start, mapped_floor, 0.0, 8.0, M_PI, 0);
+  if (!s.revise(first) || !s.apply(StoreCommand::AdoptWorldFrame, seq++) || !s.world_frame_known()) throw std::runtime_error("no world frame");
+  Observation more = frame(seq++, {floor_plane(), north_wall(), east_wall()}, start, false, true);
+  more.odom_T_robot = Eigen::Isometry3d::Identity();
+  if (!s.revise(more)) throw std::runtime_error("revise");
+  Refound out;
+  const Eigen::Isometry3d truth = kidnapped();
+  for (int i = 0; i < 5 && !out.lost_before; ++i) {
+    Observation o = frame(seq++, room(), truth, false, true);
+    o.odom_T_robot = Eigen::Isometry3d::Identity();
+    auto r = s.revise(o);
+    if (!r) throw std::runtime_error(r.error().message);
+    out.lost_before = r->lost;
+  }
+  Observation corner = frame(seq++, first_view, truth, true, true);
+  corner.odom_T_robot = Eigen::Isometry3d::Identity();
+  corner.wps.floor_scan = corner_view;
+  if (!s.revise(corner) || !s.apply(StoreCommand::AdoptWorldFrame, seq++)) throw std::runtime_error("revise");
+  out.found = pose_of(s);
+  out.sigma_after = std::sqrt(pose_covariance(s)(0, 0));
+  out.floor_map = s.floor_map();
+  return out;
+}
+
+// The view of the (0, 0) corner from kidnapped(): the room's floor up to the walls.
+wp::FloorScan corner_floor() { return floor_seen(kidnapped(), in_room); }
+
+TEST(Localize, ACornerWhoseFloorAgreesWithTheFloorMapRelocalizes) {
+  // The control of the three below: the map's floor is the room's, and the
+  // view's floor lies on it with its edges at the walls.
+  const wp::FloorScan view = corner_floor();
+  ASSERT_GE(view.floor_xy.size(), 50u);
+  ASSERT_GE(view.boundary.size(), 10u);
+  const Refound r = lose_and_find_over_floor(in_room, view);
+  ASSERT_TRUE(r.lost_before);
+  EXPECT_GT(share_on_free(r.floor_map, kidnapped(), view), 0.95) << "the scene: the view's floor on the map's";
+  EXPECT_LT((r.found.translation() - kidnapped().translation()).head<2>().norm(), 0.01);
+  EXPECT_LT(std::abs(std::remainder(yaw_of(r.found) - yaw_of(kidnapped()), 2 * M_PI)), 0.01);
+  EXPECT_LT(r.sigma_after, 0.05) << "found again: the floor map agrees with the corner";
+}
+
+TEST(Localize, ACornerThatPutsTheRobotOffTheMapsFreeFloorLeavesItLost) {
+  // The map has no floor within 0.5 m of where the corner puts the robot (a
+  // crate stood there when it was mapped): it cannot stand there. The floor
+  // underfoot is not in view; free floor within 0.3 m would have done.
+  const Eigen::Vector2d at = kidnapped().translation().head<2>();
+  auto mapped = [&](const Eigen::Vector2d& xy) { return in_room(xy) && (xy - at).norm() > 0.5; };
+  const wp::FloorScan view = corner_floor();
+  const Refound r = lose_and_find_over_floor(mapped, view);
+  ASSERT_TRUE(r.lost_before);
+  EXPECT_NE(r.floor_map.at(at), mapping::Occupancy::Free) << "the scene";
+  EXPECT_GT(share_on_free(r.floor_map, kidnapped(), view), 0.9) << "the scene: only the robot's place contradicts";
+  EXPECT_GT(r.sigma_after, 5.0) << "a corner that puts the robot off the floor map's free floor is refused: still lost";
+}
+
+TEST(Localize, ACornerThatPutsTheViewsFloorOffTheMapsFreeFloorLeavesItLost) {
+  // The map has no floor in the quarter x < 2, y < 2 (never seen there):
+  // most of the floor the corner's view sees lies there. Under 70 % of the
+  // view's floor cells on the map's free floor refutes the corner.
+  auto mapped = [](const Eigen::Vector2d& xy) { return in_room(xy) && !(xy.x() < 2 && xy.y() < 2); };
+  const wp::FloorScan view = corner_floor();
+  const Refound r = lose_and_find_over_floor(mapped, view);
+  ASSERT_TRUE(r.lost_before);
+  EXPECT_EQ(r.floor_map.at(kidnapped().translation().head<2>()), mapping::Occupancy::Free) << "the scene: the robot stands on free floor";
+  EXPECT_LT(share_on_free(r.floor_map, kidnapped(), view), 0.6) << "the scene";
+  EXPECT_GT(r.sigma_after, 5.0) << "a corner whose view's floor is not the map's is refused: still lost";
+}
+
+TEST(Localize, ACornerThatPutsTheViewsObstacleEdgesInsideTheMapsFreeFloorLeavesItLost) {
+  // The view's floor ends 1.2 m ahead at something too low to be a wall
+  // plane, across the whole view, where the map has open floor all around:
+  // every obstacle edge deep (0.15 m) inside free floor refutes the corner.
+  const Eigen::Isometry3d robot_T_world = kidnapped().inverse();
+  auto seen_floor = [&](const Eigen::Vector2d& xy) { return in_room(xy) && (robot_T_world * Eigen::Vector3d(xy.x(), xy.y(), 0)).y() < 1.2; };
+  const wp::FloorScan view = floor_seen(kidnapped(), seen_floor);
+  ASSERT_GE(view.floor_xy.size(), 50u);
+  ASSERT_GE(view.boundary.size(), 10u);
+  const Refound r = lose_and_find_over_floor(in_room, view);
+  ASSERT_TRUE(r.lost_before);
+  EXPECT_GT(share_on_free(r.floor_map, kidnapped(), view), 0.95) << "the scene: only the edges contradict";
+  for (const auto& e : view.boundary) {
+    ASSERT_TRUE(e.obstacle);
+    const Eigen::Vector2d xy = (kidnapped() * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0)).head<2>();
+    EXPECT_EQ(r.floor_map.at(xy + Eigen::Vector2d(0.15, 0.15)), mapping::Occupancy::Free) << "the scene: the edge inside free floor";
+  }
+  EXPECT_GT(r.sigma_after, 5.0) << "a corner whose view's obstacles stand on the map's open floor is refused: still lost";
+}
+
+// --- A landmark's sigma and the pose that placed it (§5.4): the part of a
+// view's sigma the placing pose contributes is shared by every view from
+// that pose, so it does not average out over views.
+
+// The one world-frame plane belief whose normal is within 5° of `normal`; null if none or several.
+const Belief* plane_facing(const BeliefStore& s, const Eigen::Vector3d& normal) {
+  const Belief* found = nullptr;
+  for (BeliefId id : s.ids_of(BeliefType::Plane)) {
+    const Belief* b = s.find(id);
+    if (b->frame != Frame::World || b->as<PlaneValue>().normal.dot(normal) < std::cos(5 * M_PI / 180)) continue;
+    if (found) return nullptr;
+    found = b;
+  }
+  return found;
+}
+
+// A board on the north wall, 0.4 x 0.6 m: too small a plane to localize
+// against (localize_min_area_m2), so seeing it again corrects no pose.
+WorldPlane board() { return {{0, -1, 0}, -3.9, {0.7, 3.9, 0.8}, 0.24, 0.01, 0.4}; }
+
+TEST(Localize, ANewPlaneSeenAgainFromOneUncertainPoseIsNoSurerThanThatPose) {
+  Drive run;
+  // 1 m forward, odometry 10 cm (1 sigma) along and across and 2° in yaw unsure.
+  const Eigen::Matrix3d cov = Eigen::Vector3d(0.01, 0.01, std::pow(2.0 * M_PI / 180, 2)).asDiagonal();
+  run.move(step(1.0), step(1.0), cov);
+  ASSERT_EQ(plane_facing(run.store, board().normal), nullptr) << "the scene: the board is not in the map";
+  const Eigen::Matrix3d predicted = pose_covariance(run.store);
+  // Seen 10 times from the one pose (with the floor, which constrains no
+  // pose either): every view is placed by that pose, off by the same.
+  std::vector<double> sigma;
+  for (int i = 0; i < 10; ++i) {
+    auto r = run.look({floor_plane(), board()});
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->landmarks_matched, 0u);
+    const Belief* b = plane_facing(run.store, board().normal);
+    ASSERT_NE(b, nullptr) << "view " << i + 1 << ": one belief, merged into";
+    sigma.push_back(b->sigma<PlaneSigma>().offset_m);
+  }
+  EXPECT_TRUE(pose_covariance(run.store).isApprox(predicted, 1e-12)) << "the scene: the pose stayed as uncertain";
+  // After the first view: the fit's 1 cm and the pose's ~10 cm across the
+  // board (y) and its yaw's 2° over the 0.7 m lever.
+  const double pose_part = std::sqrt(predicted(1, 1) + 0.7 * 0.7 * predicted(2, 2));
+  EXPECT_NEAR(sigma.front(), std::hypot(0.01, pose_part), 0.005) << "the scene: the pose, not the fit, makes the sigma";
+  // Inverse-variance fusion of independent views would give sigma / sqrt(N)
+  // (0.033 m after 10): the pose's part is in every view and stays.
+  for (std::size_t i = 1; i < sigma.size(); ++i)
+    EXPECT_GE(sigma[i], 0.95 * pose_part) << "view " << i + 1 << " (independent views would give " << sigma.front() / std::sqrt(i + 1.0) << ")";
+}
+
+// --- The floor map in staying localized (§3.7; §5.3: the floor map is the
+// map too): a robot carried along a wall sees that wall where the map has
+// it, so its walls match; the floor ahead of it ends too soon.
+
+// How many of the scan's obstacle edges, placed at `world_T_robot`, lie
+// 0.15 m deep inside the map's free floor (free all round), of how many.
+std::pair<std::size_t, std::size_t> edges_deep_in_free_floor(const mapping::FloorMap& map, const Eigen::Isometry3d& world_T_robot,
+                                                             const wp::FloorScan& scan) {
+  std::size_t deep = 0, edges = 0;
+  for (const auto& e : scan.boundary) {
+    if (!e.obstacle) continue;
+    ++edges;
+    const Eigen::Vector2d xy = (world_T_robot * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0)).head<2>();
+    int free = 0;
+    for (double dx : {-0.15, 0.0, 0.15})
+      for (double dy : {-0.15, 0.0, 0.15}) free += map.at(xy + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free ? 1 : 0;
+    deep += free == 9 ? 1 : 0;
+  }
+  return {deep, edges};
+}
+
+struct AlongTheWall {
+  std::vector<FrameReport> reports;  // one per frame after the start, up to the first lost one
+  std::pair<std::size_t, std::size_t> deep_edges;  // of the first such frame, as the map had it
+  bool map_unchanged = false;  // the floor map after the frames is the one before them
+  double sigma_after = 0;      // the pose's x sigma after them
+};
+
+// The robot maps the room's floor (one all-round scan) as it adopts the world
+// frame at (0.8, 1.0) facing north along the west wall, then looks north up
+// to 6 times: the floor, the west wall and the north wall, and the floor up
+// to the walls. Carried `carried_m` north first, odometry unaware.
+AlongTheWall along_the_west_wall(double carried_m) {
+  BeliefStore s = Drive::made({});
+  const Eigen::Isometry3d start = robot_at(0.8, 1.0, 0.0);  // +Y forward: facing north
+  std::uint64_t seq = 1;
+  Observation first = frame(seq++, {floor_plane(), west_wall(), south_wall(), north_wall()}, start, true, true);
+  first.odom_T_robot = Eigen::Isometry3d::Identity();
+  first.wps.floor_scan = floor_seen(start, in_room, 0.0, 8.0, M_PI, 0);
+  if (!s.revise(first) || !s.world_frame_known()) throw std::runtime_error("no world frame");
+  AlongTheWall out;
+  const mapping::FloorMap mapped = s.floor_map();
+  const Eigen::Isometry3d truth = robot_at(0.8, 1.0 + carried_m, 0.0);
+  for (int i = 0; i < 6; ++i) {
+    Observation o = seen_from(seq++, {floor_plane(), west_wall(), north_wall()}, truth, Eigen::Isometry3d::Identity());
+    o.wps.floor_scan = floor_seen(truth, in_room);
+    if (i == 0) out.deep_edges = edges_deep_in_free_floor(mapped, start, o.wps.floor_scan);
+    auto r = s.revise(o);
+    if (!r) throw std::runtime_error(r.error().message);
+    out.reports.push_back(*r);
+    if (r->lost) break;
+  }
+  out.map_unchanged = s.floor_map() == mapped;
+  out.sigma_after = std::sqrt(pose_covariance(s)(0, 0));
+  return out;
+}
+
+TEST(Localize, ARobotCarriedAlongAWallIsLostByItsFloorEndingWhereTheMapHasOpenFloor) {
+  // Carried 1.5 m north: the west wall is where the map has it, the north
+  // wall 1.5 m ahead instead of 3 m, and the floor with it.
+  const AlongTheWall r = along_the_west_wall(1.5);
+  const auto [deep, edges] = r.deep_edges;
+  ASSERT_GE(edges, 10u) << "the scene";
+  EXPECT_GT(5 * deep, edges) << "the scene: over 20 % of the view's edges deep in the map's free floor";
+  ASSERT_FALSE(r.reports.empty());
+  for (const FrameReport& f : r.reports) EXPECT_GE(f.landmarks_matched, 1u) << "frame " << f.seq << ": the west wall still matches";
+  EXPECT_TRUE(r.reports.back().lost) << "still sure of itself after " << r.reports.size() << " frames";
+  EXPECT_EQ(r.reports.size(), 3u) << "RevisionConfig::lost_after_frames";
+  EXPECT_GT(r.sigma_after, 5.0) << "lost: the covariance says it";
+  // Nor did the frames before the verdict paint their floor over the map's
+  // (beliefs they placed go when it is lost; painted floor would not).
+  EXPECT_TRUE(r.map_unchanged);
+}
+
+TEST(Localize, ARobotNotCarriedSeesTheFloorTheMapHasAndStaysLocalized) {
+  // The control of the one above: the same frames from where odometry says.
+  const AlongTheWall r = along_the_west_wall(0.0);
+  const auto [deep, edges] = r.deep_edges;
+  ASSERT_GE(edges, 10u) << "the scene";
+  EXPECT_EQ(deep, 0u) << "the scene: the floor ends at the walls";
+  ASSERT_EQ(r.reports.size(), 6u);
+  for (const FrameReport& f : r.reports) {
+    EXPECT_GE(f.landmarks_matched, 2u) << "frame " << f.seq;
+    EXPECT_FALSE(f.lost) << "frame " << f.seq;
+  }
+  EXPECT_LT(r.sigma_after, 0.05);
+  EXPECT_FALSE(r.map_unchanged) << "frames that agree with the floor map paint their floor into it";
+}
+
 }  // namespace
 }  // namespace wpca::beliefs

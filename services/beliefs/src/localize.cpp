@@ -387,7 +387,29 @@ std::optional<Eigen::Isometry3d> corner_frame(const Eigen::Vector3d& at, Eigen::
   return t;
 }
 
+// Of the 3 x 3 points `r_m` apart around xy, how many are on free floor.
+int free_around(const mapping::FloorMap& map, const Eigen::Vector2d& xy, double r_m) {
+  int n = 0;
+  for (double dx : {-r_m, 0.0, r_m})
+    for (double dy : {-r_m, 0.0, r_m}) n += map.at(xy + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free ? 1 : 0;
+  return n;
+}
+
 }  // namespace
+
+BeliefStore::Impl::FloorAgreement BeliefStore::Impl::floor_agreement(const wp::FloorScan& scan, const Eigen::Isometry3d& world_T_robot) const {
+  FloorAgreement a;
+  for (const Eigen::Vector2f& f : scan.floor_xy) {
+    ++a.cells;
+    a.on_free += state.floor_map.at((world_T_robot * Eigen::Vector3d(f.x(), f.y(), 0.0)).head<2>()) == mapping::Occupancy::Free ? 1 : 0;
+  }
+  for (const auto& e : scan.boundary) {
+    if (!e.obstacle) continue;
+    ++a.edges;
+    a.deep += free_around(state.floor_map, (world_T_robot * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0.0)).head<2>(), 0.15) == 9 ? 1 : 0;
+  }
+  return a;
+}
 
 Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp::WpSet& wps) const {
   const RevisionConfig& c = config;
@@ -418,13 +440,6 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
   std::vector<Hypothesis> hypotheses;
   const double cos_tol = std::cos(deg(5.0));
   const bool have_floor = state.floor_map.count(mapping::Occupancy::Free) > 0;
-  // Of the 3 x 3 points `r_m` apart around xy, how many are on free floor.
-  auto free_around = [&](const Eigen::Vector2d& xy, double r_m) {
-    int n = 0;
-    for (double dx : {-r_m, 0.0, r_m})
-      for (double dy : {-r_m, 0.0, r_m}) n += state.floor_map.at(xy + Eigen::Vector2d(dx, dy)) == mapping::Occupancy::Free ? 1 : 0;
-    return n;
-  };
   for (const Eigen::Isometry3d& world_T_corner : corners) {
     Eigen::Isometry3d pose = world_T_corner * robot_T_seen.inverse();
     pose = with_planar(Eigen::Isometry3d::Identity(), planar(pose));
@@ -435,24 +450,12 @@ Expected<BeliefStore::Impl::Relocalized> BeliefStore::Impl::relocalize(const wp:
     Hypothesis h{pose, 0, 0};
     if (have_floor) {
       // The floor underfoot is rarely in view: free floor within 0.3 m will do.
-      if (free_around(pose.translation().head<2>(), 0.3) == 0) ++h.contradictions;
-      // The frame's floor, placed by the hypothesis, on the map's: most of
-      // its floor cells on known free floor (not on a wall, nor the unknown
-      // beyond one), and hardly a wall or obstacle edge of it 0.15 m deep
-      // inside free floor. A corner that looks like another has other floor
-      // around it (§5.3: the floor map is the map too).
-      std::size_t cells = 0, on_free = 0, edges = 0, deep = 0;
-      for (const Eigen::Vector2f& f : wps.floor_scan.floor_xy) {
-        ++cells;
-        on_free += state.floor_map.at((pose * Eigen::Vector3d(f.x(), f.y(), 0.0)).head<2>()) == mapping::Occupancy::Free ? 1 : 0;
-      }
-      for (const auto& e : wps.floor_scan.boundary) {
-        if (!e.obstacle) continue;
-        ++edges;
-        deep += free_around((pose * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0.0)).head<2>(), 0.15) == 9 ? 1 : 0;
-      }
-      if (cells >= 50 && 10 * on_free < 7 * cells) ++h.contradictions;
-      if (edges >= 10 && 5 * deep > edges) ++h.contradictions;
+      if (free_around(state.floor_map, pose.translation().head<2>(), 0.3) == 0) ++h.contradictions;
+      // The frame's floor, placed by the hypothesis, on the map's. A corner
+      // that looks like another has other floor around it.
+      const FloorAgreement floor = floor_agreement(wps.floor_scan, pose);
+      if (floor.floor_off_map()) ++h.contradictions;
+      if (floor.walls_on_free_floor()) ++h.contradictions;
     }
     for (std::size_t i = 0; i < wps.planes.size(); ++i) {
       const auto& seen = wps.planes[i];

@@ -26,6 +26,15 @@ Weights weights(double sigma1, double sigma2) {
   return {w1 / (w1 + w2), w2 / (w1 + w2), 1.0 / std::sqrt(w1 + w2)};
 }
 
+// The part of a view's sigma that its placing pose contributes is shared by
+// every view placed from poses localized against the same landmarks: it does
+// not average out as the fit's noise does. So a merge never takes a
+// landmark's sigma below the smaller of its own and the view's pose part
+// (§5.4; beyond the thesis, whose landmarks carry no sigma). Without it, a
+// wall placed once from a pose 1° off and then seen a dozen times from poses
+// it corrected itself is trusted to millimetres and holds the robot there.
+double correlated_floor(double fused, double had, double pose_part) { return std::max(fused, std::min(had, pose_part)); }
+
 // Covariance intersection of two scalar estimates whose correlation is
 // unknown (Julier & Uhlmann 1997): 1/σ² = ω/σ1² + (1-ω)/σ2², with ω
 // minimising σ, is the more certain estimate (ω = 1 or 0); equal sigmas
@@ -151,7 +160,7 @@ BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, Frame frame, std::u
 }
 
 BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
-                                         const std::string& source) {
+                                         const std::string& source, const PlaneSigma& pose_part) {
   const BeliefId best = match_plane(p.normal, p.offset_m, frame);
 
   if (best == 0) {
@@ -188,7 +197,7 @@ BeliefId BeliefStore::Impl::revise_plane(const wp::Plane& p, double sigma_d, dou
   }
   centroid -= (n.dot(centroid) - d) * n;  // on the merged plane
   b.set(PlaneValue{n, d, centroid, area});
-  b.set_sigma(PlaneSigma{wd.sigma, wn.sigma});
+  b.set_sigma(PlaneSigma{correlated_floor(wd.sigma, had.offset_m, pose_part.offset_m), correlated_floor(wn.sigma, had.normal_rad, pose_part.normal_rad)});
   b.wp = plane_wp(n, centroid, frame);
   b.last_seq = std::max(b.last_seq, seq);
   finish_merge(best, before);
@@ -248,7 +257,7 @@ BeliefId BeliefStore::Impl::revise_line(const Eigen::Vector3d& point, const Eige
 }
 
 BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double sigma_m, CornerKind kind, Frame frame, std::uint64_t seq,
-                                         const std::string& source) {
+                                         const std::string& source, double pose_part_m) {
   const RevisionConfig& c = config;
   const long px = cell(position.x(), kPointCell_m), py = cell(position.y(), kPointCell_m), pz = cell(position.z(), kPointCell_m);
   const int r = std::max(1, static_cast<int>(std::ceil(c.point_distance_m / kPointCell_m)));
@@ -279,12 +288,13 @@ BeliefId BeliefStore::Impl::revise_point(const Eigen::Vector3d& position, double
   }
   Belief& b = modify_begin(best);
   const std::optional<Belief> before = peer_evidence ? std::optional<Belief>(b) : std::nullopt;
-  const Weights w = (shared_evidence(b) ? intersect : weights)(b.sigma<PositionSigma>().position_m, sigma_m);
+  const double had_sigma = b.sigma<PositionSigma>().position_m;
+  const Weights w = (shared_evidence(b) ? intersect : weights)(had_sigma, sigma_m);
   const PointValue had = b.as<PointValue>();
   const Eigen::Vector3d p = w.w1 * had.position + w.w2 * position;
   const double k = had.kind == static_cast<double>(CornerKind::Unknown) ? static_cast<double>(kind) : had.kind;
   b.set(PointValue{p, k});
-  b.set_sigma(PositionSigma{w.sigma});
+  b.set_sigma(PositionSigma{correlated_floor(w.sigma, had_sigma, pose_part_m)});
   b.wp = point_wp(p, frame);
   b.last_seq = std::max(b.last_seq, seq);
   finish_merge(best, before);
@@ -588,7 +598,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   if (!s.state.world_frame_known && o.has_odometry) s.state.world_T_odom = odom_T_placed * o.odom_T_robot.inverse();
   // The correction moves the odometry frame, so the next motion update
   // predicts from the corrected pose.
-  bool lost_here = false, revise_wps = true;
+  bool lost_here = false, revise_wps = true, floor_contradicts = false;
   Eigen::Matrix3d placing_covariance = Eigen::Matrix3d::Zero();  // the pose's that places this frame's landmarks (localized frames)
   if (localized) {
     s.state.world_T_odom = localized->world_T_robot * o.odom_T_robot.inverse();
@@ -597,9 +607,13 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     // Lost (§3.7) shows as frames whose walls mostly do not match while the
     // map's should be in view; a match by chance among them does not clear it.
     const bool mostly_unmatched = localized->walls_seen >= 2 && 2 * localized->walls_matched < localized->walls_seen;
-    const bool inconsistent = mostly_unmatched && localized->expected > 0;
+    // Or walls stand where the floor map saw open floor: a robot carried
+    // along a wall still sees that wall where the map has it, but not the
+    // floor that ends at the wall ahead.
+    floor_contradicts = s.floor_agreement(o.wps.floor_scan, localized->world_T_robot).walls_on_free_floor();
+    const bool inconsistent = (mostly_unmatched && localized->expected > 0) || floor_contradicts;
     // A frame of new walls where the map has none in view neither clears nor extends it.
-    const bool consistent = localized->matched > 0 && !mostly_unmatched;
+    const bool consistent = localized->matched > 0 && !mostly_unmatched && !floor_contradicts;
     if (consistent) {
       s.state.unmatched_frames = 0;
     } else if (inconsistent && !was_lost) {
@@ -638,7 +652,9 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
   const Frame frame = world_T_robot ? Frame::World : Frame::Robot;
   const Eigen::Isometry3d T = world_T_robot.value_or(o.has_odometry ? odom_T_placed : Eigen::Isometry3d::Identity());
   // §5.3.2.2-3: the frame's floor points and boundary into the floor map.
-  if (frame == Frame::World && revise_wps && !o.wps.floor_scan.empty()) s.state.floor_map.integrate(T, o.wps.floor_scan);
+  // Not a frame that contradicts the floor map: what it would paint over
+  // could not be taken out again as its beliefs are when it proves lost.
+  if (frame == Frame::World && revise_wps && !floor_contradicts && !o.wps.floor_scan.empty()) s.state.floor_map.integrate(T, o.wps.floor_scan);
   const auto& w = o.wps;
   std::vector<BeliefId> plane_ids(w.planes.size());
   std::set<BeliefId> changed;
@@ -668,7 +684,8 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     if (frame == Frame::World) plane_pose_variance(p, var_d, var_n);
     // Re-expressed already: the belief each plane went into, found again.
     plane_ids[i] = already_revised ? s.match_plane(p.normal, p.offset_m, frame)
-                                   : s.revise_plane(p, std::sqrt(sigma_d * sigma_d + var_d), std::sqrt(sigma_n * sigma_n + var_n), frame, o.seq, s.robot_id);
+                                   : s.revise_plane(p, std::sqrt(sigma_d * sigma_d + var_d), std::sqrt(sigma_n * sigma_n + var_n), frame, o.seq, s.robot_id,
+                                                    PlaneSigma{std::sqrt(var_d), std::sqrt(var_n)});
     if (plane_ids[i] != 0) changed.insert(plane_ids[i]);
   }
   if (!already_revised && revise_wps) {
@@ -681,7 +698,8 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
                          &w.planes[static_cast<std::size_t>(p.plane_c)]});
       const Eigen::Vector3d at = T * p.position;
       const double sigma = std::max(p.uncertainty, s.config.min_sigma_m);
-      s.revise_point(at, std::sqrt(sigma * sigma + (frame == Frame::World ? point_pose_variance(at) : 0.0)), kind, frame, o.seq, s.robot_id);
+      const double pose_var = frame == Frame::World ? point_pose_variance(at) : 0.0;
+      s.revise_point(at, std::sqrt(sigma * sigma + pose_var), kind, frame, o.seq, s.robot_id, std::sqrt(pose_var));
     }
     for (const auto& cy : w.cylinders) {
       wp::Cylinder c = cy;

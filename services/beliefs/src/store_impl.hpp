@@ -156,12 +156,13 @@ struct BeliefStore::Impl {
   // --- revision (revise.cpp)
   BeliefId revise_plane(const wp::Plane& plane, Frame frame, std::uint64_t seq, const std::string& source);
   // The same with the observation's sigmas given (offset_m, normal_rad): adopted beliefs bring their own.
+  // `pose_part`: how much of them the placing pose contributes (see correlated_floor in revise.cpp).
   BeliefId revise_plane(const wp::Plane& plane, double sigma_d, double sigma_n, Frame frame, std::uint64_t seq,
-                        const std::string& source);
+                        const std::string& source, const PlaneSigma& pose_part = {});
   BeliefId revise_line(const Eigen::Vector3d& point, const Eigen::Vector3d& direction, double sigma_m, Frame frame,
                        std::uint64_t seq, const std::string& source);
   BeliefId revise_point(const Eigen::Vector3d& position, double sigma_m, CornerKind kind, Frame frame, std::uint64_t seq,
-                        const std::string& source);
+                        const std::string& source, double pose_part_m = 0);
   // A cylinder O ≀ R in `frame` (already transformed into it), with its
   // sigmas (radial_m, axis_rad): merged into the matching belief or added.
   BeliefId revise_cylinder(const wp::Cylinder& c, double sigma_m, double sigma_rad, Frame frame, std::uint64_t seq,
@@ -190,6 +191,17 @@ struct BeliefStore::Impl {
     std::size_t expected = 0;       // fewer than half matched: the map's walls that should have been in view
     double correction_m = 0, correction_rad = 0;
   };
+  // How a frame's floor scan, placed at world_T_robot, sits on the floor map
+  // (§5.3: the floor map is a map too): its floor cells on known free floor,
+  // its wall and obstacle edges 0.15 m deep inside free floor.
+  struct FloorAgreement {
+    std::size_t cells = 0, on_free = 0, edges = 0, deep = 0;
+    // Most of the frame's floor off the map's free floor (on a wall, in the unknown beyond one).
+    [[nodiscard]] bool floor_off_map() const { return cells >= 50 && 10 * on_free < 7 * cells; }
+    // A wall or an obstacle in view where the map saw open floor all round.
+    [[nodiscard]] bool walls_on_free_floor() const { return edges >= 10 && 5 * deep > edges; }
+  };
+  [[nodiscard]] FloorAgreement floor_agreement(const wp::FloorScan& scan, const Eigen::Isometry3d& world_T_robot) const;
   // Algorithms 10-12: the predicted pose corrected by the landmarks the frame sees again.
   [[nodiscard]] Localized localize(const wp::WpSet& wps, const Eigen::Isometry3d& predicted, const Eigen::Matrix3d& covariance) const;
   // Algorithm 9: the world pose's covariance after the odometry moved from

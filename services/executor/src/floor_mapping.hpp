@@ -24,7 +24,11 @@ struct FloorMappingConfig {
   double near_start_m = 1.0;      // near_start(): the next point this close to the first one ...
   double min_travel_m = 6.0;      // ... after driving at least this far ...
   std::size_t min_points = 6;     // ... and this many next points (not in the first iterations, §5.3.8) ...
-  double lap_turn_rad = 5.236;    // ... with the boundary turned at least 300° clockwise: once round the room
+  // ... with the boundary turned at least 250° clockwise: once round the
+  // room. Not 360°: the turn counts from the first next point's boundary
+  // direction to the last one's, so a lap that comes back just before the
+  // corner it started after has turned 270°.
+  double lap_turn_rad = 4.363;
   // A lap that has not closed after this much turning or this many points
   // is given up (the trace circles an island: a pillar, a bench in the
   // middle of a hall); the views after the lap map the rest.
