@@ -30,9 +30,9 @@ Weights weights(double sigma1, double sigma2) {
 // every view placed from poses localized against the same landmarks: it does
 // not average out as the fit's noise does. So a merge never takes a
 // landmark's sigma below the smaller of its own and the view's pose part
-// (§5.4; beyond the thesis, whose landmarks carry no sigma). Without it, a
-// wall placed once from a pose 1° off and then seen a dozen times from poses
-// it corrected itself is trusted to millimetres and holds the robot there.
+// (§5.4; beyond the thesis, whose landmarks carry no sigma): a dozen views
+// from one uncertain pose do not make a wall a dozen times surer. Views from
+// poses the wall itself corrected still do (no pose-landmark correlation).
 double correlated_floor(double fused, double had, double pose_part) { return std::max(fused, std::min(had, pose_part)); }
 
 // Covariance intersection of two scalar estimates whose correlation is
