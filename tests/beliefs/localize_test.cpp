@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "scenes.hpp"
 
@@ -112,6 +113,45 @@ TEST(Localize, OneWallConstrainsOnlyAlongItsNormal) {
   EXPECT_NEAR(after.translation().x(), run.truth.translation().x(), 0.005);
 }
 
+// The map holds the west wall twice, the second `apart_m` in front of the
+// first (as frames from a pose that had slipped map it); the robot, its pose
+// `sigma_m` uncertain, then sees the west wall (and the floor).
+struct WestWallTwice {
+  Drive run;
+  FrameReport report;
+  std::size_t west_beliefs = 0;
+  WestWallTwice(double apart_m, double sigma_m) : run({}, {{{1, 0, 0}, apart_m, {apart_m, 2.0, 1.25}, 10.0}}) {
+    for (BeliefId id : run.store.ids_of(BeliefType::Plane)) {
+      const Belief* b = run.store.find(id);
+      west_beliefs += b->frame == Frame::World && b->as<PlaneValue>().normal.x() > 0.99 ? 1 : 0;
+    }
+    run.move(step(0.5), step(0.5, 0.0, 0.03), Eigen::Vector3d(sigma_m * sigma_m, sigma_m * sigma_m, 1e-6).asDiagonal());
+    auto r = run.look({floor_plane(), west_wall()});
+    if (!r) throw std::runtime_error(r.error().message);
+    report = *r;
+  }
+};
+
+TEST(Localize, AWallMappedTwiceAHandsWidthApartIsStillTheMapsWall) {
+  // 0.15 m apart and a pose uncertain by 0.15 m: both lie inside the gate,
+  // about as near as each other.
+  WestWallTwice scene(0.15, 0.15);
+  ASSERT_EQ(scene.west_beliefs, 2u) << "the scene needs the wall as two beliefs";
+  EXPECT_EQ(scene.report.landmarks_matched, 1u) << "the nearer of the two is the wall in view";
+  EXPECT_FALSE(scene.report.lost);
+  const Eigen::Isometry3d after = pose_of(scene.run.store);
+  EXPECT_NEAR(after.translation().x(), scene.run.truth.translation().x(), 0.01) << "corrected to the true wall, 3 cm off before";
+}
+
+TEST(Localize, TwoParallelWallsHalfAMetreApartAreNotOneWall) {
+  // The control: 0.5 m apart (two surfaces, a board before a wall) and a
+  // pose uncertain enough that both explain the wall in view: which is
+  // unknown, so neither corrects the pose.
+  WestWallTwice scene(0.5, 0.3);
+  ASSERT_EQ(scene.west_beliefs, 2u);
+  EXPECT_EQ(scene.report.landmarks_matched, 0u) << "ambiguous: no correspondence";
+}
+
 // A 0.3 m pillar at (1.6, 3.0) seen as a plane: a tall facet 0.35 m wide
 // facing the viewer, so from elsewhere it is another plane (normal turned
 // with the bearing, still tangent to the pillar).
@@ -172,6 +212,7 @@ TEST(Localize, AKidnappedRobotIsDetectedAsLostAndMapsNothing) {
     ASSERT_TRUE(r) << r.error().message;
     EXPECT_EQ(r->landmarks_matched, 0u) << "no wall is where the map has one";
     lost = r->lost;
+    EXPECT_EQ(r->note, lost ? "LOST after 3 frames that disagree with the map: most walls in view are not the map's (rediscovery, §3.7)" : "");
   }
   ASSERT_TRUE(lost) << "still sure of itself after " << frames << " frames";
   EXPECT_EQ(frames, 3) << "RevisionConfig::lost_after_frames";
@@ -193,7 +234,8 @@ WorldPlane cabinet() { return {{1, 0, 0}, 0.6, {0.6, 3.2, 0.5}, 0.8}; }
 // §3.7: a lost robot looks for a corner again; the corner it finds is one
 // of the map's, told apart from the others by what else is in view, or, when
 // nothing tells them apart, it stays lost (a guess is no relocalization).
-void lose_and_find(bool with_cabinet, bool& lost_before, Eigen::Isometry3d& found, Eigen::Isometry3d& truth, double& sigma_after) {
+void lose_and_find(bool with_cabinet, bool& lost_before, Eigen::Isometry3d& found, Eigen::Isometry3d& truth, double& sigma_after,
+                   std::string* adopt_note = nullptr) {
   RevisionConfig config;
   config.adopt_world_frame_on_sight = false;  // as the brain runs it: state 14 adopts
   auto made = BeliefStore::from_program("r1", symmbot(), config);
@@ -222,7 +264,10 @@ void lose_and_find(bool with_cabinet, bool& lost_before, Eigen::Isometry3d& foun
   // It sees the (0, 0) corner: the west, south and east walls (and the cabinet).
   Observation corner = frame(seq++, first_view, truth, true, true);
   corner.odom_T_robot = Eigen::Isometry3d::Identity();
-  if (!s.revise(corner) || !s.apply(StoreCommand::AdoptWorldFrame, seq++)) throw std::runtime_error("revise");
+  if (!s.revise(corner)) throw std::runtime_error("revise");
+  auto adopted = s.apply(StoreCommand::AdoptWorldFrame, seq++);
+  if (!adopted) throw std::runtime_error(adopted.error().message);
+  if (adopt_note) *adopt_note = adopted->note;
   found = pose_of(s);
   sigma_after = std::sqrt(pose_covariance(s)(0, 0));
 }
@@ -231,8 +276,10 @@ TEST(Localize, ALostRobotRelocalizesFromACornerOfTheMap) {
   bool lost = false;
   Eigen::Isometry3d found, truth;
   double sigma = 0;
-  lose_and_find(true, lost, found, truth, sigma);
+  std::string note;
+  lose_and_find(true, lost, found, truth, sigma, &note);
   ASSERT_TRUE(lost);
+  EXPECT_TRUE(note.starts_with("relocalized at (2.50, 2.50) m")) << note;
   EXPECT_LT((found.translation() - truth.translation()).head<2>().norm(), 0.01);
   EXPECT_LT(std::abs(std::remainder(yaw_of(found) - yaw_of(truth), 2 * M_PI)), 0.01);
   EXPECT_LT(sigma, 0.05) << "found again";
@@ -243,9 +290,11 @@ TEST(Localize, ACornerThatAnotherCornerOfTheMapCouldBeLeavesItLost) {
   bool lost = false;
   Eigen::Isometry3d found, truth;
   double sigma = 0;
-  lose_and_find(false, lost, found, truth, sigma);
+  std::string note;
+  lose_and_find(false, lost, found, truth, sigma, &note);
   ASSERT_TRUE(lost);
   EXPECT_GT(sigma, 5.0) << "a guess among look-alike corners is no relocalization";
+  EXPECT_NE(note.find("still lost: relocalize: ambiguous: 2 corners of the map"), std::string::npos) << "the report says why: " << note;
 }
 
 TEST(Localize, ARoomEnteredForTheFirstTimeIsNotLost) {
@@ -526,8 +575,11 @@ struct AlongTheWall {
 // The robot maps the room's floor (one all-round scan) as it adopts the world
 // frame at (0.8, 1.0) facing north along the west wall, then looks north up
 // to 6 times: the floor, the west wall and the north wall, and the floor up
-// to the walls. Carried `carried_m` north first, odometry unaware.
-AlongTheWall along_the_west_wall(double carried_m) {
+// to the walls. Carried `carried_m` north first, odometry unaware. With
+// `uncertain_m`, odometry first grows the pose's sigma to it (no motion) and
+// the frames show no north wall (nothing corrects the pose along the west
+// wall): only their floor, ending at the north wall, says where it is.
+AlongTheWall along_the_west_wall(double carried_m, double uncertain_m = 0.0) {
   BeliefStore s = Drive::made({});
   const Eigen::Isometry3d start = robot_at(0.8, 1.0, 0.0);  // +Y forward: facing north
   std::uint64_t seq = 1;
@@ -538,8 +590,14 @@ AlongTheWall along_the_west_wall(double carried_m) {
   AlongTheWall out;
   const mapping::FloorMap mapped = s.floor_map();
   const Eigen::Isometry3d truth = robot_at(0.8, 1.0 + carried_m, 0.0);
+  std::vector<WorldPlane> planes{floor_plane(), west_wall(), north_wall()};
+  if (uncertain_m > 0) {
+    const double v = uncertain_m * uncertain_m;
+    if (!s.motion_update(seq++, Eigen::Isometry3d::Identity(), Eigen::Vector3d(v, v, 1e-6).asDiagonal())) throw std::runtime_error("motion");
+    planes.pop_back();
+  }
   for (int i = 0; i < 6; ++i) {
-    Observation o = seen_from(seq++, {floor_plane(), west_wall(), north_wall()}, truth, Eigen::Isometry3d::Identity());
+    Observation o = seen_from(seq++, planes, truth, Eigen::Isometry3d::Identity());
     o.wps.floor_scan = floor_seen(truth, in_room);
     if (i == 0) out.deep_edges = edges_deep_in_free_floor(mapped, start, o.wps.floor_scan);
     auto r = s.revise(o);
@@ -582,6 +640,25 @@ TEST(Localize, ARobotNotCarriedSeesTheFloorTheMapHasAndStaysLocalized) {
   }
   EXPECT_LT(r.sigma_after, 0.05);
   EXPECT_FALSE(r.map_unchanged) << "frames that agree with the floor map paint their floor into it";
+}
+
+TEST(Localize, AnUncertainPoseWhoseFloorEndsWithinItsSigmaOfTheMapsIsNotLost) {
+  // Carried 0.25 m north, its pose uncertain by 0.2 m: the floor ending
+  // 0.25 m short of the map's north wall is within 2 sigma of it.
+  const AlongTheWall r = along_the_west_wall(0.25, 0.2);
+  const auto [deep, edges] = r.deep_edges;
+  ASSERT_GE(edges, 10u) << "the scene";
+  EXPECT_GT(5 * deep, edges) << "the scene: over 20 % of the view's edges 0.15 m deep in the map's free floor";
+  ASSERT_EQ(r.reports.size(), 6u);
+  for (const FrameReport& f : r.reports) EXPECT_FALSE(f.lost) << "frame " << f.seq;
+}
+
+TEST(Localize, ASurePoseWhoseFloorEndsBeyondItsSigmaOfTheMapsIsLost) {
+  // The control: the same frames with the pose sure to 2 cm.
+  const AlongTheWall r = along_the_west_wall(0.25, 0.02);
+  ASSERT_FALSE(r.reports.empty());
+  EXPECT_TRUE(r.reports.back().lost) << "still sure of itself after " << r.reports.size() << " frames";
+  EXPECT_EQ(r.reports.size(), 3u);
 }
 
 }  // namespace

@@ -555,6 +555,7 @@ TEST(MapFloor, AKidnappedRobotIsDetectedAsLost) {
           }
         } else if (r.result.lost && !lost_at) {
           lost_at = r.seq;
+          EXPECT_TRUE(r.result.store_note.starts_with("LOST after 3 frames that disagree with the map")) << "the cycle says why: " << r.result.store_note;
         }
       },
       [&] { return lost_at.has_value(); });

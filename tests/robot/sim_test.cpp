@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <cstring>
@@ -195,8 +196,9 @@ TEST(Kinect, SameSeedSameBytesOtherSeedOtherNoise) {
 }
 
 // The tiled renderer (the default) against the reference: World::intersect
-// (the BVH) per pixel with libm noise. The same nearest hit and tie rule; the
-// noise's table-driven log/sin/cos/asin differ from libm by ~1e-16, far below
+// (the BVH) per pixel with libm's acos and pow in the noise (the same draws).
+// The same nearest hit and tie rule; the tiled noise's table-driven acos and
+// z sqrt(z) differ from libm by ~1e-16, far below
 // every rounding step (whole millimetres, 8-bit colour), so the frames are
 // required to be the same bytes: depth, RGB and labels, on poses in the lab and
 // the atrium, upright and tilted, near furniture and pillars, inside and outside
@@ -303,6 +305,124 @@ TEST(Kinect, ThreadCountDoesNotChangeTheFrame) {
   const DepthFrame four = kinect.render(pose.isometry(), 5);
   EXPECT_EQ(std::memcmp(one.depth_m.data(), four.depth_m.data(), one.depth_m.size() * sizeof(float)), 0);
   EXPECT_EQ(one.rgb, four.rgb);
+}
+
+// The noise against its documented model (KinectNoise, Fankhauser et al.):
+// a flat wall seen square-on and obliquely from 0.3-4 m. Each pixel's true
+// depth and angle of incidence follow from the geometry (its ray meets the
+// plane x = 50), so each depth error (whole millimetres) can be compared with
+// the model's sigma_z(z, theta), plus the rounding's 1/12 mm^2. Checked per
+// band of incidence: the errors' mean ~0 and their standard deviation within
+// 3 % of the model's; the dropout fraction; no depth beyond the incidence
+// cut-off. With lateral jitter on an oblique wall the depth also moves by
+// dz/dx * lateral_px / fx (and in y): that variance is checked too.
+struct NoiseStats {
+  // Per band of incidence (degrees): sum of e / s, of (e / s)^2 and the count,
+  // with e the depth error and s the model's standard deviation (mm).
+  static constexpr std::array<double, 7> kBands = {0, 20, 40, 55, 65, 72, 79.5};
+  std::array<double, 6> sum{}, sum2{};
+  std::array<std::size_t, 6> count{};
+  std::size_t eligible = 0, dropped = 0;   // in range, incidence < 79.5 deg: returns, and how many NaN
+  std::size_t grazing = 0, grazing_depth = 0;  // in range, incidence > 80.5 deg, and how many have depth
+};
+
+void wall_noise(double distance_m, double yaw_deg, const KinectNoise& noise, std::uint64_t seed, NoiseStats& stats) {
+  static const World flat = [] {
+    lang::DiagnosticSink sink;
+    const lang::SourceFile file{"flat.wp", "world flat { room r { corners: [(-50,-50), (50,-50), (50,50), (-50,50)] m; height: 40 m; } }"};
+    auto program = lang::parse_program(file, sink);
+    if (!program) throw std::runtime_error("flat.wp does not parse");
+    auto w = World::from_program(*program);
+    if (!w) throw std::runtime_error(w.error().message);
+    return *w;
+  }();
+  // The camera level, 20 m up, looking along the robot's x (camera x right, y down, z forward).
+  Eigen::Isometry3d robot_T_camera = Eigen::Isometry3d::Identity();
+  robot_T_camera.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  robot_T_camera.translation() = Eigen::Vector3d(0, 0, 20);
+  const CameraIntrinsics camera = CameraIntrinsics::kinect_v2();
+  const KinectSimulator kinect(flat, camera, robot_T_camera, noise);
+  // distance_m from the wall x = 50, turned by yaw_deg from facing it square-on.
+  const Eigen::Isometry3d world_T_robot = Pose2{50.0 - distance_m, 0.0, yaw_deg * M_PI / 180.0}.isometry();
+  const DepthFrame f = kinect.render(world_T_robot, seed);
+  const Eigen::Isometry3d world_T_camera = world_T_robot * robot_T_camera;
+  const Eigen::Matrix3d r = world_T_camera.linear();
+  const Eigen::Vector3d n_camera = r.transpose() * Eigen::Vector3d::UnitX();
+  const double offset = 50.0 - world_T_camera.translation().x();  // the plane in camera coordinates: n_camera . p = offset
+  const std::vector<Eigen::Vector2f> rays = camera.pixel_rays();
+  const double lateral_x = noise.lateral_px / camera.fx, lateral_y = noise.lateral_px / camera.fy;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const Eigen::Vector3d ray(rays[i].x(), rays[i].y(), 1.0);
+    const double along = n_camera.dot(ray);
+    if (along <= 0) continue;  // away from the wall
+    const double z = offset / along;  // the depth: the ray's camera z is 1
+    const double theta = std::acos(along / ray.norm()) * 180.0 / M_PI;
+    // Lateral jitter moves the ray by (dx, dy): dz = -z^2 / offset * (n_x dx + n_y dy).
+    const double dz_dx = -z * z / offset * n_camera.x(), dz_dy = -z * z / offset * n_camera.y();
+    const double lateral_m2 = dz_dx * dz_dx * lateral_x * lateral_x + dz_dy * dz_dy * lateral_y * lateral_y;
+    const double margin = 1e-3 + 5.0 * std::sqrt(lateral_m2);
+    if (z < 0.5 + margin || z > 4.5 - margin) continue;  // clear of the range's edges
+    const bool has_depth = std::isfinite(f.depth_m[i]);
+    if (theta > 80.5) {
+      ++stats.grazing;
+      stats.grazing_depth += has_depth;
+      continue;
+    }
+    if (theta >= 79.5) continue;
+    ++stats.eligible;
+    if (!has_depth) {
+      ++stats.dropped;
+      continue;
+    }
+    const double t = theta * M_PI / 180.0;
+    const double sigma_mm = 1.5 - 0.5 * z + 0.3 * z * z + 0.1 * std::pow(z, 1.5) * t * t / ((M_PI / 2 - t) * (M_PI / 2 - t));
+    const double s = std::sqrt(sigma_mm * sigma_mm + 1e6 * lateral_m2 + 1.0 / 12.0);
+    const double e = (static_cast<double>(f.depth_m[i]) - z) * 1000.0;
+    std::size_t band = 0;
+    while (theta >= NoiseStats::kBands[band + 1]) ++band;
+    stats.sum[band] += e / s;
+    stats.sum2[band] += (e / s) * (e / s);
+    ++stats.count[band];
+  }
+}
+
+void expect_documented_noise(const NoiseStats& stats, double dropout, const std::string& what) {
+  for (std::size_t b = 0; b < stats.count.size(); ++b) {
+    ASSERT_GT(stats.count[b], 5000u) << what << " band " << NoiseStats::kBands[b];
+    const double n = static_cast<double>(stats.count[b]);
+    const double mean = stats.sum[b] / n, sd = std::sqrt(stats.sum2[b] / n - mean * mean);
+    EXPECT_NEAR(mean, 0.0, 0.02) << what << ": incidence " << NoiseStats::kBands[b] << "-" << NoiseStats::kBands[b + 1] << " deg, " << n << " pixels";
+    EXPECT_NEAR(sd, 1.0, 0.03) << what << ": incidence " << NoiseStats::kBands[b] << "-" << NoiseStats::kBands[b + 1] << " deg, " << n << " pixels";
+  }
+  // The dropout: within 5 standard errors (about 5 %) of the rate.
+  const double rate = static_cast<double>(stats.dropped) / static_cast<double>(stats.eligible);
+  EXPECT_NEAR(rate, dropout, 5.0 * std::sqrt(dropout * (1 - dropout) / static_cast<double>(stats.eligible))) << what << ", " << stats.eligible << " returns";
+  EXPECT_GT(stats.grazing, 1000u) << what;
+  EXPECT_EQ(stats.grazing_depth, 0u) << what << ": depth beyond the incidence cut-off";
+}
+
+TEST(Kinect, NoiseHasTheDocumentedStatistics) {
+  // Axial noise and dropout alone (no lateral jitter: each pixel's true depth is known).
+  KinectNoise axial;
+  axial.lateral_px = 0.0;
+  NoiseStats stats;
+  std::uint64_t seed = 1;
+  for (const double distance : {0.3, 0.8, 1.6, 2.4, 3.2, 4.0})
+    for (const double yaw : {0.0, 30.0, 50.0, 62.0, 70.0}) wall_noise(distance, yaw, axial, seed++, stats);
+  expect_documented_noise(stats, axial.dropout, "axial");
+  // Another dropout rate.
+  KinectNoise more_dropout = axial;
+  more_dropout.dropout = 0.05;
+  NoiseStats stats_dropout;
+  for (const double distance : {0.3, 0.8, 1.6, 2.4})
+    for (const double yaw : {0.0, 50.0, 62.0, 70.0}) wall_noise(distance, yaw, more_dropout, seed++, stats_dropout);
+  expect_documented_noise(stats_dropout, more_dropout.dropout, "dropout 0.05");
+  // The default model, lateral jitter included, on oblique walls.
+  const KinectNoise model;
+  NoiseStats stats_lateral;
+  for (const double distance : {0.3, 0.8, 1.2, 1.6, 2.0})
+    for (const double yaw : {0.0, 30.0, 45.0, 55.0, 65.0}) wall_noise(distance, yaw, model, seed++, stats_lateral);
+  expect_documented_noise(stats_lateral, model.dropout, "lateral 0.5 px");
 }
 
 TEST(Recording, WriteThenReadGivesIdenticalFrames) {

@@ -96,10 +96,10 @@ void print_cycle(const executor::CycleReport& r, const executor::BeliefView& vie
       const Eigen::Matrix3d c = pose->sigma<beliefs::PoseCovariance>().covariance;
       sigma = fmt::format("{:.1f} cm / {:.1f} deg", 100 * std::sqrt(std::max(c(0, 0), c(1, 1))), std::sqrt(c(2, 2)) * 180 / M_PI);
     }
-    std::cout << fmt::format("           localized by {} landmark(s), pose sigma {}; floor map {:.1f} m2 free, boundary {:.1f} m{}\n",
-                             r.result.landmarks_matched, sigma, r.result.floor_free_m2, r.result.floor_boundary_m,
-                             r.result.lost ? "; LOST: no wall in view is the map's (rediscovery, §3.7)" : "");
+    std::cout << fmt::format("           localized by {} landmark(s), pose sigma {}; floor map {:.1f} m2 free, boundary {:.1f} m\n",
+                             r.result.landmarks_matched, sigma, r.result.floor_free_m2, r.result.floor_boundary_m);
   }
+  if (!r.result.store_note.empty()) std::cout << fmt::format("           {}\n", r.result.store_note);
   if (!r.match.empty()) std::cout << fmt::format("           world-frame match: {}\n", r.match);
   std::cout << std::flush;
 }

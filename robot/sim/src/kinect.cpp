@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <thread>
 
@@ -30,21 +29,12 @@ inline double exact_sqrt(double x) {
 #endif
 }
 
-// Table-driven transcendental functions for the noise, accurate to about
+// acos for the noise's incidence angle, table-driven and accurate to about
 // 1e-16 absolute (a few ulp): a table entry and a short Taylor series on the
-// remainder. The tables are filled once from libm.
+// remainder. The table is filled once from libm.
 class FastMath {
  public:
   FastMath() {
-    for (int k = 0; k < kTrig; ++k) {
-      cos_[k] = std::cos(2.0 * M_PI * k / kTrig);
-      sin_[k] = std::sin(2.0 * M_PI * k / kTrig);
-    }
-    for (int k = 0; k < kLog; ++k) {
-      const double c = 1.0 + (k + 0.5) / kLog;
-      inv_c_[k] = 1.0 / c;
-      log_c_[k] = std::log(c);
-    }
     // Taylor coefficients of asin about x0: g = asin' = (1 - x^2)^-1/2 obeys
     // (1 - x^2) g' = x g, so g's coefficients a_n follow
     // a_{n+1} = ((2n + 1) x0 a_n + n a_{n-1}) / ((1 - x0^2)(n + 1)).
@@ -59,40 +49,8 @@ class FastMath {
     }
   }
 
-  // cos(2 pi u) and sin(2 pi u) for u in [0, 1].
-  void cos_sin_2pi(double u, double& c, double& s) const {
-    const double scaled = u * kTrig;
-    const int k = static_cast<int>(scaled + 0.5);
-    const double d = (scaled - k) * (2.0 * M_PI / kTrig);  // |d| <= pi / 256
-    const double d2 = d * d;
-    const double sd = d * (1.0 - d2 * (1.0 / 6) * (1.0 - d2 * (1.0 / 20) * (1.0 - d2 * (1.0 / 42))));
-    const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12) * (1.0 - d2 * (1.0 / 30)));
-    const double ca = cos_[k & (kTrig - 1)], sa = sin_[k & (kTrig - 1)];
-    c = ca * cd - sa * sd;
-    s = sa * cd + ca * sd;
-  }
-  [[nodiscard]] double cos_2pi(double u) const {
-    double c, s;
-    cos_sin_2pi(u, c, s);
-    return c;
-  }
-
-  // Natural log of a positive normal double.
-  [[nodiscard]] double log(double x) const {
-    const auto bits = std::bit_cast<std::uint64_t>(x);
-    const int e = static_cast<int>((bits >> 52) & 0x7ff) - 1023;
-    const std::uint64_t mantissa = bits & ((std::uint64_t{1} << 52) - 1);
-    const auto k = static_cast<std::size_t>(mantissa >> (52 - kLogBits));
-    const double m = std::bit_cast<double>(mantissa | 0x3ff0000000000000ull);  // [1, 2)
-    const double r = m * inv_c_[k] - 1.0;                                        // |r| < 1/256
-    const double log1p =
-        r * (1.0 + r * (-1.0 / 2 + r * (1.0 / 3 + r * (-1.0 / 4 + r * (1.0 / 5 + r * (-1.0 / 6 + r * (1.0 / 7)))))));
-    return e * M_LN2 + log_c_[k] + log1p;
-  }
-
-  // acos(c) for c in [0, 1], as 2 asin(sqrt((1 - c) / 2)).
-  [[nodiscard]] double acos(double c) const {
-    const double x = exact_sqrt((1.0 - c) * 0.5);  // [0, 0.7072]
+  // acos(c) for c in [0, 1] from x = sqrt((1 - c) / 2) in [0, 0.7072], as 2 asin(x).
+  [[nodiscard]] double acos_of_half_root(double x) const {
     const int k = std::min(static_cast<int>(x * (kAsin / kAsinRange)), kAsin - 1);
     const double h = x - (k + 0.5) * (kAsinRange / kAsin);
     const auto& b = asin_[static_cast<std::size_t>(k)];
@@ -104,18 +62,83 @@ class FastMath {
   }
 
  private:
-  static constexpr int kTrig = 256;
-  static constexpr int kLogBits = 7, kLog = 1 << kLogBits;
   static constexpr int kAsin = 128, kAsinDegree = 7;
   static constexpr double kAsinRange = 0.75;
-  std::array<double, kTrig> cos_{}, sin_{};
-  std::array<double, kLog> inv_c_{}, log_c_{};
   std::array<std::array<double, kAsinDegree + 1>, kAsin> asin_{};
 };
 
 const FastMath& fast_math() {
   static const FastMath m;
   return m;
+}
+
+// The standard normal quantile Phi^-1(p) for p in (0, 1) to ~1e-15: Acklam's
+// rational approximation (relative error < 1.2e-9) and one Halley step on
+// erfc. Used only to fill NormalQuantiles.
+double normal_quantile(double p) {
+  static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+                                 1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
+  static constexpr double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01,
+                                 -1.328068155288572e+01};
+  static constexpr double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+                                 -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
+  static constexpr double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00};
+  const double low = 0.02425;
+  double x;
+  if (p < low || p > 1 - low) {
+    const double q = std::sqrt(-2 * std::log(p < low ? p : 1 - p));
+    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+    if (p > 1 - low) x = -x;
+  } else {
+    const double q = p - 0.5, r = q * q;
+    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  }
+  const double e = 0.5 * std::erfc(-x / M_SQRT2) - p;
+  const double u = e * std::sqrt(2 * M_PI) * std::exp(x * x / 2);
+  return x - u / (1 + x * u / 2);
+}
+
+// The noise's standard normal draws (KinectNoise): a 16-bit field f of a
+// pixel's draw stands for the quantile Phi^-1((f + 0.5) / 65536), scaled so
+// that the 65536 values (mean exactly 0: the table is antisymmetric) have
+// variance 1 (the unscaled ones have 1 - 3e-4: no tails beyond 4.3 sigma).
+class NormalQuantiles {
+ public:
+  NormalQuantiles() {
+    std::array<double, kSize / 2> half{};
+    double sum_squares = 0;
+    for (std::size_t k = 0; k < kSize / 2; ++k) {
+      half[k] = normal_quantile((static_cast<double>(k) + 0.5) / static_cast<double>(kSize));
+      sum_squares += 2 * half[k] * half[k];
+    }
+    const double scale = 1.0 / std::sqrt(sum_squares / static_cast<double>(kSize));
+    for (std::size_t k = 0; k < kSize / 2; ++k) {
+      table_[k] = static_cast<float>(half[k] * scale);
+      table_[kSize - 1 - k] = -table_[k];
+    }
+  }
+  // The normal value of the low 16 bits.
+  [[nodiscard]] double operator()(std::uint64_t bits) const { return table_[bits & (kSize - 1)]; }
+
+ private:
+  static constexpr std::size_t kSize = 65536;
+  std::array<float, kSize> table_{};
+};
+
+const NormalQuantiles& normal_quantiles() {
+  static const NormalQuantiles q;
+  return q;
+}
+
+// A pixel's noise: ONE splitmix64 draw, mix(frame_key ^ pixel), as four
+// 16-bit fields: bits 0-15 and 16-31 the lateral jitter in x and y, 32-47 the
+// axial noise (standard normal, NormalQuantiles), 48-63 the dropout (the
+// uniform (f + 0.5) / 65536 below the rate: f < dropout_fields(rate)).
+std::uint64_t pixel_draw(std::uint64_t frame_key, std::uint64_t pixel) { return mix(frame_key ^ pixel); }
+constexpr int kLateralX = 0, kLateralY = 16, kAxial = 32, kDropout = 48;
+std::uint64_t dropout_fields(double rate) {
+  return static_cast<std::uint64_t>(std::clamp(std::ceil(rate * 65536.0 - 0.5), 0.0, 65536.0));
 }
 
 // The Kinect v2 reports whole millimetres: round(depth * 1000) / 1000.
@@ -238,7 +261,9 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
   const Vector3d origin = world_T_camera.translation();
   const std::uint64_t frame_key = mix(seed);
   const double lateral_x = noise_.lateral_px / camera_.fx, lateral_y = noise_.lateral_px / camera_.fy;
-  const double max_incidence = noise_.max_incidence_deg * M_PI / 180.0;
+  const double cos_max_incidence = std::cos(noise_.max_incidence_deg * M_PI / 180.0);
+  const std::uint64_t dropout_below = dropout_fields(noise_.dropout);
+  const NormalQuantiles& normal = normal_quantiles();
   const double t_max = camera_.max_range_m * 1.05;
   const std::size_t threads =
       options_.threads > 0 ? options_.threads : std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 4);
@@ -256,33 +281,29 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
   if (options_.renderer == KinectRenderer::PerPixelRay) {
     run(n, [&](std::size_t first, std::size_t last) {
       for (std::size_t i = first; i < last; ++i) {
-        const std::uint64_t r1 = mix(frame_key ^ (2 * i)), r2 = mix(frame_key ^ (2 * i + 1));
-        // Lateral jitter: Gaussian from Box–Muller on (r1, r2); axial noise and
-        // dropout from a third and fourth draw, only when the ray returns.
-        const double radius = std::sqrt(-2.0 * std::log(unit(r1))), angle = 2.0 * M_PI * unit(r2);
-        const double jx = radius * std::cos(angle), jy = radius * std::sin(angle);
+        // The pixel's one draw (pixel_draw): lateral jitter, axial noise, dropout.
+        const std::uint64_t draw = pixel_draw(frame_key, i);
         Vector3d ray_c(rays_[i].x(), rays_[i].y(), 1.0);
-        if (noise_.enabled) ray_c += Vector3d(jx * lateral_x, jy * lateral_y, 0.0);
+        if (noise_.enabled) ray_c += Vector3d(normal(draw >> kLateralX) * lateral_x, normal(draw >> kLateralY) * lateral_y, 0.0);
         const Vector3d dir = r * ray_c;  // z component in the camera frame stays 1: t is depth
         const auto hit = world_.intersect(origin, dir, t_max);
         if (!hit) continue;
         const double z = hit->t;
         const double cos_incidence = std::abs(hit->normal.dot(dir.normalized()));
-        const double incidence = std::acos(std::clamp(cos_incidence, 0.0, 1.0));
         // Shading: ambient plus a light at the camera, so walls of one colour still differ by angle.
         const float shade = static_cast<float>(0.35 + 0.65 * cos_incidence);
         for (int c = 0; c < 3; ++c)
           frame.rgb[3 * i + static_cast<std::size_t>(c)] =
               static_cast<std::uint8_t>(std::clamp(hit->colour[c] * shade * 255.0f + 0.5f, 0.0f, 255.0f));
         if (z < camera_.min_range_m || z > camera_.max_range_m) continue;  // out of range: no depth
-        const std::uint64_t r3 = mix(frame_key ^ (2 * i) ^ 0x5555555555555555ull), r4 = mix(r3);
-        if (noise_.enabled && (incidence > max_incidence || unit(r4) < noise_.dropout)) continue;
-        const double jz = std::sqrt(-2.0 * std::log(unit(r3))) * std::cos(2.0 * M_PI * unit(mix(r4)));
+        // Grazing (incidence > max_incidence, as cos(incidence) < cos(max_incidence)) and dropped returns: no depth.
+        if (noise_.enabled && (cos_incidence < cos_max_incidence || (draw >> kDropout) < dropout_below)) continue;
         double depth = z;
         if (noise_.enabled) {
+          const double incidence = std::acos(std::clamp(cos_incidence, 0.0, 1.0));
           const double theta = std::min(incidence, M_PI / 2 - 1e-3);
           const double sigma_mm = 1.5 - 0.5 * z + 0.3 * z * z + 0.1 * std::pow(z, 1.5) * theta * theta / ((M_PI / 2 - theta) * (M_PI / 2 - theta));
-          depth += jz * sigma_mm / 1000.0;
+          depth += normal(draw >> kAxial) * sigma_mm / 1000.0;
         }
         // The Kinect v2 reports whole millimetres.
         frame.depth_m[i] = static_cast<float>(std::round(depth * 1000.0) / 1000.0);
@@ -298,9 +319,12 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
   // (convex or not: then a ray needs only the plane test); per pixel the
   // nearest candidate. Each stage runs as short loops over the tile's pixels
   // with values in arrays, so that the pixels' long dependent chains (mix,
-  // log, sqrt, division) overlap. The frame is the reference's bytes except
-  // where a value lies within ~1e-13 of a rounding step (table-driven
-  // log/sin/cos/asin, the mortar's fmod, |n.d| / |d| for n.(d / |d|)).
+  // sqrt, division) overlap; the square roots and divisions of cos(incidence)
+  // and of the noise's sigma two at a time (SSE2: the same IEEE operations in
+  // the same order, so the same bits). The frame is the reference's bytes
+  // except where a value lies within ~1e-13 of a rounding step (table-driven
+  // acos, z sqrt(z) for pow(z, 1.5), the mortar's fmod, |n.d| / |d| for
+  // n.(d / |d|)).
   // Tiled: the primitives in front of the camera and within range, in camera coordinates.
   const FastMath& fm = fast_math();
   const WholeMm& mm = whole_mm_table();
@@ -469,7 +493,7 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
 
   const std::size_t width = static_cast<std::size_t>(camera_.width), height = static_cast<std::size_t>(camera_.height);
   const std::size_t tiles_x = (width + kTile - 1) / kTile, tile_rows = (height + kTile - 1) / kTile;
-  const double min_range = camera_.min_range_m, max_range = camera_.max_range_m, dropout = noise_.dropout;
+  const double min_range = camera_.min_range_m, max_range = camera_.max_range_m;
   const bool noisy = noise_.enabled;
   std::uint8_t* const rgb_out = frame.rgb.data();
   float* const depth_out = frame.depth_m.data();
@@ -479,17 +503,18 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
     std::vector<TileCandidate> tile;
     // Every stage below is a short loop over the tile's pixels (or hits) with
     // the values in arrays, so that the CPU overlaps the pixels' long chains
-    // of dependent arithmetic (mix, log, sqrt, division) instead of waiting
+    // of dependent arithmetic (mix, sqrt, division) instead of waiting
     // for each pixel's in turn.
     constexpr std::size_t kPixels = kTile * kTile;
     std::array<std::size_t, kPixels> index;            // tile pixel -> image pixel
-    std::array<double, kPixels> xs, ys, w0, w1, w2;    // jittered ray (x/z, y/z); scratch
+    std::array<double, kPixels> xs, ys, w0, w1, dz;    // jittered ray (x/z, y/z); scratch
+    std::array<std::uint64_t, kPixels> draws{};        // the pixels' noise draws
     std::array<std::size_t, kPixels> hit_i;            // hits: image pixel
+    std::array<std::uint64_t, kPixels> hit_draw;
     std::array<const Candidate*, kPixels> hit_c;
     std::array<double, kPixels> hit_t, hit_dx, hit_dy, hit_dz, hit_cos;
-    std::array<std::size_t, kPixels> depth_k;          // hits with depth in range: their hit number
-    std::array<std::uint8_t, kPixels> keep;
-    std::array<float, kPixels> depth_value;
+    std::array<float, kPixels> hit_r, hit_g, hit_b;     // the hits' surface colour
+    std::array<std::size_t, kPixels> depth_k;          // hits with depth: their hit number
     for (std::size_t ty = first_row; ty < last_row; ++ty)
       for (std::size_t tx = 0; tx < tiles_x; ++tx) {
         const std::size_t u0 = tx * kTile, v0 = ty * kTile;
@@ -497,20 +522,12 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
         std::size_t m = 0;
         for (std::size_t v = v0; v < v1; ++v)
           for (std::size_t u = u0; u < u1; ++u) index[m++] = v * width + u;
-        // The tile's rays, jittered as PerPixelRay does (Box–Muller on two draws), and their bounds.
+        // The tile's rays, jittered as PerPixelRay does (the pixel's draw), and their bounds.
         if (noisy) {
+          for (std::size_t j = 0; j < m; ++j) draws[j] = pixel_draw(frame_key, index[j]);
           for (std::size_t j = 0; j < m; ++j) {
-            const std::uint64_t i = index[j];
-            w0[j] = unit(mix(frame_key ^ (2 * i)));
-            w1[j] = unit(mix(frame_key ^ (2 * i + 1)));
-          }
-          for (std::size_t j = 0; j < m; ++j) w2[j] = fm.log(w0[j]);
-          for (std::size_t j = 0; j < m; ++j) {
-            const double radius = exact_sqrt(-2.0 * w2[j]);
-            double c, s;
-            fm.cos_sin_2pi(w1[j], c, s);
-            xs[j] = static_cast<double>(rays_[index[j]].x()) + radius * c * lateral_x;
-            ys[j] = static_cast<double>(rays_[index[j]].y()) + radius * s * lateral_y;
+            xs[j] = static_cast<double>(rays_[index[j]].x()) + normal(draws[j] >> kLateralX) * lateral_x;
+            ys[j] = static_cast<double>(rays_[index[j]].y()) + normal(draws[j] >> kLateralY) * lateral_y;
           }
         } else {
           for (std::size_t j = 0; j < m; ++j) {
@@ -556,6 +573,7 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
             best = &c;
           }
           hit_i[hits] = index[j];
+          hit_draw[hits] = draws[j];
           hit_c[hits] = best;
           hit_t[hits] = best_t;
           hit_dx[hits] = dir.x();
@@ -588,10 +606,26 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
             if (cy.material.texture != Texture::Plain)
               colour = colour * detail::texture_factor(cy.material.texture, std::atan2(normal.y(), normal.x()) * cy.radius_m, x.z());
           }
-          const double cos_incidence = std::abs(facing_dot) / exact_sqrt(dir.squaredNorm());  // dir.norm()
-          hit_cos[h] = cos_incidence;
-          const float shade = static_cast<float>(0.35 + 0.65 * cos_incidence);
+          hit_cos[h] = std::abs(facing_dot);
+          hit_r[h] = colour[0];
+          hit_g[h] = colour[1];
+          hit_b[h] = colour[2];
+        }
+        // cos(incidence) = |facing normal . dir| / |dir|, two at a time.
+        std::size_t h0 = 0;
+#if defined(__SSE2__)
+        for (; h0 + 2 <= hits; h0 += 2) {
+          const __m128d dx = _mm_loadu_pd(&hit_dx[h0]), dy = _mm_loadu_pd(&hit_dy[h0]), dz2 = _mm_loadu_pd(&hit_dz[h0]);
+          const __m128d squared_norm = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz2, dz2));
+          _mm_storeu_pd(&hit_cos[h0], _mm_div_pd(_mm_loadu_pd(&hit_cos[h0]), _mm_sqrt_pd(squared_norm)));
+        }
+#endif
+        for (; h0 < hits; ++h0)
+          hit_cos[h0] /= exact_sqrt(Vector3d(hit_dx[h0], hit_dy[h0], hit_dz[h0]).squaredNorm());  // dir.norm()
+        for (std::size_t h = 0; h < hits; ++h) {
+          const float shade = static_cast<float>(0.35 + 0.65 * hit_cos[h]);
           std::uint8_t* out = rgb_out + 3 * hit_i[h];
+          const float colour[3] = {hit_r[h], hit_g[h], hit_b[h]};
           for (int k = 0; k < 3; ++k) {
             // std::clamp(value, 0, 255) for the finite value, as min/max (no branches).
             const float value = colour[k] * shade * 255.0f + 0.5f;
@@ -601,11 +635,11 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
 
         // Depth: in range, then the noise (§3.4; KinectNoise), in whole millimetres.
         std::size_t depths = 0;
-        for (std::size_t h = 0; h < hits; ++h) {
-          depth_k[depths] = h;
-          depths += !(hit_t[h] < min_range || hit_t[h] > max_range);
-        }
         if (!noisy) {
+          for (std::size_t h = 0; h < hits; ++h) {
+            depth_k[depths] = h;
+            depths += !(hit_t[h] < min_range || hit_t[h] > max_range);
+          }
           for (std::size_t k = 0; k < depths; ++k) {
             const std::size_t h = depth_k[k];
             depth_out[hit_i[h]] = mm(hit_t[h]);
@@ -613,35 +647,46 @@ DepthFrame KinectSimulator::render(const Eigen::Isometry3d& world_T_robot, std::
           }
           continue;
         }
-        // Draws: r3 (axial), r4 (dropout), mix(r4) (the axial angle).
-        for (std::size_t k = 0; k < depths; ++k) {
-          const std::uint64_t i = hit_i[depth_k[k]];
-          const std::uint64_t r3 = mix(frame_key ^ (2 * i) ^ 0x5555555555555555ull), r4 = mix(r3);
-          w0[k] = unit(r3);
-          keep[k] = !(unit(r4) < dropout);
-          w1[k] = unit(mix(r4));
+        // The returns with depth (as PerPixelRay): in range, not grazing, not dropped; their depth and cos(incidence) in a row.
+        for (std::size_t h = 0; h < hits; ++h) {
+          depth_k[depths] = h;
+          dz[depths] = hit_t[h];
+          w0[depths] = hit_cos[h];
+          const bool in_range = !(hit_t[h] < min_range || hit_t[h] > max_range);
+          const bool returns = !(hit_cos[h] < cos_max_incidence) && !((hit_draw[h] >> kDropout) < dropout_below);
+          depths += in_range && returns;
         }
-        for (std::size_t k = 0; k < depths; ++k) w2[k] = fm.acos(std::clamp(hit_cos[depth_k[k]], 0.0, 1.0));
-        for (std::size_t k = 0; k < depths; ++k) {
-          double incidence = w2[k];
-          // The cut-off decides as libm would.
-          if (std::abs(incidence - max_incidence) < 1e-9) incidence = w2[k] = std::acos(std::clamp(hit_cos[depth_k[k]], 0.0, 1.0));
-          keep[k] = keep[k] && !(incidence > max_incidence);
+        // The incidence, acos(c) = 2 asin(sqrt((1 - c) / 2)): the square roots two at a time, then the table.
+        std::size_t k = 0;
+#if defined(__SSE2__)
+        for (; k + 2 <= depths; k += 2) {
+          const __m128d c = _mm_min_pd(_mm_max_pd(_mm_loadu_pd(&w0[k]), _mm_setzero_pd()), _mm_set1_pd(1.0));  // std::clamp(c, 0, 1)
+          _mm_storeu_pd(&w0[k], _mm_sqrt_pd(_mm_mul_pd(_mm_sub_pd(_mm_set1_pd(1.0), c), _mm_set1_pd(0.5))));
         }
-        for (std::size_t k = 0; k < depths; ++k) w0[k] = fm.log(w0[k]);
-        for (std::size_t k = 0; k < depths; ++k) w1[k] = fm.cos_2pi(w1[k]);
-        for (std::size_t k = 0; k < depths; ++k) {
-          const double z = hit_t[depth_k[k]];
-          const double jz = exact_sqrt(-2.0 * w0[k]) * w1[k];
-          const double theta = std::min(w2[k], M_PI / 2 - 1e-3);
-          const double sigma_mm =
-              1.5 - 0.5 * z + 0.3 * z * z + 0.1 * (z * exact_sqrt(z)) * theta * theta / ((M_PI / 2 - theta) * (M_PI / 2 - theta));
-          depth_value[k] = mm(z + jz * sigma_mm / 1000.0);
+#endif
+        for (; k < depths; ++k) w0[k] = exact_sqrt((1.0 - std::clamp(w0[k], 0.0, 1.0)) * 0.5);
+        for (k = 0; k < depths; ++k) w0[k] = fm.acos_of_half_root(w0[k]);
+        // sigma_z(z, theta) (KinectNoise), two at a time (the same operations in the same order as the scalar tail).
+        k = 0;
+#if defined(__SSE2__)
+        for (; k + 2 <= depths; k += 2) {
+          const __m128d z = _mm_loadu_pd(&dz[k]);
+          const __m128d theta = _mm_min_pd(_mm_loadu_pd(&w0[k]), _mm_set1_pd(M_PI / 2 - 1e-3));  // std::min(theta, pi/2 - 1e-3)
+          const __m128d rest = _mm_sub_pd(_mm_set1_pd(M_PI / 2), theta);
+          const __m128d base = _mm_add_pd(_mm_sub_pd(_mm_set1_pd(1.5), _mm_mul_pd(_mm_set1_pd(0.5), z)), _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(0.3), z), z));
+          const __m128d z15 = _mm_mul_pd(z, _mm_sqrt_pd(z));
+          const __m128d tilt = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(_mm_mul_pd(_mm_set1_pd(0.1), z15), theta), theta), _mm_mul_pd(rest, rest));
+          _mm_storeu_pd(&w1[k], _mm_add_pd(base, tilt));
         }
-        for (std::size_t k = 0; k < depths; ++k) {
-          if (!keep[k]) continue;
+#endif
+        for (; k < depths; ++k) {
+          const double z = dz[k];
+          const double theta = std::min(w0[k], M_PI / 2 - 1e-3);
+          w1[k] = 1.5 - 0.5 * z + 0.3 * z * z + 0.1 * (z * exact_sqrt(z)) * theta * theta / ((M_PI / 2 - theta) * (M_PI / 2 - theta));
+        }
+        for (k = 0; k < depths; ++k) {
           const std::size_t h = depth_k[k];
-          depth_out[hit_i[h]] = depth_value[k];
+          depth_out[hit_i[h]] = mm(dz[k] + normal(hit_draw[h] >> kAxial) * w1[k] / 1000.0);
           if (label_out) label_out[hit_i[h]] = hit_c[h]->id;
         }
       }

@@ -2,6 +2,7 @@
 // motion update of the pose belief (§5.4.1): one acknowledged cycle each.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <iterator>
 #include <limits>
 #include <optional>
@@ -90,7 +91,13 @@ CommandResult adopt_world_frame(BeliefStore::Impl& s, std::uint64_t seq) {
     auto found = s.relocalize(s.pending_world_frame->wps);
     const Eigen::Isometry3d odom_T_robot = s.pending_world_frame->odom_T_robot;
     s.pending_world_frame.reset();
-    if (!found) return std::nullopt;
+    if (!found) {
+      s.report_note = fmt::format("still lost: {}", found.error().message);
+      return std::nullopt;
+    }
+    const Eigen::Isometry3d& at = found->world_T_robot;
+    s.report_note = fmt::format("relocalized at ({:.2f}, {:.2f}) m, {:.1f} deg: one corner of the map explains the view by {} walls and pillars",
+                         at.translation().x(), at.translation().y(), std::atan2(at.linear()(1, 0), at.linear()(0, 0)) * 180 / M_PI, found->score);
     s.state.world_T_odom = found->world_T_robot * odom_T_robot.inverse();
     s.state.unmatched_frames = 0;
     const double m = 2 * s.config.adopt_sigma_m, r = 2 * s.config.adopt_sigma_rad;

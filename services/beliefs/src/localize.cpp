@@ -227,7 +227,14 @@ BeliefStore::Impl::Localized BeliefStore::Impl::localize(const wp::WpSet& wps, c
       const Constraint& b = candidates[1].second;
       const bool same = a.wall ? std::abs(a.landmark.d - b.landmark.d) < 0.05 && a.landmark.n.dot(b.landmark.n) > 0.999
                                : (a.position - b.position).norm() < 0.05;
-      if (!same) return;
+      // Or one wall mapped twice, a hand's width apart, from poses that had
+      // slipped (parallel, localize_duplicate_wall_m): either is that wall,
+      // and the nearer is the better guess. Refusing both would leave a robot
+      // that sees the map's walls unmatched, and soon lost (§3.7), in a
+      // map that has been mapped long enough to hold such pairs.
+      const bool one_wall_twice =
+          a.wall && b.wall && a.landmark.n.dot(b.landmark.n) > 0.996 && std::abs(a.landmark.d - b.landmark.d) < c.localize_duplicate_wall_m;
+      if (!same && !one_wall_twice) return;
     }
     if (constrains) constraints.push_back(candidates[0].second);
     else ++narrow_matched;
@@ -397,7 +404,8 @@ int free_around(const mapping::FloorMap& map, const Eigen::Vector2d& xy, double 
 
 }  // namespace
 
-BeliefStore::Impl::FloorAgreement BeliefStore::Impl::floor_agreement(const wp::FloorScan& scan, const Eigen::Isometry3d& world_T_robot) const {
+BeliefStore::Impl::FloorAgreement BeliefStore::Impl::floor_agreement(const wp::FloorScan& scan, const Eigen::Isometry3d& world_T_robot,
+                                                                     double deep_m) const {
   FloorAgreement a;
   for (const Eigen::Vector2f& f : scan.floor_xy) {
     ++a.cells;
@@ -406,7 +414,7 @@ BeliefStore::Impl::FloorAgreement BeliefStore::Impl::floor_agreement(const wp::F
   for (const auto& e : scan.boundary) {
     if (!e.obstacle) continue;
     ++a.edges;
-    a.deep += free_around(state.floor_map, (world_T_robot * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0.0)).head<2>(), 0.15) == 9 ? 1 : 0;
+    a.deep += free_around(state.floor_map, (world_T_robot * Eigen::Vector3d(e.xy.x(), e.xy.y(), 0.0)).head<2>(), deep_m) == 9 ? 1 : 0;
   }
   return a;
 }

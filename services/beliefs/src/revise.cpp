@@ -610,7 +610,10 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
     // Or walls stand where the floor map saw open floor: a robot carried
     // along a wall still sees that wall where the map has it, but not the
     // floor that ends at the wall ahead.
-    floor_contradicts = s.floor_agreement(o.wps.floor_scan, localized->world_T_robot).walls_on_free_floor();
+    // Deep by the pose's 2 sigma as well: a wall seen from an uncertain pose
+    // lies about that far from where the map has it without contradicting it.
+    const double deep_m = std::max(0.15, 2 * std::sqrt(std::max(localized->covariance(0, 0), localized->covariance(1, 1))));
+    floor_contradicts = s.floor_agreement(o.wps.floor_scan, localized->world_T_robot, deep_m).walls_on_free_floor();
     const bool inconsistent = (mostly_unmatched && localized->expected > 0) || floor_contradicts;
     // A frame of new walls where the map has none in view neither clears nor extends it.
     const bool consistent = localized->matched > 0 && !mostly_unmatched && !floor_contradicts;
@@ -625,6 +628,8 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
       const double m = s.config.lost_sigma_m, r = s.config.lost_sigma_rad;
       covariance = Eigen::Vector3d(m * m, m * m, r * r).asDiagonal();
       lost_here = true;
+      s.report_note = fmt::format("LOST after {} frames that disagree with the map: {} (rediscovery, §3.7)", s.state.unmatched_frames,
+                           floor_contradicts ? "walls stand where the floor map has open floor" : "most walls in view are not the map's");
       // What those frames put into the map was placed wrongly: taken out.
       std::vector<BeliefId> misplaced;
       for (const auto& [id, b] : s.beliefs)

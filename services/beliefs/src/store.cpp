@@ -5,6 +5,7 @@
 #include <fmt/ranges.h>
 
 #include <limits>
+#include <utility>
 
 #include "store_impl.hpp"
 #include "wpca/robot/pose_value.hpp"
@@ -195,6 +196,7 @@ FrameReport BeliefStore::Impl::finish(std::uint64_t seq, std::size_t wps_in) {
   FrameReport r;
   r.seq = seq;
   r.wps_in = wps_in;
+  r.note = std::exchange(report_note, {});
   for (const auto& [id, kind] : changes) {
     r.changes.push_back({id, kind});
     switch (kind) {

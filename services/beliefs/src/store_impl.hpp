@@ -148,6 +148,7 @@ struct BeliefStore::Impl {
   void modify_end(BeliefId id, Change::Kind kind);
   void note(BeliefId id, Change::Kind kind);
   FrameReport finish(std::uint64_t seq, std::size_t wps_in);
+  std::string report_note;  // FrameReport::note of the report finish() makes next
   const Belief* named(const std::string& name, BeliefId fallback_id) const;
   void set_innate(const std::string& name, BeliefId fallback_id, const BeliefValue& value);
   // An IMAGE2 belief's pixels (value: width, height[, fx, fy, cx, cy, camera_T_world]).
@@ -193,7 +194,8 @@ struct BeliefStore::Impl {
   };
   // How a frame's floor scan, placed at world_T_robot, sits on the floor map
   // (§5.3: the floor map is a map too): its floor cells on known free floor,
-  // its wall and obstacle edges 0.15 m deep inside free floor.
+  // its wall and obstacle edges `deep_m` (0.15 m, §5.3.2.4's jump edge, or
+  // more for an uncertain pose) deep inside free floor.
   struct FloorAgreement {
     std::size_t cells = 0, on_free = 0, edges = 0, deep = 0;
     // Most of the frame's floor off the map's free floor (on a wall, in the unknown beyond one).
@@ -201,7 +203,7 @@ struct BeliefStore::Impl {
     // A wall or an obstacle in view where the map saw open floor all round.
     [[nodiscard]] bool walls_on_free_floor() const { return edges >= 10 && 5 * deep > edges; }
   };
-  [[nodiscard]] FloorAgreement floor_agreement(const wp::FloorScan& scan, const Eigen::Isometry3d& world_T_robot) const;
+  [[nodiscard]] FloorAgreement floor_agreement(const wp::FloorScan& scan, const Eigen::Isometry3d& world_T_robot, double deep_m = 0.15) const;
   // Algorithms 10-12: the predicted pose corrected by the landmarks the frame sees again.
   [[nodiscard]] Localized localize(const wp::WpSet& wps, const Eigen::Isometry3d& predicted, const Eigen::Matrix3d& covariance) const;
   // Algorithm 9: the world pose's covariance after the odometry moved from

@@ -146,6 +146,7 @@ Expected<executor::CycleResult> SimRig::run(std::uint64_t seq, const executor::C
   result.belief_count = report->belief_count;
   result.landmarks_matched = report->landmarks_matched;
   result.lost = report->lost;
+  result.store_note = report->note;
   result.floor_free_m2 = report->floor_free_m2;
   result.floor_boundary_m = report->floor_boundary_m;
   return result;

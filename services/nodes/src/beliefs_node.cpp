@@ -105,6 +105,7 @@ struct BeliefsNode::Impl {
     u.world_frame_known(report.world_frame_known);
     u.landmarks_matched(static_cast<std::uint32_t>(report.landmarks_matched));
     u.lost(report.lost);
+    u.note(report.note.substr(0, 512));
     u.floor_free_m2(report.floor_free_m2);
     u.floor_boundary_m(report.floor_boundary_m);
     for (const auto& c : report.changes) {

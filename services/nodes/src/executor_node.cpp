@@ -217,6 +217,7 @@ struct ExecutorNode::Impl final : executor::Ports {
     out.belief_count = last_update.belief_count();
     out.landmarks_matched = last_update.landmarks_matched();
     out.lost = last_update.lost();
+    out.store_note = last_update.note();
     out.floor_free_m2 = last_update.floor_free_m2();
     out.floor_boundary_m = last_update.floor_boundary_m();
     return out;

@@ -120,6 +120,10 @@ struct RevisionConfig {
   // 0.4 m wide) whose line turns with the viewpoint, so it would pull the
   // pose wherever the robot looks from.
   double localize_min_wall_width_m = 0.5;
+  // Two map walls that both explain a wall in view, parallel and this close:
+  // one wall mapped twice (localize(): the nearer is taken). Farther apart,
+  // two walls (a corridor's sides are 1.5 m apart): none.
+  double localize_duplicate_wall_m = 0.3;
   double localize_max_angle_deg = 15.0;  // Ψ: a plane's normal within this of the landmark's (beyond the gate's)
   double localize_gate_sigmas = 3.0;   // τ: a correspondence lies within this many sigmas of the prediction
   // A plane observation's noise: its fit (RMS over sqrt(support), at least
@@ -191,6 +195,9 @@ struct FrameReport {
   bool lost = false;
   // The floor map after this frame (FloorMap::free_area_m2, boundary_length_m).
   double floor_free_m2 = 0.0, floor_boundary_m = 0.0;
+  // Why the robot became lost here, or how relocalizing went (a lost
+  // robot's adopt_world_frame); empty when there is nothing to say.
+  std::string note;
   friend bool operator==(const FrameReport&, const FrameReport&) = default;
 };
 

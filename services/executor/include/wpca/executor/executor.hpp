@@ -82,6 +82,7 @@ struct CycleResult {
   std::size_t landmarks_matched = 0;
   bool lost = false;
   double floor_free_m2 = 0.0, floor_boundary_m = 0.0;
+  std::string store_note;  // FrameReport::note: why lost, how relocalizing went
   // TakeData whose percept has a world frame candidate: the frame's
   // registered RGB, its camera and the candidate in it (what belief 11 keeps
   // when it is adopted), for world-frame matching (thesis §5.5.1).

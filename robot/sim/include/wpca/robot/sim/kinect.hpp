@@ -17,6 +17,16 @@ struct KinectNoise {
   //   sigma_z(z, theta) = 1.5 - 0.5 z + 0.3 z^2 + 0.1 z^1.5 theta^2 / (pi/2 - theta)^2   [mm, z in m]
   // with theta the angle of incidence. Lateral noise: Gaussian jitter of the
   // ray by `lateral_px` pixels (they report sub-pixel lateral noise).
+  //
+  // The draws: per pixel ONE splitmix64 output (random.hpp's mix of the
+  // frame's key and the pixel index), as four 16-bit fields f: the lateral
+  // jitter in x and in y and the axial noise are each the standard normal
+  // quantile Phi^-1((f + 0.5) / 65536) from a table (scaled to variance 1; no
+  // values beyond 4.3 sigma), and the pixel drops out when (f + 0.5) / 65536 <
+  // dropout (the rate in steps of 1/65536). Returns at an incidence beyond
+  // max_incidence_deg (cos(theta) < cos(max)) are NaN. Both renderers use
+  // the same draws; Kinect.NoiseHasTheDocumentedStatistics checks the
+  // frames against this model.
   double lateral_px = 0.5;
   double dropout = 0.005;              // fraction of pixels with no return at random
   double max_incidence_deg = 80.0;     // grazing returns beyond this are NaN
@@ -27,11 +37,13 @@ struct KinectNoise {
 enum class KinectRenderer {
   // Per frame, primitives are clipped to 16x16-pixel tiles of the (jittered)
   // rays; each pixel tests its tile's candidates nearest first and stops at
-  // the first that cannot be nearer. The noise uses table-driven log, sin/cos
-  // and asin accurate to ~1e-15 (not libm's bits; the frame can differ from
-  // PerPixelRay only where a value lies within ~1e-13 of a rounding step).
+  // the first that cannot be nearer. The noise's incidence angle uses a
+  // table-driven acos accurate to ~1e-16 (not libm's bits; the frame can
+  // differ from PerPixelRay only where a value lies within ~1e-13 of a
+  // rounding step).
   Tiled,
-  // The reference: World::intersect (the BVH) per pixel, libm noise.
+  // The reference: World::intersect (the BVH) per pixel, libm's acos and pow
+  // in the noise (the same draws as Tiled).
   PerPixelRay,
 };
 
