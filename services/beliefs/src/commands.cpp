@@ -97,7 +97,7 @@ CommandResult adopt_world_frame(BeliefStore::Impl& s, std::uint64_t seq) {
     }
     const Eigen::Isometry3d& at = found->world_T_robot;
     s.report_note = fmt::format("relocalized at ({:.2f}, {:.2f}) m, {:.1f} deg: one corner of the map explains the view by {} walls and pillars",
-                         at.translation().x(), at.translation().y(), std::atan2(at.linear()(1, 0), at.linear()(0, 0)) * 180 / M_PI, found->score);
+                                at.translation().x(), at.translation().y(), std::atan2(at.linear()(1, 0), at.linear()(0, 0)) * 180 / M_PI, found->score);
     s.state.world_T_odom = found->world_T_robot * odom_T_robot.inverse();
     s.state.unmatched_frames = 0;
     const double m = 2 * s.config.adopt_sigma_m, r = 2 * s.config.adopt_sigma_rad;

@@ -629,7 +629,7 @@ Expected<FrameReport> BeliefStore::Impl::revise(const Observation& o, bool adopt
       covariance = Eigen::Vector3d(m * m, m * m, r * r).asDiagonal();
       lost_here = true;
       s.report_note = fmt::format("LOST after {} frames that disagree with the map: {} (rediscovery, §3.7)", s.state.unmatched_frames,
-                           floor_contradicts ? "walls stand where the floor map has open floor" : "most walls in view are not the map's");
+                                  floor_contradicts ? "walls stand where the floor map has open floor" : "most walls in view are not the map's");
       // What those frames put into the map was placed wrongly: taken out.
       std::vector<BeliefId> misplaced;
       for (const auto& [id, b] : s.beliefs)
